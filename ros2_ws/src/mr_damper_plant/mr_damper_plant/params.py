@@ -1,0 +1,239 @@
+"""Damper and vehicle parameter sets, loaded from YAML and validated.
+
+The damper file holds the Bouc-Wen parameters of the paper's Table 2 as
+polynomials in the coil current (A), highest power first, in the paper's
+units (mm, mm/s, N). The vehicle file holds the quarter-car constants in SI.
+Every loader names the field and the file when something is wrong, so a user
+plugging in their own damper learns what to fix.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+__all__ = [
+    'ParameterError',
+    'DamperParams',
+    'QuarterCarParams',
+    'default_damper_path',
+    'default_quarter_car_path',
+    'load_damper',
+    'load_quarter_car',
+]
+
+#: Fields of the damper YAML, each a polynomial in current (A), highest power first.
+DAMPER_POLYNOMIAL_FIELDS = (
+    'c0_N_s_per_mm', 'A', 'alpha_N', 'beta', 'gamma', 'n', 'k0_N_per_mm', 'x0_mm',
+)
+#: Polynomials that must stay non-negative for every current in [0, I_max].
+_NON_NEGATIVE_FIELDS = ('c0_N_s_per_mm', 'A', 'alpha_N', 'k0_N_per_mm')
+#: Current grid on which the laws are checked, as a fraction of I_max.
+_CHECK_GRID = np.linspace(0.0, 1.0, 101)
+
+
+class ParameterError(ValueError):
+    """A parameter set is malformed; the message names the field and the fix."""
+
+
+def _share_dir() -> Path:
+    """Share directory of this package, installed (colcon/pip) or in the source tree."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here.parent / 'config',):
+        if candidate.is_dir():
+            return candidate.parent
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('mr_damper_plant'))
+    except Exception:  # noqa: BLE001 - any failure means: not installed with ament
+        return Path(str(resources.files('mr_damper_plant'))).parent
+
+
+def default_damper_path() -> Path:
+    """Path of the shipped damper file (the paper's Table 2)."""
+    return _share_dir() / 'config' / 'paper_damper.yaml'
+
+
+def default_quarter_car_path() -> Path:
+    """Path of the shipped quarter-car file (the paper's section 4.1)."""
+    return _share_dir() / 'config' / 'quarter_car.yaml'
+
+
+def _finite_float(value: Any, name: str, source: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f'{source}: {name} must be a number, got {value!r}') from None
+    if not math.isfinite(number):
+        raise ParameterError(f'{source}: {name} must be finite, got {value!r}')
+    return number
+
+
+def _polynomial(value: Any, name: str, source: str) -> tuple[float, ...]:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, (list, tuple)) or len(value) == 0:
+        raise ParameterError(
+            f'{source}: {name} must be a non-empty list of polynomial coefficients in the '
+            f'current (A), highest power first, e.g. [1.87, 3.62]; got {value!r}')
+    return tuple(_finite_float(c, f'{name}[{i}]', source) for i, c in enumerate(value))
+
+
+def _read_yaml(path: str | Path) -> Mapping[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f'{path}: file not found; pass the path of an existing YAML file')
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ParameterError(f'{path}: not valid YAML ({exc})') from None
+    if not isinstance(data, Mapping):
+        raise ParameterError(f'{path}: expected a mapping of parameter names to values')
+    return data
+
+
+@dataclass(frozen=True)
+class DamperParams:
+    """Bouc-Wen MR damper parameters, each a polynomial in the current (A).
+
+    Units are the paper's: ``c0`` in N·s/mm, ``k0`` in N/mm, ``x0`` in mm,
+    ``alpha`` in N, ``A``, ``beta`` and ``gamma`` in 1/mm (z is dimensionless),
+    ``n`` dimensionless. Coefficients are highest power first (``numpy.polyval``).
+    """
+
+    c0_N_s_per_mm: tuple[float, ...]
+    A: tuple[float, ...]
+    alpha_N: tuple[float, ...]
+    beta: tuple[float, ...]
+    gamma: tuple[float, ...]
+    n: tuple[float, ...]
+    k0_N_per_mm: tuple[float, ...]
+    x0_mm: tuple[float, ...]
+    current_max_A: float = 1.0
+
+    def __post_init__(self) -> None:
+        self.validate('DamperParams')
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], source: str = 'damper parameters'
+                     ) -> 'DamperParams':
+        """Build from a mapping (a parsed YAML file), refusing missing or unknown keys."""
+        expected = set(DAMPER_POLYNOMIAL_FIELDS) | {'current_max_A'}
+        missing = sorted(expected - set(data))
+        extra = sorted(set(data) - expected)
+        if missing:
+            raise ParameterError(f'{source}: missing key(s) {missing}; expected all of '
+                                 f'{sorted(expected)}')
+        if extra:
+            raise ParameterError(f'{source}: unknown key(s) {extra}; expected only '
+                                 f'{sorted(expected)}')
+        kwargs: dict[str, Any] = {
+            name: _polynomial(data[name], name, source) for name in DAMPER_POLYNOMIAL_FIELDS}
+        kwargs['current_max_A'] = _finite_float(data['current_max_A'], 'current_max_A', source)
+        obj = cls.__new__(cls)
+        for key, value in kwargs.items():
+            object.__setattr__(obj, key, value)
+        obj.validate(source)
+        return obj
+
+    def validate(self, source: str) -> None:
+        """Raise :class:`ParameterError` naming the first field that is physically wrong."""
+        for name in DAMPER_POLYNOMIAL_FIELDS:
+            coeffs = getattr(self, name)
+            if len(coeffs) == 0 or not all(math.isfinite(c) for c in coeffs):
+                raise ParameterError(f'{source}: {name} must be finite coefficients, got {coeffs}')
+        if not (math.isfinite(self.current_max_A) and self.current_max_A > 0):
+            raise ParameterError(f'{source}: current_max_A must be > 0 A, got '
+                                 f'{self.current_max_A}')
+        grid = _CHECK_GRID * self.current_max_A
+        for name in _NON_NEGATIVE_FIELDS:
+            values = np.polyval(getattr(self, name), grid)
+            if np.any(values < 0):
+                bad = grid[np.argmax(values < 0)]
+                raise ParameterError(
+                    f'{source}: {name} goes negative ({np.min(values):.4g}) at I = {bad:.3g} A; '
+                    f'the current law must stay >= 0 on [0, current_max_A]')
+        n_values = np.polyval(self.n, grid)
+        if np.any(n_values < 1.0 - 1e-9) or np.any(n_values > 10):
+            raise ParameterError(f'{source}: n must lie in [1, 10] on [0, current_max_A], got '
+                                 f'{n_values.min():.4g}..{n_values.max():.4g}')
+        beta = np.polyval(self.beta, grid)
+        gamma = np.polyval(self.gamma, grid)
+        # gamma >= |beta| keeps z bounded and the hysteresis loop dissipative.
+        if np.any(gamma < np.abs(beta)) or np.any(gamma + beta <= 0):
+            raise ParameterError(
+                f'{source}: gamma must be >= |beta| (> 0) on [0, current_max_A] for a bounded, '
+                f'dissipative hysteresis; got gamma {gamma.min():.4g}, beta {beta.min():.4g}')
+
+    def to_mapping(self) -> dict[str, Any]:
+        """Plain mapping, the YAML form (lists of floats)."""
+        out: dict[str, Any] = {name: [float(c) for c in getattr(self, name)]
+                               for name in DAMPER_POLYNOMIAL_FIELDS}
+        out['current_max_A'] = float(self.current_max_A)
+        return out
+
+    def to_yaml(self, path: str | Path, header: str = '') -> None:
+        """Write the YAML form that :func:`load_damper` reads back."""
+        text = ''.join(f'# {line}\n' for line in header.splitlines())
+        text += yaml.safe_dump(self.to_mapping(), sort_keys=False, default_flow_style=None)
+        Path(path).write_text(text)
+
+
+@dataclass(frozen=True)
+class QuarterCarParams:
+    """Quarter-car constants (SI), the paper's Eq. (6).
+
+    ``installation_ratio`` r maps wheel travel to damper stroke
+    (stroke = r (x_b - x_w)) and damper force to wheel force (r F).
+    ``coil_time_constant_s`` is a first-order lag of the coil current; 0 = none.
+    """
+
+    sprung_mass_kg: float = 400.0
+    unsprung_mass_kg: float = 50.0
+    spring_stiffness_N_per_m: float = 35_000.0
+    tire_stiffness_N_per_m: float = 200_000.0
+    installation_ratio: float = 1.0
+    coil_time_constant_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        source = 'QuarterCarParams'
+        for f in fields(self):
+            value = _finite_float(getattr(self, f.name), f.name, source)
+            object.__setattr__(self, f.name, value)
+            if f.name == 'coil_time_constant_s':
+                if value < 0:
+                    raise ParameterError(f'{source}: {f.name} must be >= 0 s, got {value}')
+            elif value <= 0:
+                raise ParameterError(f'{source}: {f.name} must be > 0, got {value}')
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], source: str = 'quarter-car parameters'
+                     ) -> 'QuarterCarParams':
+        known = {f.name for f in fields(cls)}
+        extra = sorted(set(data) - known)
+        if extra:
+            raise ParameterError(f'{source}: unknown key(s) {extra}; expected some of '
+                                 f'{sorted(known)}')
+        try:
+            return cls(**dict(data))
+        except ParameterError as exc:
+            raise ParameterError(str(exc).replace('QuarterCarParams', source)) from None
+
+
+def load_damper(path: str | Path | None = None) -> DamperParams:
+    """Load a damper YAML file (default: the paper's Table 2)."""
+    path = default_damper_path() if path is None else Path(path)
+    return DamperParams.from_mapping(_read_yaml(path), source=str(path))
+
+
+def load_quarter_car(path: str | Path | None = None, **overrides: float) -> QuarterCarParams:
+    """Load a quarter-car YAML file (default: the paper's values), then apply overrides."""
+    path = default_quarter_car_path() if path is None else Path(path)
+    data = dict(_read_yaml(path))
+    data.update(overrides)
+    return QuarterCarParams.from_mapping(data, source=str(path))

@@ -1,0 +1,34 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'mr_suspension_control'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*')),
+        ('share/' + package_name + '/launch', glob('launch/*')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='mrsus maintainers',
+    maintainer_email='maintainers@mrsus.dev',
+    description='Passive, skyhook and fuzzy-skyhook control of an MR suspension, grey wolf tuning, the study, controller and recorder nodes, graph runner.',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            'controller_node = mr_suspension_control.controller_node:main',
+            'recorder_node = mr_suspension_control.recorder_node:main',
+            'run_graph = mr_suspension_control.run_graph:main',
+            'run_study = mr_suspension_control.study:main',
+            'tune_gwo = mr_suspension_control.gwo_cli:main',
+            'recover_mcap = mr_suspension_control.recording:recover_main',
+        ],
+    },
+)

@@ -1,0 +1,18 @@
+# Source me: the project's environment (venv, ROS packages built by colcon, localhost-only DDS).
+# Usage: . scripts/env.sh
+_mrsus_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck disable=SC1091
+. "$_mrsus_root/.venv/bin/activate"
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+if [ -f "$_mrsus_root/ros2_ws/install/setup.bash" ]; then
+  _mrsus_u=$(set +o | grep nounset); set +u
+  # shellcheck disable=SC1091
+  . "$_mrsus_root/ros2_ws/install/setup.bash"
+  eval "$_mrsus_u"
+fi
+# ROS traffic stays on this machine (DESIGN.md section 4).
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
+export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$_mrsus_root/.cache/numba}"
+export MPLBACKEND=Agg
+unset _mrsus_root _mrsus_u

@@ -1,0 +1,261 @@
+"""Semi-active control laws for the MR damper, vectorised over plants.
+
+Every controller sees what the ROS graph carries (DESIGN.md section 2): the
+sprung-mass velocity and the damper state (stroke, stroke rate, force), each
+an array of shape (batch,), SI units, and returns either a coil current (A)
+or a damper force request (N) for the inverse model, as ``output`` says.
+
+Sign convention (as in :mod:`mr_damper_plant.damper`): the stroke is the
+extension x_b - x_w, the stroke rate is the paper's V_rel = V_s - V_w (at the
+damper), and a damper force is positive when it resists extension.
+
+=================  =========  ===========================================================
+law                output     what it does
+=================  =========  ===========================================================
+passive            current    0 A always
+skyhook            current    on-off skyhook, the paper's Eq. (7): I_on if V_s V_rel >= 0
+fuzzy              force      fuzzy skyhook of section 4.2 (Fig. 14): F_0A + K_u u c_sky V_rel
+clipped_optimal    current    ideal skyhook force clipped to the damper's band (reference)
+ours               force      continuous skyhook/groundhook request within the band
+=================  =========  ===========================================================
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mr_damper_plant.damper import BoucWenDamper
+
+from .fuzzy import FuzzySurface, default_surface
+
+__all__ = [
+    'Controller', 'PassiveController', 'SkyhookController', 'FuzzySkyhookController',
+    'ClippedOptimalController', 'BandSkyhookController', 'LAWS', 'make_controller',
+    'DEFAULT_SKYHOOK_DAMPING', 'PAPER_GAINS', 'passive_force_estimate',
+]
+
+#: Skyhook damping coefficient of the paper's section 4.2 (N s/m).
+DEFAULT_SKYHOOK_DAMPING = 2000.0
+#: The paper's GWO-tuned fuzzy gains K_a, K_v, K_u.
+PAPER_GAINS = (9.82, 3.11, 1.10)
+#: Stroke rate (m/s) over which the quasi-static hysteretic force changes sign.
+_HYSTERESIS_RATE_SCALE = 0.005
+
+
+class Controller(Protocol):
+    """What the closed loop, the ROS node and the optimiser need of a law."""
+
+    output: str  #: 'current' (A) or 'force' (N, goes through an inverse model)
+
+    def compute(self, body_velocity: NDArray[np.float64], stroke: NDArray[np.float64],
+                stroke_rate: NDArray[np.float64], damper_force: NDArray[np.float64]
+                ) -> NDArray[np.float64]:
+        ...
+
+    def reset(self) -> None:
+        ...
+
+
+def passive_force_estimate(damper: BoucWenDamper, stroke: ArrayLike, stroke_rate: ArrayLike
+                           ) -> NDArray[np.float64]:
+    """Quasi-static 0 A damper force (N): c0 v + k0 x + alpha z_sat tanh(v / 5 mm/s).
+
+    The basic damping force that the paper adds to the fuzzy request. The
+    hysteretic part is taken saturated in the direction of motion, smoothed
+    near zero rate so the request has no jump there.
+    """
+    c = damper.coefficients(0.0)
+    rate = np.asarray(stroke_rate, dtype=float)
+    return (c.c0_N_s_per_m * rate + c.k0_N_per_m * np.asarray(stroke, dtype=float)
+            + c.alpha_N * c.z_saturation * np.tanh(rate / _HYSTERESIS_RATE_SCALE))
+
+
+def _finite(*arrays: ArrayLike) -> NDArray[np.bool_]:
+    ok = np.ones(np.broadcast_shapes(*(np.shape(a) for a in arrays)), dtype=bool)
+    for a in arrays:
+        ok &= np.isfinite(a)
+    return ok
+
+
+@dataclass
+class PassiveController:
+    """0 A: the damper's least damping, the paper's passive case."""
+
+    output: str = field(default='current', init=False)
+
+    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        return np.zeros(np.shape(body_velocity))
+
+    def reset(self) -> None:
+        pass
+
+
+@dataclass
+class SkyhookController:
+    """Classic on-off skyhook (the paper's Eq. 7) with a fixed on-current.
+
+    On (``on_current_A``) when V_s V_rel >= 0, the quadrant where the skyhook
+    force c_sky V_rel can be made by a damper; otherwise 0 A. Non-finite
+    inputs give 0 A.
+    """
+
+    on_current_A: float = 1.0
+    skyhook_damping_N_s_per_m: float = DEFAULT_SKYHOOK_DAMPING
+    output: str = field(default='current', init=False)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.on_current_A) and self.on_current_A >= 0):
+            raise ValueError(f'on_current_A must be >= 0 A, got {self.on_current_A}')
+
+    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        v_s = np.asarray(body_velocity, dtype=float)
+        v_rel = np.asarray(stroke_rate, dtype=float)
+        on = (v_s * v_rel >= 0.0) & _finite(v_s, v_rel)
+        return np.where(on, self.on_current_A, 0.0)
+
+    def reset(self) -> None:
+        pass
+
+
+@dataclass
+class FuzzySkyhookController:
+    """Fuzzy skyhook of the paper's section 4.2 and Figure 14.
+
+    u = fuzzy(clip(K_a V_s), clip(K_v V_rel)) in [0, 1]; the request is
+    F = F_0A(x, V_rel) + K_u u c_sky V_rel, the skyhook-shaped semi-active
+    force on top of the damper's basic (0 A) force, for the inverse model.
+    """
+
+    damper: BoucWenDamper
+    K_a: float = PAPER_GAINS[0]
+    K_v: float = PAPER_GAINS[1]
+    K_u: float = PAPER_GAINS[2]
+    skyhook_damping_N_s_per_m: float = DEFAULT_SKYHOOK_DAMPING
+    surface: FuzzySurface | None = None
+    output: str = field(default='force', init=False)
+
+    def __post_init__(self) -> None:
+        for name in ('K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m'):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be a finite number > 0, got {value}')
+        if self.surface is None:
+            self.surface = default_surface()
+
+    def damping_factor(self, body_velocity: ArrayLike, stroke_rate: ArrayLike
+                       ) -> NDArray[np.float64]:
+        """The defuzzified factor u in [0, 1]."""
+        return self.surface(self.K_a * np.asarray(body_velocity, dtype=float),
+                            self.K_v * np.asarray(stroke_rate, dtype=float))
+
+    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        v_s = np.asarray(body_velocity, dtype=float)
+        v_rel = np.asarray(stroke_rate, dtype=float)
+        x = np.asarray(stroke, dtype=float)
+        ok = _finite(v_s, v_rel, x)
+        v_s, v_rel, x = (np.where(ok, a, 0.0) for a in (v_s, v_rel, x))
+        u = self.damping_factor(v_s, v_rel)
+        request = (passive_force_estimate(self.damper, x, v_rel)
+                   + self.K_u * u * self.skyhook_damping_N_s_per_m * v_rel)
+        # A non-finite measurement asks for nothing: the inverse then gives 0 A.
+        return np.where(ok, request, 0.0)
+
+    def reset(self) -> None:
+        pass
+
+
+@dataclass
+class ClippedOptimalController:
+    """Reference ceiling: an ideal skyhook force clipped to what the damper can give now.
+
+    The ideal (active) skyhook wants the body force -c V_s, i.e. a damper
+    force F* = c V_s / r. The law asks the forward model which current gives
+    the force nearest F* one step ahead (band [F(0 A), F(I_max)] at the
+    present stroke and rate), using the true hysteretic state z that only a
+    simulation knows; ``set_state`` hands it over each step.
+    """
+
+    damper: BoucWenDamper
+    skyhook_damping_N_s_per_m: float = 6000.0
+    installation_ratio: float = 1.0
+    dt_s: float = 1e-3
+    output: str = field(default='current', init=False)
+    z: NDArray[np.float64] | None = None
+
+    def set_state(self, z: ArrayLike) -> None:
+        self.z = np.asarray(z, dtype=float)
+
+    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        v_s = np.asarray(body_velocity, dtype=float)
+        ok = _finite(v_s, stroke, stroke_rate)
+        z = np.zeros(np.shape(v_s)) if self.z is None else self.z
+        target = self.skyhook_damping_N_s_per_m * v_s / self.installation_ratio
+        current = self.damper.invert(np.where(ok, target, 0.0), np.where(ok, stroke, 0.0),
+                                     np.where(ok, stroke_rate, 0.0), z, self.dt_s)
+        return np.where(ok, current, 0.0)
+
+    def reset(self) -> None:
+        self.z = None
+
+
+@dataclass
+class BandSkyhookController:
+    """Our law: a continuous skyhook-groundhook request kept inside the damper's band.
+
+    F* = (c_sky V_s - c_gnd V_w) / r with V_w = V_s - V_rel / r, the force a
+    hybrid sky/groundhook would apply, then held between the quasi-static
+    0 A force (the least the damper can give, so the inverse answers 0 A
+    there) and the force at I_max. Unlike the fuzzy law it can ask for the
+    least damping when the skyhook force has the wrong sign, which is where
+    the fuzzy law's floor (u >= 0.11) costs comfort.
+    """
+
+    damper: BoucWenDamper
+    skyhook_damping_N_s_per_m: float = 4000.0
+    groundhook_damping_N_s_per_m: float = 0.0
+    installation_ratio: float = 1.0
+    output: str = field(default='force', init=False)
+
+    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        v_s = np.asarray(body_velocity, dtype=float)
+        v_rel = np.asarray(stroke_rate, dtype=float)
+        x = np.asarray(stroke, dtype=float)
+        ok = _finite(v_s, v_rel, x)
+        v_s, v_rel, x = (np.where(ok, a, 0.0) for a in (v_s, v_rel, x))
+        r = self.installation_ratio
+        v_w = v_s - v_rel / r
+        target = (self.skyhook_damping_N_s_per_m * v_s
+                  - self.groundhook_damping_N_s_per_m * v_w) / r
+        low = passive_force_estimate(self.damper, x, v_rel)
+        c = self.damper.coefficients(self.damper.current_max_A)
+        high = (c.c0_N_s_per_m * v_rel + c.k0_N_per_m * x
+                + c.alpha_N * c.z_saturation * np.tanh(v_rel / _HYSTERESIS_RATE_SCALE))
+        lower, upper = np.minimum(low, high), np.maximum(low, high)
+        # Outside the band the nearest feasible force is its edge.
+        request = np.clip(target, lower, upper)
+        return np.where(ok, request, 0.0)
+
+    def reset(self) -> None:
+        pass
+
+
+LAWS = ('passive', 'skyhook', 'fuzzy', 'clipped_optimal', 'ours')
+
+
+def make_controller(law: str, damper: BoucWenDamper | None = None, **gains: float) -> Controller:
+    """Controller by name (see :data:`LAWS`) with its gains as keyword arguments."""
+    damper = BoucWenDamper() if damper is None else damper
+    if law == 'passive':
+        return PassiveController()
+    if law == 'skyhook':
+        return SkyhookController(**gains)
+    if law == 'fuzzy':
+        return FuzzySkyhookController(damper, **gains)
+    if law == 'clipped_optimal':
+        return ClippedOptimalController(damper, **gains)
+    if law == 'ours':
+        return BandSkyhookController(damper, **gains)
+    raise ValueError(f'unknown law {law!r}; choose one of {list(LAWS)}')

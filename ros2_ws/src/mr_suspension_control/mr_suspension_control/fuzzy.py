@@ -1,0 +1,121 @@
+"""The fuzzy skyhook inference system of the paper's section 4.2, and its lookup surface.
+
+Inputs (both scaled into the universe [-1, 1]): the sprung-mass velocity
+times K_a and the relative (stroke) velocity times K_v, five triangular sets
+each (NB, NS, ZE, PS, PB). Output on [0, 1], four triangular sets (ZE, S, M,
+B). Mamdani min/max inference with the 5 x 5 rules of Table 3 and centroid
+defuzzification.
+
+The system is defined once with scikit-fuzzy (:func:`build_skfuzzy_system`)
+and evaluated there on a regular grid; the loop then reads that surface with
+bilinear interpolation (:class:`FuzzySurface`), which differs from
+scikit-fuzzy's own centroid by well under 0.01 (a test bounds it) and costs
+nanoseconds instead of the 0.7-19 ms of one ``compute()``.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ['INPUT_SETS', 'OUTPUT_SETS', 'RULE_TABLE', 'build_skfuzzy_system', 'skfuzzy_output',
+           'FuzzySurface', 'default_surface', 'SURFACE_POINTS']
+
+INPUT_SETS = ('NB', 'NS', 'ZE', 'PS', 'PB')
+OUTPUT_SETS = ('ZE', 'S', 'M', 'B')
+#: Triangles (a, b, c) of the input sets on [-1, 1].
+_INPUT_TRIANGLES = ((-1.0, -1.0, -0.5), (-1.0, -0.5, 0.0), (-0.5, 0.0, 0.5), (0.0, 0.5, 1.0),
+                    (0.5, 1.0, 1.0))
+#: Triangles of the output sets on [0, 1].
+_OUTPUT_TRIANGLES = ((0.0, 0.0, 1 / 3), (0.0, 1 / 3, 2 / 3), (1 / 3, 2 / 3, 1.0),
+                     (2 / 3, 1.0, 1.0))
+#: Table 3: RULE_TABLE[i][j] is the output set for V_s = INPUT_SETS[i], V_rel = INPUT_SETS[j].
+RULE_TABLE = (
+    ('B', 'M', 'S', 'ZE', 'ZE'),
+    ('M', 'S', 'ZE', 'ZE', 'ZE'),
+    ('S', 'ZE', 'ZE', 'ZE', 'S'),
+    ('ZE', 'ZE', 'ZE', 'S', 'M'),
+    ('ZE', 'ZE', 'S', 'M', 'B'),
+)
+#: Grid points per axis of the compiled surface.
+SURFACE_POINTS = 101
+_UNIVERSE_POINTS = 201  # resolution of scikit-fuzzy's universes
+
+
+def build_skfuzzy_system():
+    """The controller as a scikit-fuzzy ``ControlSystemSimulation``.
+
+    Antecedents ``body_velocity`` and ``relative_velocity`` (scaled, on
+    [-1, 1]), consequent ``damping_factor`` on [0, 1].
+    """
+    import skfuzzy as fuzz
+    from skfuzzy import control as ctrl
+
+    universe = np.linspace(-1.0, 1.0, _UNIVERSE_POINTS)
+    body = ctrl.Antecedent(universe, 'body_velocity')
+    relative = ctrl.Antecedent(universe, 'relative_velocity')
+    factor = ctrl.Consequent(np.linspace(0.0, 1.0, _UNIVERSE_POINTS), 'damping_factor',
+                             defuzzify_method='centroid')
+    for variable in (body, relative):
+        for name, tri in zip(INPUT_SETS, _INPUT_TRIANGLES):
+            variable[name] = fuzz.trimf(variable.universe, list(tri))
+    for name, tri in zip(OUTPUT_SETS, _OUTPUT_TRIANGLES):
+        factor[name] = fuzz.trimf(factor.universe, list(tri))
+    rules = [ctrl.Rule(body[INPUT_SETS[i]] & relative[INPUT_SETS[j]], factor[RULE_TABLE[i][j]])
+             for i in range(5) for j in range(5)]
+    return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+
+
+def skfuzzy_output(scaled_body_velocity: ArrayLike, scaled_relative_velocity: ArrayLike
+                   ) -> NDArray[np.float64]:
+    """scikit-fuzzy's own centroid output for inputs already scaled into [-1, 1]."""
+    body = np.clip(np.asarray(scaled_body_velocity, dtype=float), -1.0, 1.0)
+    relative = np.clip(np.asarray(scaled_relative_velocity, dtype=float), -1.0, 1.0)
+    shape = np.broadcast_shapes(body.shape, relative.shape)
+    sim = build_skfuzzy_system()
+    with warnings.catch_warnings():
+        # scikit-fuzzy 0.5.0 calls np.maximum with three positional arguments (numpy 2.4).
+        warnings.simplefilter('ignore', DeprecationWarning)
+        sim.input['body_velocity'] = np.broadcast_to(body, shape).ravel()
+        sim.input['relative_velocity'] = np.broadcast_to(relative, shape).ravel()
+        sim.compute()
+        return np.asarray(sim.output['damping_factor'], dtype=float).reshape(shape)
+
+
+@dataclass(frozen=True)
+class FuzzySurface:
+    """The fuzzy controller compiled to a regular grid on [-1, 1]^2.
+
+    ``values[i, j]`` is the output at body-velocity input ``grid[i]`` and
+    relative-velocity input ``grid[j]``.
+    """
+
+    grid: NDArray[np.float64]
+    values: NDArray[np.float64]
+
+    def __call__(self, scaled_body_velocity: ArrayLike, scaled_relative_velocity: ArrayLike
+                 ) -> NDArray[np.float64]:
+        """Bilinear interpolation; inputs are clipped to the universe [-1, 1]."""
+        n = self.grid.size - 1
+        u = (np.clip(np.asarray(scaled_body_velocity, dtype=float), -1.0, 1.0) + 1.0) * 0.5 * n
+        v = (np.clip(np.asarray(scaled_relative_velocity, dtype=float), -1.0, 1.0) + 1.0) * 0.5 * n
+        i = np.minimum(u.astype(np.intp), n - 1)
+        j = np.minimum(v.astype(np.intp), n - 1)
+        fu = u - i
+        fv = v - j
+        t = self.values
+        return ((1 - fu) * (1 - fv) * t[i, j] + fu * (1 - fv) * t[i + 1, j]
+                + (1 - fu) * fv * t[i, j + 1] + fu * fv * t[i + 1, j + 1])
+
+
+@lru_cache(maxsize=1)
+def default_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
+    """Evaluate the scikit-fuzzy system once on a ``points`` x ``points`` grid (about 1-4 s)."""
+    grid = np.linspace(-1.0, 1.0, points)
+    body, relative = np.meshgrid(grid, grid, indexing='ij')
+    values = skfuzzy_output(body, relative)
+    values.setflags(write=False)
+    return FuzzySurface(grid=grid, values=values)

@@ -28,7 +28,7 @@ from .damper import M_PER_MM
 from .params import DAMPER_POLYNOMIAL_FIELDS, DamperParams, QuarterCarParams
 
 __all__ = ['damper_table', 'car_vector', 'STATE_ROWS', 'qc_step', 'qc_measure', 'z_step',
-           'MEASURE_ROWS']
+           'MEASURE_ROWS', 'step_one', 'measure_one']
 
 STATE_ROWS = ('x_b', 'v_b', 'x_w', 'v_w', 'z', 'current')
 #: Rows of :func:`qc_measure`'s output, the fields of
@@ -108,89 +108,103 @@ def _accelerations(car, x_b, v_b, x_w, v_w, z0, stroke0, c0, k0, alpha, amp, bet
 
 
 @njit(cache=True)
+def step_one(state, b, command, road0, road1, car, table, current_max, dt):
+    """Advance plant ``b`` of ``state`` (6, batch) by ``dt`` in place (see :func:`qc_step`)."""
+    h = dt
+    cmd = command
+    if not (cmd >= 0.0):  # also catches NaN
+        cmd = 0.0
+    elif cmd > current_max:
+        cmd = current_max
+    lag = car[5]
+    current = cmd + (state[5, b] - cmd) * lag if lag > 0.0 else cmd
+    c0 = _poly(table, 0, current) * _MM_PER_M
+    amp = _poly(table, 1, current)
+    alpha = _poly(table, 2, current)
+    beta = _poly(table, 3, current)
+    gamma = _poly(table, 4, current)
+    n = _poly(table, 5, current)
+    k0 = _poly(table, 6, current) * _MM_PER_M
+    x_b = state[0, b]
+    v_b = state[1, b]
+    x_w = state[2, b]
+    v_w = state[3, b]
+    z0 = state[4, b]
+    rm = 0.5 * (road0 + road1)
+    stroke0 = car[4] * (x_b - x_w)
+    a1b, a1w = _accelerations(car, x_b, v_b, x_w, v_w, z0, stroke0,
+                              c0, k0, alpha, amp, beta, gamma, n, road0)
+    xb2 = x_b + 0.5 * h * v_b
+    vb2 = v_b + 0.5 * h * a1b
+    xw2 = x_w + 0.5 * h * v_w
+    vw2 = v_w + 0.5 * h * a1w
+    a2b, a2w = _accelerations(car, xb2, vb2, xw2, vw2, z0, stroke0,
+                              c0, k0, alpha, amp, beta, gamma, n, rm)
+    xb3 = x_b + 0.5 * h * vb2
+    vb3 = v_b + 0.5 * h * a2b
+    xw3 = x_w + 0.5 * h * vw2
+    vw3 = v_w + 0.5 * h * a2w
+    a3b, a3w = _accelerations(car, xb3, vb3, xw3, vw3, z0, stroke0,
+                              c0, k0, alpha, amp, beta, gamma, n, rm)
+    xb4 = x_b + h * vb3
+    vb4 = v_b + h * a3b
+    xw4 = x_w + h * vw3
+    vw4 = v_w + h * a3w
+    a4b, a4w = _accelerations(car, xb4, vb4, xw4, vw4, z0, stroke0,
+                              c0, k0, alpha, amp, beta, gamma, n, road1)
+    x_b_new = x_b + h / 6.0 * (v_b + 2.0 * vb2 + 2.0 * vb3 + vb4)
+    v_b_new = v_b + h / 6.0 * (a1b + 2.0 * a2b + 2.0 * a3b + a4b)
+    x_w_new = x_w + h / 6.0 * (v_w + 2.0 * vw2 + 2.0 * vw3 + vw4)
+    v_w_new = v_w + h / 6.0 * (a1w + 2.0 * a2w + 2.0 * a3w + a4w)
+    state[0, b] = x_b_new
+    state[1, b] = v_b_new
+    state[2, b] = x_w_new
+    state[3, b] = v_w_new
+    state[4, b] = z_step(z0, car[4] * (x_b_new - x_w_new) - stroke0, gamma, beta, amp, n)
+    state[5, b] = current
+
+
+@njit(cache=True)
 def qc_step(state, command, road0, road1, car, table, current_max, dt):
     """Advance every plant of ``state`` (6, batch) by ``dt`` in place.
 
     ``command`` (A), ``road0`` and ``road1`` (m) have shape (batch,). A NaN
     command becomes the fail-safe 0 A; others are clamped to [0, current_max].
     """
-    h = dt
     for b in range(state.shape[1]):
-        cmd = command[b]
-        if not (cmd >= 0.0):  # also catches NaN
-            cmd = 0.0
-        elif cmd > current_max:
-            cmd = current_max
-        lag = car[5]
-        current = cmd + (state[5, b] - cmd) * lag if lag > 0.0 else cmd
-        c0 = _poly(table, 0, current) * _MM_PER_M
-        amp = _poly(table, 1, current)
-        alpha = _poly(table, 2, current)
-        beta = _poly(table, 3, current)
-        gamma = _poly(table, 4, current)
-        n = _poly(table, 5, current)
-        k0 = _poly(table, 6, current) * _MM_PER_M
-        x_b = state[0, b]
-        v_b = state[1, b]
-        x_w = state[2, b]
-        v_w = state[3, b]
-        z0 = state[4, b]
-        r0 = road0[b]
-        r1 = road1[b]
-        rm = 0.5 * (r0 + r1)
-        stroke0 = car[4] * (x_b - x_w)
-        a1b, a1w = _accelerations(car, x_b, v_b, x_w, v_w, z0, stroke0,
-                                  c0, k0, alpha, amp, beta, gamma, n, r0)
-        xb2 = x_b + 0.5 * h * v_b
-        vb2 = v_b + 0.5 * h * a1b
-        xw2 = x_w + 0.5 * h * v_w
-        vw2 = v_w + 0.5 * h * a1w
-        a2b, a2w = _accelerations(car, xb2, vb2, xw2, vw2, z0, stroke0,
-                                  c0, k0, alpha, amp, beta, gamma, n, rm)
-        xb3 = x_b + 0.5 * h * vb2
-        vb3 = v_b + 0.5 * h * a2b
-        xw3 = x_w + 0.5 * h * vw2
-        vw3 = v_w + 0.5 * h * a2w
-        a3b, a3w = _accelerations(car, xb3, vb3, xw3, vw3, z0, stroke0,
-                                  c0, k0, alpha, amp, beta, gamma, n, rm)
-        xb4 = x_b + h * vb3
-        vb4 = v_b + h * a3b
-        xw4 = x_w + h * vw3
-        vw4 = v_w + h * a3w
-        a4b, a4w = _accelerations(car, xb4, vb4, xw4, vw4, z0, stroke0,
-                                  c0, k0, alpha, amp, beta, gamma, n, r1)
-        x_b_new = x_b + h / 6.0 * (v_b + 2.0 * vb2 + 2.0 * vb3 + vb4)
-        v_b_new = v_b + h / 6.0 * (a1b + 2.0 * a2b + 2.0 * a3b + a4b)
-        x_w_new = x_w + h / 6.0 * (v_w + 2.0 * vw2 + 2.0 * vw3 + vw4)
-        v_w_new = v_w + h / 6.0 * (a1w + 2.0 * a2w + 2.0 * a3w + a4w)
-        state[0, b] = x_b_new
-        state[1, b] = v_b_new
-        state[2, b] = x_w_new
-        state[3, b] = v_w_new
-        state[4, b] = z_step(z0, car[4] * (x_b_new - x_w_new) - stroke0, gamma, beta, amp, n)
-        state[5, b] = current
+        step_one(state, b, command[b], road0[b], road1[b], car, table, current_max, dt)
+
+
+@njit(cache=True)
+def measure_one(state, b, road, car, table):
+    """Stroke, stroke rate, damper force, body acceleration, tyre load of plant ``b``."""
+    r = car[4]
+    current = state[5, b]
+    c0 = _poly(table, 0, current) * _MM_PER_M
+    alpha = _poly(table, 2, current)
+    k0 = _poly(table, 6, current) * _MM_PER_M
+    deflection = state[0, b] - state[2, b]
+    stroke = r * deflection
+    rate = r * (state[1, b] - state[3, b])
+    force = c0 * rate + k0 * stroke + alpha * state[4, b]
+    body_acceleration = (-car[2] * deflection - r * force) / car[0]
+    tire_load = car[3] * (state[2, b] - road)
+    return stroke, rate, force, body_acceleration, tire_load
 
 
 @njit(cache=True)
 def qc_measure(state, road, car, table, out):
     """Fill ``out`` (10, batch) with the rows of :data:`MEASURE_ROWS` at the present sample."""
-    r = car[4]
     for b in range(state.shape[1]):
-        current = state[5, b]
-        c0 = _poly(table, 0, current) * _MM_PER_M
-        alpha = _poly(table, 2, current)
-        k0 = _poly(table, 6, current) * _MM_PER_M
-        deflection = state[0, b] - state[2, b]
-        stroke = r * deflection
-        rate = r * (state[1, b] - state[3, b])
-        force = c0 * rate + k0 * stroke + alpha * state[4, b]
+        stroke, rate, force, body_acceleration, tire_load = measure_one(state, b, road[b], car,
+                                                                        table)
         out[0, b] = state[1, b]
         out[1, b] = state[3, b]
         out[2, b] = stroke
         out[3, b] = rate
         out[4, b] = force
-        out[5, b] = (-car[2] * deflection - r * force) / car[0]
-        out[6, b] = deflection
-        out[7, b] = car[3] * (state[2, b] - road[b])
-        out[8, b] = current
+        out[5, b] = body_acceleration
+        out[6, b] = state[0, b] - state[2, b]
+        out[7, b] = tire_load
+        out[8, b] = state[5, b]
         out[9, b] = state[4, b]

@@ -1,0 +1,92 @@
+"""Control laws: the fuzzy surface against scikit-fuzzy, the rules, skyhook quadrants, safety."""
+import numpy as np
+import pytest
+
+from mr_damper_plant.damper import BoucWenDamper
+from mr_suspension_control.controllers import (
+    BandSkyhookController, FuzzySkyhookController, PassiveController, SkyhookController,
+    make_controller, passive_force_estimate)
+from mr_suspension_control.fuzzy import RULE_TABLE, default_surface, skfuzzy_output
+
+
+@pytest.fixture(scope='module')
+def damper():
+    return BoucWenDamper()
+
+
+def test_surface_matches_skfuzzy_within_0p01():
+    surface = default_surface()
+    rng = np.random.default_rng(0)
+    body = rng.uniform(-1.2, 1.2, 2000)
+    relative = rng.uniform(-1.2, 1.2, 2000)
+    difference = np.abs(surface(body, relative) - skfuzzy_output(body, relative))
+    assert difference.max() < 0.01
+
+
+def test_surface_follows_table_3_at_the_set_peaks():
+    surface = default_surface()
+    centroid = {'ZE': 1 / 9, 'S': 1 / 3, 'M': 2 / 3, 'B': 8 / 9}
+    peaks = (-1.0, -0.5, 0.0, 0.5, 1.0)
+    for i, body in enumerate(peaks):
+        for j, relative in enumerate(peaks):
+            assert surface(body, relative) == pytest.approx(centroid[RULE_TABLE[i][j]], abs=0.01)
+
+
+def test_surface_is_symmetric_and_bounded():
+    surface = default_surface()
+    np.testing.assert_allclose(surface.values, surface.values[::-1, ::-1], atol=1e-9)
+    assert surface.values.min() > 0.1 and surface.values.max() < 0.9
+
+
+def test_passive_is_zero_current():
+    out = PassiveController().compute(np.ones(4), np.zeros(4), np.ones(4), np.zeros(4))
+    np.testing.assert_array_equal(out, 0.0)
+
+
+def test_skyhook_switches_on_in_the_skyhook_quadrant():
+    law = SkyhookController(on_current_A=0.8)
+    v_s = np.array([1.0, 1.0, -1.0, -1.0, np.nan])
+    v_rel = np.array([0.5, -0.5, -0.5, 0.5, 0.5])
+    np.testing.assert_array_equal(law.compute(v_s, 0 * v_s, v_rel, 0 * v_s),
+                                  [0.8, 0.0, 0.8, 0.0, 0.0])
+
+
+def test_fuzzy_request_is_base_force_plus_scaled_skyhook_term(damper):
+    law = FuzzySkyhookController(damper, K_a=2.0, K_v=3.0, K_u=1.5)
+    v_s = np.array([0.1, -0.2, 0.3])
+    stroke = np.array([0.002, -0.001, 0.0])
+    v_rel = np.array([0.05, 0.1, -0.2])
+    u = default_surface()(2.0 * v_s, 3.0 * v_rel)
+    expected = passive_force_estimate(damper, stroke, v_rel) + 1.5 * u * 2000.0 * v_rel
+    np.testing.assert_allclose(law.compute(v_s, stroke, v_rel, 0 * v_s), expected)
+
+
+def test_fuzzy_law_refuses_bad_gains_and_masks_non_finite_input(damper):
+    with pytest.raises(ValueError, match='K_u'):
+        FuzzySkyhookController(damper, K_u=-1.0)
+    law = FuzzySkyhookController(damper)
+    out = law.compute(np.array([np.inf, 0.1]), np.zeros(2), np.array([0.1, np.nan]), np.zeros(2))
+    np.testing.assert_array_equal(out, 0.0)
+
+
+def test_band_skyhook_stays_inside_the_quasi_static_band(damper):
+    law = BandSkyhookController(damper, skyhook_damping_N_s_per_m=1e6)
+    rng = np.random.default_rng(1)
+    v_s, v_rel, stroke = rng.normal(0, 0.3, (3, 500))
+    request = law.compute(v_s, stroke, v_rel, 0 * v_s)
+    low = passive_force_estimate(damper, stroke, v_rel)
+    c = damper.coefficients(1.0)
+    high = c.c0_N_s_per_m * v_rel + c.k0_N_per_m * stroke + c.alpha_N * c.z_saturation * \
+        np.tanh(v_rel / 0.005)
+    assert np.all(request >= np.minimum(low, high) - 1e-9)
+    assert np.all(request <= np.maximum(low, high) + 1e-9)
+    # An off-quadrant sample asks for exactly the least force.
+    off = v_s * v_rel < 0
+    np.testing.assert_allclose(request[off], low[off])
+
+
+def test_make_controller_knows_every_law_and_refuses_others(damper):
+    for law in ('passive', 'skyhook', 'fuzzy', 'clipped_optimal', 'ours'):
+        assert make_controller(law, damper).output in ('current', 'force')
+    with pytest.raises(ValueError, match='unknown law'):
+        make_controller('sky-hook', damper)

@@ -161,20 +161,37 @@ def _check_levels(records: Sequence[BenchRecord], what: str) -> NDArray[np.float
     return levels
 
 
+#: Signals the force is linear in, per condition, in this order: x' (mm/s), z, x (mm), 1.
+_V, _Z, _X, _ONE = range(4)
+
+
 @dataclass
 class _Stacked:
-    """All records end to end, in the paper's units, for the numba loop and the design matrix."""
+    """All records end to end, in the paper's units, weighted, for the numba loop.
 
-    disp_m: NDArray[np.float64]        # (N,) stroke, m (the kernel's unit)
-    disp_mm: NDArray[np.float64]       # (N,)
-    vel_mm_s: NDArray[np.float64]      # (N,)
-    force_N: NDArray[np.float64]       # (N,)
-    weight: NDArray[np.float64]        # (N,) 1 / (range_c sqrt(N_c))
+    Every (N,) array is the records concatenated; ``w`` is the residual weight
+    1 / (range_c sqrt(N_c)) of each sample, and the ``w_*`` arrays are the
+    signals times it. ``fixed_gram`` (n_cond, 4, 4) and ``fixed_rhs``
+    (n_cond, 4) hold the per-condition sums of w^2 u_a u_b and w^2 u_a F
+    over the signals u = (x', z, x, 1) that do not involve z; the z entries
+    are filled for each trial by :func:`_hysteresis_stats`.
+    """
+
+    disp_m: NDArray[np.float64]
+    disp_mm: NDArray[np.float64]
+    vel_mm_s: NDArray[np.float64]
+    force_N: NDArray[np.float64]
+    w: NDArray[np.float64]
+    w_vel: NDArray[np.float64]
+    w_disp: NDArray[np.float64]
+    w_force: NDArray[np.float64]
     offsets: NDArray[np.int64]         # (n_cond + 1,) start of each condition
+    counts: NDArray[np.int64]          # (n_cond,)
     current_A: NDArray[np.float64]     # (n_cond,)
-    level_index: NDArray[np.int64]     # (n_cond,) index into levels
+    level_index: NDArray[np.int64]     # (n_cond,) index into levels_A
     levels_A: NDArray[np.float64]      # (n_levels,)
-    sample_condition: NDArray[np.int64] = field(default=None)  # (N,) condition of each sample
+    fixed_gram: NDArray[np.float64]
+    fixed_rhs: NDArray[np.float64]
 
     @property
     def n_conditions(self) -> int:
@@ -192,19 +209,29 @@ def _stack(records: Sequence[BenchRecord], levels_A: NDArray[np.float64],
             per_cycle = 1.0 / (record.frequency_hz * np.median(np.diff(record.time_s)))
             step = max(1, int(per_cycle // samples_per_cycle))
         index = np.arange(0, record.time_s.size, step)
-        force = record.force_N[index]
         span = max(float(np.ptp(record.force_N)), 1e-9)
-        parts.append((record.displacement_m[index], record.velocity_m_per_s[index], force,
-                      np.full(index.size, 1.0 / (span * math.sqrt(index.size)))))
+        parts.append((record.displacement_m[index], record.velocity_m_per_s[index],
+                      record.force_N[index], np.full(index.size, 1.0 / (span * math.sqrt(
+                          index.size)))))
         offsets.append(offsets[-1] + index.size)
-    disp, vel, force, weight = (np.concatenate(col) for col in zip(*parts))
+    disp, vel, force, w = (np.concatenate(col) for col in zip(*parts))
     currents = np.array([r.current_level_A for r in records])
     level_index = np.array([int(np.argmin(np.abs(levels_A - c))) for c in currents])
     offsets_arr = np.asarray(offsets, dtype=np.int64)
-    return _Stacked(disp_m=disp, disp_mm=disp / M_PER_MM, vel_mm_s=vel / M_PER_MM,
-                    force_N=force, weight=weight, offsets=offsets_arr, current_A=currents,
-                    level_index=level_index, levels_A=levels_A,
-                    sample_condition=np.repeat(np.arange(len(records)), np.diff(offsets_arr)))
+    disp_mm, vel_mm_s = disp / M_PER_MM, vel / M_PER_MM
+    w_vel, w_disp, w_force = w * vel_mm_s, w * disp_mm, w * force
+    fixed = {_V: w_vel, _X: w_disp, _ONE: w}
+    starts = offsets_arr[:-1]
+    gram = np.zeros((len(records), 4, 4))
+    rhs = np.zeros((len(records), 4))
+    for a, ua in fixed.items():
+        rhs[:, a] = np.add.reduceat(ua * w_force, starts)
+        for b, ub in fixed.items():
+            gram[:, a, b] = np.add.reduceat(ua * ub, starts)
+    return _Stacked(disp_m=disp, disp_mm=disp_mm, vel_mm_s=vel_mm_s, force_N=force, w=w,
+                    w_vel=w_vel, w_disp=w_disp, w_force=w_force, offsets=offsets_arr,
+                    counts=np.diff(offsets_arr), current_A=currents, level_index=level_index,
+                    levels_A=levels_A, fixed_gram=gram, fixed_rhs=rhs)
 
 
 @njit(cache=True)
@@ -219,47 +246,110 @@ def _hysteresis(disp_m, offsets, amplitude, beta, gamma, n, z_out):  # pragma: n
             z_out[k] = z
 
 
-def _simulate_z(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma: float,
-                n: float) -> NDArray[np.float64]:
-    """z (N,) for per-condition A (n_cond,) and shared beta, gamma, n."""
-    count = data.n_conditions
-    z = np.empty_like(data.disp_m)
-    _hysteresis(data.disp_m, data.offsets, np.ascontiguousarray(amplitude, dtype=float),
-                np.full(count, beta), np.full(count, gamma), np.full(count, n), z)
-    return z
+@njit(cache=True)
+def _hysteresis_stats(disp_m, w, w_vel, w_disp, w_force, offsets, amplitude, beta, gamma, n,
+                      wz_out, stats):  # pragma: no cover - numba
+    """Weighted z (w z) and, per condition, the sums of w z times (w z, w x', w x, w, w F)."""
+    for c in range(offsets.size - 1):
+        start = offsets[c]
+        z = 0.0
+        s_zz = 0.0
+        s_zv = 0.0
+        s_zx = 0.0
+        s_z1 = 0.0
+        s_zf = 0.0
+        for k in range(start, offsets[c + 1]):
+            if k > start:
+                z = z_step(z, disp_m[k] - disp_m[k - 1], gamma, beta, amplitude[c], n)
+            wz = w[k] * z
+            wz_out[k] = wz
+            s_zz += wz * wz
+            s_zv += wz * w_vel[k]
+            s_zx += wz * w_disp[k]
+            s_z1 += wz * w[k]
+            s_zf += wz * w_force[k]
+        stats[c, 0] = s_zz
+        stats[c, 1] = s_zv
+        stats[c, 2] = s_zx
+        stats[c, 3] = s_z1
+        stats[c, 4] = s_zf
 
 
 # --------------------------------------------------------------------------------------------
 # Linear part: bounded least squares on the small Gram system
 # --------------------------------------------------------------------------------------------
 
-def _bounded_lstsq(design: NDArray[np.float64], target: NDArray[np.float64],
-                   lower: NDArray[np.float64], upper: NDArray[np.float64]
-                   ) -> NDArray[np.float64]:
-    """argmin ||design b - target|| subject to lower <= b <= upper.
+def _bounded_gram_solve(gram: NDArray[np.float64], rhs: NDArray[np.float64],
+                        lower: NDArray[np.float64], upper: NDArray[np.float64]
+                        ) -> NDArray[np.float64]:
+    """argmin b^T G b - 2 rhs^T b subject to lower <= b <= upper (G = X^T X).
 
-    Solved on the Cholesky factor of the column-scaled Gram matrix, so the
-    cost does not grow with the number of samples beyond one product.
+    Works on the diagonally scaled Gram matrix; the bounded case goes to
+    ``lsq_linear`` on its Cholesky factor, a problem the size of b.
     """
-    scale = np.linalg.norm(design, axis=0)
-    scale[scale == 0] = 1.0
-    scaled = design / scale
-    gram = scaled.T @ scaled
-    gram[np.diag_indices_from(gram)] += 1e-12  # a level without samples must not break it
-    rhs = scaled.T @ target
-    solution = np.linalg.solve(gram, rhs)
+    scale = np.sqrt(np.diag(gram)).copy()
+    scale[~(scale > 0)] = 1.0
+    scaled = gram / np.outer(scale, scale)
+    scaled[np.diag_indices_from(scaled)] += 1e-12  # a parameter without data must not break it
+    rhs_scaled = rhs / scale
+    solution = np.linalg.solve(scaled, rhs_scaled)
     lo, hi = lower * scale, upper * scale
     if np.all(solution >= lo) and np.all(solution <= hi):
         return solution / scale
-    factor = np.linalg.cholesky(gram)
-    result = lsq_linear(factor.T, solve_triangular(factor, rhs, lower=True), bounds=(lo, hi),
-                        method='bvls')
+    factor = np.linalg.cholesky(scaled)
+    result = lsq_linear(factor.T, solve_triangular(factor, rhs_scaled, lower=True),
+                        bounds=(lo, hi), method='bvls')
     return result.x / scale
 
 
-# --------------------------------------------------------------------------------------------
-# Stage 1: per current level, shared shape
-# --------------------------------------------------------------------------------------------
+def _project(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma: float,
+             n: float, mapping: NDArray[np.float64], lower: NDArray[np.float64]
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Variable projection: simulate z, solve the linear parameters, return them and the residual.
+
+    Parameters
+    ----------
+    amplitude : ndarray, shape (n_cond,)
+        A of each condition (1/mm).
+    mapping : ndarray, shape (n_cond, 4, p)
+        Per-condition coefficients of (x', z, x, 1) as a linear map of the p
+        linear parameters.
+    lower : ndarray, shape (p,)
+        Lower bounds of the linear parameters (upper: none).
+
+    Returns
+    -------
+    theta : ndarray, shape (p,)
+    residual : ndarray, shape (N,)
+        Weighted residual (F_model - F_measured) / (range_c sqrt(N_c)).
+    """
+    count = data.n_conditions
+    wz = np.empty_like(data.w)
+    stats = np.empty((count, 5))
+    _hysteresis_stats(data.disp_m, data.w, data.w_vel, data.w_disp, data.w_force, data.offsets,
+                      np.ascontiguousarray(amplitude, dtype=float), float(beta), float(gamma),
+                      float(n), wz, stats)
+    gram = data.fixed_gram.copy()
+    rhs = data.fixed_rhs.copy()
+    gram[:, _Z, _Z] = stats[:, 0]
+    for column, index in ((_V, 1), (_X, 2), (_ONE, 3)):
+        gram[:, _Z, column] = gram[:, column, _Z] = stats[:, index]
+    rhs[:, _Z] = stats[:, 4]
+    total_gram = np.einsum('cap,cab,cbq->pq', mapping, gram, mapping)
+    total_rhs = np.einsum('cap,ca->p', mapping, rhs)
+    theta = _bounded_gram_solve(total_gram, total_rhs, lower, np.full(lower.size, np.inf))
+    coef = np.repeat(np.einsum('cap,p->ca', mapping, theta), data.counts, axis=0)
+    residual = (coef[:, _V] * data.w_vel + coef[:, _Z] * wz + coef[:, _X] * data.w_disp
+                + coef[:, _ONE] * data.w - data.w_force)
+    return theta, residual
+
+
+def _least_squares(fun, x0: NDArray[np.float64], lower: Sequence[float], upper: Sequence[float],
+                   max_nfev: int, tol: float = 1e-10) -> Any:
+    x0 = np.clip(x0, np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
+    return least_squares(fun, x0, bounds=(lower, upper), method='trf', x_scale='jac',
+                         max_nfev=max_nfev, xtol=tol, ftol=tol, gtol=tol)
+
 
 def _shape(p: NDArray[np.float64]) -> tuple[float, float, float]:
     """(gamma, beta, n) from the optimiser's (log gamma, beta / gamma, n)."""
@@ -267,47 +357,38 @@ def _shape(p: NDArray[np.float64]) -> tuple[float, float, float]:
     return gamma, float(p[1]) * gamma, float(p[2])
 
 
-def _stage1_design(data: _Stacked, z: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Columns: c0 of each level (x'), alpha of each level (z), k0 (x), preload (1)."""
+_SHAPE_LOWER = [math.log(_GAMMA_BOUNDS[0]), _RATIO_BOUNDS[0], _N_BOUNDS[0]]
+_SHAPE_UPPER = [math.log(_GAMMA_BOUNDS[1]), _RATIO_BOUNDS[1], _N_BOUNDS[1]]
+
+
+# --------------------------------------------------------------------------------------------
+# Stage 1: per current level, shared shape
+# --------------------------------------------------------------------------------------------
+
+def _stage1_mapping(data: _Stacked) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Linear parameters (c0 of each level, alpha of each level, k0, preload) and their bounds."""
     n_levels = data.levels_A.size
-    design = np.zeros((z.size, 2 * n_levels + 2))
-    level_of_sample = data.level_index[data.sample_condition]
-    rows = np.arange(z.size)
-    design[rows, level_of_sample] = data.vel_mm_s
-    design[rows, n_levels + level_of_sample] = z
-    design[:, -2] = data.disp_mm
-    design[:, -1] = 1.0
-    return design * data.weight[:, None]
+    mapping = np.zeros((data.n_conditions, 4, 2 * n_levels + 2))
+    rows = np.arange(data.n_conditions)
+    mapping[rows, _V, data.level_index] = 1.0
+    mapping[rows, _Z, n_levels + data.level_index] = 1.0
+    mapping[:, _X, -2] = 1.0
+    mapping[:, _ONE, -1] = 1.0
+    lower = np.zeros(2 * n_levels + 2)
+    lower[-1] = -np.inf  # the preload has either sign
+    return mapping, lower
 
 
 def _stage1_solve(p: NDArray[np.float64], data: _Stacked
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     gamma, beta, n = _shape(p)
+    mapping, lower = _stage1_mapping(data)
     # Gauge: A = gamma + beta at every level, so z saturates at 1 (alpha = hysteretic force).
-    z = _simulate_z(data, np.full(data.n_conditions, gamma + beta), beta, gamma, n)
-    design = _stage1_design(data, z)
-    target = data.force_N * data.weight
-    n_lin = design.shape[1]
-    lower = np.zeros(n_lin)
-    lower[-1] = -np.inf
-    coef = _bounded_lstsq(design, target, lower, np.full(n_lin, np.inf))
-    return coef, design @ coef - target
+    return _project(data, np.full(data.n_conditions, gamma + beta), beta, gamma, n, mapping,
+                    lower)
 
 
-def _least_squares(fun, x0: NDArray[np.float64], lower: Sequence[float], upper: Sequence[float],
-                   max_nfev: int) -> Any:
-    x0 = np.clip(x0, np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
-    return least_squares(fun, x0, bounds=(lower, upper), method='trf', x_scale='jac',
-                         max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
-
-
-def _stage1(records: Sequence[BenchRecord], levels: NDArray[np.float64], n_starts: int
-            ) -> dict[str, Any]:
-    full = _stack(records, levels)
-    coarse = _stack(records, levels, _COARSE_SAMPLES_PER_CYCLE)
-    lower = [math.log(_GAMMA_BOUNDS[0]), _RATIO_BOUNDS[0], _N_BOUNDS[0]]
-    upper = [math.log(_GAMMA_BOUNDS[1]), _RATIO_BOUNDS[1], _N_BOUNDS[1]]
-
+def _stage1(full: _Stacked, coarse: _Stacked, n_starts: int) -> dict[str, Any]:
     def residual(p: NDArray[np.float64], data: _Stacked) -> NDArray[np.float64]:
         return _stage1_solve(p, data)[1]
 
@@ -316,17 +397,20 @@ def _stage1(records: Sequence[BenchRecord], levels: NDArray[np.float64], n_start
             for r in (0.0, 0.5, -0.5) for n in (1.0001, 1.5, 2.0)]
     grid_cost = [float(np.sum(residual(p, coarse) ** 2)) for p in grid]
     starts = [grid[i] for i in np.argsort(grid_cost)[:n_starts]]
-    fits = [_least_squares(lambda p: residual(p, coarse), s, lower, upper, 60) for s in starts]
+    fits = [_least_squares(lambda p: residual(p, coarse), s, _SHAPE_LOWER, _SHAPE_UPPER, 60,
+                           1e-8) for s in starts]
     best = min(fits, key=lambda f: f.cost)
-    fit = _least_squares(lambda p: residual(p, full), best.x, lower, upper, 40)
+    fit = _least_squares(lambda p: residual(p, full), best.x, _SHAPE_LOWER, _SHAPE_UPPER, 40)
     coef, res = _stage1_solve(fit.x, full)
     gamma, beta, n = _shape(fit.x)
-    n_levels = levels.size
+    n_levels = full.levels_A.size
     return {
+        'current_levels_A': full.levels_A,
         'gamma': gamma, 'beta': beta, 'n': n,
         'c0_N_s_per_mm': coef[:n_levels], 'hysteretic_force_N': coef[n_levels:2 * n_levels],
         'k0_N_per_mm': float(coef[-2]), 'preload_N': float(coef[-1]),
-        'cost': float(np.sum(res ** 2)), 'starts': len(starts), 'nfev': int(fit.nfev),
+        'cost': float(np.sum(res ** 2)), 'starts': len(starts),
+        'nfev': int(sum(f.nfev for f in fits) + fit.nfev + len(grid)),
     }
 
 
@@ -346,8 +430,7 @@ def _stage2(stage1: dict[str, Any], levels: NDArray[np.float64], current_max: fl
     hysteretic = np.maximum(stage1['hysteretic_force_N'], 1e-9)
     # Balanced split: A / A(0) = q / q(0) and alpha = q(0) q, so alpha z_sat = q^2 (n = 1).
     q = np.polyfit(levels, np.sqrt(hysteretic), 2)
-    grid = np.linspace(0.0, current_max, 101)
-    q_grid = np.polyval(q, grid)
+    q_grid = np.polyval(q, np.linspace(0.0, current_max, 101))
     if np.all(q_grid > 0):
         g_mid = float(np.polyval(q, current_max / 2) / q_grid[0])
         g_max = float(np.polyval(q, current_max) / q_grid[0])
@@ -379,7 +462,14 @@ def _lagrange(nodes: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.
 
 @dataclass
 class _JointModel:
-    """Parametrisation of stage 3 and its conversion to :class:`DamperParams`."""
+    """Parametrisation of stage 3 and its conversion to :class:`DamperParams`.
+
+    Nonlinear (optimiser): log gamma, beta / gamma, n, and the A law as
+    log(A(I_max / 2) / A(0)), log(A(I_max) / A(0)) with A(0) = gamma + beta.
+    Linear (projected out): c0 at 0 and I_max, alpha at 0, I_max / 2 and
+    I_max, k0 and the preload; values at nodes, so "c0 >= 0, alpha >= 0"
+    are plain bounds.
+    """
 
     current_max: float
 
@@ -392,31 +482,33 @@ class _JointModel:
         return np.array([0.0, 0.5 * self.current_max, self.current_max])
 
     def a_law(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
-        """A(I) coefficients from (log gamma, beta/gamma, n, log g_mid, log g_max)."""
+        """A(I) coefficients (highest first) from the nonlinear parameters."""
         gamma, beta, _ = _shape(p)
         values = (gamma + beta) * np.array([1.0, math.exp(p[3]), math.exp(p[4])])
         return _quadratic_through(self.alpha_nodes, values)
+
+    def mapping(self, data: _Stacked) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        mapping = np.zeros((data.n_conditions, 4, 7))
+        mapping[:, _V, 0:2] = _lagrange(self.c0_nodes, data.current_A)
+        mapping[:, _Z, 2:5] = _lagrange(self.alpha_nodes, data.current_A)
+        mapping[:, _X, 5] = 1.0
+        mapping[:, _ONE, 6] = 1.0
+        lower = np.zeros(7)
+        lower[-1] = -np.inf
+        return mapping, lower
 
     def solve(self, p: NDArray[np.float64], data: _Stacked
               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         gamma, beta, n = _shape(p)
         amplitude = np.polyval(self.a_law(p), data.current_A)
-        z = _simulate_z(data, amplitude, beta, gamma, n)
-        c0_basis = _lagrange(self.c0_nodes, data.current_A)[data.sample_condition]
-        alpha_basis = _lagrange(self.alpha_nodes, data.current_A)[data.sample_condition]
-        design = np.column_stack([c0_basis * data.vel_mm_s[:, None], alpha_basis * z[:, None],
-                                  data.disp_mm, np.ones_like(z)]) * data.weight[:, None]
-        target = data.force_N * data.weight
-        lower = np.zeros(design.shape[1])
-        lower[-1] = -np.inf
-        coef = _bounded_lstsq(design, target, lower, np.full(design.shape[1], np.inf))
-        return coef, design @ coef - target
+        mapping, lower = self.mapping(data)
+        return _project(data, amplitude, beta, gamma, n, mapping, lower)
 
-    def params(self, p: NDArray[np.float64], coef: NDArray[np.float64]) -> DamperParams:
+    def params(self, p: NDArray[np.float64], theta: NDArray[np.float64]) -> DamperParams:
         gamma, beta, n = _shape(p)
-        c0 = np.polyfit(self.c0_nodes, coef[0:2], 1)
-        alpha = _quadratic_through(self.alpha_nodes, coef[2:5])
-        k0, preload = float(coef[5]), float(coef[6])
+        c0 = np.polyfit(self.c0_nodes, theta[0:2], 1)
+        alpha = _quadratic_through(self.alpha_nodes, theta[2:5])
+        k0, preload = float(theta[5]), float(theta[6])
         # The preload is -k0 x0; with no stiffness there is no preload term to carry it.
         x0 = -preload / k0 if k0 > 1e-9 else 0.0
         return DamperParams(
@@ -425,32 +517,31 @@ class _JointModel:
             k0_N_per_mm=(k0,), x0_mm=(x0,), current_max_A=self.current_max)
 
 
-def _stage3(records: Sequence[BenchRecord], levels: NDArray[np.float64], current_max: float,
-            stage1: dict[str, Any], stage2: dict[str, Any], quick: bool
-            ) -> tuple[DamperParams, dict[str, Any]]:
-    data = _stack(records, levels)
+def _stage3(full: _Stacked, coarse: _Stacked, current_max: float, stage1: dict[str, Any],
+            stage2: dict[str, Any], quick: bool) -> tuple[DamperParams, dict[str, Any]]:
     model = _JointModel(current_max)
-    lower = [math.log(_GAMMA_BOUNDS[0]), _RATIO_BOUNDS[0], _N_BOUNDS[0],
-             math.log(_G_BOUNDS[0]), math.log(_G_BOUNDS[0])]
-    upper = [math.log(_GAMMA_BOUNDS[1]), _RATIO_BOUNDS[1], _N_BOUNDS[1],
-             math.log(_G_BOUNDS[1]), math.log(_G_BOUNDS[1])]
+    lower = _SHAPE_LOWER + [math.log(_G_BOUNDS[0])] * 2
+    upper = _SHAPE_UPPER + [math.log(_G_BOUNDS[1])] * 2
     shape0 = [math.log(stage1['gamma']), stage1['beta'] / stage1['gamma'], stage1['n']]
     starts = [np.array(shape0 + [math.log(stage2['g_mid']), math.log(stage2['g_max'])])]
     if not quick:
         starts.append(np.array(shape0 + [0.0, 0.0]))  # A constant, alpha carries the current
-    fits = []
-    for start in starts:
-        def residual(p: NDArray[np.float64], anchor: NDArray[np.float64] = start[3:]
-                     ) -> NDArray[np.float64]:
-            # The prior only fixes the A-law direction the force is blind to (n = 1).
-            prior = _A_LAW_PRIOR_WEIGHT * (p[3:] - anchor)
-            return np.concatenate([model.solve(p, data)[1], prior])
-        fits.append(_least_squares(residual, start, lower, upper, 30 if quick else 60))
-    best = min(fits, key=lambda f: f.cost)
-    coef, res = model.solve(best.x, data)
-    params = model.params(best.x, coef)
+
+    def residual(p: NDArray[np.float64], data: _Stacked, anchor: NDArray[np.float64]
+                 ) -> NDArray[np.float64]:
+        # The prior only pins the A-law direction the force is blind to (n = 1).
+        prior = _A_LAW_PRIOR_WEIGHT * (p[3:] - anchor)
+        return np.concatenate([model.solve(p, data)[1], prior])
+
+    fits = [(_least_squares(lambda p, s=s: residual(p, coarse, s[3:]), s, lower, upper, 60, 1e-8),
+             s) for s in starts]
+    best, anchor = min(fits, key=lambda f: f[0].cost)
+    fit = _least_squares(lambda p: residual(p, full, anchor[3:]), best.x, lower, upper,
+                         20 if quick else 40)
+    theta, res = model.solve(fit.x, full)
+    params = model.params(fit.x, theta)
     return params, {'cost': float(np.sum(res ** 2)), 'starts': len(starts),
-                    'nfev': int(sum(f.nfev for f in fits))}
+                    'nfev': int(sum(f.nfev for f, _ in fits) + fit.nfev)}
 
 
 # --------------------------------------------------------------------------------------------
@@ -515,10 +606,12 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
     levels = _check_levels(records, 'bench data')
     current_max = float(levels[-1]) if levels[-1] > 0 else 1.0
     n_starts = (2 if quick else 3) if n_starts is None else n_starts
-    stage1 = _stage1(records, levels, n_starts)
+    full = _stack(records, levels)
+    coarse = _stack(records, levels, _COARSE_SAMPLES_PER_CYCLE)
+    stage1 = _stage1(full, coarse, n_starts)
     stage2 = _stage2(stage1, levels, current_max)
     try:
-        params, stage3 = _stage3(records, levels, current_max, stage1, stage2, quick)
+        params, stage3 = _stage3(full, coarse, current_max, stage1, stage2, quick)
     except ParameterError as exc:
         raise BenchDataError(f'the identified laws are not physical ({exc}); the data do not '
                              f'determine a valid damper') from None

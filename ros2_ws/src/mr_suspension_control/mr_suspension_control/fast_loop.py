@@ -236,3 +236,15 @@ def evaluate(model: LoopModel, law: str, candidates: np.ndarray, roads: np.ndarr
     figures = model.run(law, params, tiled, settle_s)
     return figures.reshape(n_c, n_r, -1).mean(axis=1)
 
+
+
+def inverse_arrays(inverse) -> tuple:
+    """The arrays of an Elman runtime in the order :func:`run_batch` takes them."""
+    return (np.ascontiguousarray(inverse.w_in, dtype=float),
+            np.ascontiguousarray(inverse.w_ctx, dtype=float),
+            np.ascontiguousarray(inverse.b_h, dtype=float),
+            np.ascontiguousarray(np.ravel(inverse.w_out), dtype=float),
+            float(np.ravel(inverse.b_out)[0]),
+            np.ascontiguousarray(inverse.in_offset, dtype=float),
+            np.ascontiguousarray(inverse.in_scale, dtype=float),
+            float(inverse.out_offset), float(inverse.out_scale), bool(inverse.gate))

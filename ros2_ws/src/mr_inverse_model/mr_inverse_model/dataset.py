@@ -1,0 +1,322 @@
+"""Training, validation and test data of the inverse damper model (the paper's section 3.1).
+
+A batch of quarter cars (:class:`mr_damper_plant.QuarterCar`) is driven over
+ISO 8608 random roads while the coil current follows a random signal in
+[0, I_max]; at every 1 ms sample the damper stroke (m), stroke rate (m/s),
+damper force (N, the forward Bouc-Wen model) and the current in effect (A)
+are recorded. The inverse model maps (stroke, stroke rate, force) to current.
+
+Current signal: random levels held for random durations
+---------------------------------------------------------
+The paper drives the damper with "random white noise" current. Sampled at
+1 kHz, white noise is unphysical: an MR damper coil has an electrical and
+magnetic time constant of a few milliseconds and cannot jump to a new
+current every millisecond. It also leaves a recurrent network nothing to
+learn from the force *history*: the Bouc-Wen hysteretic variable z needs
+about 0.03-0.1 mm of stroke (several ms at the stroke rates of a road) to
+settle after a change of current or of the stroke direction, so with a new
+random current every sample the force carries the current only through the
+instantaneous viscous term and the network learns a blurred average.
+Here every level is drawn uniformly from [0, I_max] and held for a duration
+drawn uniformly from ``hold_range_s`` (default 10-100 ms), the band of
+command-update times of semi-active controllers and a few coil time constants,
+so the current stays uniformly distributed over [0, I_max] (the paper's
+principle 1) while the force has time to reflect it.
+
+Splits
+------
+Train, validation and test sets come from disjoint road seeds (and their
+current signals from seeds derived from the road seed), so the test set is
+never seen in training; :func:`check_disjoint` proves it. The roads are
+class C mainly, with B and D and several speeds for coverage, at the paper's
+installation ratio 1.0 and at 0.63 (DESIGN.md section 5), so the strokes and
+forces of both vehicle set-ups are inside the training range.
+
+Every split carries a SHA-256 hash of its arrays and its recipe
+(:attr:`InverseDataset.data_hash`), stored with the trained weights.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mr_damper_plant import BoucWenDamper, DamperParams, QuarterCar, load_damper, load_quarter_car
+from mr_damper_plant.roads import iso8608_road
+
+__all__ = [
+    'INPUT_NAMES', 'OUTPUT_NAME', 'Scenario', 'DatasetRecipe', 'InverseDataset',
+    'default_recipe', 'held_random_current', 'generate_split', 'generate_dataset',
+    'check_disjoint', 'combined_hash',
+]
+
+#: Names (and units) of the three network inputs, in column order.
+INPUT_NAMES = ('stroke_m', 'stroke_rate_m_per_s', 'force_N')
+#: Name of the network output.
+OUTPUT_NAME = 'current_A'
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One recorded run: an ISO 8608 road at a constant speed on one vehicle set-up.
+
+    Attributes
+    ----------
+    road_class : str
+        ISO 8608 class 'A'..'H'.
+    speed_m_per_s : float
+        Vehicle speed (m/s).
+    installation_ratio : float
+        Damper motion ratio of the quarter car (stroke = ratio * wheel travel).
+    seed : int
+        Road seed; the current signal uses a seed derived from it.
+    """
+
+    road_class: str
+    speed_m_per_s: float
+    installation_ratio: float
+    seed: int
+
+
+@dataclass(frozen=True)
+class DatasetRecipe:
+    """Everything that determines the data: the scenarios of each split and the signal.
+
+    Attributes
+    ----------
+    train, validation, test : tuple of Scenario
+        Runs of each split; their seeds must be disjoint.
+    duration_s : float
+        Length of every run (s).
+    dt_s : float
+        Sample time (s), the 1 kHz loop of the paper and the ROS graph.
+    hold_range_s : (float, float)
+        Range (s) of the uniformly drawn hold time of each random current level.
+    """
+
+    train: tuple[Scenario, ...]
+    validation: tuple[Scenario, ...]
+    test: tuple[Scenario, ...]
+    duration_s: float = 30.0
+    dt_s: float = 1e-3
+    hold_range_s: tuple[float, float] = (0.010, 0.100)
+
+    def to_mapping(self) -> dict:
+        """Plain JSON-able form."""
+        return asdict(self)
+
+
+def default_recipe(duration_s: float = 30.0) -> DatasetRecipe:
+    """The recipe of the shipped model: 24 training, 6 validation and 6 test runs.
+
+    Parameters
+    ----------
+    duration_s : float
+        Length of every run (s); 30 s gives 720 000 training samples. Shorter
+        runs give a quick data set for tests.
+    """
+    train: list[Scenario] = []
+    seed = 1000
+    # Class C mainly (20 of 24 runs), at five speeds, both installation ratios.
+    for speed in (10.0, 15.0, 20.0, 25.0, 30.0):
+        for ratio in (1.0, 0.63):
+            for _ in range(2):
+                train.append(Scenario('C', speed, ratio, seed))
+                seed += 1
+    for road_class, speed in (('B', 20.0), ('D', 15.0)):
+        for ratio in (1.0, 0.63):
+            train.append(Scenario(road_class, speed, ratio, seed))
+            seed += 1
+    validation = tuple(Scenario(c, s, r, 2000 + i) for i, (c, s, r) in enumerate(
+        (('C', 15.0, 1.0), ('C', 25.0, 0.63), ('C', 20.0, 1.0), ('C', 20.0, 0.63),
+         ('B', 25.0, 1.0), ('D', 12.0, 0.63))))
+    # The test set centres on the paper's condition (class C at 20 m/s).
+    test = tuple(Scenario(c, s, r, 3000 + i) for i, (c, s, r) in enumerate(
+        (('C', 20.0, 1.0), ('C', 20.0, 0.63), ('C', 12.0, 1.0), ('C', 28.0, 0.63),
+         ('B', 20.0, 1.0), ('D', 15.0, 0.63))))
+    return DatasetRecipe(tuple(train), validation, test, duration_s=float(duration_s))
+
+
+def held_random_current(n_steps: int, dt_s: float, hold_range_s: tuple[float, float],
+                        current_max_A: float, rng: np.random.Generator) -> NDArray[np.float64]:
+    """Random current levels, uniform in [0, I_max], each held for a random time.
+
+    Parameters
+    ----------
+    n_steps : int
+        Number of samples.
+    dt_s : float
+        Sample time (s).
+    hold_range_s : (float, float)
+        Hold time drawn uniformly (s), rounded to whole samples (at least one).
+    current_max_A : float
+        I_max (A).
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    ndarray, shape (n_steps,)
+        Current command (A) of every step.
+    """
+    lo, hi = (max(1, int(round(t / dt_s))) for t in hold_range_s)
+    if hi < lo:
+        raise ValueError(f'hold_range_s must be (low, high) with low <= high, got {hold_range_s}')
+    current = np.empty(n_steps)
+    k = 0
+    while k < n_steps:
+        hold = int(rng.integers(lo, hi + 1))
+        current[k:k + hold] = rng.uniform(0.0, current_max_A)
+        k += hold
+    return current
+
+
+@dataclass
+class InverseDataset:
+    """One split: time-ordered runs, every array of shape (n_runs, n_steps).
+
+    Sample k of a run is the plant's measurement after step k: the current is
+    the one in effect over that step, the force the forward model's answer to
+    it, the stroke and stroke rate the state the step ended in.
+
+    Attributes
+    ----------
+    stroke_m, stroke_rate_m_per_s, force_N, current_A, z : ndarray, shape (n_runs, n_steps)
+        Stroke (m), stroke rate (m/s), damper force (N), current (A) and the
+        Bouc-Wen hysteretic variable (for the force-tracking check).
+    scenarios : tuple of Scenario
+    dt_s : float
+    recipe : dict
+        The recipe mapping the split was made with.
+    """
+
+    stroke_m: NDArray[np.float64]
+    stroke_rate_m_per_s: NDArray[np.float64]
+    force_N: NDArray[np.float64]
+    current_A: NDArray[np.float64]
+    z: NDArray[np.float64]
+    scenarios: tuple[Scenario, ...]
+    dt_s: float
+    recipe: dict = field(default_factory=dict)
+
+    @property
+    def n_runs(self) -> int:
+        return int(self.stroke_m.shape[0])
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.stroke_m.shape[1])
+
+    @property
+    def n_samples(self) -> int:
+        return self.n_runs * self.n_steps
+
+    def inputs(self) -> NDArray[np.float64]:
+        """Network inputs, shape (n_runs, n_steps, 3), columns :data:`INPUT_NAMES`."""
+        return np.stack([self.stroke_m, self.stroke_rate_m_per_s, self.force_N], axis=-1)
+
+    @property
+    def data_hash(self) -> str:
+        """SHA-256 (hex) of the arrays and the scenarios: changes when any sample does."""
+        digest = hashlib.sha256()
+        digest.update(json.dumps([asdict(s) for s in self.scenarios], sort_keys=True).encode())
+        digest.update(repr(float(self.dt_s)).encode())
+        for array in (self.stroke_m, self.stroke_rate_m_per_s, self.force_N, self.current_A):
+            digest.update(np.ascontiguousarray(array, dtype='<f8').tobytes())
+        return digest.hexdigest()
+
+
+def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float = 1e-3,
+                   hold_range_s: tuple[float, float] = (0.010, 0.100),
+                   damper_params: DamperParams | None = None) -> InverseDataset:
+    """Simulate the quarter car over every scenario and record the damper's samples.
+
+    Runs with the same installation ratio are simulated as one batch. The
+    quarter car is the project's default (``config/quarter_car.yaml``) with the
+    scenario's installation ratio; the damper is ``damper_params`` (default:
+    the paper's Table 2).
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+    duration_s, dt_s : float
+        Run length and sample time (s).
+    hold_range_s : (float, float)
+        Hold time range of the random current levels (s).
+    damper_params : DamperParams, optional
+
+    Returns
+    -------
+    InverseDataset
+        Arrays of shape (len(scenarios), round(duration_s / dt_s)).
+    """
+    scenarios = tuple(scenarios)
+    if not scenarios:
+        raise ValueError('generate_split needs at least one scenario')
+    damper = BoucWenDamper(load_damper() if damper_params is None else damper_params)
+    n_steps = int(round(duration_s / dt_s))
+    shape = (len(scenarios), n_steps)
+    stroke, rate, force, current, z = (np.empty(shape) for _ in range(5))
+    ratios = sorted({s.installation_ratio for s in scenarios})
+    for ratio in ratios:
+        rows = [i for i, s in enumerate(scenarios) if s.installation_ratio == ratio]
+        car = QuarterCar(load_quarter_car(installation_ratio=ratio), damper, batch=len(rows),
+                         dt_s=dt_s)
+        roads = np.stack([iso8608_road(scenarios[i].road_class, scenarios[i].speed_m_per_s,
+                                       duration_s, dt_s, scenarios[i].seed) for i in rows])
+        # The current's seed is derived from the road seed, so each run is reproducible alone.
+        commands = np.stack([held_random_current(
+            n_steps, dt_s, hold_range_s, damper.current_max_A,
+            np.random.default_rng([scenarios[i].seed, 8608])) for i in rows])
+        for k in range(n_steps):
+            car.step(commands[:, k], roads[:, k], roads[:, k + 1])
+            m = car.measure()
+            stroke[rows, k] = m.stroke
+            rate[rows, k] = m.stroke_rate
+            force[rows, k] = m.damper_force
+            current[rows, k] = m.current
+            z[rows, k] = m.z
+    return InverseDataset(stroke, rate, force, current, z, scenarios, float(dt_s))
+
+
+def check_disjoint(recipe: DatasetRecipe) -> None:
+    """Raise ValueError if two splits share a road seed (the test set must stay unseen)."""
+    seeds = {name: {s.seed for s in getattr(recipe, name)}
+             for name in ('train', 'validation', 'test')}
+    for a, b in (('train', 'validation'), ('train', 'test'), ('validation', 'test')):
+        shared = seeds[a] & seeds[b]
+        if shared:
+            raise ValueError(f'splits {a} and {b} share road seeds {sorted(shared)}')
+
+
+def generate_dataset(recipe: DatasetRecipe | None = None,
+                     damper_params: DamperParams | None = None
+                     ) -> dict[str, InverseDataset]:
+    """All three splits of ``recipe`` (default :func:`default_recipe`).
+
+    Returns
+    -------
+    dict
+        ``{'train': ..., 'validation': ..., 'test': ...}``.
+    """
+    recipe = default_recipe() if recipe is None else recipe
+    check_disjoint(recipe)
+    mapping = recipe.to_mapping()
+    splits = {}
+    for name in ('train', 'validation', 'test'):
+        split = generate_split(getattr(recipe, name), recipe.duration_s, recipe.dt_s,
+                               recipe.hold_range_s, damper_params)
+        split.recipe = mapping
+        splits[name] = split
+    return splits
+
+
+def combined_hash(splits: dict[str, InverseDataset]) -> str:
+    """One SHA-256 (hex) over the hashes of all splits, in name order."""
+    digest = hashlib.sha256()
+    for name in sorted(splits):
+        digest.update(f'{name}:{splits[name].data_hash};'.encode())
+    return digest.hexdigest()

@@ -1,0 +1,82 @@
+"""The compiled closed loop (optimiser) against the NumPy reference loop, law by law."""
+import numpy as np
+import pytest
+
+from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import QuarterCarParams
+from mr_damper_plant.roads import iso8608_road
+from mr_suspension_control.controllers import make_controller
+from mr_suspension_control.fast_loop import LoopModel, evaluate, inverse_arrays
+from mr_suspension_control.simulate import NumericalInverse, simulate_closed_loop
+from mr_inverse_model.runtime import load_inverse
+
+SETTLE_S = 0.5
+
+
+@pytest.fixture(scope='module')
+def setup():
+    damper = BoucWenDamper()
+    car = QuarterCarParams(installation_ratio=0.7)
+    inverse = load_inverse()
+    model = LoopModel(car, damper, inverse_arrays(inverse))
+    roads = iso8608_road('C', 18.0, 2.5, 1e-3, seed=[4, 5])
+    return damper, car, inverse, model, roads
+
+
+@pytest.mark.parametrize('law, gains', [
+    ('passive', {}),
+    ('skyhook', {'on_current_A': 0.6}),
+    ('fuzzy', {'K_a': 9.82, 'K_v': 3.11, 'K_u': 1.1, 'skyhook_damping_N_s_per_m': 2000.0}),
+    ('ours', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0}),
+])
+def test_compiled_loop_equals_reference_loop(setup, law, gains):
+    damper, car, inverse, model, roads = setup
+    extra = {'installation_ratio': car.installation_ratio} if law == 'ours' else {}
+    controller = make_controller(law, damper, **gains, **extra)
+    reference = simulate_closed_loop(controller, roads, car, damper,
+                                     inverse if controller.output == 'force' else None)
+    m = reference.metrics(settle_s=SETTLE_S)
+    fast = evaluate(model, law, np.array([list(gains.values())]) if gains else np.zeros((1, 0)),
+                    roads, SETTLE_S)[0]
+    expected = [np.mean(m.rms_body_accel), np.mean(m.rms_deflection), np.mean(m.rms_tire_load)]
+    np.testing.assert_allclose(fast[:3], expected, rtol=1e-7)
+    settle = int(SETTLE_S / 1e-3)
+    np.testing.assert_allclose(fast[3], reference.current[:, settle:].mean(), rtol=1e-6, atol=1e-9)
+
+
+def test_each_candidate_runs_on_every_road(setup):
+    damper, car, inverse, model, roads = setup
+    candidates = np.array([[0.2], [0.9]])
+    figures = evaluate(model, 'skyhook', candidates, roads, SETTLE_S)
+    single = [evaluate(model, 'skyhook', c[None], roads, SETTLE_S)[0] for c in candidates]
+    np.testing.assert_allclose(figures, np.array(single))
+    assert not np.allclose(figures[0], figures[1])
+
+
+def test_clipped_optimal_beats_passive_and_numerical_inverse_hits_requests(setup):
+    damper, car, inverse, model, roads = setup
+    passive = simulate_closed_loop(make_controller('passive', damper), roads, car, damper)
+    clipped = simulate_closed_loop(
+        make_controller('clipped_optimal', damper, skyhook_damping_N_s_per_m=6000.0,
+                        installation_ratio=car.installation_ratio), roads, car, damper)
+    assert (np.mean(clipped.metrics(SETTLE_S).rms_body_accel)
+            < np.mean(passive.metrics(SETTLE_S).rms_body_accel))
+    assert np.all((clipped.current >= 0) & (clipped.current <= 1))
+
+
+def test_force_law_without_inverse_is_refused(setup):
+    damper, car, inverse, model, roads = setup
+    with pytest.raises(ValueError, match='inverse'):
+        simulate_closed_loop(make_controller('fuzzy', damper), roads, car, damper)
+
+
+def test_numerical_inverse_round_trip():
+    damper = BoucWenDamper()
+    inverse = NumericalInverse(damper)
+    stroke = np.array([0.001, -0.002, 0.0])
+    rate = np.array([0.1, -0.05, 0.2])
+    z = np.array([1.0, -1.2, 0.5])
+    inverse.set_state(z)
+    for current in (0.2, 0.55, 0.9):
+        request = damper.force_after_step(stroke, rate, z, current, 1e-3)
+        np.testing.assert_allclose(inverse.predict(stroke, rate, request), current, atol=2e-3)

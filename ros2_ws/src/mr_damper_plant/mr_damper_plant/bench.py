@@ -36,6 +36,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -278,8 +279,8 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
     Returns
     -------
     BenchRecord
-        ``amplitude_m`` estimated as half the displacement range and
-        ``frequency_hz`` as peak velocity / (2 pi amplitude), exact for a sine.
+        ``amplitude_m`` and ``frequency_hz`` estimated from the displacement
+        and velocity by :func:`_sine_fit` (exact for a sampled sine).
     """
     path = Path(path)
     if not path.is_file():
@@ -293,8 +294,10 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
             f'{path}: missing column(s) {", ".join(missing)}; the header must name '
             f'{",".join(BENCH_COLUMNS)} (found {",".join(header) or "an empty line"})')
     try:
-        table = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2,
-                           usecols=[header.index(name) for name in BENCH_COLUMNS])
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore', UserWarning)  # "no data": reported below instead
+            table = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2,
+                               usecols=[header.index(name) for name in BENCH_COLUMNS])
     except ValueError as exc:
         raise BenchDataError(f'{path}: a row is not {len(header)} comma-separated numbers '
                              f'({exc})') from None
@@ -312,8 +315,7 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
         k = int(np.argmax(steps <= 0))
         raise BenchDataError(f'{path}: time_s is not strictly increasing (file line {k + 3}: '
                              f'{time[k + 1]:.6g} s after {time[k]:.6g} s)')
-    amplitude = 0.5 * float(np.ptp(stroke))
-    if not amplitude > 0:
+    if not np.ptp(stroke) > 0:
         raise BenchDataError(f'{path}: displacement_m does not change; nothing to identify')
     level = float(np.median(current))
     if np.ptp(current) > 1e-3 + 1e-2 * abs(level):
@@ -322,10 +324,32 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
             f'file must be one working condition at a constant current')
     if level < 0:
         raise BenchDataError(f'{path}: current_A is negative ({level:.4g} A)')
-    peak_rate = float(np.max(np.abs(rate)))
+    frequency, amplitude = _sine_fit(time, stroke, rate)
     return BenchRecord(time_s=time, displacement_m=stroke, velocity_m_per_s=rate,
                        current_A=current, force_N=force, name=path.stem, amplitude_m=amplitude,
-                       frequency_hz=peak_rate / (2.0 * np.pi * amplitude), source=str(path))
+                       frequency_hz=frequency, source=str(path))
+
+
+def _sine_fit(time: NDArray[np.float64], stroke: NDArray[np.float64],
+              rate: NDArray[np.float64]) -> tuple[float, float]:
+    """Frequency (Hz) and amplitude (m) of a sampled sinusoidal stroke.
+
+    A uniformly sampled sine obeys x[k+1] + x[k-1] = 2 cos(omega h) x[k]
+    exactly, whatever the phase and the number of cycles, so omega follows
+    from a one-parameter least-squares fit; then a = sqrt(x^2 + (v / omega)^2)
+    at every sample. (Half the range of the samples would under-read a
+    sine sampled 50 times a cycle by 0.2 %.) For other signals these are the
+    equivalent sine's values.
+    """
+    step = float(np.median(np.diff(time)))
+    centred = stroke - 0.5 * (stroke.max() + stroke.min())
+    inner = centred[1:-1]
+    cos_wh = float(np.dot(centred[2:] + centred[:-2], inner) / (2.0 * np.dot(inner, inner)))
+    omega = float(np.arccos(np.clip(cos_wh, -1.0, 1.0))) / step
+    if not omega > 0:
+        return float('nan'), 0.5 * float(np.ptp(stroke))
+    amplitude = float(np.median(np.sqrt(centred ** 2 + (rate / omega) ** 2)))
+    return omega / (2.0 * np.pi), amplitude
 
 
 def last_cycle(record: BenchRecord) -> NDArray[np.bool_]:
@@ -467,11 +491,14 @@ def _parser() -> argparse.ArgumentParser:
                         help='sampling rate, Hz (default 1000)')
     parser.add_argument('--cycles', type=float, default=DEFAULT_CYCLES,
                         help='periods recorded per condition (default 3)')
-    parser.add_argument('--currents-A', type=float, nargs='+', default=list(PAPER_CURRENTS_A))
+    parser.add_argument('--currents-A', type=float, nargs='+', default=list(PAPER_CURRENTS_A),
+                        help='coil currents, A (default 0 0.25 0.5 0.75 1)')
     parser.add_argument('--amplitudes-mm', type=float, nargs='+',
-                        default=list(PAPER_AMPLITUDES_MM))
+                        default=list(PAPER_AMPLITUDES_MM),
+                        help='stroke amplitudes, mm (default 5 10)')
     parser.add_argument('--frequencies-hz', type=float, nargs='+',
-                        default=list(PAPER_FREQUENCIES_HZ))
+                        default=list(PAPER_FREQUENCIES_HZ),
+                        help='excitation frequencies, Hz (default 0.5 1 2)')
     return parser
 
 

@@ -102,7 +102,8 @@ def _z_exact(z: NDArray[np.float64], du: NDArray[np.float64], s: NDArray[np.floa
     z -> z_inf + (z - z_inf) exp(-lambda du); a z moving against its own
     sign crosses zero once and continues on the other piece.
     """
-    sign_z = np.where(z >= 0.0, 1.0, -1.0)
+    # z = 0 takes the sign of the motion: it leaves zero on the loading branch (gamma + beta).
+    sign_z = np.where(z > 0.0, 1.0, np.where(z < 0.0, -1.0, s))
     crossing = (sign_z != s) & (z != 0.0)
     lam_now = gamma + s * beta * sign_z
     z_inf_now = s * amplitude / lam_now
@@ -112,12 +113,13 @@ def _z_exact(z: NDArray[np.float64], du: NDArray[np.float64], s: NDArray[np.floa
         ratio = np.where(crossing, z_inf_now / (z_inf_now - z), 1.0)
         u_zero = np.where(crossing, -np.log(np.clip(ratio, 1e-300, 1.0)) / lam_now, np.inf)
     first_leg = np.minimum(du, u_zero)
-    z_mid = z_inf_now + (z - z_inf_now) * np.exp(-lam_now * first_leg)
+    # z + (z_inf - z)(1 - e^-x) keeps precision when lambda du is tiny (n > 1 near z = 0).
+    z_mid = z - (z_inf_now - z) * np.expm1(-lam_now * first_leg)
     rest = du - first_leg
     z_mid = np.where(crossing & (rest > 0.0), 0.0, z_mid)
     lam_rest = np.where(crossing, lam_after, lam_now)
     z_inf_rest = np.where(crossing, z_inf_after, z_inf_now)
-    return np.where(rest > 0.0, z_inf_rest + (z_mid - z_inf_rest) * np.exp(-lam_rest * rest),
+    return np.where(rest > 0.0, z_mid - (z_inf_rest - z_mid) * np.expm1(-lam_rest * rest),
                     z_mid)
 
 

@@ -17,7 +17,8 @@ In the paper's units (x in mm, x' in mm/s)::
 
 Scaling z by lam > 0 while A -> lam A, alpha -> alpha / lam and
 (gamma, beta) -> lam^(1-n) (gamma, beta) leaves the force unchanged at every
-instant (the plant's exact z update has the same symmetry). So only the
+instant (so does the plant's z update: exactly for n = 1, to rounding near
+z = 0 otherwise). So only the
 product "alpha times the saturated |z|" -- the hysteretic force -- is fixed by
 data, not A and alpha apart. The fit therefore chooses the gauge
 ``A(0 A) = gamma + beta``, i.e. z saturates at |z| = 1 at 0 A, so ``alpha``
@@ -45,8 +46,13 @@ loop over the plant's own update (:func:`mr_damper_plant.kernels.z_step`).
 2. **Current laws** (Table 2): c0 linear in I fitted to the per-level c0;
    A and alpha quadratic by the balanced split of the per-level hysteretic
    force; the rest constants.
-3. **Joint refinement** of every law coefficient over all conditions, from
-   the stage-2 laws and from a constant-A start; the lower cost wins.
+3. **Joint refinement** of every law coefficient over all conditions (the
+   12 numbers of Table 2 less the gauge): from the stage-2 laws and from a
+   constant-A start on decimated data; the second is taken only if its
+   cost is lower by more than 0.1 %; the chosen one is refined on all data.
+
+On the paper's 30 conditions at 1 kHz (105 k samples) one identification
+takes about 6-8 s on two cores, the command with its held-out fit 11-12 s.
 
 The residual of every stage is ``(F_model - F_measured) / (range_c sqrt(N_c))``
 per sample of condition c, so the cost is the sum over conditions of NRMSE^2
@@ -80,7 +86,7 @@ import json
 import math
 import sys
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -90,7 +96,7 @@ from numpy.typing import NDArray
 from scipy.linalg import solve_triangular
 from scipy.optimize import least_squares, lsq_linear
 
-from .bench import BenchDataError, BenchRecord, last_cycle, plot_force_loops, read_bench_csv
+from .bench import BenchDataError, BenchRecord, plot_force_loops, read_bench_csv
 from .damper import M_PER_MM, BoucWenDamper
 from .kernels import z_step
 from .params import DamperParams, ParameterError
@@ -115,6 +121,8 @@ _G_BOUNDS = (0.05, 20.0)
 _A_LAW_PRIOR_WEIGHT = 1e-3
 #: Samples per cycle kept for the multi-start grid (speed; the winner is refined on all data).
 _COARSE_SAMPLES_PER_CYCLE = 200
+#: Samples per cycle fitted in quick mode (every sample otherwise).
+_QUICK_SAMPLES_PER_CYCLE = 250
 
 
 # --------------------------------------------------------------------------------------------
@@ -205,7 +213,7 @@ def _stack(records: Sequence[BenchRecord], levels_A: NDArray[np.float64],
     offsets = [0]
     for record in records:
         step = 1
-        if samples_per_cycle:
+        if samples_per_cycle and record.frequency_hz > 0:  # NaN (not a sine): keep all
             per_cycle = 1.0 / (record.frequency_hz * np.median(np.diff(record.time_s)))
             step = max(1, int(per_cycle // samples_per_cycle))
         index = np.arange(0, record.time_s.size, step)
@@ -234,7 +242,9 @@ def _stack(records: Sequence[BenchRecord], levels_A: NDArray[np.float64],
                     levels_A=levels_A, fixed_gram=gram, fixed_rhs=rhs)
 
 
-@njit(cache=True)
+# No on-disk cache for these two: numba's cache would not notice a change of kernels.z_step
+# (another file) and would keep the old update; compiling takes under a second.
+@njit(cache=False)
 def _hysteresis(disp_m, offsets, amplitude, beta, gamma, n, z_out):  # pragma: no cover - numba
     """z along every condition from z = 0, with the plant's update; coefficients per condition."""
     for c in range(offsets.size - 1):
@@ -246,7 +256,7 @@ def _hysteresis(disp_m, offsets, amplitude, beta, gamma, n, z_out):  # pragma: n
             z_out[k] = z
 
 
-@njit(cache=True)
+@njit(cache=False)
 def _hysteresis_stats(disp_m, w, w_vel, w_disp, w_force, offsets, amplitude, beta, gamma, n,
                       wz_out, stats):  # pragma: no cover - numba
     """Weighted z (w z) and, per condition, the sums of w z times (w z, w x', w x, w, w F)."""
@@ -535,7 +545,12 @@ def _stage3(full: _Stacked, coarse: _Stacked, current_max: float, stage1: dict[s
 
     fits = [(_least_squares(lambda p, s=s: residual(p, coarse, s[3:]), s, lower, upper, 60, 1e-8),
              s) for s in starts]
-    best, anchor = min(fits, key=lambda f: f[0].cost)
+    # With n near 1 both starts describe the same force; keep the balanced split (the first)
+    # unless another start is clearly better, so noise does not flip the A/alpha split.
+    best, anchor = fits[0]
+    for fit, start in fits[1:]:
+        if fit.cost < best.cost * (1.0 - 1e-3):
+            best, anchor = fit, start
     fit = _least_squares(lambda p: residual(p, full, anchor[3:]), best.x, lower, upper,
                          20 if quick else 40)
     theta, res = model.solve(fit.x, full)
@@ -587,7 +602,8 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
         One record per working condition (constant current each); at least
         :data:`MIN_CURRENT_LEVELS` distinct current levels.
     quick : bool
-        Fewer starts and evaluations (for tests and previews).
+        Fewer starts and evaluations, records decimated to about 250 samples
+        per cycle (for tests and previews).
     n_starts : int, optional
         Starts of stage 1 taken from the coarse grid (default 3, quick 2).
 
@@ -606,7 +622,9 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
     levels = _check_levels(records, 'bench data')
     current_max = float(levels[-1]) if levels[-1] > 0 else 1.0
     n_starts = (2 if quick else 3) if n_starts is None else n_starts
-    full = _stack(records, levels)
+    # Quick mode fits decimated records: the z update is exact for any monotone increment,
+    # so decimation only blurs the reversal points.
+    full = _stack(records, levels, _QUICK_SAMPLES_PER_CYCLE if quick else None)
     coarse = _stack(records, levels, _COARSE_SAMPLES_PER_CYCLE)
     stage1 = _stage1(full, coarse, n_starts)
     stage2 = _stage2(stage1, levels, current_max)
@@ -638,8 +656,9 @@ def simulate_force(params: DamperParams, records: Sequence[BenchRecord]
     out = []
     for c in range(data.n_conditions):
         part = slice(data.offsets[c], data.offsets[c + 1])
-        out.append(np.polyval(params.c0_N_s_per_mm, data.current_A[c]) * data.vel_mm_s[part]
-                   + np.polyval(params.k0_N_per_mm, data.current_A[c]) * data.disp_mm[part]
+        # coefficients() clamps the current to [0, I_max] as the plant does.
+        out.append(coeffs.c0_N_s_per_m[c] * data.vel_mm_s[part] * M_PER_MM
+                   + coeffs.k0_N_per_m[c] * data.disp_mm[part] * M_PER_MM
                    + coeffs.alpha_N[c] * z[part] + coeffs.preload_N[c])
     return out
 
@@ -726,8 +745,11 @@ def _summary(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
 
 def _table(final_rows: Sequence[dict[str, Any]], holdout_rows: dict[str, dict[str, Any]],
            validate_names: set[str]) -> str:
-    lines = [f'{"condition":<26}{"I (A)":>7}{"a (mm)":>8}{"f (Hz)":>8}{"NRMSE all":>11}'
-             f'{"holdout":>10}{"NRMSE":>8}']
+    # Two models: the one written (fitted on every condition) and the held-out check's
+    # (fitted on the 'fit' rows only, so its score on 'held-out' rows is a validation).
+    lines = [f'{"":<26}{"":>7}{"":>8}{"":>8}{"fit on all":>11}{"held-out check":>18}',
+             f'{"condition":<26}{"I (A)":>7}{"a (mm)":>8}{"f (Hz)":>8}{"NRMSE":>11}'
+             f'{"role":>10}{"NRMSE":>8}']
     for row in final_rows:
         held = holdout_rows.get(row['name'])
         role = '' if held is None else ('held-out' if row['name'] in validate_names else 'fit')
@@ -765,7 +787,7 @@ def _plots(plot_dir: Path, records: Sequence[BenchRecord], params: DamperParams,
                                    f'mm, {reference[1]:g} Hz', simulate_force(params, chosen))
     written.append(str(path))
     if validate and holdout_params is not None:
-        # Figure 8: a held-out condition (10 mm, 0.5 Hz, 0.25 A if present), model fitted without it.
+        # Figure 8: a held-out condition (10 mm, 0.5 Hz, 0.25 A if present), fitted without it.
         held = [records[i] for i in validate]
         pick = [r for r in held if key(r) == (10.0, 0.5) and abs(r.current_level_A - 0.25) < 1e-3]
         record = (pick or held)[0]

@@ -67,7 +67,8 @@ def _poly(table, row, x):
 
 @njit(cache=True, inline='always')
 def _z_exact(z, du, s, gamma, beta, amplitude):
-    sign_z = 1.0 if z >= 0.0 else -1.0
+    # z = 0 takes the sign of the motion (twin of damper._z_exact).
+    sign_z = 1.0 if z > 0.0 else (-1.0 if z < 0.0 else s)
     lam = gamma + s * beta * sign_z
     z_inf = s * amplitude / lam
     if sign_z != s and z != 0.0:
@@ -76,8 +77,9 @@ def _z_exact(z, du, s, gamma, beta, amplitude):
         if du > u_zero:
             lam_after = gamma + beta
             z_inf_after = s * amplitude / lam_after
-            return z_inf_after + (0.0 - z_inf_after) * math.exp(-lam_after * (du - u_zero))
-    return z_inf + (z - z_inf) * math.exp(-lam * du)
+            return -z_inf_after * math.expm1(-lam_after * (du - u_zero))
+    # z + (z_inf - z)(1 - e^-x) keeps precision when lambda du is tiny (n > 1 near z = 0).
+    return z - (z_inf - z) * math.expm1(-lam * du)
 
 
 @njit(cache=True)

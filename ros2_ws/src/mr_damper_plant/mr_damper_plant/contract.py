@@ -1,0 +1,534 @@
+"""The topic contract of the mrsus graph, and the plumbing every node shares.
+
+This is the one module that says what travels between the nodes (DESIGN.md
+section 2). The plant, inverse, controller and recorder nodes, the graph
+runner, the recording reader and a hardware bridge all take names, types,
+field mapping and QoS from here. It lives in ``mr_damper_plant`` because the
+plant and inverse packages must not depend on ``mr_suspension_control``.
+
+Topics (relative names, so one namespace per wheel corner works)
+-----------------------------------------------------------------
+
+=========================  ===============================  ===================  ==========================================
+topic                      type                             from -> to           fields (SI units)
+=========================  ===============================  ===================  ==========================================
+``body/velocity``          geometry_msgs/TwistStamped       plant -> controller  ``twist.linear.z`` sprung-mass velocity, m/s, up +
+``damper/state``           geometry_msgs/Vector3Stamped     plant -> controller, ``x`` stroke x_b - x_w (m, times the installation
+                                                            inverse              ratio), ``y`` stroke rate (m/s), ``z`` damper force (N)
+``damper/force_request``   geometry_msgs/WrenchStamped      controller -> inv.   ``wrench.force.z`` desired damper force (N)
+``damper/current_command`` geometry_msgs/Vector3Stamped     inverse or           ``x`` coil current (A) in [0, I_max]; ``y`` the
+                                                            controller -> plant  force it answers (N), NaN for a current law
+``body/acceleration``      geometry_msgs/AccelStamped       plant -> recorder    ``accel.linear.z`` sprung-mass acceleration, m/s^2
+``wheel/dynamic_load``     geometry_msgs/WrenchStamped      plant -> recorder    ``wrench.force.z`` k_t (x_w - x_r), N
+``/clock``                 rosgraph_msgs/Clock              plant (lockstep)     simulated time, after every step
+``diagnostics``            diagnostic_msgs/DiagnosticArray  every node           loop statistics and drop counters (below)
+=========================  ===============================  ===================  ==========================================
+
+Rules
+-----
+* **Stamps.** The plant stamps the four state topics of sample k alike
+  (lockstep: simulated time k dt; realtime: the ROS clock when sample k was
+  taken). Every answer (force request, current command) carries in
+  ``header.stamp`` the stamp of the state sample it answers, so the plant
+  measures the round trip and counts stale commands, and a hardware bridge
+  can do the same.
+* **Current laws skip the inverse.** Passive and skyhook compute a current:
+  the controller publishes it directly on ``damper/current_command`` (``x``
+  the current, ``y`` NaN) and the inverse node stays idle. Force laws (fuzzy,
+  ours) publish ``damper/force_request``; the inverse answers on
+  ``damper/current_command`` with ``y`` = the request.
+* **Bad inputs are dropped, counted, never passed on.** A message with a NaN
+  or inf in a field the receiver uses, or a value outside :data:`LIMITS`
+  (a current outside [0, I_max]), is dropped; the receiver counts it in its
+  diagnostics (``dropped``) and keeps looping. ``y`` of a current command is
+  informational and may be NaN.
+* **A plant restart** shows as a stamp that goes backwards, or (realtime) a
+  gap of more than the receiver's ``reset_gap_s``; controller and inverse
+  then reset their state (Elman context, filters).
+* **Diagnostics** (DESIGN.md leaves the choice open; this is it):
+  ``diagnostic_msgs/DiagnosticArray`` on ``diagnostics``, one
+  ``DiagnosticStatus`` per node, ``hardware_id`` = the node's package,
+  ``name`` = the node's fully qualified name, ``message`` ``running`` or
+  ``complete``, ``values`` string key/values. The plant publishes, about once
+  a second and once at the end (``complete`` = ``true``): ``mode``,
+  ``loop_rate_hz``, ``dt_s``, ``steps``, ``achieved_rate_hz``, ``rtt_p50_ms``,
+  ``rtt_p99_ms``, ``rtt_max_ms``, ``stale``, ``stale_fraction``, ``fallback``,
+  ``commands``, ``dropped``, ``late``, ``resent``, ``installation_ratio``,
+  ``road``, ``speed_m_per_s``, ``seed``, and ``published:<topic>`` (resolved
+  topic name) for each of its topics. Controller and inverse publish
+  ``answered``, ``dropped``, ``resets``, ``repeats``.
+
+QoS
+---
+Every contract topic is RELIABLE. Publishers keep the last
+:data:`PUBLISH_DEPTH` samples with TRANSIENT_LOCAL durability, so a recorder
+that joins a moment late still gets the start of a run; the loop's own
+subscriptions are VOLATILE, depth :data:`CONTROL_DEPTH` (they only want the
+newest); the recorder subscribes TRANSIENT_LOCAL, depth
+:data:`RECORD_DEPTH`. ``/clock`` follows the same profile; a best-effort
+``/clock`` subscriber (``use_sim_time``) is compatible with it.
+
+Plumbing
+--------
+The rest of the module is what every node needs and is not physics:
+parameter declaration with descriptors, ranges and one-line errors
+(:func:`declare_parameters`), the spin loop that stays responsive to SIGINT
+and SIGTERM with the EventsExecutor (:func:`spin_until_done`), a ``main``
+wrapper (:func:`run_node`), a join of messages by stamp with restart and
+repeat detection (:class:`StampJoin`), counting publishers and the
+diagnostics message builder.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, WrenchStamped
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+__all__ = [
+    'BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND', 'BODY_ACCELERATION',
+    'WHEEL_LOAD', 'CLOCK', 'DIAGNOSTICS', 'Topic', 'TOPICS', 'TOPIC_BY_NAME', 'PLANT_TOPICS',
+    'type_name', 'PUBLISH_DEPTH', 'CONTROL_DEPTH', 'RECORD_DEPTH', 'publisher_qos',
+    'control_qos', 'record_qos', 'LIMITS', 'within', 'stamp_ns', 'set_stamp', 'ns_to_time',
+    'NodeParameterError', 'Param', 'declare_parameters', 'StampJoin', 'CountingPublisher',
+    'diagnostic_status', 'diagnostic_array', 'status_values', 'spin_until_done', 'run_node',
+    'NS_PER_S', 'COMPLETE_KEY', 'PUBLISHED_PREFIX',
+]
+
+NS_PER_S = 1_000_000_000
+
+# -- names -----------------------------------------------------------------------------------
+BODY_VELOCITY = 'body/velocity'
+DAMPER_STATE = 'damper/state'
+FORCE_REQUEST = 'damper/force_request'
+CURRENT_COMMAND = 'damper/current_command'
+BODY_ACCELERATION = 'body/acceleration'
+WHEEL_LOAD = 'wheel/dynamic_load'
+CLOCK = '/clock'
+DIAGNOSTICS = 'diagnostics'
+
+#: Diagnostics key that marks the plant's final report.
+COMPLETE_KEY = 'complete'
+#: Prefix of the plant's per-topic published counts in its diagnostics.
+PUBLISHED_PREFIX = 'published:'
+
+
+def type_name(msg_type: type) -> str:
+    """'pkg/msg/Type' of a generated message class (the form MCAP schemas need)."""
+    module = msg_type.__module__.split('.')  # e.g. geometry_msgs.msg._twist_stamped
+    return f'{module[0]}/msg/{msg_type.__name__}'
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One contract topic: relative name, message class, who talks, what the fields mean."""
+
+    name: str
+    msg_type: type
+    source: str
+    sinks: tuple[str, ...]
+    fields: str
+
+    @property
+    def type_name(self) -> str:
+        return type_name(self.msg_type)
+
+
+TOPICS: tuple[Topic, ...] = (
+    Topic(BODY_VELOCITY, TwistStamped, 'plant', ('controller',),
+          'twist.linear.z: sprung-mass vertical velocity (m/s, up positive)'),
+    Topic(DAMPER_STATE, Vector3Stamped, 'plant', ('controller', 'inverse'),
+          'x: stroke (m); y: stroke rate (m/s); z: damper force resisting extension (N)'),
+    Topic(FORCE_REQUEST, WrenchStamped, 'controller', ('inverse',),
+          'wrench.force.z: desired damper force (N)'),
+    Topic(CURRENT_COMMAND, Vector3Stamped, 'inverse or controller', ('plant',),
+          'x: coil current (A, in [0, I_max]); y: force it answers (N) or NaN'),
+    Topic(BODY_ACCELERATION, AccelStamped, 'plant', ('recorder',),
+          'accel.linear.z: sprung-mass vertical acceleration (m/s^2)'),
+    Topic(WHEEL_LOAD, WrenchStamped, 'plant', ('recorder',),
+          'wrench.force.z: dynamic tyre load k_t (x_w - x_r) (N)'),
+    Topic(CLOCK, Clock, 'plant (lockstep)', ('any',), 'clock: simulated time'),
+    Topic(DIAGNOSTICS, DiagnosticArray, 'every node', ('recorder',),
+          'status[]: one per node; values: loop statistics and drop counters'),
+)
+TOPIC_BY_NAME: dict[str, Topic] = {t.name: t for t in TOPICS}
+#: The topics the plant publishes each sample (in publish order).
+PLANT_TOPICS = (BODY_VELOCITY, DAMPER_STATE, BODY_ACCELERATION, WHEEL_LOAD)
+
+# -- QoS -------------------------------------------------------------------------------------
+#: Samples a publisher keeps for reliable delivery and for a late-joining recorder (1 s at 1 kHz).
+PUBLISH_DEPTH = 1000
+#: Queue of the loop's own subscriptions.
+CONTROL_DEPTH = 10
+#: Queue of the recorder's subscriptions.
+RECORD_DEPTH = 1000
+
+
+def publisher_qos() -> QoSProfile:
+    """Every contract publisher: reliable, transient local, last :data:`PUBLISH_DEPTH`."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PUBLISH_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def control_qos() -> QoSProfile:
+    """The loop's subscriptions: reliable, volatile, last :data:`CONTROL_DEPTH`."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=CONTROL_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def record_qos(transient_local: bool = True) -> QoSProfile:
+    """The recorder's subscriptions: reliable, last :data:`RECORD_DEPTH`, transient local
+    (volatile to record a source that offers only volatile)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient_local
+                                  else DurabilityPolicy.VOLATILE))
+
+
+# -- value checks ----------------------------------------------------------------------------
+#: Largest magnitude a receiver accepts per quantity; beyond it (or NaN/inf) a message is dropped.
+LIMITS: dict[str, float] = {
+    'body_velocity_m_per_s': 20.0,
+    'stroke_m': 1.0,
+    'stroke_rate_m_per_s': 20.0,
+    'force_N': 1.0e5,
+}
+#: Tolerance on the [0, I_max] check of a current command (rounding in a bridge).
+CURRENT_TOLERANCE_A = 1e-9
+
+
+def within(value: float, limit: float) -> bool:
+    """True for a finite value with |value| <= limit (False for NaN and inf)."""
+    return -limit <= value <= limit
+
+
+# -- stamps ----------------------------------------------------------------------------------
+def stamp_ns(stamp: TimeMsg) -> int:
+    """builtin_interfaces/Time as integer nanoseconds."""
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def set_stamp(stamp: TimeMsg, ns: int) -> None:
+    """Write integer nanoseconds into a builtin_interfaces/Time in place."""
+    sec, nanosec = divmod(int(ns), NS_PER_S)
+    stamp.sec = sec
+    stamp.nanosec = nanosec
+
+
+def ns_to_time(ns: int) -> TimeMsg:
+    msg = TimeMsg()
+    set_stamp(msg, ns)
+    return msg
+
+
+# -- parameters ------------------------------------------------------------------------------
+class NodeParameterError(ValueError):
+    """A node parameter is invalid; the message is one line naming it and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """A node parameter: name, default (its type is the parameter's type), description, and
+    either a numeric range (inclusive) or a tuple of allowed strings."""
+
+    name: str
+    default: Any
+    description: str
+    range: tuple[float, float] | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = True
+
+    def descriptor(self) -> ParameterDescriptor:
+        desc = ParameterDescriptor(name=self.name, description=self.description,
+                                   read_only=self.read_only)
+        if self.range is not None:
+            lo, hi = self.range
+            if isinstance(self.default, bool):
+                raise TypeError(f'{self.name}: a bool parameter takes no range')
+            if isinstance(self.default, int):
+                desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
+            else:
+                desc.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                                to_value=float(hi), step=0.0)]
+            desc.additional_constraints = f'in [{lo}, {hi}]'
+        if self.choices is not None:
+            desc.additional_constraints = 'one of: ' + ', '.join(self.choices)
+        return desc
+
+    def allowed(self) -> str:
+        if self.choices is not None:
+            return 'one of [' + ', '.join(self.choices) + ']'
+        if self.range is not None:
+            return f'in [{self.range[0]}, {self.range[1]}]'
+        return f'a {type(self.default).__name__}'
+
+
+_TYPE_WORDS = {bool: 'a bool', int: 'an integer', float: 'a double', str: 'a string'}
+
+
+def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
+    """Declare ``params`` on ``node`` with descriptors; return {name: value}.
+
+    An integer given for a double parameter (``-p rate:=500``) is taken as a
+    double. Anything else that does not fit raises :class:`NodeParameterError`
+    with one line: ``parameter 'NAME' = VALUE is not allowed: ALLOWED``.
+    """
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+    from rclpy.parameter import Parameter
+
+    overrides = getattr(node, '_parameter_overrides', {})
+    values: dict[str, Any] = {}
+    for p in params:
+        given = overrides.get(p.name)
+        if (given is not None and isinstance(p.default, float)
+                and given.type_ == Parameter.Type.INTEGER):
+            overrides[p.name] = Parameter(p.name, Parameter.Type.DOUBLE, float(given.value))
+            given = overrides[p.name]
+        try:
+            value = node.declare_parameter(p.name, p.default, p.descriptor()).value
+        except InvalidParameterTypeException:
+            shown = given.value if given is not None else '?'
+            raise NodeParameterError(
+                f"parameter '{p.name}' = {shown!r} is not allowed: expected "
+                f"{_TYPE_WORDS.get(type(p.default), type(p.default).__name__)}, "
+                f"{p.allowed()}") from None
+        except InvalidParameterValueException:
+            shown = given.value if given is not None else p.default
+            raise NodeParameterError(
+                f"parameter '{p.name}' = {shown!r} is not allowed: {p.allowed()}") from None
+        if isinstance(value, float) and not math.isfinite(value):
+            raise NodeParameterError(
+                f"parameter '{p.name}' = {value!r} is not allowed: a finite number "
+                f"{p.allowed()}")
+        if p.choices is not None and value not in p.choices:
+            raise NodeParameterError(
+                f"parameter '{p.name}' = {value!r} is not allowed: {p.allowed()}")
+        values[p.name] = value
+    return values
+
+
+def existing_file(name: str, value: str, what: str = 'file') -> Path | None:
+    """'' -> None (use the shipped default); else the path, which must exist."""
+    if value == '':
+        return None
+    path = Path(value).expanduser()
+    if not path.is_file():
+        raise NodeParameterError(
+            f"parameter '{name}' = {value!r} is not allowed: no such {what}; pass the path of "
+            f"an existing {what} or '' for the shipped one")
+    return path
+
+
+# -- joining messages by stamp ---------------------------------------------------------------
+@dataclass
+class Joined:
+    """What :meth:`StampJoin.offer` completed: a new sample, or a repeat of the last one."""
+
+    stamp_ns: int
+    values: dict[str, Any]
+    repeat: bool = False
+    restarted: bool = False
+
+
+@dataclass
+class StampJoin:
+    """Pair messages of several topics that carry the same stamp (one per slot).
+
+    :meth:`offer` returns a :class:`Joined` when every slot holds a value for
+    the stamp just offered. A stamp older than the last completed one means
+    the source restarted (``restarted``; pending halves are cleared); in
+    realtime a jump forward of more than ``reset_gap_ns`` is a restart too.
+    A stamp equal to the last completed one, offered again on every slot, is a
+    ``repeat`` (a lockstep plant resends a state it got no answer for): the
+    node republishes its cached answer instead of stepping its model twice.
+    """
+
+    slots: tuple[str, ...]
+    reset_gap_ns: int | None = None
+    keep: int = 32
+    last_ns: int | None = None
+    pending: dict[int, dict[str, Any]] = field(default_factory=dict)
+    repeats: dict[str, Any] = field(default_factory=dict)
+    restarts: int = 0
+    restart_pending: bool = False
+
+    def clear(self) -> None:
+        self.pending.clear()
+        self.repeats.clear()
+        self.last_ns = None
+        self.restart_pending = False
+
+    def offer(self, slot: str, ns: int, value: Any) -> Joined | None:
+        last = self.last_ns
+        if last is not None:
+            if ns == last:
+                self.repeats[slot] = value
+                if len(self.repeats) == len(self.slots):
+                    values = dict(self.repeats)
+                    self.repeats.clear()
+                    return Joined(ns, values, repeat=True)
+                return None
+            if ns < last:
+                # An older stamp after a newer one completed: the plant started again.
+                self.pending.clear()
+                self.repeats.clear()
+                self.last_ns = last = None
+                self.restarts += 1
+                self.restart_pending = True
+        entry = self.pending.get(ns)
+        if entry is None:
+            entry = self.pending[ns] = {}
+            if len(self.pending) > self.keep:
+                del self.pending[min(self.pending)]
+        entry[slot] = value
+        if len(entry) < len(self.slots):
+            return None
+        del self.pending[ns]
+        if self.pending:
+            for old in [s for s in self.pending if s < ns]:
+                del self.pending[old]
+        restarted = self.restart_pending
+        self.restart_pending = False
+        if (not restarted and last is not None and self.reset_gap_ns is not None
+                and ns - last > self.reset_gap_ns):
+            restarted = True
+            self.restarts += 1
+        self.last_ns = ns
+        self.repeats.clear()
+        return Joined(ns, entry, restarted=restarted)
+
+
+# -- publishing ------------------------------------------------------------------------------
+class CountingPublisher:
+    """A publisher that counts what it published (the recorder's 'none lost' check)."""
+
+    __slots__ = ('publisher', 'count', 'topic_name', '_publish')
+
+    def __init__(self, node: Any, msg_type: type, topic: str, qos: QoSProfile | None = None
+                 ) -> None:
+        self.publisher = node.create_publisher(msg_type, topic,
+                                               publisher_qos() if qos is None else qos)
+        self.count = 0
+        self.topic_name = self.publisher.topic_name
+        self._publish = self.publisher.publish
+
+    def publish(self, msg: Any) -> None:
+        self._publish(msg)
+        self.count += 1
+
+    def wait_for_all_acked(self, timeout_s: float) -> bool:
+        from rclpy.duration import Duration
+        return self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
+
+
+def _format(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ('nan' if value != value else
+                                                         ('inf' if value > 0 else '-inf'))
+    return str(value)
+
+
+def diagnostic_status(name: str, hardware_id: str, values: Mapping[str, Any],
+                      message: str = 'running', level: int = 0) -> DiagnosticStatus:
+    """One node's status with ``values`` as string key/values."""
+    return DiagnosticStatus(level=bytes([level]), name=name, message=message,
+                            hardware_id=hardware_id,
+                            values=[KeyValue(key=str(k), value=_format(v))
+                                    for k, v in values.items()])
+
+
+def diagnostic_array(stamp: TimeMsg, statuses: Iterable[DiagnosticStatus]) -> DiagnosticArray:
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.status = list(statuses)
+    return msg
+
+
+def status_values(status: DiagnosticStatus) -> dict[str, str]:
+    """The key/values of a status as a dict of strings."""
+    return {kv.key: kv.value for kv in status.values}
+
+
+# -- spinning and main -----------------------------------------------------------------------
+def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2) -> None:
+    """Spin ``executor`` until the future ``done`` completes or the context shuts down.
+
+    Spins in short slices: ``EventsExecutor.spin()`` does not return on SIGINT
+    or SIGTERM (measured: it keeps running, busy), while Python handles the
+    signal between slices (KeyboardInterrupt for SIGINT; rclpy shuts the
+    context down on SIGTERM, which ends the loop or raises
+    ExternalShutdownException).
+    """
+    while context.ok() and not done.done():
+        executor.spin_until_future_complete(done, timeout_sec=slice_s)
+
+
+def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None) -> int:
+    """``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+
+    ``build(context)`` returns the node, which must have a ``done`` future and
+    may have ``finish()`` (called on every way out) and ``exit_code``. A
+    :class:`NodeParameterError` (or another ``ValueError`` raised while
+    building) prints one line ``PROG: error: ...`` on stderr and returns 2.
+    """
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+
+    context = Context()
+    node = None
+    executor = None
+    code = 0
+    try:
+        rclpy.init(args=list(sys.argv if args is None else args), context=context)
+        try:
+            node = build(context)
+        except (NodeParameterError, ValueError, OSError) as exc:
+            print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr, flush=True)
+            return 2
+        executor = EventsExecutor(context=context)
+        executor.add_node(node)
+        spin_until_done(executor, node.done, context)
+        code = int(getattr(node, 'exit_code', 0))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = int(getattr(node, 'exit_code', 0)) if node is not None else 0
+    finally:
+        if node is not None:
+            finish = getattr(node, 'finish', None)
+            if finish is not None:
+                try:
+                    finish()
+                except Exception as exc:  # noqa: BLE001 - report, still shut down cleanly
+                    print(f'{prog}: error while finishing: {_one_line(exc)}', file=sys.stderr,
+                          flush=True)
+                    code = code or 1
+            node.destroy_node()
+        if executor is not None:
+            executor.shutdown()
+        try:
+            rclpy.try_shutdown(context=context)
+        except Exception:  # noqa: BLE001 - already shut down by a signal
+            pass
+    return code
+
+
+def _one_line(exc: BaseException) -> str:
+    return ' '.join(str(exc).split()) or type(exc).__name__
+
+
+def monotonic_ns() -> int:
+    return time.monotonic_ns()

@@ -1,0 +1,423 @@
+"""Train the Elman and BP inverse models, evaluate them on the test set, write weights and report.
+
+Command::
+
+    train_inverse --out DIR [--epochs N] [--seed S] [--duration-s T]
+
+writes ``DIR/elman_default.{npz,json}``, ``DIR/bp_default.{npz,json}``,
+``DIR/report.json`` and the figures ``DIR/fig11_current_prediction.png``,
+``DIR/fig12_current_error.png`` and ``DIR/force_tracking.png``. Copying DIR
+into the package's ``weights/`` directory ships the result.
+
+Training
+--------
+Both networks see the same data the same number of times: one epoch is one
+pass over the training runs, cut into windows of ``WINDOW`` samples at a
+random offset, in batches of ``WINDOWS_PER_BATCH`` windows (one Adam step per
+batch, MSE on the normalised current).
+
+* The **Elman** network is trained by truncated back-propagation through
+  time over each window; each window is preceded by ``BURN_IN`` samples of
+  the same run that set up the context and carry no loss, because the
+  network's memory (hold times up to 100 ms, the hysteresis after reversals)
+  reaches further back than the window's first sample.
+* The **BP** network gets the same windows as independent samples.
+
+Both start from torch's seeded default initialisation (the Elman from the
+trained BP's input and output layers and a zero context matrix, so it starts
+at the feed-forward solution and learns what the context adds), use a
+one-cycle learning-rate schedule, and keep the parameters with the lowest
+validation RMS (checked every few epochs on whole validation runs from a reset).
+Everything is seeded (``torch.manual_seed``, a seeded window generator) and
+deterministic (``torch.use_deterministic_algorithms``); two runs with one seed
+give identical weights.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import platform
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from mr_damper_plant import load_damper
+
+from .dataset import InverseDataset, combined_hash, default_recipe, generate_dataset
+from .evaluation import evaluate_weights, rms
+from .networks import BPNetwork, ElmanNetwork, Normalisation
+from .weight_files import ForceBandCoefficients, InverseWeights, save_weights
+
+__all__ = ['DEFAULT_EPOCHS', 'TrainingConfig', 'train_bp', 'train_elman', 'network_weights',
+           'run_training', 'main']
+
+#: Epochs of the shipped model.
+DEFAULT_EPOCHS = 120
+#: Paper's reported test RMS current errors (A).
+PAPER_RMS_A = {'elman': 0.0236, 'bp': 0.0301}
+
+
+class TrainingConfig:
+    """Hyper-parameters shared by both trainers (documented in the module docstring)."""
+
+    WINDOW = 256
+    BURN_IN = 64
+    WINDOWS_PER_BATCH = 64
+    BP_BATCH = 2048
+    ELMAN_LEARNING_RATE = 1e-2
+    BP_LEARNING_RATE = 1e-2
+    GRAD_CLIP = 1.0
+    VALIDATE_EVERY = 5
+    INPUT_WEIGHT_SCALE = 1.0
+    WARMUP_FRACTION = 0.3
+
+
+def _windows(n_runs: int, n_steps: int, generator: torch.Generator, window: int, burn_in: int
+             ) -> torch.Tensor:
+    """(n_windows, 2) run index and start sample of one epoch's shuffled windows."""
+    usable = n_steps - burn_in
+    if usable < window:
+        raise ValueError(f'runs of {n_steps} samples are too short for windows of {window} '
+                         f'after a burn-in of {burn_in}')
+    starts = []
+    for run in range(n_runs):
+        offset = int(torch.randint(0, usable - window + 1, (1,), generator=generator)) \
+            if usable > window else 0
+        count = (usable - offset) // window
+        for j in range(count):
+            starts.append((run, burn_in + offset + j * window))
+    order = torch.randperm(len(starts), generator=generator)
+    return torch.tensor(starts, dtype=torch.long)[order]
+
+
+def _batches(windows: torch.Tensor, size: int) -> list[torch.Tensor]:
+    return [windows[i:i + size] for i in range(0, len(windows), size)]
+
+
+def _gather(data: torch.Tensor, batch: torch.Tensor, start_shift: int, length: int
+            ) -> torch.Tensor:
+    """data (runs, steps, ...) -> (batch, length, ...) from start + start_shift."""
+    index = batch[:, 1:2] + start_shift + torch.arange(length)[None, :]
+    return data[batch[:, 0:1], index]
+
+
+def _seed_everything(seed: int) -> torch.Generator:
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True)
+    return torch.Generator().manual_seed(seed + 7919)
+
+
+def _tensors(split: InverseDataset, norm: Normalisation) -> tuple[torch.Tensor, torch.Tensor]:
+    u = (split.inputs() - norm.input_mean) / norm.input_std
+    y = (split.current_A - norm.output_mean) / norm.output_std
+    return torch.as_tensor(u, dtype=torch.float64), torch.as_tensor(y, dtype=torch.float64)
+
+
+def _validation_rms_bp(net: BPNetwork, u: torch.Tensor, current: np.ndarray) -> float:
+    with torch.no_grad():
+        out = net.denormalise_current(net.forward_normalised(u)).numpy()
+    return rms(np.clip(out, 0.0, 1.0) - current)
+
+
+def _validation_rms_elman(net: ElmanNetwork, u: torch.Tensor, current: np.ndarray) -> float:
+    with torch.no_grad():
+        out = net.denormalise_current(net.forward_normalised(u)[0]).numpy()
+    return rms(np.clip(out, 0.0, 1.0) - current)
+
+
+def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
+             epochs: int, seed: int, progress: bool = True) -> tuple[BPNetwork, dict]:
+    """Train the 3-10-1 BP network (see the module docstring).
+
+    Returns
+    -------
+    (BPNetwork, dict)
+        The network with the best validation RMS, and its history
+        (``validation_rms_A`` per check, ``best_epoch``, ``steps``).
+    """
+    cfg = TrainingConfig
+    generator = _seed_everything(seed)
+    net = BPNetwork(norm, input_weight_scale=cfg.INPUT_WEIGHT_SCALE)
+    u, y = _tensors(train, norm)
+    u_val, _ = _tensors(validation, norm)
+    optimiser = torch.optim.Adam(net.parameters(), lr=cfg.BP_LEARNING_RATE)
+    u_flat, y_flat = u.reshape(-1, u.shape[-1]), y.reshape(-1)
+    per_epoch = math.ceil(len(y_flat) / cfg.BP_BATCH)
+    schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=cfg.BP_LEARNING_RATE,
+                                                   total_steps=max(1, epochs * per_epoch),
+                                                   pct_start=cfg.WARMUP_FRACTION)
+    history = {'validation_rms_A': [], 'best_epoch': 0, 'steps': 0}
+    best = (math.inf, copy.deepcopy(net.state_dict()))
+    bar = tqdm(range(epochs), desc='BP   ', unit='epoch', disable=not progress)
+    for epoch in bar:
+        order = torch.randperm(len(y_flat), generator=generator)
+        for start in range(0, len(y_flat), cfg.BP_BATCH):
+            index = order[start:start + cfg.BP_BATCH]
+            loss = torch.mean((net.forward_normalised(u_flat[index]) - y_flat[index]) ** 2)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            if history['steps'] < epochs * per_epoch - 1:
+                schedule.step()
+            history['steps'] += 1
+        if (epoch + 1) % cfg.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
+            score = _validation_rms_bp(net, u_val, validation.current_A)
+            history['validation_rms_A'].append([epoch + 1, score])
+            if score < best[0]:
+                best = (score, copy.deepcopy(net.state_dict()))
+                history['best_epoch'] = epoch + 1
+            bar.set_postfix(loss=f'{loss.item():.4f}', val_rms_A=f'{score:.4f}')
+    net.load_state_dict(best[1])
+    return net, history
+
+
+def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
+                epochs: int, seed: int, start_from: BPNetwork | None = None,
+                progress: bool = True) -> tuple[ElmanNetwork, dict]:
+    """Train the 3-10-1 Elman network by truncated BPTT (see the module docstring).
+
+    Parameters
+    ----------
+    start_from : BPNetwork, optional
+        Copy its W1, b_h, W3, b_o and start with W2 = 0.
+
+    Returns
+    -------
+    (ElmanNetwork, dict)
+    """
+    cfg = TrainingConfig
+    generator = _seed_everything(seed)
+    net = ElmanNetwork(norm, input_weight_scale=cfg.INPUT_WEIGHT_SCALE)
+    if start_from is not None:
+        with torch.no_grad():
+            for name in ('W1', 'b_h', 'W3', 'b_o'):
+                getattr(net, name).copy_(getattr(start_from, name))
+            net.W2.zero_()
+    u, y = _tensors(train, norm)
+    u_val, _ = _tensors(validation, norm)
+    optimiser = torch.optim.Adam(net.parameters(), lr=cfg.ELMAN_LEARNING_RATE)
+    per_epoch = len(_batches(_windows(train.n_runs, train.n_steps, torch.Generator().manual_seed(0),
+                                      cfg.WINDOW, cfg.BURN_IN), cfg.WINDOWS_PER_BATCH))
+    schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=cfg.ELMAN_LEARNING_RATE,
+                                                   total_steps=max(1, epochs * per_epoch),
+                                                   pct_start=cfg.WARMUP_FRACTION)
+    history = {'validation_rms_A': [], 'best_epoch': 0, 'steps': 0}
+    best = (math.inf, copy.deepcopy(net.state_dict()))
+    bar = tqdm(range(epochs), desc='Elman', unit='epoch', disable=not progress)
+    for epoch in bar:
+        for batch in _batches(_windows(train.n_runs, train.n_steps, generator, cfg.WINDOW,
+                                       cfg.BURN_IN), cfg.WINDOWS_PER_BATCH):
+            inputs = _gather(u, batch, -cfg.BURN_IN, cfg.BURN_IN + cfg.WINDOW)
+            target = _gather(y, batch, 0, cfg.WINDOW)
+            output, _ = net.forward_normalised(inputs)
+            loss = torch.mean((output[:, cfg.BURN_IN:] - target) ** 2)
+            optimiser.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.GRAD_CLIP)
+            optimiser.step()
+            if history['steps'] < epochs * per_epoch - 1:
+                schedule.step()
+            history['steps'] += 1
+        if (epoch + 1) % cfg.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
+            score = _validation_rms_elman(net, u_val, validation.current_A)
+            history['validation_rms_A'].append([epoch + 1, score])
+            if score < best[0]:
+                best = (score, copy.deepcopy(net.state_dict()))
+                history['best_epoch'] = epoch + 1
+            bar.set_postfix(loss=f'{loss.item():.4f}', val_rms_A=f'{score:.4f}')
+    net.load_state_dict(best[1])
+    return net, history
+
+
+def network_weights(net: BPNetwork | ElmanNetwork, current_max_A: float,
+                    force_band: ForceBandCoefficients | None, metadata: dict | None = None
+                    ) -> InverseWeights:
+    """Run-time weights (NumPy) of a trained torch network."""
+    return InverseWeights.from_arrays(net.architecture, net.to_arrays(),
+                                      current_max_A=current_max_A, force_band=force_band,
+                                      metadata=metadata or {})
+
+
+def _plots(out: Path, test: InverseDataset, results: dict) -> list[str]:
+    """The paper's Figs 11 and 12 (and a force-tracking plot) for the first test run."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    dt = test.dt_s
+    n = test.n_steps
+    start = min(int(10.0 / dt), max(0, n - int(2.0 / dt)))
+    stop = min(n, start + int(2.0 / dt))
+    t = np.arange(start, stop) * dt
+    scenario = test.scenarios[0]
+    label = (f'test run: ISO 8608 class {scenario.road_class}, {scenario.speed_m_per_s:g} m/s, '
+             f'installation ratio {scenario.installation_ratio:g}')
+    true = test.current_A[0, start:stop]
+    elman = results['elman']['arrays']['current'][0, start:stop]
+    bp = results['bp']['arrays']['current'][0, start:stop]
+    files = []
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot(t, true, 'k-', lw=1.5, label='original current')
+    ax.plot(t, elman, 'r--', lw=1.0, label=f"Elman (test RMS {results['elman']['rms_current_error_A']:.4f} A)")
+    ax.plot(t, bp, 'b:', lw=1.0, label=f"BP (test RMS {results['bp']['rms_current_error_A']:.4f} A)")
+    ax.set(xlabel='time (s)', ylabel='current (A)', title=f'Predicted current (cf. paper Fig. 11)\n{label}')
+    ax.legend(loc='upper right', fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / 'fig11_current_prediction.png', dpi=110)
+    plt.close(fig)
+    files.append('fig11_current_prediction.png')
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot(t, elman - true, 'r-', lw=0.8, label='Elman error')
+    ax.plot(t, bp - true, 'b-', lw=0.8, alpha=0.7, label='BP error')
+    ax.set(xlabel='time (s)', ylabel='current error (A)',
+           title=f'Current error (cf. paper Fig. 12)\n{label}')
+    ax.legend(loc='upper right', fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / 'fig12_current_error.png', dpi=110)
+    plt.close(fig)
+    files.append('fig12_current_error.png')
+
+    short = slice(start, min(stop, start + int(0.5 / dt)))
+    ts = np.arange(short.start, short.stop) * dt
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot(ts, test.force_N[0, short], 'k-', lw=1.5, label='requested force')
+    ax.plot(ts, results['elman']['arrays']['force'][0, short], 'r--', lw=1.0,
+            label=f"Elman current -> damper (RMS error {results['elman']['force_tracking_rms_N']:.1f} N)")
+    ax.plot(ts, results['bp']['arrays']['force'][0, short], 'b:', lw=1.0,
+            label=f"BP current -> damper (RMS error {results['bp']['force_tracking_rms_N']:.1f} N)")
+    ax.set(xlabel='time (s)', ylabel='damper force (N)', title=f'Force tracking\n{label}')
+    ax.legend(loc='upper right', fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / 'force_tracking.png', dpi=110)
+    plt.close(fig)
+    files.append('force_tracking.png')
+    return files
+
+
+def _public(figures: dict) -> dict:
+    return {k: v for k, v in figures.items() if k != 'arrays'}
+
+
+def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
+                 duration_s: float = 30.0, plots: bool = True, progress: bool = True,
+                 threads: int = 1) -> dict:
+    """Generate data, train both networks, evaluate, write weights, figures and report.json.
+
+    Returns
+    -------
+    dict
+        The report (also written to ``out/report.json``).
+    """
+    if epochs < 1:
+        raise ValueError(f'epochs must be >= 1, got {epochs}')
+    started = time.perf_counter()
+    torch.set_num_threads(int(threads))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    damper_params = load_damper()
+    recipe = default_recipe(duration_s)
+    splits = generate_dataset(recipe, damper_params)
+    data_seconds = time.perf_counter() - started
+    data_hash = combined_hash(splits)
+    train, validation, test = splits['train'], splits['validation'], splits['test']
+    norm = Normalisation.fit(train.inputs(), train.current_A)
+    band = ForceBandCoefficients.from_damper_params(damper_params)
+
+    t0 = time.perf_counter()
+    bp, bp_history = train_bp(train, validation, norm, epochs, seed, progress)
+    bp_seconds = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    elman, elman_history = train_elman(train, validation, norm, epochs, seed, start_from=bp,
+                                       progress=progress)
+    elman_seconds = time.perf_counter() - t0
+
+    training_meta = {'seed': int(seed), 'epochs': int(epochs), 'data_hash': data_hash,
+                     'dt_s': recipe.dt_s, 'window': TrainingConfig.WINDOW,
+                     'burn_in': TrainingConfig.BURN_IN,
+                     'windows_per_batch': TrainingConfig.WINDOWS_PER_BATCH,
+                     'train_samples': train.n_samples, 'torch': torch.__version__}
+    results = {}
+    for name, net, history in (('elman', elman, elman_history), ('bp', bp, bp_history)):
+        weights = network_weights(net, damper_params.current_max_A, band,
+                                  {'training': dict(training_meta, best_epoch=history['best_epoch'])})
+        save_weights(out / f'{name}_default', weights)
+        results[name] = evaluate_weights(weights, test, damper_params)
+        results[name]['validation_rms_A'] = history['validation_rms_A'][-1][1] \
+            if history['validation_rms_A'] else None
+        results[name]['best_epoch'] = history['best_epoch']
+    figures = _plots(out, test, results) if plots else []
+    improvement = 1.0 - results['elman']['rms_current_error_A'] / results['bp']['rms_current_error_A']
+    report = {
+        'elman': _public(results['elman']),
+        'bp': _public(results['bp']),
+        'clamped_fraction': results['elman']['clamped_fraction'],
+        'clamped_fraction_of': 'elman (the shipped default); bp: bp.clamped_fraction',
+        'elman_improvement_over_bp': improvement,
+        'paper': {'elman.rms_current_error_A': PAPER_RMS_A['elman'],
+                  'bp.rms_current_error_A': PAPER_RMS_A['bp'], 'elman_improvement_over_bp': 0.2159},
+        'dataset': {
+            'train_samples': train.n_samples, 'validation_samples': validation.n_samples,
+            'test_samples': test.n_samples, 'train_runs': train.n_runs,
+            'validation_runs': validation.n_runs, 'test_runs': test.n_runs,
+            'run_duration_s': recipe.duration_s, 'dt_s': recipe.dt_s,
+            'current_hold_range_s': list(recipe.hold_range_s), 'data_hash': data_hash,
+            'split_hashes': {k: v.data_hash for k, v in splits.items()},
+            'test_scenarios': [vars(s) for s in test.scenarios],
+        },
+        'seed': int(seed),
+        'epochs': int(epochs),
+        'wall_time_s': {'total': time.perf_counter() - started, 'data': data_seconds,
+                        'bp': bp_seconds, 'elman': elman_seconds},
+        'machine': {'python': platform.python_version(), 'torch': torch.__version__,
+                    'threads': int(threads)},
+        'figures': figures,
+        'weights': ['elman_default.npz', 'elman_default.json', 'bp_default.npz', 'bp_default.json'],
+    }
+    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
+    return report
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point ``train_inverse``."""
+    parser = argparse.ArgumentParser(
+        prog='train_inverse',
+        description='Train the Elman and BP inverse models of the MR damper, evaluate them on '
+                    'an unseen test set and write weights, figures and report.json.')
+    parser.add_argument('--out', required=True, help='output directory')
+    parser.add_argument('--epochs', type=int, default=DEFAULT_EPOCHS,
+                        help=f'training epochs of each network (default {DEFAULT_EPOCHS})')
+    parser.add_argument('--seed', type=int, default=0, help='training seed (default 0)')
+    parser.add_argument('--duration-s', type=float, default=30.0,
+                        help='length of every data run in s (default 30; shorter = quicker)')
+    parser.add_argument('--threads', type=int, default=1,
+                        help='torch CPU threads (default 1: the machine is shared)')
+    parser.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--quiet', action='store_true', help='no progress bars')
+    args = parser.parse_args(argv)
+    report = run_training(args.out, epochs=args.epochs, seed=args.seed,
+                          duration_s=args.duration_s, plots=not args.no_plots,
+                          progress=not args.quiet, threads=args.threads)
+    print(json.dumps({
+        'elman.rms_current_error_A': report['elman']['rms_current_error_A'],
+        'bp.rms_current_error_A': report['bp']['rms_current_error_A'],
+        'elman.force_tracking_rms_N': report['elman']['force_tracking_rms_N'],
+        'bp.force_tracking_rms_N': report['bp']['force_tracking_rms_N'],
+        'clamped_fraction': report['clamped_fraction'],
+        'wall_time_s': round(report['wall_time_s']['total'], 1),
+    }, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

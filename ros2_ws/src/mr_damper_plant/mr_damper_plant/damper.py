@@ -76,8 +76,10 @@ def z_update(z: ArrayLike, stroke_increment_m: ArrayLike, coeffs: BoucWenCoeffic
     ndarray
         z at the end of the increment. Exact for n = 1; for n != 1 the factor
         |z|^(n-1) is frozen at the mean |z| of a first exact pass (one
-        predictor-corrector pass), which keeps the update stable and within
-        1e-4 of a fine ODE solve for n = 1.0013.
+        predictor-corrector pass). That keeps the update unconditionally
+        stable; for the paper's n = 1.0013 it is within 5e-5 of a fine ODE
+        solve in steady cycling and within 2e-3 on a long first step from
+        z = 0 (up to (n - 1) ln 2 z_sat), which the tests record.
     """
     z = np.asarray(z, dtype=float)
     increment = np.asarray(stroke_increment_m, dtype=float)

@@ -1,0 +1,451 @@
+"""The plant node: a quarter car with an MR damper on a road, as a ROS 2 node.
+
+``ros2 run mr_damper_plant plant_node --ros-args -p mode:=lockstep ...``
+
+It publishes sample k of the plant on ``body/velocity``, ``damper/state``,
+``body/acceleration`` and ``wheel/dynamic_load`` (all stamped alike), takes
+coil currents from ``damper/current_command`` and steps the core model
+(:class:`~mr_damper_plant.quarter_car.QuarterCar`, numba kernels) to k + 1.
+Topics and fields: :mod:`mr_damper_plant.contract`.
+
+Modes
+-----
+realtime
+    A steady-clock timer at ``loop_rate_hz``. Each tick steps the plant one
+    dt = 1 / loop_rate_hz holding the newest valid current (zero-order hold)
+    and publishes the new sample, stamped with the ROS clock. A command is
+    *fresh* if it answers the sample published at the previous tick; every
+    tick that steps with anything else is *stale*. With no valid command for
+    ``command_timeout_ms`` the plant steps with ``failsafe_current_A`` and
+    counts a *fallback*.
+lockstep
+    Publishes sample k (stamp k dt, simulated time), waits for the command
+    that answers k, steps, publishes ``/clock`` and sample k + 1.
+    Deterministic; the same arithmetic as
+    :func:`mr_suspension_control.simulate.simulate_closed_loop`. If no answer
+    comes within ``lockstep_timeout_ms`` of wall time (half of it: the state
+    is resent once), it steps with the fail-safe current and counts a
+    fallback, so the loop never hangs.
+
+Both wait (up to ``start_timeout_s``) until ``damper/state`` has
+``min_subscribers`` subscribers and ``damper/current_command`` a publisher,
+plus ``settle_s``, before sample 0. After ``duration_s`` of simulated time
+(n = duration_s * loop_rate_hz steps, n + 1 samples) the node publishes its
+final diagnostics (``complete`` = ``true``) and exits with status 0.
+
+Loop statistics go to ``diagnostics`` (see the contract) every
+``diagnostics_period_s`` and at the end, and to the log at the end.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from . import contract as c
+from . import kernels
+from .damper import BoucWenDamper
+from .params import ParameterError, load_damper, load_quarter_car
+from .quarter_car import QuarterCar
+from .roads import ROAD_NAMES, make_road
+
+__all__ = ['PlantNode', 'PLANT_PARAMS', 'LoopStats', 'main']
+
+MODES = ('realtime', 'lockstep')
+
+PLANT_PARAMS = (
+    c.Param('mode', 'realtime', 'realtime: steady timer at loop_rate_hz; lockstep: step when '
+            'the command answering the last sample arrives (deterministic)', choices=MODES),
+    c.Param('loop_rate_hz', 1000.0, 'sample rate of the plant (Hz); dt = 1 / rate',
+            range=(10.0, 5000.0)),
+    c.Param('command_timeout_ms', 20.0, 'realtime: use failsafe_current_A when no valid command '
+            'came for this long (ms)', range=(0.1, 60000.0)),
+    c.Param('failsafe_current_A', 0.0, 'current held when commands stop (A), in [0, I_max]',
+            range=(0.0, 100.0)),
+    c.Param('lockstep_timeout_ms', 2000.0, 'lockstep: wall time to wait for an answer before '
+            'stepping with the fail-safe current (ms); the state is resent at half of it',
+            range=(1.0, 600000.0)),
+    c.Param('road', 'iso8608_C', 'road profile', choices=tuple(ROAD_NAMES)),
+    c.Param('speed_m_per_s', 20.0, 'vehicle speed (m/s)', range=(0.1, 100.0)),
+    c.Param('seed', 0, 'road seed', range=(0, 2 ** 31 - 1)),
+    c.Param('duration_s', 10.0, 'simulated time of the run (s)', range=(0.002, 86400.0)),
+    c.Param('damper_yaml', '', "damper parameter file ('' = the shipped paper_damper.yaml)"),
+    c.Param('quarter_car_yaml', '', "quarter-car file ('' = the shipped quarter_car.yaml)"),
+    c.Param('installation_ratio', 0.0, 'damper installation (motion) ratio; 0 = the value in '
+            'quarter_car_yaml', range=(0.0, 5.0)),
+    c.Param('min_subscribers', 1, 'subscribers of damper/state to wait for before sample 0',
+            range=(0, 1000)),
+    c.Param('start_timeout_s', 30.0, 'how long to wait for them (s); lockstep gives up with an '
+            'error, realtime starts anyway', range=(0.0, 3600.0)),
+    c.Param('settle_s', 0.2, 'extra wait after the peers are matched (s), so every pair of '
+            'nodes has discovered each other', range=(0.0, 60.0)),
+    c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
+            range=(0.05, 3600.0)),
+)
+
+_WAITING, _RUNNING, _DONE = 0, 1, 2
+_SUPERVISOR_PERIOD_S = 0.02
+_RTT_MEMORY = 512  # realtime: samples whose publish time is kept for the round trip
+
+
+class LoopStats:
+    """Counters and round-trip times of one run."""
+
+    def __init__(self, capacity: int) -> None:
+        self.rtt_ns = np.zeros(max(capacity, 1), dtype=np.int64)
+        self.n_rtt = 0
+        self.steps = 0
+        self.stale = 0
+        self.fallback = 0
+        self.commands = 0
+        self.dropped = 0
+        self.late = 0
+        self.resent = 0
+        self.first_tick_ns: int | None = None
+        self.last_tick_ns: int | None = None
+
+    def add_rtt(self, ns: int) -> None:
+        if self.n_rtt < self.rtt_ns.size:
+            self.rtt_ns[self.n_rtt] = ns
+            self.n_rtt += 1
+
+    def as_dict(self) -> dict[str, Any]:
+        rtt = self.rtt_ns[:self.n_rtt] * 1e-6
+        p50, p99, peak = ((float(np.percentile(rtt, 50)), float(np.percentile(rtt, 99)),
+                           float(rtt.max())) if rtt.size else (math.nan,) * 3)
+        span = ((self.last_tick_ns - self.first_tick_ns) * 1e-9
+                if self.first_tick_ns is not None and self.last_tick_ns is not None else 0.0)
+        return {
+            'steps': self.steps,
+            'achieved_rate_hz': self.steps / span if span > 0 else math.nan,
+            'rtt_p50_ms': p50, 'rtt_p99_ms': p99, 'rtt_max_ms': peak,
+            'stale': self.stale,
+            'stale_fraction': self.stale / self.steps if self.steps else 0.0,
+            'fallback': self.fallback, 'commands': self.commands, 'dropped': self.dropped,
+            'late': self.late, 'resent': self.resent,
+        }
+
+
+class PlantNode(Node):
+    """The plant as a node; parameters: :data:`PLANT_PARAMS`. Extra kwargs go to ``Node``."""
+
+    def __init__(self, node_name: str = 'plant_node', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        p = c.declare_parameters(self, PLANT_PARAMS)
+        self.params = p
+        try:
+            damper = BoucWenDamper(load_damper(c.existing_file('damper_yaml', p['damper_yaml'])))
+            overrides = ({'installation_ratio': p['installation_ratio']}
+                         if p['installation_ratio'] > 0 else {})
+            car_params = load_quarter_car(
+                c.existing_file('quarter_car_yaml', p['quarter_car_yaml']), **overrides)
+        except ParameterError as exc:
+            raise c.NodeParameterError(f'parameter file: {exc}') from None
+        self.current_max_A = damper.current_max_A
+        if p['failsafe_current_A'] > self.current_max_A:
+            raise c.NodeParameterError(
+                f"parameter 'failsafe_current_A' = {p['failsafe_current_A']!r} is not allowed: "
+                f"in [0.0, {self.current_max_A}] (I_max of the damper)")
+        self.lockstep = p['mode'] == 'lockstep'
+        rate = p['loop_rate_hz']
+        self.dt_s = 1.0 / rate
+        self.dt_ns = int(round(1e9 / rate))
+        try:
+            road = make_road(p['road'], p['speed_m_per_s'], p['duration_s'], self.dt_s, p['seed'])
+        except ValueError as exc:
+            raise c.NodeParameterError(f"parameter 'duration_s': {exc}") from None
+        self.installation_ratio = car_params.installation_ratio
+        self.n_steps = road.size - 1
+        # The core model; the loop calls its compiled kernels directly on preallocated
+        # arrays (the same physics as QuarterCar.step/measure, without their wrappers).
+        self.car = QuarterCar(car_params, damper, batch=1, dt_s=self.dt_s, backend='numba')
+        self.car.reset(road[0])
+        self._road = np.ascontiguousarray(road.reshape(-1, 1))
+        self._state = self.car.state
+        self._table = kernels.damper_table(damper.params)
+        self._carvec = kernels.car_vector(car_params, self.dt_s)
+        self._command = np.zeros(1)
+        self._out = np.zeros((len(kernels.MEASURE_ROWS), 1))
+        self._k = 0
+        self.stats = LoopStats(self.n_steps + 1)
+
+        # -- entities (all created before spinning) --
+        self._pubs = {name: c.CountingPublisher(self, c.TOPIC_BY_NAME[name].msg_type, name)
+                      for name in c.PLANT_TOPICS}
+        self._pub_clock = c.CountingPublisher(self, ClockMsg, c.CLOCK)
+        self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
+                                             c.DIAGNOSTICS)
+        self._pub_vel = self._pubs[c.BODY_VELOCITY]
+        self._pub_state = self._pubs[c.DAMPER_STATE]
+        self._pub_acc = self._pubs[c.BODY_ACCELERATION]
+        self._pub_load = self._pubs[c.WHEEL_LOAD]
+        self._m_vel = TwistStamped()
+        self._m_state = Vector3Stamped()
+        self._m_acc = AccelStamped()
+        self._m_load = WrenchStamped()
+        self._m_clock = ClockMsg()
+        self._sub = self.create_subscription(Vector3Stamped, c.CURRENT_COMMAND,
+                                             self._on_command, c.control_qos())
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._phase = _WAITING
+        self._created_ns = time.monotonic_ns()
+        self._matched_ns: int | None = None
+        self.done = Future()
+        self.exit_code = 0
+        self._finished = False
+        # realtime: newest valid command
+        self._cmd_current = p['failsafe_current_A']
+        self._cmd_stamp = -1
+        self._cmd_rx_ns: int | None = None
+        self._timeout_ns = int(p['command_timeout_ms'] * 1e6)
+        self._sent: dict[int, int] = {}
+        self._sent_order: deque[int] = deque()
+        self._last_stamp = -1
+        # lockstep: the sample awaiting its answer
+        self._awaiting = False
+        self._await_since_ns = 0
+        self._resent_k = -1
+        self._lock_timeout_ns = int(p['lockstep_timeout_ms'] * 1e6)
+        self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
+        self._timer = (None if self.lockstep else
+                       self.create_timer(self.dt_s, self._tick, clock=steady))
+        self._diag_timer = self.create_timer(p['diagnostics_period_s'],
+                                             self._publish_diagnostics, clock=steady)
+        self.get_logger().info(
+            f"{p['mode']} at {rate:g} Hz, {self.n_steps} steps ({p['duration_s']:g} s) on "
+            f"{p['road']} at {p['speed_m_per_s']:g} m/s, seed {p['seed']}, installation ratio "
+            f'{self.installation_ratio:g}; waiting for {p["min_subscribers"]} subscriber(s)')
+
+    # -- start-up --------------------------------------------------------------------------
+    def _peers_ready(self) -> bool:
+        return (self._pub_state.publisher.get_subscription_count() >= self.params['min_subscribers']
+                and (self.params['min_subscribers'] == 0 or self._sub_publishers() >= 1))
+
+    def _sub_publishers(self) -> int:
+        return self.count_publishers(self._sub.topic_name)
+
+    def _supervise(self) -> None:
+        now = time.monotonic_ns()
+        if self._phase == _WAITING:
+            if self._peers_ready():
+                if self._matched_ns is None:
+                    self._matched_ns = now
+                if now - self._matched_ns >= self.params['settle_s'] * 1e9:
+                    self._start()
+            elif now - self._created_ns > self.params['start_timeout_s'] * 1e9:
+                if self.lockstep:
+                    self.get_logger().error(
+                        f"no peers after {self.params['start_timeout_s']:g} s "
+                        f"(damper/state has {self._pub_state.publisher.get_subscription_count()} "
+                        f"subscriber(s), damper/current_command {self._sub_publishers()} "
+                        'publisher(s)); giving up')
+                    self.exit_code = 1
+                    self._complete()
+                else:
+                    self.get_logger().warning('no peers yet; starting anyway (fail-safe current '
+                                              'until commands arrive)')
+                    self._start()
+        elif self._phase == _RUNNING and self.lockstep and self._awaiting:
+            waited = now - self._await_since_ns
+            if waited >= self._lock_timeout_ns:
+                self.stats.fallback += 1
+                self.stats.stale += 1
+                self._lockstep_advance(self.params['failsafe_current_A'])
+            elif waited >= self._lock_timeout_ns // 2 and self._resent_k != self._k:
+                self._resent_k = self._k
+                self.stats.resent += 1
+                self._pub_vel.publish(self._m_vel)
+                self._pub_state.publish(self._m_state)
+
+    def _start(self) -> None:
+        self._phase = _RUNNING
+        if self.lockstep:
+            self.stats.first_tick_ns = time.monotonic_ns()
+            self._publish_clock(0)
+            self._publish_sample(0)
+            self._awaiting = True
+            self._await_since_ns = time.monotonic_ns()
+        # realtime: the next tick publishes sample 0
+
+    # -- the loop --------------------------------------------------------------------------
+    def _publish_sample(self, stamp: int) -> None:
+        kernels.qc_measure(self._state, self._road[self._k], self._carvec, self._table, self._out)
+        v_b, _, stroke, rate, force, acc, _, load, _, _ = self._out[:, 0].tolist()
+        sec, nanosec = divmod(stamp, c.NS_PER_S)
+        for msg in (self._m_vel, self._m_state, self._m_acc, self._m_load):
+            msg.header.stamp.sec = sec
+            msg.header.stamp.nanosec = nanosec
+        self._m_vel.twist.linear.z = v_b
+        vec = self._m_state.vector
+        vec.x = stroke
+        vec.y = rate
+        vec.z = force
+        self._m_acc.accel.linear.z = acc
+        self._m_load.wrench.force.z = load
+        self._last_stamp = stamp
+        self._pub_vel.publish(self._m_vel)
+        self._pub_state.publish(self._m_state)
+        self._pub_acc.publish(self._m_acc)
+        self._pub_load.publish(self._m_load)
+
+    def _publish_clock(self, stamp: int) -> None:
+        c.set_stamp(self._m_clock.clock, stamp)
+        self._pub_clock.publish(self._m_clock)
+
+    def _step(self, current: float) -> None:
+        self._command[0] = current
+        k = self._k
+        kernels.qc_step(self._state, self._command, self._road[k], self._road[k + 1],
+                        self._carvec, self._table, self.current_max_A, self.dt_s)
+        self._k = k + 1
+        self.stats.steps += 1
+        self.stats.last_tick_ns = time.monotonic_ns()
+
+    def _on_command(self, msg: Vector3Stamped) -> None:
+        stats = self.stats
+        stats.commands += 1
+        current = msg.vector.x
+        if not (0.0 <= current <= self.current_max_A + c.CURRENT_TOLERANCE_A):
+            stats.dropped += 1  # NaN, inf or out of [0, I_max]: never applied
+            return
+        if self._phase != _RUNNING:
+            stats.late += 1
+            return
+        stamp = msg.header.stamp.sec * c.NS_PER_S + msg.header.stamp.nanosec
+        now = time.monotonic_ns()
+        if self.lockstep:
+            if not self._awaiting or stamp != self._last_stamp:
+                stats.late += 1
+                return
+            stats.add_rtt(now - self._await_since_ns)
+            self._lockstep_advance(min(current, self.current_max_A))
+            return
+        sent = self._sent.get(stamp)
+        if sent is None:
+            stats.late += 1  # answers a sample no longer tracked (or from another run)
+            return
+        stats.add_rtt(now - sent)
+        if stamp < self._cmd_stamp:
+            stats.late += 1  # older than the command held already
+            return
+        self._cmd_current = min(current, self.current_max_A)
+        self._cmd_stamp = stamp
+        self._cmd_rx_ns = now
+
+    def _lockstep_advance(self, current: float) -> None:
+        self._awaiting = False
+        if self._k >= self.n_steps:
+            self._complete()
+            return
+        self._step(current)
+        stamp = self._k * self.dt_ns
+        self._publish_clock(stamp)
+        self._publish_sample(stamp)
+        self._awaiting = True
+        self._await_since_ns = time.monotonic_ns()
+
+    def _tick(self) -> None:
+        if self._phase != _RUNNING:
+            return
+        now = time.monotonic_ns()
+        stats = self.stats
+        if self._last_stamp >= 0:  # a sample is out: step to the next one
+            if self._k >= self.n_steps:
+                self._complete()
+                return
+            if self._cmd_rx_ns is None or now - self._cmd_rx_ns > self._timeout_ns:
+                current = self.params['failsafe_current_A']
+                stats.fallback += 1
+                stats.stale += 1
+            else:
+                current = self._cmd_current
+                if self._cmd_stamp != self._last_stamp:
+                    stats.stale += 1
+            self._step(current)
+        else:
+            stats.first_tick_ns = now
+        stamp = self.get_clock().now().nanoseconds
+        if stamp <= self._last_stamp:
+            stamp = self._last_stamp + 1  # keep stamps strictly increasing
+        self._publish_sample(stamp)
+        t_pub = time.monotonic_ns()
+        self._sent[stamp] = t_pub
+        self._sent_order.append(stamp)
+        if len(self._sent_order) > _RTT_MEMORY:
+            del self._sent[self._sent_order.popleft()]
+
+    # -- reporting and the end -------------------------------------------------------------
+    def report(self) -> dict[str, Any]:
+        """Everything the diagnostics carry, as a dict."""
+        p = self.params
+        out: dict[str, Any] = {'mode': p['mode'], 'loop_rate_hz': p['loop_rate_hz'],
+                               'dt_s': self.dt_s, 'n_steps': self.n_steps}
+        out.update(self.stats.as_dict())
+        out.update({'installation_ratio': self.installation_ratio, 'road': p['road'],
+                    'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
+                    'current_max_A': self.current_max_A,
+                    c.COMPLETE_KEY: self._phase == _DONE})
+        for pub in (*self._pubs.values(), self._pub_clock):
+            out[c.PUBLISHED_PREFIX + pub.topic_name] = pub.count
+        # The diagnostics topic counts the message being built.
+        out[c.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
+        return out
+
+    def _publish_diagnostics(self) -> None:
+        if not self.context.ok():
+            return
+        done = self._phase == _DONE
+        status = c.diagnostic_status(self.get_fully_qualified_name(), 'mr_damper_plant',
+                                     self.report(), message='complete' if done else
+                                     ('running' if self._phase == _RUNNING else 'waiting'),
+                                     level=0 if self.exit_code == 0 else 2)
+        stamp = (c.ns_to_time(max(self._last_stamp, 0)) if self.lockstep
+                 else self.get_clock().now().to_msg())
+        self._pub_diag.publish(c.diagnostic_array(stamp, [status]))
+
+    def _complete(self) -> None:
+        if self._phase == _DONE:
+            return
+        self._phase = _DONE
+        if self._timer is not None:
+            self._timer.cancel()
+        self._supervisor.cancel()
+        self._diag_timer.cancel()
+        self._publish_diagnostics()
+        if not self.done.done():
+            self.done.set_result(self.exit_code)
+
+    def finish(self) -> None:
+        """Log the loop statistics once; let reliable readers take the last samples."""
+        if self._finished:
+            return
+        self._finished = True
+        if self._phase == _RUNNING and self.context.ok():
+            self._complete()
+        if self.context.ok():
+            for pub in (*self._pubs.values(), self._pub_clock, self._pub_diag):
+                pub.wait_for_all_acked(1.0)
+        s = self.stats.as_dict()
+        self.get_logger().info(
+            f"{self.params['mode']}: {s['steps']} steps at {s['achieved_rate_hz']:.1f} Hz, "
+            f"RTT p50 {s['rtt_p50_ms']:.3f} / p99 {s['rtt_p99_ms']:.3f} / max "
+            f"{s['rtt_max_ms']:.3f} ms, stale {s['stale']} ({100 * s['stale_fraction']:.2f} %), "
+            f"fallback {s['fallback']}, dropped {s['dropped']}, late {s['late']}, "
+            f"resent {s['resent']}")
+
+
+def main(args: list[str] | None = None) -> int:
+    return c.run_node('plant_node', lambda context: PlantNode(context=context), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,221 @@
+"""The controller node: one control law between the plant's state and the damper.
+
+``ros2 run mr_suspension_control controller_node --ros-args -p law:=fuzzy``
+
+Subscribes ``body/velocity`` and ``damper/state``, pairs them by stamp and
+calls the law of :mod:`mr_suspension_control.controllers` once per sample.
+A force law (fuzzy, ours) publishes ``damper/force_request`` for the inverse
+node; a current law (passive, skyhook) publishes ``damper/current_command``
+directly (``y`` = NaN) and the inverse node stays idle. Every answer carries
+the stamp of the sample it answers. Contract: :mod:`mr_damper_plant.contract`.
+
+Gains default to the shipped grey-wolf-tuned file (``gains_yaml`` /
+``gains_profile``, read by :mod:`.gains`); parameters given on the command
+line or in a ``--params-file`` win. A stamp going backwards (or a realtime gap
+longer than ``reset_gap_s``) means the plant restarted: the law is reset. A
+repeated sample (a lockstep plant resending) gets the cached answer again.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.task import Future
+
+from mr_damper_plant import contract as c
+from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import ParameterError, load_damper
+
+from .controllers import make_controller
+from .node_params import NODE_LAWS, tuned_defaults
+
+__all__ = ['ControllerNode', 'main']
+
+_POS = (1e-6, 1e4)
+
+
+def _first_params() -> tuple[c.Param, ...]:
+    return (
+        c.Param('law', 'fuzzy', 'control law', choices=NODE_LAWS),
+        c.Param('gains_yaml', '', "tuned gains file ('' = the shipped config/tuned_gains.yaml)"),
+        c.Param('gains_profile', '', "profile of the gains file ('' = its default_profile)"),
+        c.Param('damper_yaml', '', "damper parameter file ('' = the shipped one)"),
+    )
+
+
+def _gain_params(d: Any) -> tuple[c.Param, ...]:
+    ratio = d.installation_ratio if d.installation_ratio is not None else 1.0
+    return (
+        c.Param('on_current_A', d.gain('skyhook', 'on_current_A'),
+                'skyhook: current when V_s V_rel >= 0 (A)', range=(0.0, 100.0)),
+        c.Param('K_a', d.gain('fuzzy', 'K_a'), 'fuzzy: body-velocity quantisation factor',
+                range=_POS),
+        c.Param('K_v', d.gain('fuzzy', 'K_v'), 'fuzzy: relative-velocity quantisation factor',
+                range=_POS),
+        c.Param('K_u', d.gain('fuzzy', 'K_u'), 'fuzzy: output scale factor', range=_POS),
+        c.Param('skyhook_damping_N_s_per_m', d.gain('fuzzy', 'skyhook_damping_N_s_per_m'),
+                'fuzzy: skyhook damping c_sky (N s/m)', range=(1e-3, 1e6)),
+        c.Param('ours_skyhook_damping_N_s_per_m', d.gain('ours', 'skyhook_damping_N_s_per_m'),
+                'ours: skyhook damping (N s/m)', range=(0.0, 1e6)),
+        c.Param('ours_groundhook_damping_N_s_per_m',
+                d.gain('ours', 'groundhook_damping_N_s_per_m'),
+                'ours: groundhook damping (N s/m)', range=(0.0, 1e6)),
+        c.Param('installation_ratio', float(ratio), "ours: the plant's damper installation ratio",
+                range=(1e-3, 5.0)),
+        c.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
+                range=(1e-3, 3600.0)),
+        c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
+                range=(0.05, 3600.0)),
+    )
+
+
+class ControllerNode(Node):
+    """The controller as a node. Extra kwargs go to ``Node`` (context, parameter_overrides)."""
+
+    def __init__(self, node_name: str = 'controller_node', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        first = c.declare_parameters(self, _first_params())
+        try:
+            defaults = tuned_defaults(c.existing_file('gains_yaml', first['gains_yaml']),
+                                      first['gains_profile'] or None)
+        except ParameterError as exc:
+            raise c.NodeParameterError(f"parameter 'gains_yaml'/'gains_profile': {exc}") from None
+        p = {**first, **c.declare_parameters(self, _gain_params(defaults))}
+        self.params = p
+        try:
+            damper = BoucWenDamper(load_damper(c.existing_file('damper_yaml', p['damper_yaml'])))
+        except ParameterError as exc:
+            raise c.NodeParameterError(f"parameter 'damper_yaml': {exc}") from None
+        self.current_max_A = damper.current_max_A
+        law = p['law']
+        gains: dict[str, float] = {}
+        if law == 'skyhook':
+            if p['on_current_A'] > self.current_max_A:
+                raise c.NodeParameterError(
+                    f"parameter 'on_current_A' = {p['on_current_A']!r} is not allowed: in "
+                    f'[0.0, {self.current_max_A}] (I_max of the damper)')
+            gains = {'on_current_A': p['on_current_A']}
+        elif law == 'fuzzy':
+            gains = {k: p[k] for k in ('K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m')}
+        elif law == 'ours':
+            gains = {'skyhook_damping_N_s_per_m': p['ours_skyhook_damping_N_s_per_m'],
+                     'groundhook_damping_N_s_per_m': p['ours_groundhook_damping_N_s_per_m'],
+                     'installation_ratio': p['installation_ratio']}
+        self.law = make_controller(law, damper, **gains)
+        self.gains = gains
+        self.force_output = self.law.output == 'force'
+        self._v = np.zeros(1)
+        self._x = np.zeros(1)
+        self._rate = np.zeros(1)
+        self._f = np.zeros(1)
+        self.join = c.StampJoin(('v', 's'), reset_gap_ns=int(p['reset_gap_s'] * 1e9))
+        self.answered = 0
+        self.dropped = 0
+        self.bad_output = 0
+        self.repeats = 0
+        self.resets = 0
+
+        if self.force_output:
+            self._msg: Any = WrenchStamped()
+            self._pub = c.CountingPublisher(self, WrenchStamped, c.FORCE_REQUEST)
+        else:
+            self._msg = Vector3Stamped()
+            self._msg.vector.y = math.nan
+            self._pub = c.CountingPublisher(self, Vector3Stamped, c.CURRENT_COMMAND)
+        self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
+                                             c.DIAGNOSTICS)
+        self._sub_v = self.create_subscription(TwistStamped, c.BODY_VELOCITY, self._on_velocity,
+                                               c.control_qos())
+        self._sub_s = self.create_subscription(Vector3Stamped, c.DAMPER_STATE, self._on_state,
+                                               c.control_qos())
+        self._diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.done = Future()  # never completes by itself: the node runs until stopped
+        self.get_logger().info(f'law {law} ({self.law.output} output) gains {gains}; defaults '
+                               f'from {defaults.source}')
+
+    # -- callbacks -------------------------------------------------------------------------
+    def _on_velocity(self, msg: TwistStamped) -> None:
+        v = msg.twist.linear.z
+        if not c.within(v, c.LIMITS['body_velocity_m_per_s']):
+            self.dropped += 1
+            return
+        stamp = msg.header.stamp
+        self._offer('v', stamp.sec * c.NS_PER_S + stamp.nanosec, v)
+
+    def _on_state(self, msg: Vector3Stamped) -> None:
+        s = msg.vector
+        if not (c.within(s.x, c.LIMITS['stroke_m'])
+                and c.within(s.y, c.LIMITS['stroke_rate_m_per_s'])
+                and c.within(s.z, c.LIMITS['force_N'])):
+            self.dropped += 1
+            return
+        stamp = msg.header.stamp
+        self._offer('s', stamp.sec * c.NS_PER_S + stamp.nanosec, (s.x, s.y, s.z))
+
+    def _offer(self, slot: str, stamp: int, value: Any) -> None:
+        joined = self.join.offer(slot, stamp, value)
+        if joined is None:
+            return
+        if joined.repeat:
+            if self.answered:
+                self.repeats += 1
+                self._pub.publish(self._msg)
+            return
+        if joined.restarted:
+            self.resets += 1
+            self.law.reset()
+        values = joined.values
+        self._v[0] = values['v']
+        self._x[0], self._rate[0], self._f[0] = values['s']
+        out = float(self.law.compute(self._v, self._x, self._rate, self._f)[0])
+        if self.force_output:
+            if not c.within(out, c.LIMITS['force_N']):
+                self.bad_output += 1
+                return
+            self._msg.wrench.force.z = out
+        else:
+            if not math.isfinite(out):
+                self.bad_output += 1
+                return
+            self._msg.vector.x = min(max(out, 0.0), self.current_max_A)
+        header = self._msg.header.stamp
+        header.sec, header.nanosec = divmod(stamp, c.NS_PER_S)
+        self._pub.publish(self._msg)
+        self.answered += 1
+
+    # -- reporting -------------------------------------------------------------------------
+    def report(self) -> dict[str, Any]:
+        return {'law': self.params['law'], 'output': self.law.output, 'answered': self.answered,
+                'dropped': self.dropped, 'bad_output': self.bad_output,
+                'repeats': self.repeats, 'resets': self.resets,
+                c.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
+
+    def publish_diagnostics(self) -> None:
+        if not self.context.ok():
+            return
+        status = c.diagnostic_status(self.get_fully_qualified_name(), 'mr_suspension_control',
+                                     self.report())
+        self._pub_diag.publish(c.diagnostic_array(self.get_clock().now().to_msg(), [status]))
+
+    def stop_reporting(self) -> None:
+        """Stop the periodic diagnostics (the in-process graph, before the recorder closes)."""
+        self._diag_timer.cancel()
+
+    def finish(self) -> None:
+        self.get_logger().info(
+            f'answered {self.answered}, dropped {self.dropped}, bad output {self.bad_output}, '
+            f'repeats {self.repeats}, resets {self.resets}')
+
+
+def main(args: list[str] | None = None) -> int:
+    return c.run_node('controller_node', lambda context: ControllerNode(context=context), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

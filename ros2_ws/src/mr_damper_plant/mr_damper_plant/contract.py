@@ -38,10 +38,11 @@ Rules
   ours) publish ``damper/force_request``; the inverse answers on
   ``damper/current_command`` with ``y`` = the request.
 * **Bad inputs are dropped, counted, never passed on.** A message with a NaN
-  or inf in a field the receiver uses, or a value outside :data:`LIMITS`
-  (a current outside [0, I_max]), is dropped; the receiver counts it in its
-  diagnostics (``dropped``) and keeps looping. ``y`` of a current command is
-  informational and may be NaN.
+  or inf in any of its contract fields, or a value outside :data:`LIMITS`
+  (for a current command: ``x`` outside [0, I_max]), is dropped; the
+  receiver counts it in its diagnostics (``dropped``) and keeps looping.
+  ``y`` of a current command is informational and may be NaN; the plant
+  checks ``x`` only.
 * **A plant restart** shows as a stamp that goes backwards, or (realtime) a
   gap of more than the receiver's ``reset_gap_s``; controller and inverse
   then reset their state (Elman context, filters).
@@ -463,16 +464,15 @@ def status_values(status: DiagnosticStatus) -> dict[str, str]:
 
 
 # -- spinning and main -----------------------------------------------------------------------
-def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2) -> None:
-    """Spin ``executor`` until the future ``done`` completes or the context shuts down.
+def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
+                    stop: Any = None) -> None:
+    """Spin ``executor`` until the future ``done`` (or ``stop``) completes or the context ends.
 
     Spins in short slices: ``EventsExecutor.spin()`` does not return on SIGINT
-    or SIGTERM (measured: it keeps running, busy), while Python handles the
-    signal between slices (KeyboardInterrupt for SIGINT; rclpy shuts the
-    context down on SIGTERM, which ends the loop or raises
-    ExternalShutdownException).
+    or SIGTERM (measured: it keeps running, busy), while Python runs signal
+    handlers between slices and inside callbacks.
     """
-    while context.ok() and not done.done():
+    while context.ok() and not done.done() and not (stop is not None and stop.done()):
         executor.spin_until_future_complete(done, timeout_sec=slice_s)
 
 
@@ -480,15 +480,32 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     """``main`` of a node process (ros2/examples style): init, build, spin, clean up.
 
     ``build(context)`` returns the node, which must have a ``done`` future and
-    may have ``finish()`` (called on every way out) and ``exit_code``. A
-    :class:`NodeParameterError` (or another ``ValueError`` raised while
-    building) prints one line ``PROG: error: ...`` on stderr and returns 2.
+    may have ``finish()`` (called on every way out, e.g. to close a file) and
+    ``exit_code``. SIGINT and SIGTERM end the spin loop gracefully: the
+    handlers, installed before ``rclpy.init``, only set a flag, so no
+    KeyboardInterrupt lands in the middle of a callback (a half-written MCAP
+    chunk); the exit status is then 0. KeyboardInterrupt and
+    ExternalShutdownException are still handled. A
+    :class:`NodeParameterError` (or another ``ValueError``/``OSError`` raised
+    while building) prints one line ``PROG: error: ...`` on stderr and
+    returns 2.
     """
+    import signal
+
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
+    from rclpy.task import Future
 
+    stop = Future()
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        if stop.done():
+            raise KeyboardInterrupt  # a second signal: stop at once
+        stop.set_result(signum)
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     context = Context()
     node = None
     executor = None
@@ -502,27 +519,31 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
             return 2
         executor = EventsExecutor(context=context)
         executor.add_node(node)
-        spin_until_done(executor, node.done, context)
+        spin_until_done(executor, node.done, context, stop=stop)
         code = int(getattr(node, 'exit_code', 0))
     except (KeyboardInterrupt, ExternalShutdownException):
         code = int(getattr(node, 'exit_code', 0)) if node is not None else 0
     finally:
-        if node is not None:
-            finish = getattr(node, 'finish', None)
-            if finish is not None:
-                try:
-                    finish()
-                except Exception as exc:  # noqa: BLE001 - report, still shut down cleanly
-                    print(f'{prog}: error while finishing: {_one_line(exc)}', file=sys.stderr,
-                          flush=True)
-                    code = code or 1
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
         try:
-            rclpy.try_shutdown(context=context)
-        except Exception:  # noqa: BLE001 - already shut down by a signal
-            pass
+            if node is not None:
+                finish = getattr(node, 'finish', None)
+                if finish is not None:
+                    try:
+                        finish()
+                    except Exception as exc:  # noqa: BLE001 - report, still shut down
+                        print(f'{prog}: error while finishing: {_one_line(exc)}',
+                              file=sys.stderr, flush=True)
+                        code = code or 1
+                node.destroy_node()
+            if executor is not None:
+                executor.shutdown()
+            try:
+                rclpy.try_shutdown(context=context)
+            except Exception:  # noqa: BLE001 - already shut down
+                pass
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
     return code
 
 

@@ -177,6 +177,11 @@ class PlantNode(Node):
         self._out = np.zeros((len(kernels.MEASURE_ROWS), 1))
         self._k = 0
         self.stats = LoopStats(self.n_steps + 1)
+        # Load/compile the kernels now, not in the first tick (that took ~0.6 s).
+        scratch = self._state.copy()
+        kernels.qc_measure(scratch, self._road[0], self._carvec, self._table, self._out)
+        kernels.qc_step(scratch, self._command, self._road[0], self._road[1], self._carvec,
+                        self._table, self.current_max_A, self.dt_s)
 
         # -- entities (all created before spinning) --
         self._pubs = {name: c.CountingPublisher(self, c.TOPIC_BY_NAME[name].msg_type, name)
@@ -423,6 +428,11 @@ class PlantNode(Node):
         self._publish_diagnostics()
         if not self.done.done():
             self.done.set_result(self.exit_code)
+
+    def published(self) -> dict[str, int]:
+        """Messages published so far, per resolved topic."""
+        pubs = (*self._pubs.values(), self._pub_clock, self._pub_diag)
+        return {pub.topic_name: pub.count for pub in pubs}
 
     def finish(self) -> None:
         """Log the loop statistics once; let reliable readers take the last samples."""

@@ -271,14 +271,15 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
         commands = np.stack([held_random_current(
             n_steps, dt_s, hold_range_s, damper.current_max_A,
             np.random.default_rng([scenarios[i].seed, 8608])) for i in rows])
+        record = np.empty((n_steps, 5, len(rows)))  # time-major: one contiguous write per step
+        commands_t = np.ascontiguousarray(commands.T)
+        roads_t = np.ascontiguousarray(roads.T)
         for k in range(n_steps):
-            car.step(commands[:, k], roads[:, k], roads[:, k + 1])
+            car.step(commands_t[k], roads_t[k], roads_t[k + 1])
             m = car.measure()
-            stroke[rows, k] = m.stroke
-            rate[rows, k] = m.stroke_rate
-            force[rows, k] = m.damper_force
-            current[rows, k] = m.current
-            z[rows, k] = m.z
+            record[k] = (m.stroke, m.stroke_rate, m.damper_force, m.current, m.z)
+        for column, target in enumerate((stroke, rate, force, current, z)):
+            target[rows] = record[:, column].T
     return InverseDataset(stroke, rate, force, current, z, scenarios, float(dt_s))
 
 

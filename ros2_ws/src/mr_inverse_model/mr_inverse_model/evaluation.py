@@ -17,6 +17,8 @@ paper's measure) and with the quasi-static force band rules on.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
@@ -25,11 +27,12 @@ from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
 from mr_damper_plant.kernels import z_step
 
 from .dataset import InverseDataset
-from .runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED, NetworkInverse,
-                      load_inverse)
+from .runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED, BPInverse,
+                      ElmanInverse, NetworkInverse)
 from .weight_files import InverseWeights
 
-__all__ = ['predict_split', 'produced_force', 'rms', 'evaluate_weights']
+__all__ = ['predict_split', 'produced_force', 'rms', 'error_by_stroke_rate', 'evaluate_weights',
+           'RATE_BANDS_M_PER_S']
 
 
 def rms(x: NDArray[np.float64]) -> float:
@@ -115,6 +118,24 @@ def produced_force(split: InverseDataset, current_A: NDArray[np.float64],
     return BoucWenDamper.force(split.stroke_m, split.stroke_rate_m_per_s, z, coeffs)
 
 
+#: Stroke-rate bands (m/s) of the error breakdown: near reversals the current hardly shows
+#: in the force (z has not settled), above ~0.05 m/s the inverse is well posed.
+RATE_BANDS_M_PER_S = ((0.0, 0.01), (0.01, 0.05), (0.05, math.inf))
+
+
+def error_by_stroke_rate(error_A: NDArray[np.float64], stroke_rate_m_per_s: NDArray[np.float64]
+                         ) -> list[dict]:
+    """RMS current error (A) and sample fraction in each band of |stroke rate|."""
+    speed = np.abs(stroke_rate_m_per_s)
+    out = []
+    for low, high in RATE_BANDS_M_PER_S:
+        mask = (speed >= low) & (speed < high)
+        out.append({'abs_stroke_rate_m_per_s': [low, high if math.isfinite(high) else None],
+                    'fraction': float(np.mean(mask)),
+                    'rms_current_error_A': rms(error_A[mask]) if np.any(mask) else None})
+    return out
+
+
 def evaluate_weights(weights: InverseWeights, split: InverseDataset,
                      damper_params: DamperParams | None = None) -> dict:
     """All test-set figures of one model, without and with the force band.
@@ -125,12 +146,12 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
         ``rms_current_error_A``, ``max_abs_current_error_A``,
         ``force_tracking_rms_N``, ``force_tracking_relative`` (RMS error / RMS
         requested force), ``clamped_fraction`` (raw output outside [0, I_max]),
-        ``clamped_low_fraction``, ``clamped_high_fraction``, and
+        ``clamped_low_fraction``, ``clamped_high_fraction``,
+        ``rms_current_error_by_stroke_rate`` (see :func:`error_by_stroke_rate`), and
         ``with_force_band``: the same current and force figures with the band
         rules on, plus ``band_zero_fraction`` and ``band_max_fraction``.
         Also ``arrays``: the predicted currents (not JSON; for plots).
     """
-    from .runtime import ElmanInverse, BPInverse  # noqa: F401 - type of the model built below
     cls = ElmanInverse if weights.architecture == 'elman' else BPInverse
     out: dict = {}
     arrays: dict = {}
@@ -144,6 +165,8 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
             'force_tracking_rms_N': rms(force - split.force_N),
             'force_tracking_relative': rms(force - split.force_N) / rms(split.force_N),
         }
+        figures['rms_current_error_by_stroke_rate'] = error_by_stroke_rate(
+            current - split.current_A, split.stroke_rate_m_per_s)
         if band:
             figures['band_zero_fraction'] = float(np.mean(decision == DECISION_BAND_ZERO))
             figures['band_max_fraction'] = float(np.mean(decision == DECISION_BAND_MAX))
@@ -159,9 +182,3 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
             arrays['force'] = force
     out['arrays'] = arrays
     return out
-
-
-def load_and_evaluate(path: str, split: InverseDataset) -> dict:
-    """Convenience: :func:`evaluate_weights` of the model at ``path``."""
-    return evaluate_weights(load_inverse(path, batch=split.n_runs,
-                                         enforce_force_band=False).weights, split)

@@ -215,8 +215,11 @@ class NetworkInverse:
     Parameters
     ----------
     weights : InverseWeights
-    batch : int
-        Number of dampers served by one call (rows of the inputs).
+    batch : int or None
+        Number of dampers served by one call (rows of the inputs). ``None``
+        (the default): taken from the first call, and a later call with a
+        different number of rows starts a new batch of that size from a reset
+        context (a new set of dampers). An int is strict: other sizes raise.
     enforce_force_band : bool
         Apply the quasi-static band rules of the module docstring (needs the
         band in the weights or ``force_band``).
@@ -226,15 +229,16 @@ class NetworkInverse:
 
     architecture = ''
 
-    def __init__(self, weights: InverseWeights, batch: int = 1, enforce_force_band: bool = True,
+    def __init__(self, weights: InverseWeights, batch: int | None = None,
+                 enforce_force_band: bool = True,
                  force_band: QuasiStaticForceBand | None = None) -> None:
         if weights.architecture != self.architecture:
             raise InverseModelError(f'{weights.source}: holds a {weights.architecture} network, '
                                     f'not {self.architecture}')
-        if int(batch) < 1:
-            raise ValueError(f'batch must be >= 1, got {batch}')
+        if batch is not None and int(batch) < 1:
+            raise ValueError(f'batch must be >= 1 or None, got {batch}')
         self.weights = weights
-        self.batch = int(batch)
+        self.auto_batch = batch is None
         self.current_max_A = float(weights.current_max_A)
         if force_band is None and weights.force_band is not None:
             force_band = QuasiStaticForceBand(weights.force_band, self.current_max_A)
@@ -244,22 +248,27 @@ class NetworkInverse:
         self.force_band = force_band
         self.enforce_force_band = bool(enforce_force_band)
         folded = folded_arrays(weights)
-        hidden = weights.hidden_units
         # One product per step: a = M [input; g; 1] with M = [P | Q | c], and the output
         # y = r [input; g; 1] with r = [0 0 0 | R | d]. The state g lives inside that stack.
         self._M = np.ascontiguousarray(np.hstack([folded['P'], folded['Q'], folded['c']]))
         self._r = np.concatenate([np.zeros(3), folded['R'][0], folded['d'][0]])
+        bound = INPUT_CLIP_STD * weights.input_std
+        self._input_low = (weights.input_mean - bound).reshape(3, 1)
+        self._input_high = (weights.input_mean + bound).reshape(3, 1)
+        self._low_scalar = tuple(float(b) for b in self._input_low[:, 0])
+        self._high_scalar = tuple(float(b) for b in self._input_high[:, 0])
+        self._allocate(1 if batch is None else int(batch))
+
+    def _allocate(self, batch: int) -> None:
+        """State buffers for ``batch`` rows, context reset."""
+        self.batch = int(batch)
+        hidden = self.weights.hidden_units
         self._stack = np.zeros((3 + hidden + 1, self.batch))
         self._stack[3 + hidden] = 1.0
         self._g = self._stack[3:3 + hidden]          # view: the tanh-form state
         self._g[:] = -1.0
         self._inputs = self._stack[:3]               # view: this call's (clipped) inputs
         self._flat = self._stack.reshape(-1) if self.batch == 1 else None
-        bound = INPUT_CLIP_STD * weights.input_std
-        self._input_low = (weights.input_mean - bound).reshape(3, 1)
-        self._input_high = (weights.input_mean + bound).reshape(3, 1)
-        self._low_scalar = tuple(float(b) for b in self._input_low[:, 0])
-        self._high_scalar = tuple(float(b) for b in self._input_high[:, 0])
         # What the last call did, kept raw so the per-call cost stays low; see last_decision.
         # (arrays of shape (batch,), or Python scalars after a batch-1 call)
         self._last_raw: Any = np.zeros(self.batch)
@@ -309,6 +318,60 @@ class NetworkInverse:
             decision[np.broadcast_to(self._last_bad, shape)] = DECISION_NOT_FINITE
         return decision
 
+    # -- the paper-form arrays, under the names the compiled closed loop reads ---------------
+    # (mr_suspension_control.fast_loop.inverse_arrays: h = sigmoid(w_in u + w_ctx h + b_h),
+    # u = (input - in_offset) / in_scale, I = (w_out h + b_out) out_scale + out_offset.)
+    @property
+    def w_in(self) -> NDArray[np.float64]:
+        """W1, shape (H, 3)."""
+        return self.weights.W1
+
+    @property
+    def w_ctx(self) -> NDArray[np.float64]:
+        """W2, shape (H, H); zeros for the BP network (no context)."""
+        W2 = self.weights.W2
+        return W2 if W2 is not None else np.zeros((self.weights.hidden_units,) * 2)
+
+    @property
+    def b_h(self) -> NDArray[np.float64]:
+        """Hidden bias, shape (H,)."""
+        return self.weights.b_h
+
+    @property
+    def w_out(self) -> NDArray[np.float64]:
+        """W3, shape (1, H)."""
+        return self.weights.W3
+
+    @property
+    def b_out(self) -> NDArray[np.float64]:
+        """Output bias, shape (1,)."""
+        return self.weights.b_o
+
+    @property
+    def in_offset(self) -> NDArray[np.float64]:
+        """input_mean, shape (3,)."""
+        return self.weights.input_mean
+
+    @property
+    def in_scale(self) -> NDArray[np.float64]:
+        """input_std, shape (3,)."""
+        return self.weights.input_std
+
+    @property
+    def out_offset(self) -> float:
+        """output_mean (A)."""
+        return self.weights.output_mean
+
+    @property
+    def out_scale(self) -> float:
+        """output_std (A)."""
+        return self.weights.output_std
+
+    @property
+    def gate(self) -> bool:
+        """Whether the force-band rules are on (``enforce_force_band``)."""
+        return self.enforce_force_band
+
     # -- inference ---------------------------------------------------------------------------
     def predict(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                 force_request_N: ArrayLike) -> NDArray[np.float64]:
@@ -339,6 +402,13 @@ class NetworkInverse:
             if x.size == 1 and v.size == 1 and f.size == 1:
                 return self._predict_one(float(x.reshape(-1)[0]), float(v.reshape(-1)[0]),
                                          float(f.reshape(-1)[0]))
+        if self.auto_batch:
+            rows = int(np.prod(np.broadcast_shapes(np.shape(stroke_m), np.shape(stroke_rate_m_per_s),
+                                                   np.shape(force_request_N))))
+            if rows != self.batch and rows >= 1:
+                self._allocate(rows)
+                if rows == 1:
+                    return self.predict(stroke_m, stroke_rate_m_per_s, force_request_N)
         return self._predict_batch(stroke_m, stroke_rate_m_per_s, force_request_N)
 
     __call__ = predict
@@ -421,7 +491,7 @@ class BPInverse(NetworkInverse):
     architecture = 'bp'
 
 
-def load_inverse(path: str | Path | None = None, batch: int = 1,
+def load_inverse(path: str | Path | None = None, batch: int | None = None,
                  enforce_force_band: bool = True,
                  force_band: QuasiStaticForceBand | None = None) -> NetworkInverse:
     """Load a weight file into its run-time model.
@@ -431,8 +501,10 @@ def load_inverse(path: str | Path | None = None, batch: int = 1,
     path : str or Path, optional
         Stem, ``.npz`` or ``.json`` of a model (default: the shipped Elman,
         ``weights/elman_default``). The architecture comes from the metadata.
-    batch : int
+    batch : int or None
+        Rows per call; None: from the first call (see :class:`NetworkInverse`).
     enforce_force_band : bool
+        The band rules (exact 0 A / I_max for requests outside the band); default on.
     force_band : QuasiStaticForceBand, optional
 
     Returns

@@ -182,11 +182,11 @@ class InverseWeights:
         expected = _expected_names(architecture, source)
         missing = sorted(expected - set(arrays))
         if missing:
-            raise InverseModelError(f'{source}: missing array(s) {missing}; an {architecture} '
+            raise InverseModelError(f'{source}: missing array(s) {missing}; a {architecture} '
                                     f'weight file holds {sorted(expected)}')
         extra = sorted(set(arrays) - expected)
         if extra:
-            raise InverseModelError(f'{source}: unexpected array(s) {extra}; an {architecture} '
+            raise InverseModelError(f'{source}: unexpected array(s) {extra}; a {architecture} '
                                     f'weight file holds only {sorted(expected)}')
         def arr(name: str) -> NDArray[np.float64]:
             value = np.asarray(arrays[name])
@@ -390,6 +390,11 @@ def _read_metadata(json_path: Path) -> dict:
 
 
 def _read_npz(payload: bytes, source: str) -> dict[str, NDArray[np.float64]]:
+    if payload[:1] == b'\x80':
+        raise InverseModelError(f'{source}: is a Python pickle, refused; weight files must be '
+                                f'.npz archives of plain float arrays')
+    if payload[:4] != b'PK\x03\x04' and payload[:6] != b'\x93NUMPY':
+        raise InverseModelError(f'{source}: not an .npz archive (starts with {payload[:8]!r})')
     try:
         archive = np.load(io.BytesIO(payload), allow_pickle=False)
         if not isinstance(archive, np.lib.npyio.NpzFile):

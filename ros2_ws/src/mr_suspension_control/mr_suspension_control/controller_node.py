@@ -207,6 +207,10 @@ class ControllerNode(Node):
         """Stop the periodic diagnostics (the in-process graph, before the recorder closes)."""
         self._diag_timer.cancel()
 
+    def published(self) -> dict[str, int]:
+        """Messages published so far, per resolved topic."""
+        return {pub.topic_name: pub.count for pub in (self._pub, self._pub_diag)}
+
     def finish(self) -> None:
         self.get_logger().info(
             f'answered {self.answered}, dropped {self.dropped}, bad output {self.bad_output}, '

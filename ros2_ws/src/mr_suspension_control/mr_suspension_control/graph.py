@@ -1,0 +1,205 @@
+"""The mrsus graph: node parameter sets, and all nodes composed in one process.
+
+The graph is four nodes talking the topic contract of
+:mod:`mr_damper_plant.contract`: plant, controller, inverse (idle for current
+laws) and recorder. :class:`GraphConfig` holds what a run needs; 
+:func:`node_parameters` turns it into each node's ROS parameters (the same
+ones ``run_graph`` passes to separate processes with ``-p``, and the shipped
+``config/*.yaml`` files hold); :func:`run_in_process` builds the nodes in one
+rclpy context, spins them on one ``EventsExecutor`` until the plant is done
+and the recorder has every message, and returns the loop statistics and
+counters.
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from mr_damper_plant import contract as c
+
+__all__ = ['GraphConfig', 'GraphResult', 'node_parameters', 'run_in_process', 'FORCE_LAWS',
+           'CURRENT_LAWS']
+
+FORCE_LAWS = ('fuzzy', 'ours')
+CURRENT_LAWS = ('passive', 'skyhook')
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    """One run of the graph. Fields left None take the nodes' own defaults."""
+
+    law: str = 'fuzzy'
+    mode: str = 'lockstep'
+    duration_s: float = 10.0
+    loop_rate_hz: float = 1000.0
+    road: str = 'iso8608_C'
+    speed_m_per_s: float | None = None
+    seed: int = 0
+    installation_ratio: float | None = None
+    record: str | None = None            #: MCAP path; None: no recorder
+    command_timeout_ms: float | None = None
+    weights: str | None = None
+    gains_yaml: str | None = None
+    gains_profile: str | None = None
+    damper_yaml: str | None = None
+    quarter_car_yaml: str | None = None
+    with_inverse: bool = True            #: start the inverse node (needed by force laws)
+    settle_s: float | None = None
+    extra: dict[str, dict[str, Any]] = field(default_factory=dict)  #: node -> params
+
+    @property
+    def force_law(self) -> bool:
+        return self.law in FORCE_LAWS
+
+    def min_subscribers(self) -> int:
+        """Subscribers of damper/state the plant waits for: controller, inverse, recorder."""
+        return 1 + int(self.with_inverse or self.force_law) + int(self.record is not None)
+
+
+def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
+    """ROS parameters of each node of ``cfg`` (names as the nodes declare them)."""
+    plant: dict[str, Any] = {'mode': cfg.mode, 'loop_rate_hz': float(cfg.loop_rate_hz),
+                             'duration_s': float(cfg.duration_s), 'road': cfg.road,
+                             'seed': int(cfg.seed), 'min_subscribers': cfg.min_subscribers()}
+    controller: dict[str, Any] = {'law': cfg.law}
+    inverse: dict[str, Any] = {}
+    recorder: dict[str, Any] = {}
+    if cfg.speed_m_per_s is not None:
+        plant['speed_m_per_s'] = float(cfg.speed_m_per_s)
+    if cfg.installation_ratio is not None:
+        plant['installation_ratio'] = float(cfg.installation_ratio)
+        controller['installation_ratio'] = float(cfg.installation_ratio)
+    if cfg.command_timeout_ms is not None:
+        plant['command_timeout_ms'] = float(cfg.command_timeout_ms)
+    if cfg.settle_s is not None:
+        plant['settle_s'] = float(cfg.settle_s)
+    for key, target in (('damper_yaml', (plant, controller)),
+                        ('quarter_car_yaml', (plant,)), ('gains_yaml', (controller,)),
+                        ('gains_profile', (controller,)), ('weights', (inverse,))):
+        value = getattr(cfg, key)
+        if value:
+            for params in target:
+                params[key] = str(value)
+    out = {'plant_node': plant, 'controller_node': controller}
+    if cfg.with_inverse or cfg.force_law:
+        out['inverse_node'] = inverse
+    if cfg.record is not None:
+        recorder.update({'output': str(cfg.record), 'stop_on_complete': True})
+        out['recorder_node'] = recorder
+    for node, params in cfg.extra.items():
+        out.setdefault(node, {}).update(params)
+    return out
+
+
+@dataclass
+class GraphResult:
+    """What one run reports: the plant's loop statistics and every node's counters."""
+
+    config: GraphConfig
+    plant: dict[str, Any]
+    controller: dict[str, Any]
+    inverse: dict[str, Any] | None
+    recorder: dict[str, Any] | None
+    published: dict[str, int]       #: messages published per resolved topic, all nodes
+    wall_s: float
+    record: str | None = None
+
+
+def _overrides(params: dict[str, Any]) -> list[Any]:
+    from rclpy.parameter import Parameter
+    return [Parameter(name, value=value) for name, value in params.items()]
+
+
+def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None = None,
+                   timeout_s: float = 120.0, nodes_out: list | None = None) -> GraphResult:
+    """Run ``cfg`` with every node in this process, one context, one EventsExecutor.
+
+    ``inverse`` injects a model object into the inverse node instead of the
+    shipped weights. ``nodes_out``, if given, receives the node objects
+    (destroyed on return; their counters stay readable).
+    """
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.experimental import EventsExecutor
+
+    from mr_damper_plant.plant_node import PlantNode
+    from mr_inverse_model.inverse_node import InverseNode
+
+    from .controller_node import ControllerNode
+    from .recorder_node import RecorderNode
+
+    params = node_parameters(cfg)
+    context = Context()
+    kwargs: dict[str, Any] = {}
+    if domain_id is None and os.environ.get('ROS_DOMAIN_ID'):
+        domain_id = int(os.environ['ROS_DOMAIN_ID'])
+    if domain_id is not None:
+        kwargs['domain_id'] = domain_id
+    rclpy.init(context=context, **kwargs)
+    nodes: dict[str, Any] = {}
+    executor = None
+    t0 = time.monotonic()
+    try:
+        def make(name: str, cls: type, **extra: Any) -> Any:
+            node = cls(context=context, parameter_overrides=_overrides(params[name]), **extra)
+            nodes[name] = node
+            return node
+
+        recorder = make('recorder_node', RecorderNode) if 'recorder_node' in params else None
+        controller = make('controller_node', ControllerNode)
+        inv = (make('inverse_node', InverseNode, inverse=inverse)
+               if 'inverse_node' in params else None)
+        plant = make('plant_node', PlantNode)
+        if nodes_out is not None:
+            nodes_out.extend(nodes.values())
+        executor = EventsExecutor(context=context)
+        for node in nodes.values():
+            executor.add_node(node)
+        _spin(executor, plant.done, context, t0 + timeout_s, 'the plant to finish')
+        for node in (controller, inv):
+            if node is not None:
+                node.stop_reporting()
+                node.publish_diagnostics()
+        if recorder is not None:
+            _spin(executor, recorder.done, context, time.monotonic() + 30.0,
+                  'the recorder to receive every message')
+        plant.finish()
+        published: dict[str, int] = {}
+        for node in nodes.values():
+            for topic, count in getattr(node, 'published', dict)().items():
+                published[topic] = published.get(topic, 0) + count
+        rec_counts = None
+        if recorder is not None:
+            recorder.finish()
+            rec_counts = recorder.counts()
+            rec_counts['missing'] = sum(recorder.missing().values())
+        return GraphResult(config=cfg, plant=plant.report(), controller=controller.report(),
+                           inverse=None if inv is None else inv.report(), recorder=rec_counts,
+                           published=published, wall_s=time.monotonic() - t0,
+                           record=cfg.record)
+    finally:
+        for node in nodes.values():
+            finish = getattr(node, 'finish', None)
+            if isinstance(node, RecorderNode) and finish is not None:
+                finish()  # close the file even when the run failed
+        for node in nodes.values():
+            node.destroy_node()
+        if executor is not None:
+            executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
+def _spin(executor: Any, future: Any, context: Any, deadline: float, what: str) -> None:
+    while not future.done():
+        if not context.ok():
+            raise RuntimeError(f'context shut down while waiting for {what}')
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'timed out waiting for {what}')
+        executor.spin_until_future_complete(future, timeout_sec=0.2)
+
+
+def with_record(cfg: GraphConfig, path: str | Path | None) -> GraphConfig:
+    return replace(cfg, record=None if path is None else str(path))

@@ -1,0 +1,178 @@
+"""The recorder node: every contract topic to an MCAP file, without rosbag2.
+
+``ros2 run mr_suspension_control recorder_node --ros-args -p output:=run.mcap``
+
+Raw subscriptions (``raw=True``: the CDR bytes as they came off the wire)
+feed :class:`~mr_suspension_control.recording.McapWriter`; schemas and
+encodings as :mod:`.recording` describes, so rosbags, the mcap readers and
+Foxglove open the file. The recorder counts what it received and what it
+wrote per topic, stores both in the file's ``mrsus_recorder`` metadata and
+logs them; they must be equal.
+
+The file is finished (summary and footer written) on SIGINT, SIGTERM and a
+normal end. With ``stop_on_complete`` the node ends by itself once the
+plant's final diagnostics have arrived and every message the plant says it
+published has been received (then ``quiet_s`` without traffic), or after
+``complete_timeout_s`` (exit status 1 if messages are missing).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from datetime import datetime
+from typing import Any, Callable
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from rclpy.task import Future
+
+from mr_damper_plant import contract as c
+
+from .recording import RECORDER_METADATA, McapWriter, RecordingError
+
+__all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
+
+RECORDER_PARAMS = (
+    c.Param('output', '', "MCAP file to write ('' = mrsus_<date>_<time>.mcap here)"),
+    c.Param('topics', [t.name for t in c.TOPICS], 'contract topics to record (relative names '
+            'resolve in the node namespace)'),
+    c.Param('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
+    c.Param('chunk_size_kib', 256, 'chunk size (KiB); a killed recorder loses at most one chunk',
+            range=(1, 65536)),
+    c.Param('transient_local', True, 'subscribe TRANSIENT_LOCAL (gets the start of a run if it '
+            'joins late); false to record a source that offers only VOLATILE'),
+    c.Param('stop_on_complete', False, 'end by itself after the plant reports complete and '
+            'every message it published has arrived'),
+    c.Param('quiet_s', 0.3, 'stop_on_complete: traffic-free time before ending (s)',
+            range=(0.0, 60.0)),
+    c.Param('complete_timeout_s', 10.0, 'stop_on_complete: give up waiting for missing '
+            'messages after this long (s)', range=(0.1, 3600.0)),
+)
+
+
+class RecorderNode(Node):
+    """The recorder as a node. Extra kwargs go to ``Node``."""
+
+    def __init__(self, node_name: str = 'recorder_node', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        p = c.declare_parameters(self, RECORDER_PARAMS)
+        self.params = p
+        unknown = [t for t in p['topics'] if t not in c.TOPIC_BY_NAME]
+        if unknown:
+            raise c.NodeParameterError(
+                f"parameter 'topics' = {unknown!r} is not allowed: each one of "
+                f"[{', '.join(t.name for t in c.TOPICS)}]")
+        output = p['output'] or datetime.now().strftime('mrsus_%Y%m%d_%H%M%S.mcap')
+        try:
+            self.writer = McapWriter(output, compression=p['compression'],
+                                     chunk_size=p['chunk_size_kib'] * 1024)
+        except (OSError, RecordingError) as exc:
+            raise c.NodeParameterError(
+                f"parameter 'output' = {output!r} is not allowed: {exc}") from None
+        self.output = output
+        self.received: dict[str, int] = {}
+        self.written: dict[str, int] = {}
+        self.failed = 0
+        self._last_rx_ns = time.monotonic_ns()
+        self._expected: dict[str, int] | None = None
+        self._complete_ns: int | None = None
+        self.done = Future()
+        self.exit_code = 0
+        self._finished = False
+        qos = c.record_qos(p['transient_local'])
+        self._subs = []
+        for name in p['topics']:
+            topic = c.TOPIC_BY_NAME[name]
+            resolved = self.resolve_topic_name(name)
+            channel = self.writer.add_channel(resolved, topic.type_name)
+            self.received[resolved] = 0
+            self.written[resolved] = 0
+            callback = self._make_callback(resolved, channel, name == c.DIAGNOSTICS)
+            self._subs.append(self.create_subscription(topic.msg_type, name, callback, qos,
+                                                       raw=True))
+        self._timer = None
+        if p['stop_on_complete']:
+            self._timer = self.create_timer(0.05, self._check_complete,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f'recording {len(self._subs)} topics to {output}')
+
+    def _make_callback(self, topic: str, channel: int, diagnostics: bool
+                       ) -> Callable[[bytes], None]:
+        received = self.received
+        written = self.written
+        write = self.writer.write
+        clock = time.time_ns
+
+        def on_message(data: bytes) -> None:
+            received[topic] += 1
+            self._last_rx_ns = time.monotonic_ns()
+            try:
+                write(channel, data, clock())
+            except Exception as exc:  # noqa: BLE001 - count it, keep recording the rest
+                self.failed += 1
+                self.get_logger().error(f'{topic}: write failed: {exc}')
+                return
+            written[topic] += 1
+            if diagnostics and self.params['stop_on_complete']:
+                self._on_diagnostics(data)
+
+        return on_message
+
+    def _on_diagnostics(self, data: bytes) -> None:
+        msg = deserialize_message(data, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type)
+        for status in msg.status:
+            values = c.status_values(status)
+            if status.hardware_id == 'mr_damper_plant' and values.get(c.COMPLETE_KEY) == 'true':
+                self._expected = {k[len(c.PUBLISHED_PREFIX):]: int(v) for k, v in values.items()
+                                  if k.startswith(c.PUBLISHED_PREFIX)}
+                self._complete_ns = time.monotonic_ns()
+
+    def missing(self) -> dict[str, int]:
+        """Messages the plant published that have not arrived (after its final report)."""
+        if self._expected is None:
+            return {}
+        return {t: n - self.received.get(t, 0) for t, n in self._expected.items()
+                if t in self.received and self.received[t] < n}
+
+    def _check_complete(self) -> None:
+        if self._complete_ns is None or self.done.done():
+            return
+        now = time.monotonic_ns()
+        missing = self.missing()
+        if not missing and now - self._last_rx_ns >= self.params['quiet_s'] * 1e9:
+            self.done.set_result(0)
+        elif now - self._complete_ns > self.params['complete_timeout_s'] * 1e9:
+            self.get_logger().error(f'plant complete but messages missing: {missing}')
+            self.exit_code = 1
+            self.done.set_result(1)
+
+    def counts(self) -> dict[str, Any]:
+        out: dict[str, Any] = {'received': sum(self.received.values()),
+                               'written': sum(self.written.values()), 'failed': self.failed}
+        for topic in self.received:
+            out[f'received:{topic}'] = self.received[topic]
+            out[f'written:{topic}'] = self.written[topic]
+        return out
+
+    def finish(self) -> None:
+        """Store the counts and finish the file; idempotent."""
+        if self._finished:
+            return
+        self._finished = True
+        counts = self.counts()
+        missing = self.missing()
+        counts['missing'] = sum(missing.values())
+        self.writer.add_metadata(RECORDER_METADATA, counts)
+        self.writer.close()
+        self.get_logger().info(
+            f"{self.output}: received {counts['received']}, written {counts['written']}, "
+            f"failed {counts['failed']}, missing {counts['missing']}")
+
+
+def main(args: list[str] | None = None) -> int:
+    return c.run_node('recorder_node', lambda context: RecorderNode(context=context), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

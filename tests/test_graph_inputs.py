@@ -1,0 +1,141 @@
+"""Bad values on every input topic: dropped, counted, never passed on; the loop keeps running.
+
+A saboteur node, in the same process as the graph (realtime, 1 kHz), sends
+NaN, inf and absurd values on body/velocity, damper/state,
+damper/force_request and damper/current_command while the plant runs.
+"""
+import math
+
+from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
+
+import rclpy
+from mr_damper_plant import contract as c
+from mr_damper_plant.plant_node import PlantNode
+from mr_inverse_model.inverse_node import InverseNode
+from mr_suspension_control.controller_node import ControllerNode
+from rclpy.clock import Clock, ClockType
+from rclpy.context import Context
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from test_graph_support import make_inverse, ros_env  # noqa: F401 - fixture
+
+NAN, INF = math.nan, math.inf
+BAD_VELOCITY = [NAN, INF, -INF, 1e9]
+BAD_STATE = [(NAN, 0.0, 0.0), (0.0, NAN, 0.0), (0.0, 0.0, NAN), (INF, 0.0, 0.0),
+             (0.0, -INF, 0.0), (5.0, 0.0, 0.0), (0.0, 0.0, 1e12)]
+BAD_REQUEST = [NAN, INF, -INF, 1e12]
+BAD_CURRENT = [NAN, INF, -INF, -1.0, 5.0]
+
+
+class Saboteur(Node):
+    """Publishes one bad message per topic every 20 ms, stamped now, then stops."""
+
+    def __init__(self, context):
+        super().__init__('saboteur', context=context)
+        qos = c.publisher_qos()
+        self.pub_v = self.create_publisher(TwistStamped, c.BODY_VELOCITY, qos)
+        self.pub_s = self.create_publisher(Vector3Stamped, c.DAMPER_STATE, qos)
+        self.pub_f = self.create_publisher(WrenchStamped, c.FORCE_REQUEST, qos)
+        self.pub_i = self.create_publisher(Vector3Stamped, c.CURRENT_COMMAND, qos)
+        self.sent = {'v': 0, 's': 0, 'f': 0, 'i': 0}
+        self.round = 0
+        self.timer = self.create_timer(0.02, self.tick,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def tick(self):
+        r = self.round
+        if r >= 12:
+            self.timer.cancel()
+            return
+        self.round += 1
+        stamp = self.get_clock().now().to_msg()
+        m = TwistStamped()
+        m.header.stamp = stamp
+        m.twist.linear.z = BAD_VELOCITY[r % len(BAD_VELOCITY)]
+        self.pub_v.publish(m)
+        self.sent['v'] += 1
+        m = Vector3Stamped()
+        m.header.stamp = stamp
+        m.vector.x, m.vector.y, m.vector.z = BAD_STATE[r % len(BAD_STATE)]
+        self.pub_s.publish(m)
+        self.sent['s'] += 1
+        m = WrenchStamped()
+        m.header.stamp = stamp
+        m.wrench.force.z = BAD_REQUEST[r % len(BAD_REQUEST)]
+        self.pub_f.publish(m)
+        self.sent['f'] += 1
+        m = Vector3Stamped()
+        m.header.stamp = stamp
+        m.vector.x = BAD_CURRENT[r % len(BAD_CURRENT)]
+        self.pub_i.publish(m)
+        self.sent['i'] += 1
+
+
+class Spy(Node):
+    """Keeps every force request and current command on the wire (the saboteur's are all
+    bad, so the good ones are the graph's own)."""
+
+    def __init__(self, context):
+        super().__init__('spy', context=context)
+        self.requests = []
+        self.currents = []
+        self.create_subscription(WrenchStamped, c.FORCE_REQUEST,
+                                 lambda m: self.requests.append(m.wrench.force.z),
+                                 c.record_qos())
+        self.create_subscription(Vector3Stamped, c.CURRENT_COMMAND,
+                                 lambda m: self.currents.append(m.vector.x), c.record_qos())
+
+
+def test_bad_values_are_dropped_and_counted(ros_env):  # noqa: F811
+    ctx = Context()
+    rclpy.init(context=ctx)
+    nodes = []
+    executor = None
+    try:
+        controller = ControllerNode(context=ctx, parameter_overrides=[
+            Parameter('law', value='fuzzy')])
+        inverse = InverseNode(context=ctx, inverse=make_inverse())
+        saboteur = Saboteur(ctx)
+        spy = Spy(ctx)
+        plant = PlantNode(context=ctx, parameter_overrides=[
+            Parameter('mode', value='realtime'), Parameter('duration_s', value=1.0),
+            Parameter('min_subscribers', value=2), Parameter('settle_s', value=0.0),
+            Parameter('command_timeout_ms', value=50.0)])
+        nodes = [controller, inverse, saboteur, spy, plant]
+        executor = EventsExecutor(context=ctx)
+        for node in nodes:
+            executor.add_node(node)
+        while not plant.done.done():
+            executor.spin_until_future_complete(plant.done, timeout_sec=0.2)
+        # Let the last messages in flight arrive.
+        for _ in range(3):
+            executor.spin_until_future_complete(rclpy.task.Future(), timeout_sec=0.1)
+
+        sent = saboteur.sent
+        assert sent['v'] == 12
+        # Every bad message was counted by every node that takes its topic ...
+        assert plant.stats.dropped == sent['i']
+        assert controller.dropped == sent['v'] + sent['s']
+        assert inverse.dropped == sent['s'] + sent['f']
+        # ... the loop kept running to the end ...
+        assert plant.stats.steps == 1000
+        assert controller.answered == 1001
+        assert inverse.answered == 1001
+        # ... and nothing bad was passed on by the graph's own nodes.
+        good_currents = [x for x in spy.currents if 0.0 <= x <= 1.0]
+        assert len(good_currents) == inverse.answered
+        assert len(spy.currents) == inverse.answered + sent['i']
+        good_requests = [f for f in spy.requests if math.isfinite(f) and abs(f) < 1e5]
+        assert len(good_requests) == controller.answered
+        assert len(spy.requests) == controller.answered + sent['f']
+        # The counters are in the diagnostics too.
+        assert plant.report()['dropped'] == sent['i']
+        assert controller.report()['dropped'] == controller.dropped
+        assert inverse.report()['dropped'] == inverse.dropped
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        if executor is not None:
+            executor.shutdown()
+        rclpy.try_shutdown(context=ctx)

@@ -1,0 +1,74 @@
+"""Lockstep graph in one process == the offline closed loop, figure for figure.
+
+The plant, controller, inverse and recorder nodes run in one rclpy context on
+one EventsExecutor; the RMS figures are computed from the MCAP the recorder
+wrote and compared with simulate_closed_loop on the same road and seed.
+"""
+import numpy as np
+import pytest
+
+from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import load_quarter_car
+from mr_damper_plant.roads import make_road
+from mr_suspension_control.controllers import make_controller
+from mr_suspension_control.graph import GraphConfig, run_in_process
+from mr_suspension_control.recording import load_run
+from mr_suspension_control.simulate import simulate_closed_loop
+from test_graph_support import make_inverse, ros_env  # noqa: F401 - fixture
+
+DURATION_S = 1.0
+SPEED = 16.0
+RATIO = 0.63
+SEED = 3
+
+
+@pytest.mark.parametrize('law', ['passive', 'skyhook', 'fuzzy'])
+def test_lockstep_graph_equals_offline_simulation(law, tmp_path, ros_env):  # noqa: F811
+    path = tmp_path / f'{law}.mcap'
+    cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,
+                      installation_ratio=RATIO, seed=SEED, record=str(path), settle_s=0.0,
+                      gains_yaml=None)
+    graph_inverse = make_inverse()
+    result = run_in_process(cfg, inverse=graph_inverse, timeout_s=90)
+
+    n_samples = int(round(DURATION_S * 1000)) + 1
+    assert result.plant['steps'] == n_samples - 1
+    assert result.plant['fallback'] == 0 and result.plant['stale'] == 0
+    assert result.plant['dropped'] == 0 and result.plant['late'] == 0
+    assert result.recorder['received'] == result.recorder['written']
+    assert result.recorder['missing'] == 0
+
+    run = load_run(path)
+    assert run.stamp_ns.size == n_samples
+    assert np.all(np.diff(run.stamp_ns) == 1_000_000)
+
+    # The offline reference, with the same law and gains the node used.
+    damper = BoucWenDamper()
+    controller = _same_controller(law, damper)
+    road = make_road('iso8608_C', SPEED, DURATION_S, 1e-3, SEED)
+    car = load_quarter_car(installation_ratio=RATIO)
+    offline = simulate_closed_loop(controller, road, car, damper,
+                                   inverse=make_inverse() if law == 'fuzzy' else None)
+    ref = offline.metrics()
+    got = run.metrics()
+    for key, want in (('rms_body_accel', ref.rms_body_accel), ('rms_deflection',
+                                                               ref.rms_deflection),
+                      ('rms_tire_load', ref.rms_tire_load)):
+        want = float(np.squeeze(want))
+        assert got[key] == pytest.approx(want, rel=1e-9, abs=0), (key, got[key], want)
+    # Sample by sample, too: the same currents and the same accelerations.
+    np.testing.assert_allclose(run.current, offline.current[0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(run.body_acceleration, offline.body_acceleration[0], rtol=1e-12,
+                               atol=1e-12)
+
+
+def _same_controller(law, damper):
+    """The law with the gains the controller node reports it used (tuned file or paper)."""
+    from mr_suspension_control.node_params import tuned_defaults
+    d = tuned_defaults()
+    if law == 'skyhook':
+        return make_controller('skyhook', damper, on_current_A=d.gain('skyhook', 'on_current_A'))
+    if law == 'fuzzy':
+        return make_controller('fuzzy', damper, **{k: d.gain('fuzzy', k) for k in (
+            'K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m')})
+    return make_controller(law, damper)

@@ -9,6 +9,11 @@ if [ -f "$_mrsus_root/ros2_ws/install/setup.bash" ]; then
   # shellcheck disable=SC1091
   . "$_mrsus_root/ros2_ws/install/setup.bash"
   eval "$_mrsus_u"
+  # The console scripts live where `ros2 run` looks (lib/<pkg>); put them on PATH as well.
+  for _mrsus_bin in "$_mrsus_root"/ros2_ws/install/*/lib/*/; do
+    case ":$PATH:" in *":${_mrsus_bin%/}:"*) ;; *) PATH="${_mrsus_bin%/}:$PATH" ;; esac
+  done
+  export PATH
 fi
 # ROS traffic stays on this machine (DESIGN.md section 4).
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
@@ -18,4 +23,4 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 _mrsus_hash=$(cat "$_mrsus_root"/ros2_ws/src/*/*/kernels.py "$_mrsus_root"/ros2_ws/src/*/*/fast_loop.py 2>/dev/null | md5sum | cut -c1-12)
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$_mrsus_root/.cache/numba/$_mrsus_hash}"
 export MPLBACKEND=Agg
-unset _mrsus_root _mrsus_u _mrsus_hash
+unset _mrsus_root _mrsus_u _mrsus_hash _mrsus_bin

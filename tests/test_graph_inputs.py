@@ -18,7 +18,7 @@ from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from test_graph_support import make_inverse, ros_env  # noqa: F401 - fixture
+from test_graph_support import ros_env, weights  # noqa: F401 - fixtures
 
 NAN, INF = math.nan, math.inf
 BAD_VELOCITY = [NAN, INF, -INF, 1e9]
@@ -87,7 +87,7 @@ class Spy(Node):
                                  lambda m: self.currents.append(m.vector.x), c.record_qos())
 
 
-def test_bad_values_are_dropped_and_counted(ros_env):  # noqa: F811
+def test_bad_values_are_dropped_and_counted(ros_env, weights):  # noqa: F811
     ctx = Context()
     rclpy.init(context=ctx)
     nodes = []
@@ -95,7 +95,8 @@ def test_bad_values_are_dropped_and_counted(ros_env):  # noqa: F811
     try:
         controller = ControllerNode(context=ctx, parameter_overrides=[
             Parameter('law', value='fuzzy')])
-        inverse = InverseNode(context=ctx, inverse=make_inverse())
+        inverse = InverseNode(context=ctx, parameter_overrides=[
+            Parameter('weights', value=weights)])
         saboteur = Saboteur(ctx)
         spy = Spy(ctx)
         plant = PlantNode(context=ctx, parameter_overrides=[

@@ -14,7 +14,7 @@ from mr_suspension_control.controllers import make_controller
 from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import load_run
 from mr_suspension_control.simulate import simulate_closed_loop
-from test_graph_support import make_inverse, ros_env  # noqa: F401 - fixture
+from test_graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
 
 DURATION_S = 1.0
 SPEED = 16.0
@@ -23,13 +23,12 @@ SEED = 3
 
 
 @pytest.mark.parametrize('law', ['passive', 'skyhook', 'fuzzy'])
-def test_lockstep_graph_equals_offline_simulation(law, tmp_path, ros_env):  # noqa: F811
+def test_lockstep_graph_equals_offline_simulation(law, tmp_path, ros_env, weights):  # noqa: F811
     path = tmp_path / f'{law}.mcap'
     cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,
                       installation_ratio=RATIO, seed=SEED, record=str(path), settle_s=0.0,
-                      gains_yaml=None)
-    graph_inverse = make_inverse()
-    result = run_in_process(cfg, inverse=graph_inverse, timeout_s=90)
+                      weights=weights or None)
+    result = run_in_process(cfg, timeout_s=90)  # the inverse node loads the weights itself
 
     n_samples = int(round(DURATION_S * 1000)) + 1
     assert result.plant['steps'] == n_samples - 1
@@ -48,7 +47,7 @@ def test_lockstep_graph_equals_offline_simulation(law, tmp_path, ros_env):  # no
     road = make_road('iso8608_C', SPEED, DURATION_S, 1e-3, SEED)
     car = load_quarter_car(installation_ratio=RATIO)
     offline = simulate_closed_loop(controller, road, car, damper,
-                                   inverse=make_inverse() if law == 'fuzzy' else None)
+                                   inverse=make_inverse(weights) if law == 'fuzzy' else None)
     ref = offline.metrics()
     got = run.metrics()
     for key, want in (('rms_body_accel', ref.rms_body_accel), ('rms_deflection',
@@ -72,3 +71,56 @@ def _same_controller(law, damper):
         return make_controller('fuzzy', damper, **{k: d.gain('fuzzy', k) for k in (
             'K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m')})
     return make_controller(law, damper)
+
+
+def test_restarted_plant_resets_controller_and_inverse(ros_env, weights):  # noqa: F811
+    """A second plant run (stamps start again at 0) gets the very same answers as the first:
+    the Elman context and the law were reset, not carried over."""
+    import rclpy
+    from geometry_msgs.msg import Vector3Stamped
+    from rclpy.context import Context
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+
+    from mr_damper_plant import contract as c
+    from mr_damper_plant.plant_node import PlantNode
+    from mr_inverse_model.inverse_node import InverseNode
+    from mr_suspension_control.controller_node import ControllerNode
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    executor = EventsExecutor(context=ctx)
+    nodes = []
+    try:
+        controller = ControllerNode(context=ctx, parameter_overrides=[
+            Parameter('law', value='fuzzy')])
+        inverse = InverseNode(context=ctx, parameter_overrides=[
+            Parameter('weights', value=weights)])
+        spy = rclpy.create_node('spy', context=ctx)
+        currents = []
+        spy.create_subscription(Vector3Stamped, c.CURRENT_COMMAND,
+                                lambda m: currents.append(m.vector.x), c.record_qos())
+        nodes += [controller, inverse, spy]
+        for node in nodes:
+            executor.add_node(node)
+        runs = []
+        for _ in range(2):
+            currents.clear()
+            plant = PlantNode(context=ctx, parameter_overrides=[
+                Parameter('mode', value='lockstep'), Parameter('duration_s', value=0.3),
+                Parameter('min_subscribers', value=2), Parameter('settle_s', value=0.0)])
+            executor.add_node(plant)
+            while not plant.done.done():
+                executor.spin_until_future_complete(plant.done, timeout_sec=0.2)
+            assert plant.stats.steps == 300 and plant.stats.fallback == 0
+            executor.remove_node(plant)
+            plant.destroy_node()
+            runs.append(list(currents))
+        assert inverse.resets == 1 and controller.resets == 1
+        assert len(runs[0]) == 301 and runs[0] == runs[1]
+        assert len(set(runs[0])) > 10  # the currents do vary: the check has teeth
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=ctx)

@@ -20,7 +20,7 @@ from rosbags.highlevel import AnyReader
 
 from mr_suspension_control.recording import load_run, read_summary, RecordingError
 from mr_suspension_control.run_graph import find_executable, node_command
-from test_graph_support import ros_env, shm_clean  # noqa: F401 - fixture
+from test_graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
 
 
 def _start(node, params, log):
@@ -144,7 +144,8 @@ def find_executable_recover():
     ('plant_node', ['-p', 'damper_yaml:=/no/such/damper.yaml'], ["'damper_yaml'", 'no such file']),
     ('controller_node', ['-p', 'law:=bangbang'], ["'law'", 'passive', 'skyhook', 'fuzzy']),
 ])
-def test_bad_parameter_stops_the_node_with_one_clear_line(node, args, words, ros_env):  # noqa: F811
+def test_bad_parameter_stops_the_node_with_one_clear_line(node, args, words,
+                                                          ros_env):  # noqa: F811
     out = subprocess.run([find_executable(node), '--ros-args', *args], capture_output=True,
                          text=True, timeout=60, env=dict(os.environ))
     assert out.returncode == 2
@@ -174,7 +175,7 @@ def _share(package):
     return Path(get_package_share_directory(package))
 
 
-def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env):  # noqa: F811
+def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env, weights):  # noqa: F811
     """Every shipped config/*.yaml parameter file is accepted by the node it names."""
     import rclpy
     from rclpy.context import Context
@@ -203,7 +204,7 @@ def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env):  # noqa: F8
                 extra = {}
                 overrides = []
                 if name == 'inverse_node':
-                    extra['inverse'] = make_inverse()
+                    extra['inverse'] = make_inverse(weights)
                 if name == 'recorder_node':
                     overrides.append(Parameter('output', value=str(tmp_path / 'x.mcap')))
                 node = classes[name](context=ctx, parameter_overrides=overrides, **extra)

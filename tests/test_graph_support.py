@@ -3,9 +3,10 @@
 * ``ros_env`` fixture: localhost-only discovery and a ROS domain id of its
   own per test (from a range, by process id and a counter), so parallel test
   runs on this machine do not hear each other.
-* ``make_inverse()``: the shipped Elman run time if its weights are there,
-  else a stateless numerical inverse with the same interface (the graph and
-  the offline loop then use the same stand-in).
+* ``weights`` fixture: '' (the shipped Elman weights) if they are there,
+  else a random Elman file of the same format, so the force path runs the
+  real run time and the inverse node loads it itself; ``make_inverse``
+  loads the same model for the offline side.
 """
 from __future__ import annotations
 
@@ -41,36 +42,27 @@ def shm_clean() -> None:
         pass
 
 
-class StatelessInverse:
-    """Stand-in inverse: the damper's numerical inverse with z saturated in the direction of
-    motion (no hidden state), NaN-safe, clamped to [0, I_max]."""
+def write_test_weights(directory) -> str:
+    """A random (untrained) Elman weight file of the shipped format; returns its stem path.
 
-    def __init__(self) -> None:
-        from mr_damper_plant.damper import BoucWenDamper
-        self.damper = BoucWenDamper()
-        self.current_max_A = self.damper.current_max_A
-
-    def predict(self, stroke_m, stroke_rate_m_per_s, force_request_N):
-        x = np.asarray(stroke_m, dtype=float)
-        v = np.asarray(stroke_rate_m_per_s, dtype=float)
-        f = np.asarray(force_request_N, dtype=float)
-        ok = np.isfinite(x) & np.isfinite(v) & np.isfinite(f)
-        x, v, f = (np.where(ok, a, 0.0) for a in (x, v, f))
-        z = np.sign(v) * self.damper.coefficients(0.0).z_saturation
-        current = self.damper.invert(f, x, v, z, 1e-3)
-        return np.where(ok, current, 0.0)
-
-    def reset(self) -> None:
-        pass
-
-
-def make_inverse():
-    """A fresh inverse model: the shipped Elman weights, else :class:`StatelessInverse`."""
-    try:
-        from mr_inverse_model.runtime import load_inverse
-        return load_inverse()
-    except Exception:  # noqa: BLE001 - weights not shipped yet
-        return StatelessInverse()
+    Lets the force path (fuzzy -> inverse node -> plant) and the Elman context run the real
+    run time before trained weights are shipped.
+    """
+    from mr_damper_plant.params import load_damper
+    from mr_inverse_model.weight_files import ForceBandCoefficients, InverseWeights, save_weights
+    rng = np.random.default_rng(7)
+    hidden = 10
+    arrays = {'W1': rng.normal(0, 0.8, (hidden, 3)), 'W2': rng.normal(0, 0.3, (hidden, hidden)),
+              'b_h': rng.normal(0, 0.3, hidden), 'W3': rng.normal(0, 0.8, (1, hidden)),
+              'b_o': np.zeros(1), 'input_mean': np.zeros(3),
+              'input_std': np.array([0.01, 0.1, 500.0]), 'output_mean': np.array(0.5),
+              'output_std': np.array(0.3)}
+    weights = InverseWeights.from_arrays(
+        'elman', arrays, current_max_A=1.0,
+        force_band=ForceBandCoefficients.from_damper_params(load_damper()))
+    stem = os.path.join(str(directory), 'elman_test')
+    save_weights(stem, weights)
+    return stem
 
 
 def has_shipped_weights() -> bool:
@@ -80,3 +72,17 @@ def has_shipped_weights() -> bool:
         return True
     except Exception:  # noqa: BLE001
         return False
+
+
+@pytest.fixture(scope='session')
+def weights(tmp_path_factory) -> str:
+    """'' (the shipped Elman weights) if they exist, else the path of a random Elman file."""
+    if has_shipped_weights():
+        return ''
+    return write_test_weights(tmp_path_factory.mktemp('weights'))
+
+
+def make_inverse(weights: str = ''):
+    """A fresh run-time inverse model of ``weights`` ('' = shipped)."""
+    from mr_inverse_model.runtime import load_inverse
+    return load_inverse(weights or None)

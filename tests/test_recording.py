@@ -17,7 +17,7 @@ from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import (McapWriter, RecordingError, iter_messages,
                                              message_definition, read_summary, recover,
                                              recover_main)
-from test_graph_support import make_inverse, ros_env  # noqa: F401 - fixture
+from test_graph_support import ros_env, weights  # noqa: F401 - fixtures
 
 
 def _twist(i):
@@ -99,11 +99,11 @@ def test_writer_file_read_by_rosbags_and_rclpy(tmp_path):
         'type': 'geometry_msgs/msg/TwistStamped', 'count': 50}
 
 
-def test_graph_recording_holds_every_published_message(tmp_path, ros_env):  # noqa: F811
+def test_graph_recording_holds_every_published_message(tmp_path, ros_env, weights):  # noqa: F811
     path = tmp_path / 'graph.mcap'
     cfg = GraphConfig(law='fuzzy', mode='lockstep', duration_s=0.5, record=str(path),
-                      settle_s=0.0)
-    result = run_in_process(cfg, inverse=make_inverse(), timeout_s=60)
+                      settle_s=0.0, weights=weights or None)
+    result = run_in_process(cfg, timeout_s=60)
     with AnyReader([path]) as reader:
         counts = {}
         types = {}

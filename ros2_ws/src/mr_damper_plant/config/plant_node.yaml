@@ -20,3 +20,4 @@ plant_node:
     start_timeout_s: 30.0
     settle_s: 0.2
     diagnostics_period_s: 1.0
+    stats_file: ""               # also write the final report as JSON here

@@ -38,14 +38,16 @@ Loop statistics go to ``diagnostics`` (see the contract) every
 """
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
 from collections import deque
+from pathlib import Path
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -90,6 +92,7 @@ PLANT_PARAMS = (
             'nodes has discovered each other', range=(0.0, 60.0)),
     c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
             range=(0.05, 3600.0)),
+    c.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
 )
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
@@ -144,12 +147,15 @@ class PlantNode(Node):
         self.params = p
         try:
             damper = BoucWenDamper(load_damper(c.existing_file('damper_yaml', p['damper_yaml'])))
-            overrides = ({'installation_ratio': p['installation_ratio']}
-                         if p['installation_ratio'] > 0 else {})
+        except ParameterError as exc:
+            raise c.NodeParameterError(f"parameter 'damper_yaml': {exc}") from None
+        overrides = ({'installation_ratio': p['installation_ratio']}
+                     if p['installation_ratio'] > 0 else {})
+        try:
             car_params = load_quarter_car(
                 c.existing_file('quarter_car_yaml', p['quarter_car_yaml']), **overrides)
         except ParameterError as exc:
-            raise c.NodeParameterError(f'parameter file: {exc}') from None
+            raise c.NodeParameterError(f"parameter 'quarter_car_yaml': {exc}") from None
         self.current_max_A = damper.current_max_A
         if p['failsafe_current_A'] > self.current_max_A:
             raise c.NodeParameterError(
@@ -193,19 +199,18 @@ class PlantNode(Node):
         self._pub_state = self._pubs[c.DAMPER_STATE]
         self._pub_acc = self._pubs[c.BODY_ACCELERATION]
         self._pub_load = self._pubs[c.WHEEL_LOAD]
-        self._m_vel = TwistStamped()
-        self._m_state = Vector3Stamped()
-        self._m_acc = AccelStamped()
-        self._m_load = WrenchStamped()
-        self._m_clock = ClockMsg()
+        self.raw_codec = c.raw_codec_ok()
+        self._m_vel: Any = None    # the last sample's body/velocity and damper/state, as sent
+        self._m_state: Any = None
         self._sub = self.create_subscription(Vector3Stamped, c.CURRENT_COMMAND,
-                                             self._on_command, c.control_qos())
+                                             self._on_command, c.control_qos(), raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._phase = _WAITING
         self._created_ns = time.monotonic_ns()
         self._matched_ns: int | None = None
         self.done = Future()
         self.exit_code = 0
+        self.interrupted = False
         self._finished = False
         # realtime: newest valid command
         self._cmd_current = p['failsafe_current_A']
@@ -232,8 +237,9 @@ class PlantNode(Node):
 
     # -- start-up --------------------------------------------------------------------------
     def _peers_ready(self) -> bool:
-        return (self._pub_state.publisher.get_subscription_count() >= self.params['min_subscribers']
-                and (self.params['min_subscribers'] == 0 or self._sub_publishers() >= 1))
+        wanted = self.params['min_subscribers']
+        return (self._pub_state.publisher.get_subscription_count() >= wanted
+                and (wanted == 0 or self._sub_publishers() >= 1))
 
     def _sub_publishers(self) -> int:
         return self.count_publishers(self._sub.topic_name)
@@ -246,7 +252,9 @@ class PlantNode(Node):
                     self._matched_ns = now
                 if now - self._matched_ns >= self.params['settle_s'] * 1e9:
                     self._start()
-            elif now - self._created_ns > self.params['start_timeout_s'] * 1e9:
+                return
+            self._matched_ns = None
+            if now - self._created_ns > self.params['start_timeout_s'] * 1e9:
                 if self.lockstep:
                     self.get_logger().error(
                         f"no peers after {self.params['start_timeout_s']:g} s "
@@ -261,15 +269,17 @@ class PlantNode(Node):
                     self._start()
         elif self._phase == _RUNNING and self.lockstep and self._awaiting:
             waited = now - self._await_since_ns
-            if waited >= self._lock_timeout_ns:
-                self.stats.fallback += 1
-                self.stats.stale += 1
-                self._lockstep_advance(self.params['failsafe_current_A'])
-            elif waited >= self._lock_timeout_ns // 2 and self._resent_k != self._k:
+            if waited >= self._lock_timeout_ns // 2 and self._resent_k != self._k:
+                # Resend the controller's inputs once (an answer may have been lost to a
+                # late discovery); controller and inverse answer a repeat from their cache.
                 self._resent_k = self._k
                 self.stats.resent += 1
                 self._pub_vel.publish(self._m_vel)
                 self._pub_state.publish(self._m_state)
+            elif waited >= self._lock_timeout_ns and self._resent_k == self._k:
+                self.stats.fallback += 1
+                self.stats.stale += 1
+                self._lockstep_advance(self.params['failsafe_current_A'])
 
     def _start(self) -> None:
         self._phase = _RUNNING
@@ -285,26 +295,16 @@ class PlantNode(Node):
     def _publish_sample(self, stamp: int) -> None:
         kernels.qc_measure(self._state, self._road[self._k], self._carvec, self._table, self._out)
         v_b, _, stroke, rate, force, acc, _, load, _, _ = self._out[:, 0].tolist()
-        sec, nanosec = divmod(stamp, c.NS_PER_S)
-        for msg in (self._m_vel, self._m_state, self._m_acc, self._m_load):
-            msg.header.stamp.sec = sec
-            msg.header.stamp.nanosec = nanosec
-        self._m_vel.twist.linear.z = v_b
-        vec = self._m_state.vector
-        vec.x = stroke
-        vec.y = rate
-        vec.z = force
-        self._m_acc.accel.linear.z = acc
-        self._m_load.wrench.force.z = load
+        self._m_vel = c.encode_twist_linear_z(stamp, v_b)
+        self._m_state = c.encode_vector3_stamped(stamp, stroke, rate, force)
         self._last_stamp = stamp
         self._pub_vel.publish(self._m_vel)
         self._pub_state.publish(self._m_state)
-        self._pub_acc.publish(self._m_acc)
-        self._pub_load.publish(self._m_load)
+        self._pub_acc.publish(c.encode_accel_linear_z(stamp, acc))
+        self._pub_load.publish(c.encode_wrench_force_z(stamp, load))
 
     def _publish_clock(self, stamp: int) -> None:
-        c.set_stamp(self._m_clock.clock, stamp)
-        self._pub_clock.publish(self._m_clock)
+        self._pub_clock.publish(c.encode_clock(stamp))
 
     def _step(self, current: float) -> None:
         self._command[0] = current
@@ -315,17 +315,16 @@ class PlantNode(Node):
         self.stats.steps += 1
         self.stats.last_tick_ns = time.monotonic_ns()
 
-    def _on_command(self, msg: Vector3Stamped) -> None:
+    def _on_command(self, data: bytes) -> None:
         stats = self.stats
         stats.commands += 1
-        current = msg.vector.x
+        stamp, current, _force, _ = c.decode_vector3_stamped(data)
         if not (0.0 <= current <= self.current_max_A + c.CURRENT_TOLERANCE_A):
             stats.dropped += 1  # NaN, inf or out of [0, I_max]: never applied
             return
         if self._phase != _RUNNING:
             stats.late += 1
             return
-        stamp = msg.header.stamp.sec * c.NS_PER_S + msg.header.stamp.nanosec
         now = time.monotonic_ns()
         if self.lockstep:
             if not self._awaiting or stamp != self._last_stamp:
@@ -398,7 +397,7 @@ class PlantNode(Node):
         out.update({'installation_ratio': self.installation_ratio, 'road': p['road'],
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
                     'current_max_A': self.current_max_A,
-                    c.COMPLETE_KEY: self._phase == _DONE})
+                    c.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted})
         for pub in (*self._pubs.values(), self._pub_clock):
             out[c.PUBLISHED_PREFIX + pub.topic_name] = pub.count
         # The diagnostics topic counts the message being built.
@@ -439,11 +438,18 @@ class PlantNode(Node):
         if self._finished:
             return
         self._finished = True
-        if self._phase == _RUNNING and self.context.ok():
+        if self._phase != _DONE and self.context.ok():
+            self.interrupted = True  # stopped (SIGINT/SIGTERM) before duration_s
             self._complete()
         if self.context.ok():
-            for pub in (*self._pubs.values(), self._pub_clock, self._pub_diag):
-                pub.wait_for_all_acked(1.0)
+            deadline = time.monotonic() + 2.0  # in all, for readers that went away
+            for pub in (self._pub_diag, *self._pubs.values(), self._pub_clock):
+                pub.wait_for_all_acked(max(0.0, deadline - time.monotonic()))
+        if self.params['stats_file']:
+            try:
+                Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
+            except OSError as exc:
+                self.get_logger().error(f"stats_file: {exc}")
         s = self.stats.as_dict()
         self.get_logger().info(
             f"{self.params['mode']}: {s['steps']} steps at {s['achieved_rate_hz']:.1f} Hz, "

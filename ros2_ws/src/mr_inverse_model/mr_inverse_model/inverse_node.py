@@ -83,36 +83,35 @@ class InverseNode(Node):
         self.repeats = 0
         self.resets = 0
 
-        self._msg = Vector3Stamped()
+        self.raw_codec = c.raw_codec_ok()
+        self._msg: Any = None  # the last answer, as sent (republished for a repeat)
         self._pub = c.CountingPublisher(self, Vector3Stamped, c.CURRENT_COMMAND)
         self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
                                              c.DIAGNOSTICS)
         self._sub_s = self.create_subscription(Vector3Stamped, c.DAMPER_STATE, self._on_state,
-                                               c.control_qos())
+                                               c.control_qos(), raw=True)
         self._sub_f = self.create_subscription(WrenchStamped, c.FORCE_REQUEST, self._on_request,
-                                               c.control_qos())
+                                               c.control_qos(), raw=True)
         self._diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.done = Future()  # runs until stopped
         self.get_logger().info(f'inverse model: {source}; I_max {i_max:g} A')
 
-    def _on_state(self, msg: Vector3Stamped) -> None:
-        s = msg.vector
-        if not (c.within(s.x, c.LIMITS['stroke_m'])
-                and c.within(s.y, c.LIMITS['stroke_rate_m_per_s'])
-                and c.within(s.z, c.LIMITS['force_N'])):
+    def _on_state(self, data: bytes) -> None:
+        stamp, x, rate, force = c.decode_vector3_stamped(data)
+        if not (c.within(x, c.LIMITS['stroke_m'])
+                and c.within(rate, c.LIMITS['stroke_rate_m_per_s'])
+                and c.within(force, c.LIMITS['force_N'])):
             self.dropped += 1
             return
-        stamp = msg.header.stamp
-        self._offer('s', stamp.sec * c.NS_PER_S + stamp.nanosec, (s.x, s.y))
+        self._offer('s', stamp, (x, rate))
 
-    def _on_request(self, msg: WrenchStamped) -> None:
-        f = msg.wrench.force.z
+    def _on_request(self, data: bytes) -> None:
+        stamp, f = c.decode_wrench_force_z(data)
         if not c.within(f, c.LIMITS['force_N']):
             self.dropped += 1
             return
-        stamp = msg.header.stamp
-        self._offer('f', stamp.sec * c.NS_PER_S + stamp.nanosec, f)
+        self._offer('f', stamp, f)
 
     def _offer(self, slot: str, stamp: int, value: Any) -> None:
         joined = self.join.offer(slot, stamp, value)
@@ -133,11 +132,9 @@ class InverseNode(Node):
         if not (current == current):  # NaN: never passed on
             self.bad_output += 1
             return
-        msg = self._msg
-        msg.vector.x = min(max(current, 0.0), self.current_max_A)
-        msg.vector.y = request
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, c.NS_PER_S)
-        self._pub.publish(msg)
+        self._msg = c.encode_vector3_stamped(stamp, min(max(current, 0.0), self.current_max_A),
+                                             request, 0.0)
+        self._pub.publish(self._msg)
         self.answered += 1
 
     def report(self) -> dict[str, Any]:

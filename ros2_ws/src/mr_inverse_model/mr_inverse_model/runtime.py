@@ -141,28 +141,47 @@ def folded_arrays(weights: InverseWeights) -> dict[str, NDArray[np.float64]]:
 class QuasiStaticForceBand:
     """The damper's quasi-static force at 0 A and at I_max, and the band rules.
 
+    ``F(I) = c0(I) rate + k0(I) stroke + friction(I) h(rate)`` with
+    ``h = sign(rate)`` (``rate_scale_m_per_s = 0``) or ``h = tanh(rate / rate_scale)``,
+    which lowers the hysteretic part near a reversal, where z has not settled yet
+    and the real 0 A force lies below the settled one.
+
     Parameters
     ----------
     coefficients : ForceBandCoefficients
     current_max_A : float
+    rate_scale_m_per_s : float
+        0 for a sharp sign(rate), else the tanh rate scale (m/s).
     """
 
-    def __init__(self, coefficients: ForceBandCoefficients, current_max_A: float) -> None:
+    def __init__(self, coefficients: ForceBandCoefficients, current_max_A: float,
+                 rate_scale_m_per_s: float = 0.0) -> None:
+        if not (math.isfinite(rate_scale_m_per_s) and rate_scale_m_per_s >= 0.0):
+            raise ValueError(f'rate_scale_m_per_s must be >= 0, got {rate_scale_m_per_s}')
         self.coefficients = coefficients
         self.current_max_A = float(current_max_A)
+        self.rate_scale_m_per_s = float(rate_scale_m_per_s)
         (self._c_lo, self._c_hi) = coefficients.viscous_N_s_per_m
         (self._k_lo, self._k_hi) = coefficients.stiffness_N_per_m
         (self._f_lo, self._f_hi) = coefficients.friction_N
 
     @classmethod
-    def from_damper_params(cls, params: Any) -> 'QuasiStaticForceBand':
+    def from_damper_params(cls, params: Any, rate_scale_m_per_s: float = 0.0
+                           ) -> 'QuasiStaticForceBand':
         """From :class:`mr_damper_plant.DamperParams` (or its mapping)."""
         get = params.__getitem__ if isinstance(params, dict) else lambda n: getattr(params, n)
-        return cls(ForceBandCoefficients.from_damper_params(params), float(get('current_max_A')))
+        return cls(ForceBandCoefficients.from_damper_params(params), float(get('current_max_A')),
+                   rate_scale_m_per_s)
+
+    def _hysteresis_shape(self, speed: NDArray[np.float64]) -> NDArray[np.float64]:
+        """h(|rate|) for |rate| >= 0: 1 (sign) or tanh(|rate| / scale); 0 at rate 0."""
+        if self.rate_scale_m_per_s == 0.0:
+            return (speed > 0.0).astype(float)
+        return np.tanh(speed / self.rate_scale_m_per_s)
 
     def bounds(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Quasi-static force (N) at 0 A and at I_max; sign(rate) = 0 at rate 0.
+        """Quasi-static force (N) at 0 A and at I_max.
 
         Parameters
         ----------
@@ -174,9 +193,9 @@ class QuasiStaticForceBand:
         """
         x = np.asarray(stroke_m, dtype=float)
         v = np.asarray(stroke_rate_m_per_s, dtype=float)
-        s = np.sign(v)
-        return (self._c_lo * v + self._k_lo * x + self._f_lo * s,
-                self._c_hi * v + self._k_hi * x + self._f_hi * s)
+        h = np.sign(v) * self._hysteresis_shape(np.abs(v))
+        return (self._c_lo * v + self._k_lo * x + self._f_lo * h,
+                self._c_hi * v + self._k_hi * x + self._f_hi * h)
 
     def decide(self, stroke_m: NDArray[np.float64], stroke_rate_m_per_s: NDArray[np.float64],
                force_request_N: NDArray[np.float64]
@@ -188,8 +207,9 @@ class QuasiStaticForceBand:
         work = s * force_request_N
         speed = np.abs(v)
         spring = s * stroke_m
-        low = self._c_lo * speed + self._k_lo * spring + self._f_lo
-        high = self._c_hi * speed + self._k_hi * spring + self._f_hi
+        shape = self._hysteresis_shape(speed)
+        low = self._c_lo * speed + self._k_lo * spring + self._f_lo * shape
+        high = self._c_hi * speed + self._k_hi * spring + self._f_hi * shape
         zero = (work <= 0.0) | (work <= low)
         full = (work >= high) & ~zero
         return zero, full
@@ -200,11 +220,15 @@ class QuasiStaticForceBand:
         v = stroke_rate_m_per_s
         s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         work = s * force_request_N
+        if work <= 0.0:  # includes rate 0 (s = 0): nothing to dissipate
+            return 1
         speed = s * v
         spring = s * stroke_m
-        if work <= 0.0 or work <= self._c_lo * speed + self._k_lo * spring + self._f_lo:
+        scale = self.rate_scale_m_per_s
+        shape = 1.0 if scale == 0.0 else math.tanh(speed / scale)
+        if work <= self._c_lo * speed + self._k_lo * spring + self._f_lo * shape:
             return 1
-        if work >= self._c_hi * speed + self._k_hi * spring + self._f_hi:
+        if work >= self._c_hi * speed + self._k_hi * spring + self._f_hi * shape:
             return 2
         return 0
 

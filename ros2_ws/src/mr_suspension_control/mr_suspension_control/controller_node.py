@@ -120,19 +120,18 @@ class ControllerNode(Node):
         self.repeats = 0
         self.resets = 0
 
+        self.raw_codec = c.raw_codec_ok()
+        self._msg: Any = None  # the last answer, as sent (republished for a repeat)
         if self.force_output:
-            self._msg: Any = WrenchStamped()
             self._pub = c.CountingPublisher(self, WrenchStamped, c.FORCE_REQUEST)
         else:
-            self._msg = Vector3Stamped()
-            self._msg.vector.y = math.nan
             self._pub = c.CountingPublisher(self, Vector3Stamped, c.CURRENT_COMMAND)
         self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
                                              c.DIAGNOSTICS)
         self._sub_v = self.create_subscription(TwistStamped, c.BODY_VELOCITY, self._on_velocity,
-                                               c.control_qos())
+                                               c.control_qos(), raw=True)
         self._sub_s = self.create_subscription(Vector3Stamped, c.DAMPER_STATE, self._on_state,
-                                               c.control_qos())
+                                               c.control_qos(), raw=True)
         self._diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.done = Future()  # never completes by itself: the node runs until stopped
@@ -140,23 +139,21 @@ class ControllerNode(Node):
                                f'from {defaults.source}')
 
     # -- callbacks -------------------------------------------------------------------------
-    def _on_velocity(self, msg: TwistStamped) -> None:
-        v = msg.twist.linear.z
+    def _on_velocity(self, data: bytes) -> None:
+        stamp, v = c.decode_twist_linear_z(data)
         if not c.within(v, c.LIMITS['body_velocity_m_per_s']):
             self.dropped += 1
             return
-        stamp = msg.header.stamp
-        self._offer('v', stamp.sec * c.NS_PER_S + stamp.nanosec, v)
+        self._offer('v', stamp, v)
 
-    def _on_state(self, msg: Vector3Stamped) -> None:
-        s = msg.vector
-        if not (c.within(s.x, c.LIMITS['stroke_m'])
-                and c.within(s.y, c.LIMITS['stroke_rate_m_per_s'])
-                and c.within(s.z, c.LIMITS['force_N'])):
+    def _on_state(self, data: bytes) -> None:
+        stamp, x, rate, force = c.decode_vector3_stamped(data)
+        if not (c.within(x, c.LIMITS['stroke_m'])
+                and c.within(rate, c.LIMITS['stroke_rate_m_per_s'])
+                and c.within(force, c.LIMITS['force_N'])):
             self.dropped += 1
             return
-        stamp = msg.header.stamp
-        self._offer('s', stamp.sec * c.NS_PER_S + stamp.nanosec, (s.x, s.y, s.z))
+        self._offer('s', stamp, (x, rate, force))
 
     def _offer(self, slot: str, stamp: int, value: Any) -> None:
         joined = self.join.offer(slot, stamp, value)
@@ -178,14 +175,13 @@ class ControllerNode(Node):
             if not c.within(out, c.LIMITS['force_N']):
                 self.bad_output += 1
                 return
-            self._msg.wrench.force.z = out
+            self._msg = c.encode_wrench_force_z(stamp, out)
         else:
             if not math.isfinite(out):
                 self.bad_output += 1
                 return
-            self._msg.vector.x = min(max(out, 0.0), self.current_max_A)
-        header = self._msg.header.stamp
-        header.sec, header.nanosec = divmod(stamp, c.NS_PER_S)
+            self._msg = c.encode_vector3_stamped(stamp, min(max(out, 0.0), self.current_max_A),
+                                                 math.nan, 0.0)
         self._pub.publish(self._msg)
         self.answered += 1
 

@@ -61,7 +61,7 @@ def _band_force(band, offset, stroke, rate):
 @njit(cache=True, parallel=True)
 def run_batch(code, params, roads, settle, car, table, current_max, dt, band, surface,
               inv_w_in, inv_w_ctx, inv_b_h, inv_w_out, inv_b_out, inv_in_offset, inv_in_scale,
-              inv_out_offset, inv_out_scale, inv_gate):
+              inv_out_offset, inv_out_scale, inv_gate, inv_band):
     """Closed-loop runs of one law; run b uses ``params[b]`` on ``roads[b]``.
 
     Parameters
@@ -129,7 +129,7 @@ def run_batch(code, params, roads, settle, car, table, current_max, dt, band, su
                 current = _elman_current(h, h_new, stroke, rate, request, inv_w_in, inv_w_ctx,
                                          inv_b_h, inv_w_out, inv_b_out, inv_in_offset,
                                          inv_in_scale, inv_out_offset, inv_out_scale,
-                                         inv_gate, band, current_max)
+                                         inv_gate, inv_band, current_max)
             if k >= settle:
                 cur += current
             if k + 1 < n_samples:
@@ -144,12 +144,14 @@ def run_batch(code, params, roads, settle, car, table, current_max, dt, band, su
 
 @njit(cache=True)
 def _elman_current(h, h_new, stroke, rate, request, w_in, w_ctx, b_h, w_out, b_out, in_offset,
-                   in_scale, out_offset, out_scale, gate, band, current_max):
+                   in_scale, out_offset, out_scale, gate, inv_band, current_max):
     """One Elman step: h <- sigmoid(W_in u + W_ctx h + b), I = W_out h + b_out, clamped.
 
     Inputs are normalised as (u - offset) / scale and the output denormalised
-    as y scale + offset. With ``gate`` set, a request on the wrong side of the
-    0 A force gives 0 A and one beyond the I_max force gives I_max.
+    as y scale + offset, then clamped. With ``gate`` set, a request that does
+    not dissipate or lies below the 0 A force gives 0 A and one at or beyond
+    the I_max force gives I_max; ``inv_band`` holds viscous, stiffness and
+    friction coefficients at 0 A then at I_max.
     """
     u0 = (stroke - in_offset[0]) / in_scale[0]
     u1 = (rate - in_offset[1]) / in_scale[1]
@@ -165,17 +167,21 @@ def _elman_current(h, h_new, stroke, rate, request, w_in, w_ctx, b_h, w_out, b_o
         h[i] = h_new[i]
         y += w_out[i] * h[i]
     current = y * out_scale + out_offset
-    if gate:
-        low = _band_force(band, 0, stroke, rate)
-        high = _band_force(band, 3, stroke, rate)
-        if (request - low) * (high - low) <= 0.0:
-            current = 0.0
-        elif (request - high) * (high - low) >= 0.0:
-            current = current_max
-    if not (current >= 0.0):
+    if not (current >= 0.0):  # also catches NaN
         current = 0.0
     elif current > current_max:
         current = current_max
+    if gate:
+        # The runtime's quasi-static band rules (mr_inverse_model.runtime), in the frame
+        # where the stroke rate is positive and the force grows with the current.
+        s = 1.0 if rate > 0.0 else (-1.0 if rate < 0.0 else 0.0)
+        work = s * request
+        speed = s * rate
+        spring = s * stroke
+        if work <= 0.0 or work <= inv_band[0] * speed + inv_band[1] * spring + inv_band[2]:
+            current = 0.0
+        elif work >= inv_band[3] * speed + inv_band[4] * spring + inv_band[5]:
+            current = current_max
     return current
 
 
@@ -247,4 +253,14 @@ def inverse_arrays(inverse) -> tuple:
             float(np.ravel(inverse.b_out)[0]),
             np.ascontiguousarray(inverse.in_offset, dtype=float),
             np.ascontiguousarray(inverse.in_scale, dtype=float),
-            float(inverse.out_offset), float(inverse.out_scale), bool(inverse.gate))
+            float(inverse.out_offset), float(inverse.out_scale), bool(inverse.gate),
+            _inverse_band(inverse))
+
+
+def _inverse_band(inverse) -> np.ndarray:
+    band = getattr(inverse, 'force_band', None)
+    if band is None:
+        return np.zeros(6)
+    c = band.coefficients
+    return np.array([c.viscous_N_s_per_m[0], c.stiffness_N_per_m[0], c.friction_N[0],
+                     c.viscous_N_s_per_m[1], c.stiffness_N_per_m[1], c.friction_N[1]])

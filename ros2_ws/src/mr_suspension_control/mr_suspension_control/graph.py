@@ -14,11 +14,8 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import dataclass, field
 from typing import Any
-
-from mr_damper_plant import contract as c
 
 __all__ = ['GraphConfig', 'GraphResult', 'node_parameters', 'run_in_process', 'FORCE_LAWS',
            'CURRENT_LAWS']
@@ -199,7 +196,3 @@ def _spin(executor: Any, future: Any, context: Any, deadline: float, what: str) 
         if time.monotonic() > deadline:
             raise TimeoutError(f'timed out waiting for {what}')
         executor.spin_until_future_complete(future, timeout_sec=0.2)
-
-
-def with_record(cfg: GraphConfig, path: str | Path | None) -> GraphConfig:
-    return replace(cfg, record=None if path is None else str(path))

@@ -312,9 +312,10 @@ def main(argv: list[str] | None = None) -> int:
     how = 'composed in one process' if args.composed else 'one process per node'
     print(f'run_graph: mode {args.mode} at {rate:g} Hz ({how}), {args.duration:g} s of '
           f'{args.road} per law, seed {args.seed}; laws {", ".join(laws)}; ROS domain {domain}')
-    print(f'  vehicle: speed {speed if speed is not None else "plant default"} m/s, '
-          f'installation ratio {ratio if ratio is not None else "from quarter_car.yaml"}; '
-          f'gains from {defaults.source}')
+    speed_text = f'{speed:g} m/s' if speed is not None else "the plant's default speed"
+    ratio_text = f'{ratio:g}' if ratio is not None else "quarter_car.yaml's"
+    print(f'  vehicle: {speed_text}, installation ratio {ratio_text}; gains from '
+          f'{defaults.source}')
     if args.mode == 'lockstep':
         print('  lockstep: deterministic, figures equal the offline simulator; loop figures '
               'are throughput and round trip')

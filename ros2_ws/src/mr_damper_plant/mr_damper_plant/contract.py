@@ -49,15 +49,27 @@ Rules
 * **Diagnostics** (DESIGN.md leaves the choice open; this is it):
   ``diagnostic_msgs/DiagnosticArray`` on ``diagnostics``, one
   ``DiagnosticStatus`` per node, ``hardware_id`` = the node's package,
-  ``name`` = the node's fully qualified name, ``message`` ``running`` or
-  ``complete``, ``values`` string key/values. The plant publishes, about once
+  ``name`` = the node's fully qualified name, ``message`` ``waiting``,
+  ``running`` or ``complete``, ``values`` string key/values. The plant publishes, about once
   a second and once at the end (``complete`` = ``true``): ``mode``,
   ``loop_rate_hz``, ``dt_s``, ``steps``, ``achieved_rate_hz``, ``rtt_p50_ms``,
   ``rtt_p99_ms``, ``rtt_max_ms``, ``stale``, ``stale_fraction``, ``fallback``,
-  ``commands``, ``dropped``, ``late``, ``resent``, ``interrupted``, ``installation_ratio``,
-  ``road``, ``speed_m_per_s``, ``seed``, and ``published:<topic>`` (resolved
-  topic name) for each of its topics. Controller and inverse publish
-  ``answered``, ``dropped``, ``resets``, ``repeats``.
+  ``commands``, ``dropped``, ``late``, ``resent``, ``interrupted``,
+  ``installation_ratio``, ``road``, ``speed_m_per_s``, ``seed``, and
+  ``published:<topic>`` (resolved topic name) for each of its topics.
+  ``stale`` counts the steps taken with a current that does not answer the
+  sample just before (realtime: late or missing; both modes: fail-safe
+  steps), ``fallback`` the fail-safe steps, ``late`` commands that answer no
+  awaited sample. Controller and inverse publish ``answered``, ``dropped``,
+  ``bad_output``, ``resets``, ``repeats``.
+* **Lockstep resends.** A lockstep plant that has no answer after half of
+  ``lockstep_timeout_ms`` publishes ``body/velocity`` and ``damper/state`` of
+  the same sample again; controller and inverse answer such a repeat from
+  their cache (their state is not stepped twice). Readers of a recording
+  keep one sample per stamp.
+* **Hardware bridge.** It replaces the plant node: publishes the four state
+  topics stamped per sample, takes ``damper/current_command``, holds the
+  last current and falls back to a fail-safe current on its own watchdog.
 
 QoS
 ---
@@ -76,8 +88,12 @@ parameter declaration with descriptors, ranges and one-line errors
 (:func:`declare_parameters`), the spin loop that stays responsive to SIGINT
 and SIGTERM with the EventsExecutor (:func:`spin_until_done`), a ``main``
 wrapper (:func:`run_node`), a join of messages by stamp with restart and
-repeat detection (:class:`StampJoin`), counting publishers and the
-diagnostics message builder.
+repeat detection (:class:`StampJoin`), counting publishers, the
+diagnostics message builder, and the packing of the loop messages' CDR bytes
+(``encode_*``/``decode_*``: plain little-endian CDR with struct, about 50
+times cheaper than rclpy's conversion to Python objects; checked against
+rclpy once by :func:`raw_codec_ok`, with rclpy's own conversion as the
+fallback).
 """
 from __future__ import annotations
 

@@ -10,18 +10,22 @@ Current signal: random levels held for random durations
 ---------------------------------------------------------
 The paper drives the damper with "random white noise" current. Sampled at
 1 kHz, white noise is unphysical: an MR damper coil has an electrical and
-magnetic time constant of a few milliseconds and cannot jump to a new
-current every millisecond. It also leaves a recurrent network nothing to
-learn from the force *history*: the Bouc-Wen hysteretic variable z needs
-about 0.03-0.1 mm of stroke (several ms at the stroke rates of a road) to
-settle after a change of current or of the stroke direction, so with a new
-random current every sample the force carries the current only through the
-instantaneous viscous term and the network learns a blurred average.
+magnetic time constant of a few milliseconds and cannot follow a new current
+every millisecond. It also leaves the network little to learn: each sample's
+current would show in the force only through the instantaneous terms
+c0(I) x' and alpha(I) z, while z itself mixes the currents of the last few
+samples (it settles over 0.03-0.1 mm of stroke, several ms at the stroke
+rates of a road), and no sample's current would say anything about the next,
+so the Elman's context would have nothing to carry.
 Here every level is drawn uniformly from [0, I_max] and held for a duration
-drawn uniformly from ``hold_range_s`` (default 10-100 ms), the band of
-command-update times of semi-active controllers and a few coil time constants,
-so the current stays uniformly distributed over [0, I_max] (the paper's
-principle 1) while the force has time to reflect it.
+drawn uniformly from ``hold_range_s`` (default 10-100 ms: the update period
+of slow semi-active controllers down to a few coil time constants). The
+current stays uniformly distributed over [0, I_max] (the paper's principle 1),
+the force settles to each level, and the context can carry a level across
+the samples where the force hardly shows it (near stroke reversals, where z
+has not settled). Measured on the shipped model's test set: most of the
+Elman's error sits in the first few milliseconds after a level change and at
+|stroke rate| < 0.01 m/s (see the report's breakdown).
 
 Splits
 ------

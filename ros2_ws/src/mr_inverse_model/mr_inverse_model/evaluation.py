@@ -147,6 +147,7 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
         ``force_tracking_rms_N``, ``force_tracking_relative`` (RMS error / RMS
         requested force), ``clamped_fraction`` (raw output outside [0, I_max]),
         ``clamped_low_fraction``, ``clamped_high_fraction``,
+        ``rms_current_error_by_run_A`` (one per run, in scenario order),
         ``rms_current_error_by_stroke_rate`` (see :func:`error_by_stroke_rate`), and
         ``with_force_band``: the same current and force figures with the band
         rules on, plus ``band_zero_fraction`` and ``band_max_fraction``.
@@ -165,6 +166,7 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
             'force_tracking_rms_N': rms(force - split.force_N),
             'force_tracking_relative': rms(force - split.force_N) / rms(split.force_N),
         }
+        figures['rms_current_error_by_run_A'] = [rms(row) for row in current - split.current_A]
         figures['rms_current_error_by_stroke_rate'] = error_by_stroke_rate(
             current - split.current_A, split.stroke_rate_m_per_s)
         if band:

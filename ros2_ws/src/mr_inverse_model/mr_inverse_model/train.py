@@ -23,8 +23,8 @@ learning-rate schedule:
   100 ms, the hysteresis after reversals) reaches back beyond the window.
   It starts from the trained BP network's input and output layers with a
   zero context matrix, i.e. at the feed-forward solution, and learns what
-  the context adds (from torch's default initialisation it ended at 0.070 A
-  instead of 0.047 A after 100 epochs at the same settings).
+  the context adds (test RMS after 100 epochs at a learning rate of 1e-2:
+  0.070 A from torch's default initialisation, 0.047 A from the BP start).
 * The **BP** network takes every training sample once per epoch in shuffled
   batches of ``BP_BATCH``.
 

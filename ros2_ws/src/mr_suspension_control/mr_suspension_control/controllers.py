@@ -22,12 +22,14 @@ ours               force      continuous skyhook/groundhook request within the b
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import DamperParams
 
 from .fuzzy import FuzzySurface, default_surface
 
@@ -67,10 +69,22 @@ def passive_force_estimate(damper: BoucWenDamper, stroke: ArrayLike, stroke_rate
     hysteretic part is taken saturated in the direction of motion, smoothed
     near zero rate so the request has no jump there.
     """
-    c = damper.coefficients(0.0)
+    return _quasi_static_force(damper, 0.0, stroke, stroke_rate)
+
+
+@lru_cache(maxsize=64)
+def _quasi_static_coefficients(params: DamperParams, current: float) -> tuple[float, float, float]:
+    """(c0 N s/m, k0 N/m, alpha z_sat N) at a current; cached, the laws call it every step."""
+    c = BoucWenDamper(params).coefficients(current)
+    return (float(c.c0_N_s_per_m), float(c.k0_N_per_m), float(c.alpha_N * c.z_saturation))
+
+
+def _quasi_static_force(damper: BoucWenDamper, current: float, stroke: ArrayLike,
+                        stroke_rate: ArrayLike) -> NDArray[np.float64]:
+    c0, k0, friction = _quasi_static_coefficients(damper.params, float(current))
     rate = np.asarray(stroke_rate, dtype=float)
-    return (c.c0_N_s_per_m * rate + c.k0_N_per_m * np.asarray(stroke, dtype=float)
-            + c.alpha_N * c.z_saturation * np.tanh(rate / _HYSTERESIS_RATE_SCALE))
+    return (c0 * rate + k0 * np.asarray(stroke, dtype=float)
+            + friction * np.tanh(rate / _HYSTERESIS_RATE_SCALE))
 
 
 def _finite(*arrays: ArrayLike) -> NDArray[np.bool_]:
@@ -230,9 +244,7 @@ class BandSkyhookController:
         target = (self.skyhook_damping_N_s_per_m * v_s
                   - self.groundhook_damping_N_s_per_m * v_w) / r
         low = passive_force_estimate(self.damper, x, v_rel)
-        c = self.damper.coefficients(self.damper.current_max_A)
-        high = (c.c0_N_s_per_m * v_rel + c.k0_N_per_m * x
-                + c.alpha_N * c.z_saturation * np.tanh(v_rel / _HYSTERESIS_RATE_SCALE))
+        high = _quasi_static_force(self.damper, self.damper.current_max_A, x, v_rel)
         lower, upper = np.minimum(low, high), np.maximum(low, high)
         # Outside the band the nearest feasible force is its edge.
         request = np.clip(target, lower, upper)

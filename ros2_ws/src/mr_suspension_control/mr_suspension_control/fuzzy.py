@@ -14,9 +14,12 @@ nanoseconds instead of the 0.7-19 ms of one ``compute()``.
 """
 from __future__ import annotations
 
+import hashlib
+import os
 import warnings
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -111,11 +114,45 @@ class FuzzySurface:
                 + (1 - fu) * fv * t[i, j + 1] + fu * fv * t[i + 1, j + 1])
 
 
+def _definition_key(points: int) -> str:
+    """Hash of everything the surface depends on, so a cached copy is never stale."""
+    import skfuzzy
+    text = repr((_INPUT_TRIANGLES, _OUTPUT_TRIANGLES, RULE_TABLE, _UNIVERSE_POINTS, points,
+                 skfuzzy.__version__))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get('XDG_CACHE_HOME', Path.home() / '.cache')) / 'mrsus'
+
+
 @lru_cache(maxsize=1)
 def default_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
-    """Evaluate the scikit-fuzzy system once on a ``points`` x ``points`` grid (about 1-4 s)."""
+    """The scikit-fuzzy system evaluated once on a ``points`` x ``points`` grid.
+
+    Building takes 2-9 s, so the values are kept in ``$XDG_CACHE_HOME/mrsus``
+    (a plain ``.npy``, keyed by a hash of the rules, the sets and the
+    scikit-fuzzy version); a missing, unreadable or mismatched cache is rebuilt.
+    """
     grid = np.linspace(-1.0, 1.0, points)
-    body, relative = np.meshgrid(grid, grid, indexing='ij')
-    values = skfuzzy_output(body, relative)
+    path = _cache_dir() / f'fuzzy_surface_{_definition_key(points)}.npy'
+    values = None
+    try:
+        cached = np.load(path, allow_pickle=False)
+        if cached.shape == (points, points) and np.all(np.isfinite(cached)):
+            values = cached
+    except (OSError, ValueError):
+        pass
+    if values is None:
+        body, relative = np.meshgrid(grid, grid, indexing='ij')
+        values = skfuzzy_output(body, relative)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            temporary = path.with_suffix(f'.{os.getpid()}.tmp.npy')
+            np.save(temporary, values)
+            os.replace(temporary, path)
+        except OSError:
+            pass  # a read-only home only costs the rebuild next time
+    values = np.array(values, dtype=float)
     values.setflags(write=False)
     return FuzzySurface(grid=grid, values=values)

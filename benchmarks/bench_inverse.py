@@ -62,7 +62,8 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--out', default='results/bench_inverse.json')
     parser.add_argument('--calls', type=int, default=20000, help='calls per repeat (batch 1)')
-    parser.add_argument('--batch-calls', type=int, default=3000, help='calls per repeat (batch 300)')
+    parser.add_argument('--batch-calls', type=int, default=3000,
+                        help='calls per repeat (batch 300)')
     parser.add_argument('--repeats', type=int, default=7)
     parser.add_argument('--batch', type=int, default=300)
     args = parser.parse_args(argv)

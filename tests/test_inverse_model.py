@@ -20,8 +20,8 @@ import torch
 from mr_damper_plant import BoucWenDamper, load_damper
 from mr_inverse_model.dataset import (DatasetRecipe, Scenario, check_disjoint, default_recipe,
                                       generate_dataset, generate_split, held_random_current)
-from mr_inverse_model.evaluation import evaluate_weights, predict_split, produced_force, rms
-from mr_inverse_model.networks import BPNetwork, ElmanNetwork, Normalisation
+from mr_inverse_model.evaluation import evaluate_weights, produced_force, rms
+from mr_inverse_model.networks import Normalisation
 from mr_inverse_model.runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_NOT_FINITE,
                                       BPInverse, ElmanInverse, QuasiStaticForceBand, bp_step,
                                       elman_step, load_inverse)
@@ -30,7 +30,8 @@ from mr_inverse_model.weight_files import (ForceBandCoefficients, InverseModelEr
                                            default_weights_path, load_weights, save_weights,
                                            weight_paths)
 
-WEIGHTS_DIR = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'mr_inverse_model' / 'weights'
+WEIGHTS_DIR = (Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'mr_inverse_model'
+               / 'weights')
 I_MAX = 1.0
 
 

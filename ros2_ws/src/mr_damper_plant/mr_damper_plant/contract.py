@@ -42,10 +42,23 @@ Rules
   (for a current command: ``x`` outside [0, I_max]), is dropped; the
   receiver counts it in its diagnostics (``dropped``) and keeps looping.
   ``y`` of a current command is informational and may be NaN; the plant
-  checks ``x`` only.
-* **A plant restart** shows as a stamp that goes backwards, or (realtime) a
-  gap of more than the receiver's ``reset_gap_s``; controller and inverse
-  then reset their state (Elman context, filters).
+  checks ``x`` only. Each refusal is also logged, at most once a second per
+  topic and reason, with the count so far (:class:`Refusals`).
+* **Stamps from the past or the future.** A current command that answers no
+  awaited sample is ignored and counted (``late``). A state or request whose
+  stamp pairs with nothing (from the past, or more than ``reset_gap_s``
+  ahead) is dropped when the next sample completes and counted
+  (``unmatched``); it never resets the node.
+* **A plant restart** shows as a whole sample (every input topic) whose stamp
+  goes backwards, or (realtime) a gap of more than the receiver's
+  ``reset_gap_s``; controller and inverse then reset their state (Elman
+  context, filters).
+* **Fault injection (tests only).** Controller and inverse take
+  ``fault_drop_fraction``, ``fault_delay_ms`` and ``fault_seed``
+  (:class:`FaultInjector`; default off): they drop that fraction of their
+  answers (seeded draws) and/or hold each answer that long before
+  publishing, without blocking their callbacks. Diagnostics then carry
+  ``fault_dropped``, ``fault_delayed`` and ``fault_max_in_flight``.
 * **Diagnostics** (DESIGN.md leaves the choice open; this is it):
   ``diagnostic_msgs/DiagnosticArray`` on ``diagnostics``, one
   ``DiagnosticStatus`` per node, ``hardware_id`` = the node's package,
@@ -98,8 +111,11 @@ fallback).
 from __future__ import annotations
 
 import math
+import random
 import struct
 import sys
+import time
+from collections import deque
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -119,7 +135,8 @@ __all__ = [
     'control_qos', 'record_qos', 'LIMITS', 'within', 'stamp_ns', 'set_stamp', 'ns_to_time',
     'NodeParameterError', 'Param', 'declare_parameters', 'StampJoin', 'CountingPublisher',
     'diagnostic_status', 'diagnostic_array', 'status_values', 'spin_until_done', 'run_node',
-    'NS_PER_S', 'COMPLETE_KEY', 'PUBLISHED_PREFIX', 'raw_codec_ok', 'decode_vector3_stamped',
+    'NS_PER_S', 'COMPLETE_KEY', 'PUBLISHED_PREFIX', 'raw_codec_ok', 'FaultInjector',
+    'FAULT_PARAMS', 'Refusals', 'check_unknown_parameters', 'decode_vector3_stamped',
     'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped',
     'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z', 'encode_clock',
 ]
@@ -510,9 +527,14 @@ class StampJoin:
     """Pair messages of several topics that carry the same stamp (one per slot).
 
     :meth:`offer` returns a :class:`Joined` when every slot holds a value for
-    the stamp just offered. A stamp older than the last completed one means
-    the source restarted (``restarted``; pending halves are cleared); in
-    realtime a jump forward of more than ``reset_gap_ns`` is a restart too.
+    the stamp just offered. A *whole sample* (every slot) older than the last
+    completed one means the source restarted (``restarted``; what was pending
+    is dropped); in realtime a jump forward of more than ``reset_gap_ns`` is a
+    restart too. A lone message with a stamp from the past or the far future
+    (more than ``reset_gap_ns`` ahead) pairs with nothing: it waits in
+    ``pending`` until the next sample completes, is then dropped and counted
+    in ``unmatched``, and never resets the node. (A source that sends whole
+    samples with older stamps is, by the contract, a restarted plant.)
     A stamp equal to the last completed one, offered again on every slot, is a
     ``repeat`` (a lockstep plant resends a state it got no answer for): the
     node republishes its cached answer instead of stepping its model twice.
@@ -525,49 +547,52 @@ class StampJoin:
     pending: dict[int, dict[str, Any]] = field(default_factory=dict)
     repeats: dict[str, Any] = field(default_factory=dict)
     restarts: int = 0
-    restart_pending: bool = False
+    #: Messages dropped because they paired with nothing (stamps from the past or future).
+    unmatched: int = 0
 
     def clear(self) -> None:
         self.pending.clear()
         self.repeats.clear()
         self.last_ns = None
-        self.restart_pending = False
+
+    def _discard(self, stamps: list[int]) -> None:
+        pending = self.pending
+        for s in stamps:
+            self.unmatched += len(pending.pop(s))
 
     def offer(self, slot: str, ns: int, value: Any) -> Joined | None:
         last = self.last_ns
-        if last is not None:
-            if ns == last:
-                self.repeats[slot] = value
-                if len(self.repeats) == len(self.slots):
-                    values = dict(self.repeats)
-                    self.repeats.clear()
-                    return Joined(ns, values, repeat=True)
-                return None
-            if ns < last:
-                # An older stamp after a newer one completed: the plant started again.
-                self.pending.clear()
+        if last is not None and ns == last:
+            self.repeats[slot] = value
+            if len(self.repeats) == len(self.slots):
+                values = dict(self.repeats)
                 self.repeats.clear()
-                self.last_ns = last = None
-                self.restarts += 1
-                self.restart_pending = True
-        entry = self.pending.get(ns)
+                return Joined(ns, values, repeat=True)
+            return None
+        pending = self.pending
+        entry = pending.get(ns)
         if entry is None:
-            entry = self.pending[ns] = {}
-            if len(self.pending) > self.keep:
-                del self.pending[min(self.pending)]
+            entry = pending[ns] = {}
+            if len(pending) > self.keep:
+                self._discard([min(pending)])
+                if ns not in pending:
+                    return None
         entry[slot] = value
         if len(entry) < len(self.slots):
             return None
-        del self.pending[ns]
-        if self.pending:
-            for old in [s for s in self.pending if s < ns]:
-                del self.pending[old]
-        restarted = self.restart_pending
-        self.restart_pending = False
-        if (not restarted and last is not None and self.reset_gap_ns is not None
-                and ns - last > self.reset_gap_ns):
+        del pending[ns]
+        restarted = False
+        if last is not None and (ns < last or (self.reset_gap_ns is not None
+                                               and ns - last > self.reset_gap_ns)):
+            # A whole sample older than the last one (or after a long gap): the source
+            # started again; what is pending belongs to the old run.
             restarted = True
             self.restarts += 1
+            self._discard(list(pending))
+        elif pending:
+            horizon = None if self.reset_gap_ns is None else ns + self.reset_gap_ns
+            self._discard([s for s in pending if s < ns or (horizon is not None
+                                                             and s > horizon)])
         self.last_ns = ns
         self.repeats.clear()
         return Joined(ns, entry, restarted=restarted)
@@ -594,6 +619,111 @@ class CountingPublisher:
     def wait_for_all_acked(self, timeout_s: float) -> bool:
         from rclpy.duration import Duration
         return self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
+
+
+#: Parameters of :class:`FaultInjector` (controller and inverse nodes; tests only).
+FAULT_PARAMS = (
+    Param('fault_drop_fraction', 0.0, 'TEST ONLY: drop this fraction of the answers (seeded '
+          'random draws); 0 = off', range=(0.0, 1.0)),
+    Param('fault_delay_ms', 0.0, 'TEST ONLY: publish every answer this long after it was '
+          'computed (ms), without blocking; 0 = off', range=(0.0, 10000.0)),
+    Param('fault_seed', 0, 'TEST ONLY: seed of the drop draws', range=(0, 2 ** 31 - 1)),
+)
+
+
+class FaultInjector:
+    """Test-only faults on a node's answers: drop a fraction, delay each by a fixed time.
+
+    ``publish(msg)`` replaces the node's publish call. A dropped answer is
+    counted and never sent; a delayed one waits in a queue that a steady-clock
+    timer (created here, before spinning) empties when its time has come, so
+    the node's callbacks never block. The draws come from ``random.Random(seed)``
+    in the order of the answers, so a lockstep run drops the same samples
+    every time.
+    """
+
+    def __init__(self, node: Any, publish: Callable[[Any], None], drop_fraction: float = 0.0,
+                 delay_ms: float = 0.0, seed: int = 0) -> None:
+        self.drop_fraction = float(drop_fraction)
+        self.delay_ns = int(round(delay_ms * 1e6))
+        self.active = self.drop_fraction > 0 or self.delay_ns > 0
+        self.dropped = 0
+        self.delayed = 0
+        self.max_in_flight = 0
+        self._publish = publish
+        self._rng = random.Random(seed)
+        self._queue: deque[tuple[int, Any]] = deque()
+        self._timer = None
+        if self.delay_ns > 0:
+            from rclpy.clock import Clock, ClockType
+            period = min(1e-3, self.delay_ns * 1e-9 / 2)
+            self._timer = node.create_timer(period, self._release,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self.active:
+            node.get_logger().warning(
+                f'FAULT INJECTION (test only): dropping {100 * self.drop_fraction:g} % of the '
+                f'answers (seed {seed}), delaying each by {delay_ms:g} ms')
+
+    def publish(self, msg: Any) -> None:
+        if self.drop_fraction > 0 and self._rng.random() < self.drop_fraction:
+            self.dropped += 1
+            return
+        if self.delay_ns <= 0:
+            self._publish(msg)
+            return
+        self._queue.append((time.monotonic_ns() + self.delay_ns, msg))
+        self.delayed += 1
+        if len(self._queue) > self.max_in_flight:
+            self.max_in_flight = len(self._queue)
+
+    def _release(self) -> None:
+        queue = self._queue
+        if not queue:
+            return
+        now = time.monotonic_ns()
+        while queue and queue[0][0] <= now:
+            self._publish(queue.popleft()[1])
+
+    def report(self) -> dict[str, int]:
+        return {'fault_dropped': self.dropped, 'fault_delayed': self.delayed,
+                'fault_max_in_flight': self.max_in_flight}
+
+
+class Refusals:
+    """Log refused inputs: at most once per ``period_s`` per key, with the count so far.
+
+    The counters the diagnostics carry stay in the nodes; this only makes the
+    refusal visible in the log without flooding it at 1 kHz.
+    """
+
+    def __init__(self, logger: Any, period_s: float = 1.0) -> None:
+        self.logger = logger
+        self.period_ns = int(period_s * 1e9)
+        self.counts: dict[str, int] = {}
+        self._last: dict[str, int] = {}
+
+    def refuse(self, key: str, text: str) -> None:
+        n = self.counts[key] = self.counts.get(key, 0) + 1
+        now = time.monotonic_ns()
+        last = self._last.get(key)
+        if last is None or now - last >= self.period_ns:
+            self._last[key] = now
+            self.logger.warning(f'{key}: {text} ({n} so far)')
+
+
+def check_unknown_parameters(node: Any) -> None:
+    """Refuse parameter overrides (``-p``, ``--params-file``) the node does not declare.
+
+    Call after every parameter is declared. A misspelt name would otherwise be
+    ignored silently and the default used.
+    """
+    declared = set(node._parameters)
+    unknown = sorted(name for name in getattr(node, '_parameter_overrides', {})
+                     if name not in declared and not name.startswith('qos_overrides.'))
+    if unknown:
+        raise NodeParameterError(
+            f'parameter(s) {unknown} given but {node.get_name()} has no such parameter; '
+            f'it takes: {", ".join(sorted(declared))}')
 
 
 def _format(value: Any) -> str:
@@ -650,8 +780,9 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     chunk); the exit status is then 0. KeyboardInterrupt and
     ExternalShutdownException are still handled. A
     :class:`NodeParameterError` (or another ``ValueError``/``OSError`` raised
-    while building) prints one line ``PROG: error: ...`` on stderr and
-    returns 2.
+    while building), and ROS arguments rcl cannot parse (a malformed
+    ``--params-file``), print one line ``PROG: error: ...`` on stderr and
+    return 2.
     """
     import signal
 
@@ -674,7 +805,15 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     executor = None
     code = 0
     try:
-        rclpy.init(args=list(sys.argv if args is None else args), context=context)
+        try:
+            rclpy.init(args=list(sys.argv if args is None else args), context=context)
+        except RuntimeError as exc:  # rclpy's RCLError: a malformed --params-file or argument
+            text = _one_line(exc)
+            if 'params file' in text:
+                text = text.split(' at /', 1)[0]  # drop rcl's source locations
+            print(f'{prog}: error: cannot read the ROS arguments: {text}', file=sys.stderr,
+                  flush=True)
+            return 2
         try:
             node = build(context)
         except (NodeParameterError, ValueError, OSError) as exc:

@@ -144,6 +144,7 @@ class PlantNode(Node):
     def __init__(self, node_name: str = 'plant_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         p = c.declare_parameters(self, PLANT_PARAMS)
+        c.check_unknown_parameters(self)
         self.params = p
         try:
             damper = BoucWenDamper(load_damper(c.existing_file('damper_yaml', p['damper_yaml'])))
@@ -212,6 +213,7 @@ class PlantNode(Node):
         self.exit_code = 0
         self.interrupted = False
         self._finished = False
+        self._refusals = c.Refusals(self.get_logger())
         # realtime: newest valid command
         self._cmd_current = p['failsafe_current_A']
         self._cmd_stamp = -1
@@ -283,6 +285,7 @@ class PlantNode(Node):
 
     def _start(self) -> None:
         self._phase = _RUNNING
+        self.get_logger().info('peers matched; running')
         if self.lockstep:
             self.stats.first_tick_ns = time.monotonic_ns()
             self._publish_clock(0)
@@ -321,14 +324,18 @@ class PlantNode(Node):
         stamp, current, _force, _ = c.decode_vector3_stamped(data)
         if not (0.0 <= current <= self.current_max_A + c.CURRENT_TOLERANCE_A):
             stats.dropped += 1  # NaN, inf or out of [0, I_max]: never applied
+            self._refusals.refuse(c.CURRENT_COMMAND, f'dropped a command with x = {current!r} A '
+                                  f'(NaN, inf or outside [0, {self.current_max_A:g}] A)')
             return
         if self._phase != _RUNNING:
             stats.late += 1
+            self._late(stamp)
             return
         now = time.monotonic_ns()
         if self.lockstep:
             if not self._awaiting or stamp != self._last_stamp:
                 stats.late += 1
+                self._late(stamp)
                 return
             stats.add_rtt(now - self._await_since_ns)
             self._lockstep_advance(min(current, self.current_max_A))
@@ -336,14 +343,21 @@ class PlantNode(Node):
         sent = self._sent.get(stamp)
         if sent is None:
             stats.late += 1  # answers a sample no longer tracked (or from another run)
+            self._late(stamp)
             return
         stats.add_rtt(now - sent)
         if stamp < self._cmd_stamp:
             stats.late += 1  # older than the command held already
+            self._late(stamp)
             return
         self._cmd_current = min(current, self.current_max_A)
         self._cmd_stamp = stamp
         self._cmd_rx_ns = now
+
+    def _late(self, stamp: int) -> None:
+        self._refusals.refuse(f'{c.CURRENT_COMMAND} (late)', f'ignored a command stamped '
+                              f'{stamp} ns: it answers no awaited sample (from the past, the '
+                              'future or another run)')
 
     def _lockstep_advance(self, current: float) -> None:
         self._awaiting = False

@@ -6,3 +6,7 @@ inverse_node:
     current_max_A: 0.0           # 0 = the I_max stored with the weights
     reset_gap_s: 0.5             # realtime: a stamp gap this long means the plant restarted
     diagnostics_period_s: 1.0
+    # Fault injection, for tests only (default off):
+    # fault_drop_fraction: 0.0            # drop this fraction of the answers
+    # fault_delay_ms: 0.0                 # publish each answer this much later
+    # fault_seed: 0

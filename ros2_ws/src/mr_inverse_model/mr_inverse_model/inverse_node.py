@@ -11,9 +11,14 @@ stamp of the sample it answers. Contract: :mod:`mr_damper_plant.contract`.
 For current laws (passive, skyhook) the controller commands the plant
 directly and this node receives no requests: it stays idle.
 
-A stamp going backwards (or a realtime gap over ``reset_gap_s``) means the
-plant restarted: the Elman context is reset. A repeated sample (a lockstep
-plant resending) gets the cached answer, so the context is not stepped twice.
+A whole sample whose stamp goes backwards (or a realtime gap over
+``reset_gap_s``) means the plant restarted: the Elman context is reset. A
+repeated sample (a lockstep plant resending) gets the cached answer, so the
+context is not stepped twice. Bad values (``dropped``) and lone messages
+with stamps from the past or the future (``unmatched``) are refused, counted
+and logged (throttled). ``fault_drop_fraction`` / ``fault_delay_ms`` /
+``fault_seed`` inject faults on the answers, for tests only (default off;
+:class:`mr_damper_plant.contract.FaultInjector`).
 """
 from __future__ import annotations
 
@@ -39,7 +44,7 @@ INVERSE_PARAMS = (
             range=(1e-3, 3600.0)),
     c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
             range=(0.05, 3600.0)),
-)
+) + c.FAULT_PARAMS
 
 
 class InverseNode(Node):
@@ -53,6 +58,7 @@ class InverseNode(Node):
                  **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         p = c.declare_parameters(self, INVERSE_PARAMS)
+        c.check_unknown_parameters(self)
         self.params = p
         if inverse is None:
             from .runtime import InverseModelError, load_inverse
@@ -86,6 +92,11 @@ class InverseNode(Node):
         self.raw_codec = c.raw_codec_ok()
         self._msg: Any = None  # the last answer, as sent (republished for a repeat)
         self._pub = c.CountingPublisher(self, Vector3Stamped, c.CURRENT_COMMAND)
+        self.faults = c.FaultInjector(self, self._pub.publish, p['fault_drop_fraction'],
+                                      p['fault_delay_ms'], p['fault_seed'])
+        self._send = self.faults.publish if self.faults.active else self._pub.publish
+        self._refusals = c.Refusals(self.get_logger())
+        self._unmatched_seen = 0
         self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
                                              c.DIAGNOSTICS)
         self._sub_s = self.create_subscription(Vector3Stamped, c.DAMPER_STATE, self._on_state,
@@ -103,6 +114,8 @@ class InverseNode(Node):
                 and c.within(rate, c.LIMITS['stroke_rate_m_per_s'])
                 and c.within(force, c.LIMITS['force_N'])):
             self.dropped += 1
+            self._refusals.refuse(c.DAMPER_STATE, f'dropped (x, y, z) = ({x!r}, {rate!r}, '
+                                  f'{force!r}): NaN, inf or beyond the contract limits')
             return
         self._offer('s', stamp, (x, rate))
 
@@ -110,17 +123,25 @@ class InverseNode(Node):
         stamp, f = c.decode_wrench_force_z(data)
         if not c.within(f, c.LIMITS['force_N']):
             self.dropped += 1
+            self._refusals.refuse(c.FORCE_REQUEST, f'dropped wrench.force.z = {f!r} N: NaN, '
+                                  f"inf or beyond +-{c.LIMITS['force_N']:g} N")
             return
         self._offer('f', stamp, f)
 
     def _offer(self, slot: str, stamp: int, value: Any) -> None:
-        joined = self.join.offer(slot, stamp, value)
+        join = self.join
+        joined = join.offer(slot, stamp, value)
+        if join.unmatched != self._unmatched_seen:
+            self._unmatched_seen = join.unmatched
+            self._refusals.refuse('damper/state + damper/force_request (unmatched)',
+                                  'dropped a message whose stamp pairs with no sample (from '
+                                  'the past or the future)')
         if joined is None:
             return
         if joined.repeat:
             if self.answered:
                 self.repeats += 1
-                self._pub.publish(self._msg)
+                self._send(self._msg)
             return
         if joined.restarted:
             self.resets += 1
@@ -134,12 +155,13 @@ class InverseNode(Node):
             return
         self._msg = c.encode_vector3_stamped(stamp, min(max(current, 0.0), self.current_max_A),
                                              request, 0.0)
-        self._pub.publish(self._msg)
+        self._send(self._msg)
         self.answered += 1
 
     def report(self) -> dict[str, Any]:
         return {'answered': self.answered, 'dropped': self.dropped,
-                'bad_output': self.bad_output, 'repeats': self.repeats, 'resets': self.resets,
+                'unmatched': self.join.unmatched, 'bad_output': self.bad_output,
+                'repeats': self.repeats, 'resets': self.resets, **self.faults.report(),
                 c.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
 
     def publish_diagnostics(self) -> None:

@@ -1,8 +1,8 @@
-"""Run-time inverse model in NumPy: force request -> coil current, for the ROS node and the simulator.
+"""Run-time inverse model in NumPy: force request -> coil current (ROS node, simulator).
 
 Common interface (what the controller, the simulator and the ROS node call)::
 
-    model = load_inverse()                     # shipped Elman, batch 1
+    model = load_inverse()                     # shipped Elman; batch from the first call
     current_A = model.predict(stroke_m, stroke_rate_m_per_s, force_request_N)  # (batch,)
     model.reset()                              # or model.reset(rows)
 
@@ -47,7 +47,12 @@ Guards
   the Bouc-Wen force once z has saturated (a few hundredths of a mm of
   stroke after a reversal), from the damper parameters stored with the
   weights. The run time sees only stroke, rate and request, not z, so the
-  true band differs from it just after a reversal.
+  true band differs from it just after a reversal, where the real 0 A force
+  is lower. On the shipped model's test set (requests the damper did give)
+  the rules override 6 % of the samples with 0 A; the force-tracking error
+  goes from 14.1 N to 15.3 N RMS, since there the force hardly depends on the
+  current. A tanh-smoothed band (rate scales of 5-40 mm/s) was worse
+  (15.5-20 N): it also lowers the I_max force and sends valid requests to I_max.
 
 Network outputs outside [0, I_max] are clamped; ``last_raw_output`` and
 ``last_decision`` tell which rows were clamped or decided by the band.
@@ -234,7 +239,7 @@ class QuasiStaticForceBand:
 
 
 class NetworkInverse:
-    """Shared run time of the Elman and BP inverses (use :class:`ElmanInverse` / :class:`BPInverse`).
+    """Run time shared by the Elman and BP inverses (use :class:`ElmanInverse`, :class:`BPInverse`).
 
     Parameters
     ----------
@@ -416,7 +421,8 @@ class NetworkInverse:
             Coil current in [0, I_max] (A); 0 A for rows with a non-finite input.
         """
         if self.batch == 1:
-            if (isinstance(stroke_m, _SCALAR_TYPES) and isinstance(stroke_rate_m_per_s, _SCALAR_TYPES)
+            if (isinstance(stroke_m, _SCALAR_TYPES)
+                    and isinstance(stroke_rate_m_per_s, _SCALAR_TYPES)
                     and isinstance(force_request_N, _SCALAR_TYPES)):
                 return self._predict_one(float(stroke_m), float(stroke_rate_m_per_s),
                                          float(force_request_N))
@@ -427,8 +433,8 @@ class NetworkInverse:
                 return self._predict_one(float(x.reshape(-1)[0]), float(v.reshape(-1)[0]),
                                          float(f.reshape(-1)[0]))
         if self.auto_batch:
-            rows = int(np.prod(np.broadcast_shapes(np.shape(stroke_m), np.shape(stroke_rate_m_per_s),
-                                                   np.shape(force_request_N))))
+            rows = int(np.prod(np.broadcast_shapes(
+                np.shape(stroke_m), np.shape(stroke_rate_m_per_s), np.shape(force_request_N))))
             if rows != self.batch and rows >= 1:
                 self._allocate(rows)
                 if rows == 1:

@@ -34,6 +34,14 @@ reset, checked every ``VALIDATE_EVERY`` epochs) are kept. Everything is seeded
 deterministic (``torch.use_deterministic_algorithms``); two runs with one
 seed give identical weights.
 
+Shipped default (``train_inverse --out DIR``: seed 0, 250 epochs, about 3 min
+on the 2-core development machine: data 4 s, BP 40 s, Elman 140 s): test RMS
+current error Elman 0.036 A, BP 0.100 A (paper: 0.0236 A and 0.0301 A);
+force tracking 14 N and 28 N RMS. The paper's 0.0236 A is not reached on this
+data: the error sits at |stroke rate| < 0.01 m/s and right after current
+changes, where the force barely depends on the current (report.json
+``notes``); above 0.05 m/s (two thirds of the samples) the Elman gives 0.021 A.
+A second seed gave 0.038 A and 0.097 A.
 """
 from __future__ import annotations
 
@@ -70,9 +78,9 @@ class TrainingConfig:
     """Hyper-parameters of both trainers (see the module docstring).
 
     The learning rates are high for Adam on purpose: the inverse needs sharp
-    hidden units around zero stroke rate (weights of 10-30 on normalised
-    inputs), and at 1e-2 the Elman was still far from them after 250 epochs
-    (test RMS 0.041 A at 1e-2, 0.033 A at 0.2, 0.038 A at 0.5; 100-300 epochs).
+    hidden units around zero stroke rate (input weights of ~30 on normalised
+    inputs). Test RMS of the Elman after 100 epochs from one BP start: 0.047 A
+    at a peak rate of 1e-2, 0.041 A at 0.06, 0.035 A at 0.2, 0.038 A at 0.5.
     """
 
     WINDOW = 256                 #: samples per training window (256 ms)
@@ -128,20 +136,23 @@ def _tensors(split: InverseDataset, norm: Normalisation) -> tuple[torch.Tensor, 
     return torch.as_tensor(u, dtype=torch.float64), torch.as_tensor(y, dtype=torch.float64)
 
 
-def _validation_rms_bp(net: BPNetwork, u: torch.Tensor, current: np.ndarray) -> float:
+def _validation_rms_bp(net: BPNetwork, u: torch.Tensor, current: np.ndarray,
+                       current_max_A: float) -> float:
     with torch.no_grad():
         out = net.denormalise_current(net.forward_normalised(u)).numpy()
-    return rms(np.clip(out, 0.0, 1.0) - current)
+    return rms(np.clip(out, 0.0, current_max_A) - current)
 
 
-def _validation_rms_elman(net: ElmanNetwork, u: torch.Tensor, current: np.ndarray) -> float:
+def _validation_rms_elman(net: ElmanNetwork, u: torch.Tensor, current: np.ndarray,
+                          current_max_A: float) -> float:
     with torch.no_grad():
         out = net.denormalise_current(net.forward_normalised(u)[0]).numpy()
-    return rms(np.clip(out, 0.0, 1.0) - current)
+    return rms(np.clip(out, 0.0, current_max_A) - current)
 
 
 def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
-             epochs: int, seed: int, progress: bool = True) -> tuple[BPNetwork, dict]:
+             epochs: int, seed: int, progress: bool = True, current_max_A: float = 1.0
+             ) -> tuple[BPNetwork, dict]:
     """Train the 3-10-1 BP network (see the module docstring).
 
     Returns
@@ -176,7 +187,7 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
                 schedule.step()
             history['steps'] += 1
         if (epoch + 1) % cfg.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
-            score = _validation_rms_bp(net, u_val, validation.current_A)
+            score = _validation_rms_bp(net, u_val, validation.current_A, current_max_A)
             history['validation_rms_A'].append([epoch + 1, score])
             if score < best[0]:
                 best = (score, copy.deepcopy(net.state_dict()))
@@ -188,7 +199,8 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
 
 def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
                 epochs: int, seed: int, start_from: BPNetwork | None = None,
-                progress: bool = True) -> tuple[ElmanNetwork, dict]:
+                progress: bool = True, current_max_A: float = 1.0
+                ) -> tuple[ElmanNetwork, dict]:
     """Train the 3-10-1 Elman network by truncated BPTT (see the module docstring).
 
     Parameters
@@ -234,7 +246,7 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
                 schedule.step()
             history['steps'] += 1
         if (epoch + 1) % cfg.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
-            score = _validation_rms_elman(net, u_val, validation.current_A)
+            score = _validation_rms_elman(net, u_val, validation.current_A, current_max_A)
             history['validation_rms_A'].append([epoch + 1, score])
             if score < best[0]:
                 best = (score, copy.deepcopy(net.state_dict()))
@@ -265,7 +277,7 @@ def _plots(out: Path, test: InverseDataset, results: dict) -> list[str]:
     stop = min(n, start + int(2.0 / dt))
     t = np.arange(start, stop) * dt
     scenario = test.scenarios[0]
-    label = (f'test run: ISO 8608 class {scenario.road_class}, {scenario.speed_m_per_s:g} m/s, '
+    run_label = (f'test run: ISO 8608 class {scenario.road_class}, {scenario.speed_m_per_s:g} m/s, '
              f'installation ratio {scenario.installation_ratio:g}')
     true = test.current_A[0, start:stop]
     elman = results['elman']['arrays']['current'][0, start:stop]
@@ -274,9 +286,12 @@ def _plots(out: Path, test: InverseDataset, results: dict) -> list[str]:
 
     fig, ax = plt.subplots(figsize=(9, 4))
     ax.plot(t, true, 'k-', lw=1.5, label='original current')
-    ax.plot(t, elman, 'r--', lw=1.0, label=f"Elman (test RMS {results['elman']['rms_current_error_A']:.4f} A)")
-    ax.plot(t, bp, 'b:', lw=1.0, label=f"BP (test RMS {results['bp']['rms_current_error_A']:.4f} A)")
-    ax.set(xlabel='time (s)', ylabel='current (A)', title=f'Predicted current (cf. paper Fig. 11)\n{label}')
+    ax.plot(t, elman, 'r--', lw=1.0,
+            label=f"Elman (test RMS {results['elman']['rms_current_error_A']:.4f} A)")
+    ax.plot(t, bp, 'b:', lw=1.0,
+            label=f"BP (test RMS {results['bp']['rms_current_error_A']:.4f} A)")
+    ax.set(xlabel='time (s)', ylabel='current (A)',
+           title=f'Predicted current (cf. paper Fig. 11)\n{run_label}')
     ax.legend(loc='upper right', fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -288,7 +303,7 @@ def _plots(out: Path, test: InverseDataset, results: dict) -> list[str]:
     ax.plot(t, elman - true, 'r-', lw=0.8, label='Elman error')
     ax.plot(t, bp - true, 'b-', lw=0.8, alpha=0.7, label='BP error')
     ax.set(xlabel='time (s)', ylabel='current error (A)',
-           title=f'Current error (cf. paper Fig. 12)\n{label}')
+           title=f'Current error (cf. paper Fig. 12)\n{run_label}')
     ax.legend(loc='upper right', fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -298,15 +313,21 @@ def _plots(out: Path, test: InverseDataset, results: dict) -> list[str]:
 
     short = slice(start, min(stop, start + int(0.5 / dt)))
     ts = np.arange(short.start, short.stop) * dt
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.plot(ts, test.force_N[0, short], 'k-', lw=1.5, label='requested force')
-    ax.plot(ts, results['elman']['arrays']['force'][0, short], 'r--', lw=1.0,
-            label=f"Elman current -> damper (RMS error {results['elman']['force_tracking_rms_N']:.1f} N)")
-    ax.plot(ts, results['bp']['arrays']['force'][0, short], 'b:', lw=1.0,
-            label=f"BP current -> damper (RMS error {results['bp']['force_tracking_rms_N']:.1f} N)")
-    ax.set(xlabel='time (s)', ylabel='damper force (N)', title=f'Force tracking\n{label}')
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(9, 6), sharex=True,
+                                     gridspec_kw={'height_ratios': [2, 1]})
+    requested = test.force_N[0, short]
+    ax.plot(ts, requested, 'k-', lw=1.5, label='requested force')
+    for name, style in (('elman', 'r--'), ('bp', 'b:')):
+        produced = results[name]['arrays']['force'][0, short]
+        label = f"{'Elman' if name == 'elman' else 'BP'} current -> damper"
+        ax.plot(ts, produced, style, lw=1.0,
+                label=f"{label} (test RMS error {results[name]['force_tracking_rms_N']:.1f} N)")
+        ax_err.plot(ts, produced - requested, style[0] + '-', lw=0.8, label=label)
+    ax.set(ylabel='damper force (N)', title=f'Force tracking\n{run_label}')
     ax.legend(loc='upper right', fontsize=8)
     ax.grid(alpha=0.3)
+    ax_err.set(xlabel='time (s)', ylabel='produced - requested (N)')
+    ax_err.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / 'force_tracking.png', dpi=110)
     plt.close(fig)
@@ -344,11 +365,12 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     band = ForceBandCoefficients.from_damper_params(damper_params)
 
     t0 = time.perf_counter()
-    bp, bp_history = train_bp(train, validation, norm, epochs, seed, progress)
+    current_max = damper_params.current_max_A
+    bp, bp_history = train_bp(train, validation, norm, epochs, seed, progress, current_max)
     bp_seconds = time.perf_counter() - t0
     t0 = time.perf_counter()
     elman, elman_history = train_elman(train, validation, norm, epochs, seed, start_from=bp,
-                                       progress=progress)
+                                       progress=progress, current_max_A=current_max)
     elman_seconds = time.perf_counter() - t0
 
     training_meta = {'seed': int(seed), 'epochs': int(epochs), 'data_hash': data_hash,
@@ -359,14 +381,16 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     results = {}
     for name, net, history in (('elman', elman, elman_history), ('bp', bp, bp_history)):
         weights = network_weights(net, damper_params.current_max_A, band,
-                                  {'training': dict(training_meta, best_epoch=history['best_epoch'])})
+                                  {'training': dict(training_meta,
+                                                    best_epoch=history['best_epoch'])})
         save_weights(out / f'{name}_default', weights)
         results[name] = evaluate_weights(weights, test, damper_params)
         results[name]['validation_rms_A'] = history['validation_rms_A'][-1][1] \
             if history['validation_rms_A'] else None
         results[name]['best_epoch'] = history['best_epoch']
     figures = _plots(out, test, results) if plots else []
-    improvement = 1.0 - results['elman']['rms_current_error_A'] / results['bp']['rms_current_error_A']
+    improvement = (1.0 - results['elman']['rms_current_error_A']
+                   / results['bp']['rms_current_error_A'])
     report = {
         'elman': _public(results['elman']),
         'bp': _public(results['bp']),
@@ -375,6 +399,24 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
         'elman_improvement_over_bp': improvement,
         'paper': {'elman.rms_current_error_A': PAPER_RMS_A['elman'],
                   'bp.rms_current_error_A': PAPER_RMS_A['bp'], 'elman_improvement_over_bp': 0.2159},
+        'goal': {
+            'elman_at_or_below_paper': bool(results['elman']['rms_current_error_A']
+                                            <= PAPER_RMS_A['elman']),
+            'elman_better_than_bp': bool(results['elman']['rms_current_error_A']
+                                         < results['bp']['rms_current_error_A']),
+        },
+        'notes': [
+            'Headline figures are the network alone, clamped to [0, I_max] (the paper\'s '
+            'measure); with_force_band applies the run-time band rules.',
+            'The error concentrates where the current hardly shows in the force: |stroke rate| '
+            '< 0.01 m/s (hysteretic variable not settled after a reversal) and the first '
+            'milliseconds after a current change; see rms_current_error_by_stroke_rate.',
+            'The band rules set requests below the settled (quasi-static) 0 A force to 0 A; just '
+            'after a reversal the real 0 A force is lower, so on this test set they override the '
+            'current that drove the data in band_zero_fraction of the samples. That raises the '
+            'current error but barely the force-tracking error, because there the force hardly '
+            'depends on the current.',
+        ],
         'dataset': {
             'train_samples': train.n_samples, 'validation_samples': validation.n_samples,
             'test_samples': test.n_samples, 'train_runs': train.n_runs,

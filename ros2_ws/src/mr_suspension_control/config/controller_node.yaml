@@ -19,3 +19,7 @@ controller_node:
     # ours_skyhook_damping_N_s_per_m: 4000.0  # ours
     # ours_groundhook_damping_N_s_per_m: 0.0
     # installation_ratio: 1.0
+    # Fault injection, for tests only (default off):
+    # fault_drop_fraction: 0.0            # drop this fraction of the answers
+    # fault_delay_ms: 0.0                 # publish each answer this much later
+    # fault_seed: 0

@@ -6,7 +6,8 @@ recorder_node:
     topics: [body/velocity, damper/state, damper/force_request, damper/current_command,
              body/acceleration, wheel/dynamic_load, /clock, diagnostics]
     compression: zstd            # zstd | lz4 | none
-    chunk_size_kib: 256
+    chunk_size_kib: 64           # uncompressed size; a killed recorder loses at most one chunk
+    flush_period_s: 0.5          # write the open chunk and flush at least this often (s)
     transient_local: true
     stop_on_complete: false      # true: end once the plant's run is complete and recorded
     quiet_s: 0.3

@@ -11,9 +11,14 @@ the stamp of the sample it answers. Contract: :mod:`mr_damper_plant.contract`.
 
 Gains default to the shipped grey-wolf-tuned file (``gains_yaml`` /
 ``gains_profile``, read by :mod:`.gains`); parameters given on the command
-line or in a ``--params-file`` win. A stamp going backwards (or a realtime gap
-longer than ``reset_gap_s``) means the plant restarted: the law is reset. A
-repeated sample (a lockstep plant resending) gets the cached answer again.
+line or in a ``--params-file`` win. A whole sample whose stamp goes backwards
+(or a realtime gap longer than ``reset_gap_s``) means the plant restarted: the
+law is reset. A repeated sample (a lockstep plant resending) gets the cached
+answer again. Bad values (``dropped``) and lone messages with stamps from the
+past or the future (``unmatched``) are refused, counted and logged
+(throttled). ``fault_drop_fraction`` / ``fault_delay_ms`` / ``fault_seed``
+inject faults on the answers, for tests only (default off;
+:class:`mr_damper_plant.contract.FaultInjector`).
 """
 from __future__ import annotations
 
@@ -71,7 +76,7 @@ def _gain_params(d: Any) -> tuple[c.Param, ...]:
                 range=(1e-3, 3600.0)),
         c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
                 range=(0.05, 3600.0)),
-    )
+    ) + c.FAULT_PARAMS
 
 
 class ControllerNode(Node):
@@ -86,6 +91,7 @@ class ControllerNode(Node):
         except ParameterError as exc:
             raise c.NodeParameterError(f"parameter 'gains_yaml'/'gains_profile': {exc}") from None
         p = {**first, **c.declare_parameters(self, _gain_params(defaults))}
+        c.check_unknown_parameters(self)
         self.params = p
         try:
             damper = BoucWenDamper(load_damper(c.existing_file('damper_yaml', p['damper_yaml'])))
@@ -126,6 +132,11 @@ class ControllerNode(Node):
             self._pub = c.CountingPublisher(self, WrenchStamped, c.FORCE_REQUEST)
         else:
             self._pub = c.CountingPublisher(self, Vector3Stamped, c.CURRENT_COMMAND)
+        self.faults = c.FaultInjector(self, self._pub.publish, p['fault_drop_fraction'],
+                                      p['fault_delay_ms'], p['fault_seed'])
+        self._send = self.faults.publish if self.faults.active else self._pub.publish
+        self._refusals = c.Refusals(self.get_logger())
+        self._unmatched_seen = 0
         self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
                                              c.DIAGNOSTICS)
         self._sub_v = self.create_subscription(TwistStamped, c.BODY_VELOCITY, self._on_velocity,
@@ -143,6 +154,8 @@ class ControllerNode(Node):
         stamp, v = c.decode_twist_linear_z(data)
         if not c.within(v, c.LIMITS['body_velocity_m_per_s']):
             self.dropped += 1
+            self._refusals.refuse(c.BODY_VELOCITY, f'dropped twist.linear.z = {v!r} m/s: NaN, '
+                                  f"inf or beyond +-{c.LIMITS['body_velocity_m_per_s']:g} m/s")
             return
         self._offer('v', stamp, v)
 
@@ -152,17 +165,25 @@ class ControllerNode(Node):
                 and c.within(rate, c.LIMITS['stroke_rate_m_per_s'])
                 and c.within(force, c.LIMITS['force_N'])):
             self.dropped += 1
+            self._refusals.refuse(c.DAMPER_STATE, f'dropped (x, y, z) = ({x!r}, {rate!r}, '
+                                  f'{force!r}): NaN, inf or beyond the contract limits')
             return
         self._offer('s', stamp, (x, rate, force))
 
     def _offer(self, slot: str, stamp: int, value: Any) -> None:
-        joined = self.join.offer(slot, stamp, value)
+        join = self.join
+        joined = join.offer(slot, stamp, value)
+        if join.unmatched != self._unmatched_seen:
+            self._unmatched_seen = join.unmatched
+            self._refusals.refuse('body/velocity + damper/state (unmatched)',
+                                  'dropped a message whose stamp pairs with no sample (from '
+                                  'the past or the future)')
         if joined is None:
             return
         if joined.repeat:
             if self.answered:
                 self.repeats += 1
-                self._pub.publish(self._msg)
+                self._send(self._msg)
             return
         if joined.restarted:
             self.resets += 1
@@ -182,14 +203,15 @@ class ControllerNode(Node):
                 return
             self._msg = c.encode_vector3_stamped(stamp, min(max(out, 0.0), self.current_max_A),
                                                  math.nan, 0.0)
-        self._pub.publish(self._msg)
+        self._send(self._msg)
         self.answered += 1
 
     # -- reporting -------------------------------------------------------------------------
     def report(self) -> dict[str, Any]:
         return {'law': self.params['law'], 'output': self.law.output, 'answered': self.answered,
-                'dropped': self.dropped, 'bad_output': self.bad_output,
-                'repeats': self.repeats, 'resets': self.resets,
+                'dropped': self.dropped, 'unmatched': self.join.unmatched,
+                'bad_output': self.bad_output, 'repeats': self.repeats, 'resets': self.resets,
+                **self.faults.report(),
                 c.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
 
     def publish_diagnostics(self) -> None:

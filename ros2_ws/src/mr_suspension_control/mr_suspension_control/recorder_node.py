@@ -10,7 +10,10 @@ wrote per topic, stores both in the file's ``mrsus_recorder`` metadata and
 logs them; they must be equal.
 
 The file is finished (summary and footer written) on SIGINT, SIGTERM and a
-normal end. With ``stop_on_complete`` the node ends by itself once the
+normal end. While recording, a chunk is written when it reaches
+``chunk_size_kib`` and, whatever its size, every ``flush_period_s`` (then
+flushed to the OS), so a recorder killed with SIGKILL loses at most the last
+``flush_period_s`` of data; ``recover_mcap IN OUT`` makes such a file readable. With ``stop_on_complete`` the node ends by itself once the
 plant's final diagnostics have arrived and every message the plant says it
 published has been received (then ``quiet_s`` without traffic), or after
 ``complete_timeout_s`` (exit status 1 if messages are missing).
@@ -38,8 +41,10 @@ RECORDER_PARAMS = (
     c.Param('topics', [t.name for t in c.TOPICS], 'contract topics to record (relative names '
             'resolve in the node namespace)'),
     c.Param('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
-    c.Param('chunk_size_kib', 256, 'chunk size (KiB); a killed recorder loses at most one chunk',
-            range=(1, 65536)),
+    c.Param('chunk_size_kib', 64, 'chunk size (KiB, uncompressed); a killed recorder loses at '
+            'most one chunk', range=(1, 65536)),
+    c.Param('flush_period_s', 0.5, 'write the open chunk and flush the file at least this '
+            'often (s); 0 = only when a chunk is full', range=(0.0, 3600.0)),
     c.Param('transient_local', True, 'subscribe TRANSIENT_LOCAL (gets the start of a run if it '
             'joins late); false to record a source that offers only VOLATILE'),
     c.Param('stop_on_complete', False, 'end by itself after the plant reports complete and '
@@ -57,6 +62,7 @@ class RecorderNode(Node):
     def __init__(self, node_name: str = 'recorder_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         p = c.declare_parameters(self, RECORDER_PARAMS)
+        c.check_unknown_parameters(self)
         self.params = p
         unknown = [t for t in p['topics'] if t not in c.TOPIC_BY_NAME]
         if unknown:
@@ -91,6 +97,10 @@ class RecorderNode(Node):
             callback = self._make_callback(resolved, channel, name == c.DIAGNOSTICS)
             self._subs.append(self.create_subscription(topic.msg_type, name, callback, qos,
                                                        raw=True))
+        self._flush_timer = None
+        if p['flush_period_s'] > 0:
+            self._flush_timer = self.create_timer(p['flush_period_s'], self._flush,
+                                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._timer = None
         if p['stop_on_complete']:
             self._timer = self.create_timer(0.05, self._check_complete,
@@ -128,6 +138,14 @@ class RecorderNode(Node):
                                   if k.startswith(c.PUBLISHED_PREFIX)}
                 self._complete_ns = time.monotonic_ns()
 
+    def _flush(self) -> None:
+        if self._finished:
+            return
+        try:
+            self.writer.flush()
+        except Exception as exc:  # noqa: BLE001 - keep recording; the next flush may work
+            self.get_logger().error(f'flush failed: {exc}')
+
     def missing(self) -> dict[str, int]:
         """Messages the plant published that have not arrived (after its final report)."""
         if self._expected is None:
@@ -160,6 +178,8 @@ class RecorderNode(Node):
         if self._finished:
             return
         self._finished = True
+        if self._flush_timer is not None:
+            self._flush_timer.cancel()
         counts = self.counts()
         missing = self.missing()
         counts['missing'] = sum(missing.values())

@@ -155,7 +155,7 @@ class McapWriter:
     """
 
     def __init__(self, output: str | os.PathLike | IO[bytes], compression: str = 'zstd',
-                 chunk_size: int = 256 * 1024) -> None:
+                 chunk_size: int = 64 * 1024) -> None:
         from mcap.writer import CompressionType, Writer
         kinds = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                  'none': CompressionType.NONE}
@@ -178,6 +178,7 @@ class McapWriter:
         self._channels: dict[str, int] = {}
         self._sequence: dict[int, int] = {}
         self.written = 0
+        self.flushed = 0  #: messages written when :meth:`flush` last ran
         self.per_topic: Counter[str] = Counter()
         self._topic_of: dict[int, str] = {}
         self.closed = False
@@ -215,6 +216,16 @@ class McapWriter:
         module = type(msg).__module__.split('.')[0]
         channel = self.add_channel(topic, f'{module}/msg/{type(msg).__name__}')
         self.write(channel, serialize_message(msg), log_time_ns)
+
+    def flush(self) -> None:
+        """Write the open chunk (if it holds messages) and flush the file to the OS.
+
+        What was flushed survives the process being killed (``recover`` reads it).
+        """
+        if self.closed:
+            return
+        self._writer.flush()
+        self.flushed = self.written
 
     def add_metadata(self, name: str, data: Mapping[str, Any]) -> None:
         self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})

@@ -33,7 +33,7 @@ _LAW_KEYS = {
 def default_gains_path() -> Path:
     """``config/tuned_gains.yaml`` of this package (source tree or installed share)."""
     here = Path(__file__).resolve().parent.parent / 'config' / 'tuned_gains.yaml'
-    if here.is_file():
+    if here.parent.is_dir():  # the source tree (or a symlink install of it)
         return here
     try:
         from ament_index_python.packages import get_package_share_directory

@@ -13,9 +13,11 @@ The file is finished (summary and footer written) on SIGINT, SIGTERM and a
 normal end. While recording, a chunk is written when it reaches
 ``chunk_size_kib`` and, whatever its size, every ``flush_period_s`` (then
 flushed to the OS), so a recorder killed with SIGKILL loses at most the last
-``flush_period_s`` of data; ``recover_mcap IN OUT`` makes such a file readable. With ``stop_on_complete`` the node ends by itself once the
-plant's final diagnostics have arrived and every message the plant says it
-published has been received (then ``quiet_s`` without traffic), or after
+``flush_period_s`` of data; ``recover_mcap IN OUT`` makes such a file readable.
+
+With ``stop_on_complete`` the node ends by itself once the plant's final
+diagnostics have arrived and every message the plant says it published has
+been received (then ``quiet_s`` without traffic), or after
 ``complete_timeout_s`` (exit status 1 if messages are missing).
 """
 from __future__ import annotations

@@ -214,7 +214,11 @@ def _account(study: dict[str, Any]) -> list[str]:
              f'{100 * diag["paper_gains"]["fraction_requests_beyond_I_max_force"]:.0f} % '
              f'(at the GWO gains: '
              f'{100 * diag["gwo_gains"]["fraction_off_quadrant_with_extra_damping"]:.0f} % and '
-             f'{100 * diag["gwo_gains"]["fraction_requests_beyond_I_max_force"]:.0f} %). '
+             f'{100 * diag["gwo_gains"]["fraction_requests_beyond_I_max_force"]:.0f} %; '
+             'DESIGN.md\'s probe counted a third of requests beyond the 1 A force, but with '
+             'the request read as F_0A + K_u u c_sky V_rel the semi-active term, at most '
+             '1.1 × 0.89 × 2000 = 1958 N·s/m, hardly exceeds the rise of c0 from 0 to 1 A, '
+             '1870 N·s/m, plus the friction rise). '
              'At the paper\'s gains it gives '
              f'{red(calibrated, "iso8608_C", "fuzzy_paper_gains"):+.1f} %; tuned here, '
              f'{red(calibrated, "iso8608_C", "fuzzy_gwo"):+.1f} %.',
@@ -229,7 +233,16 @@ def _account(study: dict[str, Any]) -> list[str]:
              'and tyre load ' + f'{red(calibrated, "iso8608_C", "ours", "rms_tire_load"):+.1f} %'
              ' against passive (calibrated, class C).',
              '',
-             '5. **The potholed road.** The paper gives no dimensions for Figure 19; ours is the '
+             '5. **Comfort as ISO 2631-1 weighs it.** Every law that adds damping trades '
+             'low-frequency body motion for more 4-8 Hz content, where the Wk weighting '
+             'peaks: on the calibrated class C road the reduction of the Wk-weighted RMS is '
+             + ', '.join(f'{c} {red(calibrated, "iso8608_C", c, "wk_rms_accel"):+.1f} %'
+                         for c in ('skyhook', 'fuzzy_gwo', 'clipped_optimal', 'ours'))
+             + ' (negative: worse than passive). The paper\'s unweighted RMS hides this; '
+             'ours and the clipped-optimal ceiling are the only laws that lower the unweighted '
+             'RMS without raising the weighted one by more than a few tenths of a per cent.',
+             '',
+             '6. **The potholed road.** The paper gives no dimensions for Figure 19; ours is the '
              'class C road with one (1 − cos) pothole, 60 mm deep and 0.6 m long, at 2 s.',
              '']
     return lines

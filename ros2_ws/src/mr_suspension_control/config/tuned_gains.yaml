@@ -1,0 +1,34 @@
+# Gains tuned by `make study` (grey wolf optimiser, RMS body acceleration on class C roads).
+# as_printed: the paper's damper and vehicle as printed; paper_calibrated: installation ratio and speed fitted to Table 4.
+default_profile: as_printed
+profiles:
+  as_printed:
+    speed_m_per_s: 20.1069
+    installation_ratio: 1.0
+    laws:
+      passive: {}
+      skyhook:
+        on_current_A: 1.0
+      fuzzy:
+        K_a: 1.0
+        K_v: 1.1672
+        K_u: 1.0
+        skyhook_damping_N_s_per_m: 2000.0
+      ours:
+        skyhook_damping_N_s_per_m: 3768.78
+        groundhook_damping_N_s_per_m: 961.46
+  paper_calibrated:
+    speed_m_per_s: 16.2842
+    installation_ratio: 0.6411
+    laws:
+      passive: {}
+      skyhook:
+        on_current_A: 1.0
+      fuzzy:
+        K_a: 10.0
+        K_v: 10.0
+        K_u: 1.0
+        skyhook_damping_N_s_per_m: 2000.0
+      ours:
+        skyhook_damping_N_s_per_m: 8491.43
+        groundhook_damping_N_s_per_m: 0.0

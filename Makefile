@@ -26,9 +26,11 @@ $(BUILD_STAMP): $(VENV_STAMP) $(PKG_FILES)
 	  > build.log 2>&1) || { tail -40 ros2_ws/build.log; exit 1; }
 	touch $@
 
+# The demo runs the profile calibrated to the paper's passive row (see results/report.md).
+DEMO_ARGS ?= --gains-profile paper_calibrated --laws passive,skyhook,fuzzy,ours
 demo: setup
 	$(ENV)
-	run_graph $(if $(OUT),--out $(OUT),)
+	run_graph $(DEMO_ARGS) $(if $(OUT),--out $(OUT),)
 
 test: setup
 	$(ENV)

@@ -8,6 +8,10 @@ Cases (each prints a row; all go to the JSON file ``--out``):
 * lockstep steps/s, one process and three processes (and one process with the recorder);
 * MCAP writes per second (raw CDR into :class:`McapWriter`, zstd chunks).
 
+Realtime cases also report ``cpu_cores``: CPU seconds (user + system) that the graph's
+processes used per wall second while the loop ran (the middle of the run, start-up and
+shutdown left out); 1.0 is one core busy.
+
 Goals from the issue (not test thresholds): 1 kHz in one process stale <= 1 % and
 round-trip p99 <= 1 ms; three processes at 500 Hz stale <= 1 %; lockstep in one
 process >= 10 000 steps/s. The machine is shared: the load average at the start and
@@ -21,6 +25,7 @@ import os
 import platform
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -45,11 +50,87 @@ def _weights(directory: Path) -> tuple[str, str]:
     return write_test_weights(directory), 'random Elman weights (none shipped yet)'
 
 
+_TICK_S = 1.0 / os.sysconf('SC_CLK_TCK')
+
+
+def _proc_cpu_s(pid: int) -> float | None:
+    """utime + stime of a process (s), None if it is gone."""
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            fields = f.read().rsplit(')', 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) * _TICK_S
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _children() -> list[int]:
+    me = os.getpid()
+    pids = []
+    for entry in os.listdir('/proc'):
+        if entry.isdigit():
+            try:
+                with open(f'/proc/{entry}/stat') as f:
+                    if int(f.read().rsplit(')', 1)[1].split()[1]) == me:
+                        pids.append(int(entry))
+            except (OSError, IndexError, ValueError):
+                pass
+    return pids
+
+
+class CpuWindow(threading.Thread):
+    """CPU cores the graph used while its loop ran: sampled in a thread.
+
+    ``started()`` says when the loop runs; then the CPU time of this process (``children``
+    False) or of its child processes (True) is read ``skip_s`` later and again ``span_s``
+    after that; ``cores`` = CPU seconds / wall seconds in between (None if not measured).
+    """
+
+    def __init__(self, started, span_s: float, children: bool, skip_s: float = 0.5) -> None:
+        super().__init__(daemon=True)
+        self.started_fn, self.span_s, self.children, self.skip_s = started, span_s, children, skip_s
+        self.cores: float | None = None
+        self.stop = threading.Event()
+
+    def _cpu(self, pids: list[int]) -> float | None:
+        if not self.children:
+            return time.process_time()
+        values = [_proc_cpu_s(pid) for pid in pids]
+        return None if any(v is None for v in values) else sum(values)
+
+    def run(self) -> None:
+        while not self.stop.is_set() and not self.started_fn():
+            time.sleep(0.01)
+        if self.stop.wait(self.skip_s):
+            return
+        pids = _children() if self.children else []
+        t0, c0 = time.monotonic(), self._cpu(pids)
+        if self.stop.wait(self.span_s):
+            return
+        t1, c1 = time.monotonic(), self._cpu(pids)
+        if c0 is not None and c1 is not None:
+            self.cores = (c1 - c0) / (t1 - t0)
+
+
 def in_process(cfg) -> dict:
     from mr_suspension_control.graph import run_in_process
-    result = run_in_process(cfg, timeout_s=600)
+    nodes: list = []
+    plant = [None]
+
+    def started() -> bool:
+        if plant[0] is None:
+            plant[0] = next((n for n in nodes if type(n).__name__ == 'PlantNode'), None)
+        return plant[0] is not None and plant[0].stats.steps > 0
+
+    window = CpuWindow(started, span_s=max(0.2, cfg.duration_s - 1.0), children=False)
+    if cfg.mode == 'realtime':
+        window.start()
+    result = run_in_process(cfg, timeout_s=600, nodes_out=nodes)
+    window.stop.set()
     out = dict(result.plant)
     out['wall_s'] = result.wall_s
+    if cfg.mode == 'realtime':
+        window.join(2)
+        out['cpu_cores'] = window.cores
     if result.recorder:
         out['recorder_received'] = result.recorder['received']
         out['recorder_written'] = result.recorder['written']
@@ -58,12 +139,31 @@ def in_process(cfg) -> dict:
 
 def separate(cfg, domain: int, work: Path) -> dict:
     from mr_suspension_control.run_graph import run_separate
-    stats = work / f'{cfg.mode}_{int(cfg.loop_rate_hz)}.json'
+    tag = f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
+    stats = work / f'{tag}.json'
     cfg = replace(cfg, extra={'plant_node': {'stats_file': str(stats)}})
+    logs = work / 'logs' / tag
+    plant_log = logs / f'{cfg.law}_plant_node.log'
+
+    def started() -> bool:
+        try:
+            return 'peers matched; running' in plant_log.read_text(errors='replace')
+        except OSError:
+            return False
+
+    window = CpuWindow(started, span_s=max(0.2, cfg.duration_s - 1.0), children=True)
+    if cfg.mode == 'realtime':
+        window.start()
     t0 = time.monotonic()
-    run_separate(cfg, domain, work / 'logs', timeout_s=600)
+    try:
+        run_separate(cfg, domain, logs, timeout_s=600)
+    finally:
+        window.stop.set()
     out = json.loads(stats.read_text())
     out['wall_s'] = time.monotonic() - t0
+    if cfg.mode == 'realtime':
+        window.join(2)
+        out['cpu_cores'] = window.cores
     return out
 
 
@@ -138,11 +238,12 @@ def main(argv=None) -> dict:
 
     print()
     print(f"{'case':34s} {'rate (Hz | steps/s)':>20s} {'RTT p50':>8s} {'p99':>8s} "
-          f"{'max':>8s} {'stale %':>8s} {'fallback':>9s}")
+          f"{'max':>8s} {'stale %':>8s} {'fallback':>9s} {'CPU cores':>9s}")
     for name, f in cases.items():
+        cores = f.get('cpu_cores')
         print(f"{name:34s} {f['achieved_rate_hz']:20.0f} {f['rtt_p50_ms']:8.3f} "
               f"{f['rtt_p99_ms']:8.3f} {f['rtt_max_ms']:8.2f} {100 * f['stale_fraction']:8.2f} "
-              f"{f['fallback']:9d}")
+              f"{f['fallback']:9d} {'-' if cores is None else f'{cores:.2f}':>9s}")
     m = figures['mcap_write']
     print(f"MCAP write: {m['messages_per_s']:.0f} messages/s ({m['messages']} Vector3Stamped, "
           f"{m['bytes'] / 1e6:.1f} MB zstd)")

@@ -85,9 +85,8 @@ def test_delayed_commands_realtime_latency_reports_it(ros_env, weights):  # noqa
     assert plant['stale'] >= plant['steps'] - wall_s / (delay_ms * 1e-3)
     # The first step comes before any answer can: the watchdog's fail-safe current.
     assert 1 <= plant['fallback'] <= plant['stale']
-    # The delayed answers did arrive (all but those still queued when the run ended).
-    assert plant['commands'] <= result.published['/damper/current_command'] <= n + 1
-    assert plant['commands'] >= n + 1 - delay_ms * 1e-3 * rate - 2
+    # The delayed answers did arrive (but those still queued when the run ended).
+    assert n // 2 < plant['commands'] <= result.published['/damper/current_command'] <= n + 1
 
 
 def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811

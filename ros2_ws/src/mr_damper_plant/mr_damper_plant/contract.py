@@ -73,8 +73,10 @@ Rules
   ``stale`` counts the steps taken with a current that does not answer the
   sample just before (realtime: late or missing; both modes: fail-safe
   steps), ``fallback`` the fail-safe steps, ``late`` commands that answer no
-  awaited sample. Controller and inverse publish ``answered``, ``dropped``,
-  ``bad_output``, ``resets``, ``repeats``.
+  awaited sample. The plant logs ``peers matched; running`` when sample 0
+  goes out. Controller and inverse publish ``answered``, ``dropped``,
+  ``unmatched``, ``bad_output``, ``resets``, ``repeats`` (and the
+  ``fault_*`` counts below).
 * **Lockstep resends.** A lockstep plant that has no answer after half of
   ``lockstep_timeout_ms`` publishes ``body/velocity`` and ``damper/state`` of
   the same sample again; controller and inverse answer such a repeat from
@@ -98,7 +100,8 @@ Plumbing
 --------
 The rest of the module is what every node needs and is not physics:
 parameter declaration with descriptors, ranges and one-line errors
-(:func:`declare_parameters`), the spin loop that stays responsive to SIGINT
+(:func:`declare_parameters`; misspelt names refused by
+:func:`check_unknown_parameters`), the spin loop that stays responsive to SIGINT
 and SIGTERM with the EventsExecutor (:func:`spin_until_done`), a ``main``
 wrapper (:func:`run_node`), a join of messages by stamp with restart and
 repeat detection (:class:`StampJoin`), counting publishers, the

@@ -1,0 +1,349 @@
+"""``make bench`` (``make bench OUT=DIR``): the benchmarks, repeated, a table, ``DIR/bench.json``.
+
+Runs ``bench_graph.py`` (the ROS graph's loop: realtime and lockstep, one process and
+three, MCAP writes), ``bench_gwo.py`` (the full grey-wolf tuning, ~1 min a run) and
+``bench_inverse.py`` (the NumPy inverse-model run time), each ``--repeats`` times (default
+3) as a separate process with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a ROS domain
+id of its own, and writes the figures with their spread. Each benchmark's own JSON of
+every run is kept under ``DIR/raw/``.
+
+Schema of ``bench.json``
+------------------------
+Every figure is a *statistic*::
+
+    {"median": float, "min": float, "max": float, "runs": [float, ...], "unit": str}
+
+(the median, the extremes and every run's value, over the repeats; a run that could not
+measure the figure is left out of ``runs``, and an empty ``runs`` gives nulls).
+
+===============================  ===========================================================
+key                              figure
+===============================  ===========================================================
+``realtime_inproc_1khz``         plant, controller, inverse in one process, one
+                                 EventsExecutor, 1 kHz, law fuzzy; an object of statistics:
+``realtime_3proc_500hz``         the same as three processes (the console scripts), 500 Hz
+``realtime_3proc_1khz``          three processes, 1 kHz
+  ``.achieved_rate_hz``          steps per second of wall time (Hz)
+  ``.stale_fraction``            steps taken without the answer to the sample before (0..1)
+  ``.rtt_p50_ms`` / ``p99`` /    round trip state -> force -> current -> plant (ms)
+  ``.rtt_max_ms``
+  ``.cpu_cores``                 CPU seconds of the graph's processes per wall second
+                                 while the loop ran (1.0 = one core busy)
+  ``.fallback``                  fail-safe steps (count)
+``lockstep_inproc_steps_per_s``  lockstep, one process (steps/s)
+``lockstep_3proc_steps_per_s``   lockstep, three processes (steps/s)
+``gwo_full_tuning_s``            30 wolves x 200 iterations x 3 roads of 10 s at 1 ms (s)
+``gwo_speedup_vs_skfuzzy``       scikit-fuzzy compute() per step, extrapolated, / the above
+``inverse_single_call_us``       one Elman predict() with 1-element arrays, as the ROS node
+                                 calls it, force-band rules on (us)
+``inverse_batch300_us_per_sample``  one Elman predict() for 300 plants, per plant (us)
+``mcap_write_msgs_per_s``        raw CDR Vector3Stamped into McapWriter, zstd (messages/s)
+``machine``                      cpu_model, cpu_cores, python, platform, load averages
+``settings``                     repeats, durations, weights used, wall time of the bench
+``extra``                        further cases of bench_graph (lockstep with the recorder,
+                                 the passive law), same statistics
+``goals``                        the issue's goals, met or not on the medians
+===============================  ===========================================================
+
+Options: ``--out DIR`` (default results/bench), ``--repeats N``, ``--realtime-s`` and
+``--lockstep-s`` (length of each graph case, default 5 s), ``--quick`` (1 repeat, 2 s
+cases, a GWO of 10 x 20: a smoke run whose GWO figure is not the full tuning),
+``--skip gwo,inverse,graph``.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+#: ROS domain ids of the benchmark runs, one per run in turn: 20-41, clear of env.sh's 42 (a
+#: demo), the tests' 60-101, and below 102 (higher ids reach Linux's ephemeral ports).
+DOMAINS = range(20, 42)
+
+REALTIME_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms',
+                 'rtt_max_ms', 'cpu_cores', 'fallback')
+UNITS = {'achieved_rate_hz': 'Hz', 'stale_fraction': 'fraction', 'rtt_p50_ms': 'ms',
+         'rtt_p99_ms': 'ms', 'rtt_max_ms': 'ms', 'cpu_cores': 'cores', 'fallback': 'steps'}
+GRAPH_CASES = {'realtime_inproc_1khz': 'realtime_1proc_1000Hz',
+               'realtime_3proc_500hz': 'realtime_3proc_500Hz',
+               'realtime_3proc_1khz': 'realtime_3proc_1000Hz'}
+
+
+def stat(values: list[Any], unit: str) -> dict[str, Any]:
+    runs = [float(v) for v in values if v is not None and v == v]
+    if not runs:
+        return {'median': None, 'min': None, 'max': None, 'runs': [], 'unit': unit}
+    return {'median': statistics.median(runs), 'min': min(runs), 'max': max(runs),
+            'runs': runs, 'unit': unit}
+
+
+def machine() -> dict[str, Any]:
+    model = platform.processor() or ''
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.lower().startswith('model name'):
+                model = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        affinity = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        affinity = os.cpu_count()
+    return {'cpu_model': model, 'cpu_cores': os.cpu_count(), 'cpu_cores_usable': affinity,
+            'python': platform.python_version(), 'platform': platform.platform(),
+            'load_average_start': [round(x, 2) for x in os.getloadavg()]}
+
+
+def _env(domain: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['ROS_DOMAIN_ID'] = str(domain)
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    return env
+
+
+def _run(args: list[str], domain: int, log: Path, timeout_s: float) -> None:
+    """Run one benchmark process; its output goes to ``log`` (tail shown on failure)."""
+    with open(log, 'w') as out:
+        proc = subprocess.run(args, env=_env(domain), stdout=out, stderr=subprocess.STDOUT,
+                              timeout=timeout_s, cwd=HERE.parent)
+    if proc.returncode != 0:
+        tail = '\n'.join(log.read_text(errors='replace').splitlines()[-25:])
+        raise RuntimeError(f'{" ".join(args[:3])} failed (status {proc.returncode}):\n{tail}')
+    subprocess.run(['fastdds', 'shm', 'clean'], capture_output=True, timeout=30, check=False)
+
+
+def _weights_wrapper(weights_dir: Path | None, script: Path) -> list[str]:
+    """The command that runs ``script`` with the inverse-model weights of ``weights_dir``
+    standing in for the shipped ones (None: the shipped weights)."""
+    if weights_dir is None:
+        return [sys.executable, str(script)]
+    code = ('import runpy, sys; from pathlib import Path; '
+            'import mr_inverse_model.weight_files as w; d = Path(sys.argv[1]); '
+            'w.weights_dir = lambda: d; sys.argv = sys.argv[2:]; '
+            'runpy.run_path(sys.argv[0], run_name="__main__")')
+    return [sys.executable, '-c', code, str(weights_dir), str(script)]
+
+
+def _shipped_weights() -> bool:
+    try:
+        from mr_inverse_model.runtime import load_inverse
+        from mr_inverse_model.weight_files import default_weights_path
+        load_inverse()
+        load_inverse(default_weights_path('bp'))
+        return True
+    except Exception:  # noqa: BLE001 - any failure: train a stand-in
+        return False
+
+
+def _train_weights(directory: Path, log: Path) -> Path:
+    """Quick stand-in weights (3 epochs on 5 s of data) when none are shipped."""
+    out = directory / 'weights'
+    with open(log, 'w') as f:
+        subprocess.run(['train_inverse', '--out', str(out), '--epochs', '3', '--duration-s', '5',
+                        '--no-plots', '--quiet'], stdout=f, stderr=subprocess.STDOUT,
+                       check=True, timeout=1800)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='run_all', description=__doc__.splitlines()[0])
+    parser.add_argument('--out', type=Path, default=Path('results/bench'))
+    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--realtime-s', type=float, default=5.0)
+    parser.add_argument('--lockstep-s', type=float, default=5.0)
+    parser.add_argument('--quick', action='store_true',
+                        help='smoke run: 1 repeat, 2 s graph cases, a small GWO')
+    parser.add_argument('--skip', default='', help='comma-separated: graph, gwo, inverse')
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.repeats, args.realtime_s, args.lockstep_s = 1, 2.0, 2.0
+    skip = {s.strip() for s in args.skip.split(',') if s.strip()}
+    unknown = skip - {'graph', 'gwo', 'inverse'}
+    if unknown or args.repeats < 1:
+        parser.error(f'bad --skip {sorted(unknown)} or --repeats {args.repeats}')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    out: Path = args.out
+    raw = out / 'raw'
+    raw.mkdir(parents=True, exist_ok=True)
+    t_start = time.monotonic()
+    figures: dict[str, Any] = {'machine': machine()}
+    domain = itertools.cycle(DOMAINS)
+
+    with tempfile.TemporaryDirectory(prefix='mrsus_bench_') as tmp:
+        weights_dir = None
+        weights_note = 'shipped Elman and BP weights'
+        if {'gwo', 'inverse'} - skip and not _shipped_weights():
+            print('no shipped inverse-model weights: training quick stand-ins ...', flush=True)
+            weights_dir = _train_weights(Path(tmp), raw / 'train_inverse.log')
+            weights_note = 'stand-in weights (train_inverse --epochs 3 --duration-s 5)'
+
+        graph_runs: list[dict] = []
+        gwo_runs: list[dict] = []
+        inverse_runs: list[dict] = []
+        for r in range(args.repeats):
+            if 'graph' not in skip:
+                print(f'[{r + 1}/{args.repeats}] graph: realtime and lockstep, 1 and 3 '
+                      f'processes, MCAP ...', flush=True)
+                path = raw / f'graph_{r}.json'
+                d = next(domain)
+                _run([sys.executable, str(HERE / 'bench_graph.py'), '--out', str(path),
+                      '--realtime-s', str(args.realtime_s), '--lockstep-s',
+                      str(args.lockstep_s), '--domain-id', str(d)], d,
+                     raw / f'graph_{r}.log', 1800)
+                graph_runs.append(json.loads(path.read_text()))
+            if 'inverse' not in skip:
+                print(f'[{r + 1}/{args.repeats}] inverse-model run time ...', flush=True)
+                path = raw / f'inverse_{r}.json'
+                d = next(domain)
+                _run(_weights_wrapper(weights_dir, HERE / 'bench_inverse.py')
+                     + ['--out', str(path)], d, raw / f'inverse_{r}.log', 1800)
+                inverse_runs.append(json.loads(path.read_text()))
+            if 'gwo' not in skip:
+                print(f'[{r + 1}/{args.repeats}] GWO full tuning (about a minute) ...',
+                      flush=True)
+                path = raw / f'gwo_{r}.json'
+                d = next(domain)
+                extra = (['--population', '10', '--iterations', '20', '--skfuzzy-steps', '100']
+                         if args.quick else [])
+                _run(_weights_wrapper(weights_dir, HERE / 'bench_gwo.py')
+                     + ['--out', str(path), *extra], d, raw / f'gwo_{r}.log', 3600)
+                gwo_runs.append(json.loads(path.read_text()))
+
+    if graph_runs:
+        for key, case in GRAPH_CASES.items():
+            figures[key] = {k: stat([g['cases'][case].get(k) for g in graph_runs], UNITS[k])
+                            for k in REALTIME_KEYS}
+        figures['lockstep_inproc_steps_per_s'] = stat(
+            [g['cases']['lockstep_1proc']['achieved_rate_hz'] for g in graph_runs], 'steps/s')
+        figures['lockstep_3proc_steps_per_s'] = stat(
+            [g['cases']['lockstep_3proc']['achieved_rate_hz'] for g in graph_runs], 'steps/s')
+        figures['mcap_write_msgs_per_s'] = stat(
+            [g['mcap_write']['messages_per_s'] for g in graph_runs], 'messages/s')
+        figures['extra'] = {
+            'lockstep_inproc_recorded_steps_per_s': stat(
+                [g['cases']['lockstep_1proc_recorded']['achieved_rate_hz'] for g in graph_runs],
+                'steps/s'),
+            'lockstep_inproc_passive_steps_per_s': stat(
+                [g['cases']['lockstep_1proc_passive']['achieved_rate_hz'] for g in graph_runs],
+                'steps/s'),
+            'graph_inverse_weights': graph_runs[0].get('inverse'),
+        }
+    if gwo_runs:
+        figures['gwo_full_tuning_s'] = stat([g['gwo_full_tuning_s'] for g in gwo_runs], 's')
+        figures['gwo_speedup_vs_skfuzzy'] = stat([g['gwo_speedup_vs_skfuzzy'] for g in gwo_runs],
+                                                 'x')
+        figures.setdefault('extra', {})['gwo_us_per_plant_step'] = stat(
+            [g['gwo_us_per_plant_step'] for g in gwo_runs], 'us')
+        figures['extra']['skfuzzy_us_per_plant_step'] = stat(
+            [g['skfuzzy_us_per_plant_step'] for g in gwo_runs], 'us')
+    if inverse_runs:
+        figures['inverse_single_call_us'] = stat(
+            [g['cases']['elman_band']['one_call_array_args_us'] for g in inverse_runs], 'us')
+        figures['inverse_batch300_us_per_sample'] = stat(
+            [g['cases']['elman_band']['batch_300_us_per_row'] for g in inverse_runs], 'us')
+        figures.setdefault('extra', {})['inverse_single_call_float_args_us'] = stat(
+            [g['cases']['elman_band']['one_call_float_args_us'] for g in inverse_runs], 'us')
+
+    figures['goals'] = _goals(figures)
+    figures['machine']['load_average_end'] = [round(x, 2) for x in os.getloadavg()]
+    figures['settings'] = {'repeats': args.repeats, 'realtime_s': args.realtime_s,
+                           'lockstep_s': args.lockstep_s, 'quick': args.quick,
+                           'skipped': sorted(skip), 'weights': weights_note,
+                           'statistic': 'median, min and max over the repeats',
+                           'domain_ids': f'{DOMAINS.start}-{DOMAINS.stop - 1}, one per '
+                                         'benchmark run in turn',
+                           'bench_wall_s': round(time.monotonic() - t_start, 1)}
+    path = out / 'bench.json'
+    path.write_text(json.dumps(figures, indent=1) + '\n')
+    print()
+    print(_table(figures))
+    print(f'\nrun_all: wrote {path} ({args.repeats} repeat(s), '
+          f'{figures["settings"]["bench_wall_s"]:.0f} s)')
+    return 0
+
+
+def _median(figures: dict, *keys: str) -> float | None:
+    node: Any = figures
+    for key in keys:
+        if not isinstance(node, dict) or key not in node:
+            return None
+        node = node[key]
+    return node.get('median') if isinstance(node, dict) else None
+
+
+def _goals(figures: dict) -> dict[str, bool | None]:
+    def check(value: float | None, ok) -> bool | None:
+        return None if value is None else bool(ok(value))
+
+    return {
+        'realtime_inproc_1khz stale <= 1 %': check(
+            _median(figures, 'realtime_inproc_1khz', 'stale_fraction'), lambda v: v <= 0.01),
+        'realtime_inproc_1khz RTT p99 <= 1 ms': check(
+            _median(figures, 'realtime_inproc_1khz', 'rtt_p99_ms'), lambda v: v <= 1.0),
+        'realtime_3proc_500hz stale <= 1 %': check(
+            _median(figures, 'realtime_3proc_500hz', 'stale_fraction'), lambda v: v <= 0.01),
+        'lockstep_inproc >= 10000 steps/s': check(
+            _median(figures, 'lockstep_inproc_steps_per_s'), lambda v: v >= 1e4),
+        'inverse single call < 20 us': check(
+            _median(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
+    }
+
+
+def _fmt(value: float | None, unit: str) -> str:
+    if value is None:
+        return '-'
+    if unit == 'fraction':
+        return f'{100 * value:.2f} %'
+    if unit == 'steps':
+        return f'{value:.0f}'
+    if abs(value) >= 1000:
+        return f'{value:,.0f}'
+    if abs(value) >= 10:
+        return f'{value:.1f}'
+    return f'{value:.3f}'
+
+
+def _table(figures: dict) -> str:
+    rows: list[tuple[str, dict]] = []
+    for key in GRAPH_CASES:
+        if key in figures:
+            for sub in REALTIME_KEYS:
+                rows.append((f'{key}.{sub}', figures[key][sub]))
+    for key in ('lockstep_inproc_steps_per_s', 'lockstep_3proc_steps_per_s',
+                'gwo_full_tuning_s', 'gwo_speedup_vs_skfuzzy', 'inverse_single_call_us',
+                'inverse_batch300_us_per_sample', 'mcap_write_msgs_per_s'):
+        if key in figures:
+            rows.append((key, figures[key]))
+    for key, value in figures.get('extra', {}).items():
+        if isinstance(value, dict) and 'median' in value:
+            rows.append((f'extra.{key}', value))
+    width = max(len(name) for name, _ in rows) if rows else 10
+    lines = [f"{'figure'.ljust(width)}  {'median':>12s}  {'min':>12s}  {'max':>12s}  unit"]
+    for name, s in rows:
+        unit = s['unit']
+        lines.append(f"{name.ljust(width)}  {_fmt(s['median'], unit):>12s}  "
+                     f"{_fmt(s['min'], unit):>12s}  {_fmt(s['max'], unit):>12s}  "
+                     f"{'%' if unit == 'fraction' else unit}")
+    m = figures['machine']
+    lines.append(f"machine: {m['cpu_model']}, {m['cpu_cores']} cores, Python {m['python']}, "
+                 f"{m['platform']}; load average {m['load_average_start']} -> "
+                 f"{m.get('load_average_end')}")
+    for goal, met in figures.get('goals', {}).items():
+        lines.append(f"goal {goal}: {'-' if met is None else ('met' if met else 'NOT met')}")
+    return '\n'.join(lines)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

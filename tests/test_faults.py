@@ -30,7 +30,6 @@ import signal
 import subprocess
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -115,6 +114,17 @@ def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
             Parameter('lockstep_timeout_ms', value=100.0),
             Parameter('failsafe_current_A', value=0.3)])
         nodes = [controller, plant]
+        # What became of every answer the controller tried to send, per sample.
+        attempts = {}
+        inject = controller.faults.publish
+
+        def spy(msg):
+            before = controller.faults.dropped
+            inject(msg)
+            stamp = c.decode_vector3_stamped(bytes(msg))[0]
+            attempts.setdefault(stamp, []).append(controller.faults.dropped > before)
+
+        controller._send = spy
         for node in nodes:
             executor.add_node(node)
         while not plant.done.done():
@@ -122,11 +132,15 @@ def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
         s = plant.stats
         dropped = controller.faults.dropped
         assert s.steps == 60 and plant.report()['complete'] is True
-        assert dropped >= 4
-        # Each drop: the first answer (one resend) or the resent answer (one fallback).
+        assert len(attempts) == 61 and sum(map(sum, attempts.values())) == dropped
+        first_dropped = [a for a in attempts.values() if a[0]]
+        assert len(first_dropped) >= 4
+        # A dropped answer: the state is sent again, once, and answered from the cache ...
+        assert all(len(a) == 2 for a in first_dropped)
+        assert s.resent == sum(len(a) == 2 for a in attempts.values()) == controller.repeats
+        # ... and when that answer is dropped too, the plant steps on the fail-safe current.
+        assert s.fallback == sum(a == [True, True] for a in attempts.values()) >= 1
         assert dropped == s.resent + s.fallback
-        assert 1 <= s.fallback <= s.resent
-        assert controller.repeats == s.resent  # every resend was answered from the cache
         assert controller.answered == 61       # the law stepped once per sample
         assert controller.report()['fault_dropped'] == dropped
         assert s.stale == s.fallback and s.late == 0
@@ -222,8 +236,27 @@ def procs():
     shm_clean()
 
 
-def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs):  # noqa: F811
+LEASE_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="mrsus_fault_tests" is_default_profile="true">
+    <rtps><builtin><discovery_config>
+      <leaseDuration><sec>2</sec></leaseDuration>
+      <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+    </discovery_config></builtin></rtps>
+  </participant>
+</profiles>
+'''
+
+
+def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # noqa: F811
+                                        monkeypatch):
     rate, timeout_ms = 500.0, 20.0
+    # A killed process stays a DDS peer until its lease runs out (20 s by default); its
+    # readers never acknowledge, so a plant that ends meanwhile waits for them in vain while
+    # the recorder may still be catching up. A 2 s lease (Fast DDS profile) for this test.
+    profile = tmp_path / 'fastdds_lease.xml'
+    profile.write_text(LEASE_PROFILE)
+    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))
     env = dict(os.environ)
     logs = {}
 
@@ -272,25 +305,28 @@ def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs):  # n
         # -- the inverse node dies; a new one takes over --
         procs['inverse'].send_signal(signal.SIGKILL)
         procs['inverse'].wait(10)
+        killed_at = time.monotonic()
         time.sleep(0.5)
         before = monitor.commands
         start('inverse2', 'inverse_node', inverse_params)
         _wait_for(lambda: monitor.commands >= before + 250, 60, 'commands from the new inverse',
                   [(n, procs[n]) for n in ('plant1', 'controller', 'inverse2')])
+        time.sleep(max(0.0, killed_at + 3.0 - time.monotonic()))  # the dead peer's lease ran out
         assert finish('plant1', signal.SIGINT) == 0, log_of('plant1')
         assert 'steps at' in log_of('plant1')
 
         # -- the plant restarts (a lockstep run) while controller and inverse run --
+        time.sleep(0.3)  # (their diagnostics come every 0.1 s)
+        resets_before = {name: int(monitor.diagnostics[name]['resets'])
+                         for name in ('/controller_node', '/inverse_node')}
         start('plant2', 'plant_node', {'mode': 'lockstep', 'duration_s': 0.3,
                                        'min_subscribers': 4, 'settle_s': 0.3,
                                        'stats_file': str(stats2)})
         assert procs['plant2'].wait(90) == 0, log_of('plant2')
 
         def both_reset():
-            values = [v for name, v in monitor.diagnostics.items()
-                      if name in ('/controller_node', '/inverse_node')]
-            return len(values) == 2 and all(int(v['resets']) >= 1 and int(v['answered']) > 0
-                                            for v in values)
+            return all(int(monitor.diagnostics[name]['resets']) > before
+                       for name, before in resets_before.items())
         _wait_for(both_reset, 20, 'controller and inverse to report the reset')
 
         # -- the recorders: SIGKILL and SIGTERM --
@@ -347,8 +383,8 @@ def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs):  # n
     # -- the plant restart: controller and inverse reset, the run equals the offline loop --
     assert p2['steps'] == 300 and p2['fallback'] == 0
     assert len(lockstep) == 301
-    assert int(diagnostics['/controller_node']['resets']) == 1
-    assert int(diagnostics['/inverse_node']['resets']) == 1
+    for name, before in resets_before.items():  # exactly one reset each, for the restart
+        assert int(diagnostics[name]['resets']) == before + 1, name
     _assert_matches_offline(term, lockstep, weights)
 
     # -- the SIGKILLed recorder: what was flushed reads back, recover_mcap makes it whole --

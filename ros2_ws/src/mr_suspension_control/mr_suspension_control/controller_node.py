@@ -28,11 +28,8 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from rclpy.task import Future
-
 from mr_damper_plant import contract as c
+from mr_damper_plant.answering import AnsweringNode
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import ParameterError, load_damper
 
@@ -79,8 +76,11 @@ def _gain_params(d: Any) -> tuple[c.Param, ...]:
     ) + c.FAULT_PARAMS
 
 
-class ControllerNode(Node):
+class ControllerNode(AnsweringNode):
     """The controller as a node. Extra kwargs go to ``Node`` (context, parameter_overrides)."""
+
+    hardware_id = 'mr_suspension_control'
+    pair_label = 'body/velocity + damper/state'
 
     def __init__(self, node_name: str = 'controller_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
@@ -119,33 +119,14 @@ class ControllerNode(Node):
         self._x = np.zeros(1)
         self._rate = np.zeros(1)
         self._f = np.zeros(1)
-        self.join = c.StampJoin(('v', 's'), reset_gap_ns=int(p['reset_gap_s'] * 1e9))
-        self.answered = 0
-        self.dropped = 0
-        self.bad_output = 0
-        self.repeats = 0
-        self.resets = 0
-
-        self.raw_codec = c.raw_codec_ok()
-        self._msg: Any = None  # the last answer, as sent (republished for a repeat)
         if self.force_output:
-            self._pub = c.CountingPublisher(self, WrenchStamped, c.FORCE_REQUEST)
+            self._start_answering(('v', 's'), WrenchStamped, c.FORCE_REQUEST, p)
         else:
-            self._pub = c.CountingPublisher(self, Vector3Stamped, c.CURRENT_COMMAND)
-        self.faults = c.FaultInjector(self, self._pub.publish, p['fault_drop_fraction'],
-                                      p['fault_delay_ms'], p['fault_seed'])
-        self._send = self.faults.publish if self.faults.active else self._pub.publish
-        self._refusals = c.Refusals(self.get_logger())
-        self._unmatched_seen = 0
-        self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
-                                             c.DIAGNOSTICS)
+            self._start_answering(('v', 's'), Vector3Stamped, c.CURRENT_COMMAND, p)
         self._sub_v = self.create_subscription(TwistStamped, c.BODY_VELOCITY, self._on_velocity,
                                                c.control_qos(), raw=True)
         self._sub_s = self.create_subscription(Vector3Stamped, c.DAMPER_STATE, self._on_state,
                                                c.control_qos(), raw=True)
-        self._diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
-                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.done = Future()  # never completes by itself: the node runs until stopped
         self.get_logger().info(f'law {law} ({self.law.output} output) gains {gains}; defaults '
                                f'from {defaults.source}')
 
@@ -160,79 +141,28 @@ class ControllerNode(Node):
         self._offer('v', stamp, v)
 
     def _on_state(self, data: bytes) -> None:
-        stamp, x, rate, force = c.decode_vector3_stamped(data)
-        if not (c.within(x, c.LIMITS['stroke_m'])
-                and c.within(rate, c.LIMITS['stroke_rate_m_per_s'])
-                and c.within(force, c.LIMITS['force_N'])):
-            self.dropped += 1
-            self._refusals.refuse(c.DAMPER_STATE, f'dropped (x, y, z) = ({x!r}, {rate!r}, '
-                                  f'{force!r}): NaN, inf or beyond the contract limits')
-            return
-        self._offer('s', stamp, (x, rate, force))
+        state = self._decode_state(data)
+        if state is not None:
+            self._offer('s', state[0], state[1:])
 
-    def _offer(self, slot: str, stamp: int, value: Any) -> None:
-        join = self.join
-        joined = join.offer(slot, stamp, value)
-        if join.unmatched != self._unmatched_seen:
-            self._unmatched_seen = join.unmatched
-            self._refusals.refuse('body/velocity + damper/state (unmatched)',
-                                  'dropped a message whose stamp pairs with no sample (from '
-                                  'the past or the future)')
-        if joined is None:
-            return
-        if joined.repeat:
-            if self.answered:
-                self.repeats += 1
-                self._send(self._msg)
-            return
-        if joined.restarted:
-            self.resets += 1
-            self.law.reset()
-        values = joined.values
+    def _reset_state(self) -> None:
+        self.law.reset()
+
+    def _answer(self, stamp: int, values: Any) -> Any:
         self._v[0] = values['v']
         self._x[0], self._rate[0], self._f[0] = values['s']
         out = float(self.law.compute(self._v, self._x, self._rate, self._f)[0])
         if self.force_output:
             if not c.within(out, c.LIMITS['force_N']):
-                self.bad_output += 1
-                return
-            self._msg = c.encode_wrench_force_z(stamp, out)
-        else:
-            if not math.isfinite(out):
-                self.bad_output += 1
-                return
-            self._msg = c.encode_vector3_stamped(stamp, min(max(out, 0.0), self.current_max_A),
-                                                 math.nan, 0.0)
-        self._send(self._msg)
-        self.answered += 1
+                return None
+            return c.encode_wrench_force_z(stamp, out)
+        if not math.isfinite(out):
+            return None
+        return c.encode_vector3_stamped(stamp, min(max(out, 0.0), self.current_max_A),
+                                        math.nan, 0.0)
 
-    # -- reporting -------------------------------------------------------------------------
-    def report(self) -> dict[str, Any]:
-        return {'law': self.params['law'], 'output': self.law.output, 'answered': self.answered,
-                'dropped': self.dropped, 'unmatched': self.join.unmatched,
-                'bad_output': self.bad_output, 'repeats': self.repeats, 'resets': self.resets,
-                **self.faults.report(),
-                c.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
-
-    def publish_diagnostics(self) -> None:
-        if not self.context.ok():
-            return
-        status = c.diagnostic_status(self.get_fully_qualified_name(), 'mr_suspension_control',
-                                     self.report())
-        self._pub_diag.publish(c.diagnostic_array(self.get_clock().now().to_msg(), [status]))
-
-    def stop_reporting(self) -> None:
-        """Stop the periodic diagnostics (the in-process graph, before the recorder closes)."""
-        self._diag_timer.cancel()
-
-    def published(self) -> dict[str, int]:
-        """Messages published so far, per resolved topic."""
-        return {pub.topic_name: pub.count for pub in (self._pub, self._pub_diag)}
-
-    def finish(self) -> None:
-        self.get_logger().info(
-            f'answered {self.answered}, dropped {self.dropped}, bad output {self.bad_output}, '
-            f'repeats {self.repeats}, resets {self.resets}')
+    def _report_extra(self) -> dict[str, Any]:
+        return {'law': self.params['law'], 'output': self.law.output}
 
 
 def main(args: list[str] | None = None) -> int:

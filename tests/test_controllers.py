@@ -90,3 +90,20 @@ def test_make_controller_knows_every_law_and_refuses_others(damper):
         assert make_controller(law, damper).output in ('current', 'force')
     with pytest.raises(ValueError, match='unknown law'):
         make_controller('sky-hook', damper)
+
+
+@pytest.mark.parametrize('law, gains', [
+    ('fuzzy', {'K_a': 4.0, 'K_v': 2.0, 'K_u': 1.7}),
+    ('ours', {'skyhook_damping_N_s_per_m': 7000.0, 'groundhook_damping_N_s_per_m': 900.0,
+              'installation_ratio': 0.64}),
+])
+def test_compiled_one_sample_path_equals_the_vectorised_law(damper, law, gains):
+    controller = make_controller(law, damper, **gains)
+    rng = np.random.default_rng(3)
+    v_s, stroke, rate = rng.normal(0.0, 0.3, (3, 400))
+    stroke *= 0.05
+    batch = controller.compute(v_s, stroke, rate, 0 * v_s)
+    one = np.array([controller.compute(np.array([a]), np.array([b]), np.array([c]),
+                                       np.zeros(1))[0] for a, b, c in zip(v_s, stroke, rate)])
+    np.testing.assert_allclose(one, batch, rtol=1e-12, atol=1e-9)
+    assert controller.compute(np.array([np.nan]), np.zeros(1), np.ones(1), np.zeros(1))[0] == 0.0

@@ -21,6 +21,7 @@ ours               force      continuous skyhook/groundhook request within the b
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Protocol
@@ -32,6 +33,8 @@ from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import DamperParams
 
 from .fuzzy import FuzzySurface, default_surface
+from .law_kernels import HYSTERESIS_RATE_SCALE as _HYSTERESIS_RATE_SCALE
+from .law_kernels import band_request, band_vector, fuzzy_request
 
 __all__ = [
     'Controller', 'PassiveController', 'SkyhookController', 'FuzzySkyhookController',
@@ -43,8 +46,6 @@ __all__ = [
 DEFAULT_SKYHOOK_DAMPING = 2000.0
 #: The paper's GWO-tuned fuzzy gains K_a, K_v, K_u.
 PAPER_GAINS = (9.82, 3.11, 1.10)
-#: Stroke rate (m/s) over which the quasi-static hysteretic force changes sign.
-_HYSTERESIS_RATE_SCALE = 0.005
 
 
 class Controller(Protocol):
@@ -150,6 +151,7 @@ class FuzzySkyhookController:
     skyhook_damping_N_s_per_m: float = DEFAULT_SKYHOOK_DAMPING
     surface: FuzzySurface | None = None
     output: str = field(default='force', init=False)
+    _band: NDArray[np.float64] | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ('K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m'):
@@ -166,6 +168,10 @@ class FuzzySkyhookController:
                             self.K_v * np.asarray(stroke_rate, dtype=float))
 
     def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        if np.size(body_velocity) == 1 and np.size(stroke) == 1 and np.size(stroke_rate) == 1:
+            return np.array([self.compute_one(float(np.ravel(body_velocity)[0]),
+                                              float(np.ravel(stroke)[0]),
+                                              float(np.ravel(stroke_rate)[0]))])
         v_s = np.asarray(body_velocity, dtype=float)
         v_rel = np.asarray(stroke_rate, dtype=float)
         x = np.asarray(stroke, dtype=float)
@@ -176,6 +182,16 @@ class FuzzySkyhookController:
                    + self.K_u * u * self.skyhook_damping_N_s_per_m * v_rel)
         # A non-finite measurement asks for nothing: the inverse then gives 0 A.
         return np.where(ok, request, 0.0)
+
+    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
+        """One sample, compiled (:func:`.law_kernels.fuzzy_request`); what a node calls."""
+        if not (math.isfinite(body_velocity) and math.isfinite(stroke)
+                and math.isfinite(stroke_rate)):
+            return 0.0
+        if self._band is None:
+            self._band = band_vector(self.damper)
+        return fuzzy_request(self.surface.values, self._band, self.K_a, self.K_v, self.K_u,
+                             self.skyhook_damping_N_s_per_m, body_velocity, stroke, stroke_rate)
 
     def reset(self) -> None:
         pass
@@ -232,8 +248,13 @@ class BandSkyhookController:
     groundhook_damping_N_s_per_m: float = 0.0
     installation_ratio: float = 1.0
     output: str = field(default='force', init=False)
+    _band: NDArray[np.float64] | None = field(default=None, init=False, repr=False)
 
     def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        if np.size(body_velocity) == 1 and np.size(stroke) == 1 and np.size(stroke_rate) == 1:
+            return np.array([self.compute_one(float(np.ravel(body_velocity)[0]),
+                                              float(np.ravel(stroke)[0]),
+                                              float(np.ravel(stroke_rate)[0]))])
         v_s = np.asarray(body_velocity, dtype=float)
         v_rel = np.asarray(stroke_rate, dtype=float)
         x = np.asarray(stroke, dtype=float)
@@ -249,6 +270,17 @@ class BandSkyhookController:
         # Outside the band the nearest feasible force is its edge.
         request = np.clip(target, lower, upper)
         return np.where(ok, request, 0.0)
+
+    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
+        """One sample, compiled (:func:`.law_kernels.band_request`); what a node calls."""
+        if not (math.isfinite(body_velocity) and math.isfinite(stroke)
+                and math.isfinite(stroke_rate)):
+            return 0.0
+        if self._band is None:
+            self._band = band_vector(self.damper)
+        return band_request(self._band, self.skyhook_damping_N_s_per_m,
+                            self.groundhook_damping_N_s_per_m, self.installation_ratio,
+                            body_velocity, stroke, stroke_rate)
 
     def reset(self) -> None:
         pass

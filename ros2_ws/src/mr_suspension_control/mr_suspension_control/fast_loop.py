@@ -22,8 +22,8 @@ from mr_damper_plant import kernels
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
 
-from .controllers import _HYSTERESIS_RATE_SCALE
 from .fuzzy import FuzzySurface, default_surface
+from .law_kernels import band_request, band_vector, fuzzy_request
 
 __all__ = ['LAW_CODES', 'LoopModel', 'run_batch', 'evaluate']
 
@@ -36,26 +36,6 @@ LAW_CODES = {
 }
 #: Figures returned per run: RMS body acceleration, deflection, tyre load; mean current.
 FIGURES = ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'mean_current_A')
-
-
-@njit(cache=True, inline='always')
-def _surface(values, x, y):
-    n = values.shape[0] - 1
-    u = (min(max(x, -1.0), 1.0) + 1.0) * 0.5 * n
-    v = (min(max(y, -1.0), 1.0) + 1.0) * 0.5 * n
-    i = min(int(u), n - 1)
-    j = min(int(v), n - 1)
-    fu = u - i
-    fv = v - j
-    return ((1 - fu) * (1 - fv) * values[i, j] + fu * (1 - fv) * values[i + 1, j]
-            + (1 - fu) * fv * values[i, j + 1] + fu * fv * values[i + 1, j + 1])
-
-
-@njit(cache=True, inline='always')
-def _band_force(band, offset, stroke, rate):
-    """Quasi-static force c0 v + k0 x + alpha z_sat tanh(v / v0) with band[offset:offset+3]."""
-    return (band[offset] * rate + band[offset + 1] * stroke
-            + band[offset + 2] * math.tanh(rate / band[6]))
 
 
 @njit(cache=True, parallel=True)
@@ -115,17 +95,11 @@ def run_batch(code, params, roads, settle, car, table, current_max, dt, band, su
                 current = params[b, 0] if v_s * rate >= 0.0 else 0.0
             else:
                 if code == 2:
-                    u = _surface(surface, params[b, 0] * v_s, params[b, 1] * rate)
-                    request = (_band_force(band, 0, stroke, rate)
-                               + params[b, 2] * u * params[b, 3] * rate)
+                    request = fuzzy_request(surface, band, params[b, 0], params[b, 1],
+                                            params[b, 2], params[b, 3], v_s, stroke, rate)
                 else:
-                    v_w = v_s - rate / ratio
-                    target = (params[b, 0] * v_s - params[b, 1] * v_w) / ratio
-                    low = _band_force(band, 0, stroke, rate)
-                    high = _band_force(band, 3, stroke, rate)
-                    lower = min(low, high)
-                    upper = max(low, high)
-                    request = min(max(target, lower), upper)
+                    request = band_request(band, params[b, 0], params[b, 1], ratio, v_s,
+                                           stroke, rate)
                 current = _elman_current(h, h_new, stroke, rate, request, inv_w_in, inv_w_ctx,
                                          inv_b_h, inv_w_out, inv_b_out, inv_in_offset,
                                          inv_in_scale, inv_out_offset, inv_out_scale,
@@ -183,16 +157,6 @@ def _elman_current(h, h_new, stroke, rate, request, w_in, w_ctx, b_h, w_out, b_o
         elif work >= inv_band[3] * speed + inv_band[4] * spring + inv_band[5]:
             current = current_max
     return current
-
-
-def band_vector(damper: BoucWenDamper) -> np.ndarray:
-    """The (7,) quasi-static band of :func:`run_batch` for a damper."""
-    low = damper.coefficients(0.0)
-    high = damper.coefficients(damper.current_max_A)
-    return np.array([float(low.c0_N_s_per_m), float(low.k0_N_per_m),
-                     float(low.alpha_N * low.z_saturation), float(high.c0_N_s_per_m),
-                     float(high.k0_N_per_m), float(high.alpha_N * high.z_saturation),
-                     _HYSTERESIS_RATE_SCALE])
 
 
 @dataclass

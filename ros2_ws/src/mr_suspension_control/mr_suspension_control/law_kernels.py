@@ -1,0 +1,75 @@
+"""Compiled scalar forms of the force laws, shared by the ROS controller node and the
+optimiser's closed loop (:mod:`.fast_loop`).
+
+Each function is the one-sample twin of a law in :mod:`.controllers`, with
+the same operations in the same order; a test holds the two equal. A node
+calling the NumPy law on arrays of one element pays about 40 µs per sample
+in overhead; these take about a microsecond.
+
+Band vector (7,): viscous (N s/m), stiffness (N/m) and saturated hysteretic
+force (N) at 0 A, the same at I_max, then the rate scale (m/s) of the tanh
+that smooths the hysteretic force's sign (see
+:func:`~mr_suspension_control.controllers.passive_force_estimate`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from mr_damper_plant.damper import BoucWenDamper
+
+__all__ = ['HYSTERESIS_RATE_SCALE', 'band_vector', 'surface_value', 'quasi_static_force',
+           'fuzzy_request', 'band_request']
+
+#: Stroke rate (m/s) over which the quasi-static hysteretic force changes sign.
+HYSTERESIS_RATE_SCALE = 0.005
+
+
+def band_vector(damper: BoucWenDamper) -> np.ndarray:
+    """The (7,) quasi-static band of a damper (see the module docstring)."""
+    low = damper.coefficients(0.0)
+    high = damper.coefficients(damper.current_max_A)
+    return np.array([float(low.c0_N_s_per_m), float(low.k0_N_per_m),
+                     float(low.alpha_N * low.z_saturation), float(high.c0_N_s_per_m),
+                     float(high.k0_N_per_m), float(high.alpha_N * high.z_saturation),
+                     HYSTERESIS_RATE_SCALE])
+
+
+@njit(cache=True, inline='always')
+def surface_value(values, x, y):
+    """Bilinear read of a fuzzy surface on [-1, 1]^2 (twin of ``FuzzySurface.__call__``)."""
+    n = values.shape[0] - 1
+    u = (min(max(x, -1.0), 1.0) + 1.0) * 0.5 * n
+    v = (min(max(y, -1.0), 1.0) + 1.0) * 0.5 * n
+    i = min(int(u), n - 1)
+    j = min(int(v), n - 1)
+    fu = u - i
+    fv = v - j
+    return ((1 - fu) * (1 - fv) * values[i, j] + fu * (1 - fv) * values[i + 1, j]
+            + (1 - fu) * fv * values[i, j + 1] + fu * fv * values[i + 1, j + 1])
+
+
+@njit(cache=True, inline='always')
+def quasi_static_force(band, offset, stroke, rate):
+    """c0 v + k0 x + alpha z_sat tanh(v / v0) with the coefficients at ``band[offset:offset+3]``."""
+    return (band[offset] * rate + band[offset + 1] * stroke
+            + band[offset + 2] * math.tanh(rate / band[6]))
+
+
+@njit(cache=True)
+def fuzzy_request(values, band, k_a, k_v, k_u, c_sky, v_s, stroke, rate):
+    """Fuzzy skyhook force request (N): F_0A + K_u u c_sky V_rel."""
+    u = surface_value(values, k_a * v_s, k_v * rate)
+    return quasi_static_force(band, 0, stroke, rate) + k_u * u * c_sky * rate
+
+
+@njit(cache=True)
+def band_request(band, c_sky, c_gnd, ratio, v_s, stroke, rate):
+    """Our law's request (N): the sky/groundhook force held inside the quasi-static band."""
+    v_w = v_s - rate / ratio
+    target = (c_sky * v_s - c_gnd * v_w) / ratio
+    low = quasi_static_force(band, 0, stroke, rate)
+    high = quasi_static_force(band, 3, stroke, rate)
+    return min(max(target, min(low, high)), max(low, high))

@@ -52,7 +52,7 @@ import math
 import platform
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import torch
@@ -186,15 +186,23 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
             if history['steps'] < epochs * per_epoch - 1:
                 schedule.step()
             history['steps'] += 1
-        if (epoch + 1) % cfg.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
-            score = _validation_rms_bp(net, u_val, validation.current_A, current_max_A)
-            history['validation_rms_A'].append([epoch + 1, score])
-            if score < best[0]:
-                best = (score, copy.deepcopy(net.state_dict()))
-                history['best_epoch'] = epoch + 1
-            bar.set_postfix(loss=f'{loss.item():.4f}', val_rms_A=f'{score:.4f}')
+        best = _validate(net, epoch, epochs, history, best, bar, loss, lambda: _validation_rms_bp(
+            net, u_val, validation.current_A, current_max_A))
     net.load_state_dict(best[1])
     return net, history
+
+
+def _validate(net: Any, epoch: int, epochs: int, history: dict, best: tuple, bar: Any,
+              loss: Any, score_fn: Any) -> tuple:
+    """Every VALIDATE_EVERY epochs and at the end: score, log, keep the best weights."""
+    if (epoch + 1) % TrainingConfig.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
+        score = score_fn()
+        history['validation_rms_A'].append([epoch + 1, score])
+        if score < best[0]:
+            best = (score, copy.deepcopy(net.state_dict()))
+            history['best_epoch'] = epoch + 1
+        bar.set_postfix(loss=f'{loss.item():.4f}', val_rms_A=f'{score:.4f}')
+    return best
 
 
 def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
@@ -245,13 +253,9 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
             if history['steps'] < epochs * per_epoch - 1:
                 schedule.step()
             history['steps'] += 1
-        if (epoch + 1) % cfg.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
-            score = _validation_rms_elman(net, u_val, validation.current_A, current_max_A)
-            history['validation_rms_A'].append([epoch + 1, score])
-            if score < best[0]:
-                best = (score, copy.deepcopy(net.state_dict()))
-                history['best_epoch'] = epoch + 1
-            bar.set_postfix(loss=f'{loss.item():.4f}', val_rms_A=f'{score:.4f}')
+        best = _validate(net, epoch, epochs, history, best, bar, loss,
+                         lambda: _validation_rms_elman(net, u_val, validation.current_A,
+                                                       current_max_A))
     net.load_state_dict(best[1])
     return net, history
 

@@ -113,6 +113,9 @@ class ControllerNode(AnsweringNode):
                      'groundhook_damping_N_s_per_m': p['ours_groundhook_damping_N_s_per_m'],
                      'installation_ratio': p['installation_ratio']}
         self.law = make_controller(law, damper, **gains)
+        # Load the compiled law now: its first call would otherwise stall the first samples.
+        self.law.compute(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+        self.law.reset()
         self.gains = gains
         self.force_output = self.law.output == 'force'
         self._v = np.zeros(1)

@@ -18,7 +18,15 @@ from rclpy.task import Future
 
 from . import contract as c
 
-__all__ = ['AnsweringNode']
+__all__ = ['AnsweringNode', 'ANSWERING_PARAMS']
+
+#: Parameters every answering node takes, after its own.
+ANSWERING_PARAMS = (
+    c.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
+            range=(1e-3, 3600.0)),
+    c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
+            range=(0.05, 3600.0)),
+) + c.FAULT_PARAMS
 
 
 class AnsweringNode(Node):

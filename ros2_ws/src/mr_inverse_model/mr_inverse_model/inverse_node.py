@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from mr_damper_plant import contract as c
-from mr_damper_plant.answering import AnsweringNode
+from mr_damper_plant.answering import ANSWERING_PARAMS, AnsweringNode
 
 __all__ = ['InverseNode', 'INVERSE_PARAMS', 'main']
 
@@ -37,11 +37,7 @@ INVERSE_PARAMS = (
             'shipped Elman model)'),
     c.Param('current_max_A', 0.0, 'clamp of the output current (A); 0 = the I_max stored with '
             'the weights', range=(0.0, 100.0)),
-    c.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
-            range=(1e-3, 3600.0)),
-    c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
-            range=(0.05, 3600.0)),
-) + c.FAULT_PARAMS
+) + ANSWERING_PARAMS
 
 
 class InverseNode(AnsweringNode):

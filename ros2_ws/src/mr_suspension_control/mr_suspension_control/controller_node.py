@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from mr_damper_plant import contract as c
-from mr_damper_plant.answering import AnsweringNode
+from mr_damper_plant.answering import ANSWERING_PARAMS, AnsweringNode
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import ParameterError, load_damper
 
@@ -69,11 +69,7 @@ def _gain_params(d: Any) -> tuple[c.Param, ...]:
                 'ours: groundhook damping (N s/m)', range=(0.0, 1e6)),
         c.Param('installation_ratio', float(ratio), "ours: the plant's damper installation ratio",
                 range=(1e-3, 5.0)),
-        c.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
-                range=(1e-3, 3600.0)),
-        c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
-                range=(0.05, 3600.0)),
-    ) + c.FAULT_PARAMS
+    ) + ANSWERING_PARAMS
 
 
 class ControllerNode(AnsweringNode):

@@ -135,8 +135,44 @@ class SkyhookController:
         pass
 
 
+class _ForceLaw:
+    """What the two force laws share: masking bad input, and a compiled one-sample path.
+
+    A subclass gives ``_request`` (vectorised NumPy, the reference) and
+    ``_request_one`` (its compiled twin of :mod:`.law_kernels`); a call with
+    one sample takes the compiled path, which is what a node does every step.
+    """
+
+    _band: NDArray[np.float64] | None
+
+    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
+        if np.size(body_velocity) == 1 and np.size(stroke) == 1 and np.size(stroke_rate) == 1:
+            return np.array([self.compute_one(float(np.ravel(body_velocity)[0]),
+                                              float(np.ravel(stroke)[0]),
+                                              float(np.ravel(stroke_rate)[0]))])
+        v_s = np.asarray(body_velocity, dtype=float)
+        v_rel = np.asarray(stroke_rate, dtype=float)
+        x = np.asarray(stroke, dtype=float)
+        ok = _finite(v_s, v_rel, x)
+        v_s, v_rel, x = (np.where(ok, a, 0.0) for a in (v_s, v_rel, x))
+        # A non-finite measurement asks for nothing: the inverse then gives 0 A.
+        return np.where(ok, self._request(v_s, x, v_rel), 0.0)
+
+    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
+        """One sample (floats), compiled; 0 N for a non-finite input."""
+        if not (math.isfinite(body_velocity) and math.isfinite(stroke)
+                and math.isfinite(stroke_rate)):
+            return 0.0
+        if self._band is None:
+            self._band = band_vector(self.damper)
+        return self._request_one(self._band, body_velocity, stroke, stroke_rate)
+
+    def reset(self) -> None:
+        pass
+
+
 @dataclass
-class FuzzySkyhookController:
+class FuzzySkyhookController(_ForceLaw):
     """Fuzzy skyhook of the paper's section 4.2 and Figure 14.
 
     u = fuzzy(clip(K_a V_s), clip(K_v V_rel)) in [0, 1]; the request is
@@ -167,34 +203,14 @@ class FuzzySkyhookController:
         return self.surface(self.K_a * np.asarray(body_velocity, dtype=float),
                             self.K_v * np.asarray(stroke_rate, dtype=float))
 
-    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
-        if np.size(body_velocity) == 1 and np.size(stroke) == 1 and np.size(stroke_rate) == 1:
-            return np.array([self.compute_one(float(np.ravel(body_velocity)[0]),
-                                              float(np.ravel(stroke)[0]),
-                                              float(np.ravel(stroke_rate)[0]))])
-        v_s = np.asarray(body_velocity, dtype=float)
-        v_rel = np.asarray(stroke_rate, dtype=float)
-        x = np.asarray(stroke, dtype=float)
-        ok = _finite(v_s, v_rel, x)
-        v_s, v_rel, x = (np.where(ok, a, 0.0) for a in (v_s, v_rel, x))
+    def _request(self, v_s, stroke, v_rel):
         u = self.damping_factor(v_s, v_rel)
-        request = (passive_force_estimate(self.damper, x, v_rel)
-                   + self.K_u * u * self.skyhook_damping_N_s_per_m * v_rel)
-        # A non-finite measurement asks for nothing: the inverse then gives 0 A.
-        return np.where(ok, request, 0.0)
+        return (passive_force_estimate(self.damper, stroke, v_rel)
+                + self.K_u * u * self.skyhook_damping_N_s_per_m * v_rel)
 
-    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
-        """One sample, compiled (:func:`.law_kernels.fuzzy_request`); what a node calls."""
-        if not (math.isfinite(body_velocity) and math.isfinite(stroke)
-                and math.isfinite(stroke_rate)):
-            return 0.0
-        if self._band is None:
-            self._band = band_vector(self.damper)
-        return fuzzy_request(self.surface.values, self._band, self.K_a, self.K_v, self.K_u,
-                             self.skyhook_damping_N_s_per_m, body_velocity, stroke, stroke_rate)
-
-    def reset(self) -> None:
-        pass
+    def _request_one(self, band, v_s, stroke, v_rel):
+        return fuzzy_request(self.surface.values, band, self.K_a, self.K_v, self.K_u,
+                             self.skyhook_damping_N_s_per_m, v_s, stroke, v_rel)
 
 
 @dataclass
@@ -232,7 +248,7 @@ class ClippedOptimalController:
 
 
 @dataclass
-class BandSkyhookController:
+class BandSkyhookController(_ForceLaw):
     """Our law: a continuous skyhook-groundhook request kept inside the damper's band.
 
     F* = (c_sky V_s - c_gnd V_w) / r with V_w = V_s - V_rel / r, the force a
@@ -250,40 +266,20 @@ class BandSkyhookController:
     output: str = field(default='force', init=False)
     _band: NDArray[np.float64] | None = field(default=None, init=False, repr=False)
 
-    def compute(self, body_velocity, stroke, stroke_rate, damper_force):
-        if np.size(body_velocity) == 1 and np.size(stroke) == 1 and np.size(stroke_rate) == 1:
-            return np.array([self.compute_one(float(np.ravel(body_velocity)[0]),
-                                              float(np.ravel(stroke)[0]),
-                                              float(np.ravel(stroke_rate)[0]))])
-        v_s = np.asarray(body_velocity, dtype=float)
-        v_rel = np.asarray(stroke_rate, dtype=float)
-        x = np.asarray(stroke, dtype=float)
-        ok = _finite(v_s, v_rel, x)
-        v_s, v_rel, x = (np.where(ok, a, 0.0) for a in (v_s, v_rel, x))
+    def _request(self, v_s, stroke, v_rel):
         r = self.installation_ratio
         v_w = v_s - v_rel / r
         target = (self.skyhook_damping_N_s_per_m * v_s
                   - self.groundhook_damping_N_s_per_m * v_w) / r
-        low = passive_force_estimate(self.damper, x, v_rel)
-        high = _quasi_static_force(self.damper, self.damper.current_max_A, x, v_rel)
-        lower, upper = np.minimum(low, high), np.maximum(low, high)
+        low = passive_force_estimate(self.damper, stroke, v_rel)
+        high = _quasi_static_force(self.damper, self.damper.current_max_A, stroke, v_rel)
         # Outside the band the nearest feasible force is its edge.
-        request = np.clip(target, lower, upper)
-        return np.where(ok, request, 0.0)
+        return np.clip(target, np.minimum(low, high), np.maximum(low, high))
 
-    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
-        """One sample, compiled (:func:`.law_kernels.band_request`); what a node calls."""
-        if not (math.isfinite(body_velocity) and math.isfinite(stroke)
-                and math.isfinite(stroke_rate)):
-            return 0.0
-        if self._band is None:
-            self._band = band_vector(self.damper)
-        return band_request(self._band, self.skyhook_damping_N_s_per_m,
-                            self.groundhook_damping_N_s_per_m, self.installation_ratio,
-                            body_velocity, stroke, stroke_rate)
-
-    def reset(self) -> None:
-        pass
+    def _request_one(self, band, v_s, stroke, v_rel):
+        return band_request(band, self.skyhook_damping_N_s_per_m,
+                            self.groundhook_damping_N_s_per_m, self.installation_ratio, v_s,
+                            stroke, v_rel)
 
 
 LAWS = ('passive', 'skyhook', 'fuzzy', 'clipped_optimal', 'ours')

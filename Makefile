@@ -27,7 +27,7 @@ $(BUILD_STAMP): $(VENV_STAMP) $(PKG_FILES)
 	touch $@
 
 # The demo runs the profile calibrated to the paper's passive row (see results/report.md).
-DEMO_ARGS ?= --gains-profile paper_calibrated --laws passive,skyhook,fuzzy,ours
+DEMO_ARGS ?= --gains-profile paper_calibrated --laws passive,skyhook,fuzzy,band_skyhook
 demo: setup
 	$(ENV)
 	run_graph $(DEMO_ARGS) $(if $(OUT),--out $(OUT),)

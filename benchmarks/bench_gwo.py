@@ -22,7 +22,7 @@ from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.roads import iso8608_road
 from mr_inverse_model.runtime import load_inverse
 from mr_suspension_control.controllers import DEFAULT_SKYHOOK_DAMPING, passive_force_estimate
-from mr_suspension_control.fast_loop import LoopModel, evaluate, inverse_arrays
+from mr_suspension_control.fast_loop import LoopModel, evaluate
 from mr_suspension_control.fuzzy import build_skfuzzy_system
 from mr_suspension_control.gwo import grey_wolf_optimize
 from mr_damper_plant.quarter_car import QuarterCar
@@ -64,7 +64,7 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
 
     damper = BoucWenDamper()
-    model = LoopModel(QuarterCarParams(), damper, inverse_arrays(load_inverse()))
+    model = LoopModel(QuarterCarParams(), damper, load_inverse())
     roads = iso8608_road('C', 20.0, args.duration_s, 1e-3, seed=list(range(args.road_seeds)))
     evaluate(model, 'fuzzy', np.array([[5.0, 5.0, 5.0, DEFAULT_SKYHOOK_DAMPING]]), roads[:1, :200])
 

@@ -5,8 +5,8 @@ import pytest
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.roads import iso8608_road
-from mr_suspension_control.controllers import make_controller
-from mr_suspension_control.fast_loop import LoopModel, evaluate, inverse_arrays
+from mr_suspension_control.laws import make_controller
+from mr_suspension_control.fast_loop import LoopModel, evaluate
 from mr_suspension_control.simulate import NumericalInverse, simulate_closed_loop
 from mr_inverse_model.runtime import load_inverse
 
@@ -18,7 +18,7 @@ def setup():
     damper = BoucWenDamper()
     car = QuarterCarParams(installation_ratio=0.7)
     inverse = load_inverse()
-    model = LoopModel(car, damper, inverse_arrays(inverse))
+    model = LoopModel(car, damper, inverse)
     roads = iso8608_road('C', 18.0, 2.5, 1e-3, seed=[4, 5])
     return damper, car, inverse, model, roads
 
@@ -26,12 +26,12 @@ def setup():
 @pytest.mark.parametrize('law, gains', [
     ('passive', {}),
     ('skyhook', {'on_current_A': 0.6}),
-    ('fuzzy', {'K_a': 9.82, 'K_v': 3.11, 'K_u': 1.1, 'skyhook_damping_N_s_per_m': 2000.0}),
-    ('ours', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0}),
+    ('fuzzy', {'k_a': 9.82, 'k_v': 3.11, 'k_u': 1.1, 'skyhook_damping_N_s_per_m': 2000.0}),
+    ('band_skyhook', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0}),
 ])
 def test_compiled_loop_equals_reference_loop(setup, law, gains):
     damper, car, inverse, model, roads = setup
-    extra = {'installation_ratio': car.installation_ratio} if law == 'ours' else {}
+    extra = {'installation_ratio': car.installation_ratio} if law == 'band_skyhook' else {}
     controller = make_controller(law, damper, **gains, **extra)
     reference = simulate_closed_loop(controller, roads, car, damper,
                                      inverse if controller.output == 'force' else None)

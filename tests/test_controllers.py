@@ -5,7 +5,8 @@ import pytest
 from mr_damper_plant.damper import BoucWenDamper
 from mr_suspension_control.controllers import (
     BandSkyhookController, FuzzySkyhookController, PassiveController, SkyhookController,
-    make_controller, passive_force_estimate)
+    passive_force_estimate)
+from mr_suspension_control.laws import make_controller
 from mr_suspension_control.fuzzy import RULE_TABLE, default_surface, skfuzzy_output
 
 
@@ -52,7 +53,7 @@ def test_skyhook_switches_on_in_the_skyhook_quadrant():
 
 
 def test_fuzzy_request_is_base_force_plus_scaled_skyhook_term(damper):
-    law = FuzzySkyhookController(damper, K_a=2.0, K_v=3.0, K_u=1.5)
+    law = FuzzySkyhookController(damper, k_a=2.0, k_v=3.0, k_u=1.5)
     v_s = np.array([0.1, -0.2, 0.3])
     stroke = np.array([0.002, -0.001, 0.0])
     v_rel = np.array([0.05, 0.1, -0.2])
@@ -62,8 +63,8 @@ def test_fuzzy_request_is_base_force_plus_scaled_skyhook_term(damper):
 
 
 def test_fuzzy_law_refuses_bad_gains_and_masks_non_finite_input(damper):
-    with pytest.raises(ValueError, match='K_u'):
-        FuzzySkyhookController(damper, K_u=-1.0)
+    with pytest.raises(ValueError, match='k_u'):
+        FuzzySkyhookController(damper, k_u=-1.0)
     law = FuzzySkyhookController(damper)
     out = law.compute(np.array([np.inf, 0.1]), np.zeros(2), np.array([0.1, np.nan]), np.zeros(2))
     np.testing.assert_array_equal(out, 0.0)
@@ -86,15 +87,15 @@ def test_band_skyhook_stays_inside_the_quasi_static_band(damper):
 
 
 def test_make_controller_knows_every_law_and_refuses_others(damper):
-    for law in ('passive', 'skyhook', 'fuzzy', 'clipped_optimal', 'ours'):
+    for law in ('passive', 'skyhook', 'fuzzy', 'clipped_optimal', 'band_skyhook'):
         assert make_controller(law, damper).output in ('current', 'force')
     with pytest.raises(ValueError, match='unknown law'):
         make_controller('sky-hook', damper)
 
 
 @pytest.mark.parametrize('law, gains', [
-    ('fuzzy', {'K_a': 4.0, 'K_v': 2.0, 'K_u': 1.7}),
-    ('ours', {'skyhook_damping_N_s_per_m': 7000.0, 'groundhook_damping_N_s_per_m': 900.0,
+    ('fuzzy', {'k_a': 4.0, 'k_v': 2.0, 'k_u': 1.7}),
+    ('band_skyhook', {'skyhook_damping_N_s_per_m': 7000.0, 'groundhook_damping_N_s_per_m': 900.0,
               'installation_ratio': 0.64}),
 ])
 def test_compiled_one_sample_path_equals_the_vectorised_law(damper, law, gains):

@@ -35,7 +35,11 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from mr_damper_plant import contract as c
+from mr_common import diagnostics as diag
+
+from mr_common import topics as t
+
+from mr_common import wire
 from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import (RecordingError, iter_messages, read_summary,
                                              recover_main)
@@ -121,7 +125,7 @@ def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
         def spy(msg):
             before = controller.faults.dropped
             inject(msg)
-            stamp = c.decode_vector3_stamped(bytes(msg))[0]
+            stamp = wire.decode_vector3_stamped(bytes(msg))[0]
             attempts.setdefault(stamp, []).append(controller.faults.dropped > before)
 
         controller._send = spy
@@ -175,11 +179,11 @@ class Monitor:
 
         def on_diag(data):
             for status in deserialize_message(data, DiagnosticArray).status:
-                self.diagnostics[status.name] = c.status_values(status)
+                self.diagnostics[status.name] = diag.status_values(status)
 
-        self.node.create_subscription(Vector3Stamped, c.CURRENT_COMMAND, on_command,
-                                      c.record_qos(), raw=True)
-        self.node.create_subscription(DiagnosticArray, c.DIAGNOSTICS, on_diag, c.record_qos(),
+        self.node.create_subscription(Vector3Stamped, t.CURRENT_COMMAND, on_command,
+                                      t.record_qos(), raw=True)
+        self.node.create_subscription(DiagnosticArray, t.DIAGNOSTICS, on_diag, t.record_qos(),
                                       raw=True)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -355,7 +359,7 @@ def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # no
     states, commands = {}, {}
     for topic, _type, _t, msg in iter_messages(term, ['/damper/state', '/damper/current_command',
                                                       '/body/acceleration']):
-        stamp = c.stamp_ns(msg.header.stamp)
+        stamp = wire.stamp_ns(msg.header.stamp)
         if topic == '/damper/state':
             states[stamp] = msg
         elif topic == '/damper/current_command':
@@ -409,18 +413,18 @@ def _assert_matches_offline(path, stamps, weights):
     from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_quarter_car
     from mr_damper_plant.roads import make_road
-    from mr_suspension_control.controllers import make_controller
-    from mr_suspension_control.node_params import tuned_defaults
+    from mr_suspension_control.laws import make_controller
+    from mr_suspension_control.gains import tuned_defaults
     from mr_suspension_control.simulate import simulate_closed_loop
 
     acc = {}
     for _topic, _type, _t, msg in iter_messages(path, ['/body/acceleration']):
-        acc[c.stamp_ns(msg.header.stamp)] = msg.accel.linear.z
+        acc[wire.stamp_ns(msg.header.stamp)] = msg.accel.linear.z
     got = np.array([acc[s] for s in stamps])
     damper = BoucWenDamper()
     d = tuned_defaults()
     law = make_controller('fuzzy', damper, **{k: d.gain('fuzzy', k) for k in (
-        'K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m')})
+        'k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m')})
     # The plant ran at its own defaults (20 m/s, quarter_car.yaml's ratio, seed 0).
     offline = simulate_closed_loop(law, make_road('iso8608_C', 20.0, 0.3, 1e-3, 0),
                                    load_quarter_car(), damper, inverse=make_inverse(weights))

@@ -13,10 +13,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mr_damper_plant import contract as c
+from mr_common import topics as t
 from mr_damper_plant.damper import BoucWenDamper
 from mr_inverse_model.runtime import load_inverse
-from mr_suspension_control.controllers import LAWS, make_controller
+from mr_suspension_control.laws import LAWS, make_controller
 from test_graph_support import write_test_weights
 
 FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
@@ -59,7 +59,7 @@ def _write_bp_weights(directory):
               'output_mean': np.array(0.5), 'output_std': np.array(0.3)}
     weights = InverseWeights.from_arrays(
         'bp', arrays, current_max_A=1.0,
-        force_band=ForceBandCoefficients.from_damper_params(load_damper()))
+        force_band=ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band()))
     stem = os.path.join(str(directory), 'bp_test')
     save_weights(stem, weights)
     return stem
@@ -95,10 +95,10 @@ def test_every_law_gives_a_current_in_range_whatever_it_is_fed(law_name, damper,
         assert _in_range(current, i_max), (law_name, sample, raw, current)
         # Inside the contract's limits a force law asks for a finite force.
         v, x, rate, force = sample
-        if law.output == 'force' and (c.within(v, c.LIMITS['body_velocity_m_per_s'])
-                                      and c.within(x, c.LIMITS['stroke_m'])
-                                      and c.within(rate, c.LIMITS['stroke_rate_m_per_s'])
-                                      and c.within(force, c.LIMITS['force_N'])):
+        if law.output == 'force' and (t.within(v, t.LIMITS['body_velocity_m_per_s'])
+                                      and t.within(x, t.LIMITS['stroke_m'])
+                                      and t.within(rate, t.LIMITS['stroke_rate_m_per_s'])
+                                      and t.within(force, t.LIMITS['force_N'])):
             assert np.all(np.isfinite(raw)), (law_name, sample, raw)
         # The next normal sample: still finite and in range (nothing poisoned).
         after, _ = _apply(law_name, law, inverse, NORMAL)

@@ -7,7 +7,7 @@ from mr_suspension_control.gains import (default_gains_path, load_gains_file, lo
 
 PROFILE = {'speed_m_per_s': 16.0, 'installation_ratio': 0.6, 'laws': {
     'passive': {}, 'skyhook': {'on_current_A': 1.0},
-    'fuzzy': {'K_a': 2.0, 'K_v': 3.0, 'K_u': 4.0, 'skyhook_damping_N_s_per_m': 2000.0},
+    'fuzzy': {'k_a': 2.0, 'k_v': 3.0, 'k_u': 4.0, 'skyhook_damping_N_s_per_m': 2000.0},
     'ours': {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 10.0}}}
 
 
@@ -16,22 +16,22 @@ def test_round_trip(tmp_path):
     write_gains_file(path, {'a': PROFILE, 'b': PROFILE}, 'b', header='made by a test')
     assert path.read_text().startswith('# made by a test')
     gains = load_tuned_gains(path=path)
-    assert gains['fuzzy'] == {'K_a': 2.0, 'K_v': 3.0, 'K_u': 4.0,
+    assert gains['fuzzy'] == {'k_a': 2.0, 'k_v': 3.0, 'k_u': 4.0,
                               'skyhook_damping_N_s_per_m': 2000.0}
-    assert load_tuned_gains('a', path)['ours']['groundhook_damping_N_s_per_m'] == 10.0
+    assert load_tuned_gains('a', path)['band_skyhook']['groundhook_damping_N_s_per_m'] == 10.0  # via the alias 'ours'
 
 
 def test_shipped_file_is_valid_and_tuned():
     data = load_gains_file(default_gains_path())
     assert set(data['profiles']) == {'as_printed', 'paper_calibrated'}
     fuzzy = load_tuned_gains()['fuzzy']
-    assert all(1.0 <= fuzzy[k] <= 10.0 for k in ('K_a', 'K_v', 'K_u'))
+    assert all(1.0 <= fuzzy[k] <= 10.0 for k in ('k_a', 'k_v', 'k_u'))
 
 
 @pytest.mark.parametrize('text, message', [
     ('default_profile: a\nprofiles: {a: {laws: {fuzzy: {K_a: 1}}}}', 'needs keys'),
     ('default_profile: a\nprofiles: {a: {laws: {warp: {}}}}', 'unknown law'),
-    ('default_profile: a\nprofiles: {a: {laws: {skyhook: {on_current_A: -1}}}}', '>= 0'),
+    ('default_profile: a\nprofiles: {a: {laws: {skyhook: {on_current_A: -1}}}}', 'must be a number in'),
     ('[1, 2', 'not valid YAML'),
     ('just text', 'expected keys'),
 ])

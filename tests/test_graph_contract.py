@@ -5,30 +5,36 @@ import pytest
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
 
-from mr_damper_plant import contract as c
+from mr_common import params as cp
+
+from mr_common import stamp_join
+
+from mr_common import topics as t
+
+from mr_common import wire
 
 
 def test_topics_are_relative_except_clock_and_typed():
-    names = [t.name for t in c.TOPICS]
+    names = [topic.name for topic in t.TOPICS]
     assert names == ['body/velocity', 'damper/state', 'damper/force_request',
                      'damper/current_command', 'body/acceleration', 'wheel/dynamic_load',
                      '/clock', 'diagnostics']
-    assert c.TOPIC_BY_NAME['damper/state'].type_name == 'geometry_msgs/msg/Vector3Stamped'
-    assert c.TOPIC_BY_NAME['/clock'].type_name == 'rosgraph_msgs/msg/Clock'
-    assert c.TOPIC_BY_NAME['diagnostics'].type_name == 'diagnostic_msgs/msg/DiagnosticArray'
-    assert c.publisher_qos().depth == c.PUBLISH_DEPTH
+    assert t.TOPIC_BY_NAME['damper/state'].type_name == 'geometry_msgs/msg/Vector3Stamped'
+    assert t.TOPIC_BY_NAME['/clock'].type_name == 'rosgraph_msgs/msg/Clock'
+    assert t.TOPIC_BY_NAME['diagnostics'].type_name == 'diagnostic_msgs/msg/DiagnosticArray'
+    assert t.publisher_qos().depth == t.PUBLISH_DEPTH
 
 
 def test_wire_format_matches_rclpy():
-    assert c.raw_codec_ok()
-    stamp = 17 * c.NS_PER_S + 123
-    msg = deserialize_message(c.encode_vector3_stamped(stamp, 0.01, -0.2, 150.0), Vector3Stamped)
+    assert wire.raw_codec_ok()
+    stamp = 17 * wire.NS_PER_S + 123
+    msg = deserialize_message(wire.encode_vector3_stamped(stamp, 0.01, -0.2, 150.0), Vector3Stamped)
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (17, 123)
     assert (msg.vector.x, msg.vector.y, msg.vector.z) == (0.01, -0.2, 150.0)
-    nan = deserialize_message(c.encode_vector3_stamped(stamp, 0.5, math.nan, 0.0),
+    nan = deserialize_message(wire.encode_vector3_stamped(stamp, 0.5, math.nan, 0.0),
                               Vector3Stamped)
     assert math.isnan(nan.vector.y)
-    assert deserialize_message(c.encode_wrench_force_z(stamp, -3.5),
+    assert deserialize_message(wire.encode_wrench_force_z(stamp, -3.5),
                                WrenchStamped).wrench.force.z == -3.5
     # Decoders read what rclpy writes, whatever the frame_id.
     for frame in ('', 'a', 'abcd', 'front_left_damper'):
@@ -37,27 +43,27 @@ def test_wire_format_matches_rclpy():
         m.header.stamp.sec, m.header.stamp.nanosec = 3, 4
         m.twist.linear.z = -1.25
         m.twist.angular.z = 9.0
-        assert c.decode_twist_linear_z(serialize_message(m)) == (3 * c.NS_PER_S + 4, -1.25)
+        assert wire.decode_twist_linear_z(serialize_message(m)) == (3 * wire.NS_PER_S + 4, -1.25)
         v = Vector3Stamped()
         v.header.frame_id = frame
         v.vector.x, v.vector.y, v.vector.z = 1.0, math.inf, -2.0
-        stamp_ns, x, y, z = c.decode_vector3_stamped(serialize_message(v))
+        stamp_ns, x, y, z = wire.decode_vector3_stamped(serialize_message(v))
         assert (stamp_ns, x, y, z) == (0, 1.0, math.inf, -2.0)
         w = WrenchStamped()
         w.header.frame_id = frame
         w.wrench.force.z = 42.0
-        assert c.decode_wrench_force_z(serialize_message(w)) == (0, 42.0)
+        assert wire.decode_wrench_force_z(serialize_message(w)) == (0, 42.0)
 
 
 def test_within_rejects_nan_inf_and_absurd_values():
-    assert c.within(0.5, 1.0) and c.within(-1.0, 1.0)
-    assert not c.within(math.nan, 1.0)
-    assert not c.within(math.inf, 1e300) and not c.within(-math.inf, 1e300)
-    assert not c.within(1.5, 1.0)
+    assert t.within(0.5, 1.0) and t.within(-1.0, 1.0)
+    assert not t.within(math.nan, 1.0)
+    assert not t.within(math.inf, 1e300) and not t.within(-math.inf, 1e300)
+    assert not t.within(1.5, 1.0)
 
 
 def test_stamp_join_pairs_repeats_and_restarts():
-    join = c.StampJoin(('a', 'b'), reset_gap_ns=1000)
+    join = stamp_join.StampJoin(('a', 'b'), reset_gap_ns=1000)
     assert join.offer('a', 10, 1) is None
     done = join.offer('b', 10, 2)
     assert done.values == {'a': 1, 'b': 2} and not done.repeat and not done.restarted
@@ -88,9 +94,9 @@ def test_declare_parameters_one_line_errors_and_int_to_double():
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    params = (c.Param('rate', 100.0, 'rate', range=(1.0, 1000.0)),
-              c.Param('mode', 'a', 'mode', choices=('a', 'b')),
-              c.Param('n', 3, 'count', range=(0, 10)))
+    params = (cp.Param('rate', 100.0, 'rate', range=(1.0, 1000.0)),
+              cp.Param('mode', 'a', 'mode', choices=('a', 'b')),
+              cp.Param('n', 3, 'count', range=(0, 10)))
     ctx = Context()
     rclpy.init(context=ctx)
     try:
@@ -98,7 +104,7 @@ def test_declare_parameters_one_line_errors_and_int_to_double():
             node = Node('p', context=ctx, parameter_overrides=[
                 Parameter(k, value=v) for k, v in over.items()])
             try:
-                return c.declare_parameters(node, params), node.describe_parameter('rate')
+                return cp.declare_parameters(node, params), node.describe_parameter('rate')
             finally:
                 node.destroy_node()
 
@@ -110,7 +116,7 @@ def test_declare_parameters_one_line_errors_and_int_to_double():
                             ({'n': 11}, ["'n'", '[0, 10]']),
                             ({'rate': 'fast'}, ["'rate'", 'a double']),
                             ({'rate': math.nan}, ["'rate'"])):
-            with pytest.raises(c.NodeParameterError) as err:
+            with pytest.raises(cp.NodeParameterError) as err:
                 make(**over)
             text = str(err.value)
             assert '\n' not in text and all(w in text for w in words), text

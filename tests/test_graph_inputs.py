@@ -9,7 +9,7 @@ import math
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 
 import rclpy
-from mr_damper_plant import contract as c
+from mr_common import topics as t
 from mr_damper_plant.plant_node import PlantNode
 from mr_inverse_model.inverse_node import InverseNode
 from mr_suspension_control.controller_node import ControllerNode
@@ -33,11 +33,11 @@ class Saboteur(Node):
 
     def __init__(self, context):
         super().__init__('saboteur', context=context)
-        qos = c.publisher_qos()
-        self.pub_v = self.create_publisher(TwistStamped, c.BODY_VELOCITY, qos)
-        self.pub_s = self.create_publisher(Vector3Stamped, c.DAMPER_STATE, qos)
-        self.pub_f = self.create_publisher(WrenchStamped, c.FORCE_REQUEST, qos)
-        self.pub_i = self.create_publisher(Vector3Stamped, c.CURRENT_COMMAND, qos)
+        qos = t.publisher_qos()
+        self.pub_v = self.create_publisher(TwistStamped, t.BODY_VELOCITY, qos)
+        self.pub_s = self.create_publisher(Vector3Stamped, t.DAMPER_STATE, qos)
+        self.pub_f = self.create_publisher(WrenchStamped, t.FORCE_REQUEST, qos)
+        self.pub_i = self.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, qos)
         self.sent = {'v': 0, 's': 0, 'f': 0, 'i': 0}
         self.round = 0
         self.timer = self.create_timer(0.02, self.tick,
@@ -80,11 +80,11 @@ class Spy(Node):
         super().__init__('spy', context=context)
         self.requests = []
         self.currents = []
-        self.create_subscription(WrenchStamped, c.FORCE_REQUEST,
+        self.create_subscription(WrenchStamped, t.FORCE_REQUEST,
                                  lambda m: self.requests.append(m.wrench.force.z),
-                                 c.record_qos())
-        self.create_subscription(Vector3Stamped, c.CURRENT_COMMAND,
-                                 lambda m: self.currents.append(m.vector.x), c.record_qos())
+                                 t.record_qos())
+        self.create_subscription(Vector3Stamped, t.CURRENT_COMMAND,
+                                 lambda m: self.currents.append(m.vector.x), t.record_qos())
 
 
 def test_bad_values_are_dropped_and_counted(ros_env, weights):  # noqa: F811

@@ -10,7 +10,7 @@ import pytest
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
-from mr_suspension_control.controllers import make_controller
+from mr_suspension_control.laws import make_controller
 from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import load_run
 from mr_suspension_control.simulate import simulate_closed_loop
@@ -63,13 +63,13 @@ def test_lockstep_graph_equals_offline_simulation(law, tmp_path, ros_env, weight
 
 def _same_controller(law, damper):
     """The law with the gains the controller node reports it used (tuned file or paper)."""
-    from mr_suspension_control.node_params import tuned_defaults
+    from mr_suspension_control.gains import tuned_defaults
     d = tuned_defaults()
     if law == 'skyhook':
         return make_controller('skyhook', damper, on_current_A=d.gain('skyhook', 'on_current_A'))
     if law == 'fuzzy':
         return make_controller('fuzzy', damper, **{k: d.gain('fuzzy', k) for k in (
-            'K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m')})
+            'k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m')})
     return make_controller(law, damper)
 
 
@@ -82,7 +82,7 @@ def test_restarted_plant_resets_controller_and_inverse(ros_env, weights):  # noq
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from mr_damper_plant import contract as c
+    from mr_common import topics as t
     from mr_damper_plant.plant_node import PlantNode
     from mr_inverse_model.inverse_node import InverseNode
     from mr_suspension_control.controller_node import ControllerNode
@@ -98,8 +98,8 @@ def test_restarted_plant_resets_controller_and_inverse(ros_env, weights):  # noq
             Parameter('weights', value=weights)])
         spy = rclpy.create_node('spy', context=ctx)
         currents = []
-        spy.create_subscription(Vector3Stamped, c.CURRENT_COMMAND,
-                                lambda m: currents.append(m.vector.x), c.record_qos())
+        spy.create_subscription(Vector3Stamped, t.CURRENT_COMMAND,
+                                lambda m: currents.append(m.vector.x), t.record_qos())
         nodes += [controller, inverse, spy]
         for node in nodes:
             executor.add_node(node)

@@ -48,6 +48,7 @@ def write_test_weights(directory) -> str:
     Lets the force path (fuzzy -> inverse node -> plant) and the Elman context run the real
     run time before trained weights are shipped.
     """
+    from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_damper
     from mr_inverse_model.weight_files import ForceBandCoefficients, InverseWeights, save_weights
     rng = np.random.default_rng(7)
@@ -59,7 +60,7 @@ def write_test_weights(directory) -> str:
               'output_std': np.array(0.3)}
     weights = InverseWeights.from_arrays(
         'elman', arrays, current_max_A=1.0,
-        force_band=ForceBandCoefficients.from_damper_params(load_damper()))
+        force_band=ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band()))
     stem = os.path.join(str(directory), 'elman_test')
     save_weights(stem, weights)
     return stem

@@ -28,7 +28,8 @@ from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 import rclpy
-from mr_damper_plant import contract as c
+from mr_common import topics as t
+from mr_common import wire
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
@@ -52,8 +53,8 @@ BAD_F = [NAN, INF, -INF, 1e12, -1e12, -2e5]
 BAD_I = [NAN, INF, -INF, -1.0, -1e-6, 5.0, 1e300]
 #: Stamp offsets (ns) from the sample being answered: from the past and from the future.
 #: None: 1 ns after the epoch; none is a whole number of samples (that would be a repeat).
-ODD_STAMPS = [None, -DT_NS // 2, DT_NS // 2, -5 * c.NS_PER_S - 7, 86_400 * c.NS_PER_S + 3,
-              -(2 ** 31) * c.NS_PER_S // 4 + 11]
+ODD_STAMPS = [None, -DT_NS // 2, DT_NS // 2, -5 * wire.NS_PER_S - 7, 86_400 * wire.NS_PER_S + 3,
+              -(2 ** 31) * wire.NS_PER_S // 4 + 11]
 
 
 class Saboteur(Node):
@@ -62,15 +63,15 @@ class Saboteur(Node):
 
     def __init__(self, context, every, first_k, last_k):
         super().__init__('saboteur', context=context)
-        qos = c.publisher_qos()  # transient local, as the recorder asks
-        self.pub = {'v': self.create_publisher(TwistStamped, c.BODY_VELOCITY, qos),
-                    's': self.create_publisher(Vector3Stamped, c.DAMPER_STATE, qos),
-                    'f': self.create_publisher(WrenchStamped, c.FORCE_REQUEST, qos),
-                    'i': self.create_publisher(Vector3Stamped, c.CURRENT_COMMAND, qos)}
+        qos = t.publisher_qos()  # transient local, as the recorder asks
+        self.pub = {'v': self.create_publisher(TwistStamped, t.BODY_VELOCITY, qos),
+                    's': self.create_publisher(Vector3Stamped, t.DAMPER_STATE, qos),
+                    'f': self.create_publisher(WrenchStamped, t.FORCE_REQUEST, qos),
+                    'i': self.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, qos)}
         self.bad = {k: 0 for k in self.pub}
         self.odd = {k: 0 for k in self.pub}
         self.every, self.first_k, self.last_k, self.round = every, first_k, last_k, 0
-        self.create_subscription(ClockMsg, c.CLOCK, self.on_clock, c.control_qos())
+        self.create_subscription(ClockMsg, t.CLOCK, self.on_clock, t.control_qos())
 
     def _send(self, key, ns, value):
         if key == 'v':
@@ -82,11 +83,11 @@ class Saboteur(Node):
         else:
             m = Vector3Stamped()
             m.vector.x, m.vector.y, m.vector.z = value if key == 's' else (value, 0.0, 0.0)
-        c.set_stamp(m.header.stamp, ns)
+        wire.set_stamp(m.header.stamp, ns)
         self.pub[key].publish(m)
 
     def on_clock(self, msg):
-        ns = c.stamp_ns(msg.clock)
+        ns = wire.stamp_ns(msg.clock)
         k = ns // DT_NS
         if k % self.every or not self.first_k <= k <= self.last_k:
             return
@@ -184,11 +185,11 @@ def test_hostile_messages_on_every_input_topic_lockstep(tmp_path, ros_env, weigh
     # The run is the offline closed loop, figure for figure: nothing hostile got in.
     run = load_run(record)
     damper = BoucWenDamper()
-    from mr_suspension_control.node_params import tuned_defaults
+    from mr_suspension_control.gains import tuned_defaults
     d = tuned_defaults()
-    from mr_suspension_control.controllers import make_controller
+    from mr_suspension_control.laws import make_controller
     law = make_controller('fuzzy', damper, **{k: d.gain('fuzzy', k) for k in (
-        'K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m')})
+        'k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m')})
     offline = simulate_closed_loop(law, make_road('iso8608_C', speed, duration, 1e-3, seed),
                                    load_quarter_car(installation_ratio=ratio), damper,
                                    inverse=make_inverse(weights))

@@ -18,14 +18,14 @@ import pytest
 import torch
 
 from mr_damper_plant import BoucWenDamper, load_damper
-from mr_inverse_model.dataset import (DatasetRecipe, Scenario, check_disjoint, default_recipe,
+from mr_inverse_model.training.dataset import (DatasetRecipe, Scenario, check_disjoint, default_recipe,
                                       generate_dataset, generate_split, held_random_current)
-from mr_inverse_model.evaluation import evaluate_weights, produced_force, rms
-from mr_inverse_model.networks import Normalisation
+from mr_inverse_model.training.evaluation import evaluate_weights, produced_force, rms
+from mr_inverse_model.training.networks import Normalisation
 from mr_inverse_model.runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_NOT_FINITE,
                                       BPInverse, ElmanInverse, QuasiStaticForceBand, bp_step,
                                       elman_step, load_inverse)
-from mr_inverse_model.train import network_weights, train_bp, train_elman
+from mr_inverse_model.training.train import network_weights, train_bp, train_elman
 from mr_inverse_model.weight_files import (ForceBandCoefficients, InverseModelError,
                                            default_weights_path, load_weights, save_weights,
                                            weight_paths)
@@ -61,7 +61,7 @@ def tiny_models(tiny_splits):
             net.W1.mul_(4.0)
             net.W3.add_(torch.linspace(-3.0, 3.0, 10, dtype=torch.float64))
         elman.W2.add_(torch.linspace(-1.5, 1.5, 100, dtype=torch.float64).reshape(10, 10))
-    band = ForceBandCoefficients.from_damper_params(load_damper())
+    band = ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band())
     return {'bp': bp, 'elman': elman,
             'bp_weights': network_weights(bp, I_MAX, band),
             'elman_weights': network_weights(elman, I_MAX, band)}
@@ -286,7 +286,7 @@ def test_force_band_gives_exact_zero_and_max(tiny_models):
 
 def test_quasi_static_band_matches_the_damper_in_steady_motion():
     params = load_damper()
-    band = QuasiStaticForceBand.from_damper_params(params)
+    band = QuasiStaticForceBand.from_band(BoucWenDamper(params).quasi_static_band(), params.current_max_A)
     damper = BoucWenDamper(params)
     # Constant-rate strokes long enough for z to saturate.
     t = np.arange(0, 0.2, 1e-3)
@@ -316,14 +316,37 @@ def test_runtime_imports_no_torch(tiny_models, tmp_path):
     subprocess.run([sys.executable, '-c', code], check=True, timeout=60)
 
 
-def test_compiled_loop_aliases_are_the_paper_arrays(tiny_models):
-    model = ElmanInverse(tiny_models['elman_weights'])
-    w = tiny_models['elman_weights']
-    np.testing.assert_array_equal(model.w_in, w.W1)
-    np.testing.assert_array_equal(model.w_ctx, w.W2)
-    np.testing.assert_array_equal(model.w_out, w.W3)
-    assert model.out_scale == w.output_std and model.gate is True
-    assert np.array_equal(BPInverse(tiny_models['bp_weights']).w_ctx, np.zeros((10, 10)))
+@pytest.mark.parametrize('name', ['elman', 'bp'])
+def test_compiled_one_sample_step_equals_the_numpy_reference(tiny_models, name):
+    """kernels.network_current (node, fused loop) against elman_step + band.decide (batches)."""
+    from mr_inverse_model import kernels
+    weights = tiny_models[f'{name}_weights']
+    cls = ElmanInverse if name == 'elman' else BPInverse
+    one, batch = cls(weights, batch=1), cls(weights, batch=2)
+    assert one.arrays.w_in is not None and one.arrays.gate is True
+    if name == 'bp':
+        assert np.array_equal(one.arrays.w_ctx, np.zeros((10, 10)))
+    rng = np.random.default_rng(11)
+    inputs = rng.normal(size=(600, 3)) * [0.01, 0.2, 600.0]
+    inputs[::97] = [np.nan, 0.1, 100.0]          # a bad sample keeps the context
+    inputs[5::50, 1] = 0.0                         # rate 0: nothing to dissipate
+    decisions = set()
+    for k, (x, v, f) in enumerate(inputs):
+        a = one.predict_one(float(x), float(v), float(f))
+        b = batch.predict(np.array([x, 0.0]), np.array([v, 0.1]), np.array([f, 50.0]))[0]
+        assert abs(a - b) <= 1e-12, k
+        assert one.last_decision[0] == batch.last_decision[0], k
+        assert abs(one.last_raw_output[0] - batch.last_raw_output[0]) <= 1e-12, k
+        decisions.add(int(one.last_decision[0]))
+    np.testing.assert_allclose(one.context[0], batch.context[0], atol=1e-12)
+    # The sample set exercised every rule, so the comparison covers each branch.
+    assert {DECISION_BAND_ZERO, DECISION_BAND_MAX, DECISION_NOT_FINITE} <= decisions
+    band = one.force_band
+    for x, v, f in inputs[:200]:
+        if np.isfinite(x):
+            zero, full = band.decide(np.array([x]), np.array([v]), np.array([f]))
+            code = kernels.band_decision(band.vector(), x, v, f)
+            assert code == (1 if zero[0] else 2 if full[0] else 0)
 
 
 # -- weight files ------------------------------------------------------------------------------
@@ -450,7 +473,7 @@ def test_shipped_weights_meet_their_report_on_fresh_data(shipped_report):
 def test_train_inverse_command_writes_weights_figures_and_report(tmp_path):
     out = tmp_path / 'run'
     env = dict(os.environ, OMP_NUM_THREADS='1')
-    subprocess.run([sys.executable, '-m', 'mr_inverse_model.train', '--out', str(out),
+    subprocess.run([sys.executable, '-m', 'mr_inverse_model.training.train', '--out', str(out),
                     '--epochs', '1', '--duration-s', '1.2', '--quiet'],
                    check=True, timeout=240, env=env, capture_output=True)
     report = json.loads((out / 'report.json').read_text())

@@ -12,7 +12,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 
-from mr_damper_plant import contract as c
+from mr_common import topics as contract_topics
 from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import (McapWriter, RecordingError, iter_messages,
                                              message_definition, read_summary, recover,
@@ -111,7 +111,7 @@ def test_graph_recording_holds_every_published_message(tmp_path, ros_env, weight
             counts[conn.topic] = counts.get(conn.topic, 0) + conn.msgcount
             types[conn.topic] = conn.msgtype
         n = sum(1 for _ in reader.messages())
-    expected_types = {('/' + t.name).replace('//', '/'): t.type_name for t in c.TOPICS}
+    expected_types = {('/' + t.name).replace('//', '/'): t.type_name for t in contract_topics.TOPICS}
     assert types == expected_types
     published = result.published
     assert published['/damper/state'] == 501 and published['/clock'] == 501

@@ -3,6 +3,7 @@ import json
 
 import pytest
 
+from mr_suspension_control.laws import ALIASES, RECOMMENDED
 from mr_suspension_control.study import CONTROLLERS, METRICS, ROADS, main
 
 
@@ -19,13 +20,17 @@ def test_study_json_has_every_cell_with_seed_means_and_reductions(study):
         entry = data['profiles'][profile]
         assert entry['speed_m_per_s'] > 0 and 0 < entry['installation_ratio'] <= 1
         gwo = entry['gwo']
-        assert all(1.0 <= gwo[k] <= 10.0 for k in ('K_a', 'K_v', 'K_u'))
+        assert all(1.0 <= gwo[k] <= 10.0 for k in ('k_a', 'k_v', 'k_u'))
         assert len(gwo['history']) == gwo['iterations'] + 1 and gwo['wall_s'] > 0
         assert all(a >= b for a, b in zip(gwo['history'], gwo['history'][1:]))
         for road in ROADS:
             cells = entry['roads'][road]
-            assert set(cells) == set(CONTROLLERS)
-            for name, cell in cells.items():
+            assert set(cells) == set(CONTROLLERS) | set(ALIASES) | {'headline'}
+            assert cells['headline'] == RECOMMENDED
+            for alias, name in ALIASES.items():  # the old key carries the same cell
+                assert cells[alias] == cells[name]
+            for name in CONTROLLERS:
+                cell = cells[name]
                 for metric in METRICS:
                     assert cell[metric] > 0
                     assert len(cell['per_seed'][metric]) == len(data['config']['eval_seeds'])

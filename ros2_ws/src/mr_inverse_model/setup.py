@@ -23,7 +23,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'train_inverse = mr_inverse_model.train:main',
+            'train_inverse = mr_inverse_model.training.train:main',
             'inverse_node = mr_inverse_model.inverse_node:main',
         ],
     },

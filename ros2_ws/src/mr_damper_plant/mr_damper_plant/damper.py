@@ -28,12 +28,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from .params import DamperParams, load_damper
 
-__all__ = ['M_PER_MM', 'BoucWenCoefficients', 'BoucWenDamper', 'z_update']
+__all__ = ['M_PER_MM', 'BoucWenCoefficients', 'BoucWenDamper', 'z_update', 'BAND_FIELDS',
+           'HYSTERESIS_RATE_SCALE_M_PER_S']
 
 #: Metres per millimetre: the paper's parameters are in mm.
 M_PER_MM = 1e-3
 #: Floor on |z| when raising it to n - 1, so z = 0 stays a regular point.
 _Z_FLOOR = 1e-12
+#: The entries of :meth:`BoucWenDamper.quasi_static_band`, in order.
+BAND_FIELDS = ('c0_N_s_per_m@0A', 'k0_N_per_m@0A', 'hysteretic_N@0A',
+               'c0_N_s_per_m@Imax', 'k0_N_per_m@Imax', 'hysteretic_N@Imax')
+#: Stroke rate (m/s) over which the control laws let the quasi-static hysteretic force
+#: change sign (a tanh), so a force request has no jump at a reversal.
+HYSTERESIS_RATE_SCALE_M_PER_S = 0.005
 
 
 @dataclass(frozen=True)
@@ -146,6 +153,7 @@ class BoucWenDamper:
 
     def __init__(self, params: DamperParams | None = None) -> None:
         self.params = load_damper() if params is None else params
+        self._band: NDArray[np.float64] | None = None
 
     @property
     def current_max_A(self) -> float:
@@ -222,6 +230,44 @@ class BoucWenDamper:
         increment = rate * dt_s
         z_next = z_update(z, increment, coeffs)
         return self.force(np.asarray(stroke_m) + increment, rate, z_next, coeffs)
+
+    def quasi_static_band(self) -> NDArray[np.float64]:
+        """The damper's quasi-static force band: its settled force law at 0 A and at I_max.
+
+        ``F(I) = c0(I) rate + k0(I) stroke + alpha(I) z_sat(I) h(rate)`` where the
+        hysteretic variable has saturated in the direction of motion
+        (``h = sign(rate)``, or a smoothed sign). This is the one definition of
+        the band; the control laws, the inverse model's band rules (stored with
+        its weights) and the fused loop all take it from here.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            :data:`BAND_FIELDS`: c0 (N s/m), k0 (N/m) and the saturated
+            hysteretic force alpha z_sat (N) at 0 A, then the same at I_max.
+        """
+        if self._band is None:  # the laws ask every step; the parameters are immutable
+            c = self.coefficients(np.array([0.0, self.current_max_A]))
+            hysteretic = c.alpha_N * c.z_saturation
+            self._band = np.array([c.c0_N_s_per_m[0], c.k0_N_per_m[0], hysteretic[0],
+                                   c.c0_N_s_per_m[1], c.k0_N_per_m[1], hysteretic[1]])
+            self._band.setflags(write=False)
+        return self._band
+
+    def quasi_static_force(self, at_max: bool, stroke_m: ArrayLike,
+                           stroke_rate_m_per_s: ArrayLike,
+                           rate_scale_m_per_s: float = HYSTERESIS_RATE_SCALE_M_PER_S
+                           ) -> NDArray[np.float64]:
+        """Quasi-static force (N) at 0 A (``at_max`` False) or at I_max, from the band.
+
+        The hysteretic part follows ``tanh(rate / rate_scale_m_per_s)`` (a sharp
+        sign for a scale of 0).
+        """
+        band = self.quasi_static_band()
+        c0, k0, hysteretic = band[3:] if at_max else band[:3]
+        rate = np.asarray(stroke_rate_m_per_s, dtype=float)
+        shape = np.sign(rate) if rate_scale_m_per_s == 0 else np.tanh(rate / rate_scale_m_per_s)
+        return c0 * rate + k0 * np.asarray(stroke_m, dtype=float) + hysteretic * shape
 
     def force_bounds(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, z: ArrayLike,
                      dt_s: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

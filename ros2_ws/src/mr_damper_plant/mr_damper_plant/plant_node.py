@@ -5,8 +5,11 @@
 It publishes sample k of the plant on ``body/velocity``, ``damper/state``,
 ``body/acceleration`` and ``wheel/dynamic_load`` (all stamped alike), takes
 coil currents from ``damper/current_command`` and steps the core model
-(:class:`~mr_damper_plant.quarter_car.QuarterCar`, numba kernels) to k + 1.
-Topics and fields: :mod:`mr_damper_plant.contract`.
+(:class:`~mr_damper_plant.quarter_car.QuarterCar`, its one-sample path) to
+k + 1. Topics and fields: :mod:`mr_common.topics`. The node only converts:
+messages <-> ``QuarterCar`` <-> the ROS-free scheduler of
+:mod:`mr_common.loop_timing` (hold, watchdog, fail-safe, stale accounting,
+lockstep gate), which a hardware bridge uses the same way.
 
 Modes
 -----
@@ -39,60 +42,63 @@ Loop statistics go to ``diagnostics`` (see the contract) every
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
-from collections import deque
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped
+from mr_common import diagnostics as diag
+from mr_common import loop_timing
+from mr_common import params as cp
+from mr_common import topics as t
+from mr_common import wire
+from mr_common.publishing import CountingPublisher
+from mr_common.runner import run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from . import contract as c
-from . import kernels
 from .damper import BoucWenDamper
 from .params import ParameterError, load_damper, load_quarter_car
 from .quarter_car import QuarterCar
 from .roads import ROAD_NAMES, make_road
 
-__all__ = ['PlantNode', 'PLANT_PARAMS', 'LoopStats', 'main']
+__all__ = ['PlantNode', 'PLANT_PARAMS', 'main']
 
 MODES = ('realtime', 'lockstep')
 
 PLANT_PARAMS = (
-    c.Param('mode', 'realtime', 'realtime: steady timer at loop_rate_hz; lockstep: step when '
+    cp.Param('mode', 'realtime', 'realtime: steady timer at loop_rate_hz; lockstep: step when '
             'the command answering the last sample arrives (deterministic)', choices=MODES),
-    c.Param('loop_rate_hz', 1000.0, 'sample rate of the plant (Hz); dt = 1 / rate',
+    cp.Param('loop_rate_hz', 1000.0, 'sample rate of the plant (Hz); dt = 1 / rate',
             range=(10.0, 5000.0)),
-    c.Param('command_timeout_ms', 20.0, 'realtime: use failsafe_current_A when no valid command '
+    cp.Param('command_timeout_ms', 20.0, 'realtime: use failsafe_current_A when no valid command '
             'came for this long (ms)', range=(0.1, 60000.0)),
-    c.Param('failsafe_current_A', 0.0, 'current held when commands stop (A), in [0, I_max]',
+    cp.Param('failsafe_current_A', 0.0, 'current held when commands stop (A), in [0, I_max]',
             range=(0.0, 100.0)),
-    c.Param('lockstep_timeout_ms', 2000.0, 'lockstep: wall time to wait for an answer before '
+    cp.Param('lockstep_timeout_ms', 2000.0, 'lockstep: wall time to wait for an answer before '
             'stepping with the fail-safe current (ms); the state is resent at half of it',
             range=(1.0, 600000.0)),
-    c.Param('road', 'iso8608_C', 'road profile', choices=tuple(ROAD_NAMES)),
-    c.Param('speed_m_per_s', 20.0, 'vehicle speed (m/s)', range=(0.1, 100.0)),
-    c.Param('seed', 0, 'road seed', range=(0, 2 ** 31 - 1)),
-    c.Param('duration_s', 10.0, 'simulated time of the run (s)', range=(0.002, 86400.0)),
-    c.Param('damper_yaml', '', "damper parameter file ('' = the shipped paper_damper.yaml)"),
-    c.Param('quarter_car_yaml', '', "quarter-car file ('' = the shipped quarter_car.yaml)"),
-    c.Param('installation_ratio', 0.0, 'damper installation (motion) ratio; 0 = the value in '
+    cp.Param('road', 'iso8608_C', 'road profile', choices=tuple(ROAD_NAMES)),
+    cp.Param('speed_m_per_s', 20.0, 'vehicle speed (m/s)', range=(0.1, 100.0)),
+    cp.Param('seed', 0, 'road seed', range=(0, 2 ** 31 - 1)),
+    cp.Param('duration_s', 10.0, 'simulated time of the run (s)', range=(0.002, 86400.0)),
+    cp.Param('damper_yaml', '', "damper parameter file ('' = the shipped paper_damper.yaml)"),
+    cp.Param('quarter_car_yaml', '', "quarter-car file ('' = the shipped quarter_car.yaml)"),
+    cp.Param('installation_ratio', 0.0, 'damper installation (motion) ratio; 0 = the value in '
             'quarter_car_yaml', range=(0.0, 5.0)),
-    c.Param('min_subscribers', 1, 'subscribers of damper/state to wait for before sample 0',
+    cp.Param('min_subscribers', 1, 'subscribers of damper/state to wait for before sample 0',
             range=(0, 1000)),
-    c.Param('start_timeout_s', 30.0, 'how long to wait for them (s); lockstep gives up with an '
+    cp.Param('start_timeout_s', 30.0, 'how long to wait for them (s); lockstep gives up with an '
             'error, realtime starts anyway', range=(0.0, 3600.0)),
-    c.Param('settle_s', 0.2, 'extra wait after the peers are matched (s), so every pair of '
+    cp.Param('settle_s', 0.2, 'extra wait after the peers are matched (s), so every pair of '
             'nodes has discovered each other', range=(0.0, 60.0)),
-    c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
+    cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
             range=(0.05, 3600.0)),
-    c.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
+    cp.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
 )
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
@@ -100,42 +106,6 @@ _SUPERVISOR_PERIOD_S = 0.02
 _RTT_MEMORY = 512  # realtime: samples whose publish time is kept for the round trip
 
 
-class LoopStats:
-    """Counters and round-trip times of one run."""
-
-    def __init__(self, capacity: int) -> None:
-        self.rtt_ns = np.zeros(max(capacity, 1), dtype=np.int64)
-        self.n_rtt = 0
-        self.steps = 0
-        self.stale = 0
-        self.fallback = 0
-        self.commands = 0
-        self.dropped = 0
-        self.late = 0
-        self.resent = 0
-        self.first_tick_ns: int | None = None
-        self.last_tick_ns: int | None = None
-
-    def add_rtt(self, ns: int) -> None:
-        if self.n_rtt < self.rtt_ns.size:
-            self.rtt_ns[self.n_rtt] = ns
-            self.n_rtt += 1
-
-    def as_dict(self) -> dict[str, Any]:
-        rtt = self.rtt_ns[:self.n_rtt] * 1e-6
-        p50, p99, peak = ((float(np.percentile(rtt, 50)), float(np.percentile(rtt, 99)),
-                           float(rtt.max())) if rtt.size else (math.nan,) * 3)
-        span = ((self.last_tick_ns - self.first_tick_ns) * 1e-9
-                if self.first_tick_ns is not None and self.last_tick_ns is not None else 0.0)
-        return {
-            'steps': self.steps,
-            'achieved_rate_hz': self.steps / span if span > 0 else math.nan,
-            'rtt_p50_ms': p50, 'rtt_p99_ms': p99, 'rtt_max_ms': peak,
-            'stale': self.stale,
-            'stale_fraction': self.stale / self.steps if self.steps else 0.0,
-            'fallback': self.fallback, 'commands': self.commands, 'dropped': self.dropped,
-            'late': self.late, 'resent': self.resent,
-        }
 
 
 class PlantNode(Node):
@@ -143,23 +113,23 @@ class PlantNode(Node):
 
     def __init__(self, node_name: str = 'plant_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        p = c.declare_parameters(self, PLANT_PARAMS)
-        c.check_unknown_parameters(self)
+        p = cp.declare_parameters(self, PLANT_PARAMS)
+        cp.check_unknown_parameters(self)
         self.params = p
         try:
-            damper = BoucWenDamper(load_damper(c.existing_file('damper_yaml', p['damper_yaml'])))
+            damper = BoucWenDamper(load_damper(cp.existing_file('damper_yaml', p['damper_yaml'])))
         except ParameterError as exc:
-            raise c.NodeParameterError(f"parameter 'damper_yaml': {exc}") from None
+            raise cp.NodeParameterError(f"parameter 'damper_yaml': {exc}") from None
         overrides = ({'installation_ratio': p['installation_ratio']}
                      if p['installation_ratio'] > 0 else {})
         try:
             car_params = load_quarter_car(
-                c.existing_file('quarter_car_yaml', p['quarter_car_yaml']), **overrides)
+                cp.existing_file('quarter_car_yaml', p['quarter_car_yaml']), **overrides)
         except ParameterError as exc:
-            raise c.NodeParameterError(f"parameter 'quarter_car_yaml': {exc}") from None
+            raise cp.NodeParameterError(f"parameter 'quarter_car_yaml': {exc}") from None
         self.current_max_A = damper.current_max_A
         if p['failsafe_current_A'] > self.current_max_A:
-            raise c.NodeParameterError(
+            raise cp.NodeParameterError(
                 f"parameter 'failsafe_current_A' = {p['failsafe_current_A']!r} is not allowed: "
                 f"in [0.0, {self.current_max_A}] (I_max of the damper)")
         self.lockstep = p['mode'] == 'lockstep'
@@ -169,42 +139,39 @@ class PlantNode(Node):
         try:
             road = make_road(p['road'], p['speed_m_per_s'], p['duration_s'], self.dt_s, p['seed'])
         except ValueError as exc:
-            raise c.NodeParameterError(f"parameter 'duration_s': {exc}") from None
+            raise cp.NodeParameterError(f"parameter 'duration_s': {exc}") from None
         self.installation_ratio = car_params.installation_ratio
         self.n_steps = road.size - 1
-        # The core model; the loop calls its compiled kernels directly on preallocated
-        # arrays (the same physics as QuarterCar.step/measure, without their wrappers).
         self.car = QuarterCar(car_params, damper, batch=1, dt_s=self.dt_s, backend='numba')
         self.car.reset(road[0])
-        self._road = np.ascontiguousarray(road.reshape(-1, 1))
-        self._state = self.car.state
-        self._table = kernels.damper_table(damper.params)
-        self._carvec = kernels.car_vector(car_params, self.dt_s)
-        self._command = np.zeros(1)
-        self._out = np.zeros((len(kernels.MEASURE_ROWS), 1))
+        self._road = road.tolist()  # floats: the one-sample path takes no arrays
         self._k = 0
-        self.stats = LoopStats(self.n_steps + 1)
+        self.stats = loop_timing.LoopStats(self.n_steps + 1)
+        failsafe, timeout_ms = p['failsafe_current_A'], p['command_timeout_ms']
+        self.hold = loop_timing.RealtimeHold(self.stats, int(timeout_ms * 1e6), failsafe,
+                                             memory=_RTT_MEMORY)
+        self.gate = loop_timing.LockstepGate(self.stats, int(p['lockstep_timeout_ms'] * 1e6),
+                                             failsafe)
         # Load/compile the kernels now, not in the first tick (that took ~0.6 s).
-        scratch = self._state.copy()
-        kernels.qc_measure(scratch, self._road[0], self._carvec, self._table, self._out)
-        kernels.qc_step(scratch, self._command, self._road[0], self._road[1], self._carvec,
-                        self._table, self.current_max_A, self.dt_s)
+        scratch = QuarterCar(car_params, damper, batch=1, dt_s=self.dt_s, backend='numba')
+        scratch.measure_one()
+        scratch.step_one(0.0, road[0], road[1])
 
         # -- entities (all created before spinning) --
-        self._pubs = {name: c.CountingPublisher(self, c.TOPIC_BY_NAME[name].msg_type, name)
-                      for name in c.PLANT_TOPICS}
-        self._pub_clock = c.CountingPublisher(self, ClockMsg, c.CLOCK)
-        self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
-                                             c.DIAGNOSTICS)
-        self._pub_vel = self._pubs[c.BODY_VELOCITY]
-        self._pub_state = self._pubs[c.DAMPER_STATE]
-        self._pub_acc = self._pubs[c.BODY_ACCELERATION]
-        self._pub_load = self._pubs[c.WHEEL_LOAD]
-        self.raw_codec = c.raw_codec_ok()
+        self._pubs = {name: CountingPublisher(self, t.TOPIC_BY_NAME[name].msg_type, name)
+                      for name in t.PLANT_TOPICS}
+        self._pub_clock = CountingPublisher(self, ClockMsg, t.CLOCK)
+        self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
+                                             t.DIAGNOSTICS)
+        self._pub_vel = self._pubs[t.BODY_VELOCITY]
+        self._pub_state = self._pubs[t.DAMPER_STATE]
+        self._pub_acc = self._pubs[t.BODY_ACCELERATION]
+        self._pub_load = self._pubs[t.WHEEL_LOAD]
+        self.raw_codec = wire.raw_codec_ok()
         self._m_vel: Any = None    # the last sample's body/velocity and damper/state, as sent
         self._m_state: Any = None
-        self._sub = self.create_subscription(Vector3Stamped, c.CURRENT_COMMAND,
-                                             self._on_command, c.control_qos(), raw=True)
+        self._sub = self.create_subscription(Vector3Stamped, t.CURRENT_COMMAND,
+                                             self._on_command, t.control_qos(), raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._phase = _WAITING
         self._created_ns = time.monotonic_ns()
@@ -213,20 +180,8 @@ class PlantNode(Node):
         self.exit_code = 0
         self.interrupted = False
         self._finished = False
-        self._refusals = c.Refusals(self.get_logger())
-        # realtime: newest valid command
-        self._cmd_current = p['failsafe_current_A']
-        self._cmd_stamp = -1
-        self._cmd_rx_ns: int | None = None
-        self._timeout_ns = int(p['command_timeout_ms'] * 1e6)
-        self._sent: dict[int, int] = {}
-        self._sent_order: deque[int] = deque()
-        self._last_stamp = -1
-        # lockstep: the sample awaiting its answer
-        self._awaiting = False
-        self._await_since_ns = 0
-        self._resent_k = -1
-        self._lock_timeout_ns = int(p['lockstep_timeout_ms'] * 1e6)
+        self._refusals = diag.Refusals(self.get_logger())
+        self._last_stamp = -1  # stamp of the last sample published
         self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
         self._timer = (None if self.lockstep else
                        self.create_timer(self.dt_s, self._tick, clock=steady))
@@ -269,19 +224,15 @@ class PlantNode(Node):
                     self.get_logger().warning('no peers yet; starting anyway (fail-safe current '
                                               'until commands arrive)')
                     self._start()
-        elif self._phase == _RUNNING and self.lockstep and self._awaiting:
-            waited = now - self._await_since_ns
-            if waited >= self._lock_timeout_ns // 2 and self._resent_k != self._k:
+        elif self._phase == _RUNNING and self.lockstep:
+            action = self.gate.poll(now)
+            if action == loop_timing.RESEND:
                 # Resend the controller's inputs once (an answer may have been lost to a
                 # late discovery); controller and inverse answer a repeat from their cache.
-                self._resent_k = self._k
-                self.stats.resent += 1
                 self._pub_vel.publish(self._m_vel)
                 self._pub_state.publish(self._m_state)
-            elif waited >= self._lock_timeout_ns and self._resent_k == self._k:
-                self.stats.fallback += 1
-                self.stats.stale += 1
-                self._lockstep_advance(self.params['failsafe_current_A'])
+            elif action == loop_timing.FALLBACK:
+                self._lockstep_advance(self.gate.failsafe_current)
 
     def _start(self) -> None:
         self._phase = _RUNNING
@@ -290,77 +241,58 @@ class PlantNode(Node):
             self.stats.first_tick_ns = time.monotonic_ns()
             self._publish_clock(0)
             self._publish_sample(0)
-            self._awaiting = True
-            self._await_since_ns = time.monotonic_ns()
+            self.gate.sample_sent(0, time.monotonic_ns())
         # realtime: the next tick publishes sample 0
 
     # -- the loop --------------------------------------------------------------------------
     def _publish_sample(self, stamp: int) -> None:
-        kernels.qc_measure(self._state, self._road[self._k], self._carvec, self._table, self._out)
-        v_b, _, stroke, rate, force, acc, _, load, _, _ = self._out[:, 0].tolist()
-        self._m_vel = c.encode_twist_linear_z(stamp, v_b)
-        self._m_state = c.encode_vector3_stamped(stamp, stroke, rate, force)
+        m = self.car.measure_one()
+        self._m_vel = wire.encode_twist_linear_z(stamp, m.body_velocity)
+        self._m_state = wire.encode_vector3_stamped(stamp, m.stroke, m.stroke_rate,
+                                                    m.damper_force)
         self._last_stamp = stamp
         self._pub_vel.publish(self._m_vel)
         self._pub_state.publish(self._m_state)
-        self._pub_acc.publish(c.encode_accel_linear_z(stamp, acc))
-        self._pub_load.publish(c.encode_wrench_force_z(stamp, load))
+        self._pub_acc.publish(wire.encode_accel_linear_z(stamp, m.body_acceleration))
+        self._pub_load.publish(wire.encode_wrench_force_z(stamp, m.tire_load))
 
     def _publish_clock(self, stamp: int) -> None:
-        self._pub_clock.publish(c.encode_clock(stamp))
+        self._pub_clock.publish(wire.encode_clock(stamp))
 
     def _step(self, current: float) -> None:
-        self._command[0] = current
         k = self._k
-        kernels.qc_step(self._state, self._command, self._road[k], self._road[k + 1],
-                        self._carvec, self._table, self.current_max_A, self.dt_s)
+        self.car.step_one(current, self._road[k], self._road[k + 1])
         self._k = k + 1
-        self.stats.steps += 1
-        self.stats.last_tick_ns = time.monotonic_ns()
+        self.stats.stepped(time.monotonic_ns())
 
     def _on_command(self, data: bytes) -> None:
         stats = self.stats
         stats.commands += 1
-        stamp, current, _force, _ = c.decode_vector3_stamped(data)
-        if not (0.0 <= current <= self.current_max_A + c.CURRENT_TOLERANCE_A):
+        stamp, current, _force, _ = wire.decode_vector3_stamped(data)
+        if not (0.0 <= current <= self.current_max_A + t.CURRENT_TOLERANCE_A):
             stats.dropped += 1  # NaN, inf or out of [0, I_max]: never applied
-            self._refusals.refuse(c.CURRENT_COMMAND, f'dropped a command with x = {current!r} A '
+            self._refusals.refuse(t.CURRENT_COMMAND, f'dropped a command with x = {current!r} A '
                                   f'(NaN, inf or outside [0, {self.current_max_A:g}] A)')
             return
+        current = min(current, self.current_max_A)
+        now = time.monotonic_ns()
         if self._phase != _RUNNING:
             stats.late += 1
             self._late(stamp)
-            return
-        now = time.monotonic_ns()
-        if self.lockstep:
-            if not self._awaiting or stamp != self._last_stamp:
-                stats.late += 1
+        elif self.lockstep:
+            if self.gate.offer(stamp, now):
+                self._lockstep_advance(current)
+            else:
                 self._late(stamp)
-                return
-            stats.add_rtt(now - self._await_since_ns)
-            self._lockstep_advance(min(current, self.current_max_A))
-            return
-        sent = self._sent.get(stamp)
-        if sent is None:
-            stats.late += 1  # answers a sample no longer tracked (or from another run)
+        elif not self.hold.offer(stamp, current, now):
             self._late(stamp)
-            return
-        stats.add_rtt(now - sent)
-        if stamp < self._cmd_stamp:
-            stats.late += 1  # older than the command held already
-            self._late(stamp)
-            return
-        self._cmd_current = min(current, self.current_max_A)
-        self._cmd_stamp = stamp
-        self._cmd_rx_ns = now
 
     def _late(self, stamp: int) -> None:
-        self._refusals.refuse(f'{c.CURRENT_COMMAND} (late)', f'ignored a command stamped '
+        self._refusals.refuse(f'{t.CURRENT_COMMAND} (late)', f'ignored a command stamped '
                               f'{stamp} ns: it answers no awaited sample (from the past, the '
                               'future or another run)')
 
     def _lockstep_advance(self, current: float) -> None:
-        self._awaiting = False
         if self._k >= self.n_steps:
             self._complete()
             return
@@ -368,67 +300,52 @@ class PlantNode(Node):
         stamp = self._k * self.dt_ns
         self._publish_clock(stamp)
         self._publish_sample(stamp)
-        self._awaiting = True
-        self._await_since_ns = time.monotonic_ns()
+        self.gate.sample_sent(stamp, time.monotonic_ns())
 
     def _tick(self) -> None:
         if self._phase != _RUNNING:
             return
         now = time.monotonic_ns()
-        stats = self.stats
         if self._last_stamp >= 0:  # a sample is out: step to the next one
             if self._k >= self.n_steps:
                 self._complete()
                 return
-            if self._cmd_rx_ns is None or now - self._cmd_rx_ns > self._timeout_ns:
-                current = self.params['failsafe_current_A']
-                stats.fallback += 1
-                stats.stale += 1
-            else:
-                current = self._cmd_current
-                if self._cmd_stamp != self._last_stamp:
-                    stats.stale += 1
-            self._step(current)
+            self._step(self.hold.current_for_step(now))
         else:
-            stats.first_tick_ns = now
-        stamp = self.get_clock().now().nanoseconds
-        if stamp <= self._last_stamp:
-            stamp = self._last_stamp + 1  # keep stamps strictly increasing
+            self.stats.first_tick_ns = now
+        stamp = self.hold.next_stamp(self.get_clock().now().nanoseconds)
         self._publish_sample(stamp)
-        t_pub = time.monotonic_ns()
-        self._sent[stamp] = t_pub
-        self._sent_order.append(stamp)
-        if len(self._sent_order) > _RTT_MEMORY:
-            del self._sent[self._sent_order.popleft()]
+        self.hold.sample_sent(stamp, time.monotonic_ns())
 
     # -- reporting and the end -------------------------------------------------------------
     def report(self) -> dict[str, Any]:
         """Everything the diagnostics carry, as a dict."""
         p = self.params
-        out: dict[str, Any] = {'mode': p['mode'], 'loop_rate_hz': p['loop_rate_hz'],
-                               'dt_s': self.dt_s, 'n_steps': self.n_steps}
+        out: dict[str, Any] = {diag.ROLE_KEY: t.ROLE_PLANT, 'mode': p['mode'],
+                               'loop_rate_hz': p['loop_rate_hz'], 'dt_s': self.dt_s,
+                               'n_steps': self.n_steps}
         out.update(self.stats.as_dict())
         out.update({'installation_ratio': self.installation_ratio, 'road': p['road'],
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
                     'current_max_A': self.current_max_A,
-                    c.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted})
+                    diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted})
         for pub in (*self._pubs.values(), self._pub_clock):
-            out[c.PUBLISHED_PREFIX + pub.topic_name] = pub.count
+            out[diag.PUBLISHED_PREFIX + pub.topic_name] = pub.count
         # The diagnostics topic counts the message being built.
-        out[c.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
+        out[diag.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
         return out
 
     def _publish_diagnostics(self) -> None:
         if not self.context.ok():
             return
         done = self._phase == _DONE
-        status = c.diagnostic_status(self.get_fully_qualified_name(), 'mr_damper_plant',
-                                     self.report(), message='complete' if done else
-                                     ('running' if self._phase == _RUNNING else 'waiting'),
-                                     level=0 if self.exit_code == 0 else 2)
-        stamp = (c.ns_to_time(max(self._last_stamp, 0)) if self.lockstep
+        status = diag.diagnostic_status(self.get_fully_qualified_name(), 'mr_damper_plant',
+                                        self.report(), message='complete' if done else
+                                        ('running' if self._phase == _RUNNING else 'waiting'),
+                                        level=0 if self.exit_code == 0 else 2)
+        stamp = (wire.ns_to_time(max(self._last_stamp, 0)) if self.lockstep
                  else self.get_clock().now().to_msg())
-        self._pub_diag.publish(c.diagnostic_array(stamp, [status]))
+        self._pub_diag.publish(diag.diagnostic_array(stamp, [status]))
 
     def _complete(self) -> None:
         if self._phase == _DONE:
@@ -474,7 +391,7 @@ class PlantNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return c.run_node('plant_node', lambda context: PlantNode(context=context), args)
+    return run_node('plant_node', lambda context: PlantNode(context=context), args)
 
 
 if __name__ == '__main__':

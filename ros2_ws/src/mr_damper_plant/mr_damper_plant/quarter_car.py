@@ -18,6 +18,7 @@ along each stage's stroke increment.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -25,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from .damper import BoucWenCoefficients, BoucWenDamper, z_update
 from .params import QuarterCarParams
 
-__all__ = ['DEFAULT_DT_S', 'Measurement', 'QuarterCar']
+__all__ = ['DEFAULT_DT_S', 'Measurement', 'Sample', 'QuarterCar']
 
 #: Loop period of the paper's simulation and of the ROS graph (1 kHz).
 DEFAULT_DT_S = 1e-3
@@ -45,6 +46,21 @@ class Measurement:
     tire_load: NDArray[np.float64]            #: dynamic tyre load k_t (x_w - x_r), N
     current: NDArray[np.float64]              #: coil current in effect, A
     z: NDArray[np.float64]                    #: Bouc-Wen hysteretic variable
+
+
+class Sample(NamedTuple):
+    """One plant's :class:`Measurement` as floats (:meth:`QuarterCar.measure_one`), SI units."""
+
+    body_velocity: float       #: m/s, up positive
+    wheel_velocity: float      #: m/s
+    stroke: float              #: damper extension (x_b - x_w times the installation ratio), m
+    stroke_rate: float         #: m/s
+    damper_force: float        #: force resisting extension, N
+    body_acceleration: float   #: m/s^2
+    deflection: float          #: x_b - x_w, m
+    tire_load: float           #: dynamic tyre load k_t (x_w - x_r), N
+    current: float             #: coil current in effect, A
+    z: float                   #: Bouc-Wen hysteretic variable
 
 
 class QuarterCar:
@@ -176,6 +192,35 @@ class QuarterCar:
         self.z = z_update(z0, r * (self.x_b - self.x_w) - stroke0, coeffs)
         self._coeffs = coeffs
         self._road = road1.copy()
+
+    def step_one(self, current_command_A: float, road_now_m: float, road_next_m: float) -> None:
+        """One plant (batch 1), floats in: the same arithmetic as :meth:`step`.
+
+        What a node calls every sample: no arrays are built (numba backend).
+        """
+        if self.batch != 1:
+            raise ValueError(f'step_one steps a batch of one; this car has {self.batch}')
+        if self.backend != 'numba':
+            self.step(current_command_A, road_now_m, road_next_m)
+            return
+        self._kernels.step_one(self.state, 0, float(current_command_A), float(road_now_m),
+                               float(road_next_m), self._car, self._table,
+                               self.damper.current_max_A, self.dt_s)
+        self._road[0] = road_next_m
+        self._coeffs = None
+
+    def measure_one(self) -> Sample:
+        """One plant (batch 1): :meth:`measure` as a :class:`Sample` of floats."""
+        if self.batch != 1:
+            raise ValueError(f'measure_one measures a batch of one; this car has {self.batch}')
+        if self.backend != 'numba':
+            return Sample(*(float(getattr(self.measure(), f)[0]) for f in Sample._fields))
+        state = self.state
+        stroke, rate, force, acc, load = self._kernels.measure_one(state, 0, float(self._road[0]),
+                                                                   self._car, self._table)
+        return Sample(float(state[1, 0]), float(state[3, 0]), stroke, rate, force, acc,
+                      float(state[0, 0] - state[2, 0]), load, float(state[5, 0]),
+                      float(state[4, 0]))
 
     def measure(self) -> Measurement:
         """Outputs at the present sample, with the current now in effect."""

@@ -6,7 +6,7 @@ Subscribes ``damper/state`` (stroke, stroke rate) and ``damper/force_request``,
 pairs them by stamp, calls the run-time model of :mod:`mr_inverse_model.runtime`
 (default: the shipped Elman weights) and publishes ``damper/current_command``
 (``x`` current clamped to [0, I_max], ``y`` the request it answers) with the
-stamp of the sample it answers. Contract: :mod:`mr_damper_plant.contract`.
+stamp of the sample it answers. Contract: :mod:`mr_common.topics`.
 
 For current laws (passive, skyhook) the controller commands the plant
 directly and this node receives no requests: it stays idle.
@@ -18,7 +18,7 @@ context is not stepped twice. Bad values (``dropped``) and lone messages
 with stamps from the past or the future (``unmatched``) are refused, counted
 and logged (throttled). ``fault_drop_fraction`` / ``fault_delay_ms`` /
 ``fault_seed`` inject faults on the answers, for tests only (default off;
-:class:`mr_damper_plant.contract.FaultInjector`).
+:class:`mr_common.faults.FaultInjector`).
 """
 from __future__ import annotations
 
@@ -27,15 +27,18 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from mr_damper_plant import contract as c
-from mr_damper_plant.answering import ANSWERING_PARAMS, AnsweringNode
+from mr_common import params as cp
+from mr_common import runner
+from mr_common import topics as t
+from mr_common import wire
+from mr_common.answering import ANSWERING_PARAMS, AnsweringNode
 
 __all__ = ['InverseNode', 'INVERSE_PARAMS', 'main']
 
 INVERSE_PARAMS = (
-    c.Param('weights', '', "weight file of the inverse model (stem, .npz or .json; '' = the "
+    cp.Param('weights', '', "weight file of the inverse model (stem, .npz or .json; '' = the "
             'shipped Elman model)'),
-    c.Param('current_max_A', 0.0, 'clamp of the output current (A); 0 = the I_max stored with '
+    cp.Param('current_max_A', 0.0, 'clamp of the output current (A); 0 = the I_max stored with '
             'the weights', range=(0.0, 100.0)),
 ) + ANSWERING_PARAMS
 
@@ -48,13 +51,14 @@ class InverseNode(AnsweringNode):
     """
 
     hardware_id = 'mr_inverse_model'
+    role = t.ROLE_INVERSE
     pair_label = 'damper/state + damper/force_request'
 
     def __init__(self, node_name: str = 'inverse_node', inverse: Any = None,
                  **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        p = c.declare_parameters(self, INVERSE_PARAMS)
-        c.check_unknown_parameters(self)
+        p = cp.declare_parameters(self, INVERSE_PARAMS)
+        cp.check_unknown_parameters(self)
         self.params = p
         if inverse is None:
             from .runtime import InverseModelError, load_inverse
@@ -62,7 +66,7 @@ class InverseNode(AnsweringNode):
             try:
                 inverse = load_inverse(path)
             except InverseModelError as exc:
-                raise c.NodeParameterError(
+                raise cp.NodeParameterError(
                     f"parameter 'weights' = {p['weights']!r} is not allowed: {exc}") from None
             source = path or 'shipped Elman weights'
         else:
@@ -71,18 +75,18 @@ class InverseNode(AnsweringNode):
         self.inverse.reset()
         i_max = p['current_max_A'] or float(getattr(inverse, 'current_max_A', 0.0) or 0.0)
         if i_max <= 0:
-            raise c.NodeParameterError(
+            raise cp.NodeParameterError(
                 "parameter 'current_max_A' = 0.0 is not allowed: the model stores no I_max; "
                 'give it (A) in (0, 100]')
         self.current_max_A = i_max
         self._x = np.zeros(1)
         self._rate = np.zeros(1)
         self._f = np.zeros(1)
-        self._start_answering(('s', 'f'), Vector3Stamped, c.CURRENT_COMMAND, p)
-        self._sub_s = self.create_subscription(Vector3Stamped, c.DAMPER_STATE, self._on_state,
-                                               c.control_qos(), raw=True)
-        self._sub_f = self.create_subscription(WrenchStamped, c.FORCE_REQUEST, self._on_request,
-                                               c.control_qos(), raw=True)
+        self._start_answering(('s', 'f'), Vector3Stamped, t.CURRENT_COMMAND, p)
+        self._sub_s = self.create_subscription(Vector3Stamped, t.DAMPER_STATE, self._on_state,
+                                               t.control_qos(), raw=True)
+        self._sub_f = self.create_subscription(WrenchStamped, t.FORCE_REQUEST, self._on_request,
+                                               t.control_qos(), raw=True)
         self.get_logger().info(f'inverse model: {source}; I_max {i_max:g} A')
 
     def _on_state(self, data: bytes) -> None:
@@ -91,11 +95,11 @@ class InverseNode(AnsweringNode):
             self._offer('s', state[0], state[1:3])
 
     def _on_request(self, data: bytes) -> None:
-        stamp, f = c.decode_wrench_force_z(data)
-        if not c.within(f, c.LIMITS['force_N']):
+        stamp, f = wire.decode_wrench_force_z(data)
+        if not t.within(f, t.LIMITS['force_N']):
             self.dropped += 1
-            self._refusals.refuse(c.FORCE_REQUEST, f'dropped wrench.force.z = {f!r} N: NaN, '
-                                  f"inf or beyond +-{c.LIMITS['force_N']:g} N")
+            self._refusals.refuse(t.FORCE_REQUEST, f'dropped wrench.force.z = {f!r} N: NaN, '
+                                  f"inf or beyond +-{t.LIMITS['force_N']:g} N")
             return
         self._offer('f', stamp, f)
 
@@ -109,12 +113,12 @@ class InverseNode(AnsweringNode):
         current = float(self.inverse.predict(self._x, self._rate, self._f)[0])
         if not (current == current):  # NaN
             return None
-        return c.encode_vector3_stamped(stamp, min(max(current, 0.0), self.current_max_A),
+        return wire.encode_vector3_stamped(stamp, min(max(current, 0.0), self.current_max_A),
                                         request, 0.0)
 
 
 def main(args: list[str] | None = None) -> int:
-    return c.run_node('inverse_node', lambda context: InverseNode(context=context), args)
+    return runner.run_node('inverse_node', lambda context: InverseNode(context=context), args)
 
 
 if __name__ == '__main__':

@@ -17,17 +17,13 @@ Equations (the paper's Eqs 2-5), per batch row::
     y_t = (W3 h_t + b_o) * output_std + output_mean    A, the network output
     I_t = clip(y_t, 0, I_max)
 
-:func:`elman_step` is exactly this, on plain arrays (``InverseWeights.arrays()``),
-for porting into a compiled kernel. The classes evaluate the same thing in
-an algebraically equal, cheaper form (normalisation folded into the weights,
-sigmoid(a) = (1 + tanh(a/2)) / 2, the state g = 2 h - 1 carried)::
-
-    g_t = tanh(P input_t + Q g_{t-1} + c)      P = W1 / (2 input_std) (column-wise), Q = W2 / 4
-                                               c = b_h/2 + W2 1/4 - P input_mean
-    y_t = R g_t + d                            R = output_std W3 / 2
-                                               d = output_std (b_o + W3 1/2) + output_mean
-
-(:func:`folded_arrays`), which agrees with the torch networks to ~1e-15.
+These equations are written twice, as they should be: :func:`elman_step`
+(and :meth:`QuasiStaticForceBand.decide`) is the vectorised NumPy reference,
+used for batches; :func:`mr_inverse_model.kernels.network_current` (with
+:func:`~mr_inverse_model.kernels.band_decision`) is its compiled one-sample
+twin, used for a batch of one (the ROS node) and by the fused closed loop of
+``mr_suspension_control``. A test holds the two equal, and both agree with
+the torch networks to ~1e-15.
 
 Guards
 ------
@@ -66,13 +62,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import kernels
 from .weight_files import (ForceBandCoefficients, InverseModelError, InverseWeights,
                            default_weights_path, load_weights)
 
 __all__ = [
     'InverseModelError', 'InverseWeights', 'ForceBandCoefficients', 'QuasiStaticForceBand',
     'NetworkInverse', 'ElmanInverse', 'BPInverse', 'load_inverse', 'elman_step', 'bp_step',
-    'folded_arrays', 'DECISION_NETWORK', 'DECISION_CLAMPED', 'DECISION_BAND_ZERO',
+    'DECISION_NETWORK', 'DECISION_CLAMPED', 'DECISION_BAND_ZERO',
     'DECISION_BAND_MAX', 'DECISION_NOT_FINITE',
 ]
 
@@ -84,8 +81,6 @@ DECISION_BAND_MAX = 3      #: the force band: request at/beyond the I_max force 
 DECISION_NOT_FINITE = 4    #: a NaN/inf input -> fail-safe 0 A
 #: Inputs are clipped to mean +- this many standard deviations (overflow guard only).
 INPUT_CLIP_STD = 1e6
-#: Types that take the scalar fast path of ``predict`` when batch == 1.
-_SCALAR_TYPES = (float, int, np.floating, np.integer)
 
 
 def _sigmoid(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -129,20 +124,6 @@ def bp_step(inputs: ArrayLike, arrays: dict[str, NDArray[np.float64]]) -> NDArra
         + arrays['output_mean']
 
 
-def folded_arrays(weights: InverseWeights) -> dict[str, NDArray[np.float64]]:
-    """The tanh form of the module docstring: P (H, 3), Q (H, H), c (H, 1), R (1, H), d (1, 1).
-
-    ``Q`` is zero for a BP network. The state is g = 2 h - 1 (-1 after a reset).
-    """
-    P = weights.W1 / (2.0 * weights.input_std)[None, :]
-    W2 = weights.W2 if weights.W2 is not None else np.zeros((weights.hidden_units,) * 2)
-    c = 0.5 * weights.b_h + 0.25 * W2.sum(axis=1) - P @ weights.input_mean
-    R = 0.5 * weights.output_std * weights.W3
-    d = weights.output_std * (weights.b_o + 0.5 * weights.W3.sum(axis=1)) + weights.output_mean
-    return {'P': np.ascontiguousarray(P), 'Q': np.ascontiguousarray(0.25 * W2),
-            'c': c.reshape(-1, 1).copy(), 'R': np.ascontiguousarray(R), 'd': d.reshape(1, 1)}
-
-
 class QuasiStaticForceBand:
     """The damper's quasi-static force at 0 A and at I_max, and the band rules.
 
@@ -171,12 +152,14 @@ class QuasiStaticForceBand:
         (self._f_lo, self._f_hi) = coefficients.friction_N
 
     @classmethod
-    def from_damper_params(cls, params: Any, rate_scale_m_per_s: float = 0.0
-                           ) -> 'QuasiStaticForceBand':
-        """From :class:`mr_damper_plant.DamperParams` (or its mapping)."""
-        get = params.__getitem__ if isinstance(params, dict) else lambda n: getattr(params, n)
-        return cls(ForceBandCoefficients.from_damper_params(params), float(get('current_max_A')),
-                   rate_scale_m_per_s)
+    def from_band(cls, band: ArrayLike, current_max_A: float, rate_scale_m_per_s: float = 0.0
+                  ) -> 'QuasiStaticForceBand':
+        """From a damper's band vector (``BoucWenDamper.quasi_static_band()``, shape (6,))."""
+        return cls(ForceBandCoefficients.from_band(band), current_max_A, rate_scale_m_per_s)
+
+    def vector(self) -> NDArray[np.float64]:
+        """The (7,) band vector of :mod:`.kernels`: the damper's six numbers, then the scale."""
+        return np.append(self.coefficients.vector(), self.rate_scale_m_per_s)
 
     def _hysteresis_shape(self, speed: NDArray[np.float64]) -> NDArray[np.float64]:
         """h(|rate|) for |rate| >= 0: 1 (sign) or tanh(|rate| / scale); 0 at rate 0."""
@@ -221,21 +204,9 @@ class QuasiStaticForceBand:
 
     def decide_scalar(self, stroke_m: float, stroke_rate_m_per_s: float, force_request_N: float
                       ) -> int:
-        """Scalar twin of :meth:`decide`: 0 network, 1 -> 0 A, 2 -> I_max."""
-        v = stroke_rate_m_per_s
-        s = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-        work = s * force_request_N
-        if work <= 0.0:  # includes rate 0 (s = 0): nothing to dissipate
-            return 1
-        speed = s * v
-        spring = s * stroke_m
-        scale = self.rate_scale_m_per_s
-        shape = 1.0 if scale == 0.0 else math.tanh(speed / scale)
-        if work <= self._c_lo * speed + self._k_lo * spring + self._f_lo * shape:
-            return 1
-        if work >= self._c_hi * speed + self._k_hi * spring + self._f_hi * shape:
-            return 2
-        return 0
+        """One request through the compiled twin of :meth:`decide`: 0 network, 1 -> 0 A, 2 -> I_max."""
+        return int(kernels.band_decision(self.vector(), float(stroke_m),
+                                         float(stroke_rate_m_per_s), float(force_request_N)))
 
 
 class NetworkInverse:
@@ -276,125 +247,65 @@ class NetworkInverse:
                                     f'the weights carry none, pass force_band=')
         self.force_band = force_band
         self.enforce_force_band = bool(enforce_force_band)
-        folded = folded_arrays(weights)
-        # One product per step: a = M [input; g; 1] with M = [P | Q | c], and the output
-        # y = r [input; g; 1] with r = [0 0 0 | R | d]. The state g lives inside that stack.
-        self._M = np.ascontiguousarray(np.hstack([folded['P'], folded['Q'], folded['c']]))
-        self._r = np.concatenate([np.zeros(3), folded['R'][0], folded['d'][0]])
+        self._paper = weights.arrays()
+        hidden = weights.hidden_units
+        self._paper.setdefault('W2', np.zeros((hidden, hidden)))  # BP: no context term
         bound = INPUT_CLIP_STD * weights.input_std
-        self._input_low = (weights.input_mean - bound).reshape(3, 1)
-        self._input_high = (weights.input_mean + bound).reshape(3, 1)
-        self._low_scalar = tuple(float(b) for b in self._input_low[:, 0])
-        self._high_scalar = tuple(float(b) for b in self._input_high[:, 0])
+        self._input_low = weights.input_mean - bound
+        self._input_high = weights.input_mean + bound
+        band = force_band.vector() if force_band is not None else np.zeros(7)
+        self.arrays = kernels.NetworkArrays(
+            w_in=np.ascontiguousarray(self._paper['W1']),
+            w_ctx=np.ascontiguousarray(self._paper['W2']),
+            b_h=np.ascontiguousarray(weights.b_h), w_out=np.ascontiguousarray(weights.W3[0]),
+            b_out=float(weights.b_o[0]), in_offset=np.ascontiguousarray(weights.input_mean),
+            in_scale=np.ascontiguousarray(weights.input_std),
+            in_low=np.ascontiguousarray(self._input_low),
+            in_high=np.ascontiguousarray(self._input_high),
+            out_offset=float(weights.output_mean), out_scale=float(weights.output_std),
+            current_max=self.current_max_A, gate=self.enforce_force_band,
+            band=np.ascontiguousarray(band))
         self._allocate(1 if batch is None else int(batch))
+        # Compile (or load from the cache) the one-sample kernel now, not in the first sample.
+        kernels.network_current(self.arrays, np.zeros(hidden), np.zeros(hidden), 0.0, 0.0, 0.0)
 
     def _allocate(self, batch: int) -> None:
         """State buffers for ``batch`` rows, context reset."""
         self.batch = int(batch)
         hidden = self.weights.hidden_units
-        self._stack = np.zeros((3 + hidden + 1, self.batch))
-        self._stack[3 + hidden] = 1.0
-        self._g = self._stack[3:3 + hidden]          # view: the tanh-form state
-        self._g[:] = -1.0
-        self._inputs = self._stack[:3]               # view: this call's (clipped) inputs
-        self._flat = self._stack.reshape(-1) if self.batch == 1 else None
-        # What the last call did, kept raw so the per-call cost stays low; see last_decision.
-        # (arrays of shape (batch,), or Python scalars after a batch-1 call)
-        self._last_raw: Any = np.zeros(self.batch)
-        self._last_current: Any = np.zeros(self.batch)
-        self._last_zero: Any = None
-        self._last_full: Any = None
-        self._last_bad: Any = None
+        self._h = np.zeros((self.batch, hidden))     # the context h_{t-1}, paper's form
+        self._h_one = self._h[0]                      # view: the batch-1 path's context
+        self._h_new = np.zeros(hidden)                # scratch of the compiled step
+        # What the last call did; see last_decision (arrays of shape (batch,)).
+        self._last_raw = np.zeros(self.batch)
+        self._last_decision = np.zeros(self.batch, dtype=np.int8)
 
     # -- state -------------------------------------------------------------------------------
     def reset(self, rows: ArrayLike | None = None) -> None:
         """Clear the context (h = 0) of all rows, or of ``rows`` (indices or a boolean mask)."""
         if rows is None:
-            self._g[:] = -1.0
+            self._h[:] = 0.0
         else:
-            self._g[:, np.asarray(rows)] = -1.0
+            self._h[np.asarray(rows)] = 0.0
 
     @property
     def context(self) -> NDArray[np.float64]:
         """Context h_{t-1} of the next call, the paper's form, shape (batch, H) (a copy)."""
-        return (0.5 * (self._g + 1.0)).T.copy()
+        return self._h.copy()
 
     @context.setter
     def context(self, value: ArrayLike) -> None:
-        h = np.broadcast_to(np.asarray(value, dtype=float),
-                            (self.batch, self.weights.hidden_units))
-        self._g[:] = (2.0 * h - 1.0).T
+        self._h[:] = np.broadcast_to(np.asarray(value, dtype=float), self._h.shape)
 
     @property
     def last_raw_output(self) -> NDArray[np.float64]:
         """Network output (A) of the last call before clamping and band rules (0 for bad rows)."""
-        raw = np.array(np.broadcast_to(self._last_raw, (self.batch,)), dtype=float)
-        if self._last_bad is not None:
-            raw[np.broadcast_to(self._last_bad, (self.batch,))] = 0.0
-        return raw
+        return self._last_raw.copy()
 
     @property
     def last_decision(self) -> NDArray[np.int8]:
         """``DECISION_*`` code of every row of the last call, shape (batch,)."""
-        shape = (self.batch,)
-        current = np.broadcast_to(self._last_current, shape)
-        decision = np.where(current != np.broadcast_to(self._last_raw, shape), DECISION_CLAMPED,
-                            DECISION_NETWORK).astype(np.int8)
-        if self._last_zero is not None:
-            decision[np.broadcast_to(self._last_zero, shape)] = DECISION_BAND_ZERO
-            decision[np.broadcast_to(self._last_full, shape)] = DECISION_BAND_MAX
-        if self._last_bad is not None:
-            decision[np.broadcast_to(self._last_bad, shape)] = DECISION_NOT_FINITE
-        return decision
-
-    # -- the paper-form arrays, under the names the compiled closed loop reads ---------------
-    # (mr_suspension_control.fast_loop.inverse_arrays: h = sigmoid(w_in u + w_ctx h + b_h),
-    # u = (input - in_offset) / in_scale, I = (w_out h + b_out) out_scale + out_offset.)
-    @property
-    def w_in(self) -> NDArray[np.float64]:
-        """W1, shape (H, 3)."""
-        return self.weights.W1
-
-    @property
-    def w_ctx(self) -> NDArray[np.float64]:
-        """W2, shape (H, H); zeros for the BP network (no context)."""
-        W2 = self.weights.W2
-        return W2 if W2 is not None else np.zeros((self.weights.hidden_units,) * 2)
-
-    @property
-    def b_h(self) -> NDArray[np.float64]:
-        """Hidden bias, shape (H,)."""
-        return self.weights.b_h
-
-    @property
-    def w_out(self) -> NDArray[np.float64]:
-        """W3, shape (1, H)."""
-        return self.weights.W3
-
-    @property
-    def b_out(self) -> NDArray[np.float64]:
-        """Output bias, shape (1,)."""
-        return self.weights.b_o
-
-    @property
-    def in_offset(self) -> NDArray[np.float64]:
-        """input_mean, shape (3,)."""
-        return self.weights.input_mean
-
-    @property
-    def in_scale(self) -> NDArray[np.float64]:
-        """input_std, shape (3,)."""
-        return self.weights.input_std
-
-    @property
-    def out_offset(self) -> float:
-        """output_mean (A)."""
-        return self.weights.output_mean
-
-    @property
-    def out_scale(self) -> float:
-        """output_std (A)."""
-        return self.weights.output_std
+        return self._last_decision.copy()
 
     @property
     def gate(self) -> bool:
@@ -421,17 +332,13 @@ class NetworkInverse:
             Coil current in [0, I_max] (A); 0 A for rows with a non-finite input.
         """
         if self.batch == 1:
-            if (isinstance(stroke_m, _SCALAR_TYPES)
-                    and isinstance(stroke_rate_m_per_s, _SCALAR_TYPES)
-                    and isinstance(force_request_N, _SCALAR_TYPES)):
-                return self._predict_one(float(stroke_m), float(stroke_rate_m_per_s),
-                                         float(force_request_N))
             x = np.asarray(stroke_m, dtype=float)
             v = np.asarray(stroke_rate_m_per_s, dtype=float)
             f = np.asarray(force_request_N, dtype=float)
             if x.size == 1 and v.size == 1 and f.size == 1:
-                return self._predict_one(float(x.reshape(-1)[0]), float(v.reshape(-1)[0]),
-                                         float(f.reshape(-1)[0]))
+                return np.array([self.predict_one(float(x.reshape(-1)[0]),
+                                                  float(v.reshape(-1)[0]),
+                                                  float(f.reshape(-1)[0]))])
         if self.auto_batch:
             rows = int(np.prod(np.broadcast_shapes(
                 np.shape(stroke_m), np.shape(stroke_rate_m_per_s), np.shape(force_request_N))))
@@ -445,68 +352,50 @@ class NetworkInverse:
 
     def _predict_batch(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                        force_request_N: ArrayLike) -> NDArray[np.float64]:
-        u = self._inputs
+        """The NumPy reference path: :func:`elman_step` and :meth:`QuasiStaticForceBand.decide`."""
         try:
-            u[0] = stroke_m
-            u[1] = stroke_rate_m_per_s
-            u[2] = force_request_N
+            u = np.empty((self.batch, 3))
+            u[:, 0] = stroke_m
+            u[:, 1] = stroke_rate_m_per_s
+            u[:, 2] = force_request_N
         except (ValueError, TypeError) as exc:
             raise ValueError(f'predict expects stroke, stroke rate and force request of shape '
                              f'({self.batch},) or scalars: {exc}') from None
-        finite = np.isfinite(u).all(axis=0)
-        bad = None
-        if not finite.all():
-            bad = ~finite
-            u[:, bad] = 0.0
-            kept_context = self._g[:, bad].copy()
-        np.minimum(u, self._input_high, out=u)
-        np.maximum(u, self._input_low, out=u)
-        a = self._M @ self._stack
-        np.tanh(a, out=self._g)
-        raw = self._r @ self._stack
+        bad = ~np.isfinite(u).all(axis=1)
+        u[bad] = 0.0
+        np.clip(u, self._input_low, self._input_high, out=u)
+        raw, hidden = elman_step(u, self._h, self._paper)
+        self._h[~bad] = hidden[~bad]  # a bad sample does not enter the memory
         current = np.minimum(np.maximum(raw, 0.0), self.current_max_A)
-        zero = full = None
+        decision = np.where(current != raw, DECISION_CLAMPED, DECISION_NETWORK).astype(np.int8)
         if self.enforce_force_band:
-            zero, full = self.force_band.decide(u[0], u[1], u[2])
+            zero, full = self.force_band.decide(u[:, 0], u[:, 1], u[:, 2])
             current = np.where(zero, 0.0, np.where(full, self.current_max_A, current))
-        if bad is not None:
-            self._g[:, bad] = kept_context
-            current[bad] = 0.0
-        self._last_raw, self._last_current = raw, current
-        self._last_zero, self._last_full, self._last_bad = zero, full, bad
+            decision[zero] = DECISION_BAND_ZERO
+            decision[full] = DECISION_BAND_MAX
+        current[bad] = 0.0
+        raw[bad] = 0.0
+        decision[bad] = DECISION_NOT_FINITE
+        self._last_raw, self._last_decision = raw, decision
         return current
 
-    def _predict_one(self, x: float, v: float, f: float) -> NDArray[np.float64]:
-        """Batch-1 path: Python floats around one matrix-vector product (the ROS node)."""
-        if not (math.isfinite(x) and math.isfinite(v) and math.isfinite(f)):
-            self._last_raw = self._last_current = 0.0
-            self._last_zero = self._last_full = None
-            self._last_bad = True
-            return np.zeros(1)
-        lo, hi = self._low_scalar, self._high_scalar
-        x = min(max(x, lo[0]), hi[0])
-        v = min(max(v, lo[1]), hi[1])
-        f = min(max(f, lo[2]), hi[2])
-        flat = self._flat
-        flat[0] = x
-        flat[1] = v
-        flat[2] = f
-        np.tanh(self._M @ self._stack, out=self._g)
-        raw = float(self._r.dot(flat))
-        current = min(max(raw, 0.0), self.current_max_A)
-        self._last_zero = self._last_full = None
-        if self.enforce_force_band:
-            band = self.force_band.decide_scalar(x, v, f)
-            self._last_zero = band == 1
-            self._last_full = band == 2
-            if band == 1:
-                current = 0.0
-            elif band == 2:
-                current = self.current_max_A
-        self._last_raw = raw
-        self._last_current = current
-        self._last_bad = None
-        return np.array([current])
+    def predict_one(self, stroke_m: float, stroke_rate_m_per_s: float,
+                    force_request_N: float) -> float:
+        """One sample on floats (batch 1; what the ROS node calls), by the compiled kernel."""
+        if self.batch != 1:
+            raise ValueError(f'predict_one serves a batch of one; this model has {self.batch}')
+        current, raw, code = kernels.network_current(self.arrays, self._h_one, self._h_new,
+                                                     stroke_m, stroke_rate_m_per_s,
+                                                     force_request_N)
+        self._last_raw[0] = raw
+        self._last_decision[0] = _DECISIONS[code] if code != kernels.BAND_NETWORK or \
+            current == raw else DECISION_CLAMPED
+        return current
+
+
+#: Kernel decision code -> ``DECISION_*``.
+_DECISIONS = {kernels.BAND_NETWORK: DECISION_NETWORK, kernels.BAND_ZERO: DECISION_BAND_ZERO,
+              kernels.BAND_MAX: DECISION_BAND_MAX, kernels.NOT_FINITE: DECISION_NOT_FINITE}
 
 
 class ElmanInverse(NetworkInverse):

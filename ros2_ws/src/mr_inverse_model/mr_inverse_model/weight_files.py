@@ -105,27 +105,21 @@ class ForceBandCoefficients:
         return cls(**values)
 
     @classmethod
-    def from_damper_params(cls, params: Any) -> 'ForceBandCoefficients':
-        """From a :class:`mr_damper_plant.DamperParams` (or its mapping), paper units -> SI.
+    def from_band(cls, band: Any) -> 'ForceBandCoefficients':
+        """From a damper's band vector (``BoucWenDamper.quasi_static_band()``, shape (6,)).
 
-        Parameters
-        ----------
-        params : DamperParams or mapping
-            Polynomials in the current, highest power first: ``c0_N_s_per_mm``,
-            ``k0_N_per_mm``, ``alpha_N``, ``A``, ``beta``, ``gamma``, ``n`` and ``current_max_A``.
+        The band is computed by the damper model (one definition); the
+        training code, which may import the plant, hands it over here.
         """
-        get = (params.__getitem__ if isinstance(params, Mapping)
-               else lambda name: getattr(params, name))
-        out: dict[str, list[float]] = {'viscous_N_s_per_m': [], 'stiffness_N_per_m': [],
-                                       'friction_N': []}
-        for current in (0.0, float(get('current_max_A'))):
-            def at(name: str) -> float:
-                return float(np.polyval(get(name), current))
-            z_saturation = (at('A') / (at('gamma') + at('beta'))) ** (1.0 / at('n'))
-            out['viscous_N_s_per_m'].append(at('c0_N_s_per_mm') * 1e3)  # per mm -> per m
-            out['stiffness_N_per_m'].append(at('k0_N_per_mm') * 1e3)
-            out['friction_N'].append(at('alpha_N') * z_saturation)
-        return cls(**{k: (v[0], v[1]) for k, v in out.items()})
+        b = [float(v) for v in np.asarray(band, dtype=float).reshape(-1)[:6]]
+        return cls(viscous_N_s_per_m=(b[0], b[3]), stiffness_N_per_m=(b[1], b[4]),
+                   friction_N=(b[2], b[5]))
+
+    def vector(self) -> NDArray[np.float64]:
+        """The band as the damper's (6,) vector: c0, k0, hysteretic force at 0 A, then at I_max."""
+        return np.array([self.viscous_N_s_per_m[0], self.stiffness_N_per_m[0], self.friction_N[0],
+                         self.viscous_N_s_per_m[1], self.stiffness_N_per_m[1],
+                         self.friction_N[1]])
 
 
 @dataclass(frozen=True)

@@ -10,11 +10,11 @@ profiles:
       skyhook:
         on_current_A: 1.0
       fuzzy:
-        K_a: 1.0
-        K_v: 1.1672
-        K_u: 1.0
+        k_a: 1.0
+        k_v: 1.1672
+        k_u: 1.0
         skyhook_damping_N_s_per_m: 2000.0
-      ours:
+      band_skyhook:
         skyhook_damping_N_s_per_m: 3768.78
         groundhook_damping_N_s_per_m: 961.46
   paper_calibrated:
@@ -25,10 +25,10 @@ profiles:
       skyhook:
         on_current_A: 1.0
       fuzzy:
-        K_a: 10.0
-        K_v: 10.0
-        K_u: 1.0
+        k_a: 10.0
+        k_v: 10.0
+        k_u: 1.0
         skyhook_damping_N_s_per_m: 2000.0
-      ours:
+      band_skyhook:
         skyhook_damping_N_s_per_m: 8491.43
         groundhook_damping_N_s_per_m: 0.0

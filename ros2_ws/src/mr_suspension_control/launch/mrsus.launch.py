@@ -32,7 +32,7 @@ def generate_launch_description() -> LaunchDescription:
 
     arguments = [
         DeclareLaunchArgument('law', default_value='fuzzy',
-                              description='passive | skyhook | fuzzy | ours'),
+                              description='passive | skyhook | fuzzy | band_skyhook'),
         DeclareLaunchArgument('mode', default_value='lockstep',
                               description='lockstep | realtime'),
         DeclareLaunchArgument('duration_s', default_value='10.0',

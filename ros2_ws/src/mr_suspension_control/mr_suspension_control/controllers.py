@@ -16,30 +16,30 @@ passive            current    0 A always
 skyhook            current    on-off skyhook, the paper's Eq. (7): I_on if V_s V_rel >= 0
 fuzzy              force      fuzzy skyhook of section 4.2 (Fig. 14): F_0A + K_u u c_sky V_rel
 clipped_optimal    current    ideal skyhook force clipped to the damper's band (reference)
-ours               force      continuous skyhook/groundhook request within the band
+band_skyhook       force      continuous skyhook/groundhook request within the band
 =================  =========  ===========================================================
+
+The registry of :mod:`.laws` declares each law once (name, output, gains)
+and builds these classes; this module holds only their arithmetic.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.params import DamperParams
 
 from .fuzzy import FuzzySurface, default_surface
-from .law_kernels import HYSTERESIS_RATE_SCALE as _HYSTERESIS_RATE_SCALE
 from .law_kernels import band_request, band_vector, fuzzy_request
 
 __all__ = [
     'Controller', 'PassiveController', 'SkyhookController', 'FuzzySkyhookController',
-    'ClippedOptimalController', 'BandSkyhookController', 'LAWS', 'make_controller',
-    'DEFAULT_SKYHOOK_DAMPING', 'PAPER_GAINS', 'passive_force_estimate',
+    'ClippedOptimalController', 'BandSkyhookController', 'DEFAULT_SKYHOOK_DAMPING',
+    'PAPER_GAINS', 'passive_force_estimate',
 ]
 
 #: Skyhook damping coefficient of the paper's section 4.2 (N s/m).
@@ -61,6 +61,10 @@ class Controller(Protocol):
     def reset(self) -> None:
         ...
 
+    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
+        """One sample on floats (what a node calls every step)."""
+        ...
+
 
 def passive_force_estimate(damper: BoucWenDamper, stroke: ArrayLike, stroke_rate: ArrayLike
                            ) -> NDArray[np.float64]:
@@ -70,22 +74,7 @@ def passive_force_estimate(damper: BoucWenDamper, stroke: ArrayLike, stroke_rate
     hysteretic part is taken saturated in the direction of motion, smoothed
     near zero rate so the request has no jump there.
     """
-    return _quasi_static_force(damper, 0.0, stroke, stroke_rate)
-
-
-@lru_cache(maxsize=64)
-def _quasi_static_coefficients(params: DamperParams, current: float) -> tuple[float, float, float]:
-    """(c0 N s/m, k0 N/m, alpha z_sat N) at a current; cached, the laws call it every step."""
-    c = BoucWenDamper(params).coefficients(current)
-    return (float(c.c0_N_s_per_m), float(c.k0_N_per_m), float(c.alpha_N * c.z_saturation))
-
-
-def _quasi_static_force(damper: BoucWenDamper, current: float, stroke: ArrayLike,
-                        stroke_rate: ArrayLike) -> NDArray[np.float64]:
-    c0, k0, friction = _quasi_static_coefficients(damper.params, float(current))
-    rate = np.asarray(stroke_rate, dtype=float)
-    return (c0 * rate + k0 * np.asarray(stroke, dtype=float)
-            + friction * np.tanh(rate / _HYSTERESIS_RATE_SCALE))
+    return damper.quasi_static_force(False, stroke, stroke_rate)
 
 
 def _finite(*arrays: ArrayLike) -> NDArray[np.bool_]:
@@ -103,6 +92,9 @@ class PassiveController:
 
     def compute(self, body_velocity, stroke, stroke_rate, damper_force):
         return np.zeros(np.shape(body_velocity))
+
+    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
+        return 0.0
 
     def reset(self) -> None:
         pass
@@ -130,6 +122,9 @@ class SkyhookController:
         v_rel = np.asarray(stroke_rate, dtype=float)
         on = (v_s * v_rel >= 0.0) & _finite(v_s, v_rel)
         return np.where(on, self.on_current_A, 0.0)
+
+    def compute_one(self, body_velocity: float, stroke: float, stroke_rate: float) -> float:
+        return self.on_current_A if body_velocity * stroke_rate >= 0.0 else 0.0
 
     def reset(self) -> None:
         pass
@@ -175,22 +170,22 @@ class _ForceLaw:
 class FuzzySkyhookController(_ForceLaw):
     """Fuzzy skyhook of the paper's section 4.2 and Figure 14.
 
-    u = fuzzy(clip(K_a V_s), clip(K_v V_rel)) in [0, 1]; the request is
-    F = F_0A(x, V_rel) + K_u u c_sky V_rel, the skyhook-shaped semi-active
+    u = fuzzy(clip(k_a V_s), clip(k_v V_rel)) in [0, 1]; the request is
+    F = F_0A(x, V_rel) + k_u u c_sky V_rel, the skyhook-shaped semi-active
     force on top of the damper's basic (0 A) force, for the inverse model.
     """
 
     damper: BoucWenDamper
-    K_a: float = PAPER_GAINS[0]
-    K_v: float = PAPER_GAINS[1]
-    K_u: float = PAPER_GAINS[2]
+    k_a: float = PAPER_GAINS[0]
+    k_v: float = PAPER_GAINS[1]
+    k_u: float = PAPER_GAINS[2]
     skyhook_damping_N_s_per_m: float = DEFAULT_SKYHOOK_DAMPING
     surface: FuzzySurface | None = None
     output: str = field(default='force', init=False)
     _band: NDArray[np.float64] | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for name in ('K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m'):
+        for name in ('k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m'):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a finite number > 0, got {value}')
@@ -200,22 +195,22 @@ class FuzzySkyhookController(_ForceLaw):
     def damping_factor(self, body_velocity: ArrayLike, stroke_rate: ArrayLike
                        ) -> NDArray[np.float64]:
         """The defuzzified factor u in [0, 1]."""
-        return self.surface(self.K_a * np.asarray(body_velocity, dtype=float),
-                            self.K_v * np.asarray(stroke_rate, dtype=float))
+        return self.surface(self.k_a * np.asarray(body_velocity, dtype=float),
+                            self.k_v * np.asarray(stroke_rate, dtype=float))
 
     def _request(self, v_s, stroke, v_rel):
         u = self.damping_factor(v_s, v_rel)
         return (passive_force_estimate(self.damper, stroke, v_rel)
-                + self.K_u * u * self.skyhook_damping_N_s_per_m * v_rel)
+                + self.k_u * u * self.skyhook_damping_N_s_per_m * v_rel)
 
     def _request_one(self, band, v_s, stroke, v_rel):
-        return fuzzy_request(self.surface.values, band, self.K_a, self.K_v, self.K_u,
+        return fuzzy_request(self.surface.values, band, self.k_a, self.k_v, self.k_u,
                              self.skyhook_damping_N_s_per_m, v_s, stroke, v_rel)
 
 
 @dataclass
 class ClippedOptimalController:
-    """Reference ceiling: an ideal skyhook force clipped to what the damper can give now.
+    """Reference heuristic (not a bound): an ideal skyhook force clipped to the damper's band.
 
     The ideal (active) skyhook wants the body force -c V_s, i.e. a damper
     force F* = c V_s / r. The law asks the forward model which current gives
@@ -271,8 +266,8 @@ class BandSkyhookController(_ForceLaw):
         v_w = v_s - v_rel / r
         target = (self.skyhook_damping_N_s_per_m * v_s
                   - self.groundhook_damping_N_s_per_m * v_w) / r
-        low = passive_force_estimate(self.damper, stroke, v_rel)
-        high = _quasi_static_force(self.damper, self.damper.current_max_A, stroke, v_rel)
+        low = self.damper.quasi_static_force(False, stroke, v_rel)
+        high = self.damper.quasi_static_force(True, stroke, v_rel)
         # Outside the band the nearest feasible force is its edge.
         return np.clip(target, np.minimum(low, high), np.maximum(low, high))
 
@@ -280,22 +275,3 @@ class BandSkyhookController(_ForceLaw):
         return band_request(band, self.skyhook_damping_N_s_per_m,
                             self.groundhook_damping_N_s_per_m, self.installation_ratio, v_s,
                             stroke, v_rel)
-
-
-LAWS = ('passive', 'skyhook', 'fuzzy', 'clipped_optimal', 'ours')
-
-
-def make_controller(law: str, damper: BoucWenDamper | None = None, **gains: float) -> Controller:
-    """Controller by name (see :data:`LAWS`) with its gains as keyword arguments."""
-    damper = BoucWenDamper() if damper is None else damper
-    if law == 'passive':
-        return PassiveController()
-    if law == 'skyhook':
-        return SkyhookController(**gains)
-    if law == 'fuzzy':
-        return FuzzySkyhookController(damper, **gains)
-    if law == 'clipped_optimal':
-        return ClippedOptimalController(damper, **gains)
-    if law == 'ours':
-        return BandSkyhookController(damper, **gains)
-    raise ValueError(f'unknown law {law!r}; choose one of {list(LAWS)}')

@@ -2,11 +2,15 @@
 
 ``config/tuned_gains.yaml`` is written by ``run_study`` and holds, per study
 profile, the vehicle speed and installation ratio it was tuned for and the
-gains of every law. The controller node takes the ``default_profile`` entry
-unless told otherwise.
+gains of every law (keys and ranges from the registry, :mod:`.laws`). The
+controller node takes the ``default_profile`` entry unless told otherwise;
+:func:`tuned_defaults` merges it over the registry's defaults. When the
+shipped file is absent (a fresh checkout before ``make study``) the
+registry's defaults (the paper's gains) stand.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -14,20 +18,10 @@ import yaml
 
 from mr_damper_plant.params import ParameterError
 
-from .controllers import DEFAULT_SKYHOOK_DAMPING, PAPER_GAINS
+from .laws import LAWS, UnknownLawError, canonical_name, get_law
 
 __all__ = ['default_gains_path', 'load_tuned_gains', 'load_gains_file', 'write_gains_file',
-           'PAPER_FUZZY_GAINS']
-
-PAPER_FUZZY_GAINS = {'K_a': PAPER_GAINS[0], 'K_v': PAPER_GAINS[1], 'K_u': PAPER_GAINS[2],
-                     'skyhook_damping_N_s_per_m': DEFAULT_SKYHOOK_DAMPING}
-_LAW_KEYS = {
-    'passive': set(),
-    'skyhook': {'on_current_A'},
-    'fuzzy': {'K_a', 'K_v', 'K_u', 'skyhook_damping_N_s_per_m'},
-    'ours': {'skyhook_damping_N_s_per_m', 'groundhook_damping_N_s_per_m'},
-    'clipped_optimal': {'skyhook_damping_N_s_per_m'},
-}
+           'TunedDefaults', 'tuned_defaults']
 
 
 def default_gains_path() -> Path:
@@ -44,7 +38,12 @@ def default_gains_path() -> Path:
 
 
 def load_gains_file(path: str | Path | None = None) -> dict[str, Any]:
-    """The whole gains file, validated: ``{'default_profile': str, 'profiles': {...}}``."""
+    """The whole gains file, validated: ``{'default_profile': str, 'profiles': {...}}``.
+
+    Law names are resolved through the registry's aliases (``ours`` is
+    ``band_skyhook``); each law's gains must be exactly its registry gains,
+    each within its range.
+    """
     path = default_gains_path() if path is None else Path(path)
     if not path.is_file():
         raise ParameterError(f'{path}: gains file not found; run `make study` to make one or '
@@ -52,33 +51,38 @@ def load_gains_file(path: str | Path | None = None) -> dict[str, Any]:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise ParameterError(f'{path}: not valid YAML ({exc})') from None
+        raise ParameterError(f'{path}: not valid YAML ({" ".join(str(exc).split())})') from None
     if not isinstance(data, Mapping) or not isinstance(data.get('profiles'), Mapping):
         raise ParameterError(f'{path}: expected keys default_profile and profiles')
+    profiles: dict[str, Any] = {}
     for profile, entry in data['profiles'].items():
-        for law, gains in (entry.get('laws') or {}).items():
-            if law not in _LAW_KEYS:
-                raise ParameterError(f'{path}: profiles.{profile}.laws: unknown law {law!r}')
-            keys = set(gains or {})
-            if keys != _LAW_KEYS[law]:
-                raise ParameterError(f'{path}: profiles.{profile}.laws.{law} needs keys '
-                                     f'{sorted(_LAW_KEYS[law])}, got {sorted(keys)}')
-            for key, value in gains.items():
-                if not isinstance(value, (int, float)) or value != value or value < 0:
-                    raise ParameterError(f'{path}: profiles.{profile}.laws.{law}.{key} must be '
-                                         f'a number >= 0, got {value!r}')
-    return dict(data)
+        if not isinstance(entry, Mapping):
+            raise ParameterError(f'{path}: profiles.{profile} must be a mapping')
+        laws = entry.get('laws') or {}
+        if not isinstance(laws, Mapping):
+            raise ParameterError(f'{path}: profiles.{profile}.laws must be a mapping')
+        checked: dict[str, dict[str, float]] = {}
+        for name, gains in laws.items():
+            where = f'{path}: profiles.{profile}.laws.{name}'
+            try:
+                law = get_law(str(name))
+                checked[law.name] = law.check_gains(gains or {}, where)
+            except UnknownLawError as exc:
+                raise ParameterError(f'{path}: profiles.{profile}.laws: {exc}') from None
+            except ValueError as exc:
+                raise ParameterError(str(exc)) from None
+        profiles[profile] = {**entry, 'laws': checked}
+    return {**data, 'profiles': profiles}
 
 
 def load_tuned_gains(profile: str | None = None, path: str | Path | None = None
                      ) -> dict[str, dict[str, float]]:
-    """Gains of every law for ``profile`` (default: the file's default profile)."""
+    """Gains of every law the file lists for ``profile`` (default: its default profile)."""
     data = load_gains_file(path)
     profile = profile or data.get('default_profile')
     if profile not in data['profiles']:
         raise ParameterError(f'gains profile {profile!r} not in {sorted(data["profiles"])}')
-    laws = data['profiles'][profile].get('laws') or {}
-    return {law: {k: float(v) for k, v in gains.items()} for law, gains in laws.items()}
+    return {law: dict(gains) for law, gains in data['profiles'][profile]['laws'].items()}
 
 
 def write_gains_file(path: str | Path, profiles: Mapping[str, Mapping[str, Any]],
@@ -88,3 +92,46 @@ def write_gains_file(path: str | Path, profiles: Mapping[str, Mapping[str, Any]]
     text += yaml.safe_dump({'default_profile': default_profile, 'profiles': dict(profiles)},
                            sort_keys=False)
     Path(path).write_text(text)
+
+
+@dataclass(frozen=True)
+class TunedDefaults:
+    """Gains of every registered law and the vehicle the profile was tuned for (None: not given)."""
+
+    laws: dict[str, dict[str, float]]
+    profile: str | None = None
+    speed_m_per_s: float | None = None
+    installation_ratio: float | None = None
+    source: str = 'registry defaults (no tuned_gains.yaml)'
+    notes: list[str] = field(default_factory=list)
+
+    def gain(self, law: str, key: str) -> float:
+        return float(self.laws[canonical_name(law)][key])
+
+
+def tuned_defaults(path: str | Path | None = None, profile: str | None = None
+                   ) -> TunedDefaults:
+    """The gains file's profile merged over the registry's defaults.
+
+    ``path`` None or '' means the shipped file; if that is absent the
+    registry's defaults are returned. A file the caller named that is missing
+    or invalid raises :class:`~mr_damper_plant.params.ParameterError`.
+    """
+    explicit = bool(path)
+    file_path = Path(path) if explicit else default_gains_path()
+    registry = {name: law.defaults() for name, law in LAWS.items()}
+    if not explicit and not file_path.is_file():
+        return TunedDefaults(laws=registry)
+    data = load_gains_file(file_path)
+    name = profile or data.get('default_profile')
+    if name not in data['profiles']:
+        raise ParameterError(f'gains profile {name!r} not in {sorted(data["profiles"])} '
+                             f'({file_path})')
+    entry: dict[str, Any] = data['profiles'][name]
+    merged = {law: {**registry[law], **entry['laws'].get(law, {})} for law in registry}
+    speed = entry.get('speed_m_per_s')
+    ratio = entry.get('installation_ratio')
+    return TunedDefaults(laws=merged, profile=name,
+                         speed_m_per_s=None if speed is None else float(speed),
+                         installation_ratio=None if ratio is None else float(ratio),
+                         source=f'{file_path} profile {name}')

@@ -1,7 +1,7 @@
 """The mrsus graph: node parameter sets, and all nodes composed in one process.
 
 The graph is four nodes talking the topic contract of
-:mod:`mr_damper_plant.contract`: plant, controller, inverse (idle for current
+:mod:`mr_common.topics`: plant, controller, inverse (idle for current
 laws) and recorder. :class:`GraphConfig` holds what a run needs; 
 :func:`node_parameters` turns it into each node's ROS parameters (the same
 ones ``run_graph`` passes to separate processes with ``-p``, and the shipped
@@ -17,11 +17,9 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ['GraphConfig', 'GraphResult', 'node_parameters', 'run_in_process', 'FORCE_LAWS',
-           'CURRENT_LAWS']
+from .laws import get_law
 
-FORCE_LAWS = ('fuzzy', 'ours')
-CURRENT_LAWS = ('passive', 'skyhook')
+__all__ = ['GraphConfig', 'GraphResult', 'node_parameters', 'run_in_process']
 
 
 @dataclass(frozen=True)
@@ -49,7 +47,7 @@ class GraphConfig:
 
     @property
     def force_law(self) -> bool:
-        return self.law in FORCE_LAWS
+        return get_law(self.law).force
 
     def min_subscribers(self) -> int:
         """Subscribers of damper/state the plant waits for: controller, inverse, recorder."""

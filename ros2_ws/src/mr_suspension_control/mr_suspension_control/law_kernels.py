@@ -1,4 +1,4 @@
-"""Compiled scalar forms of the force laws, shared by the ROS controller node and the
+"""Compiled scalar forms of the control laws, shared by the ROS controller node and the
 optimiser's closed loop (:mod:`.fast_loop`).
 
 Each function is the one-sample twin of a law in :mod:`.controllers`, with
@@ -18,23 +18,18 @@ import math
 import numpy as np
 from numba import njit
 
-from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.damper import HYSTERESIS_RATE_SCALE_M_PER_S, BoucWenDamper
 
-__all__ = ['HYSTERESIS_RATE_SCALE', 'band_vector', 'surface_value', 'quasi_static_force',
-           'fuzzy_request', 'band_request']
+__all__ = ['band_vector', 'surface_value', 'quasi_static_force', 'fuzzy_request',
+           'band_request', 'law_output', 'PASSIVE', 'SKYHOOK', 'FUZZY', 'BAND_SKYHOOK']
 
-#: Stroke rate (m/s) over which the quasi-static hysteretic force changes sign.
-HYSTERESIS_RATE_SCALE = 0.005
+#: Kernel codes of :func:`law_output` (the registry assigns them).
+PASSIVE, SKYHOOK, FUZZY, BAND_SKYHOOK = 0, 1, 2, 3
 
 
 def band_vector(damper: BoucWenDamper) -> np.ndarray:
-    """The (7,) quasi-static band of a damper (see the module docstring)."""
-    low = damper.coefficients(0.0)
-    high = damper.coefficients(damper.current_max_A)
-    return np.array([float(low.c0_N_s_per_m), float(low.k0_N_per_m),
-                     float(low.alpha_N * low.z_saturation), float(high.c0_N_s_per_m),
-                     float(high.k0_N_per_m), float(high.alpha_N * high.z_saturation),
-                     HYSTERESIS_RATE_SCALE])
+    """The (7,) band vector of a damper (see the module docstring)."""
+    return np.append(damper.quasi_static_band(), HYSTERESIS_RATE_SCALE_M_PER_S)
 
 
 @njit(cache=True, inline='always')
@@ -73,3 +68,15 @@ def band_request(band, c_sky, c_gnd, ratio, v_s, stroke, rate):
     low = quasi_static_force(band, 0, stroke, rate)
     high = quasi_static_force(band, 3, stroke, rate)
     return min(max(target, min(low, high)), max(low, high))
+
+
+@njit(cache=True)
+def law_output(code, p, surface, band, ratio, v_s, stroke, rate):
+    """Output of law ``code`` with gains ``p``: a current (A) or a force request (N)."""
+    if code == SKYHOOK:
+        return p[0] if v_s * rate >= 0.0 else 0.0
+    if code == FUZZY:
+        return fuzzy_request(surface, band, p[0], p[1], p[2], p[3], v_s, stroke, rate)
+    if code == BAND_SKYHOOK:
+        return band_request(band, p[0], p[1], ratio, v_s, stroke, rate)
+    return 0.0

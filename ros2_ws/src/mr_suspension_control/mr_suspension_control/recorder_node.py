@@ -32,28 +32,34 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 
-from mr_damper_plant import contract as c
+from mr_common import diagnostics as diag
+
+from mr_common import params as cp
+
+from mr_common import runner
+
+from mr_common import topics as t
 
 from .recording import RECORDER_METADATA, McapWriter, RecordingError
 
 __all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
 
 RECORDER_PARAMS = (
-    c.Param('output', '', "MCAP file to write ('' = mrsus_<date>_<time>.mcap here)"),
-    c.Param('topics', [t.name for t in c.TOPICS], 'contract topics to record (relative names '
+    cp.Param('output', '', "MCAP file to write ('' = mrsus_<date>_<time>.mcap here)"),
+    cp.Param('topics', [topic.name for topic in t.TOPICS], 'contract topics to record (relative names '
             'resolve in the node namespace)'),
-    c.Param('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
-    c.Param('chunk_size_kib', 64, 'chunk size (KiB, uncompressed); a killed recorder loses at '
+    cp.Param('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
+    cp.Param('chunk_size_kib', 64, 'chunk size (KiB, uncompressed); a killed recorder loses at '
             'most one chunk', range=(1, 65536)),
-    c.Param('flush_period_s', 0.5, 'write the open chunk and flush the file at least this '
+    cp.Param('flush_period_s', 0.5, 'write the open chunk and flush the file at least this '
             'often (s); 0 = only when a chunk is full', range=(0.0, 3600.0)),
-    c.Param('transient_local', True, 'subscribe TRANSIENT_LOCAL (gets the start of a run if it '
+    cp.Param('transient_local', True, 'subscribe TRANSIENT_LOCAL (gets the start of a run if it '
             'joins late); false to record a source that offers only VOLATILE'),
-    c.Param('stop_on_complete', False, 'end by itself after the plant reports complete and '
+    cp.Param('stop_on_complete', False, 'end by itself after the plant reports complete and '
             'every message it published has arrived'),
-    c.Param('quiet_s', 0.3, 'stop_on_complete: traffic-free time before ending (s)',
+    cp.Param('quiet_s', 0.3, 'stop_on_complete: traffic-free time before ending (s)',
             range=(0.0, 60.0)),
-    c.Param('complete_timeout_s', 10.0, 'stop_on_complete: give up waiting for missing '
+    cp.Param('complete_timeout_s', 10.0, 'stop_on_complete: give up waiting for missing '
             'messages after this long (s)', range=(0.1, 3600.0)),
 )
 
@@ -63,20 +69,20 @@ class RecorderNode(Node):
 
     def __init__(self, node_name: str = 'recorder_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
-        p = c.declare_parameters(self, RECORDER_PARAMS)
-        c.check_unknown_parameters(self)
+        p = cp.declare_parameters(self, RECORDER_PARAMS)
+        cp.check_unknown_parameters(self)
         self.params = p
-        unknown = [t for t in p['topics'] if t not in c.TOPIC_BY_NAME]
+        unknown = [name for name in p['topics'] if name not in t.TOPIC_BY_NAME]
         if unknown:
-            raise c.NodeParameterError(
+            raise cp.NodeParameterError(
                 f"parameter 'topics' = {unknown!r} is not allowed: each one of "
-                f"[{', '.join(t.name for t in c.TOPICS)}]")
+                f"[{', '.join(topic.name for topic in t.TOPICS)}]")
         output = p['output'] or datetime.now().strftime('mrsus_%Y%m%d_%H%M%S.mcap')
         try:
             self.writer = McapWriter(output, compression=p['compression'],
                                      chunk_size=p['chunk_size_kib'] * 1024)
         except (OSError, RecordingError) as exc:
-            raise c.NodeParameterError(
+            raise cp.NodeParameterError(
                 f"parameter 'output' = {output!r} is not allowed: {exc}") from None
         self.output = output
         self.received: dict[str, int] = {}
@@ -88,15 +94,15 @@ class RecorderNode(Node):
         self.done = Future()
         self.exit_code = 0
         self._finished = False
-        qos = c.record_qos(p['transient_local'])
+        qos = t.record_qos(p['transient_local'])
         self._subs = []
         for name in p['topics']:
-            topic = c.TOPIC_BY_NAME[name]
+            topic = t.TOPIC_BY_NAME[name]
             resolved = self.resolve_topic_name(name)
             channel = self.writer.add_channel(resolved, topic.type_name)
             self.received[resolved] = 0
             self.written[resolved] = 0
-            callback = self._make_callback(resolved, channel, name == c.DIAGNOSTICS)
+            callback = self._make_callback(resolved, channel, name == t.DIAGNOSTICS)
             self._subs.append(self.create_subscription(topic.msg_type, name, callback, qos,
                                                        raw=True))
         self._flush_timer = None
@@ -132,12 +138,14 @@ class RecorderNode(Node):
         return on_message
 
     def _on_diagnostics(self, data: bytes) -> None:
-        msg = deserialize_message(data, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type)
+        msg = deserialize_message(data, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type)
         for status in msg.status:
-            values = c.status_values(status)
-            if status.hardware_id == 'mr_damper_plant' and values.get(c.COMPLETE_KEY) == 'true':
-                self._expected = {k[len(c.PUBLISHED_PREFIX):]: int(v) for k, v in values.items()
-                                  if k.startswith(c.PUBLISHED_PREFIX)}
+            values = diag.status_values(status)
+            if (values.get(diag.ROLE_KEY) == t.ROLE_PLANT
+                    and values.get(diag.COMPLETE_KEY) == 'true'):
+                self._expected = {k[len(diag.PUBLISHED_PREFIX):]: int(v)
+                                  for k, v in values.items()
+                                  if k.startswith(diag.PUBLISHED_PREFIX)}
                 self._complete_ns = time.monotonic_ns()
 
     def _flush(self) -> None:
@@ -152,8 +160,8 @@ class RecorderNode(Node):
         """Messages the plant published that have not arrived (after its final report)."""
         if self._expected is None:
             return {}
-        return {t: n - self.received.get(t, 0) for t, n in self._expected.items()
-                if t in self.received and self.received[t] < n}
+        return {name: n - self.received.get(name, 0) for name, n in self._expected.items()
+                if name in self.received and self.received[name] < n}
 
     def _check_complete(self) -> None:
         if self._complete_ns is None or self.done.done():
@@ -193,7 +201,7 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return c.run_node('recorder_node', lambda context: RecorderNode(context=context), args)
+    return runner.run_node('recorder_node', lambda context: RecorderNode(context=context), args)
 
 
 if __name__ == '__main__':

@@ -364,44 +364,45 @@ def _series(by_stamp: dict[int, Any], stamps: np.ndarray) -> np.ndarray:
 
 def load_run(path: str | os.PathLike, namespace: str = '/') -> RunData:
     """Read a recording of one plant (topics under ``namespace``) into time histories."""
-    from mr_damper_plant import contract as c
+    from mr_common import diagnostics as diag
+    from mr_common import topics as t
     ns = '/' + namespace.strip('/')
     prefix = ns if ns != '/' else ''
 
     def full(name: str) -> str:
         return name if name.startswith('/') else f'{prefix}/{name}'
 
-    names = {full(n): n for n in (c.BODY_VELOCITY, c.DAMPER_STATE, c.BODY_ACCELERATION,
-                                  c.WHEEL_LOAD, c.CURRENT_COMMAND, c.FORCE_REQUEST,
-                                  c.DIAGNOSTICS)}
+    names = {full(n): n for n in (t.BODY_VELOCITY, t.DAMPER_STATE, t.BODY_ACCELERATION,
+                                  t.WHEEL_LOAD, t.CURRENT_COMMAND, t.FORCE_REQUEST,
+                                  t.DIAGNOSTICS)}
     series: dict[str, dict[int, Any]] = {n: {} for n in names.values()}
     nodes: dict[str, dict[str, str]] = {}
     plant: dict[str, str] = {}
     for topic, _type, _t, msg in iter_messages(path, names):
         name = names[topic]
-        if name == c.DIAGNOSTICS:
+        if name == t.DIAGNOSTICS:
             for status in msg.status:
-                values = c.status_values(status)
+                values = diag.status_values(status)
                 nodes[status.name] = values
-                if status.hardware_id == 'mr_damper_plant':
+                if values.get(diag.ROLE_KEY) == t.ROLE_PLANT:
                     plant = values
             continue
         stamp = _stamp(msg)
         store = series[name]
-        if name == c.DAMPER_STATE:
+        if name == t.DAMPER_STATE:
             store[stamp] = (msg.vector.x, msg.vector.y, msg.vector.z)
-        elif name == c.BODY_VELOCITY:
+        elif name == t.BODY_VELOCITY:
             store[stamp] = msg.twist.linear.z
-        elif name == c.BODY_ACCELERATION:
+        elif name == t.BODY_ACCELERATION:
             store[stamp] = msg.accel.linear.z
-        elif name == c.WHEEL_LOAD:
+        elif name == t.WHEEL_LOAD:
             store[stamp] = msg.wrench.force.z
-        elif name == c.CURRENT_COMMAND:
+        elif name == t.CURRENT_COMMAND:
             store.setdefault(stamp, msg.vector.x)
-        elif name == c.FORCE_REQUEST:
+        elif name == t.FORCE_REQUEST:
             store.setdefault(stamp, msg.wrench.force.z)
-    stamps = np.array(sorted(series[c.BODY_ACCELERATION]), dtype=np.int64)
-    state = series[c.DAMPER_STATE]
+    stamps = np.array(sorted(series[t.BODY_ACCELERATION]), dtype=np.int64)
+    state = series[t.DAMPER_STATE]
     triple = np.array([state.get(int(s), (math.nan,) * 3) for s in stamps],
                       dtype=float).reshape(-1, 3)
     try:
@@ -411,12 +412,12 @@ def load_run(path: str | os.PathLike, namespace: str = '/') -> RunData:
     except RecordingError:
         recorder, topics = {}, {}
     return RunData(path=str(path), stamp_ns=stamps,
-                   body_velocity=_series(series[c.BODY_VELOCITY], stamps),
-                   body_acceleration=_series(series[c.BODY_ACCELERATION], stamps),
+                   body_velocity=_series(series[t.BODY_VELOCITY], stamps),
+                   body_acceleration=_series(series[t.BODY_ACCELERATION], stamps),
                    stroke=triple[:, 0], stroke_rate=triple[:, 1], damper_force=triple[:, 2],
-                   tire_load=_series(series[c.WHEEL_LOAD], stamps),
-                   current=_series(series[c.CURRENT_COMMAND], stamps),
-                   force_request=_series(series[c.FORCE_REQUEST], stamps),
+                   tire_load=_series(series[t.WHEEL_LOAD], stamps),
+                   current=_series(series[t.CURRENT_COMMAND], stamps),
+                   force_request=_series(series[t.FORCE_REQUEST], stamps),
                    plant=plant, nodes=nodes, recorder=recorder, topics=topics)
 
 

@@ -6,12 +6,15 @@ from typing import Any
 
 import numpy as np
 
+from .study import CONTROLLERS
+
 __all__ = ['write_figures', 'write_report']
 
 _LABELS = {
     'passive': 'Passive (0 A)', 'skyhook': 'On-off skyhook', 'fuzzy_paper_gains':
     'Fuzzy skyhook, paper gains', 'fuzzy_gwo': 'Fuzzy skyhook, GWO gains (here)',
-    'clipped_optimal': 'Clipped optimal (ceiling)', 'ours': 'Ours (band skyhook)',
+    'clipped_optimal': 'Clipped optimal (heuristic reference)',
+    'band_skyhook': 'Band skyhook (ours)',
 }
 _ROAD_TITLES = {'iso8608_C': 'ISO 8608 class C road', 'pothole': 'potholed road'}
 _METRIC_ROWS = (('rms_body_accel', 'Vertical acceleration (m/s²)', '{:.4f}'),
@@ -32,7 +35,7 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
 
     directory.mkdir(parents=True, exist_ok=True)
     files: dict[str, str] = {}
-    shown = ('passive', 'skyhook', 'fuzzy_gwo', 'ours')
+    shown = ('passive', 'skyhook', 'fuzzy_gwo', 'band_skyhook')
     for profile, extra in extras.items():
         for road, runs in extra['runs'].items():
             fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
@@ -81,7 +84,7 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
     files['fuzzy_surface'] = 'fuzzy_surface.png'
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for ax, (profile, entry) in zip(axes, study['profiles'].items()):
-        names = [c for c in entry['roads']['iso8608_C'] if c != 'passive']
+        names = [c for c in CONTROLLERS if c != 'passive']
         x = np.arange(len(names))
         for offset, road in ((-0.2, 'iso8608_C'), (0.2, 'pothole')):
             cells = entry['roads'][road]
@@ -103,7 +106,7 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
 
 
 def _paper_table(entry: dict[str, Any], road: str, paper: dict[str, Any]) -> list[str]:
-    cells = entry['roads'][road]
+    cells = {c: entry['roads'][road][c] for c in CONTROLLERS}  # aliases and 'headline' aside
     paper_cells = paper[road]
     lines = ['| RMS value | ' + ' | '.join(_LABELS[c] for c in cells) + ' |',
              '|---|' + '---|' * len(cells)]
@@ -150,11 +153,11 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
                   'the paper\'s passive row: ' + ', '.join(
                       f'{k} {100 * v:+.1f} %' for k, v in fit.items()) + '.', '',
                   f'GWO ({entry["gwo"]["population"]} wolves × {entry["gwo"]["iterations"]} '
-                  f'iterations, {entry["gwo"]["wall_s"]:.0f} s): K_a = {entry["gwo"]["K_a"]:.3f}, '
-                  f'K_v = {entry["gwo"]["K_v"]:.3f}, K_u = {entry["gwo"]["K_u"]:.3f} '
+                  f'iterations, {entry["gwo"]["wall_s"]:.0f} s): K_a = {entry["gwo"]["k_a"]:.3f}, '
+                  f'K_v = {entry["gwo"]["k_v"]:.3f}, K_u = {entry["gwo"]["k_u"]:.3f} '
                   f'(paper: 9.82, 3.11, 1.10). Ours: c_sky = '
-                  f'{entry["ours_tuning"]["skyhook_damping_N_s_per_m"]:.0f} N·s/m, c_gnd = '
-                  f'{entry["ours_tuning"]["groundhook_damping_N_s_per_m"]:.0f} N·s/m. '
+                  f'{entry["band_skyhook_tuning"]["skyhook_damping_N_s_per_m"]:.0f} N·s/m, c_gnd = '
+                  f'{entry["band_skyhook_tuning"]["groundhook_damping_N_s_per_m"]:.0f} N·s/m. '
                   'Compiled vs reference loop, relative difference of the GWO fuzzy RMS '
                   'acceleration: ' + ', '.join(
                       f'{r} {v:.1e}' for r, v in entry['fast_loop_relative_difference'].items())
@@ -226,18 +229,18 @@ def _account(study: dict[str, Any]) -> list[str]:
              '4. **Ours.** A continuous sky/groundhook force request held inside the damper\'s '
              'quasi-static band, through the same Elman inverse, tuned by the same GWO with '
              'deflection and tyre load held at passive or better: '
-             f'{red(calibrated, "iso8608_C", "ours"):+.1f} % (calibrated, class C), '
-             f'{red(calibrated, "pothole", "ours"):+.1f} % (pothole), '
-             f'{red(printed, "iso8608_C", "ours"):+.1f} % (as printed, class C); '
-             'deflection ' + f'{red(calibrated, "iso8608_C", "ours", "rms_deflection"):+.1f} % '
-             'and tyre load ' + f'{red(calibrated, "iso8608_C", "ours", "rms_tire_load"):+.1f} %'
+             f'{red(calibrated, "iso8608_C", "band_skyhook"):+.1f} % (calibrated, class C), '
+             f'{red(calibrated, "pothole", "band_skyhook"):+.1f} % (pothole), '
+             f'{red(printed, "iso8608_C", "band_skyhook"):+.1f} % (as printed, class C); '
+             'deflection ' + f'{red(calibrated, "iso8608_C", "band_skyhook", "rms_deflection"):+.1f} % '
+             'and tyre load ' + f'{red(calibrated, "iso8608_C", "band_skyhook", "rms_tire_load"):+.1f} %'
              ' against passive (calibrated, class C).',
              '',
              '5. **Comfort as ISO 2631-1 weighs it.** Every law that adds damping trades '
              'low-frequency body motion for more 4-8 Hz content, where the Wk weighting '
              'peaks: on the calibrated class C road the reduction of the Wk-weighted RMS is '
              + ', '.join(f'{c} {red(calibrated, "iso8608_C", c, "wk_rms_accel"):+.1f} %'
-                         for c in ('skyhook', 'fuzzy_gwo', 'clipped_optimal', 'ours'))
+                         for c in ('skyhook', 'fuzzy_gwo', 'clipped_optimal', 'band_skyhook'))
              + ' (negative: worse than passive). The paper\'s unweighted RMS hides this; '
              'ours and the clipped-optimal ceiling are the only laws that lower the unweighted '
              'RMS without raising the weighted one by more than a few tenths of a per cent.',

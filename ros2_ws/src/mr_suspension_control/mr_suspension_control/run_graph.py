@@ -36,8 +36,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from .graph import FORCE_LAWS, GraphConfig, node_parameters, run_in_process
-from .node_params import NODE_LAWS, tuned_defaults
+from .gains import tuned_defaults
+from .graph import GraphConfig, node_parameters, run_in_process
+from .laws import ALIASES, NODE_LAWS, RECOMMENDED, get_law
 
 __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGES']
 
@@ -191,7 +192,12 @@ def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:
             entry['change_vs_passive_percent'] = {
                 k: 100.0 * (entry[k] / passive[k] - 1.0)
                 for k in ('rms_body_accel', 'rms_deflection', 'rms_tire_load')}
-    return {**meta, 'laws': laws}
+    out = {**meta, 'recommended_law': RECOMMENDED, 'laws': laws}
+    aliases = {alias: name for alias, name in ALIASES.items() if name in laws}
+    if aliases:  # existing consumers read the recommended law under its old key
+        out['law_aliases'] = aliases
+        out['laws_by_alias'] = {alias: laws[name] for alias, name in aliases.items()}
+    return out
 
 
 def _table(summary: dict[str, Any]) -> str:
@@ -273,7 +279,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', type=Path, default=Path('results/demo'),
                         help='output directory (default: results/demo)')
     parser.add_argument('--laws', default='passive,skyhook,fuzzy',
-                        help=f'comma-separated laws, of {",".join(NODE_LAWS)}')
+                        help=f'comma-separated laws, of {",".join(NODE_LAWS)} '
+                        f'({", ".join(f"{a} = {n}" for a, n in ALIASES.items())})')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--rate', type=float, default=None,
                         help='loop rate (Hz); default 1000 in lockstep, 500 in realtime')
@@ -292,7 +299,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--timeout', type=float, default=300.0, help='per law, seconds')
     args = parser.parse_args(argv)
 
-    laws = [law.strip() for law in args.laws.split(',') if law.strip()]
+    laws = [ALIASES.get(law.strip(), law.strip()) for law in args.laws.split(',')
+            if law.strip()]
     unknown = [law for law in laws if law not in NODE_LAWS]
     if unknown or not laws:
         parser.error(f'unknown law(s) {unknown}; choose from {list(NODE_LAWS)}')
@@ -304,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
     ratio = (args.installation_ratio if args.installation_ratio is not None
              else defaults.installation_ratio)
     have_inverse, why = _inverse_available(args.weights)
-    if not have_inverse and any(law in FORCE_LAWS for law in laws):
+    if not have_inverse and any(get_law(law).force for law in laws):
         print(f'run_graph: error: the force laws need the inverse model: {why}', file=sys.stderr)
         return 2
     out: Path = args.out

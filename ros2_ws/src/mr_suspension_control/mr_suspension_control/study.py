@@ -29,11 +29,11 @@ from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams, load_damper, load_quarter_car
 from mr_damper_plant.roads import make_road
 
-from .controllers import (DEFAULT_SKYHOOK_DAMPING, PAPER_GAINS, make_controller,
-                          passive_force_estimate)
-from .fast_loop import LoopModel, evaluate, inverse_arrays
+from .controllers import DEFAULT_SKYHOOK_DAMPING, PAPER_GAINS, passive_force_estimate
+from .fast_loop import LoopModel, evaluate
 from .gains import default_gains_path, write_gains_file
 from .gwo import grey_wolf_optimize
+from .laws import ALIASES, LAWS, RECOMMENDED, make_controller
 from .simulate import NumericalInverse, simulate_closed_loop
 
 __all__ = ['PAPER_TABLES', 'StudyConfig', 'run_study', 'main']
@@ -47,10 +47,19 @@ PAPER_TABLES = {
                 'fuzzy_gwo': (1.0356, 0.0093, 680.7965)},
 }
 ROADS = ('iso8608_C', 'pothole')
-CONTROLLERS = ('passive', 'skyhook', 'fuzzy_paper_gains', 'fuzzy_gwo', 'clipped_optimal', 'ours')
+CONTROLLERS = ('passive', 'skyhook', 'fuzzy_paper_gains', 'fuzzy_gwo', 'clipped_optimal',
+               'band_skyhook')
 METRICS = ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'wk_rms_accel', 'vdv')
-FUZZY_BOUNDS = ((1.0, 1.0, 1.0), (10.0, 10.0, 10.0))
-OURS_BOUNDS = ((0.0, 0.0), (30000.0, 6000.0))
+
+
+def _search_bounds(law: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """GWO bounds (lower, upper) of a law's tuned gains, from the registry."""
+    ranges = [g.search for g in LAWS[law].gains if g.search is not None]
+    return tuple(r[0] for r in ranges), tuple(r[1] for r in ranges)
+
+
+FUZZY_BOUNDS = _search_bounds('fuzzy')
+BAND_SKYHOOK_BOUNDS = _search_bounds('band_skyhook')
 CLIPPED_DAMPING_GRID = (2000.0, 4000.0, 6000.0, 9000.0, 13000.0)
 
 
@@ -82,7 +91,7 @@ def _roads(name: str, speed: float, seeds: Sequence[int], cfg: StudyConfig) -> n
 
 
 def _model(car: QuarterCarParams, damper: BoucWenDamper, inverse, cfg: StudyConfig) -> LoopModel:
-    return LoopModel(car, damper, inverse_arrays(inverse), dt_s=cfg.dt_s)
+    return LoopModel(car, damper, inverse, dt_s=cfg.dt_s)
 
 
 def fit_profile(damper: BoucWenDamper, base_car: QuarterCarParams, inverse, cfg: StudyConfig,
@@ -125,7 +134,7 @@ def fit_profile(damper: BoucWenDamper, base_car: QuarterCarParams, inverse, cfg:
 
 
 def tune_fuzzy(model: LoopModel, roads: np.ndarray, cfg: StudyConfig, progress: bool):
-    """GWO on K_a, K_v, K_u in [1, 10] for the lowest RMS body acceleration (Eq. 12)."""
+    """GWO on k_a, k_v, k_u in [1, 10] for the lowest RMS body acceleration (Eq. 12)."""
     def fitness(wolves: np.ndarray) -> np.ndarray:
         params = np.column_stack([wolves, np.full(len(wolves), DEFAULT_SKYHOOK_DAMPING)])
         return evaluate(model, 'fuzzy', params, roads, cfg.settle_s)[:, 0]
@@ -134,19 +143,19 @@ def tune_fuzzy(model: LoopModel, roads: np.ndarray, cfg: StudyConfig, progress: 
                               progress=progress, description='GWO fuzzy')
 
 
-def tune_ours(model: LoopModel, roads: np.ndarray, passive: np.ndarray, cfg: StudyConfig,
+def tune_band_skyhook(model: LoopModel, roads: np.ndarray, passive: np.ndarray, cfg: StudyConfig,
               progress: bool):
-    """GWO on our law's sky/groundhook dampings: lowest RMS acceleration with deflection and
+    """GWO on band_skyhook's sky/groundhook dampings: lowest RMS acceleration with deflection and
     tyre load held at or below 99.5 % of passive (a penalty outside)."""
     limit = 0.995 * passive[1:3]
 
     def fitness(wolves: np.ndarray) -> np.ndarray:
-        figures = evaluate(model, 'ours', wolves, roads, cfg.settle_s)
+        figures = evaluate(model, 'band_skyhook', wolves, roads, cfg.settle_s)
         excess = np.maximum(figures[:, 1:3] / limit - 1.0, 0.0).sum(axis=1)
         return figures[:, 0] * (1.0 + 20.0 * excess)
-    return grey_wolf_optimize(fitness, *OURS_BOUNDS, population=cfg.gwo_population,
+    return grey_wolf_optimize(fitness, *BAND_SKYHOOK_BOUNDS, population=cfg.gwo_population,
                               iterations=cfg.gwo_iterations, seed=cfg.gwo_seed + 1,
-                              progress=progress, description='GWO ours')
+                              progress=progress, description='GWO band_skyhook')
 
 
 def tune_clipped(damper: BoucWenDamper, car: QuarterCarParams, roads: np.ndarray,
@@ -155,8 +164,8 @@ def tune_clipped(damper: BoucWenDamper, car: QuarterCarParams, roads: np.ndarray
     grid = CLIPPED_DAMPING_GRID if not cfg.quick else CLIPPED_DAMPING_GRID[1:3]
     scores = []
     for c_sky in grid:
-        controller = make_controller('clipped_optimal', damper, skyhook_damping_N_s_per_m=c_sky,
-                                     installation_ratio=car.installation_ratio, dt_s=cfg.dt_s)
+        controller = make_controller('clipped_optimal', damper, car.installation_ratio,
+                                     cfg.dt_s, skyhook_damping_N_s_per_m=c_sky)
         result = simulate_closed_loop(controller, roads, car, damper, dt_s=cfg.dt_s)
         scores.append(float(np.mean(result.metrics(cfg.settle_s).rms_body_accel)))
     return float(grid[int(np.argmin(scores))])
@@ -195,23 +204,22 @@ def run_profile(name: str, damper: BoucWenDamper, base_car: QuarterCarParams, in
     tune_roads = _roads('iso8608_C', speed, cfg.tune_seeds, cfg)
     gwo = tune_fuzzy(model, tune_roads, cfg, progress)
     k_a, k_v, k_u = (float(v) for v in gwo.best_position)
-    log(f'[{name}] GWO fuzzy: K_a {k_a:.3f} K_v {k_v:.3f} K_u {k_u:.3f}, fitness '
+    log(f'[{name}] GWO fuzzy: k_a {k_a:.3f} k_v {k_v:.3f} k_u {k_u:.3f}, fitness '
         f'{gwo.best_fitness:.4f} m/s^2 ({gwo.wall_s:.1f} s)')
     passive_tune = evaluate(model, 'passive', np.zeros((1, 0)), tune_roads, cfg.settle_s)[0]
-    ours = tune_ours(model, tune_roads, passive_tune, cfg, progress)
+    ours = tune_band_skyhook(model, tune_roads, passive_tune, cfg, progress)
     c_sky_ours, c_gnd_ours = (float(v) for v in ours.best_position)
-    log(f'[{name}] GWO ours: c_sky {c_sky_ours:.0f} c_gnd {c_gnd_ours:.0f} N s/m '
+    log(f'[{name}] GWO band_skyhook: c_sky {c_sky_ours:.0f} c_gnd {c_gnd_ours:.0f} N s/m '
         f'({ours.wall_s:.1f} s)')
     c_clip = tune_clipped(damper, car, tune_roads, cfg)
     gains = {
         'passive': {},
         'skyhook': {'on_current_A': cfg.skyhook_on_current_A},
-        'fuzzy_paper_gains': dict(zip(('K_a', 'K_v', 'K_u'), PAPER_GAINS)),
-        'fuzzy_gwo': {'K_a': k_a, 'K_v': k_v, 'K_u': k_u},
-        'clipped_optimal': {'skyhook_damping_N_s_per_m': c_clip,
-                            'installation_ratio': ratio, 'dt_s': cfg.dt_s},
-        'ours': {'skyhook_damping_N_s_per_m': c_sky_ours,
-                 'groundhook_damping_N_s_per_m': c_gnd_ours, 'installation_ratio': ratio},
+        'fuzzy_paper_gains': dict(zip(('k_a', 'k_v', 'k_u'), PAPER_GAINS)),
+        'fuzzy_gwo': {'k_a': k_a, 'k_v': k_v, 'k_u': k_u},
+        'clipped_optimal': {'skyhook_damping_N_s_per_m': c_clip},
+        'band_skyhook': {'skyhook_damping_N_s_per_m': c_sky_ours,
+                         'groundhook_damping_N_s_per_m': c_gnd_ours},
     }
     law_of = {'fuzzy_paper_gains': 'fuzzy', 'fuzzy_gwo': 'fuzzy'}
     roads_out: dict[str, Any] = {}
@@ -222,7 +230,7 @@ def run_profile(name: str, damper: BoucWenDamper, base_car: QuarterCarParams, in
         per_controller, road_runs = {}, {}
         for controller_name in CONTROLLERS:
             controller = make_controller(law_of.get(controller_name, controller_name), damper,
-                                         **gains[controller_name])
+                                         ratio, cfg.dt_s, **gains[controller_name])
             inv = inverse if controller.output == 'force' else None
             if controller_name == 'clipped_optimal':
                 inv = NumericalInverse(damper, cfg.dt_s)
@@ -231,6 +239,9 @@ def run_profile(name: str, damper: BoucWenDamper, base_car: QuarterCarParams, in
             road_runs[controller_name] = result
         passive = per_controller['passive']
         roads_out[road] = {c: _cell(per_controller[c], passive) for c in CONTROLLERS}
+        for alias, law in ALIASES.items():  # existing consumers read the old key
+            roads_out[road][alias] = roads_out[road][law]
+        roads_out[road]['headline'] = RECOMMENDED
         # The compiled loop the optimiser used must agree with the reference loop.
         fast = evaluate(model, 'fuzzy', np.array([[k_a, k_v, k_u, DEFAULT_SKYHOOK_DAMPING]]),
                         eval_roads, cfg.settle_s)[0, 0]
@@ -246,20 +257,20 @@ def run_profile(name: str, damper: BoucWenDamper, base_car: QuarterCarParams, in
         'speed_m_per_s': speed,
         'installation_ratio': ratio,
         'fit': fit,
-        'gwo': {'K_a': k_a, 'K_v': k_v, 'K_u': k_u, 'history': gwo.history.tolist(),
+        'gwo': {'k_a': k_a, 'k_v': k_v, 'k_u': k_u, 'history': gwo.history.tolist(),
                 'wall_s': gwo.wall_s, 'population': gwo.population,
                 'iterations': gwo.iterations, 'seed': gwo.seed,
                 'tuning_road_seeds': list(cfg.tune_seeds), 'fitness': gwo.best_fitness},
-        'ours_tuning': {'skyhook_damping_N_s_per_m': c_sky_ours,
-                        'groundhook_damping_N_s_per_m': c_gnd_ours,
-                        'history': ours.history.tolist(), 'wall_s': ours.wall_s},
+        'band_skyhook_tuning': {'skyhook_damping_N_s_per_m': c_sky_ours,
+                                'groundhook_damping_N_s_per_m': c_gnd_ours,
+                                'history': ours.history.tolist(), 'wall_s': ours.wall_s},
         'gains': gains,
         'roads': roads_out,
         'fast_loop_relative_difference': checks,
         'fuzzy_diagnostics': diagnostics,
         'wall_s': time.perf_counter() - t0,
     }
-    return entry, {'runs': runs, 'gwo': gwo, 'ours': ours, 'gains': gains}
+    return entry, {'runs': runs, 'gwo': gwo, 'band_skyhook': ours, 'gains': gains}
 
 
 def fuzzy_diagnostics(damper: BoucWenDamper, *results) -> dict[str, Any]:
@@ -274,9 +285,7 @@ def fuzzy_diagnostics(damper: BoucWenDamper, *results) -> dict[str, Any]:
         request = result.force_request
         rate = result.stroke_rate
         base = passive_force_estimate(damper, result.stroke, rate)
-        c = damper.coefficients(damper.current_max_A)
-        top = c.c0_N_s_per_m * rate + c.k0_N_per_m * result.stroke + \
-            c.alpha_N * c.z_saturation * np.sign(rate)
+        top = damper.quasi_static_force(True, result.stroke, rate, rate_scale_m_per_s=0.0)
         off = result.body_velocity * rate < 0
         out[label] = {
             'fraction_off_quadrant_with_extra_damping': float(
@@ -330,8 +339,7 @@ def write_tuned_gains(path: Path, study: dict[str, Any]) -> None:
                 'skyhook': dict(g['skyhook']),
                 'fuzzy': {**{k: round(v, 4) for k, v in g['fuzzy_gwo'].items()},
                           'skyhook_damping_N_s_per_m': DEFAULT_SKYHOOK_DAMPING},
-                'ours': {k: round(g['ours'][k], 2) for k in
-                         ('skyhook_damping_N_s_per_m', 'groundhook_damping_N_s_per_m')},
+                'band_skyhook': {k: round(v, 2) for k, v in g['band_skyhook'].items()},
             },
         }
     write_gains_file(path, profiles, 'as_printed',

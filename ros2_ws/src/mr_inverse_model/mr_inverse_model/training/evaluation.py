@@ -27,9 +27,9 @@ from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
 from mr_damper_plant.kernels import z_step
 
 from .dataset import InverseDataset
-from .runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED, BPInverse,
+from ..runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED, BPInverse,
                       ElmanInverse, NetworkInverse)
-from .weight_files import InverseWeights
+from ..weight_files import InverseWeights
 
 __all__ = ['predict_split', 'produced_force', 'rms', 'error_by_stroke_rate', 'evaluate_weights',
            'RATE_BANDS_M_PER_S']

@@ -6,7 +6,7 @@ repeated sample (a lockstep plant resending) from a cache, reset their state
 when the plant restarts, refuse and count bad input, inject test faults on
 their answers and report it all on ``diagnostics``. :class:`AnsweringNode`
 holds that once; a subclass says what its inputs are, what a restart resets
-and how a joined sample is answered. Contract: :mod:`.contract`.
+and how a joined sample is answered. Contract: :mod:`.topics`.
 """
 from __future__ import annotations
 
@@ -16,17 +16,23 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 
-from . import contract as c
+from . import diagnostics as diag
+from . import faults
+from . import params as cp
+from . import publishing
+from . import stamp_join
+from . import topics as t
+from . import wire
 
 __all__ = ['AnsweringNode', 'ANSWERING_PARAMS']
 
 #: Parameters every answering node takes, after its own.
 ANSWERING_PARAMS = (
-    c.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
+    cp.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
             range=(1e-3, 3600.0)),
-    c.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
+    cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
             range=(0.05, 3600.0)),
-) + c.FAULT_PARAMS
+) + faults.FAULT_PARAMS
 
 
 class AnsweringNode(Node):
@@ -40,28 +46,30 @@ class AnsweringNode(Node):
 
     #: ``hardware_id`` of the diagnostics status (the package).
     hardware_id = ''
+    #: The node's role in the contract (:data:`mr_common.topics.ROLES`), in its diagnostics.
+    role = ''
     #: What the two joined inputs are called in refusal messages.
     pair_label = ''
 
     def _start_answering(self, slots: tuple[str, str], answer_type: type, answer_topic: str,
                          params: Mapping[str, Any]) -> None:
         """Counters, the stamp join, the answer and diagnostics publishers, fault injection."""
-        self.join = c.StampJoin(slots, reset_gap_ns=int(params['reset_gap_s'] * 1e9))
+        self.join = stamp_join.StampJoin(slots, reset_gap_ns=int(params['reset_gap_s'] * 1e9))
         self.answered = 0
         self.dropped = 0
         self.bad_output = 0
         self.repeats = 0
         self.resets = 0
-        self.raw_codec = c.raw_codec_ok()
+        self.raw_codec = wire.raw_codec_ok()
         self._msg: Any = None  # the last answer, as sent (republished for a repeat)
-        self._pub = c.CountingPublisher(self, answer_type, answer_topic)
-        self.faults = c.FaultInjector(self, self._pub.publish, params['fault_drop_fraction'],
+        self._pub = publishing.CountingPublisher(self, answer_type, answer_topic)
+        self.faults = faults.FaultInjector(self, self._pub.publish, params['fault_drop_fraction'],
                                       params['fault_delay_ms'], params['fault_seed'])
         self._send = self.faults.publish if self.faults.active else self._pub.publish
-        self._refusals = c.Refusals(self.get_logger())
+        self._refusals = diag.Refusals(self.get_logger())
         self._unmatched_seen = 0
-        self._pub_diag = c.CountingPublisher(self, c.TOPIC_BY_NAME[c.DIAGNOSTICS].msg_type,
-                                             c.DIAGNOSTICS)
+        self._pub_diag = publishing.CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
+                                             t.DIAGNOSTICS)
         self._diag_timer = self.create_timer(params['diagnostics_period_s'],
                                              self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -70,12 +78,12 @@ class AnsweringNode(Node):
     # -- inputs ----------------------------------------------------------------------------
     def _decode_state(self, data: bytes) -> tuple[int, float, float, float] | None:
         """``damper/state`` as (stamp, stroke, rate, force), or None (refused and counted)."""
-        stamp, x, rate, force = c.decode_vector3_stamped(data)
-        if not (c.within(x, c.LIMITS['stroke_m'])
-                and c.within(rate, c.LIMITS['stroke_rate_m_per_s'])
-                and c.within(force, c.LIMITS['force_N'])):
+        stamp, x, rate, force = wire.decode_vector3_stamped(data)
+        if not (t.within(x, t.LIMITS['stroke_m'])
+                and t.within(rate, t.LIMITS['stroke_rate_m_per_s'])
+                and t.within(force, t.LIMITS['force_N'])):
             self.dropped += 1
-            self._refusals.refuse(c.DAMPER_STATE, f'dropped (x, y, z) = ({x!r}, {rate!r}, '
+            self._refusals.refuse(t.DAMPER_STATE, f'dropped (x, y, z) = ({x!r}, {rate!r}, '
                                   f'{force!r}): NaN, inf or beyond the contract limits')
             return None
         return stamp, x, rate, force
@@ -120,17 +128,17 @@ class AnsweringNode(Node):
         return {}
 
     def report(self) -> dict[str, Any]:
-        return {**self._report_extra(), 'answered': self.answered, 'dropped': self.dropped,
-                'unmatched': self.join.unmatched, 'bad_output': self.bad_output,
+        return {diag.ROLE_KEY: self.role, **self._report_extra(), 'answered': self.answered,
+                'dropped': self.dropped, 'unmatched': self.join.unmatched, 'bad_output': self.bad_output,
                 'repeats': self.repeats, 'resets': self.resets, **self.faults.report(),
-                c.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
+                diag.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
 
     def publish_diagnostics(self) -> None:
         if not self.context.ok():
             return
-        status = c.diagnostic_status(self.get_fully_qualified_name(), self.hardware_id,
-                                     self.report())
-        self._pub_diag.publish(c.diagnostic_array(self.get_clock().now().to_msg(), [status]))
+        status = diag.diagnostic_status(self.get_fully_qualified_name(), self.hardware_id,
+                                        self.report())
+        self._pub_diag.publish(diag.diagnostic_array(self.get_clock().now().to_msg(), [status]))
 
     def stop_reporting(self) -> None:
         """Stop the periodic diagnostics (the in-process graph, before the recorder closes)."""

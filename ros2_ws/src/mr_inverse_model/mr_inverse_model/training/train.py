@@ -58,12 +58,12 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from mr_damper_plant import load_damper
+from mr_damper_plant import BoucWenDamper, load_damper
 
 from .dataset import InverseDataset, combined_hash, default_recipe, generate_dataset
 from .evaluation import evaluate_weights, rms
 from .networks import BPNetwork, ElmanNetwork, Normalisation
-from .weight_files import ForceBandCoefficients, InverseWeights, save_weights
+from ..weight_files import ForceBandCoefficients, InverseWeights, save_weights
 
 __all__ = ['DEFAULT_EPOCHS', 'TrainingConfig', 'train_bp', 'train_elman', 'network_weights',
            'run_training', 'main']
@@ -366,7 +366,7 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     data_hash = combined_hash(splits)
     train, validation, test = splits['train'], splits['validation'], splits['test']
     norm = Normalisation.fit(train.inputs(), train.current_A)
-    band = ForceBandCoefficients.from_damper_params(damper_params)
+    band = ForceBandCoefficients.from_band(BoucWenDamper(damper_params).quasi_static_band())
 
     t0 = time.perf_counter()
     current_max = damper_params.current_max_A

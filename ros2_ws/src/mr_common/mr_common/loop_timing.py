@@ -1,0 +1,225 @@
+"""The loop's scheduler, free of ROS: what a plant or a hardware bridge decides each sample.
+
+Two ways to run the loop, one object each, both counting into :class:`LoopStats`:
+
+:class:`RealtimeHold`
+    A steady tick steps the plant every dt. Between ticks the newest valid
+    command is held (zero-order hold). A command is *fresh* if it answers
+    the sample published at the previous tick; a step taken with anything
+    else is *stale*. With no valid command for ``timeout_ns`` the fail-safe
+    current is applied and the step counts as a *fallback* (and stale).
+:class:`LockstepGate`
+    Sample k goes out; the step waits for the command that answers k. If
+    none comes within half of ``timeout_ns`` the caller resends sample k
+    once; at ``timeout_ns`` it steps with the fail-safe current (a fallback),
+    so the loop never hangs.
+
+Both measure the round trip (sample published -> its answer received) and
+count commands that answer no awaited sample (*late*). Every time is an
+integer of nanoseconds from a steady clock the caller passes in
+(``time.monotonic_ns()`` in the nodes, anything in a test), so the logic is
+deterministic and testable without a ROS graph.
+
+=================  ==========================================================  ====
+counter            meaning                                                     unit
+=================  ==========================================================  ====
+steps              plant steps taken                                           --
+stale              steps with a command that does not answer the last sample   --
+fallback           steps with the fail-safe current (watchdog or timeout)      --
+commands           command messages received (valid or not)                    --
+dropped            commands refused by the caller (NaN, out of range)          --
+late               valid commands that answer no awaited sample                --
+resent             lockstep samples published a second time                    --
+rtt                round trip of each answered sample                          ns
+=================  ==========================================================  ====
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+__all__ = ['LoopStats', 'RealtimeHold', 'LockstepGate', 'RESEND', 'FALLBACK']
+
+#: :meth:`LockstepGate.poll` results.
+RESEND, FALLBACK = 'resend', 'fallback'
+
+
+class LoopStats:
+    """Counters and round-trip times of one run (see the module table).
+
+    Parameters
+    ----------
+    capacity : int
+        Round trips kept (one per sample at most; later ones are not stored).
+    """
+
+    def __init__(self, capacity: int) -> None:
+        self.rtt_ns = np.zeros(max(int(capacity), 1), dtype=np.int64)
+        self.n_rtt = 0
+        self.steps = 0
+        self.stale = 0
+        self.fallback = 0
+        self.commands = 0
+        self.dropped = 0
+        self.late = 0
+        self.resent = 0
+        self.first_tick_ns: int | None = None
+        self.last_tick_ns: int | None = None
+
+    def add_rtt(self, ns: int) -> None:
+        if self.n_rtt < self.rtt_ns.size:
+            self.rtt_ns[self.n_rtt] = ns
+            self.n_rtt += 1
+
+    def stepped(self, now_ns: int) -> None:
+        """Count one plant step taken at ``now_ns``."""
+        self.steps += 1
+        self.last_tick_ns = now_ns
+
+    def as_dict(self) -> dict[str, Any]:
+        """Counters, achieved rate (Hz) and round-trip percentiles (ms)."""
+        rtt = self.rtt_ns[:self.n_rtt] * 1e-6
+        p50, p99, peak = ((float(np.percentile(rtt, 50)), float(np.percentile(rtt, 99)),
+                           float(rtt.max())) if rtt.size else (math.nan,) * 3)
+        span = ((self.last_tick_ns - self.first_tick_ns) * 1e-9
+                if self.first_tick_ns is not None and self.last_tick_ns is not None else 0.0)
+        return {
+            'steps': self.steps,
+            'achieved_rate_hz': self.steps / span if span > 0 else math.nan,
+            'rtt_p50_ms': p50, 'rtt_p99_ms': p99, 'rtt_max_ms': peak,
+            'stale': self.stale,
+            'stale_fraction': self.stale / self.steps if self.steps else 0.0,
+            'fallback': self.fallback, 'commands': self.commands, 'dropped': self.dropped,
+            'late': self.late, 'resent': self.resent,
+        }
+
+
+class RealtimeHold:
+    """Zero-order hold of the newest valid command, with a watchdog (see the module).
+
+    Parameters
+    ----------
+    stats : LoopStats
+    timeout_ns : int
+        No valid command for this long -> the fail-safe current.
+    failsafe_current : float
+        Current (A) held when commands stop.
+    memory : int
+        Samples whose publish time is kept to measure round trips.
+    """
+
+    def __init__(self, stats: LoopStats, timeout_ns: int, failsafe_current: float,
+                 memory: int = 512) -> None:
+        self.stats = stats
+        self.timeout_ns = int(timeout_ns)
+        self.failsafe_current = float(failsafe_current)
+        self.memory = int(memory)
+        self.current = float(failsafe_current)   # the command held
+        self.command_stamp = -1                  # stamp of the sample it answers
+        self.command_rx_ns: int | None = None
+        self.last_stamp = -1                     # stamp of the last sample published
+        self._sent: dict[int, int] = {}
+        self._order: deque[int] = deque()
+
+    def next_stamp(self, clock_ns: int) -> int:
+        """The stamp of the next sample: the clock, kept strictly increasing."""
+        return clock_ns if clock_ns > self.last_stamp else self.last_stamp + 1
+
+    def sample_sent(self, stamp: int, now_ns: int) -> None:
+        """Sample ``stamp`` was published at ``now_ns`` (steady clock)."""
+        self.last_stamp = stamp
+        self._sent[stamp] = now_ns
+        self._order.append(stamp)
+        if len(self._order) > self.memory:
+            del self._sent[self._order.popleft()]
+
+    def offer(self, stamp: int, current: float, now_ns: int) -> bool:
+        """A valid command answering sample ``stamp``; False (and counted late) if it answers
+        no tracked sample or is older than the one held."""
+        sent = self._sent.get(stamp)
+        if sent is None:
+            self.stats.late += 1
+            return False
+        self.stats.add_rtt(now_ns - sent)
+        if stamp < self.command_stamp:
+            self.stats.late += 1
+            return False
+        self.current = float(current)
+        self.command_stamp = stamp
+        self.command_rx_ns = now_ns
+        return True
+
+    def current_for_step(self, now_ns: int) -> float:
+        """The current to step with now: the held command, or the fail-safe after the watchdog.
+
+        Counts the step as stale (and as a fallback) where it applies.
+        """
+        stats = self.stats
+        if self.command_rx_ns is None or now_ns - self.command_rx_ns > self.timeout_ns:
+            stats.fallback += 1
+            stats.stale += 1
+            return self.failsafe_current
+        if self.command_stamp != self.last_stamp:
+            stats.stale += 1
+        return self.current
+
+
+class LockstepGate:
+    """Step when the answer to the awaited sample arrives (see the module).
+
+    Parameters
+    ----------
+    stats : LoopStats
+    timeout_ns : int
+        Wall time to wait for an answer before stepping with the fail-safe
+        current; the sample is resent once at half of it.
+    failsafe_current : float
+    """
+
+    def __init__(self, stats: LoopStats, timeout_ns: int, failsafe_current: float) -> None:
+        self.stats = stats
+        self.timeout_ns = int(timeout_ns)
+        self.failsafe_current = float(failsafe_current)
+        self.awaiting = False
+        self.stamp = -1
+        self.since_ns = 0
+        self._resent = False
+
+    def sample_sent(self, stamp: int, now_ns: int) -> None:
+        """Sample ``stamp`` went out; wait for its answer."""
+        self.awaiting = True
+        self.stamp = stamp
+        self.since_ns = now_ns
+        self._resent = False
+
+    def offer(self, stamp: int, now_ns: int) -> bool:
+        """A valid command for sample ``stamp``: True if it is the awaited answer (step now)."""
+        if not self.awaiting or stamp != self.stamp:
+            self.stats.late += 1
+            return False
+        self.stats.add_rtt(now_ns - self.since_ns)
+        self.awaiting = False
+        return True
+
+    def poll(self, now_ns: int) -> str | None:
+        """What the waiting loop must do now: :data:`RESEND` once, then :data:`FALLBACK`.
+
+        On :data:`FALLBACK` the step is counted as a fallback and stale and the
+        caller steps with :attr:`failsafe_current`.
+        """
+        if not self.awaiting:
+            return None
+        waited = now_ns - self.since_ns
+        if not self._resent and waited >= self.timeout_ns // 2:
+            self._resent = True
+            self.stats.resent += 1
+            return RESEND
+        if self._resent and waited >= self.timeout_ns:
+            self.awaiting = False
+            self.stats.fallback += 1
+            self.stats.stale += 1
+            return FALLBACK
+        return None

@@ -1,0 +1,104 @@
+"""The ``main`` of a node process and the spin loop that stays responsive to signals."""
+from __future__ import annotations
+
+import sys
+from typing import Any, Callable, Sequence
+
+from .params import NodeParameterError
+
+__all__ = ['spin_until_done', 'run_node']
+
+def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
+                    stop: Any = None) -> None:
+    """Spin ``executor`` until the future ``done`` (or ``stop``) completes or the context ends.
+
+    Spins in short slices: ``EventsExecutor.spin()`` does not return on SIGINT
+    or SIGTERM (measured: it keeps running, busy), while Python runs signal
+    handlers between slices and inside callbacks.
+    """
+    while context.ok() and not done.done() and not (stop is not None and stop.done()):
+        executor.spin_until_future_complete(done, timeout_sec=slice_s)
+
+
+def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None) -> int:
+    """``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+
+    ``build(context)`` returns the node, which must have a ``done`` future and
+    may have ``finish()`` (called on every way out, e.g. to close a file) and
+    ``exit_code``. SIGINT and SIGTERM end the spin loop gracefully: the
+    handlers, installed before ``rclpy.init``, only set a flag, so no
+    KeyboardInterrupt lands in the middle of a callback (a half-written MCAP
+    chunk); the exit status is then 0. KeyboardInterrupt and
+    ExternalShutdownException are still handled. A
+    :class:`NodeParameterError` (or another ``ValueError``/``OSError`` raised
+    while building), and ROS arguments rcl cannot parse (a malformed
+    ``--params-file``), print one line ``PROG: error: ...`` on stderr and
+    return 2.
+    """
+    import signal
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+    from rclpy.task import Future
+
+    stop = Future()
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        if stop.done():
+            raise KeyboardInterrupt  # a second signal: stop at once
+        stop.set_result(signum)
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    context = Context()
+    node = None
+    executor = None
+    code = 0
+    try:
+        try:
+            rclpy.init(args=list(sys.argv if args is None else args), context=context)
+        except RuntimeError as exc:  # rclpy's RCLError: a malformed --params-file or argument
+            text = _one_line(exc)
+            if 'params file' in text:
+                text = text.split(' at /', 1)[0]  # drop rcl's source locations
+            print(f'{prog}: error: cannot read the ROS arguments: {text}', file=sys.stderr,
+                  flush=True)
+            return 2
+        try:
+            node = build(context)
+        except (NodeParameterError, ValueError, OSError) as exc:
+            print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr, flush=True)
+            return 2
+        executor = EventsExecutor(context=context)
+        executor.add_node(node)
+        spin_until_done(executor, node.done, context, stop=stop)
+        code = int(getattr(node, 'exit_code', 0))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = int(getattr(node, 'exit_code', 0)) if node is not None else 0
+    finally:
+        try:
+            if node is not None:
+                finish = getattr(node, 'finish', None)
+                if finish is not None:
+                    try:
+                        finish()
+                    except Exception as exc:  # noqa: BLE001 - report, still shut down
+                        print(f'{prog}: error while finishing: {_one_line(exc)}',
+                              file=sys.stderr, flush=True)
+                        code = code or 1
+                node.destroy_node()
+            if executor is not None:
+                executor.shutdown()
+            try:
+                rclpy.try_shutdown(context=context)
+            except Exception:  # noqa: BLE001 - already shut down
+                pass
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+    return code
+
+
+def _one_line(exc: BaseException) -> str:
+    return ' '.join(str(exc).split()) or type(exc).__name__

@@ -32,9 +32,10 @@ demo: setup
 	$(ENV)
 	run_graph $(DEMO_ARGS) $(if $(OUT),--out $(OUT),)
 
+# Each package's test/ folder, linters included (the same tests `colcon test` runs).
 test: setup
 	$(ENV)
-	python -m pytest -q tests
+	scripts/run_tests.sh
 
 study: setup
 	$(ENV)

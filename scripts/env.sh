@@ -15,12 +15,12 @@ if [ -f "$_mrsus_root/ros2_ws/install/setup.bash" ]; then
   done
   export PATH
 fi
-# ROS traffic stays on this machine (DESIGN.md section 4).
+# ROS traffic stays on this machine (docs/architecture.md, section 5).
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 # numba does not see edits to a kernel called from another module's cached kernel, so the
-# cache lives under a hash of every file with compiled code.
-_mrsus_hash=$(cat "$_mrsus_root"/ros2_ws/src/*/*/kernels.py "$_mrsus_root"/ros2_ws/src/*/*/fast_loop.py 2>/dev/null | md5sum | cut -c1-12)
+# cache lives under a hash of every source file that uses numba (found, not listed by hand).
+_mrsus_hash=$(grep -rl --include='*.py' -e 'numba' "$_mrsus_root"/ros2_ws/src 2>/dev/null | sort | xargs cat 2>/dev/null | md5sum | cut -c1-12)
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$_mrsus_root/.cache/numba/$_mrsus_hash}"
 export MPLBACKEND=Agg
 unset _mrsus_root _mrsus_u _mrsus_hash _mrsus_bin

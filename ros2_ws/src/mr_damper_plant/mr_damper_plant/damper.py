@@ -13,7 +13,7 @@ fixed sign of the stroke increment and of z it is linear in z when n = 1.
 :func:`z_update` integrates it exactly over a stroke increment in that case
 and, for n != 1, freezes |z|^(n-1) at the start of the increment. That
 exponential update is unconditionally stable, where explicit RK4 at 1 ms
-diverges above ~77 mm/s (DESIGN.md section 5).
+diverges above ~77 mm/s (docs/architecture.md, section 6).
 
 The constant ``-k0 x0`` is the gas-spring preload. In the vehicle it is
 carried statically (it only shifts the equilibrium), so :meth:`BoucWenDamper.force`

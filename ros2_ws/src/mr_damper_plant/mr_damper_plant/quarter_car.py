@@ -7,7 +7,7 @@ with F the Bouc-Wen force resisting the damper extension r (x_b - x_w) and r
 the installation (motion) ratio. Written this way F is the Bouc-Wen force of
 the stroke x_b - x_w; the paper's F_d (force on the body) is -r F, i.e. the
 Bouc-Wen force of the stroke x_w - x_b, the only reading of Eq. (6) that
-dissipates energy (DESIGN.md section 5). Positions are measured from the
+dissipates energy (docs/architecture.md, section 6). Positions are measured from the
 static equilibrium, so gravity and the gas-spring preload drop out.
 
 Each step holds the commanded current (zero-order hold, optionally through a

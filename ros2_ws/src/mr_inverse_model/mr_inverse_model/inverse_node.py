@@ -25,7 +25,6 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from mr_common import params as cp
 from mr_common import runner
@@ -79,9 +78,6 @@ class InverseNode(AnsweringNode):
                 "parameter 'current_max_A' = 0.0 is not allowed: the model stores no I_max; "
                 'give it (A) in (0, 100]')
         self.current_max_A = i_max
-        self._x = np.zeros(1)
-        self._rate = np.zeros(1)
-        self._f = np.zeros(1)
         self._start_answering(('s', 'f'), Vector3Stamped, t.CURRENT_COMMAND, p)
         self._sub_s = self.create_subscription(Vector3Stamped, t.DAMPER_STATE, self._on_state,
                                                t.control_qos(), raw=True)
@@ -107,14 +103,13 @@ class InverseNode(AnsweringNode):
         self.inverse.reset()
 
     def _answer(self, stamp: int, values: Any) -> Any:
-        self._x[0], self._rate[0] = values['s']
+        stroke, rate = values['s']
         request = values['f']
-        self._f[0] = request
-        current = float(self.inverse.predict(self._x, self._rate, self._f)[0])
+        current = self.inverse.predict_one(stroke, rate, request)
         if not (current == current):  # NaN
             return None
         return wire.encode_vector3_stamped(stamp, min(max(current, 0.0), self.current_max_A),
-                                        request, 0.0)
+                                           request, 0.0)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,5 +1,5 @@
 # The whole graph in real time: the plant on a steady-clock timer at 500 Hz
-# (across processes on a 2-core machine, DESIGN.md section 3), 20 ms watchdog.
+# (across processes on a 2-core machine, docs/architecture.md, section 3), 20 ms watchdog.
 plant_node:
   ros__parameters:
     mode: realtime

@@ -1,6 +1,6 @@
 """Semi-active control laws for the MR damper, vectorised over plants.
 
-Every controller sees what the ROS graph carries (DESIGN.md section 2): the
+Every controller sees what the ROS graph carries (docs/architecture.md, section 2): the
 sprung-mass velocity and the damper state (stroke, stroke rate, force), each
 an array of shape (batch,), SI units, and returns either a coil current (A)
 or a damper force request (N) for the inverse model, as ``output`` says.

@@ -1,6 +1,6 @@
 """MCAP recording of the graph without rosbag2: writer, reader, run summary and recovery.
 
-Files follow what independent readers accept (DESIGN.md section 4): profile
+Files follow what independent readers accept (docs/architecture.md, section 5): profile
 ``ros2``, schema encoding ``ros2msg``, schema name ``pkg/msg/Type``, schema
 text = the type's ``.msg`` file, then each message type it depends on after a
 line of 80 ``=`` and ``MSG: pkg/Type`` (built from the ``.msg`` files

@@ -218,7 +218,7 @@ def _account(study: dict[str, Any]) -> list[str]:
              f'(at the GWO gains: '
              f'{100 * diag["gwo_gains"]["fraction_off_quadrant_with_extra_damping"]:.0f} % and '
              f'{100 * diag["gwo_gains"]["fraction_requests_beyond_I_max_force"]:.0f} %; '
-             'DESIGN.md\'s probe counted a third of requests beyond the 1 A force, but with '
+             'the design notes\' probe counted a third of requests beyond the 1 A force, but with '
              'the request read as F_0A + K_u u c_sky V_rel the semi-active term, at most '
              '1.1 × 0.89 × 2000 = 1958 N·s/m, hardly exceeds the rise of c0 from 0 to 1 A, '
              '1870 N·s/m, plus the friction rise). '

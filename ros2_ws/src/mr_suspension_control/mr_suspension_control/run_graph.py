@@ -15,7 +15,7 @@ deterministic and gives exactly the offline simulator's figures (a test
 holds them equal), whatever the load on the machine; its loop statistics are
 throughput (steps/s) and round trip. ``--mode realtime`` runs the plant on a
 steady-clock timer instead (default 500 Hz across processes, where this
-2-core machine keeps stale commands near 1 %; see DESIGN.md section 3) and
+2-core machine keeps stale commands near 1 %; see docs/architecture.md, section 3) and
 reports achieved rate, round-trip percentiles and stale commands.
 
 Every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and the domain

@@ -1,6 +1,6 @@
 """Offline closed loop: quarter car, controller and inverse model stepped together.
 
-The loop is the one the ROS graph runs in lockstep (DESIGN.md section 3):
+The loop is the one the ROS graph runs in lockstep (docs/architecture.md, section 3):
 at sample k the plant exposes its measurement, the controller answers with a
 current or a force request, a force request goes through the inverse model,
 and the plant steps to k + 1 holding that current. The graph and this
@@ -32,6 +32,11 @@ class InverseModel(Protocol):
                 force_request_N: NDArray[np.float64]) -> NDArray[np.float64]:
         ...
 
+    def predict_one(self, stroke_m: float, stroke_rate_m_per_s: float,
+                    force_request_N: float) -> float:
+        """One sample on floats (batch 1; what the inverse node calls)."""
+        ...
+
     def reset(self) -> None:
         ...
 
@@ -54,6 +59,11 @@ class NumericalInverse:
     def predict(self, stroke_m, stroke_rate_m_per_s, force_request_N):
         z = np.zeros(np.shape(force_request_N)) if self.z is None else self.z
         return self.damper.invert(force_request_N, stroke_m, stroke_rate_m_per_s, z, self.dt_s)
+
+    def predict_one(self, stroke_m: float, stroke_rate_m_per_s: float,
+                    force_request_N: float) -> float:
+        return float(self.predict(np.array([stroke_m]), np.array([stroke_rate_m_per_s]),
+                                  np.array([force_request_N]))[0])
 
     def reset(self) -> None:
         self.z = None

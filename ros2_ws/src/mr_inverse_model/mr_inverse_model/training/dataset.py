@@ -33,7 +33,7 @@ Train, validation and test sets come from disjoint road seeds (and their
 current signals from seeds derived from the road seed), so the test set is
 never seen in training; :func:`check_disjoint` proves it. The roads are
 class C mainly, with B and D and several speeds for coverage, at the paper's
-installation ratio 1.0 and at 0.63 (DESIGN.md section 5), so the strokes and
+installation ratio 1.0 and at 0.63 (docs/architecture.md, section 6), so the strokes and
 forces of both vehicle set-ups are inside the training range.
 
 Every split carries a SHA-256 hash of its arrays and its recipe

@@ -17,7 +17,7 @@ from mr_common import topics as t
 from mr_damper_plant.damper import BoucWenDamper
 from mr_inverse_model.runtime import load_inverse
 from mr_suspension_control.laws import LAWS, make_controller
-from test_graph_support import write_test_weights
+from graph_support import write_test_weights
 
 FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow])

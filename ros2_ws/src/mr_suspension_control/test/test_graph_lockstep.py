@@ -14,7 +14,7 @@ from mr_suspension_control.laws import make_controller
 from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import load_run
 from mr_suspension_control.simulate import simulate_closed_loop
-from test_graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
+from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
 
 DURATION_S = 1.0
 SPEED = 16.0

@@ -21,7 +21,7 @@ from rosbags.highlevel import AnyReader
 
 from mr_suspension_control.recording import load_run, read_summary, RecordingError
 from mr_suspension_control.run_graph import find_executable, node_command
-from test_graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
+from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
 
 
 def _start(node, params, log):
@@ -186,7 +186,7 @@ def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env, weights):  #
     from mr_inverse_model.inverse_node import InverseNode
     from mr_suspension_control.controller_node import ControllerNode
     from mr_suspension_control.recorder_node import RecorderNode
-    from test_graph_support import make_inverse
+    from graph_support import make_inverse
 
     classes = {'plant_node': PlantNode, 'controller_node': ControllerNode,
                'inverse_node': InverseNode, 'recorder_node': RecorderNode}

@@ -8,11 +8,11 @@ nothing recorded is lost.
   damper/force_request, damper/current_command). Every node counts exactly what
   it refused, nothing resets, the run is figure for figure the offline
   simulation, and the recorder holds every message, the saboteur's too.
-  (Bad values at 1 kHz in real time: tests/test_graph_inputs.py.)
+  (Bad values at 1 kHz in real time: test_graph_inputs.py.)
 * At start-up: a truncated weights file, one of the wrong shape, a pickle, a damper
   YAML with missing or extra keys or broken syntax, a malformed ROS parameter file,
   a misspelt parameter: the node exits with status 2 and one line saying what is
-  wrong. (Bad parameter values and an unknown law: tests/test_graph_processes.py.)
+  wrong. (Bad parameter values and an unknown law: test_graph_processes.py.)
 """
 import hashlib
 import json
@@ -41,7 +41,7 @@ from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from test_graph_support import make_inverse, ros_env, weights, write_test_weights  # noqa: F401
+from graph_support import make_inverse, ros_env, weights, write_test_weights  # noqa: F401
 
 NAN, INF = math.nan, math.inf
 DT_NS = 1_000_000

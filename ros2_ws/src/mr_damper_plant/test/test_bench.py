@@ -52,7 +52,7 @@ def test_paper_bench_protocol_and_figure_4_forces(paper_bench: Path) -> None:
     assert np.all(record.current_A == 1.0)
     assert record.amplitude_m == pytest.approx(5e-3, rel=1e-6)
     assert record.frequency_hz == pytest.approx(1.0, rel=1e-6)
-    # DESIGN.md section 5: peaks of 163 N at 0 A and 318 N at 1 A (5 mm, 1 Hz), the preload
+    # docs/architecture.md, section 6: peaks of 163 N at 0 A and 318 N at 1 A (5 mm, 1 Hz), the preload
     # -k0 x0 (about -175 N) being part of what the bench measures.
     params = load_damper()
     preload = -params.k0_N_per_mm[0] * params.x0_mm[0]

@@ -262,3 +262,24 @@ def test_bad_construction_arguments_raise():
         QuarterCar(batch=0)
     with pytest.raises(ValueError, match='dt_s'):
         QuarterCar(dt_s=0.0)
+
+
+def test_one_sample_path_equals_the_batch_step():
+    """QuarterCar.step_one / measure_one (what the plant node calls) against step / measure."""
+    from mr_damper_plant.quarter_car import Sample
+    from mr_damper_plant.roads import make_road
+    road = make_road('iso8608_C', 20.0, 0.5, 1e-3, 3)
+    one = QuarterCar(batch=1)
+    ref = QuarterCar(batch=1)
+    one.reset(road[0])
+    ref.reset(road[0])
+    rng = np.random.default_rng(2)
+    for k in range(road.size - 1):
+        m, s = ref.measure(), one.measure_one()
+        assert isinstance(s, Sample)
+        for field in Sample._fields:
+            assert getattr(s, field) == float(getattr(m, field)[0]), (k, field)
+        current = float(rng.uniform(0.0, 1.0))
+        ref.step(current, road[k], road[k + 1])
+        one.step_one(current, road[k], road[k + 1])
+    np.testing.assert_array_equal(one.state, ref.state)

@@ -18,7 +18,7 @@ from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from test_graph_support import ros_env, weights  # noqa: F401 - fixtures
+from graph_support import ros_env, weights  # noqa: F401 - fixtures
 
 NAN, INF = math.nan, math.inf
 BAD_VELOCITY = [NAN, INF, -INF, 1e9]

@@ -17,7 +17,7 @@ from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import (McapWriter, RecordingError, iter_messages,
                                              message_definition, read_summary, recover,
                                              recover_main)
-from test_graph_support import ros_env, weights  # noqa: F401 - fixtures
+from graph_support import ros_env, weights  # noqa: F401 - fixtures
 
 
 def _twist(i):

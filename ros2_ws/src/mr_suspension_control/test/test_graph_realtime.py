@@ -4,7 +4,7 @@ No timing thresholds (the machine is shared); only that every step happened,
 commands answered the samples and every count matches another.
 """
 from mr_suspension_control.graph import GraphConfig, run_in_process
-from test_graph_support import ros_env, weights  # noqa: F401 - fixtures
+from graph_support import ros_env, weights  # noqa: F401 - fixtures
 
 
 def test_realtime_loop_at_1khz_counts_add_up(tmp_path, ros_env, weights):  # noqa: F811

@@ -26,12 +26,12 @@ from mr_inverse_model.runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DEC
                                       BPInverse, ElmanInverse, QuasiStaticForceBand, bp_step,
                                       elman_step, load_inverse)
 from mr_inverse_model.training.train import network_weights, train_bp, train_elman
+from mr_inverse_model.weight_files import weights_dir
 from mr_inverse_model.weight_files import (ForceBandCoefficients, InverseModelError,
                                            default_weights_path, load_weights, save_weights,
                                            weight_paths)
 
-WEIGHTS_DIR = (Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'mr_inverse_model'
-               / 'weights')
+WEIGHTS_DIR = weights_dir()
 I_MAX = 1.0
 
 

@@ -44,7 +44,7 @@ from mr_suspension_control.graph import GraphConfig, run_in_process
 from mr_suspension_control.recording import (RecordingError, iter_messages, read_summary,
                                              recover_main)
 from mr_suspension_control.run_graph import node_command
-from test_graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401
+from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401
 
 
 # -- injected faults, one process ------------------------------------------------------------

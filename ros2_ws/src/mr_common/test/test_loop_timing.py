@@ -1,0 +1,84 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""The ROS-free loop scheduler: hold, watchdog, stale and late accounting, lockstep gate."""
+import sys
+
+from mr_common import loop_timing as lt
+import pytest
+
+MS = 1_000_000
+
+
+def test_loop_timing_imports_no_ros():
+    import subprocess
+    code = ('import sys, mr_common.loop_timing; '
+            "assert not any(m.startswith('rclpy') for m in sys.modules), 'rclpy imported'")
+    subprocess.run([sys.executable, '-c', code], check=True, timeout=60)
+
+
+def test_realtime_hold_fresh_stale_and_watchdog():
+    stats = lt.LoopStats(16)
+    hold = lt.RealtimeHold(stats, timeout_ns=20 * MS, failsafe_current=0.1)
+    # No command yet: fail-safe, counted as fallback and stale.
+    hold.sample_sent(1000, 0)
+    assert hold.current_for_step(1 * MS) == 0.1
+    assert (stats.fallback, stats.stale) == (1, 1)
+    # The answer to the last sample: fresh, applied, round trip measured.
+    hold.sample_sent(2000, 1 * MS)
+    assert hold.offer(2000, 0.7, 1 * MS + 300_000)
+    assert hold.current_for_step(2 * MS) == 0.7
+    assert (stats.fallback, stats.stale, stats.n_rtt) == (1, 1, 1)
+    assert stats.rtt_ns[0] == 300_000
+    # A new sample went out but its answer is missing: the old command is held, stale.
+    hold.sample_sent(3000, 2 * MS)
+    assert hold.current_for_step(3 * MS) == 0.7
+    assert stats.stale == 2 and stats.fallback == 1
+    # An answer older than the one held, and one for an unknown sample, are late.
+    assert not hold.offer(1000, 0.9, 3 * MS)
+    assert not hold.offer(999_999, 0.9, 3 * MS)
+    assert stats.late == 2 and hold.current == 0.7
+    # The watchdog: no valid command for longer than the timeout.
+    assert hold.current_for_step(2 * MS + 300_000 + 21 * MS) == 0.1
+    assert stats.fallback == 2 and stats.stale == 3
+
+
+def test_realtime_stamps_strictly_increase_and_memory_is_bounded():
+    hold = lt.RealtimeHold(lt.LoopStats(4), timeout_ns=MS, failsafe_current=0.0, memory=3)
+    stamps = []
+    for clock in (5, 5, 4, 9):
+        stamp = hold.next_stamp(clock)
+        hold.sample_sent(stamp, 0)
+        stamps.append(stamp)
+    assert stamps == [5, 6, 7, 9]
+    assert not hold.offer(5, 0.5, 1)  # forgotten (memory 3): late, not applied
+    assert hold.offer(7, 0.5, 1)
+
+
+def test_lockstep_gate_answer_resend_and_fallback():
+    stats = lt.LoopStats(8)
+    gate = lt.LockstepGate(stats, timeout_ns=10 * MS, failsafe_current=0.2)
+    gate.sample_sent(0, 0)
+    assert gate.poll(1 * MS) is None
+    assert not gate.offer(5, 2 * MS)          # answers another sample: late
+    assert gate.offer(0, 2 * MS)              # the awaited answer
+    assert not gate.offer(0, 3 * MS)          # a duplicate after stepping: late
+    assert stats.late == 2 and stats.rtt_ns[0] == 2 * MS
+    gate.sample_sent(1, 10 * MS)
+    assert gate.poll(14 * MS) is None
+    assert gate.poll(15 * MS) == lt.RESEND
+    assert gate.poll(16 * MS) is None         # resent once only
+    assert gate.poll(20 * MS) == lt.FALLBACK
+    assert gate.poll(30 * MS) is None         # nothing awaited any more
+    assert (stats.resent, stats.fallback, stats.stale) == (1, 1, 1)
+
+
+def test_stats_report():
+    stats = lt.LoopStats(4)
+    stats.first_tick_ns = 0
+    for k in range(1, 6):
+        stats.stepped(k * MS)
+        stats.add_rtt(k * 100_000)
+    report = stats.as_dict()
+    assert report['steps'] == 5 and report['achieved_rate_hz'] == pytest.approx(1000.0)
+    assert report['rtt_max_ms'] == pytest.approx(0.4)  # capacity 4: the fifth is not kept
+    assert report['stale_fraction'] == 0.0

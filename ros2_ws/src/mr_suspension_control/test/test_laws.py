@@ -1,0 +1,53 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""The law registry: one declaration per law, and everything else derived from it."""
+import numpy as np
+import pytest
+
+from mr_damper_plant.damper import BoucWenDamper
+from mr_suspension_control import laws
+from mr_suspension_control.controller_node import gain_parameters
+from mr_suspension_control.gains import tuned_defaults
+
+
+def test_registry_is_the_one_list_of_laws():
+    assert set(laws.NODE_LAWS) | {'clipped_optimal'} == set(laws.LAWS)
+    assert set(laws.FORCE_LAWS) == {'fuzzy', 'band_skyhook'}
+    assert laws.get_law('ours') is laws.LAWS[laws.RECOMMENDED]
+    with pytest.raises(laws.UnknownLawError, match='unknown law'):
+        laws.get_law('sky-hook')
+
+
+def test_node_parameters_derive_from_the_registry():
+    names = {p.name for p in gain_parameters(tuned_defaults())}
+    expected = {f'{name}.{g.name}' for name in laws.NODE_LAWS for g in laws.LAWS[name].gains}
+    assert expected <= names
+    assert 'fuzzy.k_a' in names and 'band_skyhook.groundhook_damping_N_s_per_m' in names
+
+
+def test_each_entry_builds_its_law_with_defaults_and_refuses_unknown_gains():
+    damper = BoucWenDamper()
+    for name, law in laws.LAWS.items():
+        controller = law.make(damper)
+        assert controller.output == law.output
+    with pytest.raises(TypeError, match='takes gains'):
+        laws.make_controller('skyhook', damper, k_a=1.0)
+    with pytest.raises(ValueError, match='must be a number in'):
+        laws.LAWS['skyhook'].check_gains({'on_current_A': -1.0})
+
+
+@pytest.mark.parametrize('name', [n for n in laws.NODE_LAWS])
+def test_one_sample_path_equals_the_vectorised_law(name):
+    damper = BoucWenDamper()
+    controller = laws.make_controller(name, damper, installation_ratio=0.7)
+    rng = np.random.default_rng(5)
+    v_s, stroke, rate = rng.normal(0.0, 0.3, (3, 300))
+    stroke *= 0.05
+    batch = controller.compute(v_s, stroke, rate, 0 * v_s)
+    one = [controller.compute_one(a, b, c) for a, b, c in zip(v_s, stroke, rate)]
+    np.testing.assert_allclose(one, batch, rtol=1e-12, atol=1e-9)
+
+
+def test_fused_kernel_codes_are_distinct():
+    codes = [laws.LAWS[n].kernel for n in laws.FUSED_LAWS]
+    assert len(set(codes)) == len(codes)

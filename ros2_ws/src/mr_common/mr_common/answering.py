@@ -20,6 +20,7 @@ from . import diagnostics as diag
 from . import faults
 from . import params as cp
 from . import publishing
+from . import runner
 from . import stamp_join
 from . import topics as t
 from . import wire
@@ -32,7 +33,7 @@ ANSWERING_PARAMS = (
             range=(1e-3, 3600.0)),
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
             range=(0.05, 3600.0)),
-) + faults.FAULT_PARAMS
+) + faults.FAULT_PARAMS + runner.REALTIME_PARAMS
 
 
 class AnsweringNode(Node):
@@ -131,7 +132,8 @@ class AnsweringNode(Node):
         return {diag.ROLE_KEY: self.role, **self._report_extra(), 'answered': self.answered,
                 'dropped': self.dropped, 'unmatched': self.join.unmatched, 'bad_output': self.bad_output,
                 'repeats': self.repeats, 'resets': self.resets, **self.faults.report(),
-                diag.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
+                diag.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count,
+                **runner.realtime_report()}
 
     def publish_diagnostics(self) -> None:
         if not self.context.ok():

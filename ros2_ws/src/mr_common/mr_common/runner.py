@@ -1,12 +1,14 @@
 """The ``main`` of a node process and the spin loop that stays responsive to signals."""
 from __future__ import annotations
 
+import gc
 import sys
 from typing import Any, Callable, Sequence
 
-from .params import NodeParameterError
+from . import realtime
+from .params import NodeParameterError, Param
 
-__all__ = ['spin_until_done', 'run_node']
+__all__ = ['spin_until_done', 'run_node', 'REALTIME_PARAMS', 'realtime_report']
 
 def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
                     stop: Any = None) -> None:
@@ -20,8 +22,38 @@ def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2
         executor.spin_until_future_complete(done, timeout_sec=slice_s)
 
 
-def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None) -> int:
+#: The realtime options (:mod:`.realtime`) as node parameters: read-only, since they act at
+#: process start; :func:`run_node` applies them before ``rclpy.init``.
+REALTIME_PARAMS = (
+    Param('realtime_priority', 0, 'SCHED_FIFO priority of every thread of this process from '
+          'its start (1-98; 0 = off); falls back with a warning where the OS refuses',
+          range=(0, realtime.PRIORITY_RANGE[1])),
+    Param('lock_memory', False, 'mlockall(MCL_CURRENT | MCL_FUTURE) at start (no page faults '
+          'on the loop path)'),
+    Param('cpu_affinity', '', "cores this process runs on, comma-separated ('' = any)"),
+    Param('cpu_dma_latency_us', -1, 'hold /dev/cpu_dma_latency at this value (us) while the '
+          'process runs, so idle cores do not sleep deeply (-1 = off)', range=(-1, 100000)),
+)
+#: What :func:`run_node` applied in this process (None: not a realtime-capable node).
+_APPLIED: list[realtime.Applied | None] = [None]
+
+
+def realtime_report() -> dict[str, Any]:
+    """Diagnostics values of the realtime options in effect in this process."""
+    applied = _APPLIED[0]
+    return (applied.report() if applied is not None
+            else realtime.Applied(realtime.RealtimeOptions()).report())
+
+
+def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None,
+             realtime_options: bool = False) -> int:
     """``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+
+    With ``realtime_options`` the node's :data:`REALTIME_PARAMS`, read from
+    its command line, are applied first, before rclpy creates any thread
+    (each refusal by the OS is one warning on stderr; the node runs on). After
+    the node is built, the objects made so far are frozen out of the garbage
+    collector's scans (``gc.freeze``), so a collection in the loop is short.
 
     ``build(context)`` returns the node, which must have a ``done`` future and
     may have ``finish()`` (called on every way out, e.g. to close a file) and
@@ -37,6 +69,16 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     """
     import signal
 
+    argv = list(sys.argv if args is None else args)
+    if realtime_options:
+        try:
+            options = realtime.from_ros_args(argv, prog)
+        except ValueError as exc:
+            print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr, flush=True)
+            return 2
+        applied = _APPLIED[0] = realtime.apply(options)
+        for warning in applied.warnings:
+            print(f'{prog}: warning: {warning}', file=sys.stderr, flush=True)
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import ExternalShutdownException
@@ -57,7 +99,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     code = 0
     try:
         try:
-            rclpy.init(args=list(sys.argv if args is None else args), context=context)
+            rclpy.init(args=argv, context=context)
         except RuntimeError as exc:  # rclpy's RCLError: a malformed --params-file or argument
             text = _one_line(exc)
             if 'params file' in text:
@@ -72,6 +114,8 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
             return 2
         executor = EventsExecutor(context=context)
         executor.add_node(node)
+        gc.collect()
+        gc.freeze()
         spin_until_done(executor, node.done, context, stop=stop)
         code = int(getattr(node, 'exit_code', 0))
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -55,7 +55,7 @@ from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
 from mr_common.publishing import CountingPublisher
-from mr_common.runner import run_node
+from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -99,7 +99,7 @@ PLANT_PARAMS = (
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
             range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
-)
+) + REALTIME_PARAMS
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
 _SUPERVISOR_PERIOD_S = 0.02
@@ -328,7 +328,8 @@ class PlantNode(Node):
         out.update({'installation_ratio': self.installation_ratio, 'road': p['road'],
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
                     'current_max_A': self.current_max_A,
-                    diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted})
+                    diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted,
+                    **realtime_report()})
         for pub in (*self._pubs.values(), self._pub_clock):
             out[diag.PUBLISHED_PREFIX + pub.topic_name] = pub.count
         # The diagnostics topic counts the message being built.
@@ -391,7 +392,8 @@ class PlantNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node('plant_node', lambda context: PlantNode(context=context), args)
+    return run_node('plant_node', lambda context: PlantNode(context=context), args,
+                    realtime_options=True)
 
 
 if __name__ == '__main__':

@@ -113,7 +113,8 @@ class InverseNode(AnsweringNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return runner.run_node('inverse_node', lambda context: InverseNode(context=context), args)
+    return runner.run_node('inverse_node', lambda context: InverseNode(context=context), args,
+                           realtime_options=True)
 
 
 if __name__ == '__main__':

@@ -145,7 +145,8 @@ class ControllerNode(AnsweringNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return runner.run_node('controller_node', lambda context: ControllerNode(context=context), args)
+    return runner.run_node('controller_node', lambda context: ControllerNode(context=context), args,
+                           realtime_options=True)
 
 
 if __name__ == '__main__':

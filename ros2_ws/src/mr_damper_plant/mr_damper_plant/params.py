@@ -33,6 +33,16 @@ DAMPER_POLYNOMIAL_FIELDS = (
 )
 #: Polynomials that must stay non-negative for every current in [0, I_max].
 _NON_NEGATIVE_FIELDS = ('c0_N_s_per_mm', 'A', 'alpha_N', 'k0_N_per_mm')
+#: Optional keys of the damper YAML and their defaults (the paper's damper when absent):
+#: the model family, the command the laws take (coil current or driver voltage), the rate
+#: constant of the first-order driver/coil lag (1/s, 0 = none) and the Spencer model's
+#: internal damper c1 (N s/mm) and accumulator stiffness k1 (N/mm), polynomials like the rest.
+DAMPER_OPTIONAL_DEFAULTS: dict[str, Any] = {
+    'model': 'bouc_wen', 'command': 'current_A', 'lag_rate_per_s': 0.0,
+    'c1_N_s_per_mm': (0.0,), 'k1_N_per_mm': (0.0,),
+}
+DAMPER_MODELS = ('bouc_wen', 'spencer')
+DAMPER_COMMANDS = ('current_A', 'voltage_V')
 #: Current grid on which the laws are checked, as a fraction of I_max.
 _CHECK_GRID = np.linspace(0.0, 1.0, 101)
 
@@ -104,6 +114,15 @@ class DamperParams:
     Units are the paper's: ``c0`` in N·s/mm, ``k0`` in N/mm, ``x0`` in mm,
     ``alpha`` in N, ``A``, ``beta`` and ``gamma`` in 1/mm (z is dimensionless),
     ``n`` dimensionless. Coefficients are highest power first (``numpy.polyval``).
+
+    Optional (absent = the paper's damper): ``model`` ``'bouc_wen'`` (Eq. 1) or
+    ``'spencer'`` (the modified Bouc-Wen model of Spencer et al. 1997, see
+    :mod:`~mr_damper_plant.spencer`: ``c1`` the internal damper in N·s/mm,
+    ``k1`` the accumulator stiffness in N/mm, the preload ``-k1 x0``);
+    ``command`` ``'current_A'`` or ``'voltage_V'``: the unit of the command the
+    laws are polynomials in (``current_max_A`` is then the command's maximum in
+    that unit); ``lag_rate_per_s`` eta of the first-order driver/coil lag
+    u' = eta (command - u) between the command and the effective u (0 = none).
     """
 
     c0_N_s_per_mm: tuple[float, ...]
@@ -115,6 +134,11 @@ class DamperParams:
     k0_N_per_mm: tuple[float, ...]
     x0_mm: tuple[float, ...]
     current_max_A: float = 1.0
+    model: str = 'bouc_wen'
+    command: str = 'current_A'
+    lag_rate_per_s: float = 0.0
+    c1_N_s_per_mm: tuple[float, ...] = (0.0,)
+    k1_N_per_mm: tuple[float, ...] = (0.0,)
 
     def __post_init__(self) -> None:
         self.validate('DamperParams')
@@ -125,7 +149,7 @@ class DamperParams:
         """Build from a mapping (a parsed YAML file), refusing missing or unknown keys."""
         expected = set(DAMPER_POLYNOMIAL_FIELDS) | {'current_max_A'}
         missing = sorted(expected - set(data))
-        extra = sorted(set(data) - expected)
+        extra = sorted(set(data) - expected - set(DAMPER_OPTIONAL_DEFAULTS))
         if missing:
             raise ParameterError(f'{source}: missing key(s) {missing}; expected all of '
                                  f'{sorted(expected)}')
@@ -135,6 +159,18 @@ class DamperParams:
         kwargs: dict[str, Any] = {
             name: _polynomial(data[name], name, source) for name in DAMPER_POLYNOMIAL_FIELDS}
         kwargs['current_max_A'] = _finite_float(data['current_max_A'], 'current_max_A', source)
+        for name in ('model', 'command'):
+            value = data.get(name, DAMPER_OPTIONAL_DEFAULTS[name])
+            allowed = DAMPER_MODELS if name == 'model' else DAMPER_COMMANDS
+            if value not in allowed:
+                raise ParameterError(f'{source}: {name} must be one of {", ".join(allowed)}; '
+                                     f'got {value!r}')
+            kwargs[name] = value
+        kwargs['lag_rate_per_s'] = _finite_float(data.get('lag_rate_per_s', 0.0),
+                                                 'lag_rate_per_s', source)
+        for name in ('c1_N_s_per_mm', 'k1_N_per_mm'):
+            kwargs[name] = _polynomial(data.get(name, DAMPER_OPTIONAL_DEFAULTS[name]), name,
+                                       source)
         obj = cls.__new__(cls)
         for key, value in kwargs.items():
             object.__setattr__(obj, key, value)
@@ -158,6 +194,28 @@ class DamperParams:
                 raise ParameterError(
                     f'{source}: {name} goes negative ({np.min(values):.4g}) at I = {bad:.3g} A; '
                     f'the current law must stay >= 0 on [0, current_max_A]')
+        if self.model not in DAMPER_MODELS:
+            raise ParameterError(f'{source}: model must be one of {", ".join(DAMPER_MODELS)}; '
+                                 f'got {self.model!r}')
+        if self.command not in DAMPER_COMMANDS:
+            raise ParameterError(f'{source}: command must be one of '
+                                 f'{", ".join(DAMPER_COMMANDS)}; got {self.command!r}')
+        if not (math.isfinite(self.lag_rate_per_s) and self.lag_rate_per_s >= 0):
+            raise ParameterError(f'{source}: lag_rate_per_s must be >= 0 1/s (0 = no driver '
+                                 f'lag), got {self.lag_rate_per_s}')
+        if self.model == 'spencer':
+            for name in ('c1_N_s_per_mm', 'k1_N_per_mm'):
+                coeffs = getattr(self, name)
+                if len(coeffs) == 0 or not all(math.isfinite(c) for c in coeffs):
+                    raise ParameterError(f'{source}: {name} must be finite coefficients, got '
+                                         f'{coeffs}')
+                values = np.polyval(coeffs, grid)
+                # c1 > 0: the internal dashpot carries the force at low velocity (y' = F / c1).
+                if np.any(values < 0) or (name == 'c1_N_s_per_mm' and np.any(values <= 0)):
+                    raise ParameterError(f'{source}: {name} must stay '
+                                         f'{"> 0" if name.startswith("c1") else ">= 0"} on '
+                                         f'[0, current_max_A] for the spencer model, got '
+                                         f'{values.min():.4g}')
         n_values = np.polyval(self.n, grid)
         if np.any(n_values < 1.0 - 1e-9) or np.any(n_values > 10):
             raise ParameterError(f'{source}: n must lie in [1, 10] on [0, current_max_A], got '
@@ -175,6 +233,14 @@ class DamperParams:
         out: dict[str, Any] = {name: [float(c) for c in getattr(self, name)]
                                for name in DAMPER_POLYNOMIAL_FIELDS}
         out['current_max_A'] = float(self.current_max_A)
+        # Optional keys only when they differ from the paper's damper: its YAML stays as it was.
+        for name, default in DAMPER_OPTIONAL_DEFAULTS.items():
+            value = getattr(self, name)
+            if name in ('c1_N_s_per_mm', 'k1_N_per_mm'):
+                if self.model == 'spencer':
+                    out[name] = [float(c) for c in value]
+            elif value != default:
+                out[name] = float(value) if name == 'lag_rate_per_s' else value
         return out
 
     def to_yaml(self, path: str | Path, header: str = '') -> None:

@@ -1,0 +1,281 @@
+"""Modified ("Spencer") Bouc-Wen MR damper, its numba twin, the driver lag, and dispatch.
+
+Spencer, Dyke, Sain and Carlson (1997), "Phenomenological model of a
+magnetorheological damper": a Bouc-Wen element in parallel with a dashpot c0
+and a spring k0, all in series with an internal dashpot c1, the whole in
+parallel with the accumulator spring k1. In the paper's units (x, y in mm)::
+
+    F  = c1 y' + k1 (x - x0)
+    y' = (alpha z + c0 x' + k0 (x - y)) / (c0 + c1)
+    z' = -gamma |w'| z |z|^(n-1) - beta w' |z|^n + A w',     w = x - y
+
+c1 gives the roll-off of the force at low velocity that Eq. (1) of the paper
+lacks. Every coefficient is a polynomial in the effective command u (the
+:class:`~mr_damper_plant.params.DamperParams` fields, ``c1_N_s_per_mm`` and
+``k1_N_per_mm`` added); Spencer's own laws are linear in u for alpha, c0
+and c1. The command reaches u through the first-order driver/coil lag
+``u' = eta (command - u)`` (:func:`driver_lag`), eta = ``lag_rate_per_s``.
+
+Discrete update (one sample, the same in :meth:`SpencerDamper.simulate`
+and the compiled :func:`spencer_step`)
+-----------------------------------------------------------------------
+From sample k-1 to k with the coefficients at u_k and stroke increment dx::
+
+    (c0 + c1 + dt (k0 + alpha D)) dw = c1 dx - dt (alpha z + k0 w)
+    z <- z_update(z, dw)  (the plant's exact update),   w <- w + dw
+
+with D = dz/dw at the start of the step (>= 0). This is the linearly
+implicit Euler step of the w equation: the coupling alpha D / (c0 + c1) can
+reach 1e4 1/s in the pre-yield region, which an explicit step at kHz rates
+would not survive. The force at sample k uses the algebraic y' of the model
+with the measured (or simulated) rate x'_k.
+
+:func:`damper_for` returns the damper object a parameter set describes
+(``model`` field), so the bench and the identification dispatch on the YAML.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from .damper import M_PER_MM, BoucWenDamper, z_update, BoucWenCoefficients
+from .kernels import z_step
+from .params import DamperParams
+
+__all__ = ['SpencerCoefficients', 'SpencerDamper', 'spencer_step', 'spencer_run',
+           'driver_lag', 'driver_lag_reference', 'damper_for', 'simulate_record_force']
+
+
+@dataclass(frozen=True)
+class SpencerCoefficients:
+    """Spencer-model coefficients at given commands, in the paper's units (mm, N).
+
+    Every field is an array broadcast to the shape of the command.
+    """
+
+    c0_N_s_per_mm: NDArray[np.float64]
+    c1_N_s_per_mm: NDArray[np.float64]
+    k0_N_per_mm: NDArray[np.float64]
+    k1_N_per_mm: NDArray[np.float64]
+    x0_mm: NDArray[np.float64]
+    alpha_N: NDArray[np.float64]
+    A_per_mm: NDArray[np.float64]
+    beta_per_mm: NDArray[np.float64]
+    gamma_per_mm: NDArray[np.float64]
+    n: NDArray[np.float64]
+
+    @property
+    def preload_N(self) -> NDArray[np.float64]:
+        """The accumulator's preload -k1 x0 (N)."""
+        return -self.k1_N_per_mm * self.x0_mm
+
+
+class SpencerDamper:
+    """Modified Bouc-Wen damper (Spencer et al. 1997), vectorised over a batch.
+
+    ==========  ============================================  ======
+    quantity    meaning                                       unit
+    ==========  ============================================  ======
+    stroke      extension x (from static position)            m
+    command     effective command u, clamped to [0, u_max]    A or V
+    z           Bouc-Wen hysteretic variable                  --
+    w           x - y, stretch of the Bouc-Wen/k0/c0 element  mm
+    force       force resisting extension                     N
+    ==========  ============================================  ======
+    """
+
+    def __init__(self, params: DamperParams) -> None:
+        if params.model != 'spencer':
+            raise ValueError(f"SpencerDamper needs model 'spencer', got {params.model!r}")
+        self.params = params
+
+    @property
+    def current_max_A(self) -> float:
+        """Largest command, in the command's unit (the name is the plant's)."""
+        return self.params.current_max_A
+
+    def clamp_current(self, command: ArrayLike) -> NDArray[np.float64]:
+        """Clamp to [0, u_max]; NaN becomes 0 (the fail-safe, least damping)."""
+        command = np.asarray(command, dtype=float)
+        return np.clip(np.nan_to_num(command, nan=0.0), 0.0, self.params.current_max_A)
+
+    def coefficients(self, command: ArrayLike) -> SpencerCoefficients:
+        """Every law at ``command`` (clamped to [0, u_max])."""
+        u = self.clamp_current(command)
+        p = self.params
+        return SpencerCoefficients(*(np.polyval(getattr(p, name), u) for name in (
+            'c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm', 'k1_N_per_mm', 'x0_mm', 'alpha_N',
+            'A', 'beta', 'gamma', 'n')))
+
+    def simulate(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, command: ArrayLike,
+                 dt_s: float, z0: ArrayLike = 0.0, w0_mm: ArrayLike = 0.0,
+                 include_preload: bool = False
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Force, z and w along a prescribed stroke history (a bench test); NumPy reference.
+
+        Parameters
+        ----------
+        stroke_m, stroke_rate_m_per_s, command : array_like, shape (..., n_samples)
+            Stroke (m), its rate (m/s) and the effective command u; time is the last axis.
+        dt_s : float
+            Sample period (s).
+        z0, w0_mm : array_like, shape (...)
+            Initial hysteretic variable and element stretch (mm).
+
+        Returns
+        -------
+        force_N, z, w_mm : ndarray, shape (..., n_samples)
+        """
+        x = np.asarray(stroke_m, dtype=float) / M_PER_MM
+        rate = np.broadcast_to(np.asarray(stroke_rate_m_per_s, dtype=float), x.shape) / M_PER_MM
+        c = self.coefficients(np.broadcast_to(np.asarray(command, dtype=float), x.shape))
+        c = SpencerCoefficients(*(np.broadcast_to(getattr(c, f), x.shape)
+                                  for f in c.__dataclass_fields__))
+        z = np.empty_like(x)
+        w = np.empty_like(x)
+        z_now = np.broadcast_to(np.asarray(z0, dtype=float), x.shape[:-1]).copy()
+        w_now = np.broadcast_to(np.asarray(w0_mm, dtype=float), x.shape[:-1]).copy()
+        z[..., 0], w[..., 0] = z_now, w_now
+        for k in range(1, x.shape[-1]):
+            at = (Ellipsis, k)
+            c0, c1, k0, alpha = c.c0_N_s_per_mm[at], c.c1_N_s_per_mm[at], c.k0_N_per_mm[at], \
+                c.alpha_N[at]
+            amp, beta, gamma, n = c.A_per_mm[at], c.beta_per_mm[at], c.gamma_per_mm[at], c.n[at]
+            pred = c1 * (x[at] - x[..., k - 1]) - dt_s * (alpha * z_now + k0 * w_now)
+            s = np.where(pred >= 0.0, 1.0, -1.0)
+            absz = np.abs(z_now)
+            slope = np.maximum(amp - gamma * s * z_now * absz ** (n - 1.0) - beta * absz ** n, 0.0)
+            dw = pred / (c0 + c1 + dt_s * (k0 + alpha * slope))
+            bw = BoucWenCoefficients(c0_N_s_per_m=0.0, k0_N_per_m=0.0, preload_N=0.0,
+                                     alpha_N=0.0, A_per_mm=amp, beta_per_mm=beta,
+                                     gamma_per_mm=gamma, n=n)
+            z_now = z_update(z_now, dw * M_PER_MM, bw)
+            w_now = w_now + dw
+            z[at], w[at] = z_now, w_now
+        force = self.force(x * M_PER_MM, rate * M_PER_MM, z, w, c, include_preload)
+        return force, z, w
+
+    @staticmethod
+    def force(stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, z: ArrayLike,
+              w_mm: ArrayLike, coeffs: SpencerCoefficients, include_preload: bool = False
+              ) -> NDArray[np.float64]:
+        """F = c1 y' + k1 x (+ the preload -k1 x0), y' from the model's algebraic relation."""
+        x = np.asarray(stroke_m, dtype=float) / M_PER_MM
+        rate = np.asarray(stroke_rate_m_per_s, dtype=float) / M_PER_MM
+        c = coeffs
+        y_rate = (c.alpha_N * np.asarray(z) + c.c0_N_s_per_mm * rate
+                  + c.k0_N_per_mm * np.asarray(w_mm)) / (c.c0_N_s_per_mm + c.c1_N_s_per_mm)
+        force = c.c1_N_s_per_mm * y_rate + c.k1_N_per_mm * x
+        return force + c.preload_N if include_preload else force
+
+
+@njit(cache=True, inline='always')
+def spencer_step(z, w, dx_mm, dt, c0, c1, k0, alpha, amplitude, beta, gamma, n):
+    """Scalar twin of one step of :meth:`SpencerDamper.simulate`: returns (z, w)."""
+    pred = c1 * dx_mm - dt * (alpha * z + k0 * w)
+    s = 1.0 if pred >= 0.0 else -1.0
+    absz = abs(z)
+    slope = amplitude - gamma * s * z * absz ** (n - 1.0) - beta * absz ** n
+    if slope < 0.0:
+        slope = 0.0
+    dw = pred / (c0 + c1 + dt * (k0 + alpha * slope))
+    return z_step(z, dw * M_PER_MM, gamma, beta, amplitude, n), w + dw
+
+
+@njit(cache=True)
+def spencer_run(x_mm, dt, starts, c0, c1, k0, alpha, amplitude, beta, gamma, n, z0, w0,
+                z_out, w_out):  # pragma: no cover - numba
+    """z and w along segments of a record; per-sample coefficient arrays (N,).
+
+    ``starts`` (n_seg + 1,) delimits the segments; each starts from (z0, w0).
+    """
+    for seg in range(starts.size - 1):
+        z = z0
+        w = w0
+        z_out[starts[seg]] = z
+        w_out[starts[seg]] = w
+        for k in range(starts[seg] + 1, starts[seg + 1]):
+            z, w = spencer_step(z, w, x_mm[k] - x_mm[k - 1], dt, c0[k], c1[k], k0[k], alpha[k],
+                                amplitude[k], beta[k], gamma[k], n[k])
+            z_out[k] = z
+            w_out[k] = w
+
+
+@njit(cache=True)
+def _lag_loop(command, decay, out):  # pragma: no cover - numba
+    u = command[0]
+    out[0] = u
+    for k in range(1, command.size):
+        u = command[k] + (u - command[k]) * decay
+        out[k] = u
+
+
+def driver_lag(command: ArrayLike, dt_s: float, rate_per_s: float) -> NDArray[np.float64]:
+    """Effective command through the first-order driver/coil lag, shape of ``command``.
+
+    u_k = v_k + (u_{k-1} - v_k) exp(-eta dt): the exact response to a command
+    held over each sample, the plant's coil lag (``QuarterCar``). The record
+    is taken to start in steady state (u_0 = v_0). ``rate_per_s`` = 0 or inf: no lag.
+    """
+    command = np.ascontiguousarray(command, dtype=float)
+    if not rate_per_s > 0 or math.isinf(rate_per_s) or command.size == 0:
+        return command.copy()
+    out = np.empty_like(command)
+    _lag_loop(command, math.exp(-rate_per_s * dt_s), out)
+    return out
+
+
+def driver_lag_reference(command: ArrayLike, dt_s: float, rate_per_s: float
+                         ) -> NDArray[np.float64]:
+    """Vectorised twin of :func:`driver_lag` (a linear recursive filter)."""
+    from scipy.signal import lfilter
+    command = np.asarray(command, dtype=float)
+    if not rate_per_s > 0:
+        return command.copy()
+    a = math.exp(-rate_per_s * dt_s)
+    return lfilter([1.0 - a], [1.0, -a], command, zi=np.array([a * command[0]]))[0]
+
+
+def damper_for(params: DamperParams) -> BoucWenDamper | SpencerDamper:
+    """The damper object of ``params.model``."""
+    return SpencerDamper(params) if params.model == 'spencer' else BoucWenDamper(params)
+
+
+def simulate_record_force(params: DamperParams, time_s: ArrayLike, stroke_m: ArrayLike,
+                          stroke_rate_m_per_s: ArrayLike, command: ArrayLike,
+                          z0: float = 0.0, w0_mm: float = 0.0, apply_lag: bool = True
+                          ) -> NDArray[np.float64]:
+    """Force (N, preload included) of either family along one record, compiled loops.
+
+    The command goes through the damper's driver lag (``lag_rate_per_s``) unless
+    ``apply_lag`` is False, then is clamped to [0, u_max]; the record is
+    sampled uniformly (the median step is used).
+    """
+    time_s = np.asarray(time_s, dtype=float)
+    x_mm = np.ascontiguousarray(stroke_m, dtype=float) / M_PER_MM
+    rate = np.asarray(stroke_rate_m_per_s, dtype=float) / M_PER_MM
+    dt = float(np.median(np.diff(time_s)))
+    u = np.asarray(command, dtype=float)
+    u = driver_lag(np.clip(u, 0.0, None), dt, params.lag_rate_per_s) if apply_lag else u
+    damper = damper_for(params)
+    u = damper.clamp_current(u)
+    starts = np.array([0, x_mm.size], dtype=np.int64)
+    z = np.empty_like(x_mm)
+    if isinstance(damper, SpencerDamper):
+        c = damper.coefficients(u)
+        full = [np.ascontiguousarray(np.broadcast_to(getattr(c, f), u.shape), dtype=float)
+                for f in ('c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm', 'alpha_N',
+                          'A_per_mm', 'beta_per_mm', 'gamma_per_mm', 'n')]
+        w = np.empty_like(x_mm)
+        spencer_run(x_mm, dt, starts, *full, float(z0), float(w0_mm), z, w)
+        return damper.force(x_mm * M_PER_MM, rate * M_PER_MM, z, w, c, include_preload=True)
+    from .identify_records import bouc_wen_z  # the compiled z loop with a per-sample A(u)
+    c = damper.coefficients(u)
+    full = [np.ascontiguousarray(np.broadcast_to(getattr(c, f), u.shape), dtype=float)
+            for f in ('A_per_mm', 'beta_per_mm', 'gamma_per_mm', 'n')]
+    bouc_wen_z(x_mm * M_PER_MM, starts, *full, float(z0), z)
+    return damper.force(x_mm * M_PER_MM, rate * M_PER_MM, z, c, include_preload=True)

@@ -146,6 +146,9 @@ class BoucWenDamper:
 
     def __init__(self, params: DamperParams | None = None) -> None:
         self.params = load_damper() if params is None else params
+        if self.params.model != 'bouc_wen':
+            raise ValueError(f'BoucWenDamper needs a bouc_wen parameter set, got model '
+                             f'{self.params.model!r} (see mr_damper_plant.spencer.damper_for)')
 
     @property
     def current_max_A(self) -> float:

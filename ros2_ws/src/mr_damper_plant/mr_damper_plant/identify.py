@@ -8,6 +8,12 @@ the YAML the plant loads (:meth:`DamperParams.to_yaml`), a JSON report beside
 it (``<stem>_report.json``) and, with ``--plot``, the measured-vs-model loops
 of the paper's Figures 7 and 8.
 
+Records whose command varies (one long broadband record, a switching or
+random drive, a ``voltage_V`` column), ``--model spencer|both`` or
+``--holdout tail:F`` go to :mod:`~mr_damper_plant.identify_records`
+(driver lag, the modified Bouc-Wen family, held-out by time); this module
+keeps the paper's constant-current conditions.
+
 Model and the one thing the data cannot tell
 --------------------------------------------
 In the paper's units (x in mm, x' in mm/s)::
@@ -923,12 +929,24 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='identify_damper',
         description='Identify the Bouc-Wen MR damper (paper Eq. 1 with the current laws of '
-                    'Table 2) from a directory of bench CSV files.')
+                    'Table 2), or the modified (Spencer) Bouc-Wen model, from a directory of '
+                    'bench CSV files: constant-current conditions or records with any '
+                    'current_A or voltage_V history (see mr_damper_plant.identify_records).')
     parser.add_argument('--data', required=True, type=Path, help='directory of bench CSVs')
     parser.add_argument('--out', required=True, type=Path, help='damper YAML to write')
     parser.add_argument('--plot', type=Path, default=None, help='directory for the PNG plots')
-    parser.add_argument('--holdout', choices=('auto', 'amplitude', 'frequency', 'none'),
-                        default='auto', help='held-out check (default auto: largest amplitude)')
+    parser.add_argument('--holdout', default='auto',
+                        help='held-out check: auto (condition sets: largest amplitude; records: '
+                             'tail:0.3), amplitude, frequency, none, or tail:F (fit on the first '
+                             '1-F of each record, score on the rest)')
+    parser.add_argument('--model', choices=('bouc_wen', 'spencer', 'both'), default=None,
+                        help='model family (default: bouc_wen for constant-current condition '
+                             'sets, both for records); both writes the better on held-out data')
+    parser.add_argument('--burn-in', type=float, default=None, dest='burn_in',
+                        help='seconds of each simulated part left unscored for the unknown '
+                             'initial state (records; default 0.5)')
+    parser.add_argument('--seed', type=int, default=0,
+                        help='seed of the multi-start candidates (records)')
     parser.add_argument('--quick', action='store_true',
                         help='fewer starts and evaluations (previews, tests)')
     parser.add_argument('--A0', type=float, default=None, dest='a0',
@@ -940,7 +958,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Command line; returns 0, or 2 with a message on stderr for unusable input."""
     args = _parser().parse_args(argv)
     try:
-        run_identification(args.data, args.out, args.plot, args.holdout, args.quick, args.a0)
+        from . import identify_records as records_mod
+        mode, _ = records_mod.parse_holdout(args.holdout)
+        records = records_mod.load_records(args.data)
+        # Today's path for what it was built for: constant-current conditions, Bouc-Wen.
+        if (records_mod.is_condition_set(records) and args.model in (None, 'bouc_wen')
+                and mode != 'tail' and args.burn_in is None):
+            run_identification(args.data, args.out, args.plot, args.holdout, args.quick,
+                               args.a0)
+        else:
+            if args.a0 is not None:
+                raise ValueError('--A0 applies to constant-current condition sets with the '
+                                 'bouc_wen model only')
+            records_mod.run_record_identification(
+                args.data, args.out, args.plot, args.holdout, args.model or 'both', args.quick,
+                records_mod.DEFAULT_BURN_IN_S if args.burn_in is None else args.burn_in,
+                args.seed, records=records)
     except BenchDataError as exc:
         print(f'identify_damper: {exc}', file=sys.stderr)
         return 2

@@ -172,13 +172,16 @@ def read_record_csv(path: str | Path) -> Record:
         header = [name.strip() for name in handle.readline().strip().split(',')]
     missing = [name for name in RECORD_COLUMNS if name not in header]
     commands = [name for name in COMMAND_COLUMNS if name in header]
+    if not commands:
+        missing.insert(3, 'current_A')
     if missing:
         raise BenchDataError(f'{path}: missing column(s) {", ".join(missing)}; the header must '
-                             f'name {",".join(RECORD_COLUMNS)} and one of current_A, voltage_V '
-                             f'(found {",".join(header) or "an empty line"})')
+                             f'name {",".join(RECORD_COLUMNS[:3])},current_A,force_N (or '
+                             f'voltage_V in place of current_A; found '
+                             f'{",".join(header) or "an empty line"})')
     if len(commands) != 1:
         raise BenchDataError(f'{path}: needs exactly one command column, current_A or '
-                             f'voltage_V; found {", ".join(commands) or "none"}')
+                             f'voltage_V; found both')
     kind = commands[0]
     names = RECORD_COLUMNS + (kind,)
     try:

@@ -17,7 +17,7 @@ along each stage's stroke increment.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -90,6 +90,11 @@ class QuarterCar:
         self.damper = BoucWenDamper() if damper is None else damper
         self.batch = int(batch)
         self.dt_s = float(dt_s)
+        rate = getattr(self.damper.params, 'lag_rate_per_s', 0.0)
+        if self.params.coil_time_constant_s == 0.0 and rate > 0:
+            # The damper YAML's identified driver lag is the coil lag, unless the vehicle
+            # file sets one of its own.
+            self.params = replace(self.params, coil_time_constant_s=1.0 / rate)
         p = self.params
         self._lag = (0.0 if p.coil_time_constant_s == 0.0
                      else float(np.exp(-self.dt_s / p.coil_time_constant_s)))

@@ -47,7 +47,8 @@ from .kernels import z_step
 from .params import DamperParams
 
 __all__ = ['SpencerCoefficients', 'SpencerDamper', 'spencer_step', 'spencer_run',
-           'driver_lag', 'driver_lag_reference', 'damper_for', 'simulate_record_force']
+           'driver_lag', 'driver_lag_reference', 'damper_for', 'simulate_record_force',
+           'quasi_static_force', 'quasi_static_band']
 
 
 @dataclass(frozen=True)
@@ -238,6 +239,39 @@ def driver_lag_reference(command: ArrayLike, dt_s: float, rate_per_s: float
         return command.copy()
     a = math.exp(-rate_per_s * dt_s)
     return lfilter([1.0 - a], [1.0, -a], command, zi=np.array([a * command[0]]))[0]
+
+
+def quasi_static_force(params: DamperParams, stroke_rate_m_per_s: ArrayLike,
+                       command: ArrayLike) -> NDArray[np.float64]:
+    """Force (N) at a steady stroke rate with the hysteresis saturated, either family.
+
+    Stiffness and preload terms left out (they depend on the stroke, not the rate).
+    ``bouc_wen``: c0 x' + alpha z_sat sign(x'). ``spencer``: with z saturated and
+    the slow k0 spring neglected, the element slides at
+    w' = (c1 x' - alpha z_sat sign w') / (c0 + c1) once |c1 x'| > alpha z_sat,
+    giving c1 (c0 x' + alpha z_sat sign x') / (c0 + c1); below that the element
+    holds (w' = 0) and the force is c1 x' (the pre-yield roll-off). Continuous
+    at the yield rate.
+    """
+    rate = np.asarray(stroke_rate_m_per_s, dtype=float) / M_PER_MM
+    sign = np.sign(rate)
+    damper = damper_for(params)
+    if isinstance(damper, SpencerDamper):
+        c = damper.coefficients(command)
+        z_sat = (c.A_per_mm / (c.gamma_per_mm + c.beta_per_mm)) ** (1.0 / c.n)
+        hyst = c.alpha_N * z_sat
+        post = c.c1_N_s_per_mm * (c.c0_N_s_per_mm * rate + hyst * sign) / (
+            c.c0_N_s_per_mm + c.c1_N_s_per_mm)
+        return np.where(np.abs(c.c1_N_s_per_mm * rate) <= hyst, c.c1_N_s_per_mm * rate, post)
+    c = damper.coefficients(command)
+    return c.c0_N_s_per_m * rate * M_PER_MM + c.alpha_N * c.z_saturation * sign
+
+
+def quasi_static_band(params: DamperParams, stroke_rate_m_per_s: ArrayLike
+                      ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Quasi-static forces (N) at command 0 and at the maximum: the band the damper spans."""
+    return (quasi_static_force(params, stroke_rate_m_per_s, 0.0),
+            quasi_static_force(params, stroke_rate_m_per_s, params.current_max_A))
 
 
 def damper_for(params: DamperParams) -> BoucWenDamper | SpencerDamper:

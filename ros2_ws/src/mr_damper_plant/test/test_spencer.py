@@ -1,0 +1,112 @@
+"""Spencer (modified Bouc-Wen) model: NumPy reference = numba twin, physics, YAML, dispatch."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mr_damper_plant.bench_records import paper_damper_in_volts, spencer_1997_params
+from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import DamperParams, ParameterError, load_damper
+from mr_damper_plant.quarter_car import QuarterCar
+from mr_damper_plant.spencer import (
+    SpencerDamper, damper_for, driver_lag, driver_lag_reference, quasi_static_band,
+    quasi_static_force, simulate_record_force)
+
+RATE_HZ = 3000.0
+
+
+def _stroke(n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / RATE_HZ
+    phase = rng.uniform(0, 6)
+    x = 0.008 * np.sin(2 * np.pi * 3.0 * t + phase) + 0.002 * np.sin(2 * np.pi * 11 * t)
+    v = (0.008 * 2 * np.pi * 3.0 * np.cos(2 * np.pi * 3.0 * t + phase)
+         + 0.002 * 2 * np.pi * 11 * np.cos(2 * np.pi * 11 * t))
+    return t, x, v
+
+
+def test_numba_twin_equals_numpy_reference() -> None:
+    params = spencer_1997_params()
+    t, x, v = _stroke(3000)
+    command = np.clip(np.random.default_rng(1).uniform(-0.2, 2.5, t.size), 0, None)
+    u = driver_lag(command, 1 / RATE_HZ, params.lag_rate_per_s)
+    ref, z_ref, w_ref = SpencerDamper(params).simulate(x, v, u, 1 / RATE_HZ, z0=0.3, w0_mm=0.1,
+                                                        include_preload=True)
+    fast = simulate_record_force(params, t, x, v, u, z0=0.3, w0_mm=0.1, apply_lag=False)
+    np.testing.assert_allclose(fast, ref, rtol=1e-10, atol=1e-8)
+    assert np.ptp(ref) > 1000  # a real force history, not zeros
+    assert np.max(np.abs(z_ref)) < 1.0 and np.ptp(w_ref) > 1.0
+
+
+def test_lag_twins_agree_and_are_a_first_order_step_response() -> None:
+    command = np.r_[np.zeros(10), np.full(600, 2.0)]
+    dt, rate = 1 / RATE_HZ, 150.0
+    lagged = driver_lag(command, dt, rate)
+    np.testing.assert_allclose(lagged, driver_lag_reference(command, dt, rate), atol=1e-12)
+    k = np.arange(1, 600)
+    np.testing.assert_allclose(lagged[10 + k - 1], 2.0 * (1 - np.exp(-rate * dt * k)),
+                               rtol=1e-12)
+    np.testing.assert_array_equal(driver_lag(command, dt, 0.0), command)
+
+
+def test_spencer_rolls_off_at_low_velocity_and_matches_its_quasi_static_force() -> None:
+    params = spencer_1997_params()
+    rates = np.array([0.002, 0.01, 0.1, 0.3])
+    # Steady constant-velocity run, long enough for z to saturate; the slow k0 spring's
+    # share c1 k0 w / (c0 + c1), which the quasi-static force leaves out, is added back.
+    c = SpencerDamper(params).coefficients(1.0)
+    for rate in rates:
+        n = 600
+        t = np.arange(n) / RATE_HZ
+        x = rate * t
+        force, _, w = SpencerDamper(params).simulate(x, np.full(n, rate), np.full(n, 1.0),
+                                                     1 / RATE_HZ)
+        spring = c.c1_N_s_per_mm * c.k0_N_per_mm * w[-1] / (c.c0_N_s_per_mm + c.c1_N_s_per_mm)
+        expected = quasi_static_force(params, rate, 1.0) + c.k1_N_per_mm * x[-1] * 1e3 + spring
+        assert force[-1] == pytest.approx(float(expected), rel=0.01)
+    low, high = quasi_static_band(params, rates)
+    assert np.all(high > low) and np.all(low > 0)
+    # Pre-yield: the force is c1 x' (the internal damper), far below alpha z_sat.
+    assert quasi_static_force(params, 0.002, 1.0) == pytest.approx(
+        np.polyval(params.c1_N_s_per_mm, 1.0) * 2.0, rel=1e-9)
+
+
+def test_bouc_wen_quasi_static_force_is_c0_v_plus_saturated_hysteresis() -> None:
+    params = load_damper()
+    coeffs = BoucWenDamper(params).coefficients(0.5)
+    got = quasi_static_force(params, np.array([-0.2, 0.2]), 0.5)
+    want = coeffs.c0_N_s_per_m * 0.2 + coeffs.alpha_N * coeffs.z_saturation
+    np.testing.assert_allclose(got, [-want, want], rtol=1e-12)
+
+
+def test_yaml_round_trip_and_validation(tmp_path) -> None:
+    params = spencer_1997_params()
+    path = tmp_path / 'spencer.yaml'
+    params.to_yaml(path, header='test')
+    back = load_damper(path)
+    assert back == params and back.model == 'spencer' and back.command == 'voltage_V'
+    # The paper's YAML form is unchanged: no optional keys written for it.
+    assert set(load_damper().to_mapping()) == {
+        'c0_N_s_per_mm', 'A', 'alpha_N', 'beta', 'gamma', 'n', 'k0_N_per_mm', 'x0_mm',
+        'current_max_A'}
+    mapping = params.to_mapping()
+    for key, value, message in (('model', 'spencr', 'model must be one of'),
+                                ('command', 'volts', 'command must be one of'),
+                                ('lag_rate_per_s', -1.0, 'lag_rate_per_s must be >= 0'),
+                                ('c1_N_s_per_mm', [0.0], 'c1_N_s_per_mm must stay > 0')):
+        with pytest.raises(ParameterError, match=message):
+            DamperParams.from_mapping({**mapping, key: value}, 'x.yaml')
+
+
+def test_dispatch_and_the_plant_takes_the_identified_lag() -> None:
+    assert isinstance(damper_for(spencer_1997_params()), SpencerDamper)
+    bw = paper_damper_in_volts(lag_rate_per_s=200.0)
+    assert isinstance(damper_for(bw), BoucWenDamper)
+    with pytest.raises(ValueError, match='bouc_wen parameter set'):
+        BoucWenDamper(spencer_1997_params())
+    car = QuarterCar(damper=BoucWenDamper(bw))
+    assert car.params.coil_time_constant_s == pytest.approx(1 / 200.0)
+    car.step(np.array([2.25]), np.zeros(1), np.zeros(1))
+    # One 1 ms step of a 5 ms lag: 1 - exp(-0.2) of the command.
+    assert car.current[0] == pytest.approx(2.25 * (1 - np.exp(-0.2)), rel=1e-9)
+    assert QuarterCar().params.coil_time_constant_s == 0.0

@@ -73,7 +73,7 @@ import json
 import math
 import time as _time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -540,6 +540,9 @@ def fit_family(name: str, records: Sequence[Record], parts: Sequence[tuple[int, 
     command = records[0].command_kind
     try:
         params = family.params(final.x, theta, command)
+        if all(r.constant_command for r in records):
+            # A constant command leaves the lag unseen (each record starts in steady state).
+            params = replace(params, lag_rate_per_s=0.0)
     except ParameterError as exc:
         raise BenchDataError(f'the identified {name} laws are not physical ({exc}); the data do '
                              f'not determine a valid damper') from None

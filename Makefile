@@ -34,7 +34,7 @@ demo: setup
 
 test: setup
 	$(ENV)
-	python -m pytest -q tests
+	python -m pytest -q tests ros2_ws/src/mr_damper_plant/test
 
 study: setup
 	$(ENV)

@@ -46,7 +46,7 @@ from .damper import M_PER_MM, BoucWenDamper, z_update, BoucWenCoefficients
 from .kernels import z_step
 from .params import DamperParams
 
-__all__ = ['SpencerCoefficients', 'SpencerDamper', 'spencer_step', 'spencer_run',
+__all__ = ['SpencerCoefficients', 'SpencerDamper', 'spencer_update', 'spencer_step', 'spencer_run',
            'driver_lag', 'driver_lag_reference', 'damper_for', 'simulate_record_force',
            'quasi_static_force', 'quasi_static_band']
 
@@ -143,19 +143,8 @@ class SpencerDamper:
         z[..., 0], w[..., 0] = z_now, w_now
         for k in range(1, x.shape[-1]):
             at = (Ellipsis, k)
-            c0, c1, k0, alpha = c.c0_N_s_per_mm[at], c.c1_N_s_per_mm[at], c.k0_N_per_mm[at], \
-                c.alpha_N[at]
-            amp, beta, gamma, n = c.A_per_mm[at], c.beta_per_mm[at], c.gamma_per_mm[at], c.n[at]
-            pred = c1 * (x[at] - x[..., k - 1]) - dt_s * (alpha * z_now + k0 * w_now)
-            s = np.where(pred >= 0.0, 1.0, -1.0)
-            absz = np.abs(z_now)
-            slope = np.maximum(amp - gamma * s * z_now * absz ** (n - 1.0) - beta * absz ** n, 0.0)
-            dw = pred / (c0 + c1 + dt_s * (k0 + alpha * slope))
-            bw = BoucWenCoefficients(c0_N_s_per_m=0.0, k0_N_per_m=0.0, preload_N=0.0,
-                                     alpha_N=0.0, A_per_mm=amp, beta_per_mm=beta,
-                                     gamma_per_mm=gamma, n=n)
-            z_now = z_update(z_now, dw * M_PER_MM, bw)
-            w_now = w_now + dw
+            z_now, w_now = spencer_update(z_now, w_now, x[at] - x[..., k - 1], dt_s,
+                                          _take(c, at))
             z[at], w[at] = z_now, w_now
         force = self.force(x * M_PER_MM, rate * M_PER_MM, z, w, c, include_preload)
         return force, z, w
@@ -172,6 +161,31 @@ class SpencerDamper:
                   + c.k0_N_per_mm * np.asarray(w_mm)) / (c.c0_N_s_per_mm + c.c1_N_s_per_mm)
         force = c.c1_N_s_per_mm * y_rate + c.k1_N_per_mm * x
         return force + c.preload_N if include_preload else force
+
+
+def _take(c: SpencerCoefficients, at) -> SpencerCoefficients:
+    return SpencerCoefficients(*(getattr(c, f)[at] for f in c.__dataclass_fields__))
+
+
+def spencer_update(z: ArrayLike, w_mm: ArrayLike, dx_mm: ArrayLike, dt_s: float,
+                   c: SpencerCoefficients) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One step of (z, w) over a stroke increment ``dx_mm`` (mm) lasting ``dt_s``, vectorised.
+
+    The linearly implicit step of the module docstring; coefficients broadcast to ``z``.
+    """
+    z = np.asarray(z, dtype=float)
+    w_mm = np.asarray(w_mm, dtype=float)
+    pred = c.c1_N_s_per_mm * np.asarray(dx_mm) - dt_s * (c.alpha_N * z + c.k0_N_per_mm * w_mm)
+    s = np.where(pred >= 0.0, 1.0, -1.0)
+    absz = np.abs(z)
+    slope = np.maximum(c.A_per_mm - c.gamma_per_mm * s * z * absz ** (c.n - 1.0)
+                       - c.beta_per_mm * absz ** c.n, 0.0)
+    dw = pred / (c.c0_N_s_per_mm + c.c1_N_s_per_mm
+                 + dt_s * (c.k0_N_per_mm + c.alpha_N * slope))
+    bw = BoucWenCoefficients(c0_N_s_per_m=0.0, k0_N_per_m=0.0, preload_N=0.0, alpha_N=0.0,
+                             A_per_mm=c.A_per_mm, beta_per_mm=c.beta_per_mm,
+                             gamma_per_mm=c.gamma_per_mm, n=c.n)
+    return z_update(z, dw * M_PER_MM, bw), w_mm + dw
 
 
 @njit(cache=True, inline='always')
@@ -218,16 +232,20 @@ def _lag_loop(command, decay, out):  # pragma: no cover - numba
 def driver_lag(command: ArrayLike, dt_s: float, rate_per_s: float) -> NDArray[np.float64]:
     """Effective command through the first-order driver/coil lag, shape of ``command``.
 
-    u_k = v_k + (u_{k-1} - v_k) exp(-eta dt): the exact response to a command
-    held over each sample, the plant's coil lag (``QuarterCar``). The record
-    is taken to start in steady state (u_0 = v_0). ``rate_per_s`` = 0 or inf: no lag.
+    ``command`` has shape (..., n_samples), time last. u_k = v_k + (u_{k-1} - v_k)
+    exp(-eta dt): the exact response to a command held over each sample, the
+    plant's coil lag (``QuarterCar``). Each row is taken to start in steady state
+    (u_0 = v_0). ``rate_per_s`` = 0 or inf: no lag.
     """
-    command = np.ascontiguousarray(command, dtype=float)
+    command = np.asarray(command, dtype=float)
     if not rate_per_s > 0 or math.isinf(rate_per_s) or command.size == 0:
         return command.copy()
-    out = np.empty_like(command)
-    _lag_loop(command, math.exp(-rate_per_s * dt_s), out)
-    return out
+    rows = np.ascontiguousarray(command.reshape(-1, command.shape[-1]))
+    out = np.empty_like(rows)
+    decay = math.exp(-rate_per_s * dt_s)
+    for i in range(rows.shape[0]):  # the compiled loop takes 1-D arrays only
+        _lag_loop(rows[i], decay, out[i])
+    return out.reshape(command.shape)
 
 
 def driver_lag_reference(command: ArrayLike, dt_s: float, rate_per_s: float
@@ -238,7 +256,8 @@ def driver_lag_reference(command: ArrayLike, dt_s: float, rate_per_s: float
     if not rate_per_s > 0:
         return command.copy()
     a = math.exp(-rate_per_s * dt_s)
-    return lfilter([1.0 - a], [1.0, -a], command, zi=np.array([a * command[0]]))[0]
+    zi = a * command[..., :1]
+    return lfilter([1.0 - a], [1.0, -a], command, axis=-1, zi=zi)[0]
 
 
 def quasi_static_force(params: DamperParams, stroke_rate_m_per_s: ArrayLike,

@@ -47,6 +47,9 @@ def test_lag_twins_agree_and_are_a_first_order_step_response() -> None:
     np.testing.assert_allclose(lagged[10 + k - 1], 2.0 * (1 - np.exp(-rate * dt * k)),
                                rtol=1e-12)
     np.testing.assert_array_equal(driver_lag(command, dt, 0.0), command)
+    rows = np.stack([command, command[::-1]])
+    np.testing.assert_allclose(driver_lag(rows, dt, rate), driver_lag_reference(rows, dt, rate),
+                               atol=1e-12)
 
 
 def test_spencer_rolls_off_at_low_velocity_and_matches_its_quasi_static_force() -> None:
@@ -110,3 +113,30 @@ def test_dispatch_and_the_plant_takes_the_identified_lag() -> None:
     # One 1 ms step of a 5 ms lag: 1 - exp(-0.2) of the command.
     assert car.current[0] == pytest.approx(2.25 * (1 - np.exp(-0.2)), rel=1e-9)
     assert QuarterCar().params.coil_time_constant_s == 0.0
+
+
+def test_spencer_plant_force_is_the_bench_models_along_its_own_stroke() -> None:
+    from mr_damper_plant.params import QuarterCarParams
+    from mr_damper_plant.spencer_car import SpencerQuarterCar, quarter_car_for
+    params = spencer_1997_params(lag_rate_per_s=100.0)
+    car = quarter_car_for(QuarterCarParams(), params, batch=2, dt_s=1e-3)
+    assert isinstance(car, SpencerQuarterCar)
+    rng = np.random.default_rng(4)
+    n = 1500
+    road = np.cumsum(rng.normal(0, 4e-4, (n + 1, 2)), axis=0)
+    commands = np.repeat(rng.uniform(0, 2.25, (n // 100, 2)), 100, axis=0)
+    rows = []
+    for k in range(n):
+        car.step(commands[k], road[k], road[k + 1])
+        m = car.measure()
+        rows.append((m.stroke, m.stroke_rate, m.current, m.damper_force))
+    stroke, rate, current, force = (np.array(col).T for col in zip(*rows))
+    # The lag is the damper YAML's: the effective command follows the held one through it.
+    np.testing.assert_allclose(current, driver_lag(np.r_[np.zeros((1, 2)), commands].T, 1e-3,
+                                                   100.0)[:, 1:], atol=1e-12)
+    # Along the plant's own stroke, from the plant's first state, the bench model agrees.
+    # The plant starts at rest (z = w = 0); its first sample is after one step, so prepend it.
+    ref, _, _ = SpencerDamper(params).simulate(np.c_[np.zeros(2), stroke], np.c_[np.zeros(2), rate],
+                                               np.c_[current[:, :1], current], 1e-3)
+    assert np.ptp(force) > 100 and np.ptp(stroke) > 1e-3
+    np.testing.assert_allclose(force, ref[:, 1:], rtol=0, atol=1e-9 * np.ptp(force))

@@ -49,8 +49,10 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from mr_damper_plant import BoucWenDamper, DamperParams, QuarterCar, load_damper, load_quarter_car
+from mr_damper_plant import DamperParams, load_damper, load_quarter_car
 from mr_damper_plant.roads import iso8608_road
+from mr_damper_plant.spencer import damper_for
+from mr_damper_plant.spencer_car import quarter_car_for
 
 __all__ = [
     'INPUT_NAMES', 'OUTPUT_NAME', 'Scenario', 'DatasetRecipe', 'InverseDataset',
@@ -260,15 +262,16 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
     scenarios = tuple(scenarios)
     if not scenarios:
         raise ValueError('generate_split needs at least one scenario')
-    damper = BoucWenDamper(load_damper() if damper_params is None else damper_params)
+    # Either model family (the YAML's ``model``), with its driver lag as the coil lag.
+    damper = damper_for(load_damper() if damper_params is None else damper_params)
     n_steps = int(round(duration_s / dt_s))
     shape = (len(scenarios), n_steps)
     stroke, rate, force, current, z = (np.empty(shape) for _ in range(5))
     ratios = sorted({s.installation_ratio for s in scenarios})
     for ratio in ratios:
         rows = [i for i, s in enumerate(scenarios) if s.installation_ratio == ratio]
-        car = QuarterCar(load_quarter_car(installation_ratio=ratio), damper, batch=len(rows),
-                         dt_s=dt_s)
+        car = quarter_car_for(load_quarter_car(installation_ratio=ratio), damper,
+                              batch=len(rows), dt_s=dt_s)
         roads = np.stack([iso8608_road(scenarios[i].road_class, scenarios[i].speed_m_per_s,
                                        duration_s, dt_s, scenarios[i].seed) for i in rows])
         # The current's seed is derived from the road seed, so each run is reproducible alone.

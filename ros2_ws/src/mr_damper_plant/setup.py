@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'damper_bench = mr_damper_plant.bench:main',
+            'damper_bench_records = mr_damper_plant.bench_records:main',
             'identify_damper = mr_damper_plant.identify:main',
             'plant_node = mr_damper_plant.plant_node:main',
         ],

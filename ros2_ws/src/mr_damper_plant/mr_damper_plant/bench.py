@@ -245,9 +245,13 @@ def run_bench(damper: BoucWenDamper, conditions: Sequence[BenchCondition],
     for (amplitude, frequency), indices in groups.items():
         time, stroke, rate = sine_stroke(amplitude, frequency, sample_rate_hz, cycles)
         currents = np.array([conditions[i].current_A for i in indices])[:, None]
-        force, _ = damper.simulate(np.broadcast_to(stroke, (len(indices), stroke.size)),
-                                   np.broadcast_to(rate, (len(indices), stroke.size)),
-                                   currents, z0=0.0, include_preload=True)
+        strokes = np.broadcast_to(stroke, (len(indices), stroke.size))
+        rates = np.broadcast_to(rate, (len(indices), stroke.size))
+        if getattr(damper.params, 'model', 'bouc_wen') == 'spencer':  # SpencerDamper: needs dt
+            force = damper.simulate(strokes, rates, currents, 1.0 / sample_rate_hz, z0=0.0,
+                                    include_preload=True)[0]
+        else:
+            force, _ = damper.simulate(strokes, rates, currents, z0=0.0, include_preload=True)
         for row, index in enumerate(indices):
             cond = conditions[index]
             records[index] = BenchRecord(
@@ -447,8 +451,11 @@ def write_bench(out_dir: str | Path, damper: BoucWenDamper | DamperParams | None
     list of Path
         The CSV files, in the order of ``conditions``.
     """
-    if damper is None or isinstance(damper, DamperParams):
-        damper = BoucWenDamper(damper)
+    if damper is None:
+        damper = BoucWenDamper()
+    elif isinstance(damper, DamperParams):
+        from .spencer import damper_for  # either family, by the YAML's model
+        damper = damper_for(damper)
     conditions = bench_conditions() if conditions is None else list(conditions)
     names = [c.name for c in conditions]
     if len(set(names)) != len(names):

@@ -19,19 +19,28 @@ Every random draw comes from one ``numpy.random.default_rng(seed)``.
 
 :func:`spencer_1997_params` and :func:`paper_damper_in_volts` are the two
 hidden truths of the tests and the benchmark.
+
+``damper_bench_records --out DIR [--damper YAML | --truth spencer|bouc_wen] [--duration-s 30]
+[--rate-hz 3000] ...`` writes one such record as a CSV (and a manifest with the truth).
 """
 from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .damper import M_PER_MM
-from .identify_records import Record
-from .params import DamperParams, load_damper
+from .identify_records import Record, write_record_csv
+from .params import DamperParams, ParameterError, load_damper
 from .spencer import driver_lag, simulate_record_force
 
 __all__ = ['spencer_1997_params', 'paper_damper_in_volts', 'broadband_stroke',
-           'switching_command', 'synthetic_record']
+           'switching_command', 'synthetic_record', 'main']
 
 
 def spencer_1997_params(lag_rate_per_s: float = 190.0) -> DamperParams:
@@ -129,3 +138,50 @@ def synthetic_record(params: DamperParams, duration_s: float = 30.0, rate_hz: fl
     return Record(time_s=time, displacement_m=x, velocity_m_per_s=v, command=reading,
                   force_N=force, command_kind=params.command, command_min=float(reading.min()),
                   name=name), clean
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line: write one synthetic record CSV and its manifest; exit 2 on bad input."""
+    parser = argparse.ArgumentParser(prog='damper_bench_records', description=__doc__.splitlines()[0])
+    parser.add_argument('--out', required=True, type=Path, help='output directory')
+    parser.add_argument('--damper', type=Path, default=None, help='damper YAML (the truth)')
+    parser.add_argument('--truth', choices=('spencer', 'bouc_wen'), default='spencer',
+                        help='built-in truth when no --damper: Spencer 1997 or the paper in V')
+    parser.add_argument('--lag-rate', type=float, default=None,
+                        help='driver lag rate constant, 1/s (default: the truth\'s)')
+    parser.add_argument('--duration-s', type=float, default=30.0)
+    parser.add_argument('--rate-hz', type=float, default=3000.0)
+    parser.add_argument('--amplitude-mm', type=float, default=8.0)
+    parser.add_argument('--v-max', type=float, default=1.0, help='peak stroke rate, m/s')
+    parser.add_argument('--noise', type=float, default=0.01,
+                        help='force noise, fraction of the RMS force')
+    parser.add_argument('--seed', type=int, default=0)
+    args = parser.parse_args(argv)
+    try:
+        if args.damper is not None:
+            truth = load_damper(args.damper)
+        else:
+            truth = spencer_1997_params() if args.truth == 'spencer' else paper_damper_in_volts()
+        if args.lag_rate is not None:
+            from dataclasses import replace
+            truth = replace(truth, lag_rate_per_s=args.lag_rate)
+        for name in ('duration_s', 'rate_hz', 'amplitude_mm', 'v_max'):
+            if not getattr(args, name) > 0:
+                raise ValueError(f'--{name.replace("_", "-")} must be > 0')
+        record, _ = synthetic_record(truth, args.duration_s, args.rate_hz, args.amplitude_mm,
+                                     args.v_max, args.noise, seed=args.seed, name='record')
+        args.out.mkdir(parents=True, exist_ok=True)
+        path = write_record_csv(args.out / 'record.csv', record)
+        (args.out / 'record_manifest.json').write_text(json.dumps({
+            'truth': truth.to_mapping(), 'duration_s': args.duration_s,
+            'rate_hz': args.rate_hz, 'amplitude_mm': args.amplitude_mm, 'v_max': args.v_max,
+            'noise_fraction': args.noise, 'seed': args.seed}, indent=2) + '\n')
+    except (ParameterError, ValueError, OSError) as exc:
+        print(f'damper_bench_records: {exc}', file=sys.stderr)
+        return 2
+    print(f'damper_bench_records: wrote {path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -164,3 +164,27 @@ def test_inverse_training_data_from_either_family_carries_the_lag() -> None:
                    else -params.k0_N_per_mm[0]) * params.x0_mm[0]
         err = model[200:] - preload - force[0][200:]
         assert np.sqrt(np.mean(err ** 2)) < 0.01 * np.std(force[0])
+
+
+def test_condition_bench_and_record_bench_take_a_spencer_yaml(tmp_path) -> None:
+    from mr_damper_plant.bench import bench_conditions, read_bench_csv, write_bench
+    from mr_damper_plant.bench_records import main as records_main
+    from mr_damper_plant.identify_records import read_record_csv
+    params = spencer_1997_params()
+    yaml_path = tmp_path / 'spencer.yaml'
+    params.to_yaml(yaml_path)
+    paths = write_bench(tmp_path / 'bench', load_damper(yaml_path), plot=False,
+                        conditions=bench_conditions([0.0, 2.25], [5.0], [2.0]))
+    low, high = (read_bench_csv(p) for p in paths)
+    t = low.time_s
+    want, _, _ = SpencerDamper(params).simulate(high.displacement_m, high.velocity_m_per_s,
+                                                2.25, t[1] - t[0], include_preload=True)
+    np.testing.assert_allclose(high.force_N, want, rtol=1e-6, atol=1e-3)  # CSV: 10 digits
+    assert np.ptp(high.force_N) > 1.5 * np.ptp(low.force_N)  # the command does stiffen it
+    assert records_main(['--out', str(tmp_path / 'rec'), '--damper', str(yaml_path),
+                         '--duration-s', '2', '--rate-hz', '1000', '--seed', '3']) == 0
+    record = read_record_csv(tmp_path / 'rec' / 'record.csv')
+    assert record.command_kind == 'voltage_V' and record.clipped > 0
+    assert record.time_s.size == 2001 and np.max(np.abs(record.velocity_m_per_s)) <= 1.0 + 1e-9
+    assert records_main(['--out', str(tmp_path / 'bad'), '--duration-s', '-1']) == 2
+    assert not (tmp_path / 'bad').exists()

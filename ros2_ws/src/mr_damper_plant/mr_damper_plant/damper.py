@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .params import DamperParams, load_damper
+from .params import DamperParams, ParameterError, load_damper
 
 __all__ = ['M_PER_MM', 'BoucWenCoefficients', 'BoucWenDamper', 'z_update']
 
@@ -147,8 +147,11 @@ class BoucWenDamper:
     def __init__(self, params: DamperParams | None = None) -> None:
         self.params = load_damper() if params is None else params
         if self.params.model != 'bouc_wen':
-            raise ValueError(f'BoucWenDamper needs a bouc_wen parameter set, got model '
-                             f'{self.params.model!r} (see mr_damper_plant.spencer.damper_for)')
+            # ParameterError: the plant node reports it as a bad damper file, one line.
+            raise ParameterError(f'BoucWenDamper needs a bouc_wen parameter set, got model '
+                                 f'{self.params.model!r}; the compiled plant takes bouc_wen '
+                                 f'only (SpencerQuarterCar, mr_damper_plant.spencer_car, '
+                                 f'takes spencer)')
 
     @property
     def current_max_A(self) -> float:

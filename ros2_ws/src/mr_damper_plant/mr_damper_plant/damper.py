@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .params import DamperParams, load_damper
+from .params import DamperParams, ParameterError, load_damper
 
 __all__ = ['M_PER_MM', 'BoucWenCoefficients', 'BoucWenDamper', 'z_update', 'BAND_FIELDS',
            'HYSTERESIS_RATE_SCALE_M_PER_S']
@@ -154,6 +154,12 @@ class BoucWenDamper:
     def __init__(self, params: DamperParams | None = None) -> None:
         self.params = load_damper() if params is None else params
         self._band: NDArray[np.float64] | None = None
+        if self.params.model != 'bouc_wen':
+            # ParameterError: the plant node reports it as a bad damper file, one line.
+            raise ParameterError(f'BoucWenDamper needs a bouc_wen parameter set, got model '
+                                 f'{self.params.model!r}; the compiled plant takes bouc_wen '
+                                 f'only (SpencerQuarterCar, mr_damper_plant.spencer_car, '
+                                 f'takes spencer)')
 
     @property
     def current_max_A(self) -> float:

@@ -43,7 +43,7 @@ study: setup
 
 bench: setup
 	$(ENV)
-	python benchmarks/run_all.py $(if $(OUT),--out $(OUT),)
+	python benchmarks/run_all.py $(if $(OUT),--out $(OUT),) $(if $(QUICK),--quick,)
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log .cache

@@ -5,6 +5,11 @@ Cases (each prints a row; all go to the JSON file ``--out``):
 * realtime, one process, 1 kHz: plant, controller, inverse on one EventsExecutor
   (the force path state -> request -> current -> plant, law fuzzy);
 * realtime, three processes (the console scripts), 500 Hz and 1 kHz;
+* realtime, three node processes plus the recorder (the ``run_graph --mode realtime``
+  layout) at 1 kHz: quiet with the realtime options on (``_rt``), and with both cores kept
+  busy by a background load of two CPU-bound processes at normal priority (started and
+  stopped here, bounded in time) with the options off (``_loaded``) and on (``_loaded_rt``);
+  ``loop_load`` says what the load achieved;
 * lockstep steps/s, one process and three processes (and one process with the recorder);
 * MCAP writes per second (raw CDR into :class:`McapWriter`, zstd chunks).
 
@@ -40,14 +45,53 @@ def _load() -> list[float]:
         return []
 
 
+#: The realtime options of the ``_rt`` cases (mr_common.runner.REALTIME_PARAMS).
+RT_OPTIONS = {'realtime_priority': 50, 'lock_memory': True, 'cpu_dma_latency_us': 0}
+_BURNER = ('import time, sys\n'
+           'end = time.monotonic() + float(sys.argv[1])\n'
+           'x = 0\n'
+           'while time.monotonic() < end:\n'
+           '    for _ in range(10000):\n'
+           '        x += 1\n')
+
+
+class CpuLoad:
+    """``n`` CPU-bound processes at normal priority, each ending by itself after
+    ``seconds`` and killed on exit; :attr:`share` is the CPU each got (1.0 = a whole core)."""
+
+    def __init__(self, n: int, seconds: float) -> None:
+        self.n, self.seconds = n, seconds
+        self.procs: list = []
+        self.share: float | None = None
+
+    def __enter__(self) -> 'CpuLoad':
+        import subprocess
+        self.procs = [subprocess.Popen([sys.executable, '-c', _BURNER, str(self.seconds)])
+                      for _ in range(self.n)]
+        self._t0 = time.monotonic()
+        time.sleep(0.5)  # let the scheduler see them busy before the loop starts
+        return self
+
+    def __exit__(self, *exc) -> None:
+        wall = time.monotonic() - self._t0
+        cpu = [c for c in (_proc_cpu_s(p.pid) for p in self.procs) if c is not None]
+        self.share = (sum(cpu) / len(cpu) / wall) if cpu and wall > 0 else None
+        for proc in self.procs:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+
+    def describe(self) -> dict:
+        return {'processes': self.n, 'kind': 'CPU-bound Python loop, normal priority',
+                'bounded_s': self.seconds,
+                'cpu_share_per_process': None if self.share is None else round(self.share, 3)}
+
+
 def _weights(directory: Path) -> tuple[str, str]:
-    """('' , 'shipped') if the shipped Elman weights exist, else a random Elman file of the
-    same format (same cost per call) and 'random test weights'."""
-    sys.path.insert(0, str(HERE.parent / 'tests'))
-    from test_graph_support import has_shipped_weights, write_test_weights
-    if has_shipped_weights():
-        return '', 'shipped Elman weights'
-    return write_test_weights(directory), 'random Elman weights (none shipped yet)'
+    """The shipped Elman weights ('' = the default), which every run of the graph uses."""
+    from mr_inverse_model.runtime import load_inverse
+    load_inverse()  # raises with a clear message if the shipped file is missing or corrupt
+    return '', 'shipped Elman weights'
 
 
 _TICK_S = 1.0 / os.sysconf('SC_CLK_TCK')
@@ -137,9 +181,9 @@ def in_process(cfg) -> dict:
     return out
 
 
-def separate(cfg, domain: int, work: Path) -> dict:
+def separate(cfg, domain: int, work: Path, tag: str | None = None) -> dict:
     from mr_suspension_control.run_graph import run_separate
-    tag = f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
+    tag = tag or f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
     stats = work / f'{tag}.json'
     cfg = replace(cfg, extra={'plant_node': {'stats_file': str(stats)}})
     logs = work / 'logs' / tag
@@ -232,6 +276,22 @@ def main(argv=None) -> dict:
                     replace(rt, loop_rate_hz=rate), domain, work)
             print('lockstep, 3 processes ...', flush=True)
             cases['lockstep_3proc'] = separate(ls, domain, work)
+            # The run_graph --mode realtime layout: three loop processes and the recorder.
+            layout = replace(rt, loop_rate_hz=1000.0)
+            rt_on = replace(layout, realtime=dict(RT_OPTIONS))
+            print('realtime, 3 processes + recorder, 1 kHz, realtime options on ...',
+                  flush=True)
+            cases['realtime_3proc_1khz_rt'] = separate(
+                replace(rt_on, record=str(work / 'rt.mcap')), domain, work, 'rt')
+            for name, cfg in (('realtime_3proc_1khz_loaded', layout),
+                              ('realtime_3proc_1khz_loaded_rt', rt_on)):
+                print(f'realtime, 3 processes + recorder, 1 kHz, two CPU burners, options '
+                      f'{"on" if cfg.realtime else "off"} ...', flush=True)
+                with CpuLoad(2, args.realtime_s + 40.0) as load:
+                    cases[name] = separate(replace(cfg, record=str(work / f'{name}.mcap')),
+                                           domain, work, name)
+                cases[name]['loop_load'] = load.describe()
+                figures['loop_load'] = load.describe()
     print('MCAP writes ...', flush=True)
     figures['mcap_write'] = mcap_rate()
     figures['machine']['load_end'] = _load()
@@ -259,6 +319,13 @@ def main(argv=None) -> dict:
     if 'realtime_3proc_500Hz' in cases:
         goals['realtime_3proc_500Hz stale <= 1 %'] = (
             cases['realtime_3proc_500Hz']['stale_fraction'] <= 0.01)
+    for name in ('realtime_3proc_1khz_rt', 'realtime_3proc_1khz_loaded_rt'):
+        if name in cases:
+            c = cases[name]
+            goals[f'{name} stale <= 0.5 %'] = c['stale_fraction'] <= 0.005
+            goals[f'{name} RTT p99 <= 0.7 ms'] = c['rtt_p99_ms'] <= 0.7
+            goals[f'{name} no fallback after the first command'] = (
+                c['fallback'] - c.get('startup_fallback', 0) == 0)
     figures['goals_met'] = goals
     for goal, met in goals.items():
         print(f"  goal {goal}: {'met' if met else 'NOT met'}")

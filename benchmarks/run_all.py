@@ -23,6 +23,13 @@ key                              figure
                                  EventsExecutor, 1 kHz, law fuzzy; an object of statistics:
 ``realtime_3proc_500hz``         the same as three processes (the console scripts), 500 Hz
 ``realtime_3proc_1khz``          three processes, 1 kHz
+``realtime_3proc_1khz_rt``       three loop processes + the recorder, 1 kHz, quiet, realtime
+                                 options on (SCHED_FIFO 50 from process start, mlockall,
+                                 /dev/cpu_dma_latency held at 0)
+``realtime_3proc_1khz_loaded``   the same layout with both cores kept busy by two CPU-bound
+                                 processes at normal priority, options off
+``realtime_3proc_1khz_loaded_rt``  the same load, options on
+``loop_load``                    the background load: processes, CPU share each got
   ``.achieved_rate_hz``          steps per second of wall time (Hz)
   ``.stale_fraction``            steps taken without the answer to the sample before (0..1)
   ``.rtt_p50_ms`` / ``p99`` /    round trip state -> force -> current -> plant (ms)
@@ -46,8 +53,10 @@ key                              figure
 ===============================  ===========================================================
 
 Options: ``--out DIR`` (default results/bench), ``--repeats N``, ``--realtime-s`` and
-``--lockstep-s`` (length of each graph case, default 5 s), ``--quick`` (1 repeat, 2 s
-cases, a GWO of 10 x 20: a smoke run whose GWO figure is not the full tuning),
+``--lockstep-s`` (length of each graph case, default 5 s), ``--quick`` (``make bench
+QUICK=1``: 1 repeat, 2 s cases, a GWO of 10 x 20: a smoke run whose GWO figure is not the
+full tuning), ROS domain ids from ``MRSUS_BENCH_DOMAINS`` or ``ROS_DOMAIN_ID`` (an id, a
+range A-B or a list; default 20-41),
 ``--skip gwo,inverse,graph``.
 """
 from __future__ import annotations
@@ -68,15 +77,42 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 #: ROS domain ids of the benchmark runs, one per run in turn: 20-41, clear of env.sh's 42 (a
 #: demo), the tests' 60-101, and below 102 (higher ids reach Linux's ephemeral ports).
-DOMAINS = range(20, 42)
+DEFAULT_DOMAINS = range(20, 42)
+
+
+def bench_domains(env: dict[str, str] | None = None) -> list[int]:
+    """Domain ids the benchmark runs take in turn: ``MRSUS_BENCH_DOMAINS`` or ``ROS_DOMAIN_ID``
+    as an id or a range ``A-B`` (inclusive) or a comma list, else :data:`DEFAULT_DOMAINS`
+    (also when ``ROS_DOMAIN_ID`` is only env.sh's default, the demo's 42)."""
+    env = os.environ if env is None else env
+    text = env.get('MRSUS_BENCH_DOMAINS') or (
+        '' if env.get('MRSUS_DOMAIN_DEFAULTED') else env.get('ROS_DOMAIN_ID', ''))
+    ids: list[int] = []
+    try:
+        for part in text.split(','):
+            part = part.strip()
+            if not part:
+                continue
+            lo, sep, hi = part.partition('-')
+            ids += list(range(int(lo), int(hi) + 1)) if sep else [int(lo)]
+    except ValueError:
+        raise SystemExit(f'run_all: error: bad ROS domain ids {text!r}; give N, A-B or a '
+                         'comma list') from None
+    if any(not 0 <= i <= 232 for i in ids):
+        raise SystemExit(f'run_all: error: ROS domain ids must lie in 0-232, got {text!r}')
+    return ids or list(DEFAULT_DOMAINS)
 
 REALTIME_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms',
-                 'rtt_max_ms', 'cpu_cores', 'fallback')
+                 'rtt_max_ms', 'cpu_cores', 'fallback', 'startup_fallback')
 UNITS = {'achieved_rate_hz': 'Hz', 'stale_fraction': 'fraction', 'rtt_p50_ms': 'ms',
-         'rtt_p99_ms': 'ms', 'rtt_max_ms': 'ms', 'cpu_cores': 'cores', 'fallback': 'steps'}
+         'rtt_p99_ms': 'ms', 'rtt_max_ms': 'ms', 'cpu_cores': 'cores', 'fallback': 'steps',
+         'startup_fallback': 'steps'}
 GRAPH_CASES = {'realtime_inproc_1khz': 'realtime_1proc_1000Hz',
                'realtime_3proc_500hz': 'realtime_3proc_500Hz',
-               'realtime_3proc_1khz': 'realtime_3proc_1000Hz'}
+               'realtime_3proc_1khz': 'realtime_3proc_1000Hz',
+               'realtime_3proc_1khz_rt': 'realtime_3proc_1khz_rt',
+               'realtime_3proc_1khz_loaded': 'realtime_3proc_1khz_loaded',
+               'realtime_3proc_1khz_loaded_rt': 'realtime_3proc_1khz_loaded_rt'}
 
 
 def stat(values: list[Any], unit: str) -> dict[str, Any]:
@@ -179,7 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     raw.mkdir(parents=True, exist_ok=True)
     t_start = time.monotonic()
     figures: dict[str, Any] = {'machine': machine()}
-    domain = itertools.cycle(DOMAINS)
+    domains = bench_domains()
+    domain = itertools.cycle(domains)
 
     with tempfile.TemporaryDirectory(prefix='mrsus_bench_') as tmp:
         weights_dir = None
@@ -223,8 +260,15 @@ def main(argv: list[str] | None = None) -> int:
 
     if graph_runs:
         for key, case in GRAPH_CASES.items():
-            figures[key] = {k: stat([g['cases'][case].get(k) for g in graph_runs], UNITS[k])
-                            for k in REALTIME_KEYS}
+            if all(case in g['cases'] for g in graph_runs):
+                figures[key] = {k: stat([g['cases'][case].get(k) for g in graph_runs], UNITS[k])
+                                for k in REALTIME_KEYS}
+        loads = [g['loop_load'] for g in graph_runs if g.get('loop_load')]
+        if loads:
+            figures['loop_load'] = {
+                'processes': loads[0]['processes'], 'kind': loads[0]['kind'],
+                'cpu_share_per_process': stat([x['cpu_share_per_process'] for x in loads],
+                                              'cores')}
         figures['lockstep_inproc_steps_per_s'] = stat(
             [g['cases']['lockstep_1proc']['achieved_rate_hz'] for g in graph_runs], 'steps/s')
         figures['lockstep_3proc_steps_per_s'] = stat(
@@ -262,8 +306,7 @@ def main(argv: list[str] | None = None) -> int:
                            'lockstep_s': args.lockstep_s, 'quick': args.quick,
                            'skipped': sorted(skip), 'weights': weights_note,
                            'statistic': 'median, min and max over the repeats',
-                           'domain_ids': f'{DOMAINS.start}-{DOMAINS.stop - 1}, one per '
-                                         'benchmark run in turn',
+                           'domain_ids': f'{domains}, one per benchmark run in turn',
                            'bench_wall_s': round(time.monotonic() - t_start, 1)}
     path = out / 'bench.json'
     path.write_text(json.dumps(figures, indent=1) + '\n')
@@ -294,8 +337,23 @@ def _goals(figures: dict) -> dict[str, bool | None]:
             _median(figures, 'realtime_inproc_1khz', 'rtt_p99_ms'), lambda v: v <= 1.0),
         'realtime_3proc_500hz stale <= 1 %': check(
             _median(figures, 'realtime_3proc_500hz', 'stale_fraction'), lambda v: v <= 0.01),
-        'lockstep_inproc >= 10000 steps/s': check(
-            _median(figures, 'lockstep_inproc_steps_per_s'), lambda v: v >= 1e4),
+        'lockstep_inproc >= 20000 steps/s (fuzzy)': check(
+            _median(figures, 'lockstep_inproc_steps_per_s'), lambda v: v >= 2e4),
+        'lockstep_3proc >= 5000 steps/s': check(
+            _median(figures, 'lockstep_3proc_steps_per_s'), lambda v: v >= 5e3),
+        'realtime_3proc_1khz_rt stale <= 0.5 %': check(
+            _median(figures, 'realtime_3proc_1khz_rt', 'stale_fraction'), lambda v: v <= 0.005),
+        'realtime_3proc_1khz_rt RTT p99 <= 0.7 ms': check(
+            _median(figures, 'realtime_3proc_1khz_rt', 'rtt_p99_ms'), lambda v: v <= 0.7),
+        'realtime_3proc_1khz_loaded_rt stale <= 0.5 %': check(
+            _median(figures, 'realtime_3proc_1khz_loaded_rt', 'stale_fraction'),
+            lambda v: v <= 0.005),
+        'realtime_3proc_1khz_loaded_rt RTT p99 <= 0.7 ms': check(
+            _median(figures, 'realtime_3proc_1khz_loaded_rt', 'rtt_p99_ms'), lambda v: v <= 0.7),
+        'realtime_3proc_1khz_loaded_rt no fallback after the first command': check(
+            _median(figures, 'realtime_3proc_1khz_loaded_rt', 'fallback'),
+            lambda v: v - (_median(figures, 'realtime_3proc_1khz_loaded_rt',
+                                   'startup_fallback') or 0) == 0),
         'inverse single call < 20 us': check(
             _median(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
     }

@@ -17,7 +17,9 @@ if [ -f "$_mrsus_root/ros2_ws/install/setup.bash" ]; then
 fi
 # ROS traffic stays on this machine (docs/architecture.md, section 5).
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
+if [ -z "${ROS_DOMAIN_ID:-}" ]; then
+  export ROS_DOMAIN_ID=42 MRSUS_DOMAIN_DEFAULTED=1  # the demo's; benchmarks then pick their own
+fi
 # numba does not see edits to a kernel called from another module's cached kernel, so the
 # cache lives under a hash of every source file that uses numba (found, not listed by hand).
 _mrsus_hash=$(grep -rl --include='*.py' -e 'numba' "$_mrsus_root"/ros2_ws/src 2>/dev/null | sort | xargs cat 2>/dev/null | md5sum | cut -c1-12)

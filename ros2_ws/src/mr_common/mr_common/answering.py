@@ -18,6 +18,7 @@ from rclpy.task import Future
 
 from . import diagnostics as diag
 from . import faults
+from . import loop_timing
 from . import params as cp
 from . import publishing
 from . import runner
@@ -69,6 +70,8 @@ class AnsweringNode(Node):
         self._send = self.faults.publish if self.faults.active else self._pub.publish
         self._refusals = diag.Refusals(self.get_logger())
         self._unmatched_seen = 0
+        self._refused_seen = 0
+        self._level = self._worst = loop_timing.OK
         self._pub_diag = publishing.CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
                                              t.DIAGNOSTICS)
         self._diag_timer = self.create_timer(params['diagnostics_period_s'],
@@ -133,13 +136,20 @@ class AnsweringNode(Node):
                 'dropped': self.dropped, 'unmatched': self.join.unmatched, 'bad_output': self.bad_output,
                 'repeats': self.repeats, 'resets': self.resets, **self.faults.report(),
                 diag.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count,
+                'level': loop_timing.LEVEL_NAMES[self._level],
+                'worst_level': loop_timing.LEVEL_NAMES[self._worst],
                 **runner.realtime_report()}
 
     def publish_diagnostics(self) -> None:
         if not self.context.ok():
             return
+        # WARN for a period in which inputs were refused or an answer was unusable.
+        refused = self.dropped + self.join.unmatched + self.bad_output
+        self._level = loop_timing.WARN if refused > self._refused_seen else loop_timing.OK
+        self._worst = max(self._worst, self._level)
+        self._refused_seen = refused
         status = diag.diagnostic_status(self.get_fully_qualified_name(), self.hardware_id,
-                                        self.report())
+                                        self.report(), level=self._level)
         self._pub_diag.publish(diag.diagnostic_array(self.get_clock().now().to_msg(), [status]))
 
     def stop_reporting(self) -> None:

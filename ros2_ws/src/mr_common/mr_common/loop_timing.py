@@ -26,6 +26,7 @@ counter            meaning                                                     u
 steps              plant steps taken                                           --
 stale              steps with a command that does not answer the last sample   --
 fallback           steps with the fail-safe current (watchdog or timeout)      --
+startup_fallback   of those, realtime steps before the first valid command     --
 commands           command messages received (valid or not)                    --
 dropped            commands refused by the caller (NaN, out of range)          --
 late               valid commands that answer no awaited sample                --
@@ -41,10 +42,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ['LoopStats', 'RealtimeHold', 'LockstepGate', 'RESEND', 'FALLBACK']
+__all__ = ['LoopStats', 'RealtimeHold', 'LockstepGate', 'LoopHealth', 'RESEND', 'FALLBACK',
+           'OK', 'WARN', 'ERROR', 'LEVEL_NAMES']
 
 #: :meth:`LockstepGate.poll` results.
 RESEND, FALLBACK = 'resend', 'fallback'
+#: Levels of ``diagnostic_msgs/DiagnosticStatus`` (OK, WARN, ERROR) and their names.
+OK, WARN, ERROR = 0, 1, 2
+LEVEL_NAMES = ('OK', 'WARN', 'ERROR')
 
 
 class LoopStats:
@@ -62,6 +67,7 @@ class LoopStats:
         self.steps = 0
         self.stale = 0
         self.fallback = 0
+        self.startup_fallback = 0
         self.commands = 0
         self.dropped = 0
         self.late = 0
@@ -92,7 +98,8 @@ class LoopStats:
             'rtt_p50_ms': p50, 'rtt_p99_ms': p99, 'rtt_max_ms': peak,
             'stale': self.stale,
             'stale_fraction': self.stale / self.steps if self.steps else 0.0,
-            'fallback': self.fallback, 'commands': self.commands, 'dropped': self.dropped,
+            'fallback': self.fallback, 'startup_fallback': self.startup_fallback,
+            'commands': self.commands, 'dropped': self.dropped,
             'late': self.late, 'resent': self.resent,
         }
 
@@ -161,6 +168,8 @@ class RealtimeHold:
         if self.command_rx_ns is None or now_ns - self.command_rx_ns > self.timeout_ns:
             stats.fallback += 1
             stats.stale += 1
+            if self.command_rx_ns is None:  # the peers have not answered yet
+                stats.startup_fallback += 1
             return self.failsafe_current
         if self.command_stamp != self.last_stamp:
             stats.stale += 1
@@ -223,3 +232,48 @@ class LockstepGate:
             self.stats.stale += 1
             return FALLBACK
         return None
+
+
+class LoopHealth:
+    """The level a loop reports for each diagnostics period, from its :class:`LoopStats`.
+
+    Over the steps taken since the previous :meth:`update`: ERROR on any fail-safe
+    fallback (but those of a realtime start, before the first command ever came,
+    which are counted apart) or a stale fraction above ``error_stale``; WARN above
+    ``warn_stale``; else OK. The start-up steps do not count as stale for the level
+    either: no loop has answered yet. :attr:`worst` keeps the worst level of the run so far.
+
+    Parameters
+    ----------
+    warn_stale, error_stale : float
+        Stale fractions (0-1) of the period's steps.
+    """
+
+    def __init__(self, warn_stale: float = 0.01, error_stale: float = 0.10) -> None:
+        self.warn_stale = float(warn_stale)
+        self.error_stale = float(error_stale)
+        self.worst = OK
+        self.level = OK
+        self._steps = 0
+        self._stale = 0
+        self._fallback = 0
+
+    def update(self, stats: LoopStats) -> int:
+        """The level of the period that ends now (and start the next one)."""
+        startup = stats.startup_fallback
+        steps = stats.steps - self._steps
+        stale = stats.stale - startup - self._stale
+        fallback = stats.fallback - startup - self._fallback
+        self._steps = stats.steps
+        self._stale = stats.stale - startup
+        self._fallback = stats.fallback - startup
+        fraction = stale / steps if steps else 0.0
+        if fallback > 0 or fraction > self.error_stale:
+            level = ERROR
+        elif fraction > self.warn_stale:
+            level = WARN
+        else:
+            level = OK
+        self.level = level
+        self.worst = max(self.worst, level)
+        return level

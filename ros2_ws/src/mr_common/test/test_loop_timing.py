@@ -82,3 +82,28 @@ def test_stats_report():
     assert report['steps'] == 5 and report['achieved_rate_hz'] == pytest.approx(1000.0)
     assert report['rtt_max_ms'] == pytest.approx(0.4)  # capacity 4: the fifth is not kept
     assert report['stale_fraction'] == 0.0
+
+
+def test_health_levels_per_period():
+    stats = lt.LoopStats(4)
+    health = lt.LoopHealth()
+    hold = lt.RealtimeHold(stats, timeout_ns=MS, failsafe_current=0.0)
+    hold.sample_sent(1, 0)
+    hold.current_for_step(0)          # before any command: a start-up fallback
+    stats.stepped(0)
+    assert stats.startup_fallback == 1 and stats.fallback == 1
+    assert health.update(stats) == lt.OK   # the start does not make the loop unhealthy
+    for _ in range(98):
+        stats.stepped(0)
+    stats.stale += 2                   # 2 % stale in this period
+    assert health.update(stats) == lt.WARN
+    for _ in range(100):
+        stats.stepped(0)
+    stats.stale += 11                  # 11 %
+    assert health.update(stats) == lt.ERROR
+    for _ in range(100):
+        stats.stepped(0)
+    assert health.update(stats) == lt.OK and health.worst == lt.ERROR
+    stats.fallback += 1                # a watchdog fallback after the start
+    stats.stepped(0)
+    assert health.update(stats) == lt.ERROR

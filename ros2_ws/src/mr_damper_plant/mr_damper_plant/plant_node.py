@@ -147,6 +147,9 @@ class PlantNode(Node):
         self._road = road.tolist()  # floats: the one-sample path takes no arrays
         self._k = 0
         self.stats = loop_timing.LoopStats(self.n_steps + 1)
+        # WARN above 1 % stale commands in a diagnostics period, ERROR above 10 % or on any
+        # fail-safe fallback: a loop that misses its deadline says so.
+        self.health = loop_timing.LoopHealth()
         failsafe, timeout_ms = p['failsafe_current_A'], p['command_timeout_ms']
         self.hold = loop_timing.RealtimeHold(self.stats, int(timeout_ms * 1e6), failsafe,
                                              memory=_RTT_MEMORY)
@@ -329,6 +332,8 @@ class PlantNode(Node):
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
                     'current_max_A': self.current_max_A,
                     diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted,
+                    'level': loop_timing.LEVEL_NAMES[self.health.level],
+                    'worst_level': loop_timing.LEVEL_NAMES[self.health.worst],
                     **realtime_report()})
         for pub in (*self._pubs.values(), self._pub_clock):
             out[diag.PUBLISHED_PREFIX + pub.topic_name] = pub.count
@@ -340,10 +345,13 @@ class PlantNode(Node):
         if not self.context.ok():
             return
         done = self._phase == _DONE
+        level = self.health.update(self.stats) if self._phase != _WAITING else loop_timing.OK
+        if self.exit_code != 0:
+            level = self.health.worst = loop_timing.ERROR
         status = diag.diagnostic_status(self.get_fully_qualified_name(), 'mr_damper_plant',
                                         self.report(), message='complete' if done else
                                         ('running' if self._phase == _RUNNING else 'waiting'),
-                                        level=0 if self.exit_code == 0 else 2)
+                                        level=level)
         stamp = (wire.ns_to_time(max(self._last_stamp, 0)) if self.lockstep
                  else self.get_clock().now().to_msg())
         self._pub_diag.publish(diag.diagnostic_array(stamp, [status]))

@@ -43,6 +43,8 @@ class GraphConfig:
     quarter_car_yaml: str | None = None
     with_inverse: bool = True            #: start the inverse node (needed by force laws)
     settle_s: float | None = None
+    #: realtime options (mr_common.runner.REALTIME_PARAMS) of the loop nodes, not the recorder
+    realtime: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)  #: node -> params
 
     @property
@@ -78,6 +80,8 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
         if value:
             for params in target:
                 params[key] = str(value)
+    for params in (plant, controller, inverse):
+        params.update(cfg.realtime)
     out = {'plant_node': plant, 'controller_node': controller}
     if cfg.with_inverse or cfg.force_law:
         out['inverse_node'] = inverse

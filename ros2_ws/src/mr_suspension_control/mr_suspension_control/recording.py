@@ -344,6 +344,17 @@ class RunData:
                 'rms_deflection': float(rms(self.deflection)),
                 'rms_tire_load': float(rms(self.tire_load))}
 
+    def diagnostics_level(self) -> str:
+        """The worst diagnostics level any node reported over the run: OK, WARN or ERROR.
+
+        Each loop node carries ``worst_level`` in its diagnostics values; a
+        recording from before those existed reads as 'unknown'.
+        """
+        order = ('OK', 'WARN', 'ERROR')
+        levels = [values.get('worst_level') for values in (self.plant, *self.nodes.values())]
+        known = [order.index(v) for v in levels if v in order]
+        return order[max(known)] if known else 'unknown'
+
     def loop(self) -> dict[str, Any]:
         """The plant's loop statistics, as numbers where they are numbers."""
         out: dict[str, Any] = {}

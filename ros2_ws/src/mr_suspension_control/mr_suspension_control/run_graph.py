@@ -14,9 +14,14 @@ Default mode: **lockstep** at 1 kHz, 10 s simulated. Lockstep is
 deterministic and gives exactly the offline simulator's figures (a test
 holds them equal), whatever the load on the machine; its loop statistics are
 throughput (steps/s) and round trip. ``--mode realtime`` runs the plant on a
-steady-clock timer instead (default 500 Hz across processes, where this
-2-core machine keeps stale commands near 1 %; see docs/architecture.md, section 3) and
-reports achieved rate, round-trip percentiles and stale commands.
+steady-clock timer instead (1 kHz by default) and reports achieved rate,
+round-trip percentiles, stale commands and the worst diagnostics level any
+node reported (OK, WARN above 1 % stale in a period, ERROR above 10 % or on a
+fail-safe fallback). ``--realtime-priority N`` (with ``--lock-memory``,
+``--cpu-affinity``, ``--cpu-dma-latency-us``) starts the plant, controller and
+inverse processes with SCHED_FIFO from their first instruction, which is what
+holds 1 kHz across processes on a busy machine (docs/architecture.md, section 3);
+the recorder stays at normal priority, off the loop's path.
 
 Every process gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and the domain
 id (``--domain-id``, else ``$ROS_DOMAIN_ID``, else 42).
@@ -180,7 +185,9 @@ def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:
                      'rtt_p50_ms': loop.get('rtt_p50_ms'), 'rtt_p99_ms': loop.get('rtt_p99_ms'),
                      'rtt_max_ms': loop.get('rtt_max_ms'), 'steps': loop.get('steps'),
                      'stale': loop.get('stale'), 'fallback': loop.get('fallback'),
-                     'dropped': loop.get('dropped'), 'resent': loop.get('resent')},
+                     'dropped': loop.get('dropped'), 'resent': loop.get('resent'),
+                     'diagnostics_level': run.diagnostics_level(),
+                     'realtime': {k[3:]: v for k, v in loop.items() if k.startswith('rt_')}},
             'recorder': {'received': int(rec.get('received', -1)),
                          'written': int(rec.get('written', -1)),
                          'missing': int(rec.get('missing', -1))},
@@ -220,7 +227,8 @@ def _table(summary: dict[str, Any]) -> str:
                  ('round trip p50 (ms)', 'rtt_p50_ms', '{:.3f}'),
                  ('round trip p99 (ms)', 'rtt_p99_ms', '{:.3f}'),
                  ('stale commands (%)', 'stale_fraction', '{:.2f}'),
-                 ('fail-safe fallbacks', 'fallback', '{:d}')]
+                 ('fail-safe fallbacks', 'fallback', '{:d}'),
+                 ('worst diagnostics level', 'diagnostics_level', '{}')]
     for label, key, fmt in loop_rows:
         cells = []
         for n in names:
@@ -282,8 +290,7 @@ def main(argv: list[str] | None = None) -> int:
                         help=f'comma-separated laws, of {",".join(NODE_LAWS)} '
                         f'({", ".join(f"{a} = {n}" for a, n in ALIASES.items())})')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
-    parser.add_argument('--rate', type=float, default=None,
-                        help='loop rate (Hz); default 1000 in lockstep, 500 in realtime')
+    parser.add_argument('--rate', type=float, default=1000.0, help='loop rate (Hz), default 1000')
     parser.add_argument('--duration', type=float, default=10.0, help='simulated seconds per law')
     parser.add_argument('--road', default='iso8608_C')
     parser.add_argument('--seed', type=int, default=0)
@@ -296,6 +303,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--composed', action='store_true',
                         help='run all nodes in this process instead of one process each')
     parser.add_argument('--domain-id', type=int, default=None)
+    rt = parser.add_argument_group(
+        'realtime options of the plant, controller and inverse processes (not the recorder); '
+        'applied at process start, each falls back with a warning where the OS refuses')
+    rt.add_argument('--realtime-priority', type=int, default=0, metavar='N',
+                    help='SCHED_FIFO priority 1-98 (0 = off, the default)')
+    rt.add_argument('--lock-memory', action='store_true', help='mlockall in each loop process')
+    rt.add_argument('--cpu-affinity', default='', metavar='CORES',
+                    help="cores of the loop processes, comma-separated (default: any)")
+    rt.add_argument('--cpu-dma-latency-us', type=int, default=-1, metavar='US',
+                    help='hold /dev/cpu_dma_latency at this value while running (-1 = off)')
     parser.add_argument('--timeout', type=float, default=300.0, help='per law, seconds')
     args = parser.parse_args(argv)
 
@@ -304,7 +321,17 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [law for law in laws if law not in NODE_LAWS]
     if unknown or not laws:
         parser.error(f'unknown law(s) {unknown}; choose from {list(NODE_LAWS)}')
-    rate = args.rate or (1000.0 if args.mode == 'lockstep' else 500.0)
+    rate = args.rate
+    options = {'realtime_priority': args.realtime_priority, 'lock_memory': args.lock_memory,
+               'cpu_affinity': args.cpu_affinity, 'cpu_dma_latency_us': args.cpu_dma_latency_us}
+    try:
+        from mr_common.realtime import from_ros_args
+        from_ros_args(['--ros-args'] + [a for k, v in options.items()
+                                        for a in ('-p', f'{k}:={_ros_value(v)}')], 'run_graph')
+    except ValueError as exc:
+        parser.error(' '.join(str(exc).split()))
+    if not (10.0 <= rate <= 5000.0):
+        parser.error(f'--rate must lie in [10, 5000] Hz, got {rate:g}')
     domain = args.domain_id if args.domain_id is not None else int(
         os.environ.get('ROS_DOMAIN_ID', '42'))
     defaults = tuned_defaults(None, args.gains_profile)
@@ -333,7 +360,9 @@ def main(argv: list[str] | None = None) -> int:
     base = GraphConfig(mode=args.mode, duration_s=args.duration, loop_rate_hz=rate,
                        road=args.road, seed=args.seed, speed_m_per_s=speed,
                        installation_ratio=ratio, weights=args.weights,
-                       gains_profile=args.gains_profile, with_inverse=have_inverse)
+                       gains_profile=args.gains_profile, with_inverse=have_inverse,
+                       realtime={k: v for k, v in options.items()
+                                 if v not in (0, False, '', -1)})
     records: dict[str, Path] = {}
     t_all = time.monotonic()
     for law in laws:
@@ -354,7 +383,8 @@ def main(argv: list[str] | None = None) -> int:
     meta = {'mode': args.mode, 'loop_rate_hz': rate, 'duration_s': args.duration,
             'road': args.road, 'seed': args.seed, 'speed_m_per_s': speed,
             'installation_ratio': ratio, 'processes': 'composed' if args.composed else 'separate',
-            'gains': defaults.source, 'ros_domain_id': domain}
+            'gains': defaults.source, 'ros_domain_id': domain,
+            'realtime_options': {k: v for k, v in options.items() if v not in (0, False, '', -1)}}
     summary = summarise(records, meta)
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=float) + '\n')
     _plot(records, out / 'runs.png')

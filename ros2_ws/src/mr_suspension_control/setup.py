@@ -11,7 +11,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.json')),
         ('share/' + package_name + '/launch', glob('launch/*.py')),
     ],
     install_requires=['setuptools'],
@@ -29,6 +29,7 @@ setup(
             'run_study = mr_suspension_control.study:main',
             'tune_gwo = mr_suspension_control.gwo_cli:main',
             'recover_mcap = mr_suspension_control.recording:recover_main',
+            'live_view = mr_suspension_control.live_view:main',
         ],
     },
 )

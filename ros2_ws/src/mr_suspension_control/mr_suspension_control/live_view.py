@@ -1,0 +1,127 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""``live_view``: the graph's topics served to Foxglove over its WebSocket protocol, throttled.
+
+``ros2 run mr_suspension_control live_view --ros-args -p port:=8765``
+(or ``run_graph --live``), then in Foxglove: *Open connection* → *Foxglove WebSocket* →
+``ws://127.0.0.1:8765``, and *Import layout* ``config/foxglove_layout.json``.
+
+The node subscribes to every contract topic (relative names, so it follows a namespace)
+**best effort, volatile**: it sends no acknowledgements and asks the publishers to keep
+nothing for it, so a slow browser can never hold the loop back. It keeps the newest
+message per topic and forwards, at most ``max_rate_hz`` times a second per topic, the raw
+CDR bytes with their ros2msg schema (the same schemas the recorder writes), so Foxglove
+decodes them as it decodes a recording. The server listens on ``host`` (default
+``127.0.0.1``: nothing leaves this machine unless asked) and is the ``foxglove-sdk``
+package's (the C++ foxglove_bridge is not installable here).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+from mr_common import params as cp
+from mr_common import runner
+from mr_common import topics as t
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+
+from .recording import message_definition
+
+__all__ = ['LiveViewNode', 'LIVE_VIEW_PARAMS', 'main', 'live_qos']
+
+LIVE_VIEW_PARAMS = (
+    cp.Param('host', '127.0.0.1', 'address the WebSocket server listens on (127.0.0.1: this '
+             'machine only)'),
+    cp.Param('port', 8765, 'WebSocket port (0 = any free port, logged)', range=(0, 65535)),
+    cp.Param('max_rate_hz', 100.0, 'most messages forwarded per second and topic (the newest '
+             'is kept; 1 kHz is more than a browser plot needs)', range=(0.1, 5000.0)),
+    cp.Param('topics', [topic.name for topic in t.TOPICS], 'contract topics to serve'),
+)
+
+
+def live_qos() -> QoSProfile:
+    """Best effort, volatile, depth 1: compatible with the reliable publishers, costs them
+    nothing (no acknowledgements, no history kept for this reader)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+class LiveViewNode(Node):
+    """Contract topics -> Foxglove WebSocket, throttled per topic (see the module)."""
+
+    def __init__(self, node_name: str = 'live_view', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        p = cp.declare_parameters(self, LIVE_VIEW_PARAMS)
+        cp.check_unknown_parameters(self)
+        self.params = p
+        unknown = [name for name in p['topics'] if name not in t.TOPIC_BY_NAME]
+        if unknown:
+            raise cp.NodeParameterError(
+                f"parameter 'topics' = {unknown!r} is not allowed: each one of "
+                f"[{', '.join(topic.name for topic in t.TOPICS)}]")
+        import foxglove
+        try:
+            self.server = foxglove.start_server(name='mrsus', host=p['host'], port=p['port'])
+        except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
+            raise cp.NodeParameterError(
+                f"parameter 'port' = {p['port']!r} is not allowed: cannot serve on "
+                f"{p['host']}:{p['port']} ({' '.join(str(exc).split())}); pick a free port")
+        self.port = self.server.port
+        self.received: dict[str, int] = {}
+        self.forwarded: dict[str, int] = {}
+        self._latest: dict[str, tuple[bytes, int]] = {}
+        self._channels: dict[str, Any] = {}
+        self._subs = []
+        for name in p['topics']:
+            topic = t.TOPIC_BY_NAME[name]
+            resolved = self.resolve_topic_name(name)
+            schema = foxglove.Schema(name=topic.type_name, encoding='ros2msg',
+                                     data=message_definition(topic.type_name).encode())
+            self._channels[resolved] = foxglove.Channel(resolved, schema=schema,
+                                                        message_encoding='cdr')
+            self.received[resolved] = 0
+            self.forwarded[resolved] = 0
+            self._subs.append(self.create_subscription(
+                topic.msg_type, name, self._make_callback(resolved), live_qos(), raw=True))
+        self._timer = self.create_timer(1.0 / p['max_rate_hz'], self._forward,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.done = Future()  # runs until stopped
+        self.get_logger().info(f'serving {len(self._channels)} topics to Foxglove on '
+                               f"ws://{p['host']}:{self.port} at most {p['max_rate_hz']:g} "
+                               'messages/s per topic')
+
+    def _make_callback(self, topic: str):
+        latest = self._latest
+        received = self.received
+
+        def on_message(data: bytes) -> None:
+            latest[topic] = (data, time.time_ns())
+            received[topic] += 1
+        return on_message
+
+    def _forward(self) -> None:
+        """Send the newest message of each topic that has a new one."""
+        latest = self._latest  # the callbacks hold this dict: empty it, do not replace it
+        for topic, (data, stamp) in latest.items():
+            self._channels[topic].log(data, log_time=stamp)
+            self.forwarded[topic] += 1
+        latest.clear()
+
+    def finish(self) -> None:
+        self._timer.cancel()
+        self.server.stop()
+        self.get_logger().info(f'received {sum(self.received.values())}, forwarded '
+                               f'{sum(self.forwarded.values())} messages')
+
+
+def main(args: list[str] | None = None) -> int:
+    return runner.run_node('live_view', lambda context: LiveViewNode(context=context), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,118 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""The live view: contract topics reach a Foxglove WebSocket client, throttled, decodable."""
+import asyncio
+import json
+import struct
+import threading
+import time
+
+from graph_support import ros_env  # noqa: F401 - fixture
+import pytest
+
+
+def _client(port, want_topic, seconds, out):
+    import websockets
+
+    async def run():
+        uri = f'ws://127.0.0.1:{port}'
+        async with websockets.connect(uri, subprotocols=['foxglove.sdk.v1']) as ws:
+            channels = {}
+            deadline = time.monotonic() + seconds
+            subscribed = False
+            while time.monotonic() < deadline:
+                try:
+                    msg = await asyncio.wait_for(ws.recv(), timeout=0.5)
+                except asyncio.TimeoutError:
+                    continue
+                if isinstance(msg, str):
+                    data = json.loads(msg)
+                    out.setdefault('ops', []).append(data.get('op'))
+                    if data.get('op') == 'advertise':
+                        for ch in data['channels']:
+                            channels[ch['id']] = ch
+                        target = [c for c in channels.values() if c['topic'] == want_topic]
+                        if target and not subscribed:
+                            out['channel'] = target[0]
+                            await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                                {'id': 7, 'channelId': target[0]['id']}]}))
+                            subscribed = True
+                elif msg[0] == 1:  # MessageData: opcode, subscription id, log time, payload
+                    sub, log_time = struct.unpack_from('<IQ', msg, 1)
+                    out.setdefault('messages', []).append((sub, log_time, bytes(msg[13:])))
+    asyncio.run(run())
+
+
+def test_live_view_serves_the_contract_topics_throttled(ros_env):  # noqa: F811
+    import rclpy
+    from geometry_msgs.msg import TwistStamped
+    from mr_common import topics as t
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.serialization import deserialize_message
+
+    from mr_suspension_control.live_view import LiveViewNode
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    view = LiveViewNode(context=ctx, parameter_overrides=[
+        Parameter('port', value=0), Parameter('max_rate_hz', value=20.0)])
+    source = rclpy.create_node('source', context=ctx)
+    pub = source.create_publisher(TwistStamped, t.BODY_VELOCITY, t.publisher_qos())
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(view)
+    executor.add_node(source)
+    out: dict = {}
+    client = threading.Thread(target=_client, args=(view.port, '/body/velocity', 4.0, out))
+    client.start()
+    sent = 0
+    try:
+        t_end = time.monotonic() + 4.0
+        while time.monotonic() < t_end:
+            msg = TwistStamped()
+            msg.twist.linear.z = 0.001 * sent
+            pub.publish(msg)  # 1 kHz, as the plant
+            sent += 1
+            executor.spin_once(timeout_sec=0.001)
+        client.join(10)
+    finally:
+        view.finish()
+        for node in (view, source):
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=ctx)
+    assert 'serverInfo' in out.get('ops', []) and 'advertise' in out['ops']
+    channel = out['channel']
+    assert channel['encoding'] == 'cdr' and channel['schemaName'] == 'geometry_msgs/msg/TwistStamped'
+    assert channel['schemaEncoding'] == 'ros2msg'
+    messages = out.get('messages', [])
+    assert sent > 1000 and view.received['/body/velocity'] > 500
+    # Throttled to 20 per second: about 20 a second reached the client over ~3 s, not 1000.
+    assert 10 <= len(messages) <= 4.0 * 20 + 5, len(messages)
+    assert all(sub == 7 for sub, _, _ in messages)
+    decoded = deserialize_message(messages[-1][2], TwistStamped)
+    assert 0.0 < decoded.twist.linear.z <= 0.001 * sent
+
+
+def test_live_view_refuses_a_taken_port(ros_env):  # noqa: F811
+    import socket
+
+    import rclpy
+    from mr_common.params import NodeParameterError
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from mr_suspension_control.live_view import LiveViewNode
+
+    with socket.socket() as taken:
+        taken.bind(('127.0.0.1', 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        ctx = Context()
+        rclpy.init(context=ctx)
+        try:
+            with pytest.raises(NodeParameterError, match='cannot serve'):
+                LiveViewNode(context=ctx, parameter_overrides=[Parameter('port', value=port)])
+        finally:
+            rclpy.try_shutdown(context=ctx)

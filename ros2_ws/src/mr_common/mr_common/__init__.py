@@ -1,4 +1,7 @@
-"""mr_common: the mrsus topic contract and the plumbing every node shares.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+mr_common: the mrsus topic contract and the plumbing every node shares.
 
 Modules, one job each:
 

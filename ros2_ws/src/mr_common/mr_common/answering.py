@@ -1,4 +1,7 @@
-"""The shell shared by the nodes that answer the plant sample by sample.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The shell shared by the nodes that answer the plant sample by sample.
 
 The controller node and the inverse node both pair two inputs by the stamp
 of the plant sample, answer each sample once with that stamp, answer a
@@ -36,7 +39,8 @@ ANSWERING_PARAMS = (
 
 
 class AnsweringNode(Node):
-    """Base of the controller and inverse nodes (a thin ``Node`` subclass).
+    """
+    Base of the controller and inverse nodes (a thin ``Node`` subclass).
 
     Subclasses call :meth:`_start_answering` once their parameters are read,
     then create their subscriptions, whose callbacks hand validated values to

@@ -1,4 +1,7 @@
-"""Diagnostics: the ``DiagnosticStatus`` each node publishes, and throttled refusal logs.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Diagnostics: the ``DiagnosticStatus`` each node publishes, and throttled refusal logs.
 
 One ``diagnostic_msgs/DiagnosticStatus`` per node on ``diagnostics``: ``name``
 the node's fully qualified name, ``hardware_id`` its package (or the hardware
@@ -25,7 +28,8 @@ ROLE_KEY = 'role'
 
 
 class Refusals:
-    """Log refused inputs: at most once per ``period_s`` per key, with the count so far.
+    """
+    Log refused inputs: at most once per ``period_s`` per key, with the count so far.
 
     The counters the diagnostics carry stay in the nodes; this only makes the
     refusal visible in the log without flooding it at 1 kHz.

@@ -1,9 +1,11 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Test-only fault injection on a node's answers (drop a fraction, delay each)."""
 from __future__ import annotations
 
+from collections import deque
 import random
 import time
-from collections import deque
 from typing import Any, Callable
 
 from .params import Param
@@ -21,7 +23,8 @@ FAULT_PARAMS = (
 
 
 class FaultInjector:
-    """Test-only faults on a node's answers: drop a fraction, delay each by a fixed time.
+    """
+    Test-only faults on a node's answers: drop a fraction, delay each by a fixed time.
 
     ``publish(msg)`` replaces the node's publish call. A dropped answer is
     counted and never sent; a delayed one waits in a queue that a steady-clock

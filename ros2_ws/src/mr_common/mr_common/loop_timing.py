@@ -1,4 +1,7 @@
-"""The loop's scheduler, free of ROS: what a plant or a hardware bridge decides each sample.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The loop's scheduler, free of ROS: what a plant or a hardware bridge decides each sample.
 
 Two ways to run the loop, one object each, both counting into :class:`LoopStats`:
 
@@ -35,8 +38,8 @@ rtt                round trip of each answered sample                          n
 """
 from __future__ import annotations
 
-import math
 from collections import deque
+import math
 from typing import Any
 
 import numpy as np
@@ -48,12 +51,14 @@ RESEND, FALLBACK = 'resend', 'fallback'
 
 
 class LoopStats:
-    """Counters and round-trip times of one run (see the module table).
+    """
+    Counters and round-trip times of one run (see the module table).
 
     Parameters
     ----------
     capacity : int
         Round trips kept (one per sample at most; later ones are not stored).
+
     """
 
     def __init__(self, capacity: int) -> None:
@@ -98,7 +103,8 @@ class LoopStats:
 
 
 class RealtimeHold:
-    """Zero-order hold of the newest valid command, with a watchdog (see the module).
+    """
+    Zero-order hold of the newest valid command, with a watchdog (see the module).
 
     Parameters
     ----------
@@ -109,6 +115,7 @@ class RealtimeHold:
         Current (A) held when commands stop.
     memory : int
         Samples whose publish time is kept to measure round trips.
+
     """
 
     def __init__(self, stats: LoopStats, timeout_ns: int, failsafe_current: float,
@@ -137,8 +144,10 @@ class RealtimeHold:
             del self._sent[self._order.popleft()]
 
     def offer(self, stamp: int, current: float, now_ns: int) -> bool:
-        """A valid command answering sample ``stamp``; False (and counted late) if it answers
-        no tracked sample or is older than the one held."""
+        """
+        A valid command answering sample ``stamp``; False (and counted late) if it answers
+        no tracked sample or is older than the one held.
+        """
         sent = self._sent.get(stamp)
         if sent is None:
             self.stats.late += 1
@@ -153,7 +162,8 @@ class RealtimeHold:
         return True
 
     def current_for_step(self, now_ns: int) -> float:
-        """The current to step with now: the held command, or the fail-safe after the watchdog.
+        """
+        The current to step with now: the held command, or the fail-safe after the watchdog.
 
         Counts the step as stale (and as a fallback) where it applies.
         """
@@ -168,7 +178,8 @@ class RealtimeHold:
 
 
 class LockstepGate:
-    """Step when the answer to the awaited sample arrives (see the module).
+    """
+    Step when the answer to the awaited sample arrives (see the module).
 
     Parameters
     ----------
@@ -177,6 +188,7 @@ class LockstepGate:
         Wall time to wait for an answer before stepping with the fail-safe
         current; the sample is resent once at half of it.
     failsafe_current : float
+
     """
 
     def __init__(self, stats: LoopStats, timeout_ns: int, failsafe_current: float) -> None:
@@ -205,7 +217,8 @@ class LockstepGate:
         return True
 
     def poll(self, now_ns: int) -> str | None:
-        """What the waiting loop must do now: :data:`RESEND` once, then :data:`FALLBACK`.
+        """
+        What the waiting loop must do now: :data:`RESEND` once, then :data:`FALLBACK`.
 
         On :data:`FALLBACK` the step is counted as a fallback and stale and the
         caller steps with :attr:`failsafe_current`.

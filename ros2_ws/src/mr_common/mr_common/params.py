@@ -1,4 +1,7 @@
-"""Node parameters: declaration with descriptors and ranges, one-line errors.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Node parameters: declaration with descriptors and ranges, one-line errors.
 
 :func:`declare_parameters` declares a node's :class:`Param` set and turns
 every wrong value into one :class:`NodeParameterError` line naming the
@@ -7,8 +10,8 @@ misspelt names, which ROS would otherwise ignore silently.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -22,8 +25,10 @@ class NodeParameterError(ValueError):
 
 @dataclass(frozen=True)
 class Param:
-    """A node parameter: name, default (its type is the parameter's type), description, and
-    either a numeric range (inclusive) or a tuple of allowed strings."""
+    """
+    A node parameter: name, default (its type is the parameter's type), description, and
+    either a numeric range (inclusive) or a tuple of allowed strings.
+    """
 
     name: str
     default: Any
@@ -61,7 +66,8 @@ _TYPE_WORDS = {bool: 'a bool', int: 'an integer', float: 'a double', str: 'a str
 
 
 def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
-    """Declare ``params`` on ``node`` with descriptors; return {name: value}.
+    """
+    Declare ``params`` on ``node`` with descriptors; return {name: value}.
 
     An integer given for a double parameter (``-p rate:=500``) is taken as a
     double. Anything else that does not fit raises :class:`NodeParameterError`
@@ -102,7 +108,8 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
 
 
 def check_unknown_parameters(node: Any) -> None:
-    """Refuse parameter overrides (``-p``, ``--params-file``) the node does not declare.
+    """
+    Refuse parameter overrides (``-p``, ``--params-file``) the node does not declare.
 
     Call after every parameter is declared. A misspelt name would otherwise be
     ignored silently and the default used.

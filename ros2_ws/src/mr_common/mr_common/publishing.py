@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """A publisher that counts what it published (the recorder's 'none lost' check)."""
 from __future__ import annotations
 

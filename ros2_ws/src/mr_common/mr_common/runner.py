@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The ``main`` of a node process and the spin loop that stays responsive to signals."""
 from __future__ import annotations
 
@@ -10,7 +12,8 @@ __all__ = ['spin_until_done', 'run_node']
 
 def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
                     stop: Any = None) -> None:
-    """Spin ``executor`` until the future ``done`` (or ``stop``) completes or the context ends.
+    """
+    Spin ``executor`` until the future ``done`` (or ``stop``) completes or the context ends.
 
     Spins in short slices: ``EventsExecutor.spin()`` does not return on SIGINT
     or SIGTERM (measured: it keeps running, busy), while Python runs signal
@@ -21,7 +24,8 @@ def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2
 
 
 def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None) -> int:
-    """``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+    """
+    ``main`` of a node process (ros2/examples style): init, build, spin, clean up.
 
     ``build(context)`` returns the node, which must have a ``done`` future and
     may have ``finish()`` (called on every way out, e.g. to close a file) and

@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Pairing the messages of one plant sample by their stamp (restart and repeat detection)."""
 from __future__ import annotations
 
@@ -18,7 +20,8 @@ class Joined:
 
 @dataclass
 class StampJoin:
-    """Pair messages of several topics that carry the same stamp (one per slot).
+    """
+    Pair messages of several topics that carry the same stamp (one per slot).
 
     :meth:`offer` returns a :class:`Joined` when every slot holds a value for
     the stamp just offered. A *whole sample* (every slot) older than the last

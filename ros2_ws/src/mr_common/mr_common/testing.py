@@ -1,4 +1,7 @@
-"""What every package's tests set up first: localhost-only DDS, their own domain, no screen.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+What every package's tests set up first: localhost-only DDS, their own domain, no screen.
 
 Each package's ``test/conftest.py`` calls :func:`configure` before anything imports rclpy
 and :func:`clean_shared_memory` when the session ends. ROS traffic stays on this machine
@@ -9,8 +12,8 @@ demo may be using; the graph tests pick a fresh id per test from 60-99 on top of
 from __future__ import annotations
 
 import os
-import subprocess
 from pathlib import Path
+import subprocess
 
 __all__ = ['configure', 'register_markers', 'clean_shared_memory', 'SESSION_DOMAINS', 'LICENSE_HEADER',
            'files_without_license_header']
@@ -46,7 +49,8 @@ def clean_shared_memory() -> None:
 
 
 def files_without_license_header(package_dir: str | Path) -> list[str]:
-    """Python files under ``package_dir`` whose first lines are not :data:`LICENSE_HEADER`.
+    """
+    Python files under ``package_dir`` whose first lines are not :data:`LICENSE_HEADER`.
 
     A shebang line may come first. Build outputs and caches are skipped.
     """

@@ -1,4 +1,7 @@
-"""The topic contract of the mrsus graph: names, types, roles, field meaning, QoS, limits.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The topic contract of the mrsus graph: names, types, roles, field meaning, QoS, limits.
 
 This is the one module that says what travels between the nodes
 (``docs/architecture.md``, section 2). The plant, inverse, controller and
@@ -187,8 +190,10 @@ def control_qos() -> QoSProfile:
 
 
 def record_qos(transient_local: bool = True) -> QoSProfile:
-    """The recorder's subscriptions: reliable, last :data:`RECORD_DEPTH`, transient local
-    (volatile to record a source that offers only volatile)."""
+    """
+    The recorder's subscriptions: reliable, last :data:`RECORD_DEPTH`, transient local
+    (volatile to record a source that offers only volatile).
+    """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient_local

@@ -1,4 +1,7 @@
-"""The bytes of the loop topics: stamps, and plain little-endian CDR packed with struct.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The bytes of the loop topics: stamps, and plain little-endian CDR packed with struct.
 
 Packing the loop messages' CDR bytes directly (``encode_*`` / ``decode_*``) is
 about 50 times cheaper than rclpy's conversion to Python objects. The layout:
@@ -11,8 +14,8 @@ encoders return message objects instead (``publish()`` takes either).
 """
 from __future__ import annotations
 
-import struct
 from functools import lru_cache
+import struct
 from typing import Any, Callable
 
 from builtin_interfaces.msg import Time as TimeMsg
@@ -143,7 +146,8 @@ _RAW = [True]
 
 @lru_cache(maxsize=1)
 def raw_codec_ok() -> bool:
-    """Check the encoders and decoders against rclpy's own (de)serialisation, once.
+    """
+    Check the encoders and decoders against rclpy's own (de)serialisation, once.
 
     On failure the encoders fall back to message objects (decoders to rclpy).
     """

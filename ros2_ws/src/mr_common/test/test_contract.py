@@ -1,17 +1,15 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The topic contract module: names, wire format, joins by stamp, parameter handling."""
 import math
 
-import pytest
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
-from rclpy.serialization import deserialize_message, serialize_message
-
 from mr_common import params as cp
-
 from mr_common import stamp_join
-
 from mr_common import topics as t
-
 from mr_common import wire
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
 
 
 def test_topics_are_relative_except_clock_and_typed():

@@ -1,4 +1,7 @@
-"""Compiled (numba) kernels of the damper and the quarter car.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Compiled (numba) kernels of the damper and the quarter car.
 
 The same physics as :mod:`~mr_damper_plant.damper` and
 :mod:`~mr_damper_plant.quarter_car`, written as scalar loops that numba
@@ -21,8 +24,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
+import numpy as np
 
 from .damper import M_PER_MM
 from .params import DAMPER_POLYNOMIAL_FIELDS, DamperParams, QuarterCarParams
@@ -168,7 +171,8 @@ def step_one(state, b, command, road0, road1, car, table, current_max, dt):
 
 @njit(cache=True)
 def qc_step(state, command, road0, road1, car, table, current_max, dt):
-    """Advance every plant of ``state`` (6, batch) by ``dt`` in place.
+    """
+    Advance every plant of ``state`` (6, batch) by ``dt`` in place.
 
     ``command`` (A), ``road0`` and ``road1`` (m) have shape (batch,). A NaN
     command becomes the fail-safe 0 A; others are clamped to [0, current_max].

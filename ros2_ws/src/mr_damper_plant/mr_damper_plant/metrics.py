@@ -1,4 +1,7 @@
-"""Ride and handling metrics, and the ISO 2631-1 Wk frequency weighting.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Ride and handling metrics, and the ISO 2631-1 Wk frequency weighting.
 
 All functions take time along the last axis and reduce it, so a batch of
 runs of shape (batch, n_samples) gives one figure per run.
@@ -59,7 +62,8 @@ def wk_weighting_magnitude(frequency_hz: ArrayLike) -> NDArray[np.float64]:
 
 
 def wk_filter(fs_hz: float) -> NDArray[np.float64]:
-    """Digital Wk filter at sample rate ``fs_hz`` as second-order sections.
+    """
+    Digital Wk filter at sample rate ``fs_hz`` as second-order sections.
 
     Bilinear transform with the analogue filter as given; at 1 kHz its
     magnitude is within 1 % of the analogue one up to 30 Hz.
@@ -84,7 +88,8 @@ def vdv(weighted_acceleration: ArrayLike, dt_s: float) -> NDArray[np.float64]:
 
 
 def contact_loss_fraction(tire_load: ArrayLike, static_wheel_load_N: float) -> NDArray[np.float64]:
-    """Fraction of samples where the dynamic tyre load undoes the static one.
+    """
+    Fraction of samples where the dynamic tyre load undoes the static one.
 
     ``tire_load`` is k_t (x_w - x_r): positive when the wheel lifts off the
     road, so the tyre leaves the road where it exceeds the static load.
@@ -113,7 +118,8 @@ class RideMetrics:
 def ride_metrics(body_acceleration: ArrayLike, deflection: ArrayLike, tire_load: ArrayLike,
                  dt_s: float, static_wheel_load_N: float = (400.0 + 50.0) * 9.81,
                  settle_s: float = 0.0) -> RideMetrics:
-    """All figures from time histories (time on the last axis).
+    """
+    All figures from time histories (time on the last axis).
 
     ``settle_s`` seconds at the start are dropped from every figure (the Wk
     filter still runs over them so it starts settled).

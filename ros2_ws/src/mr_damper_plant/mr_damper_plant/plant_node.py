@@ -1,4 +1,7 @@
-"""The plant node: a quarter car with an MR damper on a road, as a ROS 2 node.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The plant node: a quarter car with an MR damper on a road, as a ROS 2 node.
 
 ``ros2 run mr_damper_plant plant_node --ros-args -p mode:=lockstep ...``
 
@@ -42,12 +45,11 @@ Loop statistics go to ``diagnostics`` (see the contract) every
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
-import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from mr_common import diagnostics as diag
 from mr_common import loop_timing
@@ -56,15 +58,16 @@ from mr_common import topics as t
 from mr_common import wire
 from mr_common.publishing import CountingPublisher
 from mr_common.runner import run_node
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from .damper import BoucWenDamper
-from .params import ParameterError, load_damper, load_quarter_car
+from .params import load_damper, load_quarter_car, ParameterError
 from .quarter_car import QuarterCar
-from .roads import ROAD_NAMES, make_road
+from .roads import make_road, ROAD_NAMES
 
 __all__ = ['PlantNode', 'PLANT_PARAMS', 'main']
 

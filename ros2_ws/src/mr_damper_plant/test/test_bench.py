@@ -1,18 +1,19 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Virtual damper bench: the paper's 30 conditions, exact CSV columns, seeded noise, Figure 4."""
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
+import re
 
+from mr_damper_plant.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError, FIG4_PNG,
+                                   last_cycle, main, MANIFEST_JSON, read_bench_csv, run_bench,
+                                   run_condition, write_bench)
+from mr_damper_plant.damper import BoucWenDamper, M_PER_MM
+from mr_damper_plant.params import load_damper
 import numpy as np
 import pytest
-
-from mr_damper_plant.bench import (
-    BENCH_COLUMNS, FIG4_PNG, MANIFEST_JSON, BenchDataError, bench_conditions, last_cycle, main,
-    read_bench_csv, run_bench, run_condition, write_bench)
-from mr_damper_plant.damper import M_PER_MM, BoucWenDamper
-from mr_damper_plant.params import load_damper
 
 HEADER = 'time_s,displacement_m,velocity_m_per_s,current_A,force_N'
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'

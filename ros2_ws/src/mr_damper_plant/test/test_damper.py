@@ -1,14 +1,15 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Bouc-Wen MR damper: dissipation, current law, z bounds, exact update, paper peaks, inverse."""
 from __future__ import annotations
 
 import math
 
+from mr_damper_plant.damper import BoucWenDamper, M_PER_MM, z_update
+from mr_damper_plant.params import DamperParams, load_damper
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-from mr_damper_plant.damper import M_PER_MM, BoucWenDamper, z_update
-from mr_damper_plant.params import DamperParams, load_damper
 
 DT = 1e-3
 CURRENTS = np.linspace(0.0, 1.0, 5)
@@ -21,7 +22,8 @@ def damper() -> BoucWenDamper:
 
 def sine_bench(damper, amplitude_m, frequency_hz, currents, cycles=3, dt=DT,
                include_preload=False):
-    """Drive the damper with x = X sin(2 pi f t) at each current (one row per current).
+    """
+    Drive the damper with x = X sin(2 pi f t) at each current (one row per current).
 
     Returns t, x, v, force, z with force and z of shape (len(currents), n_samples).
     """
@@ -87,7 +89,8 @@ def test_force_rises_with_current_at_constant_velocity(damper, rate_m_per_s):
 @pytest.mark.parametrize('amplitude_mm, frequency_hz', [(5.0, 1.0), (10.0, 0.5), (3.0, 5.0)])
 def test_force_rises_with_current_at_same_phase_of_settled_cycle(damper, amplitude_mm,
                                                                  frequency_hz):
-    """Compare currents sample by sample on the last cycle, wherever z has yielded.
+    """
+    Compare currents sample by sample on the last cycle, wherever z has yielded.
 
     Right after a reversal (pre-yield, |x'| of a few mm/s) the hysteresis still
     pushes the old way, harder at more current; that is the physics, so only
@@ -109,7 +112,8 @@ def test_force_rises_with_current_at_same_phase_of_settled_cycle(damper, amplitu
 
 # -- z bounded --------------------------------------------------------------------------------
 def random_stroke(rng, n, dt, max_rate):
-    """Stroke with random rates up to +-max_rate held for 1..40 samples (many reversals).
+    """
+    Stroke with random rates up to +-max_rate held for 1..40 samples (many reversals).
 
     A quarter of the spans run at the full rate, so 1 m/s reversals do occur.
     """
@@ -207,7 +211,8 @@ CORRECTOR_LIMIT = pytest.mark.xfail(
     pytest.param(20.0, 2.0, 1.0, marks=CORRECTOR_LIMIT)])
 def test_z_update_matches_fine_ode_solve_on_sine_from_rest(damper, amplitude_mm, frequency_hz,
                                                            current):
-    """Whole history at dt = 1 ms from z = 0, within 1e-3 (the project's requirement).
+    """
+    Whole history at dt = 1 ms from z = 0, within 1e-3 (the project's requirement).
 
     Peaks fall on samples, so the sampled path is the true one and only the update is tested.
     """
@@ -220,8 +225,10 @@ def test_z_update_matches_fine_ode_solve_on_sine_from_rest(damper, amplitude_mm,
 @pytest.mark.parametrize('amplitude_mm, frequency_hz', [(5.0, 1.0), (20.0, 2.0)])
 def test_z_update_matches_fine_ode_solve_on_sine_after_first_step(damper, current,
                                                                   amplitude_mm, frequency_hz):
-    """After the first quarter cycle the 1 ms update tracks the ODE to 1e-4 through every
-    reversal (the start-up error of CORRECTOR_LIMIT has died out by then)."""
+    """
+    After the first quarter cycle the 1 ms update tracks the ODE to 1e-4 through every
+    reversal (the start-up error of CORRECTOR_LIMIT has died out by then).
+    """
     t, x, v, _, z = sine_bench(damper, amplitude_mm * M_PER_MM, frequency_hz, [current], 2)
     z_ref = ode_z_along_sine(damper.coefficients(current), amplitude_mm, frequency_hz, t)
     later = t >= 0.25 / frequency_hz

@@ -1,4 +1,7 @@
-"""Bouc-Wen identification: recovers the paper's and two other dampers from noisy bench data.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Bouc-Wen identification: recovers the paper's and two other dampers from noisy bench data.
 
 The bench runs at 100 Hz (the full protocol is 1 kHz) to keep the suite fast;
 the z update is exact for any monotone stroke increment, so the fit is as
@@ -9,16 +12,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-import pytest
-
-from mr_damper_plant.bench import (
-    BENCH_COLUMNS, BenchDataError, bench_conditions, run_bench, write_bench)
+from mr_damper_plant.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError, run_bench,
+                                   write_bench)
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.identify import (
     evaluate, hysteretic_force_N, identify, load_bench_dir, main, rescale_gauge,
     run_identification, simulate_force)
 from mr_damper_plant.params import DamperParams, load_damper
+import numpy as np
+import pytest
 
 RATE_HZ = 100.0
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'

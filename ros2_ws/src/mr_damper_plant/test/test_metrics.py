@@ -1,11 +1,12 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Ride metrics: ISO 2631-1 Wk weighting (analogue and digital), rms, peak, VDV, contact loss."""
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
 from mr_damper_plant.metrics import (contact_loss_fraction, peak, ride_metrics, rms, vdv,
                                      wk_filter, wk_weighted, wk_weighting_magnitude)
+import numpy as np
+import pytest
 
 #: ISO 2631-1:1997 Table 3, principal weighting Wk (factor x 1000 in the standard), by
 #: one-third-octave band centre frequency (Hz).

@@ -1,16 +1,17 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Parameter files: the shipped values, validation naming the field, YAML round trip, degrees."""
 from __future__ import annotations
 
 import math
 
+from mr_damper_plant import BoucWenDamper
+from mr_damper_plant.params import (DamperParams, default_damper_path, default_quarter_car_path,
+                                    load_damper, load_quarter_car, ParameterError,
+                                    QuarterCarParams)
 import numpy as np
 import pytest
 import yaml
-
-from mr_damper_plant import BoucWenDamper
-from mr_damper_plant.params import (DamperParams, ParameterError, QuarterCarParams,
-                                    default_damper_path, default_quarter_car_path, load_damper,
-                                    load_quarter_car)
 
 #: The paper's Table 2, highest power first.
 TABLE_2 = {

@@ -1,19 +1,21 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Quarter car: convergence in dt, linear frequency response, backends, coil lag, ratio, energy."""
 from __future__ import annotations
-
-import numpy as np
-import pytest
 
 from mr_damper_plant import BoucWenDamper, DamperParams, QuarterCar, QuarterCarParams
 from mr_damper_plant.damper import M_PER_MM
 from mr_damper_plant.quarter_car import Measurement
 from mr_damper_plant.roads import iso8608_road
+import numpy as np
+import pytest
 
 FIELDS = tuple(Measurement.__dataclass_fields__)
 
 
 def run(car: QuarterCar, road, command):
-    """Step ``car`` along ``road`` (n + 1,) or (batch, n + 1), command(k) -> current (A).
+    """
+    Step ``car`` along ``road`` (n + 1,) or (batch, n + 1), command(k) -> current (A).
 
     Returns a dict of measurement histories, each (n, batch), sampled after every step,
     and the state after every step, (n, 6, batch).
@@ -183,8 +185,10 @@ def test_no_coil_lag_applies_the_command_at_once():
 # -- installation ratio -----------------------------------------------------------------------
 @pytest.mark.parametrize('backend', ['numba', 'numpy'])
 def test_installation_ratio_scales_stroke_and_wheel_force_as_documented(backend):
-    """stroke = r (x_b - x_w); the body feels -k_s d - r F; F is the bench damper's force
-    along that stroke history."""
+    """
+    stroke = r (x_b - x_w); the body feels -k_s d - r F; F is the bench damper's force
+    along that stroke history.
+    """
     r = 0.63
     p = QuarterCarParams(installation_ratio=r)
     car = QuarterCar(p, backend=backend)
@@ -227,7 +231,8 @@ def test_static_equilibrium_stays_at_rest_on_a_flat_road(backend, current):
 
 @pytest.mark.parametrize('ratio', [1.0, 0.63])
 def test_mechanical_energy_of_a_free_oscillation_at_0A_never_increases(ratio):
-    """E = kinetic + springs + damper k0 spring + Bouc-Wen storage alpha z^2 / (2 A).
+    """
+    E = kinetic + springs + damper k0 spring + Bouc-Wen storage alpha z^2 / (2 A).
 
     With gamma >= |beta| the storage alpha z^2 / (2 A) makes the hysteretic element
     passive, so E may only fall; sampled every step of a 3 s release from 5 cm.

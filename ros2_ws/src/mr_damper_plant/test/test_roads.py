@@ -1,12 +1,12 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Road profiles: determinism, ISO 8608 spectra and classes, pothole, bump, argument checks."""
 from __future__ import annotations
 
+from mr_damper_plant.roads import bump_road, iso8608_road, make_road, pothole_road, PotholeShape
 import numpy as np
 import pytest
 from scipy import signal
-
-from mr_damper_plant.roads import (PotholeShape, bump_road, iso8608_road, make_road,
-                                   pothole_road)
 
 #: ISO 8608 geometric-mean G_d(n0 = 0.1 cycles/m) of each class (m^3), from the standard.
 ISO8608_GD_N0 = {'A': 16e-6, 'B': 64e-6, 'C': 256e-6, 'D': 1024e-6, 'E': 4096e-6}

@@ -1,4 +1,7 @@
-"""The inverse node: damper force request -> coil current, through the neural inverse model.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The inverse node: damper force request -> coil current, through the neural inverse model.
 
 ``ros2 run mr_inverse_model inverse_node [--ros-args -p weights:=PATH]``
 
@@ -43,7 +46,8 @@ INVERSE_PARAMS = (
 
 
 class InverseNode(AnsweringNode):
-    """The inverse model as a node.
+    """
+    The inverse model as a node.
 
     ``inverse`` injects a model object (``predict(stroke, rate, force) -> current``,
     ``reset()``) instead of loading ``weights``; extra kwargs go to ``Node``.

@@ -1,4 +1,7 @@
-"""Compiled one-sample twin of the inverse run time: the Elman step and the band decision.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Compiled one-sample twin of the inverse run time: the Elman step and the band decision.
 
 This is the one place where the inverse's per-sample arithmetic is written
 as scalar code. The ROS inverse node (through :class:`~.runtime.NetworkInverse`)
@@ -24,8 +27,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numpy as np
 from numba import njit
+import numpy as np
 
 __all__ = ['NetworkArrays', 'band_decision', 'network_current', 'BAND_NETWORK', 'BAND_ZERO',
            'BAND_MAX', 'NOT_FINITE']
@@ -57,7 +60,8 @@ class NetworkArrays(NamedTuple):
 
 @njit(cache=True)
 def band_decision(band, stroke, rate, request):
-    """Band rule for one request: 1 -> 0 A, 2 -> I_max, 0 -> the network decides.
+    """
+    Band rule for one request: 1 -> 0 A, 2 -> I_max, 0 -> the network decides.
 
     In the frame where the stroke rate is positive the force grows with the
     current: a request that does not dissipate (including rate 0) or lies at
@@ -79,7 +83,8 @@ def band_decision(band, stroke, rate, request):
 
 @njit(cache=True)
 def network_current(a, h, h_new, stroke, rate, request):
-    """One step of the network for one damper: (current A, raw output A, decision).
+    """
+    One step of the network for one damper: (current A, raw output A, decision).
 
     ``h`` (H,) is the context, updated in place (left alone for a non-finite
     input, which gets 0 A); ``h_new`` (H,) is scratch. Decision: 0 network,

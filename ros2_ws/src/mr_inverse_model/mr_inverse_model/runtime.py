@@ -1,4 +1,7 @@
-"""Run-time inverse model in NumPy: force request -> coil current (ROS node, simulator).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Run-time inverse model in NumPy: force request -> coil current (ROS node, simulator).
 
 Common interface (what the controller, the simulator and the ROS node call)::
 
@@ -63,8 +66,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kernels
-from .weight_files import (ForceBandCoefficients, InverseModelError, InverseWeights,
-                           default_weights_path, load_weights)
+from .weight_files import (default_weights_path, ForceBandCoefficients, InverseModelError,
+                           InverseWeights, load_weights)
 
 __all__ = [
     'InverseModelError', 'InverseWeights', 'ForceBandCoefficients', 'QuasiStaticForceBand',
@@ -90,7 +93,8 @@ def _sigmoid(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def elman_step(inputs: ArrayLike, context: ArrayLike, arrays: dict[str, NDArray[np.float64]]
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """One Elman step, the paper's Eqs (2)-(5), on plain arrays (the reference to port).
+    """
+    One Elman step, the paper's Eqs (2)-(5), on plain arrays (the reference to port).
 
     Parameters
     ----------
@@ -108,6 +112,7 @@ def elman_step(inputs: ArrayLike, context: ArrayLike, arrays: dict[str, NDArray[
         Network output (A), *not* clamped.
     hidden : ndarray, shape (batch, H)
         h_t, the next step's context.
+
     """
     u = (np.asarray(inputs, dtype=float) - arrays['input_mean']) / arrays['input_std']
     hidden = _sigmoid(u @ arrays['W1'].T + np.asarray(context, dtype=float) @ arrays['W2'].T
@@ -125,7 +130,8 @@ def bp_step(inputs: ArrayLike, arrays: dict[str, NDArray[np.float64]]) -> NDArra
 
 
 class QuasiStaticForceBand:
-    """The damper's quasi-static force at 0 A and at I_max, and the band rules.
+    """
+    The damper's quasi-static force at 0 A and at I_max, and the band rules.
 
     ``F(I) = c0(I) rate + k0(I) stroke + friction(I) h(rate)`` with
     ``h = sign(rate)`` (``rate_scale_m_per_s = 0``) or ``h = tanh(rate / rate_scale)``,
@@ -138,6 +144,7 @@ class QuasiStaticForceBand:
     current_max_A : float
     rate_scale_m_per_s : float
         0 for a sharp sign(rate), else the tanh rate scale (m/s).
+
     """
 
     def __init__(self, coefficients: ForceBandCoefficients, current_max_A: float,
@@ -169,7 +176,8 @@ class QuasiStaticForceBand:
 
     def bounds(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Quasi-static force (N) at 0 A and at I_max.
+        """
+        Quasi-static force (N) at 0 A and at I_max.
 
         Parameters
         ----------
@@ -178,6 +186,7 @@ class QuasiStaticForceBand:
         Returns
         -------
         force_0A_N, force_max_N : ndarray, shape (batch,)
+
         """
         x = np.asarray(stroke_m, dtype=float)
         v = np.asarray(stroke_rate_m_per_s, dtype=float)
@@ -210,7 +219,8 @@ class QuasiStaticForceBand:
 
 
 class NetworkInverse:
-    """Run time shared by the Elman and BP inverses (use :class:`ElmanInverse`, :class:`BPInverse`).
+    """
+    Run time shared by the Elman and BP inverses (use :class:`ElmanInverse`, :class:`BPInverse`).
 
     Parameters
     ----------
@@ -225,6 +235,7 @@ class NetworkInverse:
         band in the weights or ``force_band``).
     force_band : QuasiStaticForceBand, optional
         Overrides the band stored with the weights (another damper's parameters).
+
     """
 
     architecture = ''
@@ -315,7 +326,8 @@ class NetworkInverse:
     # -- inference ---------------------------------------------------------------------------
     def predict(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                 force_request_N: ArrayLike) -> NDArray[np.float64]:
-        """Current (A) answering a force request, one sample per call.
+        """
+        Current (A) answering a force request, one sample per call.
 
         Parameters
         ----------
@@ -330,6 +342,7 @@ class NetworkInverse:
         -------
         ndarray, shape (batch,)
             Coil current in [0, I_max] (A); 0 A for rows with a non-finite input.
+
         """
         if self.batch == 1:
             x = np.asarray(stroke_m, dtype=float)
@@ -413,7 +426,8 @@ class BPInverse(NetworkInverse):
 def load_inverse(path: str | Path | None = None, batch: int | None = None,
                  enforce_force_band: bool = True,
                  force_band: QuasiStaticForceBand | None = None) -> NetworkInverse:
-    """Load a weight file into its run-time model.
+    """
+    Load a weight file into its run-time model.
 
     Parameters
     ----------
@@ -434,6 +448,7 @@ def load_inverse(path: str | Path | None = None, batch: int | None = None,
     ------
     InverseModelError
         If the file is missing, corrupt, truncated or foreign.
+
     """
     weights = load_weights(default_weights_path('elman') if path is None else path)
     cls = ElmanInverse if weights.architecture == 'elman' else BPInverse

@@ -1,4 +1,7 @@
-"""Weight files of the inverse networks: a pickle-free ``.npz`` plus a JSON metadata file.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Weight files of the inverse networks: a pickle-free ``.npz`` plus a JSON metadata file.
 
 A model ``NAME`` is two files side by side:
 
@@ -33,14 +36,14 @@ ROS node load weights without it.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import hashlib
 import io
 import json
 import math
-import zipfile
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
+import zipfile
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,7 +69,8 @@ class InverseModelError(ValueError):
 
 @dataclass(frozen=True)
 class ForceBandCoefficients:
-    """Quasi-static force law of the damper at 0 A and at I_max (see :mod:`.runtime`).
+    """
+    Quasi-static force law of the damper at 0 A and at I_max (see :mod:`.runtime`).
 
     ``F(I) = viscous(I) * rate + stiffness(I) * stroke + friction(I) * sign(rate)``, with
     ``friction = alpha * z_saturation``, the steady hysteretic force.
@@ -79,6 +83,7 @@ class ForceBandCoefficients:
         k0 at 0 A and at I_max (N/m).
     friction_N : (float, float)
         alpha (A / (gamma + beta))^(1/n) at 0 A and at I_max (N).
+
     """
 
     viscous_N_s_per_m: tuple[float, float]
@@ -106,7 +111,8 @@ class ForceBandCoefficients:
 
     @classmethod
     def from_band(cls, band: Any) -> 'ForceBandCoefficients':
-        """From a damper's band vector (``BoucWenDamper.quasi_static_band()``, shape (6,)).
+        """
+        From a damper's band vector (``BoucWenDamper.quasi_static_band()``, shape (6,)).
 
         The band is computed by the damper model (one definition); the
         training code, which may import the plant, hands it over here.
@@ -124,7 +130,8 @@ class ForceBandCoefficients:
 
 @dataclass(frozen=True)
 class InverseWeights:
-    """A loaded (or freshly trained) network: its arrays in the paper's form and metadata.
+    """
+    A loaded (or freshly trained) network: its arrays in the paper's form and metadata.
 
     Attributes
     ----------
@@ -144,6 +151,7 @@ class InverseWeights:
         The JSON metadata (training seed, data hash, ...).
     source : str
         Where it came from (a path, or 'memory').
+
     """
 
     architecture: str
@@ -261,7 +269,8 @@ def weight_paths(path: str | Path) -> tuple[Path, Path]:
 
 def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict | None = None
                  ) -> tuple[Path, Path]:
-    """Write ``weights`` as ``path.npz`` + ``path.json`` (see the module docstring).
+    """
+    Write ``weights`` as ``path.npz`` + ``path.json`` (see the module docstring).
 
     Parameters
     ----------
@@ -275,6 +284,7 @@ def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict
     -------
     (Path, Path)
         The npz and json paths written.
+
     """
     npz_path, json_path = weight_paths(path)
     npz_path.parent.mkdir(parents=True, exist_ok=True)
@@ -314,7 +324,8 @@ def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict
 
 
 def load_weights(path: str | Path) -> InverseWeights:
-    """Load and validate a model written by :func:`save_weights`.
+    """
+    Load and validate a model written by :func:`save_weights`.
 
     Parameters
     ----------
@@ -327,6 +338,7 @@ def load_weights(path: str | Path) -> InverseWeights:
         Missing file, unreadable or foreign JSON, a hash mismatch (truncated or
         altered arrays), a pickle or a file that is not an npz archive, missing,
         extra or mis-shaped arrays, or non-finite values. The message names the file.
+
     """
     npz_path, json_path = weight_paths(path)
     for file in (npz_path, json_path):

@@ -1,4 +1,7 @@
-"""Inverse model of the MR damper: data, networks, run time, weight files, training command.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Inverse model of the MR damper: data, networks, run time, weight files, training command.
 
 Fast on a 2-core machine: the networks trained here are 1-2 epoch models on a
 tiny data set (equality and determinism do not need a good model); the
@@ -8,28 +11,28 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 import pickle
 import subprocess
 import sys
-from pathlib import Path
 
+from mr_damper_plant import BoucWenDamper, load_damper
+from mr_inverse_model.runtime import (bp_step, BPInverse, DECISION_BAND_MAX, DECISION_BAND_ZERO,
+                                      DECISION_NOT_FINITE, elman_step, ElmanInverse, load_inverse,
+                                      QuasiStaticForceBand)
+from mr_inverse_model.training.dataset import (check_disjoint, DatasetRecipe, default_recipe,
+                                               generate_dataset, generate_split,
+                                               held_random_current, Scenario)
+from mr_inverse_model.training.evaluation import evaluate_weights, produced_force, rms
+from mr_inverse_model.training.networks import Normalisation
+from mr_inverse_model.training.train import network_weights, train_bp, train_elman
+from mr_inverse_model.weight_files import (default_weights_path, ForceBandCoefficients,
+                                           InverseModelError, load_weights, save_weights,
+                                           weight_paths)
+from mr_inverse_model.weight_files import weights_dir
 import numpy as np
 import pytest
 import torch
-
-from mr_damper_plant import BoucWenDamper, load_damper
-from mr_inverse_model.training.dataset import (DatasetRecipe, Scenario, check_disjoint, default_recipe,
-                                      generate_dataset, generate_split, held_random_current)
-from mr_inverse_model.training.evaluation import evaluate_weights, produced_force, rms
-from mr_inverse_model.training.networks import Normalisation
-from mr_inverse_model.runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_NOT_FINITE,
-                                      BPInverse, ElmanInverse, QuasiStaticForceBand, bp_step,
-                                      elman_step, load_inverse)
-from mr_inverse_model.training.train import network_weights, train_bp, train_elman
-from mr_inverse_model.weight_files import weights_dir
-from mr_inverse_model.weight_files import (ForceBandCoefficients, InverseModelError,
-                                           default_weights_path, load_weights, save_weights,
-                                           weight_paths)
 
 WEIGHTS_DIR = weights_dir()
 I_MAX = 1.0

@@ -1,4 +1,7 @@
-"""Launch the mrsus graph on a full ROS 2 install (launch / launch_ros are not on PyPI).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Launch the mrsus graph on a full ROS 2 install (launch / launch_ros are not on PyPI).
 
     ros2 launch mr_suspension_control mrsus.launch.py law:=fuzzy mode:=lockstep
     ros2 launch mr_suspension_control mrsus.launch.py params_file:=$(ros2 pkg prefix \

@@ -1,4 +1,7 @@
-"""The controller node: one control law between the plant's state and the damper.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The controller node: one control law between the plant's state and the damper.
 
 ``ros2 run mr_suspension_control controller_node --ros-args -p law:=fuzzy``
 
@@ -33,10 +36,10 @@ from mr_common import topics as t
 from mr_common import wire
 from mr_common.answering import ANSWERING_PARAMS, AnsweringNode
 from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.params import ParameterError, load_damper
+from mr_damper_plant.params import load_damper, ParameterError
 
 from .gains import tuned_defaults
-from .laws import ALIASES, LAWS, NODE_LAWS, get_law
+from .laws import ALIASES, get_law, LAWS, NODE_LAWS
 
 __all__ = ['ControllerNode', 'main', 'gain_parameters']
 

@@ -1,4 +1,7 @@
-"""The shipped, grey-wolf-tuned gains: one file, read by the nodes, the demo and the study.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The shipped, grey-wolf-tuned gains: one file, read by the nodes, the demo and the study.
 
 ``config/tuned_gains.yaml`` is written by ``run_study`` and holds, per study
 profile, the vehicle speed and installation ratio it was tuned for and the
@@ -14,11 +17,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from mr_damper_plant.params import ParameterError
 import yaml
 
-from mr_damper_plant.params import ParameterError
-
-from .laws import LAWS, UnknownLawError, canonical_name, get_law
+from .laws import canonical_name, get_law, LAWS, UnknownLawError
 
 __all__ = ['default_gains_path', 'load_tuned_gains', 'load_gains_file', 'write_gains_file',
            'TunedDefaults', 'tuned_defaults']
@@ -38,7 +40,8 @@ def default_gains_path() -> Path:
 
 
 def load_gains_file(path: str | Path | None = None) -> dict[str, Any]:
-    """The whole gains file, validated: ``{'default_profile': str, 'profiles': {...}}``.
+    """
+    The whole gains file, validated: ``{'default_profile': str, 'profiles': {...}}``.
 
     Law names are resolved through the registry's aliases (``ours`` is
     ``band_skyhook``); each law's gains must be exactly its registry gains,
@@ -111,7 +114,8 @@ class TunedDefaults:
 
 def tuned_defaults(path: str | Path | None = None, profile: str | None = None
                    ) -> TunedDefaults:
-    """The gains file's profile merged over the registry's defaults.
+    """
+    The gains file's profile merged over the registry's defaults.
 
     ``path`` None or '' means the shipped file; if that is absent the
     registry's defaults are returned. A file the caller named that is missing

@@ -1,4 +1,7 @@
-"""The mrsus graph: node parameter sets, and all nodes composed in one process.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The mrsus graph: node parameter sets, and all nodes composed in one process.
 
 The graph is four nodes talking the topic contract of
 :mod:`mr_common.topics`: plant, controller, inverse (idle for current
@@ -12,9 +15,9 @@ counters.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import os
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 from .laws import get_law
@@ -110,7 +113,8 @@ def _overrides(params: dict[str, Any]) -> list[Any]:
 
 def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None = None,
                    timeout_s: float = 120.0, nodes_out: list | None = None) -> GraphResult:
-    """Run ``cfg`` with every node in this process, one context, one EventsExecutor.
+    """
+    Run ``cfg`` with every node in this process, one context, one EventsExecutor.
 
     ``inverse`` injects a model object into the inverse node instead of the
     shipped weights. ``nodes_out``, if given, receives the node objects

@@ -1,4 +1,7 @@
-"""Grey wolf optimiser (Mirjalili, Mirjalili and Lewis 2014), the paper's Eqs. (8)-(11).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Grey wolf optimiser (Mirjalili, Mirjalili and Lewis 2014), the paper's Eqs. (8)-(11).
 
 The three best wolves found so far (alpha, beta, delta) lead; every wolf
 moves to the mean of the three positions
@@ -11,8 +14,8 @@ of the objective, so a batch simulator scores all wolves at once.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
+import time
 from typing import Callable
 
 import numpy as np
@@ -25,7 +28,8 @@ Objective = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 @dataclass
 class GWOResult:
-    """Outcome of a run.
+    """
+    Outcome of a run.
 
     ``history[t]`` is the alpha wolf's fitness after iteration t (t = 0 is
     the initial population), so it never rises.
@@ -46,7 +50,8 @@ class GWOResult:
 def grey_wolf_optimize(objective: Objective, lower: ArrayLike, upper: ArrayLike,
                        population: int = 30, iterations: int = 200, seed: int = 0,
                        progress: bool = False, description: str = 'GWO') -> GWOResult:
-    """Minimise ``objective`` over the box [lower, upper].
+    """
+    Minimise ``objective`` over the box [lower, upper].
 
     Parameters
     ----------
@@ -61,6 +66,7 @@ def grey_wolf_optimize(objective: Objective, lower: ArrayLike, upper: ArrayLike,
         Seed of the initial pack and of every r1, r2.
     progress : bool
         Show a tqdm progress bar with the best fitness.
+
     """
     lower = np.asarray(lower, dtype=float)
     upper = np.asarray(upper, dtype=float)

@@ -1,4 +1,7 @@
-"""``tune_gwo``: grey-wolf tuning of one law's gains on the fused closed loop.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``tune_gwo``: grey-wolf tuning of one law's gains on the fused closed loop.
 
 ``tune_gwo --law fuzzy [--profile paper_calibrated] [--population 30] [--iterations 200]``
 
@@ -15,17 +18,16 @@ as ``gains_yaml``. A bad argument is one line on stderr and exit 2.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+import sys
 from typing import Sequence
 
+from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import load_damper, load_quarter_car, ParameterError
+from mr_damper_plant.roads import make_road
 import numpy as np
 
-from mr_damper_plant.params import ParameterError, load_damper, load_quarter_car
-from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.roads import make_road
-
-from .fast_loop import LoopModel, evaluate
+from .fast_loop import evaluate, LoopModel
 from .gains import tuned_defaults, write_gains_file
 from .gwo import grey_wolf_optimize
 from .laws import FUSED_LAWS, get_law
@@ -39,8 +41,10 @@ PENALTY = 20.0
 
 
 def penalised(figures: np.ndarray, passive: np.ndarray | None) -> np.ndarray:
-    """RMS body acceleration, times 1 + 20 x the excess of deflection and tyre load over
-    99.5 % of passive's (no penalty when ``passive`` is None). ``figures``: (n, 4)."""
+    """
+    RMS body acceleration, times 1 + 20 x the excess of deflection and tyre load over
+    99.5 % of passive's (no penalty when ``passive`` is None). ``figures``: (n, 4).
+    """
     if passive is None:
         return figures[:, 0]
     limit = PASSIVE_MARGIN * passive[1:3]
@@ -100,7 +104,7 @@ def _positive(kind):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog='tune_gwo', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='tune_gwo', description=__doc__.strip().splitlines()[0])
     parser.add_argument('--law', required=True, choices=[n for n in FUSED_LAWS
                                                          if get_law(n).gains],
                         help='law to tune (registry name)')

@@ -1,4 +1,7 @@
-"""The recorder node: every contract topic to an MCAP file, without rosbag2.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The recorder node: every contract topic to an MCAP file, without rosbag2.
 
 ``ros2 run mr_suspension_control recorder_node --ros-args -p output:=run.mcap``
 
@@ -22,25 +25,21 @@ been received (then ``quiet_s`` without traffic), or after
 """
 from __future__ import annotations
 
+from datetime import datetime
 import sys
 import time
-from datetime import datetime
 from typing import Any, Callable
 
+from mr_common import diagnostics as diag
+from mr_common import params as cp
+from mr_common import runner
+from mr_common import topics as t
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 
-from mr_common import diagnostics as diag
-
-from mr_common import params as cp
-
-from mr_common import runner
-
-from mr_common import topics as t
-
-from .recording import RECORDER_METADATA, McapWriter, RecordingError
+from .recording import McapWriter, RECORDER_METADATA, RecordingError
 
 __all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
 

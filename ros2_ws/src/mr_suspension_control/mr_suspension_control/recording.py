@@ -1,4 +1,7 @@
-"""MCAP recording of the graph without rosbag2: writer, reader, run summary and recovery.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+MCAP recording of the graph without rosbag2: writer, reader, run summary and recovery.
 
 Files follow what independent readers accept (docs/architecture.md, section 5): profile
 ``ros2``, schema encoding ``ros2msg``, schema name ``pkg/msg/Type``, schema
@@ -20,18 +23,18 @@ open them.
 from __future__ import annotations
 
 import argparse
+from collections import Counter
+from dataclasses import dataclass, field
+from functools import lru_cache
 import importlib
 import io
 import json
 import math
 import os
+from pathlib import Path
 import re
 import sys
-from collections import Counter
-from dataclasses import dataclass, field
-from functools import lru_cache
-from pathlib import Path
-from typing import IO, Any, Iterable, Iterator, Mapping
+from typing import Any, IO, Iterable, Iterator, Mapping
 
 import numpy as np
 
@@ -144,7 +147,8 @@ def message_class(type_name: str) -> type:
 
 # -- writer ----------------------------------------------------------------------------------
 class McapWriter:
-    """An MCAP file of ROS 2 messages (raw CDR), written as it goes.
+    """
+    An MCAP file of ROS 2 messages (raw CDR), written as it goes.
 
     Parameters
     ----------
@@ -152,6 +156,7 @@ class McapWriter:
     compression : {'zstd', 'lz4', 'none'}
     chunk_size : int
         Bytes per chunk; a file cut short loses at most its last chunk.
+
     """
 
     def __init__(self, output: str | os.PathLike | IO[bytes], compression: str = 'zstd',
@@ -218,7 +223,8 @@ class McapWriter:
         self.write(channel, serialize_message(msg), log_time_ns)
 
     def flush(self) -> None:
-        """Write the open chunk (if it holds messages) and flush the file to the OS.
+        """
+        Write the open chunk (if it holds messages) and flush the file to the OS.
 
         What was flushed survives the process being killed (``recover`` reads it).
         """
@@ -437,7 +443,8 @@ class RecoverReport:
 
 def recover(src: str | os.PathLike, dst: str | os.PathLike, compression: str = 'zstd'
             ) -> RecoverReport:
-    """Copy every complete record of ``src`` (possibly truncated) into a finished ``dst``.
+    """
+    Copy every complete record of ``src`` (possibly truncated) into a finished ``dst``.
 
     Reads ``src`` front to back without seeking (the summary at the end is not
     needed) and stops at the first record that is cut short or unreadable, so

@@ -1,4 +1,7 @@
-"""``run_graph`` (``make demo``): each controller in turn on the ROS 2 graph, recorded to MCAP.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``run_graph`` (``make demo``): each controller in turn on the ROS 2 graph, recorded to MCAP.
 
 For every law (default passive, skyhook, fuzzy) it starts the nodes as
 separate processes exactly as ``ros2 run`` would (the console scripts in
@@ -24,21 +27,21 @@ id (``--domain-id``, else ``$ROS_DOMAIN_ID``, else 42).
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 import math
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 from .gains import tuned_defaults
 from .graph import GraphConfig, node_parameters, run_in_process
-from .laws import ALIASES, NODE_LAWS, RECOMMENDED, get_law
+from .laws import ALIASES, get_law, NODE_LAWS, RECOMMENDED
 
 __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGES']
 
@@ -117,7 +120,8 @@ def _tail(path: Path, lines: int = 15) -> str:
 
 def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: float = 300.0,
                  log: Any = print) -> dict[str, int]:
-    """Run ``cfg`` with one process per node; returns every process's exit status.
+    """
+    Run ``cfg`` with one process per node; returns every process's exit status.
 
     Waits for the plant to finish and the recorder to end by itself (it has
     every message), then stops the controller and inverse with SIGINT.

@@ -1,4 +1,7 @@
-"""Offline closed loop: quarter car, controller and inverse model stepped together.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Offline closed loop: quarter car, controller and inverse model stepped together.
 
 The loop is the one the ROS graph runs in lockstep (docs/architecture.md, section 3):
 at sample k the plant exposes its measurement, the controller answers with a
@@ -11,13 +14,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-import numpy as np
-from numpy.typing import NDArray
-
 from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.metrics import RideMetrics, ride_metrics
+from mr_damper_plant.metrics import ride_metrics, RideMetrics
 from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.quarter_car import DEFAULT_DT_S, Measurement, QuarterCar
+import numpy as np
+from numpy.typing import NDArray
 
 from .controllers import Controller
 
@@ -42,7 +44,8 @@ class InverseModel(Protocol):
 
 
 class NumericalInverse:
-    """Inverse by the forward model itself, with the true hysteretic state (simulation only).
+    """
+    Inverse by the forward model itself, with the true hysteretic state (simulation only).
 
     The reference an inverse network is measured against: for each request
     it gives the current whose force one step ahead is nearest to it.
@@ -113,7 +116,8 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
                          damper: BoucWenDamper | None = None,
                          inverse: InverseModel | None = None, dt_s: float = DEFAULT_DT_S,
                          backend: str = 'numba') -> ClosedLoopResult:
-    """Run a controller on a batch of roads.
+    """
+    Run a controller on a batch of roads.
 
     Parameters
     ----------
@@ -130,6 +134,7 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
     -------
     ClosedLoopResult
         Sample k holds the state after k steps and the command issued there.
+
     """
     road = np.atleast_2d(np.asarray(road_m, dtype=float))
     batch, n_samples = road.shape

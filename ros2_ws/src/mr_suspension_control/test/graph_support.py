@@ -1,4 +1,7 @@
-"""Shared helpers of the graph tests (imported by test_graph_*.py and test_recording.py).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Shared helpers of the graph tests (imported by test_graph_*.py and test_recording.py).
 
 * ``ros_env`` fixture: localhost-only discovery and a ROS domain id of its
   own per test (from a range, by process id and a counter), so parallel test
@@ -43,7 +46,8 @@ def shm_clean() -> None:
 
 
 def write_test_weights(directory) -> str:
-    """A random (untrained) Elman weight file of the shipped format; returns its stem path.
+    """
+    A random (untrained) Elman weight file of the shipped format; returns its stem path.
 
     Lets the force path (fuzzy -> inverse node -> plant) and the Elman context run the real
     run time before trained weights are shipped.

@@ -1,14 +1,15 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The compiled closed loop (optimiser) against the NumPy reference loop, law by law."""
-import numpy as np
-import pytest
-
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.roads import iso8608_road
-from mr_suspension_control.laws import make_controller
-from mr_suspension_control.fast_loop import LoopModel, evaluate
-from mr_suspension_control.simulate import NumericalInverse, simulate_closed_loop
 from mr_inverse_model.runtime import load_inverse
+from mr_suspension_control.fast_loop import evaluate, LoopModel
+from mr_suspension_control.laws import make_controller
+from mr_suspension_control.simulate import NumericalInverse, simulate_closed_loop
+import numpy as np
+import pytest
 
 SETTLE_S = 0.5
 

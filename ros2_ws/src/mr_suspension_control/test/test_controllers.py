@@ -1,13 +1,14 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Control laws: the fuzzy surface against scikit-fuzzy, the rules, skyhook quadrants, safety."""
+from mr_damper_plant.damper import BoucWenDamper
+from mr_suspension_control.controllers import (BandSkyhookController, FuzzySkyhookController,
+                                               passive_force_estimate, PassiveController,
+                                               SkyhookController)
+from mr_suspension_control.fuzzy import default_surface, RULE_TABLE, skfuzzy_output
+from mr_suspension_control.laws import make_controller
 import numpy as np
 import pytest
-
-from mr_damper_plant.damper import BoucWenDamper
-from mr_suspension_control.controllers import (
-    BandSkyhookController, FuzzySkyhookController, PassiveController, SkyhookController,
-    passive_force_estimate)
-from mr_suspension_control.laws import make_controller
-from mr_suspension_control.fuzzy import RULE_TABLE, default_surface, skfuzzy_output
 
 
 @pytest.fixture(scope='module')

@@ -1,4 +1,7 @@
-"""Faults the graph survives.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Faults the graph survives.
 
 In one process (fault injection, ``fault_drop_fraction`` / ``fault_delay_ms`` /
 ``fault_seed`` on the inverse and controller nodes):
@@ -31,20 +34,17 @@ import subprocess
 import threading
 import time
 
+from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401
+from mr_common import diagnostics as diag
+from mr_common import topics as t
+from mr_common import wire
+from mr_suspension_control.graph import GraphConfig, run_in_process
+from mr_suspension_control.recording import (iter_messages, read_summary, RecordingError,
+                                             recover_main)
+from mr_suspension_control.run_graph import node_command
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
-
-from mr_common import diagnostics as diag
-
-from mr_common import topics as t
-
-from mr_common import wire
-from mr_suspension_control.graph import GraphConfig, run_in_process
-from mr_suspension_control.recording import (RecordingError, iter_messages, read_summary,
-                                             recover_main)
-from mr_suspension_control.run_graph import node_command
-from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401
 
 
 # -- injected faults, one process ------------------------------------------------------------
@@ -93,9 +93,11 @@ def test_delayed_commands_realtime_latency_reports_it(ros_env, weights):  # noqa
 
 
 def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
-    """Skyhook (the controller answers the plant itself): a dropped answer makes the plant
+    """
+    Skyhook (the controller answers the plant itself): a dropped answer makes the plant
     resend the state once (half of lockstep_timeout_ms); the controller answers the repeat
-    from its cache, and if that is dropped too the plant steps on the fail-safe current."""
+    from its cache, and if that is dropped too the plant steps on the fail-safe current.
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -157,8 +159,10 @@ def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
 
 # -- process faults --------------------------------------------------------------------------
 class Monitor:
-    """A node in the test process that counts current commands and keeps each node's last
-    diagnostics (spun in a thread)."""
+    """
+    A node in the test process that counts current commands and keeps each node's last
+    diagnostics (spun in a thread).
+    """
 
     def __init__(self):
         import rclpy
@@ -214,8 +218,10 @@ def _wait_for(condition, timeout_s, what, procs=()):
 
 
 def _flushed_messages(path):
-    """Messages a truncated MCAP holds in chunks whose message indexes are complete on disk,
-    counted from the index records (independently of the recovery)."""
+    """
+    Messages a truncated MCAP holds in chunks whose message indexes are complete on disk,
+    counted from the index records (independently of the recovery).
+    """
     from mcap.records import MessageIndex
     from mcap.stream_reader import StreamReader
     count = 0

@@ -1,4 +1,7 @@
-"""Fuzz: every control law and the inverse run time on arbitrary floats (hypothesis).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Fuzz: every control law and the inverse run time on arbitrary floats (hypothesis).
 
 Whatever goes in - NaN, +-inf, +-1e308, subnormals, negative zero, anything -
 the current that reaches the damper is finite and in [0, I_max], and the next
@@ -8,16 +11,15 @@ deterministic (``derandomize=True``, no example database) and short.
 """
 import math
 
-import numpy as np
-import pytest
-from hypothesis import HealthCheck, given, settings
+from graph_support import write_test_weights
+from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
-
 from mr_common import topics as t
 from mr_damper_plant.damper import BoucWenDamper
 from mr_inverse_model.runtime import load_inverse
 from mr_suspension_control.laws import LAWS, make_controller
-from graph_support import write_test_weights
+import numpy as np
+import pytest
 
 FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
@@ -37,8 +39,10 @@ def damper():
 
 @pytest.fixture(scope='module')
 def inverse_files(tmp_path_factory):
-    """Elman and BP weight files of the shipped format (random weights: a network that was
-    never trained is the harder case for the guards)."""
+    """
+    Elman and BP weight files of the shipped format (random weights: a network that was
+    never trained is the harder case for the guards).
+    """
     directory = tmp_path_factory.mktemp('fuzz_weights')
     elman = write_test_weights(directory)
     bp = _write_bp_weights(directory)

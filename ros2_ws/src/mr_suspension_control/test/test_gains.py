@@ -1,9 +1,10 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The tuned-gains file: round trip, the shipped file, and clear errors."""
-import pytest
-
 from mr_damper_plant.params import ParameterError
 from mr_suspension_control.gains import (default_gains_path, load_gains_file, load_tuned_gains,
                                          write_gains_file)
+import pytest
 
 PROFILE = {'speed_m_per_s': 16.0, 'installation_ratio': 0.6, 'laws': {
     'passive': {}, 'skyhook': {'on_current_A': 1.0},

@@ -1,4 +1,7 @@
-"""Bad values on every input topic: dropped, counted, never passed on; the loop keeps running.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Bad values on every input topic: dropped, counted, never passed on; the loop keeps running.
 
 A saboteur node, in the same process as the graph (realtime, 1 kHz), sends
 NaN, inf and absurd values on body/velocity, damper/state,
@@ -7,18 +10,17 @@ damper/force_request and damper/current_command while the plant runs.
 import math
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
-
-import rclpy
+from graph_support import ros_env, weights  # noqa: F401 - fixtures
 from mr_common import topics as t
 from mr_damper_plant.plant_node import PlantNode
 from mr_inverse_model.inverse_node import InverseNode
 from mr_suspension_control.controller_node import ControllerNode
+import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from graph_support import ros_env, weights  # noqa: F401 - fixtures
 
 NAN, INF = math.nan, math.inf
 BAD_VELOCITY = [NAN, INF, -INF, 1e9]
@@ -73,8 +75,10 @@ class Saboteur(Node):
 
 
 class Spy(Node):
-    """Keeps every force request and current command on the wire (the saboteur's are all
-    bad, so the good ones are the graph's own)."""
+    """
+    Keeps every force request and current command on the wire (the saboteur's are all
+    bad, so the good ones are the graph's own).
+    """
 
     def __init__(self, context):
         super().__init__('spy', context=context)

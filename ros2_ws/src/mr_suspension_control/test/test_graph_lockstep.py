@@ -1,20 +1,22 @@
-"""Lockstep graph in one process == the offline closed loop, figure for figure.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Lockstep graph in one process == the offline closed loop, figure for figure.
 
 The plant, controller, inverse and recorder nodes run in one rclpy context on
 one EventsExecutor; the RMS figures are computed from the MCAP the recorder
 wrote and compared with simulate_closed_loop on the same road and seed.
 """
-import numpy as np
-import pytest
-
+from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
-from mr_suspension_control.laws import make_controller
 from mr_suspension_control.graph import GraphConfig, run_in_process
+from mr_suspension_control.laws import make_controller
 from mr_suspension_control.recording import load_run
 from mr_suspension_control.simulate import simulate_closed_loop
-from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
+import numpy as np
+import pytest
 
 DURATION_S = 1.0
 SPEED = 16.0
@@ -74,8 +76,10 @@ def _same_controller(law, damper):
 
 
 def test_restarted_plant_resets_controller_and_inverse(ros_env, weights):  # noqa: F811
-    """A second plant run (stamps start again at 0) gets the very same answers as the first:
-    the Elman context and the law were reset, not carried over."""
+    """
+    A second plant run (stamps start again at 0) gets the very same answers as the first:
+    the Elman context and the law were reset, not carried over.
+    """
     import rclpy
     from geometry_msgs.msg import Vector3Stamped
     from rclpy.context import Context

@@ -1,4 +1,7 @@
-"""The nodes as separate processes (the installed console scripts, as ``ros2 run`` starts them).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The nodes as separate processes (the installed console scripts, as ``ros2 run`` starts them).
 
 * lockstep: plant, controller and recorder talk and the run completes; the
   plant and the recorder end by themselves with status 0, the controller
@@ -10,18 +13,17 @@
 * a bad parameter stops a node at start-up with one clear line and status 2.
 """
 import os
+from pathlib import Path
 import signal
 import subprocess
 import time
-from pathlib import Path
 
+from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
+from mr_suspension_control.recording import load_run, read_summary, RecordingError
+from mr_suspension_control.run_graph import find_executable, node_command
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
-
-from mr_suspension_control.recording import load_run, read_summary, RecordingError
-from mr_suspension_control.run_graph import find_executable, node_command
-from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
 
 
 def _start(node, params, log):

@@ -1,10 +1,13 @@
-"""Realtime graph at 1 kHz in one process: the loop lives, commands arrive, counters add up.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Realtime graph at 1 kHz in one process: the loop lives, commands arrive, counters add up.
 
 No timing thresholds (the machine is shared); only that every step happened,
 commands answered the samples and every count matches another.
 """
-from mr_suspension_control.graph import GraphConfig, run_in_process
 from graph_support import ros_env, weights  # noqa: F401 - fixtures
+from mr_suspension_control.graph import GraphConfig, run_in_process
 
 
 def test_realtime_loop_at_1khz_counts_add_up(tmp_path, ros_env, weights):  # noqa: F811
@@ -47,8 +50,10 @@ def test_realtime_loop_at_1khz_counts_add_up(tmp_path, ros_env, weights):  # noq
 
 
 def test_watchdog_falls_back_to_the_failsafe_current(ros_env):  # noqa: F811
-    """No controller: realtime steps every tick on the fail-safe current; lockstep resends the
-    state once, then steps on the fail-safe current, so it never hangs."""
+    """
+    No controller: realtime steps every tick on the fail-safe current; lockstep resends the
+    state once, then steps on the fail-safe current, so it never hangs.
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor

@@ -1,8 +1,9 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The grey wolf optimiser against test functions with known optima."""
+from mr_suspension_control.gwo import grey_wolf_optimize, rastrigin, rosenbrock, sphere
 import numpy as np
 import pytest
-
-from mr_suspension_control.gwo import grey_wolf_optimize, rastrigin, rosenbrock, sphere
 
 
 @pytest.mark.parametrize('dim', [2, 5])

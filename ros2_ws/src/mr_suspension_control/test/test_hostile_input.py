@@ -1,4 +1,7 @@
-"""Hostile and bad input: refused with a clear message and a counter, the loop runs on,
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Hostile and bad input: refused with a clear message and a counter, the loop runs on,
 nothing recorded is lost.
 
 * On the wire (lockstep, one process, with the recorder): a saboteur node sends,
@@ -22,12 +25,8 @@ import pickle
 import subprocess
 import time
 
-import numpy as np
-import pytest
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
-from rosgraph_msgs.msg import Clock as ClockMsg
-
-import rclpy
+from graph_support import make_inverse, ros_env, weights, write_test_weights  # noqa: F401
 from mr_common import topics as t
 from mr_common import wire
 from mr_damper_plant.damper import BoucWenDamper
@@ -37,11 +36,14 @@ from mr_suspension_control.graph import GraphConfig, node_parameters
 from mr_suspension_control.recording import load_run, read_summary
 from mr_suspension_control.run_graph import find_executable
 from mr_suspension_control.simulate import simulate_closed_loop
+import numpy as np
+import pytest
+import rclpy
 from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from graph_support import make_inverse, ros_env, weights, write_test_weights  # noqa: F401
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 NAN, INF = math.nan, math.inf
 DT_NS = 1_000_000
@@ -58,8 +60,10 @@ ODD_STAMPS = [None, -DT_NS // 2, DT_NS // 2, -5 * wire.NS_PER_S - 7, 86_400 * wi
 
 
 class Saboteur(Node):
-    """On every ``every``-th /clock (the sample k the plant publishes next), sends per input
-    topic one bad value stamped k and one valid value with a stamp from the past/future."""
+    """
+    On every ``every``-th /clock (the sample k the plant publishes next), sends per input
+    topic one bad value stamped k and one valid value with a stamp from the past/future.
+    """
 
     def __init__(self, context, every, first_k, last_k):
         super().__init__('saboteur', context=context)

@@ -1,13 +1,12 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """The law registry: one declaration per law, and everything else derived from it."""
-import numpy as np
-import pytest
-
 from mr_damper_plant.damper import BoucWenDamper
 from mr_suspension_control import laws
 from mr_suspension_control.controller_node import gain_parameters
 from mr_suspension_control.gains import tuned_defaults
+import numpy as np
+import pytest
 
 
 def test_registry_is_the_one_list_of_laws():

@@ -1,23 +1,23 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """MCAP recording: schemas independent readers accept, round trips, the graph's file, recovery."""
 import io
 import math
 import shutil
 
-import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped, Vector3Stamped
+from graph_support import ros_env, weights  # noqa: F401 - fixtures
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from rosbags.highlevel import AnyReader
-from rosgraph_msgs.msg import Clock
-
 from mr_common import topics as contract_topics
 from mr_suspension_control.graph import GraphConfig, run_in_process
-from mr_suspension_control.recording import (McapWriter, RecordingError, iter_messages,
-                                             message_definition, read_summary, recover,
-                                             recover_main)
-from graph_support import ros_env, weights  # noqa: F401 - fixtures
+from mr_suspension_control.recording import (iter_messages, McapWriter, message_definition,
+                                             read_summary, RecordingError, recover, recover_main)
+import pytest
+from rosbags.highlevel import AnyReader
+from rosgraph_msgs.msg import Clock
 
 
 def _twist(i):

@@ -1,10 +1,11 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The study end to end in its --quick form: files, keys, and the figures it must hold."""
 import json
 
-import pytest
-
 from mr_suspension_control.laws import ALIASES, RECOMMENDED
-from mr_suspension_control.study import CONTROLLERS, METRICS, ROADS, main
+from mr_suspension_control.study import CONTROLLERS, main, METRICS, ROADS
+import pytest
 
 
 @pytest.fixture(scope='module')

@@ -1,4 +1,7 @@
-"""Test-set figures of an inverse model: current error, force tracking, clamping (NumPy only).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Test-set figures of an inverse model: current error, force tracking, clamping (NumPy only).
 
 * **RMS current error** (A): the run-time model (:mod:`.runtime`) is run over
   every test run from a reset, sample by sample as in the loop, and its
@@ -19,16 +22,15 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-from numba import njit
-from numpy.typing import NDArray
-
 from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
 from mr_damper_plant.kernels import z_step
+from numba import njit
+import numpy as np
+from numpy.typing import NDArray
 
 from .dataset import InverseDataset
-from ..runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED, BPInverse,
-                      ElmanInverse, NetworkInverse)
+from ..runtime import (BPInverse, DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED,
+                       ElmanInverse, NetworkInverse)
 from ..weight_files import InverseWeights
 
 __all__ = ['predict_split', 'produced_force', 'rms', 'error_by_stroke_rate', 'evaluate_weights',
@@ -43,7 +45,8 @@ def rms(x: NDArray[np.float64]) -> float:
 
 def predict_split(model: NetworkInverse, split: InverseDataset
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int8]]:
-    """Run a run-time model over every run of a split, from a reset, one sample per call.
+    """
+    Run a run-time model over every run of a split, from a reset, one sample per call.
 
     Parameters
     ----------
@@ -57,6 +60,7 @@ def predict_split(model: NetworkInverse, split: InverseDataset
         Returned current (A) and network output before clamping (A).
     decision : ndarray of int8, shape (n_runs, n_steps)
         ``DECISION_*`` code of every sample.
+
     """
     if model.batch != split.n_runs:
         raise ValueError(f'model batch {model.batch} != number of runs {split.n_runs}')
@@ -92,7 +96,8 @@ def _z_history(stroke, amp, beta, gamma, n):
 
 def produced_force(split: InverseDataset, current_A: NDArray[np.float64],
                    damper_params: DamperParams | None = None) -> NDArray[np.float64]:
-    """Force (N) the damper gives along the split's trajectory under ``current_A``.
+    """
+    Force (N) the damper gives along the split's trajectory under ``current_A``.
 
     The trajectory starts from rest (stroke 0, z = 0), as the data does; at
     sample k the current of sample k is in effect over the step that ends at
@@ -108,6 +113,7 @@ def produced_force(split: InverseDataset, current_A: NDArray[np.float64],
     Returns
     -------
     ndarray, shape (n_runs, n_steps)
+
     """
     damper = BoucWenDamper(load_damper() if damper_params is None else damper_params)
     coeffs = damper.coefficients(current_A)
@@ -138,7 +144,8 @@ def error_by_stroke_rate(error_A: NDArray[np.float64], stroke_rate_m_per_s: NDAr
 
 def evaluate_weights(weights: InverseWeights, split: InverseDataset,
                      damper_params: DamperParams | None = None) -> dict:
-    """All test-set figures of one model, without and with the force band.
+    """
+    All test-set figures of one model, without and with the force band.
 
     Returns
     -------
@@ -152,6 +159,7 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
         ``with_force_band``: the same current and force figures with the band
         rules on, plus ``band_zero_fraction`` and ``band_max_fraction``.
         Also ``arrays``: the predicted currents (not JSON; for plots).
+
     """
     cls = ElmanInverse if weights.architecture == 'elman' else BPInverse
     out: dict = {}

@@ -1,4 +1,7 @@
-"""Elman and BP inverse networks of the MR damper in torch (the paper's section 3.2).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Elman and BP inverse networks of the MR damper in torch (the paper's section 3.2).
 
 Both networks are 3-10-1: inputs stroke (m), stroke rate (m/s) and force (N),
 each normalised as ``(u - input_mean) / input_std``; ten sigmoid hidden
@@ -31,12 +34,12 @@ holds the two equal.
 """
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
+import functools
 
 import numpy as np
-import torch
 from numpy.typing import NDArray
+import torch
 from torch import nn
 from torch.func import functional_call
 
@@ -52,7 +55,8 @@ _MIN_STD = 1e-12
 
 @dataclass(frozen=True)
 class Normalisation:
-    """Affine input and output scaling, fitted on the training set.
+    """
+    Affine input and output scaling, fitted on the training set.
 
     Attributes
     ----------
@@ -60,6 +64,7 @@ class Normalisation:
         Per-input mean and standard deviation (m, m/s, N).
     output_mean, output_std : float
         Mean and standard deviation of the current (A).
+
     """
 
     input_mean: NDArray[np.float64]
@@ -137,12 +142,14 @@ class _InverseNetworkBase(nn.Module):
 
 
 class BPNetwork(_InverseNetworkBase):
-    """3-10-1 feed-forward (BP) network: sigmoid hidden layer, linear output.
+    """
+    3-10-1 feed-forward (BP) network: sigmoid hidden layer, linear output.
 
     Parameters
     ----------
     normalisation : Normalisation
     hidden_units : int
+
     """
 
     has_context = False
@@ -160,7 +167,8 @@ class BPNetwork(_InverseNetworkBase):
 
 @functools.lru_cache(maxsize=None)
 def _rnn_kernel(hidden_units: int) -> nn.RNN:
-    """A tanh ``nn.RNN`` used only as a kernel; its own weights are never used.
+    """
+    A tanh ``nn.RNN`` used only as a kernel; its own weights are never used.
 
     Built under a forked RNG so creating it does not shift the global random
     stream (two trainings with one seed must draw the same numbers whether or
@@ -175,12 +183,14 @@ def _rnn_kernel(hidden_units: int) -> nn.RNN:
 
 
 class ElmanNetwork(_InverseNetworkBase):
-    """3-10-1 Elman network, the paper's Eqs (2)-(5) (see the module docstring).
+    """
+    3-10-1 Elman network, the paper's Eqs (2)-(5) (see the module docstring).
 
     Parameters
     ----------
     normalisation : Normalisation
     hidden_units : int
+
     """
 
     has_context = True
@@ -198,7 +208,8 @@ class ElmanNetwork(_InverseNetworkBase):
 
     def forward_normalised(self, u: torch.Tensor, context: torch.Tensor | None = None
                            ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Run the recurrence over normalised inputs.
+        """
+        Run the recurrence over normalised inputs.
 
         Parameters
         ----------
@@ -213,6 +224,7 @@ class ElmanNetwork(_InverseNetworkBase):
             Normalised network output.
         last_hidden : Tensor, shape (batch, H)
             h of the last sample, the context for a following window.
+
         """
         if context is None:
             context = self.initial_context(u.shape[0])

@@ -1,4 +1,7 @@
-"""Train the Elman and BP inverse models, evaluate them on the test set, write weights and report.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Train the Elman and BP inverse models, evaluate them on the test set, write weights and report.
 
 Command::
 
@@ -49,18 +52,17 @@ import argparse
 import copy
 import json
 import math
+from pathlib import Path
 import platform
 import time
-from pathlib import Path
 from typing import Any, Sequence
 
+from mr_damper_plant import BoucWenDamper, load_damper
 import numpy as np
 import torch
 from tqdm import tqdm
 
-from mr_damper_plant import BoucWenDamper, load_damper
-
-from .dataset import InverseDataset, combined_hash, default_recipe, generate_dataset
+from .dataset import combined_hash, default_recipe, generate_dataset, InverseDataset
 from .evaluation import evaluate_weights, rms
 from .networks import BPNetwork, ElmanNetwork, Normalisation
 from ..weight_files import ForceBandCoefficients, InverseWeights, save_weights
@@ -75,7 +77,8 @@ PAPER_RMS_A = {'elman': 0.0236, 'bp': 0.0301}
 
 
 class TrainingConfig:
-    """Hyper-parameters of both trainers (see the module docstring).
+    """
+    Hyper-parameters of both trainers (see the module docstring).
 
     The learning rates are high for Adam on purpose: the inverse needs sharp
     hidden units around zero stroke rate (input weights of ~30 on normalised
@@ -153,13 +156,15 @@ def _validation_rms_elman(net: ElmanNetwork, u: torch.Tensor, current: np.ndarra
 def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
              epochs: int, seed: int, progress: bool = True, current_max_A: float = 1.0
              ) -> tuple[BPNetwork, dict]:
-    """Train the 3-10-1 BP network (see the module docstring).
+    """
+    Train the 3-10-1 BP network (see the module docstring).
 
     Returns
     -------
     (BPNetwork, dict)
         The network with the best validation RMS, and its history
         (``validation_rms_A`` per check, ``best_epoch``, ``steps``).
+
     """
     cfg = TrainingConfig
     generator = _seed_everything(seed)
@@ -209,7 +214,8 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
                 epochs: int, seed: int, start_from: BPNetwork | None = None,
                 progress: bool = True, current_max_A: float = 1.0
                 ) -> tuple[ElmanNetwork, dict]:
-    """Train the 3-10-1 Elman network by truncated BPTT (see the module docstring).
+    """
+    Train the 3-10-1 Elman network by truncated BPTT (see the module docstring).
 
     Parameters
     ----------
@@ -219,6 +225,7 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
     Returns
     -------
     (ElmanNetwork, dict)
+
     """
     cfg = TrainingConfig
     generator = _seed_everything(seed)
@@ -346,12 +353,14 @@ def _public(figures: dict) -> dict:
 def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
                  duration_s: float = 30.0, plots: bool = True, progress: bool = True,
                  threads: int = 1) -> dict:
-    """Generate data, train both networks, evaluate, write weights, figures and report.json.
+    """
+    Generate data, train both networks, evaluate, write weights, figures and report.json.
 
     Returns
     -------
     dict
         The report (also written to ``out/report.json``).
+
     """
     if epochs < 1:
         raise ValueError(f'epochs must be >= 1, got {epochs}')

@@ -32,9 +32,9 @@ __all__ = ['AnsweringNode', 'ANSWERING_PARAMS']
 #: Parameters every answering node takes, after its own.
 ANSWERING_PARAMS = (
     cp.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
-            range=(1e-3, 3600.0)),
+             range=(1e-3, 3600.0)),
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
-            range=(0.05, 3600.0)),
+             range=(0.05, 3600.0)),
 ) + faults.FAULT_PARAMS
 
 
@@ -68,12 +68,12 @@ class AnsweringNode(Node):
         self._msg: Any = None  # the last answer, as sent (republished for a repeat)
         self._pub = publishing.CountingPublisher(self, answer_type, answer_topic)
         self.faults = faults.FaultInjector(self, self._pub.publish, params['fault_drop_fraction'],
-                                      params['fault_delay_ms'], params['fault_seed'])
+                                           params['fault_delay_ms'], params['fault_seed'])
         self._send = self.faults.publish if self.faults.active else self._pub.publish
         self._refusals = diag.Refusals(self.get_logger())
         self._unmatched_seen = 0
-        self._pub_diag = publishing.CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
-                                             t.DIAGNOSTICS)
+        self._pub_diag = publishing.CountingPublisher(
+            self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
         self._diag_timer = self.create_timer(params['diagnostics_period_s'],
                                              self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -124,7 +124,7 @@ class AnsweringNode(Node):
         raise NotImplementedError
 
     def _answer(self, stamp: int, values: Mapping[str, Any]) -> Any:
-        """The answer message to a whole sample, or None if the result is unusable."""
+        """Return the answer message to a whole sample, or None if the result is unusable."""
         raise NotImplementedError
 
     # -- reporting -------------------------------------------------------------------------
@@ -133,7 +133,8 @@ class AnsweringNode(Node):
 
     def report(self) -> dict[str, Any]:
         return {diag.ROLE_KEY: self.role, **self._report_extra(), 'answered': self.answered,
-                'dropped': self.dropped, 'unmatched': self.join.unmatched, 'bad_output': self.bad_output,
+                'dropped': self.dropped, 'unmatched': self.join.unmatched,
+                'bad_output': self.bad_output,
                 'repeats': self.repeats, 'resets': self.resets, **self.faults.report(),
                 diag.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count}
 

@@ -17,7 +17,8 @@ from typing import Any, Iterable, Mapping
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-__all__ = ['COMPLETE_KEY', 'PUBLISHED_PREFIX', 'ROLE_KEY', 'Refusals', 'diagnostic_status', 'diagnostic_array', 'status_values']
+__all__ = ['COMPLETE_KEY', 'PUBLISHED_PREFIX', 'ROLE_KEY', 'Refusals', 'diagnostic_status',
+           'diagnostic_array', 'status_values']
 
 #: Diagnostics key that marks the plant's final report.
 COMPLETE_KEY = 'complete'
@@ -76,5 +77,5 @@ def diagnostic_array(stamp: TimeMsg, statuses: Iterable[DiagnosticStatus]) -> Di
 
 
 def status_values(status: DiagnosticStatus) -> dict[str, str]:
-    """The key/values of a status as a dict of strings."""
+    """Return the key/values of a status as a dict of strings."""
     return {kv.key: kv.value for kv in status.values}

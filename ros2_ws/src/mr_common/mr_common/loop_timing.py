@@ -132,7 +132,7 @@ class RealtimeHold:
         self._order: deque[int] = deque()
 
     def next_stamp(self, clock_ns: int) -> int:
-        """The stamp of the next sample: the clock, kept strictly increasing."""
+        """Return the stamp of the next sample: the clock, kept strictly increasing."""
         return clock_ns if clock_ns > self.last_stamp else self.last_stamp + 1
 
     def sample_sent(self, stamp: int, now_ns: int) -> None:
@@ -145,8 +145,10 @@ class RealtimeHold:
 
     def offer(self, stamp: int, current: float, now_ns: int) -> bool:
         """
-        A valid command answering sample ``stamp``; False (and counted late) if it answers
-        no tracked sample or is older than the one held.
+        Take a valid command answering sample ``stamp``.
+
+        Returns False (and counts it late) if it answers no tracked sample or is older
+        than the one held.
         """
         sent = self._sent.get(stamp)
         if sent is None:
@@ -163,7 +165,9 @@ class RealtimeHold:
 
     def current_for_step(self, now_ns: int) -> float:
         """
-        The current to step with now: the held command, or the fail-safe after the watchdog.
+        Return the current to step with now.
+
+        That is the held command, or the fail-safe after the watchdog.
 
         Counts the step as stale (and as a fallback) where it applies.
         """
@@ -208,7 +212,7 @@ class LockstepGate:
         self._resent = False
 
     def offer(self, stamp: int, now_ns: int) -> bool:
-        """A valid command for sample ``stamp``: True if it is the awaited answer (step now)."""
+        """Offer a valid command for ``stamp``: True if it is the awaited answer (step now)."""
         if not self.awaiting or stamp != self.stamp:
             self.stats.late += 1
             return False
@@ -218,7 +222,7 @@ class LockstepGate:
 
     def poll(self, now_ns: int) -> str | None:
         """
-        What the waiting loop must do now: :data:`RESEND` once, then :data:`FALLBACK`.
+        Tell what the waiting loop must do now: :data:`RESEND` once, then :data:`FALLBACK`.
 
         On :data:`FALLBACK` the step is counted as a fallback and stale and the
         caller steps with :attr:`failsafe_current`.

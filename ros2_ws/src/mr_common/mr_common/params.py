@@ -17,7 +17,9 @@ from typing import Any, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-__all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters', 'existing_file']
+__all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters',
+           'existing_file']
+
 
 class NodeParameterError(ValueError):
     """A node parameter is invalid; the message is one line naming it and what is allowed."""
@@ -26,14 +28,16 @@ class NodeParameterError(ValueError):
 @dataclass(frozen=True)
 class Param:
     """
-    A node parameter: name, default (its type is the parameter's type), description, and
-    either a numeric range (inclusive) or a tuple of allowed strings.
+    A node parameter: name, default, description, and a range or allowed strings.
+
+    The default's type is the parameter's type; the range is numeric (inclusive), the
+    allowed strings a tuple.
     """
 
     name: str
     default: Any
     description: str
-    range: tuple[float, float] | None = None
+    range: tuple[float, float] | None = None  # noqa: A003 - public field name (Param(range=...))
     choices: tuple[str, ...] | None = None
     read_only: bool = True
 
@@ -90,8 +94,8 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
             shown = given.value if given is not None else '?'
             raise NodeParameterError(
                 f"parameter '{p.name}' = {shown!r} is not allowed: expected "
-                f"{_TYPE_WORDS.get(type(p.default), type(p.default).__name__)}, "
-                f"{p.allowed()}") from None
+                f'{_TYPE_WORDS.get(type(p.default), type(p.default).__name__)}, '
+                f'{p.allowed()}') from None
         except InvalidParameterValueException:
             shown = given.value if given is not None else p.default
             raise NodeParameterError(
@@ -99,7 +103,7 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
         if isinstance(value, float) and not math.isfinite(value):
             raise NodeParameterError(
                 f"parameter '{p.name}' = {value!r} is not allowed: a finite number "
-                f"{p.allowed()}")
+                f'{p.allowed()}')
         if p.choices is not None and value not in p.choices:
             raise NodeParameterError(
                 f"parameter '{p.name}' = {value!r} is not allowed: {p.allowed()}")

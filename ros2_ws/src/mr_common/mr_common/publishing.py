@@ -11,6 +11,7 @@ from .topics import publisher_qos
 
 __all__ = ['CountingPublisher']
 
+
 class CountingPublisher:
     """A publisher that counts what it published (the recorder's 'none lost' check)."""
 

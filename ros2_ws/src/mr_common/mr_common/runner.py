@@ -10,6 +10,7 @@ from .params import NodeParameterError
 
 __all__ = ['spin_until_done', 'run_node']
 
+
 def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
                     stop: Any = None) -> None:
     """
@@ -25,7 +26,7 @@ def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2
 
 def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None) -> int:
     """
-    ``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+    Run the ``main`` of a node process (ros2/examples style): init, build, spin, clean up.
 
     ``build(context)`` returns the node, which must have a ``done`` future and
     may have ``finish()`` (called on every way out, e.g. to close a file) and

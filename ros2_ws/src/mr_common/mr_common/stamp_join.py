@@ -8,6 +8,7 @@ from typing import Any
 
 __all__ = ['Joined', 'StampJoin']
 
+
 @dataclass
 class Joined:
     """What :meth:`StampJoin.offer` completed: a new sample, or a repeat of the last one."""
@@ -88,8 +89,8 @@ class StampJoin:
             self._discard(list(pending))
         elif pending:
             horizon = None if self.reset_gap_ns is None else ns + self.reset_gap_ns
-            self._discard([s for s in pending if s < ns or (horizon is not None
-                                                             and s > horizon)])
+            self._discard([s for s in pending
+                           if s < ns or (horizon is not None and s > horizon)])
         self.last_ns = ns
         self.repeats.clear()
         return Joined(ns, entry, restarted=restarted)

@@ -15,8 +15,8 @@ import os
 from pathlib import Path
 import subprocess
 
-__all__ = ['configure', 'register_markers', 'clean_shared_memory', 'SESSION_DOMAINS', 'LICENSE_HEADER',
-           'files_without_license_header']
+__all__ = ['configure', 'register_markers', 'clean_shared_memory', 'SESSION_DOMAINS',
+           'LICENSE_HEADER', 'files_without_license_header']
 
 #: The first two lines of every Python file of mrsus (what ament_copyright would check; it is
 #: not on PyPI, so :func:`files_without_license_header` stands in for it).

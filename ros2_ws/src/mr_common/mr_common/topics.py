@@ -14,20 +14,26 @@ for the nodes).
 Topics (relative names, so one namespace per wheel corner works)
 -----------------------------------------------------------------
 
-=========================  ===============================  ===================  ==========================================
-topic                      type                             from -> to           fields (SI units)
-=========================  ===============================  ===================  ==========================================
-``body/velocity``          geometry_msgs/TwistStamped       plant -> controller  ``twist.linear.z`` sprung-mass velocity, m/s, up +
-``damper/state``           geometry_msgs/Vector3Stamped     plant -> controller, ``x`` stroke x_b - x_w (m, times the installation
-                                                            inverse              ratio), ``y`` stroke rate (m/s), ``z`` damper force (N)
-``damper/force_request``   geometry_msgs/WrenchStamped      controller -> inv.   ``wrench.force.z`` desired damper force (N)
-``damper/current_command`` geometry_msgs/Vector3Stamped     inverse or           ``x`` coil current (A) in [0, I_max]; ``y`` the
-                                                            controller -> plant  force it answers (N), NaN for a current law
-``body/acceleration``      geometry_msgs/AccelStamped       plant -> recorder    ``accel.linear.z`` sprung-mass acceleration, m/s^2
-``wheel/dynamic_load``     geometry_msgs/WrenchStamped      plant -> recorder    ``wrench.force.z`` k_t (x_w - x_r), N
-``/clock``                 rosgraph_msgs/Clock              plant (lockstep)     simulated time, after every step
-``diagnostics``            diagnostic_msgs/DiagnosticArray  every node           loop statistics and drop counters (below)
-=========================  ===============================  ===================  ==========================================
+Each entry: topic, type, from -> to, then its fields (SI units).
+
+``body/velocity``: geometry_msgs/TwistStamped, plant -> controller
+    ``twist.linear.z`` sprung-mass velocity, m/s, up +
+``damper/state``: geometry_msgs/Vector3Stamped, plant -> controller, inverse
+    ``x`` stroke x_b - x_w (m, times the installation ratio), ``y`` stroke rate (m/s),
+    ``z`` damper force (N)
+``damper/force_request``: geometry_msgs/WrenchStamped, controller -> inv.
+    ``wrench.force.z`` desired damper force (N)
+``damper/current_command``: geometry_msgs/Vector3Stamped, inverse or controller -> plant
+    ``x`` coil current (A) in [0, I_max]; ``y`` the force it answers (N), NaN for a
+    current law
+``body/acceleration``: geometry_msgs/AccelStamped, plant -> recorder
+    ``accel.linear.z`` sprung-mass acceleration, m/s^2
+``wheel/dynamic_load``: geometry_msgs/WrenchStamped, plant -> recorder
+    ``wrench.force.z`` k_t (x_w - x_r), N
+``/clock``: rosgraph_msgs/Clock, plant (lockstep)
+    simulated time, after every step
+``diagnostics``: diagnostic_msgs/DiagnosticArray, every node
+    loop statistics and drop counters (below)
 
 Rules
 -----
@@ -66,7 +72,8 @@ Rules
   ``fault_dropped``, ``fault_delayed`` and ``fault_max_in_flight``.
 * **Diagnostics** (the contract's choice):
   ``diagnostic_msgs/DiagnosticArray`` on ``diagnostics``, one
-  ``DiagnosticStatus`` per node, ``hardware_id`` = the node's package (or the hardware it bridges), ``values[role]`` = its role in the contract (:data:`ROLES`),
+  ``DiagnosticStatus`` per node, ``hardware_id`` = the node's package (or the
+  hardware it bridges), ``values[role]`` = its role in the contract (:data:`ROLES`),
   ``name`` = the node's fully qualified name, ``message`` ``waiting``,
   ``running`` or ``complete``, ``values`` string key/values. The plant publishes, about once
   a second and once at the end (``complete`` = ``true``): ``mode``,
@@ -110,7 +117,12 @@ from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, Wrench
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-__all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND', 'BODY_ACCELERATION', 'WHEEL_LOAD', 'CLOCK', 'DIAGNOSTICS', 'type_name', 'Topic', 'TOPICS', 'TOPIC_BY_NAME', 'PLANT_TOPICS', 'PUBLISH_DEPTH', 'CONTROL_DEPTH', 'RECORD_DEPTH', 'publisher_qos', 'control_qos', 'record_qos', 'LIMITS', 'CURRENT_TOLERANCE_A', 'within', 'ROLE_PLANT', 'ROLE_CONTROLLER', 'ROLE_INVERSE', 'ROLE_RECORDER', 'ROLES']
+__all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND',
+           'BODY_ACCELERATION', 'WHEEL_LOAD', 'CLOCK', 'DIAGNOSTICS', 'type_name', 'Topic',
+           'TOPICS', 'TOPIC_BY_NAME', 'PLANT_TOPICS', 'PUBLISH_DEPTH', 'CONTROL_DEPTH',
+           'RECORD_DEPTH', 'publisher_qos', 'control_qos', 'record_qos', 'LIMITS',
+           'CURRENT_TOLERANCE_A', 'within', 'ROLE_PLANT', 'ROLE_CONTROLLER', 'ROLE_INVERSE',
+           'ROLE_RECORDER', 'ROLES']
 
 BODY_VELOCITY = 'body/velocity'
 DAMPER_STATE = 'damper/state'
@@ -122,7 +134,8 @@ CLOCK = '/clock'
 DIAGNOSTICS = 'diagnostics'
 #: Roles a node plays in the contract; diagnostics carry it as ``values[ROLE_KEY]`` so a
 #: reader recognises the plant (simulated or a hardware bridge) without knowing its package.
-ROLE_PLANT, ROLE_CONTROLLER, ROLE_INVERSE, ROLE_RECORDER = 'plant', 'controller', 'inverse', 'recorder'
+ROLE_PLANT, ROLE_CONTROLLER, ROLE_INVERSE, ROLE_RECORDER = (
+    'plant', 'controller', 'inverse', 'recorder')
 ROLES = (ROLE_PLANT, ROLE_CONTROLLER, ROLE_INVERSE, ROLE_RECORDER)
 
 
@@ -183,7 +196,7 @@ def publisher_qos() -> QoSProfile:
 
 
 def control_qos() -> QoSProfile:
-    """The loop's subscriptions: reliable, volatile, last :data:`CONTROL_DEPTH`."""
+    """Return the loop's subscription QoS: reliable, volatile, last :data:`CONTROL_DEPTH`."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=CONTROL_DEPTH,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -191,8 +204,10 @@ def control_qos() -> QoSProfile:
 
 def record_qos(transient_local: bool = True) -> QoSProfile:
     """
-    The recorder's subscriptions: reliable, last :data:`RECORD_DEPTH`, transient local
-    (volatile to record a source that offers only volatile).
+    Return the recorder's subscription QoS.
+
+    Reliable, last :data:`RECORD_DEPTH`, transient local (volatile to record a source
+    that offers only volatile).
     """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
                       reliability=ReliabilityPolicy.RELIABLE,
@@ -212,5 +227,5 @@ CURRENT_TOLERANCE_A = 1e-9
 
 
 def within(value: float, limit: float) -> bool:
-    """True for a finite value with |value| <= limit (False for NaN and inf)."""
+    """Return True for a finite value with |value| <= limit (False for NaN and inf)."""
     return -limit <= value <= limit

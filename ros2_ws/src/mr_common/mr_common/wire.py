@@ -22,7 +22,10 @@ from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
 
-__all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_stamped', 'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped', 'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z', 'encode_clock', 'raw_codec_ok']
+__all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_stamped',
+           'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped',
+           'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z',
+           'encode_clock', 'raw_codec_ok']
 
 NS_PER_S = 1_000_000_000
 

@@ -26,7 +26,8 @@ def test_topics_are_relative_except_clock_and_typed():
 def test_wire_format_matches_rclpy():
     assert wire.raw_codec_ok()
     stamp = 17 * wire.NS_PER_S + 123
-    msg = deserialize_message(wire.encode_vector3_stamped(stamp, 0.01, -0.2, 150.0), Vector3Stamped)
+    msg = deserialize_message(wire.encode_vector3_stamped(stamp, 0.01, -0.2, 150.0),
+                              Vector3Stamped)
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (17, 123)
     assert (msg.vector.x, msg.vector.y, msg.vector.z) == (0.01, -0.2, 150.0)
     nan = deserialize_message(wire.encode_vector3_stamped(stamp, 0.5, math.nan, 0.0),

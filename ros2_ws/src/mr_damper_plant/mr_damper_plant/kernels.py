@@ -54,7 +54,8 @@ def damper_table(params: DamperParams) -> np.ndarray:
 
 def car_vector(params: QuarterCarParams, dt_s: float) -> np.ndarray:
     """Pack the quarter-car constants into the (6,) vector of the kernels."""
-    lag = 0.0 if params.coil_time_constant_s == 0 else math.exp(-dt_s / params.coil_time_constant_s)
+    lag = (0.0 if params.coil_time_constant_s == 0
+           else math.exp(-dt_s / params.coil_time_constant_s))
     return np.array([params.sprung_mass_kg, params.unsprung_mass_kg,
                      params.spring_stiffness_N_per_m, params.tire_stiffness_N_per_m,
                      params.installation_ratio, lag])

@@ -39,8 +39,8 @@ _WK_F5, _WK_Q5, _WK_F6, _WK_Q6 = 2.37, 0.91, 3.35, 0.91  # upward step
 
 def _wk_analog() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Numerator and denominator (in s) of the Wk weighting, the product of four sections."""
-    w1, w2, w3, w4, w5, w6 = (2 * np.pi * f for f in (_WK_F1, _WK_F2, _WK_F3, _WK_F4,
-                                                       _WK_F5, _WK_F6))
+    w1, w2, w3, w4, w5, w6 = (2 * np.pi * f
+                              for f in (_WK_F1, _WK_F2, _WK_F3, _WK_F4, _WK_F5, _WK_F6))
     q1 = q2 = 1.0 / np.sqrt(2.0)
     high_pass = ([1.0, 0.0, 0.0], [1.0, w1 / q1, w1 ** 2])
     low_pass = ([w2 ** 2], [1.0, w2 / q2, w2 ** 2])

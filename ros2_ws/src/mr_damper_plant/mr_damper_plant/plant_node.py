@@ -58,7 +58,6 @@ from mr_common import topics as t
 from mr_common import wire
 from mr_common.publishing import CountingPublisher
 from mr_common.runner import run_node
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -75,16 +74,16 @@ MODES = ('realtime', 'lockstep')
 
 PLANT_PARAMS = (
     cp.Param('mode', 'realtime', 'realtime: steady timer at loop_rate_hz; lockstep: step when '
-            'the command answering the last sample arrives (deterministic)', choices=MODES),
+             'the command answering the last sample arrives (deterministic)', choices=MODES),
     cp.Param('loop_rate_hz', 1000.0, 'sample rate of the plant (Hz); dt = 1 / rate',
-            range=(10.0, 5000.0)),
+             range=(10.0, 5000.0)),
     cp.Param('command_timeout_ms', 20.0, 'realtime: use failsafe_current_A when no valid command '
-            'came for this long (ms)', range=(0.1, 60000.0)),
+             'came for this long (ms)', range=(0.1, 60000.0)),
     cp.Param('failsafe_current_A', 0.0, 'current held when commands stop (A), in [0, I_max]',
-            range=(0.0, 100.0)),
+             range=(0.0, 100.0)),
     cp.Param('lockstep_timeout_ms', 2000.0, 'lockstep: wall time to wait for an answer before '
-            'stepping with the fail-safe current (ms); the state is resent at half of it',
-            range=(1.0, 600000.0)),
+             'stepping with the fail-safe current (ms); the state is resent at half of it',
+             range=(1.0, 600000.0)),
     cp.Param('road', 'iso8608_C', 'road profile', choices=tuple(ROAD_NAMES)),
     cp.Param('speed_m_per_s', 20.0, 'vehicle speed (m/s)', range=(0.1, 100.0)),
     cp.Param('seed', 0, 'road seed', range=(0, 2 ** 31 - 1)),
@@ -92,23 +91,21 @@ PLANT_PARAMS = (
     cp.Param('damper_yaml', '', "damper parameter file ('' = the shipped paper_damper.yaml)"),
     cp.Param('quarter_car_yaml', '', "quarter-car file ('' = the shipped quarter_car.yaml)"),
     cp.Param('installation_ratio', 0.0, 'damper installation (motion) ratio; 0 = the value in '
-            'quarter_car_yaml', range=(0.0, 5.0)),
+             'quarter_car_yaml', range=(0.0, 5.0)),
     cp.Param('min_subscribers', 1, 'subscribers of damper/state to wait for before sample 0',
-            range=(0, 1000)),
+             range=(0, 1000)),
     cp.Param('start_timeout_s', 30.0, 'how long to wait for them (s); lockstep gives up with an '
-            'error, realtime starts anyway', range=(0.0, 3600.0)),
+             'error, realtime starts anyway', range=(0.0, 3600.0)),
     cp.Param('settle_s', 0.2, 'extra wait after the peers are matched (s), so every pair of '
-            'nodes has discovered each other', range=(0.0, 60.0)),
+             'nodes has discovered each other', range=(0.0, 60.0)),
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
-            range=(0.05, 3600.0)),
+             range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
 )
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
 _SUPERVISOR_PERIOD_S = 0.02
 _RTT_MEMORY = 512  # realtime: samples whose publish time is kept for the round trip
-
-
 
 
 class PlantNode(Node):
@@ -134,7 +131,7 @@ class PlantNode(Node):
         if p['failsafe_current_A'] > self.current_max_A:
             raise cp.NodeParameterError(
                 f"parameter 'failsafe_current_A' = {p['failsafe_current_A']!r} is not allowed: "
-                f"in [0.0, {self.current_max_A}] (I_max of the damper)")
+                f'in [0.0, {self.current_max_A}] (I_max of the damper)')
         self.lockstep = p['mode'] == 'lockstep'
         rate = p['loop_rate_hz']
         self.dt_s = 1.0 / rate
@@ -165,7 +162,7 @@ class PlantNode(Node):
                       for name in t.PLANT_TOPICS}
         self._pub_clock = CountingPublisher(self, ClockMsg, t.CLOCK)
         self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
-                                             t.DIAGNOSTICS)
+                                           t.DIAGNOSTICS)
         self._pub_vel = self._pubs[t.BODY_VELOCITY]
         self._pub_state = self._pubs[t.DAMPER_STATE]
         self._pub_acc = self._pubs[t.BODY_ACCELERATION]
@@ -218,8 +215,8 @@ class PlantNode(Node):
                 if self.lockstep:
                     self.get_logger().error(
                         f"no peers after {self.params['start_timeout_s']:g} s "
-                        f"(damper/state has {self._pub_state.publisher.get_subscription_count()} "
-                        f"subscriber(s), damper/current_command {self._sub_publishers()} "
+                        f'(damper/state has {self._pub_state.publisher.get_subscription_count()} '
+                        f'subscriber(s), damper/current_command {self._sub_publishers()} '
                         'publisher(s)); giving up')
                     self.exit_code = 1
                     self._complete()
@@ -383,7 +380,7 @@ class PlantNode(Node):
             try:
                 Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
             except OSError as exc:
-                self.get_logger().error(f"stats_file: {exc}")
+                self.get_logger().error(f'stats_file: {exc}')
         s = self.stats.as_dict()
         self.get_logger().info(
             f"{self.params['mode']}: {s['steps']} steps at {s['achieved_rate_hz']:.1f} Hz, "

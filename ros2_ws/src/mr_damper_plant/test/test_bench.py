@@ -18,12 +18,12 @@ import pytest
 HEADER = 'time_s,displacement_m,velocity_m_per_s,current_A,force_N'
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 #: A short bench for the tests that do not need the paper's full protocol.
-FAST = dict(sample_rate_hz=100.0, cycles=2)
+FAST = {'sample_rate_hz': 100.0, 'cycles': 2}
 
 
 @pytest.fixture(scope='module')
 def paper_bench(tmp_path_factory) -> Path:
-    """The default command line: 30 conditions at 1 kHz, no noise."""
+    """Run the default command line: 30 conditions at 1 kHz, no noise."""
     out = tmp_path_factory.mktemp('bench')
     assert main(['--out', str(out)]) == 0
     return out
@@ -53,8 +53,8 @@ def test_paper_bench_protocol_and_figure_4_forces(paper_bench: Path) -> None:
     assert np.all(record.current_A == 1.0)
     assert record.amplitude_m == pytest.approx(5e-3, rel=1e-6)
     assert record.frequency_hz == pytest.approx(1.0, rel=1e-6)
-    # docs/architecture.md, section 6: peaks of 163 N at 0 A and 318 N at 1 A (5 mm, 1 Hz), the preload
-    # -k0 x0 (about -175 N) being part of what the bench measures.
+    # docs/architecture.md, section 6: peaks of 163 N at 0 A and 318 N at 1 A (5 mm, 1 Hz), the
+    # preload -k0 x0 (about -175 N) being part of what the bench measures.
     params = load_damper()
     preload = -params.k0_N_per_mm[0] * params.x0_mm[0]
     for name, peak in (('I1.00A_a05mm_f1.0Hz', 318.0), ('I0.00A_a05mm_f1.0Hz', 163.0)):

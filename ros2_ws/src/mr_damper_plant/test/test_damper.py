@@ -50,8 +50,8 @@ def loop_work(force, x):
 
 
 # -- dissipation ------------------------------------------------------------------------------
-@pytest.mark.parametrize('amplitude_mm, frequency_hz', [(1.0, 0.5), (5.0, 1.0), (20.0, 2.0),
-                                                         (2.0, 8.0)])
+@pytest.mark.parametrize('amplitude_mm, frequency_hz',
+                         [(1.0, 0.5), (5.0, 1.0), (20.0, 2.0), (2.0, 8.0)])
 def test_every_closed_cycle_dissipates_at_every_current(damper, amplitude_mm, frequency_hz):
     cycles = 3
     t, x, v, force, z = sine_bench(damper, amplitude_mm * M_PER_MM, frequency_hz,
@@ -226,8 +226,9 @@ def test_z_update_matches_fine_ode_solve_on_sine_from_rest(damper, amplitude_mm,
 def test_z_update_matches_fine_ode_solve_on_sine_after_first_step(damper, current,
                                                                   amplitude_mm, frequency_hz):
     """
-    After the first quarter cycle the 1 ms update tracks the ODE to 1e-4 through every
-    reversal (the start-up error of CORRECTOR_LIMIT has died out by then).
+    After the first quarter cycle the 1 ms update tracks the ODE to 1e-4 through every reversal.
+
+    The start-up error of CORRECTOR_LIMIT has died out by then.
     """
     t, x, v, _, z = sine_bench(damper, amplitude_mm * M_PER_MM, frequency_hz, [current], 2)
     z_ref = ode_z_along_sine(damper.coefficients(current), amplitude_mm, frequency_hz, t)
@@ -236,7 +237,7 @@ def test_z_update_matches_fine_ode_solve_on_sine_after_first_step(damper, curren
 
 
 def ode_z_along_segments(c, increments_mm, z0=0.0):
-    """z after each monotone stroke increment, integrated in x with tight tolerances."""
+    """Return z after each monotone stroke increment, integrated in x with tight tolerances."""
     z = z0
     out = []
     for du in increments_mm:
@@ -250,7 +251,7 @@ def ode_z_along_segments(c, increments_mm, z0=0.0):
 
 
 def paper_with(**changes):
-    """The paper's damper with some fields replaced."""
+    """Return the paper's damper with some fields replaced."""
     data = load_damper().to_mapping()
     data.update(changes)
     return DamperParams.from_mapping(data)
@@ -272,7 +273,7 @@ def random_increments_mm(seed, n, largest_mm, smallest_mm=3e-4):
 
 @pytest.mark.parametrize('z0', [0.0, 0.3, -1.5])
 def test_z_update_is_exact_for_n_1_over_any_increment_with_reversals(z0):
-    """n = 1: single increments from 0.3 um to 3 mm, from any start, through zero crossings."""
+    """For n = 1: single increments from 0.3 um to 3 mm, from any start, through zero crossings."""
     damper = BoucWenDamper(paper_with(n=[1.0]))
     increments = random_increments_mm(3, 30, 3.0)
     for current in (0.0, 1.0):
@@ -311,7 +312,7 @@ def test_z_update_matches_ode_for_paper_n_with_increments_up_to_1_mm():
 
 
 def test_z_update_for_n_far_from_1_converges_with_small_increments():
-    """n = 1.2 (a user's damper): the predictor-corrector is accurate for 1 um steps."""
+    """For n = 1.2 (a user's damper): the predictor-corrector is accurate for 1 um steps."""
     damper = BoucWenDamper(paper_with(n=[1.2]))
     increments = random_increments_mm(5, 200, 1e-3, 1e-5)
     for current in (0.0, 1.0):

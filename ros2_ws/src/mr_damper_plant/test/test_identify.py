@@ -117,7 +117,8 @@ def test_main_prints_the_nrmse_table(tmp_path: Path, capsys) -> None:
     assert main(['--data', str(data), '--out', str(tmp_path / 'd.yaml'), '--quick',
                  '--holdout', 'frequency']) == 0
     out = capsys.readouterr().out
-    held_rows = [line for line in out.splitlines() if line.startswith('I') and ' held-out ' in line]
+    held_rows = [line for line in out.splitlines()
+                 if line.startswith('I') and ' held-out ' in line]
     assert len(held_rows) == 6 and all('f2.0Hz' in line for line in held_rows)  # 3 I x 2 a
     assert 'I0.50A_a10mm_f2.0Hz' in out and 'NRMSE' in out
     report = json.loads((tmp_path / 'd_report.json').read_text())

@@ -195,5 +195,5 @@ def test_cubic_law_that_dips_negative_inside_the_range_is_refused(tmp_path):
     """Positive at 0 A and 1 A, negative in between: the whole range is checked, not the ends."""
     coeffs = list(np.poly([0.4, 0.6, -5.0]))  # negative between 0.4 and 0.6 A
     assert np.polyval(coeffs, 0.0) > 0 and np.polyval(coeffs, 1.0) > 0
-    with pytest.raises(ParameterError, match="A goes negative"):
+    with pytest.raises(ParameterError, match='A goes negative'):
         DamperParams.from_mapping(table_2_with(A=coeffs))

@@ -38,7 +38,7 @@ def rms(x, start):
 
 
 def linear_damper(c_N_s_per_mm: float) -> DamperParams:
-    """A plain viscous damper written as a Bouc-Wen one: c0 constant, A = alpha = k0 = 0."""
+    """Return a plain viscous damper as a Bouc-Wen one: c0 constant, A = alpha = k0 = 0."""
     return DamperParams(c0_N_s_per_mm=(c_N_s_per_mm,), A=(0.0,), alpha_N=(0.0,),
                         beta=(0.0071,), gamma=(35.941,), n=(1.0,), k0_N_per_mm=(0.0,),
                         x0_mm=(0.0,), current_max_A=1.0)
@@ -186,8 +186,9 @@ def test_no_coil_lag_applies_the_command_at_once():
 @pytest.mark.parametrize('backend', ['numba', 'numpy'])
 def test_installation_ratio_scales_stroke_and_wheel_force_as_documented(backend):
     """
-    stroke = r (x_b - x_w); the body feels -k_s d - r F; F is the bench damper's force
-    along that stroke history.
+    Check that stroke = r (x_b - x_w) and that the body feels -k_s d - r F.
+
+    F is the bench damper's force along that stroke history.
     """
     r = 0.63
     p = QuarterCarParams(installation_ratio=r)

@@ -20,7 +20,8 @@ setup(
     zip_safe=True,
     maintainer='mrsus maintainers',
     maintainer_email='maintainers@mrsus.dev',
-    description='Elman and BP neural inverse models of the MR damper (force request to coil current), inverse node.',
+    description=('Elman and BP neural inverse models of the MR damper (force request to coil '
+                 'current), inverse node.'),
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={

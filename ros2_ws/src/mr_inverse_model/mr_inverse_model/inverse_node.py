@@ -39,9 +39,9 @@ __all__ = ['InverseNode', 'INVERSE_PARAMS', 'main']
 
 INVERSE_PARAMS = (
     cp.Param('weights', '', "weight file of the inverse model (stem, .npz or .json; '' = the "
-            'shipped Elman model)'),
+             'shipped Elman model)'),
     cp.Param('current_max_A', 0.0, 'clamp of the output current (A); 0 = the I_max stored with '
-            'the weights', range=(0.0, 100.0)),
+             'the weights', range=(0.0, 100.0)),
 ) + ANSWERING_PARAMS
 
 

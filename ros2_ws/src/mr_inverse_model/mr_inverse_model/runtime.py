@@ -60,7 +60,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -122,7 +121,7 @@ def elman_step(inputs: ArrayLike, context: ArrayLike, arrays: dict[str, NDArray[
 
 
 def bp_step(inputs: ArrayLike, arrays: dict[str, NDArray[np.float64]]) -> NDArray[np.float64]:
-    """The BP network on plain arrays: inputs (batch, 3) -> current (batch,) (A), not clamped."""
+    """Run the BP network on plain arrays: inputs (batch, 3) -> current (batch,) (A), unclamped."""
     u = (np.asarray(inputs, dtype=float) - arrays['input_mean']) / arrays['input_std']
     hidden = _sigmoid(u @ arrays['W1'].T + arrays['b_h'])
     return (hidden @ arrays['W3'].T + arrays['b_o'])[:, 0] * arrays['output_std'] \
@@ -165,7 +164,7 @@ class QuasiStaticForceBand:
         return cls(ForceBandCoefficients.from_band(band), current_max_A, rate_scale_m_per_s)
 
     def vector(self) -> NDArray[np.float64]:
-        """The (7,) band vector of :mod:`.kernels`: the damper's six numbers, then the scale."""
+        """Return the (7,) band vector of :mod:`.kernels`: the damper's six numbers, the scale."""
         return np.append(self.coefficients.vector(), self.rate_scale_m_per_s)
 
     def _hysteresis_shape(self, speed: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -182,6 +181,7 @@ class QuasiStaticForceBand:
         Parameters
         ----------
         stroke_m, stroke_rate_m_per_s : array_like, shape (batch,)
+            Stroke (m) and stroke rate (m/s).
 
         Returns
         -------
@@ -213,7 +213,11 @@ class QuasiStaticForceBand:
 
     def decide_scalar(self, stroke_m: float, stroke_rate_m_per_s: float, force_request_N: float
                       ) -> int:
-        """One request through the compiled twin of :meth:`decide`: 0 network, 1 -> 0 A, 2 -> I_max."""
+        """
+        Decide one request through the compiled twin of :meth:`decide`.
+
+        Returns 0 (network), 1 (-> 0 A) or 2 (-> I_max).
+        """
         return int(kernels.band_decision(self.vector(), float(stroke_m),
                                          float(stroke_rate_m_per_s), float(force_request_N)))
 
@@ -327,7 +331,7 @@ class NetworkInverse:
     def predict(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                 force_request_N: ArrayLike) -> NDArray[np.float64]:
         """
-        Current (A) answering a force request, one sample per call.
+        Return the current (A) answering a force request, one sample per call.
 
         Parameters
         ----------
@@ -365,7 +369,11 @@ class NetworkInverse:
 
     def _predict_batch(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                        force_request_N: ArrayLike) -> NDArray[np.float64]:
-        """The NumPy reference path: :func:`elman_step` and :meth:`QuasiStaticForceBand.decide`."""
+        """
+        Run the NumPy reference path.
+
+        That is :func:`elman_step` and :meth:`QuasiStaticForceBand.decide`.
+        """
         try:
             u = np.empty((self.batch, 3))
             u[:, 0] = stroke_m
@@ -439,6 +447,7 @@ def load_inverse(path: str | Path | None = None, batch: int | None = None,
     enforce_force_band : bool
         The band rules (exact 0 A / I_max for requests outside the band); default on.
     force_band : QuasiStaticForceBand, optional
+        Overrides the band stored with the weights (see :class:`NetworkInverse`).
 
     Returns
     -------

@@ -122,7 +122,11 @@ class ForceBandCoefficients:
                    friction_N=(b[2], b[5]))
 
     def vector(self) -> NDArray[np.float64]:
-        """The band as the damper's (6,) vector: c0, k0, hysteretic force at 0 A, then at I_max."""
+        """
+        Return the band as the damper's (6,) vector.
+
+        c0, k0, hysteretic force at 0 A, then at I_max.
+        """
         return np.array([self.viscous_N_s_per_m[0], self.stiffness_N_per_m[0], self.friction_N[0],
                          self.viscous_N_s_per_m[1], self.stiffness_N_per_m[1],
                          self.friction_N[1]])
@@ -190,6 +194,7 @@ class InverseWeights:
         if extra:
             raise InverseModelError(f'{source}: unexpected array(s) {extra}; a {architecture} '
                                     f'weight file holds only {sorted(expected)}')
+
         def arr(name: str) -> NDArray[np.float64]:
             value = np.asarray(arrays[name])
             if value.dtype.kind not in 'fiu':
@@ -205,7 +210,11 @@ class InverseWeights:
                    metadata=dict(metadata or {}), source=source)
 
     def arrays(self) -> dict[str, NDArray[np.float64]]:
-        """The weight-file arrays (copies), the paper's form: W1, [W2], b_h, W3, b_o, scaling."""
+        """
+        Return copies of the weight-file arrays, in the paper's form.
+
+        W1, [W2], b_h, W3, b_o, then the scaling.
+        """
         out = {'W1': self.W1.copy(), 'b_h': self.b_h.copy(), 'W3': self.W3.copy(),
                'b_o': self.b_o.copy(), 'input_mean': self.input_mean.copy(),
                'input_std': self.input_std.copy(), 'output_mean': np.asarray(self.output_mean),
@@ -256,7 +265,8 @@ def _expected_names(architecture: str, source: str) -> set[str]:
 
 def _scalar(value: NDArray[np.float64], name: str, source: str) -> float:
     if value.size != 1:
-        raise InverseModelError(f'{source}: array {name} must be a scalar, got shape {value.shape}')
+        raise InverseModelError(
+            f'{source}: array {name} must be a scalar, got shape {value.shape}')
     return float(value.reshape(()))
 
 
@@ -277,6 +287,7 @@ def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict
     path : str or Path
         Stem, or either file name.
     weights : InverseWeights
+        The model to write.
     extra_metadata : dict, optional
         Merged into the JSON (e.g. ``{'training': {...}}``).
 
@@ -343,8 +354,9 @@ def load_weights(path: str | Path) -> InverseWeights:
     npz_path, json_path = weight_paths(path)
     for file in (npz_path, json_path):
         if not file.is_file():
-            raise InverseModelError(f'{file}: file not found; an inverse model is a pair '
-                                    f'{npz_path.name} + {json_path.name} (train_inverse writes it)')
+            raise InverseModelError(
+                f'{file}: file not found; an inverse model is a pair '
+                f'{npz_path.name} + {json_path.name} (train_inverse writes it)')
     metadata = _read_metadata(json_path)
     source = str(npz_path)
     size = npz_path.stat().st_size

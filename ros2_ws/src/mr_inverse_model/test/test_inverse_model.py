@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-from pathlib import Path
 import pickle
 import subprocess
 import sys
@@ -71,7 +70,7 @@ def tiny_models(tiny_splits):
 
 
 def _sequence(split, run_count=None):
-    """Inputs (runs, T, 3) of a split."""
+    """Return the inputs (runs, T, 3) of a split."""
     inputs = split.inputs()
     return inputs if run_count is None else inputs[:run_count]
 
@@ -289,7 +288,8 @@ def test_force_band_gives_exact_zero_and_max(tiny_models):
 
 def test_quasi_static_band_matches_the_damper_in_steady_motion():
     params = load_damper()
-    band = QuasiStaticForceBand.from_band(BoucWenDamper(params).quasi_static_band(), params.current_max_A)
+    band = QuasiStaticForceBand.from_band(BoucWenDamper(params).quasi_static_band(),
+                                          params.current_max_A)
     damper = BoucWenDamper(params)
     # Constant-rate strokes long enough for z to saturate.
     t = np.arange(0, 0.2, 1e-3)
@@ -312,7 +312,8 @@ def test_auto_batch_follows_the_first_call(tiny_models):
 
 def test_runtime_imports_no_torch(tiny_models, tmp_path):
     save_weights(tmp_path / 'model', tiny_models['elman_weights'])
-    code = ('import sys, mr_inverse_model, mr_inverse_model.runtime, mr_inverse_model.weight_files;'
+    code = ('import sys, mr_inverse_model, mr_inverse_model.runtime, '
+            'mr_inverse_model.weight_files;'
             f"m = mr_inverse_model.load_inverse({str(tmp_path / 'model')!r});"
             'm.predict(0.0, 0.1, 400.0);'
             "assert 'torch' not in sys.modules, 'runtime imported torch'")
@@ -368,7 +369,7 @@ def test_weights_round_trip(tiny_models, tmp_path):
 
 
 def _bad_files(tiny_models, tmp_path):
-    """(description, stem) of broken model files, each next to its own JSON."""
+    """Return (description, stem) of broken model files, each next to its own JSON."""
     good_npz, good_json = save_weights(tmp_path / 'good', tiny_models['elman_weights'])
     meta = json.loads(good_json.read_text())
     cases = []

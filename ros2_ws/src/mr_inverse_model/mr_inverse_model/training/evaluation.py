@@ -53,6 +53,7 @@ def predict_split(model: NetworkInverse, split: InverseDataset
     model : NetworkInverse
         Built with ``batch == split.n_runs``.
     split : InverseDataset
+        The runs to predict (stroke, stroke rate and force of every sample).
 
     Returns
     -------
@@ -80,7 +81,7 @@ def predict_split(model: NetworkInverse, split: InverseDataset
 
 @njit(cache=True)
 def _z_history(stroke, amp, beta, gamma, n):
-    """z along (n_runs, n_steps) strokes from rest (z = 0 at stroke 0 before sample 0)."""
+    """Return z along (n_runs, n_steps) strokes from rest (z = 0 at stroke 0 before sample 0)."""
     runs, steps = stroke.shape
     z = np.empty((runs, steps))
     for r in range(runs):
@@ -106,7 +107,9 @@ def produced_force(split: InverseDataset, current_A: NDArray[np.float64],
     Parameters
     ----------
     split : InverseDataset
+        The runs whose stroke trajectory the damper follows.
     current_A : ndarray, shape (n_runs, n_steps)
+        Coil current (A) of every sample.
     damper_params : DamperParams, optional
         Default: the paper's Table 2.
 

@@ -121,7 +121,7 @@ class _InverseNetworkBase(nn.Module):
         return (inputs - self.input_mean) / self.input_std
 
     def normalise_current(self, current_A: torch.Tensor) -> torch.Tensor:
-        """Current (A) -> normalised network target."""
+        """Map current (A) -> normalised network target."""
         return (current_A - self.output_mean) / self.output_std
 
     def denormalise_current(self, output: torch.Tensor) -> torch.Tensor:
@@ -168,7 +168,7 @@ class BPNetwork(_InverseNetworkBase):
 @functools.lru_cache(maxsize=None)
 def _rnn_kernel(hidden_units: int) -> nn.RNN:
     """
-    A tanh ``nn.RNN`` used only as a kernel; its own weights are never used.
+    Return a tanh ``nn.RNN`` used only as a kernel; its own weights are never used.
 
     Built under a forked RNG so creating it does not shift the global random
     stream (two trainings with one seed must draw the same numbers whether or
@@ -247,7 +247,7 @@ class ElmanNetwork(_InverseNetworkBase):
 
     def forward_reference(self, inputs: torch.Tensor, context: torch.Tensor | None = None
                           ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The paper's Eqs (2)-(5) as a plain loop (slow; the reference for tests)."""
+        """Run the paper's Eqs (2)-(5) as a plain loop (slow; the reference for tests)."""
         u = self.normalise_inputs(inputs)
         hidden = self.initial_context(u.shape[0]) if context is None else context
         outputs = []

@@ -122,7 +122,7 @@ def _batches(windows: torch.Tensor, size: int) -> list[torch.Tensor]:
 
 def _gather(data: torch.Tensor, batch: torch.Tensor, start_shift: int, length: int
             ) -> torch.Tensor:
-    """data (runs, steps, ...) -> (batch, length, ...) from start + start_shift."""
+    """Gather data (runs, steps, ...) -> (batch, length, ...) from start + start_shift."""
     index = batch[:, 1:2] + start_shift + torch.arange(length)[None, :]
     return data[batch[:, 0:1], index]
 
@@ -219,8 +219,20 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
 
     Parameters
     ----------
+    train, validation : InverseDataset
+        The training set, and the set that picks the best epoch.
+    norm : Normalisation
+        Input and output scaling of the networks.
+    epochs : int
+        Passes over the training windows.
+    seed : int
+        Seed of torch's global generator and of the window draws.
     start_from : BPNetwork, optional
         Copy its W1, b_h, W3, b_o and start with W2 = 0.
+    progress : bool
+        Show a tqdm progress bar.
+    current_max_A : float
+        I_max (A): validation predictions are clamped to [0, I_max].
 
     Returns
     -------
@@ -238,8 +250,9 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
     u, y = _tensors(train, norm)
     u_val, _ = _tensors(validation, norm)
     optimiser = torch.optim.Adam(net.parameters(), lr=cfg.ELMAN_LEARNING_RATE)
-    per_epoch = len(_batches(_windows(train.n_runs, train.n_steps, torch.Generator().manual_seed(0),
-                                      cfg.WINDOW, cfg.BURN_IN), cfg.WINDOWS_PER_BATCH))
+    per_epoch = len(_batches(_windows(train.n_runs, train.n_steps,
+                                      torch.Generator().manual_seed(0), cfg.WINDOW, cfg.BURN_IN),
+                             cfg.WINDOWS_PER_BATCH))
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=cfg.ELMAN_LEARNING_RATE,
                                                    total_steps=max(1, epochs * per_epoch),
                                                    pct_start=cfg.WARMUP_FRACTION)
@@ -277,7 +290,7 @@ def network_weights(net: BPNetwork | ElmanNetwork, current_max_A: float,
 
 
 def _plots(out: Path, test: InverseDataset, results: dict) -> list[str]:
-    """The paper's Figs 11 and 12 (and a force-tracking plot) for the first test run."""
+    """Plot the paper's Figs 11 and 12 (and a force-tracking plot) for the first test run."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -288,8 +301,9 @@ def _plots(out: Path, test: InverseDataset, results: dict) -> list[str]:
     stop = min(n, start + int(2.0 / dt))
     t = np.arange(start, stop) * dt
     scenario = test.scenarios[0]
-    run_label = (f'test run: ISO 8608 class {scenario.road_class}, {scenario.speed_m_per_s:g} m/s, '
-             f'installation ratio {scenario.installation_ratio:g}')
+    run_label = (f'test run: ISO 8608 class {scenario.road_class}, '
+                 f'{scenario.speed_m_per_s:g} m/s, '
+                 f'installation ratio {scenario.installation_ratio:g}')
     true = test.current_A[0, start:stop]
     elman = results['elman']['arrays']['current'][0, start:stop]
     bp = results['bp']['arrays']['current'][0, start:stop]
@@ -411,7 +425,8 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
         'clamped_fraction_of': 'elman (the shipped default); bp: bp.clamped_fraction',
         'elman_improvement_over_bp': improvement,
         'paper': {'elman.rms_current_error_A': PAPER_RMS_A['elman'],
-                  'bp.rms_current_error_A': PAPER_RMS_A['bp'], 'elman_improvement_over_bp': 0.2159},
+                  'bp.rms_current_error_A': PAPER_RMS_A['bp'],
+                  'elman_improvement_over_bp': 0.2159},
         'goal': {
             'elman_at_or_below_paper': bool(results['elman']['rms_current_error_A']
                                             <= PAPER_RMS_A['elman']),
@@ -419,7 +434,7 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
                                          < results['bp']['rms_current_error_A']),
         },
         'notes': [
-            'Headline figures are the network alone, clamped to [0, I_max] (the paper\'s '
+            "Headline figures are the network alone, clamped to [0, I_max] (the paper's "
             'measure); with_force_band applies the run-time band rules.',
             'The error concentrates where the current hardly shows in the force: |stroke rate| '
             '< 0.01 m/s (hysteretic variable not settled after a reversal) and the first '
@@ -446,7 +461,8 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
         'machine': {'python': platform.python_version(), 'torch': torch.__version__,
                     'threads': int(threads)},
         'figures': figures,
-        'weights': ['elman_default.npz', 'elman_default.json', 'bp_default.npz', 'bp_default.json'],
+        'weights': ['elman_default.npz', 'elman_default.json', 'bp_default.npz',
+                    'bp_default.json'],
     }
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report

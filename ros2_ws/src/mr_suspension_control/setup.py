@@ -20,7 +20,8 @@ setup(
     zip_safe=True,
     maintainer='mrsus maintainers',
     maintainer_email='maintainers@mrsus.dev',
-    description='Passive, skyhook and fuzzy-skyhook control of an MR suspension, grey wolf tuning, the study, controller and recorder nodes, graph runner.',
+    description=('Passive, skyhook and fuzzy-skyhook control of an MR suspension, grey wolf '
+                 'tuning, the study, controller and recorder nodes, graph runner.'),
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={

@@ -47,7 +47,7 @@ __all__ = ['ControllerNode', 'main', 'gain_parameters']
 def _first_params() -> tuple[cp.Param, ...]:
     return (
         cp.Param('law', 'fuzzy', 'control law (registry: mr_suspension_control.laws)',
-                choices=NODE_LAWS + tuple(ALIASES)),
+                 choices=NODE_LAWS + tuple(ALIASES)),
         cp.Param('gains_yaml', '', "tuned gains file ('' = the shipped config/tuned_gains.yaml)"),
         cp.Param('gains_profile', '', "profile of the gains file ('' = its default_profile)"),
         cp.Param('damper_yaml', '', "damper parameter file ('' = the shipped one)"),
@@ -58,11 +58,11 @@ def gain_parameters(d: Any) -> tuple[cp.Param, ...]:
     """``<law>.<gain>`` for every gain of every node law, defaults from the gains file ``d``."""
     ratio = d.installation_ratio if d.installation_ratio is not None else 1.0
     params = [cp.Param(LAWS[name].parameter_name(g.name), d.gain(name, g.name),
-                      f'{name}: {g.description}', range=g.range)
+                       f'{name}: {g.description}', range=g.range)
               for name in NODE_LAWS for g in LAWS[name].gains]
     params.append(cp.Param('installation_ratio', float(ratio), "the plant's damper installation "
-                          'ratio (laws that convert between body and damper)',
-                          range=(1e-3, 5.0)))
+                           'ratio (laws that convert between body and damper)',
+                           range=(1e-3, 5.0)))
     return tuple(params) + ANSWERING_PARAMS
 
 
@@ -141,14 +141,15 @@ class ControllerNode(AnsweringNode):
         if not math.isfinite(out):
             return None
         return wire.encode_vector3_stamped(stamp, min(max(out, 0.0), self.current_max_A),
-                                        math.nan, 0.0)
+                                           math.nan, 0.0)
 
     def _report_extra(self) -> dict[str, Any]:
         return {'law': get_law(self.params['law']).name, 'output': self.law.output}
 
 
 def main(args: list[str] | None = None) -> int:
-    return runner.run_node('controller_node', lambda context: ControllerNode(context=context), args)
+    return runner.run_node('controller_node', lambda context: ControllerNode(context=context),
+                           args)
 
 
 if __name__ == '__main__':

@@ -41,7 +41,7 @@ def default_gains_path() -> Path:
 
 def load_gains_file(path: str | Path | None = None) -> dict[str, Any]:
     """
-    The whole gains file, validated: ``{'default_profile': str, 'profiles': {...}}``.
+    Load the whole gains file, validated: ``{'default_profile': str, 'profiles': {...}}``.
 
     Law names are resolved through the registry's aliases (``ours`` is
     ``band_skyhook``); each law's gains must be exactly its registry gains,
@@ -99,7 +99,11 @@ def write_gains_file(path: str | Path, profiles: Mapping[str, Mapping[str, Any]]
 
 @dataclass(frozen=True)
 class TunedDefaults:
-    """Gains of every registered law and the vehicle the profile was tuned for (None: not given)."""
+    """
+    Gains of every registered law and the vehicle the profile was tuned for.
+
+    None: not given.
+    """
 
     laws: dict[str, dict[str, float]]
     profile: str | None = None
@@ -115,7 +119,7 @@ class TunedDefaults:
 def tuned_defaults(path: str | Path | None = None, profile: str | None = None
                    ) -> TunedDefaults:
     """
-    The gains file's profile merged over the registry's defaults.
+    Return the gains file's profile merged over the registry's defaults.
 
     ``path`` None or '' means the shipped file; if that is absent the
     registry's defaults are returned. A file the caller named that is missing

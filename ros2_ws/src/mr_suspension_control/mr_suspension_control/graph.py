@@ -5,7 +5,7 @@ The mrsus graph: node parameter sets, and all nodes composed in one process.
 
 The graph is four nodes talking the topic contract of
 :mod:`mr_common.topics`: plant, controller, inverse (idle for current
-laws) and recorder. :class:`GraphConfig` holds what a run needs; 
+laws) and recorder. :class:`GraphConfig` holds what a run needs;
 :func:`node_parameters` turns it into each node's ROS parameters (the same
 ones ``run_graph`` passes to separate processes with ``-p``, and the shipped
 ``config/*.yaml`` files hold); :func:`run_in_process` builds the nodes in one
@@ -53,7 +53,11 @@ class GraphConfig:
         return get_law(self.law).force
 
     def min_subscribers(self) -> int:
-        """Subscribers of damper/state the plant waits for: controller, inverse, recorder."""
+        """
+        Count the subscribers of damper/state the plant waits for.
+
+        Controller, inverse, recorder.
+        """
         return 1 + int(self.with_inverse or self.force_law) + int(self.record is not None)
 
 

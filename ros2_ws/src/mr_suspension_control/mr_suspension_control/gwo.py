@@ -66,6 +66,8 @@ def grey_wolf_optimize(objective: Objective, lower: ArrayLike, upper: ArrayLike,
         Seed of the initial pack and of every r1, r2.
     progress : bool
         Show a tqdm progress bar with the best fitness.
+    description : str
+        Label of that progress bar.
 
     """
     lower = np.asarray(lower, dtype=float)

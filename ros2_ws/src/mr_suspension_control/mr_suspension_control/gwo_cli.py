@@ -42,8 +42,10 @@ PENALTY = 20.0
 
 def penalised(figures: np.ndarray, passive: np.ndarray | None) -> np.ndarray:
     """
-    RMS body acceleration, times 1 + 20 x the excess of deflection and tyre load over
-    99.5 % of passive's (no penalty when ``passive`` is None). ``figures``: (n, 4).
+    Return the RMS body acceleration, penalised.
+
+    That is, times 1 + 20 x the excess of deflection and tyre load over 99.5 % of
+    passive's (no penalty when ``passive`` is None). ``figures``: (n, 4).
     """
     if passive is None:
         return figures[:, 0]

@@ -45,21 +45,21 @@ __all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
 
 RECORDER_PARAMS = (
     cp.Param('output', '', "MCAP file to write ('' = mrsus_<date>_<time>.mcap here)"),
-    cp.Param('topics', [topic.name for topic in t.TOPICS], 'contract topics to record (relative names '
-            'resolve in the node namespace)'),
+    cp.Param('topics', [topic.name for topic in t.TOPICS],
+             'contract topics to record (relative names resolve in the node namespace)'),
     cp.Param('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
     cp.Param('chunk_size_kib', 64, 'chunk size (KiB, uncompressed); a killed recorder loses at '
-            'most one chunk', range=(1, 65536)),
+             'most one chunk', range=(1, 65536)),
     cp.Param('flush_period_s', 0.5, 'write the open chunk and flush the file at least this '
-            'often (s); 0 = only when a chunk is full', range=(0.0, 3600.0)),
+             'often (s); 0 = only when a chunk is full', range=(0.0, 3600.0)),
     cp.Param('transient_local', True, 'subscribe TRANSIENT_LOCAL (gets the start of a run if it '
-            'joins late); false to record a source that offers only VOLATILE'),
+             'joins late); false to record a source that offers only VOLATILE'),
     cp.Param('stop_on_complete', False, 'end by itself after the plant reports complete and '
-            'every message it published has arrived'),
+             'every message it published has arrived'),
     cp.Param('quiet_s', 0.3, 'stop_on_complete: traffic-free time before ending (s)',
-            range=(0.0, 60.0)),
+             range=(0.0, 60.0)),
     cp.Param('complete_timeout_s', 10.0, 'stop_on_complete: give up waiting for missing '
-            'messages after this long (s)', range=(0.1, 3600.0)),
+             'messages after this long (s)', range=(0.1, 3600.0)),
 )
 
 

@@ -118,7 +118,7 @@ def _dependencies(package: str, text: str) -> list[tuple[str, str]]:
 
 @lru_cache(maxsize=None)
 def message_definition(type_name: str) -> str:
-    """The ros2msg schema text of ``pkg/msg/Type`` with all its dependencies."""
+    """Return the ros2msg schema text of ``pkg/msg/Type`` with all its dependencies."""
     package, name = _split_type(type_name)
     root = _msg_text(package, name)
     order: list[tuple[str, str]] = []
@@ -140,7 +140,7 @@ def message_definition(type_name: str) -> str:
 
 @lru_cache(maxsize=None)
 def message_class(type_name: str) -> type:
-    """The generated Python class of ``pkg/msg/Type``."""
+    """Return the generated Python class of ``pkg/msg/Type``."""
     package, name = _split_type(type_name)
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
@@ -351,7 +351,7 @@ class RunData:
                 'rms_tire_load': float(rms(self.tire_load))}
 
     def loop(self) -> dict[str, Any]:
-        """The plant's loop statistics, as numbers where they are numbers."""
+        """Return the plant's loop statistics, as numbers where they are numbers."""
         out: dict[str, Any] = {}
         for key, value in self.plant.items():
             try:

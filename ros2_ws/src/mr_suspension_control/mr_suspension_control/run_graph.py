@@ -81,7 +81,7 @@ def _ros_value(value: Any) -> str:
 
 
 def node_command(node: str, params: dict[str, Any]) -> list[str]:
-    """The command line ``ros2 run`` would build, with ``-p name:=value`` per parameter."""
+    """Return the command line ``ros2 run`` would build, with ``-p name:=value`` per parameter."""
     cmd = [find_executable(node), '--ros-args']
     for name, value in params.items():
         cmd += ['-p', f'{name}:={_ros_value(value)}']
@@ -292,9 +292,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--road', default='iso8608_C')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--speed', type=float, default=None,
-                        help='m/s (default: the tuned gains profile\'s speed)')
+                        help="m/s (default: the tuned gains profile's speed)")
     parser.add_argument('--installation-ratio', type=float, default=None,
-                        help='default: the tuned gains profile\'s ratio')
+                        help="default: the tuned gains profile's ratio")
     parser.add_argument('--gains-profile', default=None)
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
     parser.add_argument('--composed', action='store_true',

@@ -122,13 +122,17 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
     Parameters
     ----------
     controller : Controller
+        The control law.
     road_m : ndarray, shape (n_steps + 1,) or (batch, n_steps + 1)
         Road heights (m) at every sample.
-    car_params, damper : the plant (default: the paper's).
+    car_params, damper : QuarterCarParams, BoucWenDamper, optional
+        The plant (default: the paper's).
     inverse : InverseModel, optional
         Needed when the controller asks for forces.
     dt_s : float
         Step (s), the road's sample time.
+    backend : {'numba', 'numpy'}
+        Backend of the quarter car (:class:`QuarterCar`).
 
     Returns
     -------
@@ -160,4 +164,3 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
         if k + 1 < n_samples:
             car.step(current, road[:, k], road[:, k + 1])
     return ClosedLoopResult(dt_s=dt_s, road=road, **rec)
-

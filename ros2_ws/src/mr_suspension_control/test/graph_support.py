@@ -47,7 +47,7 @@ def shm_clean() -> None:
 
 def write_test_weights(directory) -> str:
     """
-    A random (untrained) Elman weight file of the shipped format; returns its stem path.
+    Write a random (untrained) Elman weight file of the shipped format; return its stem path.
 
     Lets the force path (fuzzy -> inverse node -> plant) and the Elman context run the real
     run time before trained weights are shipped.
@@ -64,7 +64,8 @@ def write_test_weights(directory) -> str:
               'output_std': np.array(0.3)}
     weights = InverseWeights.from_arrays(
         'elman', arrays, current_max_A=1.0,
-        force_band=ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band()))
+        force_band=ForceBandCoefficients.from_band(
+            BoucWenDamper(load_damper()).quasi_static_band()))
     stem = os.path.join(str(directory), 'elman_test')
     save_weights(stem, weights)
     return stem
@@ -88,6 +89,6 @@ def weights(tmp_path_factory) -> str:
 
 
 def make_inverse(weights: str = ''):
-    """A fresh run-time inverse model of ``weights`` ('' = shipped)."""
+    """Return a fresh run-time inverse model of ``weights`` ('' = shipped)."""
     from mr_inverse_model.runtime import load_inverse
     return load_inverse(weights or None)

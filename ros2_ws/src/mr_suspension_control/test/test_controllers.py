@@ -97,7 +97,7 @@ def test_make_controller_knows_every_law_and_refuses_others(damper):
 @pytest.mark.parametrize('law, gains', [
     ('fuzzy', {'k_a': 4.0, 'k_v': 2.0, 'k_u': 1.7}),
     ('band_skyhook', {'skyhook_damping_N_s_per_m': 7000.0, 'groundhook_damping_N_s_per_m': 900.0,
-              'installation_ratio': 0.64}),
+                      'installation_ratio': 0.64}),
 ])
 def test_compiled_one_sample_path_equals_the_vectorised_law(damper, law, gains):
     controller = make_controller(law, damper, **gains)

@@ -94,9 +94,11 @@ def test_delayed_commands_realtime_latency_reports_it(ros_env, weights):  # noqa
 
 def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
     """
-    Skyhook (the controller answers the plant itself): a dropped answer makes the plant
-    resend the state once (half of lockstep_timeout_ms); the controller answers the repeat
-    from its cache, and if that is dropped too the plant steps on the fail-safe current.
+    Skyhook (the controller answers the plant itself): a dropped answer is resent once.
+
+    A dropped answer makes the plant resend the state once (half of lockstep_timeout_ms);
+    the controller answers the repeat from its cache, and if that is dropped too the plant
+    steps on the fail-safe current.
     """
     import rclpy
     from rclpy.context import Context
@@ -160,8 +162,9 @@ def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
 # -- process faults --------------------------------------------------------------------------
 class Monitor:
     """
-    A node in the test process that counts current commands and keeps each node's last
-    diagnostics (spun in a thread).
+    A node in the test process that counts current commands and keeps last diagnostics.
+
+    It keeps each node's last diagnostics and is spun in a thread.
     """
 
     def __init__(self):
@@ -219,8 +222,9 @@ def _wait_for(condition, timeout_s, what, procs=()):
 
 def _flushed_messages(path):
     """
-    Messages a truncated MCAP holds in chunks whose message indexes are complete on disk,
-    counted from the index records (independently of the recovery).
+    Count the messages a truncated MCAP holds in chunks whose indexes are complete on disk.
+
+    Counted from the message index records (independently of the recovery).
     """
     from mcap.records import MessageIndex
     from mcap.stream_reader import StreamReader
@@ -246,7 +250,7 @@ def procs():
     shm_clean()
 
 
-LEASE_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
+LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="mrsus_fault_tests" is_default_profile="true">
     <rtps><builtin><discovery_config>
@@ -255,7 +259,7 @@ LEASE_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
     </discovery_config></builtin></rtps>
   </participant>
 </profiles>
-'''
+"""
 
 
 def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # noqa: F811
@@ -415,7 +419,7 @@ def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # no
     assert counts['/damper/state'] >= p1['published:/damper/state']
 
 
-def _assert_matches_offline(path, stamps, weights):
+def _assert_matches_offline(path, stamps, weights_stem):
     from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_quarter_car
     from mr_damper_plant.roads import make_road
@@ -433,5 +437,5 @@ def _assert_matches_offline(path, stamps, weights):
         'k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m')})
     # The plant ran at its own defaults (20 m/s, quarter_car.yaml's ratio, seed 0).
     offline = simulate_closed_loop(law, make_road('iso8608_C', 20.0, 0.3, 1e-3, 0),
-                                   load_quarter_car(), damper, inverse=make_inverse(weights))
+                                   load_quarter_car(), damper, inverse=make_inverse(weights_stem))
     np.testing.assert_array_equal(got, offline.body_acceleration[0])

@@ -26,8 +26,8 @@ FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None
 SPECIAL = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1.7976931348623157e308, 5e-324,
            -5e-324, 2.2250738585072014e-308, 0.0, -0.0, 1e-300, 1e12, -1e12]
 #: Any float, with the awkward ones drawn often.
-anything = st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True,
-                                                          allow_subnormal=True))
+anything = st.one_of(st.sampled_from(SPECIAL),
+                     st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True))
 #: A normal sample: what the plant sends on a road (m/s, m, m/s, N).
 NORMAL = (0.12, 0.004, -0.05, 180.0)
 
@@ -40,8 +40,9 @@ def damper():
 @pytest.fixture(scope='module')
 def inverse_files(tmp_path_factory):
     """
-    Elman and BP weight files of the shipped format (random weights: a network that was
-    never trained is the harder case for the guards).
+    Write Elman and BP weight files of the shipped format, with random weights.
+
+    A network that was never trained is the harder case for the guards.
     """
     directory = tmp_path_factory.mktemp('fuzz_weights')
     elman = write_test_weights(directory)
@@ -63,7 +64,8 @@ def _write_bp_weights(directory):
               'output_mean': np.array(0.5), 'output_std': np.array(0.3)}
     weights = InverseWeights.from_arrays(
         'bp', arrays, current_max_A=1.0,
-        force_band=ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band()))
+        force_band=ForceBandCoefficients.from_band(
+            BoucWenDamper(load_damper()).quasi_static_band()))
     stem = os.path.join(str(directory), 'bp_test')
     save_weights(stem, weights)
     return stem
@@ -76,7 +78,11 @@ def _in_range(current, i_max):
 
 
 def _apply(law_name, law, inverse, sample):
-    """The current the damper gets for one sample: the law, then the inverse for force laws."""
+    """
+    Return the current the damper gets for one sample.
+
+    The law, then the inverse for force laws.
+    """
     v, x, rate, force = (np.array([value], dtype=float) for value in sample)
     with np.errstate(all='ignore'):
         out = law.compute(v, x, rate, force)

@@ -19,7 +19,8 @@ def test_round_trip(tmp_path):
     gains = load_tuned_gains(path=path)
     assert gains['fuzzy'] == {'k_a': 2.0, 'k_v': 3.0, 'k_u': 4.0,
                               'skyhook_damping_N_s_per_m': 2000.0}
-    assert load_tuned_gains('a', path)['band_skyhook']['groundhook_damping_N_s_per_m'] == 10.0  # via the alias 'ours'
+    # via the alias 'ours'
+    assert load_tuned_gains('a', path)['band_skyhook']['groundhook_damping_N_s_per_m'] == 10.0
 
 
 def test_shipped_file_is_valid_and_tuned():
@@ -32,7 +33,8 @@ def test_shipped_file_is_valid_and_tuned():
 @pytest.mark.parametrize('text, message', [
     ('default_profile: a\nprofiles: {a: {laws: {fuzzy: {K_a: 1}}}}', 'needs keys'),
     ('default_profile: a\nprofiles: {a: {laws: {warp: {}}}}', 'unknown law'),
-    ('default_profile: a\nprofiles: {a: {laws: {skyhook: {on_current_A: -1}}}}', 'must be a number in'),
+    ('default_profile: a\nprofiles: {a: {laws: {skyhook: {on_current_A: -1}}}}',
+     'must be a number in'),
     ('[1, 2', 'not valid YAML'),
     ('just text', 'expected keys'),
 ])

@@ -76,8 +76,9 @@ class Saboteur(Node):
 
 class Spy(Node):
     """
-    Keeps every force request and current command on the wire (the saboteur's are all
-    bad, so the good ones are the graph's own).
+    Keeps every force request and current command on the wire.
+
+    The saboteur's are all bad, so the good ones are the graph's own.
     """
 
     def __init__(self, context):

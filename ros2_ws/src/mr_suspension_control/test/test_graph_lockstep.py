@@ -64,7 +64,7 @@ def test_lockstep_graph_equals_offline_simulation(law, tmp_path, ros_env, weight
 
 
 def _same_controller(law, damper):
-    """The law with the gains the controller node reports it used (tuned file or paper)."""
+    """Return the law with the gains the controller node reports it used (tuned file or paper)."""
     from mr_suspension_control.gains import tuned_defaults
     d = tuned_defaults()
     if law == 'skyhook':
@@ -77,8 +77,9 @@ def _same_controller(law, damper):
 
 def test_restarted_plant_resets_controller_and_inverse(ros_env, weights):  # noqa: F811
     """
-    A second plant run (stamps start again at 0) gets the very same answers as the first:
-    the Elman context and the law were reset, not carried over.
+    A second plant run (stamps start again at 0) gets the very same answers as the first.
+
+    The Elman context and the law were reset, not carried over.
     """
     import rclpy
     from geometry_msgs.msg import Vector3Stamped

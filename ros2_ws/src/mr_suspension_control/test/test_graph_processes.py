@@ -82,7 +82,9 @@ def test_separate_processes_lockstep_and_realtime(tmp_path, ros_env, procs):  # 
     assert run.loop()['steps'] == 500 and run.loop()['fallback'] == 0
     assert int(run.recorder['received']) == int(run.recorder['written'])
     assert int(run.recorder['missing']) == 0
-    assert not any(v != v for v in run.current), (np.flatnonzero(np.isnan(run.current)), run.stamp_ns[:3])  # every sample was answered
+    # every sample was answered
+    assert not any(v != v for v in run.current), (np.flatnonzero(np.isnan(run.current)),
+                                                  run.stamp_ns[:3])
 
     # -- realtime: runs until stopped --
     term = tmp_path / 'term.mcap'

@@ -51,8 +51,10 @@ def test_realtime_loop_at_1khz_counts_add_up(tmp_path, ros_env, weights):  # noq
 
 def test_watchdog_falls_back_to_the_failsafe_current(ros_env):  # noqa: F811
     """
-    No controller: realtime steps every tick on the fail-safe current; lockstep resends the
-    state once, then steps on the fail-safe current, so it never hangs.
+    No controller: both modes step on the fail-safe current and never hang.
+
+    Realtime steps every tick on the fail-safe current; lockstep resends the state once,
+    then steps on the fail-safe current, so it never hangs.
     """
     import rclpy
     from rclpy.context import Context

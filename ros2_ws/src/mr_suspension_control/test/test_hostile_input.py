@@ -1,8 +1,9 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Hostile and bad input: refused with a clear message and a counter, the loop runs on,
-nothing recorded is lost.
+Hostile and bad input: refused, the loop runs on, nothing recorded is lost.
+
+Each refusal comes with a clear message and a counter.
 
 * On the wire (lockstep, one process, with the recorder): a saboteur node sends,
   in step with the plant, NaN / inf / huge / negative values stamped with the very
@@ -61,8 +62,10 @@ ODD_STAMPS = [None, -DT_NS // 2, DT_NS // 2, -5 * wire.NS_PER_S - 7, 86_400 * wi
 
 class Saboteur(Node):
     """
-    On every ``every``-th /clock (the sample k the plant publishes next), sends per input
-    topic one bad value stamped k and one valid value with a stamp from the past/future.
+    On every ``every``-th /clock, sends one bad and one valid value per input topic.
+
+    For the sample k the plant publishes next, the bad value is stamped k and the valid
+    value carries a stamp from the past/future.
     """
 
     def __init__(self, context, every, first_k, last_k):
@@ -72,8 +75,8 @@ class Saboteur(Node):
                     's': self.create_publisher(Vector3Stamped, t.DAMPER_STATE, qos),
                     'f': self.create_publisher(WrenchStamped, t.FORCE_REQUEST, qos),
                     'i': self.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, qos)}
-        self.bad = {k: 0 for k in self.pub}
-        self.odd = {k: 0 for k in self.pub}
+        self.bad = dict.fromkeys(self.pub, 0)
+        self.odd = dict.fromkeys(self.pub, 0)
         self.every, self.first_k, self.last_k, self.round = every, first_k, last_k, 0
         self.create_subscription(ClockMsg, t.CLOCK, self.on_clock, t.control_qos())
 

@@ -35,7 +35,7 @@ def test_each_entry_builds_its_law_with_defaults_and_refuses_unknown_gains():
         laws.LAWS['skyhook'].check_gains({'on_current_A': -1.0})
 
 
-@pytest.mark.parametrize('name', [n for n in laws.NODE_LAWS])
+@pytest.mark.parametrize('name', list(laws.NODE_LAWS))
 def test_one_sample_path_equals_the_vectorised_law(name):
     damper = BoucWenDamper()
     controller = laws.make_controller(name, damper, installation_ratio=0.7)

@@ -111,7 +111,8 @@ def test_graph_recording_holds_every_published_message(tmp_path, ros_env, weight
             counts[conn.topic] = counts.get(conn.topic, 0) + conn.msgcount
             types[conn.topic] = conn.msgtype
         n = sum(1 for _ in reader.messages())
-    expected_types = {('/' + t.name).replace('//', '/'): t.type_name for t in contract_topics.TOPICS}
+    expected_types = {('/' + t.name).replace('//', '/'): t.type_name
+                      for t in contract_topics.TOPICS}
     assert types == expected_types
     published = result.published
     assert published['/damper/state'] == 501 and published['/clock'] == 501

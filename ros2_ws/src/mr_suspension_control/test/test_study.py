@@ -44,6 +44,7 @@ def test_study_json_has_every_cell_with_seed_means_and_reductions(study):
 
 def test_calibrated_profile_matches_the_paper_passive_row_better(study):
     _, data = study
+
     def worst(profile):
         errs = data['profiles'][profile]['fit']['relative_error_vs_paper_passive'].values()
         return max(abs(e) for e in errs)

@@ -1,4 +1,7 @@
-"""Diagnostics: the ``DiagnosticStatus`` each node publishes, and throttled refusal logs.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Diagnostics: the ``DiagnosticStatus`` each node publishes, and throttled refusal logs.
 
 One ``diagnostic_msgs/DiagnosticStatus`` per node on ``diagnostics``: ``name``
 the node's fully qualified name, ``hardware_id`` its package (or the hardware
@@ -14,7 +17,8 @@ from typing import Any, Iterable, Mapping
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-__all__ = ['COMPLETE_KEY', 'PUBLISHED_PREFIX', 'ROLE_KEY', 'Refusals', 'diagnostic_status', 'diagnostic_array', 'status_values']
+__all__ = ['COMPLETE_KEY', 'PUBLISHED_PREFIX', 'ROLE_KEY', 'Refusals', 'diagnostic_status',
+           'diagnostic_array', 'status_values']
 
 #: Diagnostics key that marks the plant's final report.
 COMPLETE_KEY = 'complete'
@@ -25,7 +29,8 @@ ROLE_KEY = 'role'
 
 
 class Refusals:
-    """Log refused inputs: at most once per ``period_s`` per key, with the count so far.
+    """
+    Log refused inputs: at most once per ``period_s`` per key, with the count so far.
 
     The counters the diagnostics carry stay in the nodes; this only makes the
     refusal visible in the log without flooding it at 1 kHz.
@@ -72,5 +77,5 @@ def diagnostic_array(stamp: TimeMsg, statuses: Iterable[DiagnosticStatus]) -> Di
 
 
 def status_values(status: DiagnosticStatus) -> dict[str, str]:
-    """The key/values of a status as a dict of strings."""
+    """Return the key/values of a status as a dict of strings."""
     return {kv.key: kv.value for kv in status.values}

@@ -1,4 +1,7 @@
-"""Node parameters: declaration with descriptors and ranges, one-line errors.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Node parameters: declaration with descriptors and ranges, one-line errors.
 
 :func:`declare_parameters` declares a node's :class:`Param` set and turns
 every wrong value into one :class:`NodeParameterError` line naming the
@@ -7,14 +10,16 @@ misspelt names, which ROS would otherwise ignore silently.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Any, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-__all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters', 'existing_file']
+__all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters',
+           'existing_file']
+
 
 class NodeParameterError(ValueError):
     """A node parameter is invalid; the message is one line naming it and what is allowed."""
@@ -22,13 +27,17 @@ class NodeParameterError(ValueError):
 
 @dataclass(frozen=True)
 class Param:
-    """A node parameter: name, default (its type is the parameter's type), description, and
-    either a numeric range (inclusive) or a tuple of allowed strings."""
+    """
+    A node parameter: name, default, description, and a range or allowed strings.
+
+    The default's type is the parameter's type; the range is numeric (inclusive), the
+    allowed strings a tuple.
+    """
 
     name: str
     default: Any
     description: str
-    range: tuple[float, float] | None = None
+    range: tuple[float, float] | None = None  # noqa: A003 - public field name (Param(range=...))
     choices: tuple[str, ...] | None = None
     read_only: bool = True
 
@@ -61,7 +70,8 @@ _TYPE_WORDS = {bool: 'a bool', int: 'an integer', float: 'a double', str: 'a str
 
 
 def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
-    """Declare ``params`` on ``node`` with descriptors; return {name: value}.
+    """
+    Declare ``params`` on ``node`` with descriptors; return {name: value}.
 
     An integer given for a double parameter (``-p rate:=500``) is taken as a
     double. Anything else that does not fit raises :class:`NodeParameterError`
@@ -84,8 +94,8 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
             shown = given.value if given is not None else '?'
             raise NodeParameterError(
                 f"parameter '{p.name}' = {shown!r} is not allowed: expected "
-                f"{_TYPE_WORDS.get(type(p.default), type(p.default).__name__)}, "
-                f"{p.allowed()}") from None
+                f'{_TYPE_WORDS.get(type(p.default), type(p.default).__name__)}, '
+                f'{p.allowed()}') from None
         except InvalidParameterValueException:
             shown = given.value if given is not None else p.default
             raise NodeParameterError(
@@ -93,7 +103,7 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
         if isinstance(value, float) and not math.isfinite(value):
             raise NodeParameterError(
                 f"parameter '{p.name}' = {value!r} is not allowed: a finite number "
-                f"{p.allowed()}")
+                f'{p.allowed()}')
         if p.choices is not None and value not in p.choices:
             raise NodeParameterError(
                 f"parameter '{p.name}' = {value!r} is not allowed: {p.allowed()}")
@@ -102,7 +112,8 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
 
 
 def check_unknown_parameters(node: Any) -> None:
-    """Refuse parameter overrides (``-p``, ``--params-file``) the node does not declare.
+    """
+    Refuse parameter overrides (``-p``, ``--params-file``) the node does not declare.
 
     Call after every parameter is declared. A misspelt name would otherwise be
     ignored silently and the default used.

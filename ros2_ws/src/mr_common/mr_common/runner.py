@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The ``main`` of a node process and the spin loop that stays responsive to signals."""
 from __future__ import annotations
 
@@ -10,9 +12,11 @@ from .params import NodeParameterError, Param
 
 __all__ = ['spin_until_done', 'run_node', 'REALTIME_PARAMS', 'realtime_report']
 
+
 def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
                     stop: Any = None) -> None:
-    """Spin ``executor`` until the future ``done`` (or ``stop``) completes or the context ends.
+    """
+    Spin ``executor`` until the future ``done`` (or ``stop``) completes or the context ends.
 
     Spins in short slices: ``EventsExecutor.spin()`` does not return on SIGINT
     or SIGTERM (measured: it keeps running, busy), while Python runs signal

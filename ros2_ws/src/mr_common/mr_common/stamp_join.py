@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Pairing the messages of one plant sample by their stamp (restart and repeat detection)."""
 from __future__ import annotations
 
@@ -5,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = ['Joined', 'StampJoin']
+
 
 @dataclass
 class Joined:
@@ -18,7 +21,8 @@ class Joined:
 
 @dataclass
 class StampJoin:
-    """Pair messages of several topics that carry the same stamp (one per slot).
+    """
+    Pair messages of several topics that carry the same stamp (one per slot).
 
     :meth:`offer` returns a :class:`Joined` when every slot holds a value for
     the stamp just offered. A *whole sample* (every slot) older than the last
@@ -85,8 +89,8 @@ class StampJoin:
             self._discard(list(pending))
         elif pending:
             horizon = None if self.reset_gap_ns is None else ns + self.reset_gap_ns
-            self._discard([s for s in pending if s < ns or (horizon is not None
-                                                             and s > horizon)])
+            self._discard([s for s in pending
+                           if s < ns or (horizon is not None and s > horizon)])
         self.last_ns = ns
         self.repeats.clear()
         return Joined(ns, entry, restarted=restarted)

@@ -1,4 +1,7 @@
-"""The bytes of the loop topics: stamps, and plain little-endian CDR packed with struct.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The bytes of the loop topics: stamps, and plain little-endian CDR packed with struct.
 
 Packing the loop messages' CDR bytes directly (``encode_*`` / ``decode_*``) is
 about 50 times cheaper than rclpy's conversion to Python objects. The layout:
@@ -11,15 +14,18 @@ encoders return message objects instead (``publish()`` takes either).
 """
 from __future__ import annotations
 
-import struct
 from functools import lru_cache
+import struct
 from typing import Any, Callable
 
 from builtin_interfaces.msg import Time as TimeMsg
 from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
 
-__all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_stamped', 'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped', 'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z', 'encode_clock', 'raw_codec_ok']
+__all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_stamped',
+           'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped',
+           'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z',
+           'encode_clock', 'raw_codec_ok']
 
 NS_PER_S = 1_000_000_000
 
@@ -143,7 +149,8 @@ _RAW = [True]
 
 @lru_cache(maxsize=1)
 def raw_codec_ok() -> bool:
-    """Check the encoders and decoders against rclpy's own (de)serialisation, once.
+    """
+    Check the encoders and decoders against rclpy's own (de)serialisation, once.
 
     On failure the encoders fall back to message objects (decoders to rclpy).
     """

@@ -1,4 +1,7 @@
-"""Compiled (numba) kernels of the damper and the quarter car.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Compiled (numba) kernels of the damper and the quarter car.
 
 The same physics as :mod:`~mr_damper_plant.damper` and
 :mod:`~mr_damper_plant.quarter_car`, written as scalar loops that numba
@@ -21,8 +24,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
+import numpy as np
 
 from .damper import M_PER_MM
 from .params import DAMPER_POLYNOMIAL_FIELDS, DamperParams, QuarterCarParams
@@ -51,7 +54,8 @@ def damper_table(params: DamperParams) -> np.ndarray:
 
 def car_vector(params: QuarterCarParams, dt_s: float) -> np.ndarray:
     """Pack the quarter-car constants into the (6,) vector of the kernels."""
-    lag = 0.0 if params.coil_time_constant_s == 0 else math.exp(-dt_s / params.coil_time_constant_s)
+    lag = (0.0 if params.coil_time_constant_s == 0
+           else math.exp(-dt_s / params.coil_time_constant_s))
     return np.array([params.sprung_mass_kg, params.unsprung_mass_kg,
                      params.spring_stiffness_N_per_m, params.tire_stiffness_N_per_m,
                      params.installation_ratio, lag])
@@ -168,7 +172,8 @@ def step_one(state, b, command, road0, road1, car, table, current_max, dt):
 
 @njit(cache=True)
 def qc_step(state, command, road0, road1, car, table, current_max, dt):
-    """Advance every plant of ``state`` (6, batch) by ``dt`` in place.
+    """
+    Advance every plant of ``state`` (6, batch) by ``dt`` in place.
 
     ``command`` (A), ``road0`` and ``road1`` (m) have shape (batch,). A NaN
     command becomes the fail-safe 0 A; others are clamped to [0, current_max].

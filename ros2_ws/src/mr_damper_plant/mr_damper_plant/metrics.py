@@ -1,4 +1,7 @@
-"""Ride and handling metrics, and the ISO 2631-1 Wk frequency weighting.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Ride and handling metrics, and the ISO 2631-1 Wk frequency weighting.
 
 All functions take time along the last axis and reduce it, so a batch of
 runs of shape (batch, n_samples) gives one figure per run.
@@ -36,8 +39,8 @@ _WK_F5, _WK_Q5, _WK_F6, _WK_Q6 = 2.37, 0.91, 3.35, 0.91  # upward step
 
 def _wk_analog() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Numerator and denominator (in s) of the Wk weighting, the product of four sections."""
-    w1, w2, w3, w4, w5, w6 = (2 * np.pi * f for f in (_WK_F1, _WK_F2, _WK_F3, _WK_F4,
-                                                       _WK_F5, _WK_F6))
+    w1, w2, w3, w4, w5, w6 = (2 * np.pi * f
+                              for f in (_WK_F1, _WK_F2, _WK_F3, _WK_F4, _WK_F5, _WK_F6))
     q1 = q2 = 1.0 / np.sqrt(2.0)
     high_pass = ([1.0, 0.0, 0.0], [1.0, w1 / q1, w1 ** 2])
     low_pass = ([w2 ** 2], [1.0, w2 / q2, w2 ** 2])
@@ -59,7 +62,8 @@ def wk_weighting_magnitude(frequency_hz: ArrayLike) -> NDArray[np.float64]:
 
 
 def wk_filter(fs_hz: float) -> NDArray[np.float64]:
-    """Digital Wk filter at sample rate ``fs_hz`` as second-order sections.
+    """
+    Digital Wk filter at sample rate ``fs_hz`` as second-order sections.
 
     Bilinear transform with the analogue filter as given; at 1 kHz its
     magnitude is within 1 % of the analogue one up to 30 Hz.
@@ -84,7 +88,8 @@ def vdv(weighted_acceleration: ArrayLike, dt_s: float) -> NDArray[np.float64]:
 
 
 def contact_loss_fraction(tire_load: ArrayLike, static_wheel_load_N: float) -> NDArray[np.float64]:
-    """Fraction of samples where the dynamic tyre load undoes the static one.
+    """
+    Fraction of samples where the dynamic tyre load undoes the static one.
 
     ``tire_load`` is k_t (x_w - x_r): positive when the wheel lifts off the
     road, so the tyre leaves the road where it exceeds the static load.
@@ -113,7 +118,8 @@ class RideMetrics:
 def ride_metrics(body_acceleration: ArrayLike, deflection: ArrayLike, tire_load: ArrayLike,
                  dt_s: float, static_wheel_load_N: float = (400.0 + 50.0) * 9.81,
                  settle_s: float = 0.0) -> RideMetrics:
-    """All figures from time histories (time on the last axis).
+    """
+    All figures from time histories (time on the last axis).
 
     ``settle_s`` seconds at the start are dropped from every figure (the Wk
     filter still runs over them so it starts settled).

@@ -1,14 +1,15 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Bouc-Wen MR damper: dissipation, current law, z bounds, exact update, paper peaks, inverse."""
 from __future__ import annotations
 
 import math
 
+from mr_damper_plant.damper import BoucWenDamper, M_PER_MM, z_update
+from mr_damper_plant.params import DamperParams, load_damper
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-from mr_damper_plant.damper import M_PER_MM, BoucWenDamper, z_update
-from mr_damper_plant.params import DamperParams, load_damper
 
 DT = 1e-3
 CURRENTS = np.linspace(0.0, 1.0, 5)
@@ -21,7 +22,8 @@ def damper() -> BoucWenDamper:
 
 def sine_bench(damper, amplitude_m, frequency_hz, currents, cycles=3, dt=DT,
                include_preload=False):
-    """Drive the damper with x = X sin(2 pi f t) at each current (one row per current).
+    """
+    Drive the damper with x = X sin(2 pi f t) at each current (one row per current).
 
     Returns t, x, v, force, z with force and z of shape (len(currents), n_samples).
     """
@@ -48,8 +50,8 @@ def loop_work(force, x):
 
 
 # -- dissipation ------------------------------------------------------------------------------
-@pytest.mark.parametrize('amplitude_mm, frequency_hz', [(1.0, 0.5), (5.0, 1.0), (20.0, 2.0),
-                                                         (2.0, 8.0)])
+@pytest.mark.parametrize('amplitude_mm, frequency_hz',
+                         [(1.0, 0.5), (5.0, 1.0), (20.0, 2.0), (2.0, 8.0)])
 def test_every_closed_cycle_dissipates_at_every_current(damper, amplitude_mm, frequency_hz):
     cycles = 3
     t, x, v, force, z = sine_bench(damper, amplitude_mm * M_PER_MM, frequency_hz,
@@ -87,7 +89,8 @@ def test_force_rises_with_current_at_constant_velocity(damper, rate_m_per_s):
 @pytest.mark.parametrize('amplitude_mm, frequency_hz', [(5.0, 1.0), (10.0, 0.5), (3.0, 5.0)])
 def test_force_rises_with_current_at_same_phase_of_settled_cycle(damper, amplitude_mm,
                                                                  frequency_hz):
-    """Compare currents sample by sample on the last cycle, wherever z has yielded.
+    """
+    Compare currents sample by sample on the last cycle, wherever z has yielded.
 
     Right after a reversal (pre-yield, |x'| of a few mm/s) the hysteresis still
     pushes the old way, harder at more current; that is the physics, so only
@@ -109,7 +112,8 @@ def test_force_rises_with_current_at_same_phase_of_settled_cycle(damper, amplitu
 
 # -- z bounded --------------------------------------------------------------------------------
 def random_stroke(rng, n, dt, max_rate):
-    """Stroke with random rates up to +-max_rate held for 1..40 samples (many reversals).
+    """
+    Stroke with random rates up to +-max_rate held for 1..40 samples (many reversals).
 
     A quarter of the spans run at the full rate, so 1 m/s reversals do occur.
     """
@@ -207,7 +211,8 @@ CORRECTOR_LIMIT = pytest.mark.xfail(
     pytest.param(20.0, 2.0, 1.0, marks=CORRECTOR_LIMIT)])
 def test_z_update_matches_fine_ode_solve_on_sine_from_rest(damper, amplitude_mm, frequency_hz,
                                                            current):
-    """Whole history at dt = 1 ms from z = 0, within 1e-3 (the project's requirement).
+    """
+    Whole history at dt = 1 ms from z = 0, within 1e-3 (the project's requirement).
 
     Peaks fall on samples, so the sampled path is the true one and only the update is tested.
     """
@@ -220,8 +225,11 @@ def test_z_update_matches_fine_ode_solve_on_sine_from_rest(damper, amplitude_mm,
 @pytest.mark.parametrize('amplitude_mm, frequency_hz', [(5.0, 1.0), (20.0, 2.0)])
 def test_z_update_matches_fine_ode_solve_on_sine_after_first_step(damper, current,
                                                                   amplitude_mm, frequency_hz):
-    """After the first quarter cycle the 1 ms update tracks the ODE to 1e-4 through every
-    reversal (the start-up error of CORRECTOR_LIMIT has died out by then)."""
+    """
+    After the first quarter cycle the 1 ms update tracks the ODE to 1e-4 through every reversal.
+
+    The start-up error of CORRECTOR_LIMIT has died out by then.
+    """
     t, x, v, _, z = sine_bench(damper, amplitude_mm * M_PER_MM, frequency_hz, [current], 2)
     z_ref = ode_z_along_sine(damper.coefficients(current), amplitude_mm, frequency_hz, t)
     later = t >= 0.25 / frequency_hz
@@ -229,7 +237,7 @@ def test_z_update_matches_fine_ode_solve_on_sine_after_first_step(damper, curren
 
 
 def ode_z_along_segments(c, increments_mm, z0=0.0):
-    """z after each monotone stroke increment, integrated in x with tight tolerances."""
+    """Return z after each monotone stroke increment, integrated in x with tight tolerances."""
     z = z0
     out = []
     for du in increments_mm:
@@ -243,7 +251,7 @@ def ode_z_along_segments(c, increments_mm, z0=0.0):
 
 
 def paper_with(**changes):
-    """The paper's damper with some fields replaced."""
+    """Return the paper's damper with some fields replaced."""
     data = load_damper().to_mapping()
     data.update(changes)
     return DamperParams.from_mapping(data)
@@ -265,7 +273,7 @@ def random_increments_mm(seed, n, largest_mm, smallest_mm=3e-4):
 
 @pytest.mark.parametrize('z0', [0.0, 0.3, -1.5])
 def test_z_update_is_exact_for_n_1_over_any_increment_with_reversals(z0):
-    """n = 1: single increments from 0.3 um to 3 mm, from any start, through zero crossings."""
+    """For n = 1: single increments from 0.3 um to 3 mm, from any start, through zero crossings."""
     damper = BoucWenDamper(paper_with(n=[1.0]))
     increments = random_increments_mm(3, 30, 3.0)
     for current in (0.0, 1.0):
@@ -304,7 +312,7 @@ def test_z_update_matches_ode_for_paper_n_with_increments_up_to_1_mm():
 
 
 def test_z_update_for_n_far_from_1_converges_with_small_increments():
-    """n = 1.2 (a user's damper): the predictor-corrector is accurate for 1 um steps."""
+    """For n = 1.2 (a user's damper): the predictor-corrector is accurate for 1 um steps."""
     damper = BoucWenDamper(paper_with(n=[1.2]))
     increments = random_increments_mm(5, 200, 1e-3, 1e-5)
     for current in (0.0, 1.0):

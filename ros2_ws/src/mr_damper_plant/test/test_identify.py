@@ -1,4 +1,7 @@
-"""Bouc-Wen identification: recovers the paper's and two other dampers from noisy bench data.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Bouc-Wen identification: recovers the paper's and two other dampers from noisy bench data.
 
 The bench runs at 100 Hz (the full protocol is 1 kHz) to keep the suite fast;
 the z update is exact for any monotone stroke increment, so the fit is as
@@ -9,16 +12,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-import pytest
-
-from mr_damper_plant.bench import (
-    BENCH_COLUMNS, BenchDataError, bench_conditions, run_bench, write_bench)
+from mr_damper_plant.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError, run_bench,
+                                   write_bench)
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.identify import (
     evaluate, hysteretic_force_N, identify, load_bench_dir, main, rescale_gauge,
     run_identification, simulate_force)
 from mr_damper_plant.params import DamperParams, load_damper
+import numpy as np
+import pytest
 
 RATE_HZ = 100.0
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
@@ -115,7 +117,8 @@ def test_main_prints_the_nrmse_table(tmp_path: Path, capsys) -> None:
     assert main(['--data', str(data), '--out', str(tmp_path / 'd.yaml'), '--quick',
                  '--holdout', 'frequency']) == 0
     out = capsys.readouterr().out
-    held_rows = [line for line in out.splitlines() if line.startswith('I') and ' held-out ' in line]
+    held_rows = [line for line in out.splitlines()
+                 if line.startswith('I') and ' held-out ' in line]
     assert len(held_rows) == 6 and all('f2.0Hz' in line for line in held_rows)  # 3 I x 2 a
     assert 'I0.50A_a10mm_f2.0Hz' in out and 'NRMSE' in out
     report = json.loads((tmp_path / 'd_report.json').read_text())

@@ -1,16 +1,17 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Parameter files: the shipped values, validation naming the field, YAML round trip, degrees."""
 from __future__ import annotations
 
 import math
 
+from mr_damper_plant import BoucWenDamper
+from mr_damper_plant.params import (DamperParams, default_damper_path, default_quarter_car_path,
+                                    load_damper, load_quarter_car, ParameterError,
+                                    QuarterCarParams)
 import numpy as np
 import pytest
 import yaml
-
-from mr_damper_plant import BoucWenDamper
-from mr_damper_plant.params import (DamperParams, ParameterError, QuarterCarParams,
-                                    default_damper_path, default_quarter_car_path, load_damper,
-                                    load_quarter_car)
 
 #: The paper's Table 2, highest power first.
 TABLE_2 = {
@@ -194,5 +195,5 @@ def test_cubic_law_that_dips_negative_inside_the_range_is_refused(tmp_path):
     """Positive at 0 A and 1 A, negative in between: the whole range is checked, not the ends."""
     coeffs = list(np.poly([0.4, 0.6, -5.0]))  # negative between 0.4 and 0.6 A
     assert np.polyval(coeffs, 0.0) > 0 and np.polyval(coeffs, 1.0) > 0
-    with pytest.raises(ParameterError, match="A goes negative"):
+    with pytest.raises(ParameterError, match='A goes negative'):
         DamperParams.from_mapping(table_2_with(A=coeffs))

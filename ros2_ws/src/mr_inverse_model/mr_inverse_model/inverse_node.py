@@ -1,4 +1,7 @@
-"""The inverse node: damper force request -> coil current, through the neural inverse model.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The inverse node: damper force request -> coil current, through the neural inverse model.
 
 ``ros2 run mr_inverse_model inverse_node [--ros-args -p weights:=PATH]``
 
@@ -36,14 +39,15 @@ __all__ = ['InverseNode', 'INVERSE_PARAMS', 'main']
 
 INVERSE_PARAMS = (
     cp.Param('weights', '', "weight file of the inverse model (stem, .npz or .json; '' = the "
-            'shipped Elman model)'),
+             'shipped Elman model)'),
     cp.Param('current_max_A', 0.0, 'clamp of the output current (A); 0 = the I_max stored with '
-            'the weights', range=(0.0, 100.0)),
+             'the weights', range=(0.0, 100.0)),
 ) + ANSWERING_PARAMS
 
 
 class InverseNode(AnsweringNode):
-    """The inverse model as a node.
+    """
+    The inverse model as a node.
 
     ``inverse`` injects a model object (``predict(stroke, rate, force) -> current``,
     ``reset()``) instead of loading ``weights``; extra kwargs go to ``Node``.

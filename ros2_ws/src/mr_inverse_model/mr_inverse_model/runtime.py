@@ -1,4 +1,7 @@
-"""Run-time inverse model in NumPy: force request -> coil current (ROS node, simulator).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Run-time inverse model in NumPy: force request -> coil current (ROS node, simulator).
 
 Common interface (what the controller, the simulator and the ROS node call)::
 
@@ -57,14 +60,13 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kernels
-from .weight_files import (ForceBandCoefficients, InverseModelError, InverseWeights,
-                           default_weights_path, load_weights)
+from .weight_files import (default_weights_path, ForceBandCoefficients, InverseModelError,
+                           InverseWeights, load_weights)
 
 __all__ = [
     'InverseModelError', 'InverseWeights', 'ForceBandCoefficients', 'QuasiStaticForceBand',
@@ -90,7 +92,8 @@ def _sigmoid(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def elman_step(inputs: ArrayLike, context: ArrayLike, arrays: dict[str, NDArray[np.float64]]
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """One Elman step, the paper's Eqs (2)-(5), on plain arrays (the reference to port).
+    """
+    One Elman step, the paper's Eqs (2)-(5), on plain arrays (the reference to port).
 
     Parameters
     ----------
@@ -108,6 +111,7 @@ def elman_step(inputs: ArrayLike, context: ArrayLike, arrays: dict[str, NDArray[
         Network output (A), *not* clamped.
     hidden : ndarray, shape (batch, H)
         h_t, the next step's context.
+
     """
     u = (np.asarray(inputs, dtype=float) - arrays['input_mean']) / arrays['input_std']
     hidden = _sigmoid(u @ arrays['W1'].T + np.asarray(context, dtype=float) @ arrays['W2'].T
@@ -117,7 +121,7 @@ def elman_step(inputs: ArrayLike, context: ArrayLike, arrays: dict[str, NDArray[
 
 
 def bp_step(inputs: ArrayLike, arrays: dict[str, NDArray[np.float64]]) -> NDArray[np.float64]:
-    """The BP network on plain arrays: inputs (batch, 3) -> current (batch,) (A), not clamped."""
+    """Run the BP network on plain arrays: inputs (batch, 3) -> current (batch,) (A), unclamped."""
     u = (np.asarray(inputs, dtype=float) - arrays['input_mean']) / arrays['input_std']
     hidden = _sigmoid(u @ arrays['W1'].T + arrays['b_h'])
     return (hidden @ arrays['W3'].T + arrays['b_o'])[:, 0] * arrays['output_std'] \
@@ -125,7 +129,8 @@ def bp_step(inputs: ArrayLike, arrays: dict[str, NDArray[np.float64]]) -> NDArra
 
 
 class QuasiStaticForceBand:
-    """The damper's quasi-static force at 0 A and at I_max, and the band rules.
+    """
+    The damper's quasi-static force at 0 A and at I_max, and the band rules.
 
     ``F(I) = c0(I) rate + k0(I) stroke + friction(I) h(rate)`` with
     ``h = sign(rate)`` (``rate_scale_m_per_s = 0``) or ``h = tanh(rate / rate_scale)``,
@@ -138,6 +143,7 @@ class QuasiStaticForceBand:
     current_max_A : float
     rate_scale_m_per_s : float
         0 for a sharp sign(rate), else the tanh rate scale (m/s).
+
     """
 
     def __init__(self, coefficients: ForceBandCoefficients, current_max_A: float,
@@ -158,7 +164,7 @@ class QuasiStaticForceBand:
         return cls(ForceBandCoefficients.from_band(band), current_max_A, rate_scale_m_per_s)
 
     def vector(self) -> NDArray[np.float64]:
-        """The (7,) band vector of :mod:`.kernels`: the damper's six numbers, then the scale."""
+        """Return the (7,) band vector of :mod:`.kernels`: the damper's six numbers, the scale."""
         return np.append(self.coefficients.vector(), self.rate_scale_m_per_s)
 
     def _hysteresis_shape(self, speed: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -169,15 +175,18 @@ class QuasiStaticForceBand:
 
     def bounds(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike
                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Quasi-static force (N) at 0 A and at I_max.
+        """
+        Quasi-static force (N) at 0 A and at I_max.
 
         Parameters
         ----------
         stroke_m, stroke_rate_m_per_s : array_like, shape (batch,)
+            Stroke (m) and stroke rate (m/s).
 
         Returns
         -------
         force_0A_N, force_max_N : ndarray, shape (batch,)
+
         """
         x = np.asarray(stroke_m, dtype=float)
         v = np.asarray(stroke_rate_m_per_s, dtype=float)
@@ -204,13 +213,18 @@ class QuasiStaticForceBand:
 
     def decide_scalar(self, stroke_m: float, stroke_rate_m_per_s: float, force_request_N: float
                       ) -> int:
-        """One request through the compiled twin of :meth:`decide`: 0 network, 1 -> 0 A, 2 -> I_max."""
+        """
+        Decide one request through the compiled twin of :meth:`decide`.
+
+        Returns 0 (network), 1 (-> 0 A) or 2 (-> I_max).
+        """
         return int(kernels.band_decision(self.vector(), float(stroke_m),
                                          float(stroke_rate_m_per_s), float(force_request_N)))
 
 
 class NetworkInverse:
-    """Run time shared by the Elman and BP inverses (use :class:`ElmanInverse`, :class:`BPInverse`).
+    """
+    Run time shared by the Elman and BP inverses (use :class:`ElmanInverse`, :class:`BPInverse`).
 
     Parameters
     ----------
@@ -225,6 +239,7 @@ class NetworkInverse:
         band in the weights or ``force_band``).
     force_band : QuasiStaticForceBand, optional
         Overrides the band stored with the weights (another damper's parameters).
+
     """
 
     architecture = ''
@@ -315,7 +330,8 @@ class NetworkInverse:
     # -- inference ---------------------------------------------------------------------------
     def predict(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                 force_request_N: ArrayLike) -> NDArray[np.float64]:
-        """Current (A) answering a force request, one sample per call.
+        """
+        Return the current (A) answering a force request, one sample per call.
 
         Parameters
         ----------
@@ -330,6 +346,7 @@ class NetworkInverse:
         -------
         ndarray, shape (batch,)
             Coil current in [0, I_max] (A); 0 A for rows with a non-finite input.
+
         """
         if self.batch == 1:
             x = np.asarray(stroke_m, dtype=float)
@@ -352,7 +369,11 @@ class NetworkInverse:
 
     def _predict_batch(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                        force_request_N: ArrayLike) -> NDArray[np.float64]:
-        """The NumPy reference path: :func:`elman_step` and :meth:`QuasiStaticForceBand.decide`."""
+        """
+        Run the NumPy reference path.
+
+        That is :func:`elman_step` and :meth:`QuasiStaticForceBand.decide`.
+        """
         try:
             u = np.empty((self.batch, 3))
             u[:, 0] = stroke_m
@@ -413,7 +434,8 @@ class BPInverse(NetworkInverse):
 def load_inverse(path: str | Path | None = None, batch: int | None = None,
                  enforce_force_band: bool = True,
                  force_band: QuasiStaticForceBand | None = None) -> NetworkInverse:
-    """Load a weight file into its run-time model.
+    """
+    Load a weight file into its run-time model.
 
     Parameters
     ----------
@@ -425,6 +447,7 @@ def load_inverse(path: str | Path | None = None, batch: int | None = None,
     enforce_force_band : bool
         The band rules (exact 0 A / I_max for requests outside the band); default on.
     force_band : QuasiStaticForceBand, optional
+        Overrides the band stored with the weights (see :class:`NetworkInverse`).
 
     Returns
     -------
@@ -434,6 +457,7 @@ def load_inverse(path: str | Path | None = None, batch: int | None = None,
     ------
     InverseModelError
         If the file is missing, corrupt, truncated or foreign.
+
     """
     weights = load_weights(default_weights_path('elman') if path is None else path)
     cls = ElmanInverse if weights.architecture == 'elman' else BPInverse

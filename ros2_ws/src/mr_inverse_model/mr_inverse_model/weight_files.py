@@ -1,4 +1,7 @@
-"""Weight files of the inverse networks: a pickle-free ``.npz`` plus a JSON metadata file.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Weight files of the inverse networks: a pickle-free ``.npz`` plus a JSON metadata file.
 
 A model ``NAME`` is two files side by side:
 
@@ -33,14 +36,14 @@ ROS node load weights without it.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import hashlib
 import io
 import json
 import math
-import zipfile
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
+import zipfile
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,7 +69,8 @@ class InverseModelError(ValueError):
 
 @dataclass(frozen=True)
 class ForceBandCoefficients:
-    """Quasi-static force law of the damper at 0 A and at I_max (see :mod:`.runtime`).
+    """
+    Quasi-static force law of the damper at 0 A and at I_max (see :mod:`.runtime`).
 
     ``F(I) = viscous(I) * rate + stiffness(I) * stroke + friction(I) * sign(rate)``, with
     ``friction = alpha * z_saturation``, the steady hysteretic force.
@@ -79,6 +83,7 @@ class ForceBandCoefficients:
         k0 at 0 A and at I_max (N/m).
     friction_N : (float, float)
         alpha (A / (gamma + beta))^(1/n) at 0 A and at I_max (N).
+
     """
 
     viscous_N_s_per_m: tuple[float, float]
@@ -106,7 +111,8 @@ class ForceBandCoefficients:
 
     @classmethod
     def from_band(cls, band: Any) -> 'ForceBandCoefficients':
-        """From a damper's band vector (``BoucWenDamper.quasi_static_band()``, shape (6,)).
+        """
+        From a damper's band vector (``BoucWenDamper.quasi_static_band()``, shape (6,)).
 
         The band is computed by the damper model (one definition); the
         training code, which may import the plant, hands it over here.
@@ -116,7 +122,11 @@ class ForceBandCoefficients:
                    friction_N=(b[2], b[5]))
 
     def vector(self) -> NDArray[np.float64]:
-        """The band as the damper's (6,) vector: c0, k0, hysteretic force at 0 A, then at I_max."""
+        """
+        Return the band as the damper's (6,) vector.
+
+        c0, k0, hysteretic force at 0 A, then at I_max.
+        """
         return np.array([self.viscous_N_s_per_m[0], self.stiffness_N_per_m[0], self.friction_N[0],
                          self.viscous_N_s_per_m[1], self.stiffness_N_per_m[1],
                          self.friction_N[1]])
@@ -124,7 +134,8 @@ class ForceBandCoefficients:
 
 @dataclass(frozen=True)
 class InverseWeights:
-    """A loaded (or freshly trained) network: its arrays in the paper's form and metadata.
+    """
+    A loaded (or freshly trained) network: its arrays in the paper's form and metadata.
 
     Attributes
     ----------
@@ -144,6 +155,7 @@ class InverseWeights:
         The JSON metadata (training seed, data hash, ...).
     source : str
         Where it came from (a path, or 'memory').
+
     """
 
     architecture: str
@@ -182,6 +194,7 @@ class InverseWeights:
         if extra:
             raise InverseModelError(f'{source}: unexpected array(s) {extra}; a {architecture} '
                                     f'weight file holds only {sorted(expected)}')
+
         def arr(name: str) -> NDArray[np.float64]:
             value = np.asarray(arrays[name])
             if value.dtype.kind not in 'fiu':
@@ -197,7 +210,11 @@ class InverseWeights:
                    metadata=dict(metadata or {}), source=source)
 
     def arrays(self) -> dict[str, NDArray[np.float64]]:
-        """The weight-file arrays (copies), the paper's form: W1, [W2], b_h, W3, b_o, scaling."""
+        """
+        Return copies of the weight-file arrays, in the paper's form.
+
+        W1, [W2], b_h, W3, b_o, then the scaling.
+        """
         out = {'W1': self.W1.copy(), 'b_h': self.b_h.copy(), 'W3': self.W3.copy(),
                'b_o': self.b_o.copy(), 'input_mean': self.input_mean.copy(),
                'input_std': self.input_std.copy(), 'output_mean': np.asarray(self.output_mean),
@@ -248,7 +265,8 @@ def _expected_names(architecture: str, source: str) -> set[str]:
 
 def _scalar(value: NDArray[np.float64], name: str, source: str) -> float:
     if value.size != 1:
-        raise InverseModelError(f'{source}: array {name} must be a scalar, got shape {value.shape}')
+        raise InverseModelError(
+            f'{source}: array {name} must be a scalar, got shape {value.shape}')
     return float(value.reshape(()))
 
 
@@ -261,13 +279,15 @@ def weight_paths(path: str | Path) -> tuple[Path, Path]:
 
 def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict | None = None
                  ) -> tuple[Path, Path]:
-    """Write ``weights`` as ``path.npz`` + ``path.json`` (see the module docstring).
+    """
+    Write ``weights`` as ``path.npz`` + ``path.json`` (see the module docstring).
 
     Parameters
     ----------
     path : str or Path
         Stem, or either file name.
     weights : InverseWeights
+        The model to write.
     extra_metadata : dict, optional
         Merged into the JSON (e.g. ``{'training': {...}}``).
 
@@ -275,6 +295,7 @@ def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict
     -------
     (Path, Path)
         The npz and json paths written.
+
     """
     npz_path, json_path = weight_paths(path)
     npz_path.parent.mkdir(parents=True, exist_ok=True)
@@ -314,7 +335,8 @@ def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict
 
 
 def load_weights(path: str | Path) -> InverseWeights:
-    """Load and validate a model written by :func:`save_weights`.
+    """
+    Load and validate a model written by :func:`save_weights`.
 
     Parameters
     ----------
@@ -327,12 +349,14 @@ def load_weights(path: str | Path) -> InverseWeights:
         Missing file, unreadable or foreign JSON, a hash mismatch (truncated or
         altered arrays), a pickle or a file that is not an npz archive, missing,
         extra or mis-shaped arrays, or non-finite values. The message names the file.
+
     """
     npz_path, json_path = weight_paths(path)
     for file in (npz_path, json_path):
         if not file.is_file():
-            raise InverseModelError(f'{file}: file not found; an inverse model is a pair '
-                                    f'{npz_path.name} + {json_path.name} (train_inverse writes it)')
+            raise InverseModelError(
+                f'{file}: file not found; an inverse model is a pair '
+                f'{npz_path.name} + {json_path.name} (train_inverse writes it)')
     metadata = _read_metadata(json_path)
     source = str(npz_path)
     size = npz_path.stat().st_size

@@ -1,4 +1,7 @@
-"""Inverse model of the MR damper: data, networks, run time, weight files, training command.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Inverse model of the MR damper: data, networks, run time, weight files, training command.
 
 Fast on a 2-core machine: the networks trained here are 1-2 epoch models on a
 tiny data set (equality and determinism do not need a good model); the
@@ -11,25 +14,24 @@ import os
 import pickle
 import subprocess
 import sys
-from pathlib import Path
 
+from mr_damper_plant import BoucWenDamper, load_damper
+from mr_inverse_model.runtime import (bp_step, BPInverse, DECISION_BAND_MAX, DECISION_BAND_ZERO,
+                                      DECISION_NOT_FINITE, elman_step, ElmanInverse, load_inverse,
+                                      QuasiStaticForceBand)
+from mr_inverse_model.training.dataset import (check_disjoint, DatasetRecipe, default_recipe,
+                                               generate_dataset, generate_split,
+                                               held_random_current, Scenario)
+from mr_inverse_model.training.evaluation import evaluate_weights, produced_force, rms
+from mr_inverse_model.training.networks import Normalisation
+from mr_inverse_model.training.train import network_weights, train_bp, train_elman
+from mr_inverse_model.weight_files import (default_weights_path, ForceBandCoefficients,
+                                           InverseModelError, load_weights, save_weights,
+                                           weight_paths)
+from mr_inverse_model.weight_files import weights_dir
 import numpy as np
 import pytest
 import torch
-
-from mr_damper_plant import BoucWenDamper, load_damper
-from mr_inverse_model.training.dataset import (DatasetRecipe, Scenario, check_disjoint, default_recipe,
-                                      generate_dataset, generate_split, held_random_current)
-from mr_inverse_model.training.evaluation import evaluate_weights, produced_force, rms
-from mr_inverse_model.training.networks import Normalisation
-from mr_inverse_model.runtime import (DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_NOT_FINITE,
-                                      BPInverse, ElmanInverse, QuasiStaticForceBand, bp_step,
-                                      elman_step, load_inverse)
-from mr_inverse_model.training.train import network_weights, train_bp, train_elman
-from mr_inverse_model.weight_files import weights_dir
-from mr_inverse_model.weight_files import (ForceBandCoefficients, InverseModelError,
-                                           default_weights_path, load_weights, save_weights,
-                                           weight_paths)
 
 WEIGHTS_DIR = weights_dir()
 I_MAX = 1.0
@@ -68,7 +70,7 @@ def tiny_models(tiny_splits):
 
 
 def _sequence(split, run_count=None):
-    """Inputs (runs, T, 3) of a split."""
+    """Return the inputs (runs, T, 3) of a split."""
     inputs = split.inputs()
     return inputs if run_count is None else inputs[:run_count]
 
@@ -286,7 +288,8 @@ def test_force_band_gives_exact_zero_and_max(tiny_models):
 
 def test_quasi_static_band_matches_the_damper_in_steady_motion():
     params = load_damper()
-    band = QuasiStaticForceBand.from_band(BoucWenDamper(params).quasi_static_band(), params.current_max_A)
+    band = QuasiStaticForceBand.from_band(BoucWenDamper(params).quasi_static_band(),
+                                          params.current_max_A)
     damper = BoucWenDamper(params)
     # Constant-rate strokes long enough for z to saturate.
     t = np.arange(0, 0.2, 1e-3)
@@ -309,7 +312,8 @@ def test_auto_batch_follows_the_first_call(tiny_models):
 
 def test_runtime_imports_no_torch(tiny_models, tmp_path):
     save_weights(tmp_path / 'model', tiny_models['elman_weights'])
-    code = ('import sys, mr_inverse_model, mr_inverse_model.runtime, mr_inverse_model.weight_files;'
+    code = ('import sys, mr_inverse_model, mr_inverse_model.runtime, '
+            'mr_inverse_model.weight_files;'
             f"m = mr_inverse_model.load_inverse({str(tmp_path / 'model')!r});"
             'm.predict(0.0, 0.1, 400.0);'
             "assert 'torch' not in sys.modules, 'runtime imported torch'")
@@ -365,7 +369,7 @@ def test_weights_round_trip(tiny_models, tmp_path):
 
 
 def _bad_files(tiny_models, tmp_path):
-    """(description, stem) of broken model files, each next to its own JSON."""
+    """Return (description, stem) of broken model files, each next to its own JSON."""
     good_npz, good_json = save_weights(tmp_path / 'good', tiny_models['elman_weights'])
     meta = json.loads(good_json.read_text())
     cases = []

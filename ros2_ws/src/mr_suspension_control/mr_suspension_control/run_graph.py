@@ -1,4 +1,7 @@
-"""``run_graph`` (``make demo``): each controller in turn on the ROS 2 graph, recorded to MCAP.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``run_graph`` (``make demo``): each controller in turn on the ROS 2 graph, recorded to MCAP.
 
 For every law (default passive, skyhook, fuzzy) it starts the nodes as
 separate processes exactly as ``ros2 run`` would (the console scripts in
@@ -29,21 +32,21 @@ id (``--domain-id``, else ``$ROS_DOMAIN_ID``, else 42).
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 import math
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 from .gains import tuned_defaults
 from .graph import GraphConfig, node_parameters, run_in_process
-from .laws import ALIASES, NODE_LAWS, RECOMMENDED, get_law
+from .laws import ALIASES, get_law, NODE_LAWS, RECOMMENDED
 
 __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGES']
 
@@ -83,7 +86,7 @@ def _ros_value(value: Any) -> str:
 
 
 def node_command(node: str, params: dict[str, Any]) -> list[str]:
-    """The command line ``ros2 run`` would build, with ``-p name:=value`` per parameter."""
+    """Return the command line ``ros2 run`` would build, with ``-p name:=value`` per parameter."""
     cmd = [find_executable(node), '--ros-args']
     for name, value in params.items():
         cmd += ['-p', f'{name}:={_ros_value(value)}']
@@ -122,7 +125,8 @@ def _tail(path: Path, lines: int = 15) -> str:
 
 def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: float = 300.0,
                  log: Any = print) -> dict[str, int]:
-    """Run ``cfg`` with one process per node; returns every process's exit status.
+    """
+    Run ``cfg`` with one process per node; returns every process's exit status.
 
     Waits for the plant to finish and the recorder to end by itself (it has
     every message), then stops the controller and inverse with SIGINT.
@@ -295,9 +299,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--road', default='iso8608_C')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--speed', type=float, default=None,
-                        help='m/s (default: the tuned gains profile\'s speed)')
+                        help="m/s (default: the tuned gains profile's speed)")
     parser.add_argument('--installation-ratio', type=float, default=None,
-                        help='default: the tuned gains profile\'s ratio')
+                        help="default: the tuned gains profile's ratio")
     parser.add_argument('--gains-profile', default=None)
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
     parser.add_argument('--composed', action='store_true',

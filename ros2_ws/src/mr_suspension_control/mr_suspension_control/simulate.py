@@ -1,4 +1,7 @@
-"""Offline closed loop: quarter car, controller and inverse model stepped together.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Offline closed loop: quarter car, controller and inverse model stepped together.
 
 The loop is the one the ROS graph runs in lockstep (docs/architecture.md, section 3):
 at sample k the plant exposes its measurement, the controller answers with a
@@ -11,13 +14,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-import numpy as np
-from numpy.typing import NDArray
-
 from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.metrics import RideMetrics, ride_metrics
+from mr_damper_plant.metrics import ride_metrics, RideMetrics
 from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.quarter_car import DEFAULT_DT_S, Measurement, QuarterCar
+import numpy as np
+from numpy.typing import NDArray
 
 from .controllers import Controller
 
@@ -42,7 +44,8 @@ class InverseModel(Protocol):
 
 
 class NumericalInverse:
-    """Inverse by the forward model itself, with the true hysteretic state (simulation only).
+    """
+    Inverse by the forward model itself, with the true hysteretic state (simulation only).
 
     The reference an inverse network is measured against: for each request
     it gives the current whose force one step ahead is nearest to it.
@@ -113,23 +116,29 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
                          damper: BoucWenDamper | None = None,
                          inverse: InverseModel | None = None, dt_s: float = DEFAULT_DT_S,
                          backend: str = 'numba') -> ClosedLoopResult:
-    """Run a controller on a batch of roads.
+    """
+    Run a controller on a batch of roads.
 
     Parameters
     ----------
     controller : Controller
+        The control law.
     road_m : ndarray, shape (n_steps + 1,) or (batch, n_steps + 1)
         Road heights (m) at every sample.
-    car_params, damper : the plant (default: the paper's).
+    car_params, damper : QuarterCarParams, BoucWenDamper, optional
+        The plant (default: the paper's).
     inverse : InverseModel, optional
         Needed when the controller asks for forces.
     dt_s : float
         Step (s), the road's sample time.
+    backend : {'numba', 'numpy'}
+        Backend of the quarter car (:class:`QuarterCar`).
 
     Returns
     -------
     ClosedLoopResult
         Sample k holds the state after k steps and the command issued there.
+
     """
     road = np.atleast_2d(np.asarray(road_m, dtype=float))
     batch, n_samples = road.shape
@@ -155,4 +164,3 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
         if k + 1 < n_samples:
             car.step(current, road[:, k], road[:, k + 1])
     return ClosedLoopResult(dt_s=dt_s, road=road, **rec)
-

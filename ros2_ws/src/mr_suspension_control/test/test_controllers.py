@@ -1,13 +1,14 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Control laws: the fuzzy surface against scikit-fuzzy, the rules, skyhook quadrants, safety."""
+from mr_damper_plant.damper import BoucWenDamper
+from mr_suspension_control.controllers import (BandSkyhookController, FuzzySkyhookController,
+                                               passive_force_estimate, PassiveController,
+                                               SkyhookController)
+from mr_suspension_control.fuzzy import default_surface, RULE_TABLE, skfuzzy_output
+from mr_suspension_control.laws import make_controller
 import numpy as np
 import pytest
-
-from mr_damper_plant.damper import BoucWenDamper
-from mr_suspension_control.controllers import (
-    BandSkyhookController, FuzzySkyhookController, PassiveController, SkyhookController,
-    passive_force_estimate)
-from mr_suspension_control.laws import make_controller
-from mr_suspension_control.fuzzy import RULE_TABLE, default_surface, skfuzzy_output
 
 
 @pytest.fixture(scope='module')
@@ -96,7 +97,7 @@ def test_make_controller_knows_every_law_and_refuses_others(damper):
 @pytest.mark.parametrize('law, gains', [
     ('fuzzy', {'k_a': 4.0, 'k_v': 2.0, 'k_u': 1.7}),
     ('band_skyhook', {'skyhook_damping_N_s_per_m': 7000.0, 'groundhook_damping_N_s_per_m': 900.0,
-              'installation_ratio': 0.64}),
+                      'installation_ratio': 0.64}),
 ])
 def test_compiled_one_sample_path_equals_the_vectorised_law(damper, law, gains):
     controller = make_controller(law, damper, **gains)

@@ -1,4 +1,7 @@
-"""Faults the graph survives.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Faults the graph survives.
 
 In one process (fault injection, ``fault_drop_fraction`` / ``fault_delay_ms`` /
 ``fault_seed`` on the inverse and controller nodes):
@@ -31,20 +34,17 @@ import subprocess
 import threading
 import time
 
+from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401
+from mr_common import diagnostics as diag
+from mr_common import topics as t
+from mr_common import wire
+from mr_suspension_control.graph import GraphConfig, run_in_process
+from mr_suspension_control.recording import (iter_messages, read_summary, RecordingError,
+                                             recover_main)
+from mr_suspension_control.run_graph import node_command
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
-
-from mr_common import diagnostics as diag
-
-from mr_common import topics as t
-
-from mr_common import wire
-from mr_suspension_control.graph import GraphConfig, run_in_process
-from mr_suspension_control.recording import (RecordingError, iter_messages, read_summary,
-                                             recover_main)
-from mr_suspension_control.run_graph import node_command
-from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401
 
 
 # -- injected faults, one process ------------------------------------------------------------
@@ -93,9 +93,13 @@ def test_delayed_commands_realtime_latency_reports_it(ros_env, weights):  # noqa
 
 
 def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
-    """Skyhook (the controller answers the plant itself): a dropped answer makes the plant
-    resend the state once (half of lockstep_timeout_ms); the controller answers the repeat
-    from its cache, and if that is dropped too the plant steps on the fail-safe current."""
+    """
+    Skyhook (the controller answers the plant itself): a dropped answer is resent once.
+
+    A dropped answer makes the plant resend the state once (half of lockstep_timeout_ms);
+    the controller answers the repeat from its cache, and if that is dropped too the plant
+    steps on the fail-safe current.
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -157,8 +161,11 @@ def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
 
 # -- process faults --------------------------------------------------------------------------
 class Monitor:
-    """A node in the test process that counts current commands and keeps each node's last
-    diagnostics (spun in a thread)."""
+    """
+    A node in the test process that counts current commands and keeps last diagnostics.
+
+    It keeps each node's last diagnostics and is spun in a thread.
+    """
 
     def __init__(self):
         import rclpy
@@ -214,8 +221,11 @@ def _wait_for(condition, timeout_s, what, procs=()):
 
 
 def _flushed_messages(path):
-    """Messages a truncated MCAP holds in chunks whose message indexes are complete on disk,
-    counted from the index records (independently of the recovery)."""
+    """
+    Count the messages a truncated MCAP holds in chunks whose indexes are complete on disk.
+
+    Counted from the message index records (independently of the recovery).
+    """
     from mcap.records import MessageIndex
     from mcap.stream_reader import StreamReader
     count = 0
@@ -240,7 +250,7 @@ def procs():
     shm_clean()
 
 
-LEASE_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
+LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <participant profile_name="mrsus_fault_tests" is_default_profile="true">
     <rtps><builtin><discovery_config>
@@ -249,7 +259,7 @@ LEASE_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
     </discovery_config></builtin></rtps>
   </participant>
 </profiles>
-'''
+"""
 
 
 def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # noqa: F811
@@ -409,7 +419,7 @@ def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # no
     assert counts['/damper/state'] >= p1['published:/damper/state']
 
 
-def _assert_matches_offline(path, stamps, weights):
+def _assert_matches_offline(path, stamps, weights_stem):
     from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_quarter_car
     from mr_damper_plant.roads import make_road
@@ -427,5 +437,5 @@ def _assert_matches_offline(path, stamps, weights):
         'k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m')})
     # The plant ran at its own defaults (20 m/s, quarter_car.yaml's ratio, seed 0).
     offline = simulate_closed_loop(law, make_road('iso8608_C', 20.0, 0.3, 1e-3, 0),
-                                   load_quarter_car(), damper, inverse=make_inverse(weights))
+                                   load_quarter_car(), damper, inverse=make_inverse(weights_stem))
     np.testing.assert_array_equal(got, offline.body_acceleration[0])

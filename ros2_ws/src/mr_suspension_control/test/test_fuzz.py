@@ -1,4 +1,7 @@
-"""Fuzz: every control law and the inverse run time on arbitrary floats (hypothesis).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Fuzz: every control law and the inverse run time on arbitrary floats (hypothesis).
 
 Whatever goes in - NaN, +-inf, +-1e308, subnormals, negative zero, anything -
 the current that reaches the damper is finite and in [0, I_max], and the next
@@ -8,24 +11,23 @@ deterministic (``derandomize=True``, no example database) and short.
 """
 import math
 
-import numpy as np
-import pytest
-from hypothesis import HealthCheck, given, settings
+from graph_support import write_test_weights
+from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
-
 from mr_common import topics as t
 from mr_damper_plant.damper import BoucWenDamper
 from mr_inverse_model.runtime import load_inverse
 from mr_suspension_control.laws import LAWS, make_controller
-from graph_support import write_test_weights
+import numpy as np
+import pytest
 
 FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
 SPECIAL = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1.7976931348623157e308, 5e-324,
            -5e-324, 2.2250738585072014e-308, 0.0, -0.0, 1e-300, 1e12, -1e12]
 #: Any float, with the awkward ones drawn often.
-anything = st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True,
-                                                          allow_subnormal=True))
+anything = st.one_of(st.sampled_from(SPECIAL),
+                     st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True))
 #: A normal sample: what the plant sends on a road (m/s, m, m/s, N).
 NORMAL = (0.12, 0.004, -0.05, 180.0)
 
@@ -37,8 +39,11 @@ def damper():
 
 @pytest.fixture(scope='module')
 def inverse_files(tmp_path_factory):
-    """Elman and BP weight files of the shipped format (random weights: a network that was
-    never trained is the harder case for the guards)."""
+    """
+    Write Elman and BP weight files of the shipped format, with random weights.
+
+    A network that was never trained is the harder case for the guards.
+    """
     directory = tmp_path_factory.mktemp('fuzz_weights')
     elman = write_test_weights(directory)
     bp = _write_bp_weights(directory)
@@ -59,7 +64,8 @@ def _write_bp_weights(directory):
               'output_mean': np.array(0.5), 'output_std': np.array(0.3)}
     weights = InverseWeights.from_arrays(
         'bp', arrays, current_max_A=1.0,
-        force_band=ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band()))
+        force_band=ForceBandCoefficients.from_band(
+            BoucWenDamper(load_damper()).quasi_static_band()))
     stem = os.path.join(str(directory), 'bp_test')
     save_weights(stem, weights)
     return stem
@@ -72,7 +78,11 @@ def _in_range(current, i_max):
 
 
 def _apply(law_name, law, inverse, sample):
-    """The current the damper gets for one sample: the law, then the inverse for force laws."""
+    """
+    Return the current the damper gets for one sample.
+
+    The law, then the inverse for force laws.
+    """
     v, x, rate, force = (np.array([value], dtype=float) for value in sample)
     with np.errstate(all='ignore'):
         out = law.compute(v, x, rate, force)

@@ -1,4 +1,7 @@
-"""The nodes as separate processes (the installed console scripts, as ``ros2 run`` starts them).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The nodes as separate processes (the installed console scripts, as ``ros2 run`` starts them).
 
 * lockstep: plant, controller and recorder talk and the run completes; the
   plant and the recorder end by themselves with status 0, the controller
@@ -10,18 +13,17 @@
 * a bad parameter stops a node at start-up with one clear line and status 2.
 """
 import os
+from pathlib import Path
 import signal
 import subprocess
 import time
-from pathlib import Path
 
+from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
+from mr_suspension_control.recording import load_run, read_summary, RecordingError
+from mr_suspension_control.run_graph import find_executable, node_command
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
-
-from mr_suspension_control.recording import load_run, read_summary, RecordingError
-from mr_suspension_control.run_graph import find_executable, node_command
-from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
 
 
 def _start(node, params, log):
@@ -80,7 +82,9 @@ def test_separate_processes_lockstep_and_realtime(tmp_path, ros_env, procs):  # 
     assert run.loop()['steps'] == 500 and run.loop()['fallback'] == 0
     assert int(run.recorder['received']) == int(run.recorder['written'])
     assert int(run.recorder['missing']) == 0
-    assert not any(v != v for v in run.current), (np.flatnonzero(np.isnan(run.current)), run.stamp_ns[:3])  # every sample was answered
+    # every sample was answered
+    assert not any(v != v for v in run.current), (np.flatnonzero(np.isnan(run.current)),
+                                                  run.stamp_ns[:3])
 
     # -- realtime: runs until stopped --
     term = tmp_path / 'term.mcap'

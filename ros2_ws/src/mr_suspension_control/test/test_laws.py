@@ -1,13 +1,12 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """The law registry: one declaration per law, and everything else derived from it."""
-import numpy as np
-import pytest
-
 from mr_damper_plant.damper import BoucWenDamper
 from mr_suspension_control import laws
 from mr_suspension_control.controller_node import gain_parameters
 from mr_suspension_control.gains import tuned_defaults
+import numpy as np
+import pytest
 
 
 def test_registry_is_the_one_list_of_laws():
@@ -36,7 +35,7 @@ def test_each_entry_builds_its_law_with_defaults_and_refuses_unknown_gains():
         laws.LAWS['skyhook'].check_gains({'on_current_A': -1.0})
 
 
-@pytest.mark.parametrize('name', [n for n in laws.NODE_LAWS])
+@pytest.mark.parametrize('name', list(laws.NODE_LAWS))
 def test_one_sample_path_equals_the_vectorised_law(name):
     damper = BoucWenDamper()
     controller = laws.make_controller(name, damper, installation_ratio=0.7)

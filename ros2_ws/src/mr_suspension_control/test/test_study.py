@@ -1,10 +1,11 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The study end to end in its --quick form: files, keys, and the figures it must hold."""
 import json
 
-import pytest
-
 from mr_suspension_control.laws import ALIASES, RECOMMENDED
-from mr_suspension_control.study import CONTROLLERS, METRICS, ROADS, main
+from mr_suspension_control.study import CONTROLLERS, main, METRICS, ROADS
+import pytest
 
 
 @pytest.fixture(scope='module')
@@ -43,6 +44,7 @@ def test_study_json_has_every_cell_with_seed_means_and_reductions(study):
 
 def test_calibrated_profile_matches_the_paper_passive_row_better(study):
     _, data = study
+
     def worst(profile):
         errs = data['profiles'][profile]['fit']['relative_error_vs_paper_passive'].values()
         return max(abs(e) for e in errs)

@@ -56,6 +56,10 @@ class Param:
             desc.additional_constraints = f'in [{lo}, {hi}]'
         if self.choices is not None:
             desc.additional_constraints = 'one of: ' + ', '.join(self.choices)
+        if self.read_only:  # say why a `ros2 param set` is refused
+            desc.additional_constraints = (desc.additional_constraints + '; ' if
+                                           desc.additional_constraints else '') + \
+                'read-only: set at start (it shapes the node\'s topics, model or process)'
         return desc
 
     def allowed(self) -> str:

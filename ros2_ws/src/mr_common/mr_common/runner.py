@@ -10,7 +10,7 @@ from typing import Any, Callable, Sequence
 from . import realtime
 from .params import NodeParameterError, Param
 
-__all__ = ['spin_until_done', 'run_node', 'REALTIME_PARAMS', 'realtime_report']
+__all__ = ['spin_until_done', 'run_node', 'usage', 'REALTIME_PARAMS', 'realtime_report']
 
 
 def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
@@ -49,9 +49,40 @@ def realtime_report() -> dict[str, Any]:
             else realtime.Applied(realtime.RealtimeOptions()).report())
 
 
+def usage(prog: str, params: Sequence[Param], description: str = '') -> str:
+    """The ``--help`` text of a node: how to pass parameters, then each one."""
+    lines = [f'usage: {prog} [--ros-args [-p NAME:=VALUE]... [--params-file FILE] '
+             '[-r __ns:=/NAMESPACE]]']
+    if description:
+        lines += ['', description]
+    lines += ['', 'parameters:']
+    for param in params:
+        lines.append(f'  {param.name} (default {param.default!r}; {param.allowed()})')
+        lines.append(f'      {param.description}')
+    return '\n'.join(lines)
+
+
+def _asks_for_help(argv: Sequence[str]) -> bool:
+    """``-h``/``--help`` among the arguments outside ``--ros-args ... --``."""
+    inside = False
+    for arg in argv[1:]:
+        if arg == '--ros-args':
+            inside = True
+        elif arg == '--':
+            inside = False
+        elif not inside and arg in ('-h', '--help'):
+            return True
+    return False
+
+
 def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None,
-             realtime_options: bool = False) -> int:
+             realtime_options: bool = False,
+             help_params: Callable[[], Sequence[Param]] | None = None,
+             description: str = '') -> int:
     """``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+
+    ``-h``/``--help`` (outside ``--ros-args``) prints :func:`usage` of
+    ``help_params()`` and returns 0 without starting ROS.
 
     With ``realtime_options`` the node's :data:`REALTIME_PARAMS`, read from
     its command line, are applied first, before rclpy creates any thread
@@ -74,6 +105,9 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     import signal
 
     argv = list(sys.argv if args is None else args)
+    if _asks_for_help(argv):
+        print(usage(prog, help_params() if help_params is not None else (), description))
+        return 0
     if realtime_options:
         try:
             options = realtime.from_ros_args(argv, prog)

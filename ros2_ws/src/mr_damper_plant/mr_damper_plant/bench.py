@@ -460,6 +460,15 @@ def write_bench(out_dir: str | Path, damper: BoucWenDamper | DamperParams | None
     names = [c.name for c in conditions]
     if len(set(names)) != len(names):
         raise ValueError('two conditions share a file name; make their set points distinct')
+    i_max = float(damper.current_max_A)
+    beyond = sorted({c.current_A for c in conditions if not 0.0 <= c.current_A <= i_max})
+    if beyond:  # the model clamps, so the files would lie about the current they name
+        raise ValueError(f'current(s) {beyond} A outside [0, {i_max:g}] A, the range of this '
+                         'damper (current_max_A); give currents within it')
+    bad = [c.name for c in conditions
+           if not (c.amplitude_m > 0 and c.frequency_hz > 0)]
+    if bad:
+        raise ValueError(f'amplitude and frequency must be > 0 (conditions {bad[:3]})')
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records = run_bench(damper, conditions, sample_rate_hz, cycles, noise_N, seed)

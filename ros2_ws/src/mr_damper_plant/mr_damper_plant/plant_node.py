@@ -401,7 +401,8 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     return run_node('plant_node', lambda context: PlantNode(context=context), args,
-                    realtime_options=True)
+                    realtime_options=True, help_params=lambda: PLANT_PARAMS,
+                    description=__doc__.strip().splitlines()[0])
 
 
 if __name__ == '__main__':

@@ -118,7 +118,8 @@ class InverseNode(AnsweringNode):
 
 def main(args: list[str] | None = None) -> int:
     return runner.run_node('inverse_node', lambda context: InverseNode(context=context), args,
-                           realtime_options=True)
+                           realtime_options=True, help_params=lambda: INVERSE_PARAMS,
+                           description=__doc__.strip().splitlines()[0])
 
 
 if __name__ == '__main__':

@@ -57,8 +57,9 @@ def _first_params() -> tuple[cp.Param, ...]:
 def gain_parameters(d: Any) -> tuple[cp.Param, ...]:
     """``<law>.<gain>`` for every gain of every node law, defaults from the gains file ``d``."""
     ratio = d.installation_ratio if d.installation_ratio is not None else 1.0
+    # Gains may change while the node runs (ros2 param set): applied at the next sample.
     params = [cp.Param(LAWS[name].parameter_name(g.name), d.gain(name, g.name),
-                       f'{name}: {g.description}', range=g.range)
+                       f'{name}: {g.description}', range=g.range, read_only=False)
               for name in NODE_LAWS for g in LAWS[name].gains]
     params.append(cp.Param('installation_ratio', float(ratio), "the plant's damper installation "
                            'ratio (laws that convert between body and damper)',
@@ -96,11 +97,16 @@ class ControllerNode(AnsweringNode):
                 f"parameter '{law.parameter_name('on_current_A')}' = "
                 f"{gains['on_current_A']!r} is not allowed: in [0.0, {self.current_max_A}] "
                 '(I_max of the damper)')
+        self._damper = damper
+        self._entry = law
         self.law = law.make(damper, installation_ratio=p['installation_ratio'], **gains)
         # Load the compiled law now: its first call would otherwise stall the first samples.
         self.law.compute_one(0.0, 0.0, 0.0)
         self.law.reset()
         self.gains = gains
+        self.gain_updates = 0
+        self._pending: dict[str, float] = {}
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.force_output = law.force
         if self.force_output:
             self._start_answering(('v', 's'), WrenchStamped, t.FORCE_REQUEST, p)
@@ -131,7 +137,45 @@ class ControllerNode(AnsweringNode):
     def _reset_state(self) -> None:
         self.law.reset()
 
+    # -- live gains ------------------------------------------------------------------------
+    def _on_set_parameters(self, params: list) -> Any:
+        """Validate new gains (ranges are rclpy's, from the descriptors) and stage them."""
+        from rcl_interfaces.msg import SetParametersResult
+        staged = {}
+        for param in params:
+            law_name, _, gain = param.name.partition('.')
+            if law_name not in LAWS or gain not in LAWS[law_name].gain_names:
+                continue  # not a gain: rclpy's read-only and range checks apply
+            value = param.value
+            if isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            if not isinstance(value, float) or not math.isfinite(value):
+                return SetParametersResult(successful=False,
+                                           reason=f'{param.name} must be a finite number')
+            if gain == 'on_current_A' and value > self.current_max_A:
+                return SetParametersResult(
+                    successful=False, reason=f'{param.name} = {value!r} is beyond I_max = '
+                    f'{self.current_max_A:g} A of the damper')
+            if law_name == self._entry.name:
+                staged[gain] = value
+        self._pending.update(staged)  # applied between two samples, in _answer
+        return SetParametersResult(successful=True)
+
+    def _apply_pending(self) -> None:
+        gains = {**self.gains, **self._pending}
+        self._pending = {}
+        if gains == self.gains:
+            return
+        self.law = self._entry.make(self._damper,
+                                    installation_ratio=self.params['installation_ratio'],
+                                    **gains)
+        self.gains = gains
+        self.gain_updates += 1
+        self.get_logger().info(f'gains now {gains} (update {self.gain_updates})')
+
     def _answer(self, stamp: int, values: Any) -> Any:
+        if self._pending:
+            self._apply_pending()
         stroke, rate, _force = values['s']
         out = self.law.compute_one(values['v'], stroke, rate)
         if self.force_output:
@@ -144,12 +188,20 @@ class ControllerNode(AnsweringNode):
                                            math.nan, 0.0)
 
     def _report_extra(self) -> dict[str, Any]:
-        return {'law': get_law(self.params['law']).name, 'output': self.law.output}
+        return {'law': self._entry.name, 'output': self.law.output,
+                'gain_updates': self.gain_updates,
+                **{f'gain:{name}': value for name, value in self.gains.items()}}
 
 
 def main(args: list[str] | None = None) -> int:
-    return runner.run_node('controller_node', lambda context: ControllerNode(context=context), args,
-                           realtime_options=True)
+    return runner.run_node('controller_node', lambda context: ControllerNode(context=context),
+                           args, realtime_options=True, help_params=parameters,
+                           description=__doc__.strip().splitlines()[0])
+
+
+def parameters() -> tuple[cp.Param, ...]:
+    """Every parameter the node declares, with the shipped gains file's defaults."""
+    return _first_params() + gain_parameters(tuned_defaults())
 
 
 if __name__ == '__main__':

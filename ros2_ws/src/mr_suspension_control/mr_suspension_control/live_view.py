@@ -120,7 +120,9 @@ class LiveViewNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return runner.run_node('live_view', lambda context: LiveViewNode(context=context), args)
+    return runner.run_node('live_view', lambda context: LiveViewNode(context=context), args,
+                           help_params=lambda: LIVE_VIEW_PARAMS,
+                           description=__doc__.strip().splitlines()[0])
 
 
 if __name__ == '__main__':

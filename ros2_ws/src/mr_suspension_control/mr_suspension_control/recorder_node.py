@@ -200,7 +200,9 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return runner.run_node('recorder_node', lambda context: RecorderNode(context=context), args)
+    return runner.run_node('recorder_node', lambda context: RecorderNode(context=context), args,
+                           help_params=lambda: RECORDER_PARAMS,
+                           description=__doc__.strip().splitlines()[0])
 
 
 if __name__ == '__main__':

@@ -44,6 +44,8 @@ import sys
 import time
 from typing import Any
 
+from mr_damper_plant.params import ParameterError
+
 from .gains import tuned_defaults
 from .graph import GraphConfig, node_parameters, run_in_process
 from .laws import ALIASES, get_law, NODE_LAWS, RECOMMENDED
@@ -336,9 +338,20 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(' '.join(str(exc).split()))
     if not (10.0 <= rate <= 5000.0):
         parser.error(f'--rate must lie in [10, 5000] Hz, got {rate:g}')
-    domain = args.domain_id if args.domain_id is not None else int(
-        os.environ.get('ROS_DOMAIN_ID', '42'))
-    defaults = tuned_defaults(None, args.gains_profile)
+    try:
+        domain = args.domain_id if args.domain_id is not None else int(
+            os.environ.get('ROS_DOMAIN_ID', '42'))
+    except ValueError:
+        parser.error(f"ROS_DOMAIN_ID = {os.environ.get('ROS_DOMAIN_ID')!r} is not an integer")
+    if not 0 <= domain <= 232:  # Fast DDS cannot form its ports above 232
+        parser.error(f'ROS domain id {domain} is outside 0-232; pick one in that range')
+    if not args.duration > 0 or args.timeout <= 0:
+        parser.error(f'--duration and --timeout must be > 0, got {args.duration:g} and '
+                     f'{args.timeout:g}')
+    try:
+        defaults = tuned_defaults(None, args.gains_profile)
+    except ParameterError as exc:
+        parser.error(' '.join(str(exc).split()))
     speed = args.speed if args.speed is not None else defaults.speed_m_per_s
     ratio = (args.installation_ratio if args.installation_ratio is not None
              else defaults.installation_ratio)

@@ -50,3 +50,40 @@ def test_one_sample_path_equals_the_vectorised_law(name):
 def test_fused_kernel_codes_are_distinct():
     codes = [laws.LAWS[n].kernel for n in laws.FUSED_LAWS]
     assert len(set(codes)) == len(codes)
+
+
+def test_gains_change_on_a_running_controller_at_a_sample_boundary():
+    """ros2 param set on the controller: validated, applied before the next sample, counted."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from mr_suspension_control.controller_node import ControllerNode
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(__import__('os').environ['ROS_DOMAIN_ID']))
+    try:
+        node = ControllerNode(context=ctx, parameter_overrides=[Parameter('law', value='fuzzy')])
+        sample = {'v': 0.3, 's': (0.004, 0.2, 150.0)}
+        before = node._answer(1, sample)
+        assert node.gain_updates == 0
+        ok = node.set_parameters([Parameter('fuzzy.k_u', value=2.5)])[0]
+        assert ok.successful
+        assert node.gains['k_u'] != 2.5  # staged, not applied inside the callback
+        after = node._answer(2, sample)
+        assert node.gains['k_u'] == 2.5 and node.gain_updates == 1
+        assert after != before
+        expected = laws.make_controller('fuzzy', node._damper, **node.gains)
+        assert node.report()['gain:k_u'] == 2.5
+        from mr_common import wire
+        assert wire.decode_wrench_force_z(after)[1] == expected.compute_one(0.3, 0.004, 0.2)
+        # Refused: out of its range, a non-gain that shapes the node, beyond I_max.
+        bad = node.set_parameters([Parameter('fuzzy.k_a', value=-1.0)])[0]
+        assert not bad.successful
+        fixed = node.set_parameters([Parameter('law', value='skyhook')])[0]
+        assert not fixed.successful and 'read-only' in fixed.reason.lower()
+        high = node.set_parameters([Parameter('skyhook.on_current_A', value=5.0)])[0]
+        assert not high.successful and 'I_max' in high.reason
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)

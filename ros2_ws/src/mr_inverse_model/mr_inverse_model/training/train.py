@@ -54,6 +54,7 @@ import json
 import math
 from pathlib import Path
 import platform
+import sys
 import time
 from typing import Any, Sequence
 
@@ -485,9 +486,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     parser.add_argument('--quiet', action='store_true', help='no progress bars')
     args = parser.parse_args(argv)
-    report = run_training(args.out, epochs=args.epochs, seed=args.seed,
-                          duration_s=args.duration_s, plots=not args.no_plots,
-                          progress=not args.quiet, threads=args.threads)
+    for name, value, low in (('--epochs', args.epochs, 1), ('--threads', args.threads, 1)):
+        if value < low:
+            parser.error(f'{name} must be >= {low}, got {value}')
+    if not (math.isfinite(args.duration_s) and args.duration_s > 0):
+        parser.error(f'--duration-s must be a number > 0, got {args.duration_s}')
+    if args.seed < 0:
+        parser.error(f'--seed must be >= 0, got {args.seed}')
+    try:
+        report = run_training(args.out, epochs=args.epochs, seed=args.seed,
+                              duration_s=args.duration_s, plots=not args.no_plots,
+                              progress=not args.quiet, threads=args.threads)
+    except (ValueError, OSError) as exc:
+        print(f'train_inverse: error: {" ".join(str(exc).split())}', file=sys.stderr)
+        return 2
     print(json.dumps({
         'elman.rms_current_error_A': report['elman']['rms_current_error_A'],
         'bp.rms_current_error_A': report['bp']['rms_current_error_A'],

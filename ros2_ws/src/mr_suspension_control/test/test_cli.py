@@ -1,0 +1,99 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""Every console script: --help answers with exit 0; a user mistake is one line and exit 2."""
+import os
+from pathlib import Path
+import re
+import subprocess
+
+from graph_support import ros_env  # noqa: F401 - fixture
+import pytest
+
+from mr_suspension_control.parameter_reference import render
+
+#: Every console script of the workspace (setup.py entry points), by package.
+SCRIPTS = {
+    'mr_damper_plant': ('damper_bench', 'damper_bench_records', 'identify_damper',
+                        'plant_node'),
+    'mr_inverse_model': ('inverse_node', 'train_inverse'),
+    'mr_suspension_control': ('controller_node', 'recorder_node', 'run_graph', 'run_study',
+                              'tune_gwo', 'recover_mcap', 'live_view'),
+}
+
+#: A wrong argument for each, and a piece of the one-line message it must give.
+MISTAKES = {
+    'damper_bench': (['--currents-A', '5', '--out', '{tmp}/bench'], 'outside [0, 1'),
+    'damper_bench_records': (['--out', '{tmp}/rec', '--duration-s', '-1'], 'duration'),
+    'identify_damper': (['--data', '{tmp}/missing', '--out', '{tmp}/d.yaml'], 'not found'),
+    'plant_node': (['--ros-args', '-p', 'mode:=warp'], "'mode'"),
+    'inverse_node': (['--ros-args', '-p', 'weights:={tmp}/none'], "'weights'"),
+    'train_inverse': (['--epochs', '-1', '--out', '{tmp}/w'], '--epochs'),
+    'controller_node': (['--ros-args', '-p', 'fuzzy.k_a:=-1.0'], "'fuzzy.k_a'"),
+    'recorder_node': (['--ros-args', '-p', 'topics:=[warp]'], "'topics'"),
+    'run_graph': (['--gains-profile', 'nope', '--out', '{tmp}/g'], 'nope'),
+    'run_study': (['--out', '{tmp}/s', '--bogus'], 'unrecognized'),
+    'tune_gwo': (['--law', 'fuzzy', '--population', '0'], '--population'),
+    'recover_mcap': (['{tmp}/none.mcap', '{tmp}/out.mcap'], 'no such file'),
+    'live_view': (['--ros-args', '-p', 'port:=70000'], "'port'"),
+}
+
+
+def _executable(script):
+    """Where ``ros2 run PKG SCRIPT`` finds it: PREFIX/lib/PKG/SCRIPT on the ament path."""
+    package = next(p for p, scripts in SCRIPTS.items() if script in scripts)
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        path = Path(prefix) / 'lib' / package / script
+        if prefix and path.is_file():
+            return str(path)
+    raise AssertionError(f'{script} not installed under lib/{package}: run make setup')
+
+
+def _run(script, args, timeout=90):
+    return subprocess.run([_executable(script), *args], capture_output=True, text=True,
+                          timeout=timeout, env=dict(os.environ))
+
+
+def test_the_table_covers_every_console_script():
+    declared = set()
+    src = Path(__file__).resolve().parents[2]
+    for package in SCRIPTS:
+        setup = (src / package / 'setup.py').read_text()
+        declared |= set(re.findall(r"'(\w+) = [\w.]+:\w+'", setup))
+    listed = {s for scripts in SCRIPTS.values() for s in scripts}
+    assert declared == listed == set(MISTAKES)
+
+
+@pytest.mark.parametrize('script', sorted(MISTAKES))
+def test_help_exits_0(script, ros_env):  # noqa: F811
+    out = _run(script, ['--help'])
+    assert out.returncode == 0, out.stderr
+    assert 'usage' in out.stdout.lower()
+
+
+@pytest.mark.parametrize('script', sorted(MISTAKES))
+def test_a_wrong_argument_is_one_line_and_exit_2(script, tmp_path, ros_env):  # noqa: F811
+    args, expected = MISTAKES[script]
+    args = [a.replace('{tmp}', str(tmp_path)) for a in args]
+    out = _run(script, args)
+    assert out.returncode == 2, (out.returncode, out.stdout[-500:], out.stderr[-1500:])
+    assert 'Traceback' not in out.stderr + out.stdout
+    errors = [line for line in out.stderr.splitlines() if 'error' in line.lower()
+              or script in line]
+    assert errors and expected in out.stderr, out.stderr
+    # Nothing was written where the mistake was made.
+    assert not any(p.is_file() and p.suffix in ('.mcap', '.yaml', '.csv', '.npz')
+                   for p in tmp_path.rglob('*')), sorted(tmp_path.rglob('*'))
+
+
+def test_run_graph_refuses_a_domain_id_out_of_range_before_starting(tmp_path):
+    out = _run('run_graph', ['--domain-id', '300', '--out', str(tmp_path / 'g')], timeout=30)
+    assert out.returncode == 2 and 'outside 0-232' in out.stderr
+    assert not (tmp_path / 'g').exists()
+
+
+def test_parameter_reference_is_up_to_date():
+    doc = Path(__file__).resolve().parents[4] / 'docs' / 'parameters.md'
+    assert doc.is_file(), f'{doc} missing: run python -m mr_suspension_control.parameter_reference'
+    assert doc.read_text() == render(), (
+        'docs/parameters.md is out of date: run python -m '
+        'mr_suspension_control.parameter_reference --write docs/parameters.md')

@@ -25,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 __all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_stamped',
            'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped',
            'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z',
-           'encode_clock', 'raw_codec_ok']
+           'encode_clock', 'decode_clock', 'raw_codec_ok']
 
 NS_PER_S = 1_000_000_000
 
@@ -144,6 +144,19 @@ def encode_clock(stamp: int) -> Any:
 
 
 _PACK_CLOCK = struct.Struct('<4siI')
+
+
+def decode_clock(data: bytes) -> int:
+    """Return the nanoseconds of a serialised rosgraph_msgs/Clock; ValueError if not one."""
+    if len(data) < _PACK_CLOCK.size or data[0] != 0 or data[1] != 1:
+        from rclpy.serialization import deserialize_message
+        try:
+            msg = deserialize_message(data, Clock)
+        except Exception as exc:  # noqa: BLE001 - rclpy raises its own error types
+            raise ValueError(f'not a Clock message ({exc})') from None
+        return stamp_ns(msg.clock)
+    _, sec, nanosec = _PACK_CLOCK.unpack_from(data)
+    return sec * NS_PER_S + nanosec
 _RAW = [True]
 
 

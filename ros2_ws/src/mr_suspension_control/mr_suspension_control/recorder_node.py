@@ -18,6 +18,18 @@ normal end. While recording, a chunk is written when it reaches
 flushed to the OS), so a recorder killed with SIGKILL loses at most the last
 ``flush_period_s`` of data; ``recover_mcap IN OUT`` makes such a file readable.
 
+The recording describes itself. Each channel carries ``offered_qos_profiles``
+(what its publishers offered, as rosbag2 writes it; the channel is registered
+at the topic's first message, when they are known). With ``time_source``
+``clock`` (``run_graph`` sets it in lockstep) ``log_time`` is the simulated
+time of the latest ``/clock`` (as rosbag2 records with simulated time) and
+``publish_time`` the wall time; else both are the wall time at reception.
+``run_metadata`` (JSON, from ``run_graph``: parameters, gains, damper file and
+weights with their SHA-256, source revision) goes into a metadata record
+``mrsus_run``. When the file is finished a ``metadata.yaml`` is written beside
+it (``bag_metadata``), so the folder is a rosbag2 bag that ``ros2 bag info``
+and ``ros2 bag play`` take: keep one recording per folder.
+
 With ``stop_on_complete`` the node ends by itself once the plant's final
 diagnostics have arrived and every message the plant says it published has
 been received (then ``quiet_s`` without traffic), or after
@@ -26,6 +38,7 @@ been received (then ``quiet_s`` without traffic), or after
 from __future__ import annotations
 
 from datetime import datetime
+import json
 import sys
 import time
 from typing import Any, Callable
@@ -34,12 +47,14 @@ from mr_common import diagnostics as diag
 from mr_common import params as cp
 from mr_common import runner
 from mr_common import topics as t
+from mr_common import wire
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 
-from .recording import McapWriter, RECORDER_METADATA, RecordingError
+from .bag_metadata import qos_profiles_yaml, write_metadata_yaml
+from .recording import McapWriter, RECORDER_METADATA, RecordingError, RUN_METADATA
 
 __all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
 
@@ -60,6 +75,12 @@ RECORDER_PARAMS = (
              range=(0.0, 60.0)),
     cp.Param('complete_timeout_s', 10.0, 'stop_on_complete: give up waiting for missing '
              'messages after this long (s)', range=(0.1, 3600.0)),
+    cp.Param('time_source', 'wall', "log_time: 'wall' (reception) or 'clock' (the latest "
+             "/clock: simulated time, for a lockstep run)", choices=('wall', 'clock')),
+    cp.Param('run_metadata', '', "JSON object stored as the metadata record 'mrsus_run' and "
+             "in metadata.yaml's custom_data ('' = none)"),
+    cp.Param('bag_metadata', True, 'write the rosbag2 metadata.yaml beside the finished MCAP '
+             '(the folder becomes a bag)'),
 )
 
 
@@ -93,15 +114,26 @@ class RecorderNode(Node):
         self.done = Future()
         self.exit_code = 0
         self._finished = False
+        try:
+            self.run_metadata = json.loads(p['run_metadata']) if p['run_metadata'] else {}
+            if not isinstance(self.run_metadata, dict):
+                raise ValueError('not a JSON object')
+        except ValueError as exc:
+            raise cp.NodeParameterError(
+                f"parameter 'run_metadata' is not allowed: {str(exc)[:120]}; give a JSON "
+                'object') from None
+        self._sim_ns = 0      # the latest /clock (time_source 'clock')
+        self._use_clock = p['time_source'] == 'clock'
+        self.qos_offered: dict[str, list] = {}
         qos = t.record_qos(p['transient_local'])
         self._subs = []
         for name in p['topics']:
             topic = t.TOPIC_BY_NAME[name]
             resolved = self.resolve_topic_name(name)
-            channel = self.writer.add_channel(resolved, topic.type_name)
             self.received[resolved] = 0
             self.written[resolved] = 0
-            callback = self._make_callback(resolved, channel, name == t.DIAGNOSTICS)
+            callback = self._make_callback(resolved, topic.type_name, name == t.DIAGNOSTICS,
+                                           name == t.CLOCK)
             self._subs.append(self.create_subscription(topic.msg_type, name, callback, qos,
                                                        raw=True))
         self._flush_timer = None
@@ -114,18 +146,37 @@ class RecorderNode(Node):
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(self._subs)} topics to {output}')
 
-    def _make_callback(self, topic: str, channel: int, diagnostics: bool
+    def _channel(self, topic: str, type_name: str) -> int:
+        """Register the channel at the topic's first message, with its publishers' QoS."""
+        try:
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+        except Exception:  # noqa: BLE001 - the graph may be gone: record without the QoS
+            offered = []
+        self.qos_offered[topic] = offered
+        return self.writer.add_channel(
+            topic, type_name, {'offered_qos_profiles': qos_profiles_yaml(offered)})
+
+    def _make_callback(self, topic: str, type_name: str, diagnostics: bool, clock_topic: bool
                        ) -> Callable[[bytes], None]:
         received = self.received
         written = self.written
         write = self.writer.write
-        clock = time.time_ns
+        wall = time.time_ns
+        channel = [None]
 
         def on_message(data: bytes) -> None:
             received[topic] += 1
             self._last_rx_ns = time.monotonic_ns()
+            now = wall()
+            if clock_topic and self._use_clock:
+                try:
+                    self._sim_ns = max(self._sim_ns, wire.decode_clock(data))
+                except ValueError:
+                    pass  # an unreadable clock moves nothing; the bytes are kept below
             try:
-                write(channel, data, clock())
+                if channel[0] is None:
+                    channel[0] = self._channel(topic, type_name)
+                write(channel[0], data, self._sim_ns if self._use_clock else now, now)
             except Exception as exc:  # noqa: BLE001 - count it, keep recording the rest
                 self.failed += 1
                 self.get_logger().error(f'{topic}: write failed: {exc}')
@@ -193,7 +244,21 @@ class RecorderNode(Node):
         missing = self.missing()
         counts['missing'] = sum(missing.values())
         self.writer.add_metadata(RECORDER_METADATA, counts)
+        run = {k: v if isinstance(v, str) else json.dumps(v, sort_keys=True)
+               for k, v in self.run_metadata.items()}
+        if run:
+            self.writer.add_metadata(RUN_METADATA, run)
         self.writer.close()
+        if self.params['bag_metadata'] and self.writer.path is not None:
+            topics = {topic: {'type': self.writer.types[topic], 'count': n,
+                              'qos': self.qos_offered.get(topic, [])}
+                      for topic, n in self.writer.per_topic.items()}
+            try:
+                write_metadata_yaml(self.writer.path, topics, self.writer.first_ns or 0,
+                                    self.writer.last_ns or 0,
+                                    {f'{RUN_METADATA}.{k}': v for k, v in run.items()})
+            except OSError as exc:
+                self.get_logger().error(f'metadata.yaml beside {self.output}: {exc}')
         self.get_logger().info(
             f"{self.output}: received {counts['received']}, written {counts['written']}, "
             f"failed {counts['failed']}, missing {counts['missing']}")

@@ -48,6 +48,8 @@ _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'i
 _SEPARATOR = '=' * 80
 #: Name of the metadata record holding the recorder's counts.
 RECORDER_METADATA = 'mrsus_recorder'
+#: Name of the metadata record describing the run (parameters, files, revision).
+RUN_METADATA = 'mrsus_run'
 
 
 class RecordingError(ValueError):
@@ -186,10 +188,18 @@ class McapWriter:
         self.flushed = 0  #: messages written when :meth:`flush` last ran
         self.per_topic: Counter[str] = Counter()
         self._topic_of: dict[int, str] = {}
+        self.types: dict[str, str] = {}
+        self.first_ns: int | None = None  #: log time of the first message written
+        self.last_ns: int | None = None   #: and of the last
         self.closed = False
 
-    def add_channel(self, topic: str, type_name: str) -> int:
-        """Register ``topic`` of ``pkg/msg/Type``; returns its channel id (idempotent)."""
+    def add_channel(self, topic: str, type_name: str,
+                    metadata: Mapping[str, str] | None = None) -> int:
+        """Register ``topic`` of ``pkg/msg/Type``; returns its channel id (idempotent).
+
+        ``metadata`` is the channel's user data (the ros2 profile's
+        ``offered_qos_profiles``).
+        """
         if topic in self._channels:
             return self._channels[topic]
         schema = self._schemas.get(type_name)
@@ -199,7 +209,9 @@ class McapWriter:
                 data=message_definition(type_name).encode())
             self._schemas[type_name] = schema
         channel = self._writer.register_channel(topic=topic, message_encoding='cdr',
-                                                schema_id=schema)
+                                                schema_id=schema,
+                                                metadata=dict(metadata or {}))
+        self.types[topic] = type_name
         self._channels[topic] = channel
         self._sequence[channel] = 0
         self._topic_of[channel] = topic
@@ -214,6 +226,9 @@ class McapWriter:
                                  else publish_time_ns, sequence=seq)
         self.written += 1
         self.per_topic[self._topic_of[channel_id]] += 1
+        if self.first_ns is None:
+            self.first_ns = log_time_ns
+        self.last_ns = log_time_ns
 
     def write_message(self, topic: str, msg: Any, log_time_ns: int) -> None:
         """Serialise and write a message object (registers its channel on first use)."""

@@ -1,4 +1,7 @@
-"""Virtual damper test bench: the paper's 30 working conditions (section 2.1).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Virtual damper test bench: the paper's 30 working conditions (section 2.1).
 
 The paper mounted its damper on an Instron E10000 and drove it with a
 sinusoidal displacement ``x = a sin(2 pi f t)`` at five coil currents
@@ -33,19 +36,19 @@ Files written by :func:`write_bench` (``damper_bench --out DIR``)
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import json
 import math
-import sys
-import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
+import sys
 from typing import Iterable, Sequence
+import warnings
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .damper import M_PER_MM, BoucWenDamper
-from .params import DamperParams, ParameterError, load_damper
+from .damper import BoucWenDamper, M_PER_MM
+from .params import DamperParams, load_damper, ParameterError
 
 __all__ = [
     'BENCH_COLUMNS', 'PAPER_CURRENTS_A', 'PAPER_AMPLITUDES_MM', 'PAPER_FREQUENCIES_HZ',
@@ -93,7 +96,8 @@ def condition_name(current_A: float, amplitude_m: float, frequency_hz: float) ->
 
 @dataclass(frozen=True)
 class BenchCondition:
-    """One working condition: a DC coil current and a sinusoidal stroke.
+    """
+    One working condition: a DC coil current and a sinusoidal stroke.
 
     Attributes
     ----------
@@ -103,6 +107,7 @@ class BenchCondition:
         Displacement amplitude a (m).
     frequency_hz : float
         Excitation frequency f (Hz).
+
     """
 
     current_A: float
@@ -117,7 +122,8 @@ class BenchCondition:
 
 @dataclass
 class BenchRecord:
-    """Sampled record of one condition, the columns of a bench CSV.
+    """
+    Sampled record of one condition, the columns of a bench CSV.
 
     Every array has shape (n_samples,), SI units. ``name`` is the file stem;
     ``amplitude_m`` and ``frequency_hz`` are the commanded values when the
@@ -149,7 +155,8 @@ def bench_conditions(currents_A: Iterable[float] = PAPER_CURRENTS_A,
                      amplitudes_mm: Iterable[float] = PAPER_AMPLITUDES_MM,
                      frequencies_hz: Iterable[float] = PAPER_FREQUENCIES_HZ
                      ) -> list[BenchCondition]:
-    """All combinations of currents (A), amplitudes (mm) and frequencies (Hz).
+    """
+    All combinations of currents (A), amplitudes (mm) and frequencies (Hz).
 
     The default is the paper's 5 x 2 x 3 = 30 working conditions, ordered by
     amplitude, then frequency, then current.
@@ -159,7 +166,8 @@ def bench_conditions(currents_A: Iterable[float] = PAPER_CURRENTS_A,
 
 
 def condition_seed(seed: int, condition: BenchCondition) -> np.random.SeedSequence:
-    """Deterministic sub-seed of one condition, from the bench seed and its set point.
+    """
+    Deterministic sub-seed of one condition, from the bench seed and its set point.
 
     Keyed on the condition's values (mA, micrometres, mHz) rather than its
     position in the list, so a subset of conditions gets the same noise.
@@ -172,11 +180,13 @@ def condition_seed(seed: int, condition: BenchCondition) -> np.random.SeedSequen
 def sine_stroke(amplitude_m: float, frequency_hz: float,
                 sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ, cycles: float = DEFAULT_CYCLES
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Sampled sinusoidal stroke ``a sin(2 pi f t)`` and its exact rate.
+    """
+    Sampled sinusoidal stroke ``a sin(2 pi f t)`` and its exact rate.
 
     Returns
     -------
     time_s, displacement_m, velocity_m_per_s : ndarray, shape (round(cycles fs / f) + 1,)
+
     """
     if not (amplitude_m > 0 and frequency_hz > 0 and sample_rate_hz > 0 and cycles > 0):
         raise ValueError('amplitude, frequency, sample rate and cycles must all be > 0; got '
@@ -201,7 +211,8 @@ def run_condition(damper: BoucWenDamper, current_A: float, amplitude_m: float,
                   frequency_hz: float, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
                   cycles: float = DEFAULT_CYCLES, noise_N: float = 0.0, seed: int = 0
                   ) -> BenchRecord:
-    """Run one working condition on ``damper`` and return its record.
+    """
+    Run one working condition on ``damper`` and return its record.
 
     Parameters
     ----------
@@ -224,6 +235,7 @@ def run_condition(damper: BoucWenDamper, current_A: float, amplitude_m: float,
     -------
     BenchRecord
         Arrays of shape (round(cycles fs / f) + 1,).
+
     """
     return run_bench(damper, [BenchCondition(float(current_A), float(amplitude_m),
                                              float(frequency_hz))],
@@ -233,7 +245,8 @@ def run_condition(damper: BoucWenDamper, current_A: float, amplitude_m: float,
 def run_bench(damper: BoucWenDamper, conditions: Sequence[BenchCondition],
               sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ, cycles: float = DEFAULT_CYCLES,
               noise_N: float = 0.0, seed: int = 0) -> list[BenchRecord]:
-    """Run every condition; records come back in the order of ``conditions``.
+    """
+    Run every condition; records come back in the order of ``conditions``.
 
     Conditions that share amplitude and frequency share the stroke history,
     so they are simulated together as one batch (one row per current).
@@ -271,7 +284,8 @@ def write_bench_csv(path: str | Path, record: BenchRecord) -> Path:
 
 
 def read_bench_csv(path: str | Path) -> BenchRecord:
-    """Read and validate one bench CSV.
+    """
+    Read and validate one bench CSV.
 
     The header must name every column of :data:`BENCH_COLUMNS` (any order;
     extra columns are ignored). Rejected, with :class:`BenchDataError`
@@ -285,6 +299,7 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
     BenchRecord
         ``amplitude_m`` and ``frequency_hz`` estimated from the displacement
         and velocity by :func:`_sine_fit` (exact for a sampled sine).
+
     """
     path = Path(path)
     if not path.is_file():
@@ -336,7 +351,8 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
 
 def _sine_fit(time: NDArray[np.float64], stroke: NDArray[np.float64],
               rate: NDArray[np.float64]) -> tuple[float, float]:
-    """Frequency (Hz) and amplitude (m) of a sampled sinusoidal stroke.
+    """
+    Frequency (Hz) and amplitude (m) of a sampled sinusoidal stroke.
 
     A uniformly sampled sine obeys x[k+1] + x[k-1] = 2 cos(omega h) x[k]
     exactly, whatever the phase and the number of cycles, so omega follows
@@ -364,7 +380,8 @@ def last_cycle(record: BenchRecord) -> NDArray[np.bool_]:
 
 def plot_force_loops(records: Sequence[BenchRecord], path: str | Path, title: str,
                      fitted_force_N: Sequence[NDArray[np.float64]] | None = None) -> Path:
-    """Force-displacement and force-velocity loops of the last cycle, one line per record.
+    """
+    Force-displacement and force-velocity loops of the last cycle, one line per record.
 
     Parameters
     ----------
@@ -378,6 +395,7 @@ def plot_force_loops(records: Sequence[BenchRecord], path: str | Path, title: st
     fitted_force_N : sequence of ndarray, optional
         Model force (N) for each record, drawn dotted over the solid measured
         lines (the paper's Figures 7 and 8).
+
     """
     import matplotlib
     matplotlib.use('Agg')
@@ -431,7 +449,8 @@ def write_bench(out_dir: str | Path, damper: BoucWenDamper | DamperParams | None
                 sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ, cycles: float = DEFAULT_CYCLES,
                 conditions: Sequence[BenchCondition] | None = None, plot: bool = True
                 ) -> list[Path]:
-    """Run the bench and write its CSV files, the Figure 4 PNG and a manifest.
+    """
+    Run the bench and write its CSV files, the Figure 4 PNG and a manifest.
 
     Parameters
     ----------
@@ -450,6 +469,7 @@ def write_bench(out_dir: str | Path, damper: BoucWenDamper | DamperParams | None
     -------
     list of Path
         The CSV files, in the order of ``conditions``.
+
     """
     if damper is None:
         damper = BoucWenDamper()

@@ -1,4 +1,7 @@
-"""Synthetic characterisation records, as labs publish them: one long broadband record.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Synthetic characterisation records, as labs publish them: one long broadband record.
 
 :func:`synthetic_record` drives a damper of either family
 (:func:`~mr_damper_plant.spencer.damper_for`) with
@@ -27,8 +30,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
+import sys
 from typing import Sequence
 
 import numpy as np
@@ -36,7 +39,7 @@ from numpy.typing import NDArray
 
 from .damper import M_PER_MM
 from .identify_records import Record, write_record_csv
-from .params import DamperParams, ParameterError, load_damper
+from .params import DamperParams, load_damper, ParameterError
 from .spencer import driver_lag, simulate_record_force
 
 __all__ = ['spencer_1997_params', 'paper_damper_in_volts', 'broadband_stroke',
@@ -44,7 +47,8 @@ __all__ = ['spencer_1997_params', 'paper_damper_in_volts', 'broadband_stroke',
 
 
 def spencer_1997_params(lag_rate_per_s: float = 190.0) -> DamperParams:
-    """Spencer et al. (1997)'s identified damper, in mm and N, command in V (0-2.25 V).
+    """
+    Spencer et al. (1997)'s identified damper, in mm and N, command in V (0-2.25 V).
 
     Their z (cm) is taken as 1 cm times a dimensionless z: alpha (N/cm) -> N,
     A = 301 -> 30.1 1/mm, gamma = beta = 363 cm^-2 -> 36.3 1/mm (n = 2). beta is
@@ -115,7 +119,8 @@ def synthetic_record(params: DamperParams, duration_s: float = 30.0, rate_hz: fl
                      hold_s: tuple[float, float] = (0.02, 0.4),
                      band_hz: tuple[float, float] = (0.2, 40.0), z0_fraction: float = 0.5,
                      seed: int = 0, name: str = 'record') -> tuple[Record, NDArray[np.float64]]:
-    """One synthetic record of ``params`` (the hidden truth) and its clean force (N).
+    """
+    One synthetic record of ``params`` (the hidden truth) and its clean force (N).
 
     Returns
     -------
@@ -124,6 +129,7 @@ def synthetic_record(params: DamperParams, duration_s: float = 30.0, rate_hz: fl
         (:func:`~mr_damper_plant.identify_records.read_record_csv` and
         :func:`~mr_damper_plant.identify_records.clip_command` clip and count them).
     clean_force_N : ndarray, shape (n_samples,)
+
     """
     rng = np.random.default_rng(seed)
     n = int(round(duration_s * rate_hz)) + 1

@@ -1,4 +1,7 @@
-"""Bouc-Wen model of the MR damper with current-dependent parameters.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Bouc-Wen model of the MR damper with current-dependent parameters.
 
 The paper's Eq. (1), in its own units (stroke x in mm, rate in mm/s)::
 
@@ -26,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .params import DamperParams, ParameterError, load_damper
+from .params import DamperParams, load_damper, ParameterError
 
 __all__ = ['M_PER_MM', 'BoucWenCoefficients', 'BoucWenDamper', 'z_update', 'BAND_FIELDS',
            'HYSTERESIS_RATE_SCALE_M_PER_S']
@@ -45,7 +48,8 @@ HYSTERESIS_RATE_SCALE_M_PER_S = 0.005
 
 @dataclass(frozen=True)
 class BoucWenCoefficients:
-    """Bouc-Wen coefficients at given currents, in SI where the name says so.
+    """
+    Bouc-Wen coefficients at given currents, in SI where the name says so.
 
     Every field is an array broadcast to the shape of the current.
     """
@@ -67,7 +71,8 @@ class BoucWenCoefficients:
 
 def z_update(z: ArrayLike, stroke_increment_m: ArrayLike, coeffs: BoucWenCoefficients
              ) -> NDArray[np.float64]:
-    """Advance the hysteretic variable over a stroke increment.
+    """
+    Advance the hysteretic variable over a stroke increment.
 
     Parameters
     ----------
@@ -87,6 +92,7 @@ def z_update(z: ArrayLike, stroke_increment_m: ArrayLike, coeffs: BoucWenCoeffic
         stable; for the paper's n = 1.0013 it is within 5e-5 of a fine ODE
         solve in steady cycling and within 2e-3 on a long first step from
         z = 0 (up to (n - 1) ln 2 z_sat), which the tests record.
+
     """
     z = np.asarray(z, dtype=float)
     increment = np.asarray(stroke_increment_m, dtype=float)
@@ -105,7 +111,8 @@ def z_update(z: ArrayLike, stroke_increment_m: ArrayLike, coeffs: BoucWenCoeffic
 
 def _z_exact(z: NDArray[np.float64], du: NDArray[np.float64], s: NDArray[np.float64],
              gamma: ArrayLike, beta: ArrayLike, amplitude: ArrayLike) -> NDArray[np.float64]:
-    """Exact solution of dz/du = s A - gamma z - s beta |z| over du >= 0 (n = 1).
+    """
+    Exact solution of dz/du = s A - gamma z - s beta |z| over du >= 0 (n = 1).
 
     On a piece where sign z is fixed the equation is linear,
     z -> z_inf + (z - z_inf) exp(-lambda du); a z moving against its own
@@ -133,7 +140,8 @@ def _z_exact(z: NDArray[np.float64], du: NDArray[np.float64], s: NDArray[np.floa
 
 
 class BoucWenDamper:
-    """Bouc-Wen MR damper, vectorised over any array shape.
+    """
+    Bouc-Wen MR damper, vectorised over any array shape.
 
     ================  =========================================  ======
     quantity          meaning                                    unit
@@ -149,6 +157,7 @@ class BoucWenDamper:
     ----------
     params : DamperParams, optional
         Parameter set (default: the paper's Table 2).
+
     """
 
     def __init__(self, params: DamperParams | None = None) -> None:
@@ -198,7 +207,8 @@ class BoucWenDamper:
     def simulate(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, current: ArrayLike,
                  z0: ArrayLike = 0.0, include_preload: bool = False
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Force and z along a prescribed stroke history (a bench test).
+        """
+        Force and z along a prescribed stroke history (a bench test).
 
         Parameters
         ----------
@@ -210,6 +220,7 @@ class BoucWenDamper:
         Returns
         -------
         force_N, z : ndarray, shape (..., n_samples)
+
         """
         stroke = np.asarray(stroke_m, dtype=float)
         rate = np.broadcast_to(np.asarray(stroke_rate_m_per_s, dtype=float), stroke.shape)
@@ -227,7 +238,8 @@ class BoucWenDamper:
 
     def force_after_step(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike,
                          z: ArrayLike, current: ArrayLike, dt_s: float) -> NDArray[np.float64]:
-        """Force one step ahead if ``current`` is held and the stroke rate stays the same.
+        """
+        Force one step ahead if ``current`` is held and the stroke rate stays the same.
 
         Used to invert the damper numerically and to bound what it can give now.
         """
@@ -238,7 +250,8 @@ class BoucWenDamper:
         return self.force(np.asarray(stroke_m) + increment, rate, z_next, coeffs)
 
     def quasi_static_band(self) -> NDArray[np.float64]:
-        """The damper's quasi-static force band: its settled force law at 0 A and at I_max.
+        """
+        The damper's quasi-static force band: its settled force law at 0 A and at I_max.
 
         ``F(I) = c0(I) rate + k0(I) stroke + alpha(I) z_sat(I) h(rate)`` where the
         hysteretic variable has saturated in the direction of motion
@@ -251,6 +264,7 @@ class BoucWenDamper:
         ndarray, shape (6,)
             :data:`BAND_FIELDS`: c0 (N s/m), k0 (N/m) and the saturated
             hysteretic force alpha z_sat (N) at 0 A, then the same at I_max.
+
         """
         if self._band is None:  # the laws ask every step; the parameters are immutable
             c = self.coefficients(np.array([0.0, self.current_max_A]))
@@ -264,7 +278,8 @@ class BoucWenDamper:
                            stroke_rate_m_per_s: ArrayLike,
                            rate_scale_m_per_s: float = HYSTERESIS_RATE_SCALE_M_PER_S
                            ) -> NDArray[np.float64]:
-        """Quasi-static force (N) at 0 A (``at_max`` False) or at I_max, from the band.
+        """
+        Quasi-static force (N) at 0 A (``at_max`` False) or at I_max, from the band.
 
         The hysteretic part follows ``tanh(rate / rate_scale_m_per_s)`` (a sharp
         sign for a scale of 0).
@@ -285,7 +300,8 @@ class BoucWenDamper:
     def invert(self, force_request_N: ArrayLike, stroke_m: ArrayLike,
                stroke_rate_m_per_s: ArrayLike, z: ArrayLike, dt_s: float,
                n_grid: int = 41) -> NDArray[np.float64]:
-        """Numerical inverse: the current (A) whose one-step-ahead force is nearest the request.
+        """
+        Numerical inverse: the current (A) whose one-step-ahead force is nearest the request.
 
         Evaluates the forward model on a grid of currents and interpolates
         linearly between the two grid points that bracket the request, so the

@@ -1,4 +1,7 @@
-"""Bouc-Wen identification from bench records, as in the paper's section 2.3.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Bouc-Wen identification from bench records, as in the paper's section 2.3.
 
 ``identify_damper --data DIR --out damper.yaml [--plot DIR]`` reads every
 bench CSV in DIR (:data:`~mr_damper_plant.bench.BENCH_COLUMNS`; any current
@@ -88,22 +91,22 @@ stderr and exits with status 2.
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 import json
 import math
+from pathlib import Path
 import sys
 import time as _time
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
 from numba import njit
+import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import solve_triangular
 from scipy.optimize import least_squares, lsq_linear
 
 from .bench import BenchDataError, BenchRecord, plot_force_loops, read_bench_csv
-from .damper import M_PER_MM, BoucWenDamper
+from .damper import BoucWenDamper, M_PER_MM
 from .kernels import z_step
 from .params import DamperParams, ParameterError
 
@@ -136,13 +139,15 @@ _QUICK_SAMPLES_PER_CYCLE = 250
 # --------------------------------------------------------------------------------------------
 
 def load_bench_dir(data_dir: str | Path) -> list[BenchRecord]:
-    """Read and validate every ``*.csv`` in ``data_dir`` (sorted by name).
+    """
+    Read and validate every ``*.csv`` in ``data_dir`` (sorted by name).
 
     Raises
     ------
     BenchDataError
         The directory is missing or holds no CSV file, or a file is invalid
         (see :func:`~mr_damper_plant.bench.read_bench_csv`).
+
     """
     data_dir = Path(data_dir)
     if not data_dir.exists():
@@ -181,7 +186,8 @@ _V, _Z, _X, _ONE = range(4)
 
 @dataclass
 class _Stacked:
-    """All records end to end, in the paper's units, weighted, for the numba loop.
+    """
+    All records end to end, in the paper's units, weighted, for the numba loop.
 
     Every (N,) array is the records concatenated; ``w`` is the residual weight
     1 / (range_c sqrt(N_c)) of each sample, and the ``w_*`` arrays are the
@@ -298,7 +304,8 @@ def _hysteresis_stats(disp_m, w, w_vel, w_disp, w_force, offsets, amplitude, bet
 def _bounded_gram_solve(gram: NDArray[np.float64], rhs: NDArray[np.float64],
                         lower: NDArray[np.float64], upper: NDArray[np.float64]
                         ) -> NDArray[np.float64]:
-    """argmin b^T G b - 2 rhs^T b subject to lower <= b <= upper (G = X^T X).
+    """
+    argmin b^T G b - 2 rhs^T b subject to lower <= b <= upper (G = X^T X).
 
     Works on the diagonally scaled Gram matrix; the bounded case goes to
     ``lsq_linear`` on its Cholesky factor, a problem the size of b.
@@ -321,7 +328,8 @@ def _bounded_gram_solve(gram: NDArray[np.float64], rhs: NDArray[np.float64],
 def _project(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma: float,
              n: float, mapping: NDArray[np.float64], lower: NDArray[np.float64]
              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Variable projection: simulate z, solve the linear parameters, return them and the residual.
+    """
+    Variable projection: simulate z, solve the linear parameters, return them and the residual.
 
     Parameters
     ----------
@@ -338,6 +346,7 @@ def _project(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma:
     theta : ndarray, shape (p,)
     residual : ndarray, shape (N,)
         Weighted residual (F_model - F_measured) / (range_c sqrt(N_c)).
+
     """
     count = data.n_conditions
     wz = np.empty_like(data.w)
@@ -478,7 +487,8 @@ def _lagrange(nodes: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.
 
 @dataclass
 class _JointModel:
-    """Parametrisation of stage 3 and its conversion to :class:`DamperParams`.
+    """
+    Parametrisation of stage 3 and its conversion to :class:`DamperParams`.
 
     Nonlinear (optimiser): log gamma, beta / gamma, n, and the A law as
     log(A(I_max / 2) / A(0)), log(A(I_max) / A(0)) with A(0) = gamma + beta.
@@ -571,7 +581,8 @@ def _stage3(full: _Stacked, coarse: _Stacked, current_max: float, stage1: dict[s
 
 @dataclass
 class IdentificationResult:
-    """Outcome of :func:`identify`.
+    """
+    Outcome of :func:`identify`.
 
     Attributes
     ----------
@@ -588,6 +599,7 @@ class IdentificationResult:
         Joint refinement: final cost (sum of NRMSE^2), starts, evaluations.
     wall_time_s : float
         Time of the identification (s).
+
     """
 
     params: DamperParams
@@ -600,7 +612,8 @@ class IdentificationResult:
 
 def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int | None = None
              ) -> IdentificationResult:
-    """Identify the Bouc-Wen damper with the paper's current laws from bench records.
+    """
+    Identify the Bouc-Wen damper with the paper's current laws from bench records.
 
     Parameters
     ----------
@@ -621,6 +634,7 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
     ------
     BenchDataError
         Fewer than three current levels, or no record.
+
     """
     if not records:
         raise BenchDataError('no bench records to identify from')
@@ -645,7 +659,8 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
 
 def simulate_force(params: DamperParams, records: Sequence[BenchRecord]
                    ) -> list[NDArray[np.float64]]:
-    """Model force (N, preload included) along each record's measured stroke, from z = 0.
+    """
+    Model force (N, preload included) along each record's measured stroke, from z = 0.
 
     The same update as :meth:`BoucWenDamper.simulate` (the numba twin of the
     plant's z step), so the numbers match what the plant will do.
@@ -687,7 +702,8 @@ def evaluate(params: DamperParams, records: Sequence[BenchRecord]) -> list[dict[
 
 def holdout_split(records: Sequence[BenchRecord], mode: str = 'auto'
                   ) -> tuple[list[int], list[int], str]:
-    """Indices to fit on and to validate on, and a description of the split.
+    """
+    Indices to fit on and to validate on, and a description of the split.
 
     ``amplitude``: validate on the largest amplitude, fit on the others;
     ``frequency``: validate on the highest frequency; ``auto``: amplitude if
@@ -717,7 +733,8 @@ def holdout_split(records: Sequence[BenchRecord], mode: str = 'auto'
 
 
 def rescale_gauge(params: DamperParams, a0: float) -> DamperParams:
-    """The same damper (identical force) expressed with A(0 A) = ``a0``.
+    """
+    The same damper (identical force) expressed with A(0 A) = ``a0``.
 
     Applies z -> lam z with lam = a0 / A(0): A -> lam A, alpha -> alpha / lam,
     (gamma, beta) -> lam^(1 - n) (gamma, beta). Needs constant n.
@@ -809,7 +826,8 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
                        plot_dir: str | Path | None = None, holdout: str = 'auto',
                        quick: bool = False, a0: float | None = None, echo: bool = True
                        ) -> dict[str, Any]:
-    """Identify from a directory of bench CSVs; write the YAML, the JSON report, the plots.
+    """
+    Identify from a directory of bench CSVs; write the YAML, the JSON report, the plots.
 
     Parameters
     ----------
@@ -832,6 +850,7 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
     -------
     dict
         The report written to JSON.
+
     """
     started = _time.perf_counter()
     records = load_bench_dir(data_dir)

@@ -1,4 +1,7 @@
-"""Identification from any bench record: time-varying command, driver lag, two model families.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Identification from any bench record: time-varying command, driver lag, two model families.
 
 ``identify_damper --data DIR --out damper.yaml --model bouc_wen|spencer|both
 --holdout tail:0.3`` (also chosen automatically when a file's command varies
@@ -69,16 +72,16 @@ mostly negative is refused.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 import json
 import math
-import time as _time
-import warnings
-from dataclasses import dataclass, replace
 from pathlib import Path
+import time as _time
 from typing import Any, Sequence
+import warnings
 
-import numpy as np
 from numba import njit
+import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.stats import qmc
@@ -117,7 +120,8 @@ _LAG_BOUNDS = (1.0, 1e4)
 
 @dataclass
 class Record:
-    """One bench record, every array shape (n_samples,), SI units.
+    """
+    One bench record, every array shape (n_samples,), SI units.
 
     ``command`` is the recorded command (A or V, see ``command_kind``) with
     negative readings clipped to 0; ``clipped`` counts them.
@@ -155,7 +159,8 @@ def write_record_csv(path: str | Path, record: Record) -> Path:
 
 
 def read_record_csv(path: str | Path) -> Record:
-    """Read and validate one record CSV (any command history).
+    """
+    Read and validate one record CSV (any command history).
 
     Raises
     ------
@@ -164,6 +169,7 @@ def read_record_csv(path: str | Path) -> Record:
         not a number, NaN or infinite values, fewer than 10 rows, time not
         strictly increasing or not uniformly sampled, a stroke that does not
         move, a command that is mostly negative.
+
     """
     path = Path(path)
     if not path.is_file():
@@ -505,13 +511,15 @@ def _least_squares(fun, x0, lower, upper, max_nfev: int, tol: float):
 def fit_family(name: str, records: Sequence[Record], parts: Sequence[tuple[int, int, int]],
                burn_in_s: float, u_max: float, quick: bool = False, seed: int = 0
                ) -> tuple[DamperParams, dict[str, Any]]:
-    """Fit one family on the given (record, first, stop) parts.
+    """
+    Fit one family on the given (record, first, stop) parts.
 
     Returns
     -------
     params : DamperParams
     info : dict
         cost (sum over records of NRMSE_rms^2 on the fitted part), starts, evaluations.
+
     """
     started = _time.perf_counter()
     family = _family(name, u_max)
@@ -554,7 +562,8 @@ def fit_family(name: str, records: Sequence[Record], parts: Sequence[tuple[int, 
 
 def score(params: DamperParams, records: Sequence[Record], parts: Sequence[tuple[int, int, int]],
           burn_in_s: float) -> dict[str, Any]:
-    """NRMSE of ``params`` on the parts, each simulated from z = 0 (w = 0), burn-in unscored.
+    """
+    NRMSE of ``params`` on the parts, each simulated from z = 0 (w = 0), burn-in unscored.
 
     The lag runs over each record's whole command (an input, known throughout),
     so the effective command at the start of a part is exact.
@@ -564,6 +573,7 @@ def score(params: DamperParams, records: Sequence[Record], parts: Sequence[tuple
     dict
         ``nrmse_rms``, ``nrmse_range`` pooled, ``per_record`` list, ``samples`` scored,
         and ``model_N`` / ``measured_N`` / ``mask`` lists per part (for plots; not JSON).
+
     """
     errors, measured, rows, traces = [], [], [], []
     for r, first, stop in parts:
@@ -660,7 +670,8 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
                               burn_in_s: float = DEFAULT_BURN_IN_S, seed: int = 0,
                               echo: bool = True, records: Sequence[Record] | None = None
                               ) -> dict[str, Any]:
-    """Identify from records; write the YAML (the better family), the report, the plots.
+    """
+    Identify from records; write the YAML (the better family), the report, the plots.
 
     Parameters
     ----------
@@ -682,6 +693,7 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
     -------
     dict
         The report written to JSON.
+
     """
     started = _time.perf_counter()
     mode, fraction = parse_holdout(holdout)

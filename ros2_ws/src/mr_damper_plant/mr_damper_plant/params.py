@@ -1,4 +1,7 @@
-"""Damper and vehicle parameter sets, loaded from YAML and validated.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Damper and vehicle parameter sets, loaded from YAML and validated.
 
 The damper file holds the Bouc-Wen parameters of the paper's Table 2 as
 polynomials in the coil current (A), highest power first, in the paper's
@@ -8,9 +11,9 @@ plugging in their own damper learns what to fix.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from importlib import resources
+import math
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -109,7 +112,8 @@ def _read_yaml(path: str | Path) -> Mapping[str, Any]:
 
 @dataclass(frozen=True)
 class DamperParams:
-    """Bouc-Wen MR damper parameters, each a polynomial in the current (A).
+    """
+    Bouc-Wen MR damper parameters, each a polynomial in the current (A).
 
     Units are the paper's: ``c0`` in N·s/mm, ``k0`` in N/mm, ``x0`` in mm,
     ``alpha`` in N, ``A``, ``beta`` and ``gamma`` in 1/mm (z is dimensionless),
@@ -252,7 +256,8 @@ class DamperParams:
 
 @dataclass(frozen=True)
 class QuarterCarParams:
-    """Quarter-car constants (SI), the paper's Eq. (6).
+    """
+    Quarter-car constants (SI), the paper's Eq. (6).
 
     ``installation_ratio`` r maps wheel travel to damper stroke
     (stroke = r (x_b - x_w)) and damper force to wheel force (r F).

@@ -1,4 +1,7 @@
-"""Quarter car with an MR damper, the paper's Eq. (6), vectorised over plants.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Quarter car with an MR damper, the paper's Eq. (6), vectorised over plants.
 
     m_b x_b'' = -k_s (x_b - x_w) - r F
     m_w x_w'' =  k_s (x_b - x_w) + r F - k_t (x_w - x_r)
@@ -64,7 +67,8 @@ class Sample(NamedTuple):
 
 
 class QuarterCar:
-    """A batch of quarter cars with MR dampers.
+    """
+    A batch of quarter cars with MR dampers.
 
     ===========  =====================================  =====
     state        meaning                                unit
@@ -90,6 +94,7 @@ class QuarterCar:
     backend : {'numba', 'numpy'}
         ``'numba'`` steps with the compiled kernels of :mod:`.kernels` (fast);
         ``'numpy'`` with the vectorised reference code of this module.
+
     """
 
     def __init__(self, params: QuarterCarParams | None = None,
@@ -156,7 +161,8 @@ class QuarterCar:
 
     def step(self, current_command_A: ArrayLike, road_now_m: ArrayLike,
              road_next_m: ArrayLike) -> None:
-        """Advance one step of ``dt_s`` holding ``current_command_A``.
+        """
+        Advance one step of ``dt_s`` holding ``current_command_A``.
 
         The road is linear between ``road_now_m`` and ``road_next_m`` (m) within the step.
         """
@@ -199,7 +205,8 @@ class QuarterCar:
         self._road = road1.copy()
 
     def step_one(self, current_command_A: float, road_now_m: float, road_next_m: float) -> None:
-        """One plant (batch 1), floats in: the same arithmetic as :meth:`step`.
+        """
+        One plant (batch 1), floats in: the same arithmetic as :meth:`step`.
 
         What a node calls every sample: no arrays are built (numba backend).
         """

@@ -1,4 +1,7 @@
-"""Modified ("Spencer") Bouc-Wen MR damper, its numba twin, the driver lag, and dispatch.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Modified ("Spencer") Bouc-Wen MR damper, its numba twin, the driver lag, and dispatch.
 
 Spencer, Dyke, Sain and Carlson (1997), "Phenomenological model of a
 magnetorheological damper": a Bouc-Wen element in parallel with a dashpot c0
@@ -35,14 +38,14 @@ with the measured (or simulated) rate x'_k.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
-import numpy as np
 from numba import njit
+import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .damper import M_PER_MM, BoucWenDamper, z_update, BoucWenCoefficients
+from .damper import BoucWenCoefficients, BoucWenDamper, M_PER_MM, z_update
 from .kernels import z_step
 from .params import DamperParams
 
@@ -53,7 +56,8 @@ __all__ = ['SpencerCoefficients', 'SpencerDamper', 'spencer_update', 'spencer_st
 
 @dataclass(frozen=True)
 class SpencerCoefficients:
-    """Spencer-model coefficients at given commands, in the paper's units (mm, N).
+    """
+    Spencer-model coefficients at given commands, in the paper's units (mm, N).
 
     Every field is an array broadcast to the shape of the command.
     """
@@ -76,7 +80,8 @@ class SpencerCoefficients:
 
 
 class SpencerDamper:
-    """Modified Bouc-Wen damper (Spencer et al. 1997), vectorised over a batch.
+    """
+    Modified Bouc-Wen damper (Spencer et al. 1997), vectorised over a batch.
 
     ==========  ============================================  ======
     quantity    meaning                                       unit
@@ -116,7 +121,8 @@ class SpencerDamper:
                  dt_s: float, z0: ArrayLike = 0.0, w0_mm: ArrayLike = 0.0,
                  include_preload: bool = False
                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Force, z and w along a prescribed stroke history (a bench test); NumPy reference.
+        """
+        Force, z and w along a prescribed stroke history (a bench test); NumPy reference.
 
         Parameters
         ----------
@@ -130,6 +136,7 @@ class SpencerDamper:
         Returns
         -------
         force_N, z, w_mm : ndarray, shape (..., n_samples)
+
         """
         x = np.asarray(stroke_m, dtype=float) / M_PER_MM
         rate = np.broadcast_to(np.asarray(stroke_rate_m_per_s, dtype=float), x.shape) / M_PER_MM
@@ -169,7 +176,8 @@ def _take(c: SpencerCoefficients, at) -> SpencerCoefficients:
 
 def spencer_update(z: ArrayLike, w_mm: ArrayLike, dx_mm: ArrayLike, dt_s: float,
                    c: SpencerCoefficients) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """One step of (z, w) over a stroke increment ``dx_mm`` (mm) lasting ``dt_s``, vectorised.
+    """
+    One step of (z, w) over a stroke increment ``dx_mm`` (mm) lasting ``dt_s``, vectorised.
 
     The linearly implicit step of the module docstring; coefficients broadcast to ``z``.
     """
@@ -204,7 +212,8 @@ def spencer_step(z, w, dx_mm, dt, c0, c1, k0, alpha, amplitude, beta, gamma, n):
 @njit(cache=True)
 def spencer_run(x_mm, dt, starts, c0, c1, k0, alpha, amplitude, beta, gamma, n, z0, w0,
                 z_out, w_out):  # pragma: no cover - numba
-    """z and w along segments of a record; per-sample coefficient arrays (N,).
+    """
+    z and w along segments of a record; per-sample coefficient arrays (N,).
 
     ``starts`` (n_seg + 1,) delimits the segments; each starts from (z0, w0).
     """
@@ -230,7 +239,8 @@ def _lag_loop(command, decay, out):  # pragma: no cover - numba
 
 
 def driver_lag(command: ArrayLike, dt_s: float, rate_per_s: float) -> NDArray[np.float64]:
-    """Effective command through the first-order driver/coil lag, shape of ``command``.
+    """
+    Effective command through the first-order driver/coil lag, shape of ``command``.
 
     ``command`` has shape (..., n_samples), time last. u_k = v_k + (u_{k-1} - v_k)
     exp(-eta dt): the exact response to a command held over each sample, the
@@ -262,7 +272,8 @@ def driver_lag_reference(command: ArrayLike, dt_s: float, rate_per_s: float
 
 def quasi_static_force(params: DamperParams, stroke_rate_m_per_s: ArrayLike,
                        command: ArrayLike) -> NDArray[np.float64]:
-    """Force (N) at a steady stroke rate with the hysteresis saturated, either family.
+    """
+    Force (N) at a steady stroke rate with the hysteresis saturated, either family.
 
     Stiffness and preload terms left out (they depend on the stroke, not the rate).
     ``bouc_wen``: c0 x' + alpha z_sat sign(x'). ``spencer``: with z saturated and
@@ -302,7 +313,8 @@ def simulate_record_force(params: DamperParams, time_s: ArrayLike, stroke_m: Arr
                           stroke_rate_m_per_s: ArrayLike, command: ArrayLike,
                           z0: float = 0.0, w0_mm: float = 0.0, apply_lag: bool = True
                           ) -> NDArray[np.float64]:
-    """Force (N, preload included) of either family along one record, compiled loops.
+    """
+    Force (N, preload included) of either family along one record, compiled loops.
 
     The command goes through the damper's driver lag (``lag_rate_per_s``) unless
     ``apply_lag`` is False, then is clamped to [0, u_max]; the record is

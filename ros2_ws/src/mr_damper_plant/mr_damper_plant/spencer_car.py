@@ -1,4 +1,7 @@
-"""Quarter car with the modified (Spencer) Bouc-Wen damper, and the plant for either family.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Quarter car with the modified (Spencer) Bouc-Wen damper, and the plant for either family.
 
 :class:`SpencerQuarterCar` is :class:`~mr_damper_plant.quarter_car.QuarterCar`
 (the same RK4 of Eq. 6, the same held command through the coil lag) with the
@@ -16,16 +19,17 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .damper import M_PER_MM, BoucWenDamper
+from .damper import BoucWenDamper, M_PER_MM
 from .params import DamperParams, QuarterCarParams
 from .quarter_car import DEFAULT_DT_S, Measurement, QuarterCar
-from .spencer import SpencerDamper, damper_for, spencer_update
+from .spencer import damper_for, spencer_update, SpencerDamper
 
 __all__ = ['SpencerQuarterCar', 'quarter_car_for']
 
 
 class SpencerQuarterCar(QuarterCar):
-    """A batch of quarter cars with Spencer-model MR dampers (NumPy backend).
+    """
+    A batch of quarter cars with Spencer-model MR dampers (NumPy backend).
 
     Parameters as :class:`QuarterCar`; ``damper`` is a :class:`SpencerDamper`.
     The element stretch ``w`` (mm, shape (batch,)) is not part of

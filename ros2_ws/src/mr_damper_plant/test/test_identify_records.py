@@ -1,4 +1,7 @@
-"""Identification from long records: switching command through a driver lag, both families.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Identification from long records: switching command through a driver lag, both families.
 
 Short records (8 s at 2 kHz, quick mode) keep this fast; the full-size case of
 issue 17 (20-60 s at 3 kHz) is benchmarks/bench_identify_records.py.
@@ -8,9 +11,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-import pytest
-
 from mr_damper_plant.bench import bench_conditions, write_bench
 from mr_damper_plant.bench_records import paper_damper_in_volts, spencer_1997_params, \
     synthetic_record
@@ -18,6 +18,8 @@ from mr_damper_plant.identify import main
 from mr_damper_plant.identify_records import (
     clip_command, load_records, parse_holdout, read_record_csv, score, write_record_csv)
 from mr_damper_plant.params import load_damper
+import numpy as np
+import pytest
 
 RATE_HZ = 2000.0
 DURATION_S = 8.0

@@ -1,16 +1,17 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Spencer (modified Bouc-Wen) model: NumPy reference = numba twin, physics, YAML, dispatch."""
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
 from mr_damper_plant.bench_records import paper_damper_in_volts, spencer_1997_params
 from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.params import DamperParams, ParameterError, load_damper
+from mr_damper_plant.params import DamperParams, load_damper, ParameterError
 from mr_damper_plant.quarter_car import QuarterCar
-from mr_damper_plant.spencer import (
-    SpencerDamper, damper_for, driver_lag, driver_lag_reference, quasi_static_band,
-    quasi_static_force, simulate_record_force)
+from mr_damper_plant.spencer import (damper_for, driver_lag, driver_lag_reference,
+                                     quasi_static_band, quasi_static_force, simulate_record_force,
+                                     SpencerDamper)
+import numpy as np
+import pytest
 
 RATE_HZ = 3000.0
 

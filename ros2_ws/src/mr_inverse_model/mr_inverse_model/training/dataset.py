@@ -1,4 +1,7 @@
-"""Training, validation and test data of the inverse damper model (the paper's section 3.1).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Training, validation and test data of the inverse damper model (the paper's section 3.1).
 
 A batch of quarter cars (:class:`mr_damper_plant.QuarterCar`) is driven over
 ISO 8608 random roads while the coil current follows a random signal in
@@ -41,18 +44,17 @@ Every split carries a SHA-256 hash of its arrays and its recipe
 """
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, field
 import hashlib
 import json
-from dataclasses import asdict, dataclass, field
 from typing import Sequence
-
-import numpy as np
-from numpy.typing import NDArray
 
 from mr_damper_plant import DamperParams, load_damper, load_quarter_car
 from mr_damper_plant.roads import iso8608_road
 from mr_damper_plant.spencer import damper_for
 from mr_damper_plant.spencer_car import quarter_car_for
+import numpy as np
+from numpy.typing import NDArray
 
 __all__ = [
     'INPUT_NAMES', 'OUTPUT_NAME', 'Scenario', 'DatasetRecipe', 'InverseDataset',
@@ -68,7 +70,8 @@ OUTPUT_NAME = 'current_A'
 
 @dataclass(frozen=True)
 class Scenario:
-    """One recorded run: an ISO 8608 road at a constant speed on one vehicle set-up.
+    """
+    One recorded run: an ISO 8608 road at a constant speed on one vehicle set-up.
 
     Attributes
     ----------
@@ -80,6 +83,7 @@ class Scenario:
         Damper motion ratio of the quarter car (stroke = ratio * wheel travel).
     seed : int
         Road seed; the current signal uses a seed derived from it.
+
     """
 
     road_class: str
@@ -90,7 +94,8 @@ class Scenario:
 
 @dataclass(frozen=True)
 class DatasetRecipe:
-    """Everything that determines the data: the scenarios of each split and the signal.
+    """
+    Everything that determines the data: the scenarios of each split and the signal.
 
     Attributes
     ----------
@@ -102,6 +107,7 @@ class DatasetRecipe:
         Sample time (s), the 1 kHz loop of the paper and the ROS graph.
     hold_range_s : (float, float)
         Range (s) of the uniformly drawn hold time of each random current level.
+
     """
 
     train: tuple[Scenario, ...]
@@ -117,13 +123,15 @@ class DatasetRecipe:
 
 
 def default_recipe(duration_s: float = 30.0) -> DatasetRecipe:
-    """The recipe of the shipped model: 24 training, 6 validation and 6 test runs.
+    """
+    The recipe of the shipped model: 24 training, 6 validation and 6 test runs.
 
     Parameters
     ----------
     duration_s : float
         Length of every run (s); 30 s gives 720 000 training samples. Shorter
         runs give a quick data set for tests.
+
     """
     train: list[Scenario] = []
     seed = 1000
@@ -149,7 +157,8 @@ def default_recipe(duration_s: float = 30.0) -> DatasetRecipe:
 
 def held_random_current(n_steps: int, dt_s: float, hold_range_s: tuple[float, float],
                         current_max_A: float, rng: np.random.Generator) -> NDArray[np.float64]:
-    """Random current levels, uniform in [0, I_max], each held for a random time.
+    """
+    Random current levels, uniform in [0, I_max], each held for a random time.
 
     Parameters
     ----------
@@ -167,6 +176,7 @@ def held_random_current(n_steps: int, dt_s: float, hold_range_s: tuple[float, fl
     -------
     ndarray, shape (n_steps,)
         Current command (A) of every step.
+
     """
     lo, hi = (max(1, int(round(t / dt_s))) for t in hold_range_s)
     if hi < lo:
@@ -182,7 +192,8 @@ def held_random_current(n_steps: int, dt_s: float, hold_range_s: tuple[float, fl
 
 @dataclass
 class InverseDataset:
-    """One split: time-ordered runs, every array of shape (n_runs, n_steps).
+    """
+    One split: time-ordered runs, every array of shape (n_runs, n_steps).
 
     Sample k of a run is the plant's measurement after step k: the current is
     the one in effect over that step, the force the forward model's answer to
@@ -197,6 +208,7 @@ class InverseDataset:
     dt_s : float
     recipe : dict
         The recipe mapping the split was made with.
+
     """
 
     stroke_m: NDArray[np.float64]
@@ -238,7 +250,8 @@ class InverseDataset:
 def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float = 1e-3,
                    hold_range_s: tuple[float, float] = (0.010, 0.100),
                    damper_params: DamperParams | None = None) -> InverseDataset:
-    """Simulate the quarter car over every scenario and record the damper's samples.
+    """
+    Simulate the quarter car over every scenario and record the damper's samples.
 
     Runs with the same installation ratio are simulated as one batch. The
     quarter car is the project's default (``config/quarter_car.yaml``) with the
@@ -258,6 +271,7 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
     -------
     InverseDataset
         Arrays of shape (len(scenarios), round(duration_s / dt_s)).
+
     """
     scenarios = tuple(scenarios)
     if not scenarios:
@@ -303,12 +317,14 @@ def check_disjoint(recipe: DatasetRecipe) -> None:
 def generate_dataset(recipe: DatasetRecipe | None = None,
                      damper_params: DamperParams | None = None
                      ) -> dict[str, InverseDataset]:
-    """All three splits of ``recipe`` (default :func:`default_recipe`).
+    """
+    All three splits of ``recipe`` (default :func:`default_recipe`).
 
     Returns
     -------
     dict
         ``{'train': ..., 'validation': ..., 'test': ...}``.
+
     """
     recipe = default_recipe() if recipe is None else recipe
     check_disjoint(recipe)

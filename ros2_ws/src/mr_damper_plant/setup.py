@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer='mrsus maintainers',
     maintainer_email='maintainers@mrsus.dev',
-    description='Bouc-Wen MR damper, quarter-car plant, ISO 8608 roads, damper bench and identification, plant node.',
+    description=('Bouc-Wen MR damper, quarter-car plant, ISO 8608 roads, damper bench and '
+                 'identification, plant node.'),
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={

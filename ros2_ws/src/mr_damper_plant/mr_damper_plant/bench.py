@@ -143,7 +143,7 @@ class BenchRecord:
 
     @property
     def current_level_A(self) -> float:
-        """The condition's (constant) coil current, the median of the column (A)."""
+        """Return the condition's (constant) coil current, the median of the column (A)."""
         return float(np.median(self.current_A))
 
     def columns(self) -> NDArray[np.float64]:
@@ -181,7 +181,7 @@ def sine_stroke(amplitude_m: float, frequency_hz: float,
                 sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ, cycles: float = DEFAULT_CYCLES
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """
-    Sampled sinusoidal stroke ``a sin(2 pi f t)`` and its exact rate.
+    Sample the sinusoidal stroke ``a sin(2 pi f t)`` and its exact rate.
 
     Returns
     -------
@@ -434,7 +434,7 @@ def plot_force_loops(records: Sequence[BenchRecord], path: str | Path, title: st
 
 
 def _figure4_records(records: Sequence[BenchRecord]) -> list[BenchRecord]:
-    """Records at 5 mm, 1 Hz (or else at the first amplitude and frequency), by current."""
+    """Select the records at 5 mm, 1 Hz (or else the first amplitude and frequency), by current."""
     def at(amplitude_m: float, frequency_hz: float) -> list[BenchRecord]:
         return [r for r in records if math.isclose(r.amplitude_m, amplitude_m, rel_tol=1e-6)
                 and math.isclose(r.frequency_hz, frequency_hz, rel_tol=1e-6)]
@@ -505,7 +505,7 @@ def write_bench(out_dir: str | Path, damper: BoucWenDamper | DamperParams | None
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='damper_bench',
-        description='Virtual MR damper test bench: the paper\'s 30 working conditions '
+        description="Virtual MR damper test bench: the paper's 30 working conditions "
                     '(5 currents x 2 amplitudes x 3 frequencies), one CSV each, and the '
                     'Figure 4 loops.')
     parser.add_argument('--out', required=True, type=Path, help='output directory')
@@ -513,7 +513,7 @@ def _parser() -> argparse.ArgumentParser:
                         help='standard deviation of Gaussian force noise, N (default 0)')
     parser.add_argument('--seed', type=int, default=0, help='noise seed (default 0)')
     parser.add_argument('--damper', type=Path, default=None,
-                        help='damper YAML (default: the paper\'s Table 2)')
+                        help="damper YAML (default: the paper's Table 2)")
     parser.add_argument('--rate-hz', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
                         help='sampling rate, Hz (default 1000)')
     parser.add_argument('--cycles', type=float, default=DEFAULT_CYCLES,

@@ -64,7 +64,7 @@ def spencer_1997_params(lag_rate_per_s: float = 190.0) -> DamperParams:
 
 def paper_damper_in_volts(volts_max: float = 2.25, lag_rate_per_s: float = 150.0
                           ) -> DamperParams:
-    """The paper's Table 2 damper driven by a voltage: I = V I_max / volts_max, exact."""
+    """Return the paper's Table 2 damper driven by a voltage: I = V I_max / volts_max, exact."""
     base = load_damper()
     scale = base.current_max_A / volts_max
 
@@ -148,13 +148,14 @@ def synthetic_record(params: DamperParams, duration_s: float = 30.0, rate_hz: fl
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line: write one synthetic record CSV and its manifest; exit 2 on bad input."""
-    parser = argparse.ArgumentParser(prog='damper_bench_records', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='damper_bench_records',
+                                     description=__doc__.strip().splitlines()[0])
     parser.add_argument('--out', required=True, type=Path, help='output directory')
     parser.add_argument('--damper', type=Path, default=None, help='damper YAML (the truth)')
     parser.add_argument('--truth', choices=('spencer', 'bouc_wen'), default='spencer',
                         help='built-in truth when no --damper: Spencer 1997 or the paper in V')
     parser.add_argument('--lag-rate', type=float, default=None,
-                        help='driver lag rate constant, 1/s (default: the truth\'s)')
+                        help="driver lag rate constant, 1/s (default: the truth's)")
     parser.add_argument('--duration-s', type=float, default=30.0)
     parser.add_argument('--rate-hz', type=float, default=3000.0)
     parser.add_argument('--amplitude-mm', type=float, default=8.0)

@@ -199,7 +199,7 @@ class BoucWenDamper:
     def force(stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, z: ArrayLike,
               coeffs: BoucWenCoefficients, include_preload: bool = False
               ) -> NDArray[np.float64]:
-        """Damper force (N) resisting extension; the preload only if asked."""
+        """Return the damper force in N resisting extension; the preload only if asked."""
         force = (coeffs.c0_N_s_per_m * np.asarray(stroke_rate_m_per_s)
                  + coeffs.k0_N_per_m * np.asarray(stroke_m) + coeffs.alpha_N * np.asarray(z))
         return force + coeffs.preload_N if include_preload else force
@@ -216,6 +216,8 @@ class BoucWenDamper:
             Sampled stroke (m), stroke rate (m/s) and current (A); time is the last axis.
         z0 : array_like, shape (...)
             Initial hysteretic variable.
+        include_preload : bool
+            Add the gas-spring preload ``-k0 x0`` to the force (default False).
 
         Returns
         -------
@@ -251,7 +253,7 @@ class BoucWenDamper:
 
     def quasi_static_band(self) -> NDArray[np.float64]:
         """
-        The damper's quasi-static force band: its settled force law at 0 A and at I_max.
+        Return the damper's quasi-static force band: its settled force law at 0 A and at I_max.
 
         ``F(I) = c0(I) rate + k0(I) stroke + alpha(I) z_sat(I) h(rate)`` where the
         hysteretic variable has saturated in the direction of motion
@@ -292,7 +294,7 @@ class BoucWenDamper:
 
     def force_bounds(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, z: ArrayLike,
                      dt_s: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Forces (N) at 0 A and at I_max one step ahead: the band the damper can give."""
+        """Return the forces (N) at 0 A and I_max one step ahead: the band the damper can give."""
         low = self.force_after_step(stroke_m, stroke_rate_m_per_s, z, 0.0, dt_s)
         high = self.force_after_step(stroke_m, stroke_rate_m_per_s, z, self.current_max_A, dt_s)
         return low, high

@@ -258,7 +258,7 @@ def _stack(records: Sequence[BenchRecord], levels_A: NDArray[np.float64],
 # (another file) and would keep the old update; compiling takes under a second.
 @njit(cache=False)
 def _hysteresis(disp_m, offsets, amplitude, beta, gamma, n, z_out):  # pragma: no cover - numba
-    """z along every condition from z = 0, with the plant's update; coefficients per condition."""
+    """Compute z along every condition from z = 0 (plant's update); coefficients per condition."""
     for c in range(offsets.size - 1):
         start = offsets[c]
         z = 0.0
@@ -305,7 +305,7 @@ def _bounded_gram_solve(gram: NDArray[np.float64], rhs: NDArray[np.float64],
                         lower: NDArray[np.float64], upper: NDArray[np.float64]
                         ) -> NDArray[np.float64]:
     """
-    argmin b^T G b - 2 rhs^T b subject to lower <= b <= upper (G = X^T X).
+    Return argmin b^T G b - 2 rhs^T b subject to lower <= b <= upper (G = X^T X).
 
     Works on the diagonally scaled Gram matrix; the bounded case goes to
     ``lsq_linear`` on its Cholesky factor, a problem the size of b.
@@ -333,8 +333,12 @@ def _project(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma:
 
     Parameters
     ----------
+    data : _Stacked
+        The records end to end, weighted (see :class:`_Stacked`).
     amplitude : ndarray, shape (n_cond,)
         A of each condition (1/mm).
+    beta, gamma, n : float
+        Bouc-Wen shape parameters and exponent, shared by all conditions (paper's units).
     mapping : ndarray, shape (n_cond, 4, p)
         Per-condition coefficients of (x', z, x, 1) as a linear map of the p
         linear parameters.
@@ -703,7 +707,7 @@ def evaluate(params: DamperParams, records: Sequence[BenchRecord]) -> list[dict[
 def holdout_split(records: Sequence[BenchRecord], mode: str = 'auto'
                   ) -> tuple[list[int], list[int], str]:
     """
-    Indices to fit on and to validate on, and a description of the split.
+    Return the indices to fit on and to validate on, and a description of the split.
 
     ``amplitude``: validate on the largest amplitude, fit on the others;
     ``frequency``: validate on the highest frequency; ``auto``: amplitude if
@@ -734,7 +738,7 @@ def holdout_split(records: Sequence[BenchRecord], mode: str = 'auto'
 
 def rescale_gauge(params: DamperParams, a0: float) -> DamperParams:
     """
-    The same damper (identical force) expressed with A(0 A) = ``a0``.
+    Return the same damper (identical force) expressed with A(0 A) = ``a0``.
 
     Applies z -> lam z with lam = a0 / A(0): A -> lam A, alpha -> alpha / lam,
     (gamma, beta) -> lam^(1 - n) (gamma, beta). Needs constant n.
@@ -755,7 +759,7 @@ def rescale_gauge(params: DamperParams, a0: float) -> DamperParams:
 
 def hysteretic_force_N(params: DamperParams, current_A: NDArray[np.float64] | Sequence[float]
                        ) -> NDArray[np.float64]:
-    """alpha z_sat (N) at each current: the gauge-free size of the hysteretic force."""
+    """Return alpha z_sat (N) at each current: the gauge-free size of the hysteretic force."""
     coeffs = BoucWenDamper(params).coefficients(np.asarray(current_A, dtype=float))
     return coeffs.alpha_N * coeffs.z_saturation
 
@@ -799,6 +803,7 @@ def _plots(plot_dir: Path, records: Sequence[BenchRecord], params: DamperParams,
            validate: Sequence[int], holdout_params: DamperParams | None) -> list[str]:
     plot_dir.mkdir(parents=True, exist_ok=True)
     written = []
+
     # Figure 7: the reference condition (5 mm, 1 Hz if present), every current, final model.
     def key(r: BenchRecord) -> tuple[float, float]:
         return round(r.amplitude_m / M_PER_MM, 3), float(f'{r.frequency_hz:.3g}')
@@ -918,9 +923,9 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
         },
         'conditions': final_rows, 'summary': summary, 'holdout': holdout_report,
         'stages': {
-            'per_current': {k: v for k, v in result.stage1.items()},
-            'current_laws': {k: v for k, v in result.stage2.items() if k not in ('g_mid',
-                                                                                  'g_max')},
+            'per_current': dict(result.stage1.items()),
+            'current_laws': {k: v for k, v in result.stage2.items()
+                             if k not in ('g_mid', 'g_max')},
             'joint': result.stage3,
         },
         'plots': plots, 'quick': quick,

@@ -93,9 +93,9 @@ from .kernels import z_step
 from .params import DamperParams, ParameterError
 from .spencer import driver_lag, simulate_record_force, spencer_run
 
-__all__ = ['COMMAND_COLUMNS', 'RECORD_COLUMNS', 'Record', 'read_record_csv', 'load_records', 'clip_command',
-           'is_condition_set', 'bouc_wen_z', 'fit_family', 'score', 'parse_holdout',
-           'run_record_identification', 'FAMILIES', 'write_record_csv']
+__all__ = ['COMMAND_COLUMNS', 'RECORD_COLUMNS', 'Record', 'read_record_csv', 'load_records',
+           'clip_command', 'is_condition_set', 'bouc_wen_z', 'fit_family', 'score',
+           'parse_holdout', 'run_record_identification', 'FAMILIES', 'write_record_csv']
 
 #: Columns every record needs (SI), and the command column, one of these.
 RECORD_COLUMNS = ('time_s', 'displacement_m', 'velocity_m_per_s', 'force_N')
@@ -229,7 +229,7 @@ def read_record_csv(path: str | Path) -> Record:
 
 
 def clip_command(record: Record) -> Record:
-    """The record with negative command readings set to 0 and counted (idempotent)."""
+    """Return the record with negative command readings set to 0 and counted (idempotent)."""
     negative = record.command < 0
     if not negative.any():
         return record
@@ -284,7 +284,7 @@ def parse_holdout(text: str) -> tuple[str, float]:
 
 @njit(cache=False)
 def bouc_wen_z(disp_m, starts, amplitude, beta, gamma, n, z0, z_out):  # pragma: no cover
-    """z of Eq. (1) along segments, per-sample coefficients (N,), each segment from z0."""
+    """Compute z of Eq. (1) along segments, per-sample coefficients (N,), each segment from z0."""
     for seg in range(starts.size - 1):
         z = z0
         z_out[starts[seg]] = z
@@ -320,7 +320,7 @@ class _Segments:
     u_max: float
 
     def effective_command(self, eta: float) -> NDArray[np.float64]:
-        """u through the lag (per record, from steady state), at the taken samples, clamped."""
+        """Return u through the lag (per record, from steady state) at taken samples, clamped."""
         out = np.empty_like(self.command_all)
         decay = math.exp(-eta * self.dt_record) if eta > 0 else 0.0
         _lag_records(self.command_all, self.record_starts, decay, out)
@@ -454,7 +454,7 @@ class _SpencerFamily:
         return np.zeros(0)
 
     def laws(self, p: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-        """Normalised laws (highest power first): linear through their values at 0, u_max."""
+        """Return the normalised laws, highest power first: linear through values at 0, u_max."""
         def line(at0: float, at_max: float) -> NDArray[np.float64]:
             return np.array([(at_max - at0) / self.u_max, at0])
         e = np.exp(p)
@@ -679,15 +679,25 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
         Directory of record CSVs (ignored when ``records`` is given).
     out_yaml : str or Path
         YAML to write; the report goes to ``<stem>_report.json`` beside it.
+    plot_dir : str or Path or None
+        Directory for the held-out plots (one PNG per family); None: no plots.
     holdout : str
         ``tail:F``, ``auto`` (condition sets: as :func:`identify.holdout_split`;
         records: ``tail:0.3``), ``amplitude``, ``frequency`` or ``none`` (fit and
         score on everything).
     model : {'bouc_wen', 'spencer', 'both'}
+        Family to fit; ``both`` fits each and writes the one with the lower
+        held-out NRMSE.
+    quick : bool
+        Fewer optimiser iterations and starts (a fast, coarser fit).
     burn_in_s : float
         Seconds at the start of each segment simulated but not scored (unknown z).
     seed : int
         Seed of the multi-start candidates.
+    echo : bool
+        Print a summary of each family and the files written.
+    records : sequence of Record or None
+        Records to use instead of reading ``data_dir``.
 
     Returns
     -------

@@ -235,7 +235,7 @@ class QuarterCar:
                       float(state[4, 0]))
 
     def measure(self) -> Measurement:
-        """Outputs at the present sample, with the current now in effect."""
+        """Return the outputs at the present sample, with the current now in effect."""
         if self.backend == 'numba':
             out = self._measure_out
             self._kernels.qc_measure(self.state, np.ascontiguousarray(self._road), self._car,

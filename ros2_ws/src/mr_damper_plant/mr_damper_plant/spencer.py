@@ -75,7 +75,7 @@ class SpencerCoefficients:
 
     @property
     def preload_N(self) -> NDArray[np.float64]:
-        """The accumulator's preload -k1 x0 (N)."""
+        """Return the accumulator's preload -k1 x0 (N)."""
         return -self.k1_N_per_mm * self.x0_mm
 
 
@@ -132,6 +132,8 @@ class SpencerDamper:
             Sample period (s).
         z0, w0_mm : array_like, shape (...)
             Initial hysteretic variable and element stretch (mm).
+        include_preload : bool
+            Add the accumulator preload ``-k1 x0`` to the force (default False).
 
         Returns
         -------
@@ -213,7 +215,7 @@ def spencer_step(z, w, dx_mm, dt, c0, c1, k0, alpha, amplitude, beta, gamma, n):
 def spencer_run(x_mm, dt, starts, c0, c1, k0, alpha, amplitude, beta, gamma, n, z0, w0,
                 z_out, w_out):  # pragma: no cover - numba
     """
-    z and w along segments of a record; per-sample coefficient arrays (N,).
+    Compute z and w along segments of a record; per-sample coefficient arrays (N,).
 
     ``starts`` (n_seg + 1,) delimits the segments; each starts from (z0, w0).
     """
@@ -305,7 +307,7 @@ def quasi_static_band(params: DamperParams, stroke_rate_m_per_s: ArrayLike
 
 
 def damper_for(params: DamperParams) -> BoucWenDamper | SpencerDamper:
-    """The damper object of ``params.model``."""
+    """Return the damper object of ``params.model``."""
     return SpencerDamper(params) if params.model == 'spencer' else BoucWenDamper(params)
 
 

@@ -104,7 +104,7 @@ class SpencerQuarterCar(QuarterCar):
         self._road = road1.copy()
 
     def measure(self) -> Measurement:
-        """Outputs at the present sample, with the command now in effect."""
+        """Return the outputs at the present sample, with the command now in effect."""
         p = self.params
         r = p.installation_ratio
         stroke = r * (self.x_b - self.x_w)
@@ -122,7 +122,7 @@ class SpencerQuarterCar(QuarterCar):
 def quarter_car_for(params: QuarterCarParams | None, damper: BoucWenDamper | SpencerDamper
                     | DamperParams, batch: int = 1, dt_s: float = DEFAULT_DT_S,
                     backend: str = 'numba') -> QuarterCar:
-    """The quarter-car plant of either family (Spencer: NumPy backend, ``backend`` ignored)."""
+    """Return the quarter car of either family (Spencer: NumPy backend, ``backend`` ignored)."""
     if isinstance(damper, DamperParams):
         damper = damper_for(damper)
     if isinstance(damper, SpencerDamper):

@@ -32,7 +32,7 @@ def test_numba_twin_equals_numpy_reference() -> None:
     command = np.clip(np.random.default_rng(1).uniform(-0.2, 2.5, t.size), 0, None)
     u = driver_lag(command, 1 / RATE_HZ, params.lag_rate_per_s)
     ref, z_ref, w_ref = SpencerDamper(params).simulate(x, v, u, 1 / RATE_HZ, z0=0.3, w0_mm=0.1,
-                                                        include_preload=True)
+                                                       include_preload=True)
     fast = simulate_record_force(params, t, x, v, u, z0=0.3, w0_mm=0.1, apply_lag=False)
     np.testing.assert_allclose(fast, ref, rtol=1e-10, atol=1e-8)
     assert np.ptp(ref) > 1000  # a real force history, not zeros
@@ -137,7 +137,8 @@ def test_spencer_plant_force_is_the_bench_models_along_its_own_stroke() -> None:
                                                    100.0)[:, 1:], atol=1e-12)
     # Along the plant's own stroke, from the plant's first state, the bench model agrees.
     # The plant starts at rest (z = w = 0); its first sample is after one step, so prepend it.
-    ref, _, _ = SpencerDamper(params).simulate(np.c_[np.zeros(2), stroke], np.c_[np.zeros(2), rate],
+    ref, _, _ = SpencerDamper(params).simulate(np.c_[np.zeros(2), stroke],
+                                               np.c_[np.zeros(2), rate],
                                                np.c_[current[:, :1], current], 1e-3)
     assert np.ptp(force) > 100 and np.ptp(stroke) > 1e-3
     np.testing.assert_allclose(force, ref[:, 1:], rtol=0, atol=1e-9 * np.ptp(force))

@@ -124,7 +124,7 @@ class DatasetRecipe:
 
 def default_recipe(duration_s: float = 30.0) -> DatasetRecipe:
     """
-    The recipe of the shipped model: 24 training, 6 validation and 6 test runs.
+    Return the recipe of the shipped model: 24 training, 6 validation and 6 test runs.
 
     Parameters
     ----------
@@ -171,6 +171,7 @@ def held_random_current(n_steps: int, dt_s: float, hold_range_s: tuple[float, fl
     current_max_A : float
         I_max (A).
     rng : numpy.random.Generator
+        Source of the levels and hold times.
 
     Returns
     -------
@@ -261,11 +262,13 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
     Parameters
     ----------
     scenarios : sequence of Scenario
+        The runs to simulate (road class, speed, installation ratio, seed).
     duration_s, dt_s : float
         Run length and sample time (s).
     hold_range_s : (float, float)
         Hold time range of the random current levels (s).
     damper_params : DamperParams, optional
+        Damper of the plant; None: the paper's Table 2.
 
     Returns
     -------

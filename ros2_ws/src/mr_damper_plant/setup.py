@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -17,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer='mrsus maintainers',
     maintainer_email='maintainers@mrsus.dev',
-    description='Bouc-Wen MR damper, quarter-car plant, ISO 8608 roads, damper bench and identification, plant node.',
+    description=('Bouc-Wen MR damper, quarter-car plant, ISO 8608 roads, damper bench and '
+                 'identification, plant node.'),
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={

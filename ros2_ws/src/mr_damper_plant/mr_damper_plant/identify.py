@@ -1,4 +1,7 @@
-"""Bouc-Wen identification from bench records, as in the paper's section 2.3.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Bouc-Wen identification from bench records, as in the paper's section 2.3.
 
 ``identify_damper --data DIR --out damper.yaml [--plot DIR]`` reads every
 bench CSV in DIR (:data:`~mr_damper_plant.bench.BENCH_COLUMNS`; any current
@@ -88,22 +91,22 @@ stderr and exits with status 2.
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 import json
 import math
+from pathlib import Path
 import sys
 import time as _time
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
 from numba import njit
+import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import solve_triangular
 from scipy.optimize import least_squares, lsq_linear
 
 from .bench import BenchDataError, BenchRecord, plot_force_loops, read_bench_csv
-from .damper import M_PER_MM, BoucWenDamper
+from .damper import BoucWenDamper, M_PER_MM
 from .kernels import z_step
 from .params import DamperParams, ParameterError
 
@@ -136,13 +139,15 @@ _QUICK_SAMPLES_PER_CYCLE = 250
 # --------------------------------------------------------------------------------------------
 
 def load_bench_dir(data_dir: str | Path) -> list[BenchRecord]:
-    """Read and validate every ``*.csv`` in ``data_dir`` (sorted by name).
+    """
+    Read and validate every ``*.csv`` in ``data_dir`` (sorted by name).
 
     Raises
     ------
     BenchDataError
         The directory is missing or holds no CSV file, or a file is invalid
         (see :func:`~mr_damper_plant.bench.read_bench_csv`).
+
     """
     data_dir = Path(data_dir)
     if not data_dir.exists():
@@ -181,7 +186,8 @@ _V, _Z, _X, _ONE = range(4)
 
 @dataclass
 class _Stacked:
-    """All records end to end, in the paper's units, weighted, for the numba loop.
+    """
+    All records end to end, in the paper's units, weighted, for the numba loop.
 
     Every (N,) array is the records concatenated; ``w`` is the residual weight
     1 / (range_c sqrt(N_c)) of each sample, and the ``w_*`` arrays are the
@@ -252,7 +258,7 @@ def _stack(records: Sequence[BenchRecord], levels_A: NDArray[np.float64],
 # (another file) and would keep the old update; compiling takes under a second.
 @njit(cache=False)
 def _hysteresis(disp_m, offsets, amplitude, beta, gamma, n, z_out):  # pragma: no cover - numba
-    """z along every condition from z = 0, with the plant's update; coefficients per condition."""
+    """Compute z along every condition from z = 0 (plant's update); coefficients per condition."""
     for c in range(offsets.size - 1):
         start = offsets[c]
         z = 0.0
@@ -298,7 +304,8 @@ def _hysteresis_stats(disp_m, w, w_vel, w_disp, w_force, offsets, amplitude, bet
 def _bounded_gram_solve(gram: NDArray[np.float64], rhs: NDArray[np.float64],
                         lower: NDArray[np.float64], upper: NDArray[np.float64]
                         ) -> NDArray[np.float64]:
-    """argmin b^T G b - 2 rhs^T b subject to lower <= b <= upper (G = X^T X).
+    """
+    Return argmin b^T G b - 2 rhs^T b subject to lower <= b <= upper (G = X^T X).
 
     Works on the diagonally scaled Gram matrix; the bounded case goes to
     ``lsq_linear`` on its Cholesky factor, a problem the size of b.
@@ -321,12 +328,17 @@ def _bounded_gram_solve(gram: NDArray[np.float64], rhs: NDArray[np.float64],
 def _project(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma: float,
              n: float, mapping: NDArray[np.float64], lower: NDArray[np.float64]
              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Variable projection: simulate z, solve the linear parameters, return them and the residual.
+    """
+    Variable projection: simulate z, solve the linear parameters, return them and the residual.
 
     Parameters
     ----------
+    data : _Stacked
+        The records end to end, weighted (see :class:`_Stacked`).
     amplitude : ndarray, shape (n_cond,)
         A of each condition (1/mm).
+    beta, gamma, n : float
+        Bouc-Wen shape parameters and exponent, shared by all conditions (paper's units).
     mapping : ndarray, shape (n_cond, 4, p)
         Per-condition coefficients of (x', z, x, 1) as a linear map of the p
         linear parameters.
@@ -338,6 +350,7 @@ def _project(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma:
     theta : ndarray, shape (p,)
     residual : ndarray, shape (N,)
         Weighted residual (F_model - F_measured) / (range_c sqrt(N_c)).
+
     """
     count = data.n_conditions
     wz = np.empty_like(data.w)
@@ -478,7 +491,8 @@ def _lagrange(nodes: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.
 
 @dataclass
 class _JointModel:
-    """Parametrisation of stage 3 and its conversion to :class:`DamperParams`.
+    """
+    Parametrisation of stage 3 and its conversion to :class:`DamperParams`.
 
     Nonlinear (optimiser): log gamma, beta / gamma, n, and the A law as
     log(A(I_max / 2) / A(0)), log(A(I_max) / A(0)) with A(0) = gamma + beta.
@@ -571,7 +585,8 @@ def _stage3(full: _Stacked, coarse: _Stacked, current_max: float, stage1: dict[s
 
 @dataclass
 class IdentificationResult:
-    """Outcome of :func:`identify`.
+    """
+    Outcome of :func:`identify`.
 
     Attributes
     ----------
@@ -588,6 +603,7 @@ class IdentificationResult:
         Joint refinement: final cost (sum of NRMSE^2), starts, evaluations.
     wall_time_s : float
         Time of the identification (s).
+
     """
 
     params: DamperParams
@@ -600,7 +616,8 @@ class IdentificationResult:
 
 def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int | None = None
              ) -> IdentificationResult:
-    """Identify the Bouc-Wen damper with the paper's current laws from bench records.
+    """
+    Identify the Bouc-Wen damper with the paper's current laws from bench records.
 
     Parameters
     ----------
@@ -621,6 +638,7 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
     ------
     BenchDataError
         Fewer than three current levels, or no record.
+
     """
     if not records:
         raise BenchDataError('no bench records to identify from')
@@ -645,7 +663,8 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
 
 def simulate_force(params: DamperParams, records: Sequence[BenchRecord]
                    ) -> list[NDArray[np.float64]]:
-    """Model force (N, preload included) along each record's measured stroke, from z = 0.
+    """
+    Model force (N, preload included) along each record's measured stroke, from z = 0.
 
     The same update as :meth:`BoucWenDamper.simulate` (the numba twin of the
     plant's z step), so the numbers match what the plant will do.
@@ -687,7 +706,8 @@ def evaluate(params: DamperParams, records: Sequence[BenchRecord]) -> list[dict[
 
 def holdout_split(records: Sequence[BenchRecord], mode: str = 'auto'
                   ) -> tuple[list[int], list[int], str]:
-    """Indices to fit on and to validate on, and a description of the split.
+    """
+    Return the indices to fit on and to validate on, and a description of the split.
 
     ``amplitude``: validate on the largest amplitude, fit on the others;
     ``frequency``: validate on the highest frequency; ``auto``: amplitude if
@@ -717,7 +737,8 @@ def holdout_split(records: Sequence[BenchRecord], mode: str = 'auto'
 
 
 def rescale_gauge(params: DamperParams, a0: float) -> DamperParams:
-    """The same damper (identical force) expressed with A(0 A) = ``a0``.
+    """
+    Return the same damper (identical force) expressed with A(0 A) = ``a0``.
 
     Applies z -> lam z with lam = a0 / A(0): A -> lam A, alpha -> alpha / lam,
     (gamma, beta) -> lam^(1 - n) (gamma, beta). Needs constant n.
@@ -738,7 +759,7 @@ def rescale_gauge(params: DamperParams, a0: float) -> DamperParams:
 
 def hysteretic_force_N(params: DamperParams, current_A: NDArray[np.float64] | Sequence[float]
                        ) -> NDArray[np.float64]:
-    """alpha z_sat (N) at each current: the gauge-free size of the hysteretic force."""
+    """Return alpha z_sat (N) at each current: the gauge-free size of the hysteretic force."""
     coeffs = BoucWenDamper(params).coefficients(np.asarray(current_A, dtype=float))
     return coeffs.alpha_N * coeffs.z_saturation
 
@@ -782,6 +803,7 @@ def _plots(plot_dir: Path, records: Sequence[BenchRecord], params: DamperParams,
            validate: Sequence[int], holdout_params: DamperParams | None) -> list[str]:
     plot_dir.mkdir(parents=True, exist_ok=True)
     written = []
+
     # Figure 7: the reference condition (5 mm, 1 Hz if present), every current, final model.
     def key(r: BenchRecord) -> tuple[float, float]:
         return round(r.amplitude_m / M_PER_MM, 3), float(f'{r.frequency_hz:.3g}')
@@ -809,7 +831,8 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
                        plot_dir: str | Path | None = None, holdout: str = 'auto',
                        quick: bool = False, a0: float | None = None, echo: bool = True
                        ) -> dict[str, Any]:
-    """Identify from a directory of bench CSVs; write the YAML, the JSON report, the plots.
+    """
+    Identify from a directory of bench CSVs; write the YAML, the JSON report, the plots.
 
     Parameters
     ----------
@@ -832,6 +855,7 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
     -------
     dict
         The report written to JSON.
+
     """
     started = _time.perf_counter()
     records = load_bench_dir(data_dir)
@@ -899,9 +923,9 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
         },
         'conditions': final_rows, 'summary': summary, 'holdout': holdout_report,
         'stages': {
-            'per_current': {k: v for k, v in result.stage1.items()},
-            'current_laws': {k: v for k, v in result.stage2.items() if k not in ('g_mid',
-                                                                                  'g_max')},
+            'per_current': dict(result.stage1.items()),
+            'current_laws': {k: v for k, v in result.stage2.items()
+                             if k not in ('g_mid', 'g_max')},
             'joint': result.stage3,
         },
         'plots': plots, 'quick': quick,

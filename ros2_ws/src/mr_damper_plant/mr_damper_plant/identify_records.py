@@ -1,4 +1,7 @@
-"""Identification from any bench record: time-varying command, driver lag, two model families.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Identification from any bench record: time-varying command, driver lag, two model families.
 
 ``identify_damper --data DIR --out damper.yaml --model bouc_wen|spencer|both
 --holdout tail:0.3`` (also chosen automatically when a file's command varies
@@ -69,16 +72,16 @@ mostly negative is refused.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 import json
 import math
-import time as _time
-import warnings
-from dataclasses import dataclass, replace
 from pathlib import Path
+import time as _time
 from typing import Any, Sequence
+import warnings
 
-import numpy as np
 from numba import njit
+import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.stats import qmc
@@ -90,9 +93,9 @@ from .kernels import z_step
 from .params import DamperParams, ParameterError
 from .spencer import driver_lag, simulate_record_force, spencer_run
 
-__all__ = ['COMMAND_COLUMNS', 'RECORD_COLUMNS', 'Record', 'read_record_csv', 'load_records', 'clip_command',
-           'is_condition_set', 'bouc_wen_z', 'fit_family', 'score', 'parse_holdout',
-           'run_record_identification', 'FAMILIES', 'write_record_csv']
+__all__ = ['COMMAND_COLUMNS', 'RECORD_COLUMNS', 'Record', 'read_record_csv', 'load_records',
+           'clip_command', 'is_condition_set', 'bouc_wen_z', 'fit_family', 'score',
+           'parse_holdout', 'run_record_identification', 'FAMILIES', 'write_record_csv']
 
 #: Columns every record needs (SI), and the command column, one of these.
 RECORD_COLUMNS = ('time_s', 'displacement_m', 'velocity_m_per_s', 'force_N')
@@ -117,7 +120,8 @@ _LAG_BOUNDS = (1.0, 1e4)
 
 @dataclass
 class Record:
-    """One bench record, every array shape (n_samples,), SI units.
+    """
+    One bench record, every array shape (n_samples,), SI units.
 
     ``command`` is the recorded command (A or V, see ``command_kind``) with
     negative readings clipped to 0; ``clipped`` counts them.
@@ -155,7 +159,8 @@ def write_record_csv(path: str | Path, record: Record) -> Path:
 
 
 def read_record_csv(path: str | Path) -> Record:
-    """Read and validate one record CSV (any command history).
+    """
+    Read and validate one record CSV (any command history).
 
     Raises
     ------
@@ -164,6 +169,7 @@ def read_record_csv(path: str | Path) -> Record:
         not a number, NaN or infinite values, fewer than 10 rows, time not
         strictly increasing or not uniformly sampled, a stroke that does not
         move, a command that is mostly negative.
+
     """
     path = Path(path)
     if not path.is_file():
@@ -223,7 +229,7 @@ def read_record_csv(path: str | Path) -> Record:
 
 
 def clip_command(record: Record) -> Record:
-    """The record with negative command readings set to 0 and counted (idempotent)."""
+    """Return the record with negative command readings set to 0 and counted (idempotent)."""
     negative = record.command < 0
     if not negative.any():
         return record
@@ -278,7 +284,7 @@ def parse_holdout(text: str) -> tuple[str, float]:
 
 @njit(cache=False)
 def bouc_wen_z(disp_m, starts, amplitude, beta, gamma, n, z0, z_out):  # pragma: no cover
-    """z of Eq. (1) along segments, per-sample coefficients (N,), each segment from z0."""
+    """Compute z of Eq. (1) along segments, per-sample coefficients (N,), each segment from z0."""
     for seg in range(starts.size - 1):
         z = z0
         z_out[starts[seg]] = z
@@ -314,7 +320,7 @@ class _Segments:
     u_max: float
 
     def effective_command(self, eta: float) -> NDArray[np.float64]:
-        """u through the lag (per record, from steady state), at the taken samples, clamped."""
+        """Return u through the lag (per record, from steady state) at taken samples, clamped."""
         out = np.empty_like(self.command_all)
         decay = math.exp(-eta * self.dt_record) if eta > 0 else 0.0
         _lag_records(self.command_all, self.record_starts, decay, out)
@@ -448,7 +454,7 @@ class _SpencerFamily:
         return np.zeros(0)
 
     def laws(self, p: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-        """Normalised laws (highest power first): linear through their values at 0, u_max."""
+        """Return the normalised laws, highest power first: linear through values at 0, u_max."""
         def line(at0: float, at_max: float) -> NDArray[np.float64]:
             return np.array([(at_max - at0) / self.u_max, at0])
         e = np.exp(p)
@@ -505,13 +511,15 @@ def _least_squares(fun, x0, lower, upper, max_nfev: int, tol: float):
 def fit_family(name: str, records: Sequence[Record], parts: Sequence[tuple[int, int, int]],
                burn_in_s: float, u_max: float, quick: bool = False, seed: int = 0
                ) -> tuple[DamperParams, dict[str, Any]]:
-    """Fit one family on the given (record, first, stop) parts.
+    """
+    Fit one family on the given (record, first, stop) parts.
 
     Returns
     -------
     params : DamperParams
     info : dict
         cost (sum over records of NRMSE_rms^2 on the fitted part), starts, evaluations.
+
     """
     started = _time.perf_counter()
     family = _family(name, u_max)
@@ -554,7 +562,8 @@ def fit_family(name: str, records: Sequence[Record], parts: Sequence[tuple[int, 
 
 def score(params: DamperParams, records: Sequence[Record], parts: Sequence[tuple[int, int, int]],
           burn_in_s: float) -> dict[str, Any]:
-    """NRMSE of ``params`` on the parts, each simulated from z = 0 (w = 0), burn-in unscored.
+    """
+    NRMSE of ``params`` on the parts, each simulated from z = 0 (w = 0), burn-in unscored.
 
     The lag runs over each record's whole command (an input, known throughout),
     so the effective command at the start of a part is exact.
@@ -564,6 +573,7 @@ def score(params: DamperParams, records: Sequence[Record], parts: Sequence[tuple
     dict
         ``nrmse_rms``, ``nrmse_range`` pooled, ``per_record`` list, ``samples`` scored,
         and ``model_N`` / ``measured_N`` / ``mask`` lists per part (for plots; not JSON).
+
     """
     errors, measured, rows, traces = [], [], [], []
     for r, first, stop in parts:
@@ -660,7 +670,8 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
                               burn_in_s: float = DEFAULT_BURN_IN_S, seed: int = 0,
                               echo: bool = True, records: Sequence[Record] | None = None
                               ) -> dict[str, Any]:
-    """Identify from records; write the YAML (the better family), the report, the plots.
+    """
+    Identify from records; write the YAML (the better family), the report, the plots.
 
     Parameters
     ----------
@@ -668,20 +679,31 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
         Directory of record CSVs (ignored when ``records`` is given).
     out_yaml : str or Path
         YAML to write; the report goes to ``<stem>_report.json`` beside it.
+    plot_dir : str or Path or None
+        Directory for the held-out plots (one PNG per family); None: no plots.
     holdout : str
         ``tail:F``, ``auto`` (condition sets: as :func:`identify.holdout_split`;
         records: ``tail:0.3``), ``amplitude``, ``frequency`` or ``none`` (fit and
         score on everything).
     model : {'bouc_wen', 'spencer', 'both'}
+        Family to fit; ``both`` fits each and writes the one with the lower
+        held-out NRMSE.
+    quick : bool
+        Fewer optimiser iterations and starts (a fast, coarser fit).
     burn_in_s : float
         Seconds at the start of each segment simulated but not scored (unknown z).
     seed : int
         Seed of the multi-start candidates.
+    echo : bool
+        Print a summary of each family and the files written.
+    records : sequence of Record or None
+        Records to use instead of reading ``data_dir``.
 
     Returns
     -------
     dict
         The report written to JSON.
+
     """
     started = _time.perf_counter()
     mode, fraction = parse_holdout(holdout)

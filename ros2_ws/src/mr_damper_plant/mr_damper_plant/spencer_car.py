@@ -1,4 +1,7 @@
-"""Quarter car with the modified (Spencer) Bouc-Wen damper, and the plant for either family.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Quarter car with the modified (Spencer) Bouc-Wen damper, and the plant for either family.
 
 :class:`SpencerQuarterCar` is :class:`~mr_damper_plant.quarter_car.QuarterCar`
 (the same RK4 of Eq. 6, the same held command through the coil lag) with the
@@ -16,16 +19,17 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .damper import M_PER_MM, BoucWenDamper
+from .damper import BoucWenDamper, M_PER_MM
 from .params import DamperParams, QuarterCarParams
 from .quarter_car import DEFAULT_DT_S, Measurement, QuarterCar
-from .spencer import SpencerDamper, damper_for, spencer_update
+from .spencer import damper_for, spencer_update, SpencerDamper
 
 __all__ = ['SpencerQuarterCar', 'quarter_car_for']
 
 
 class SpencerQuarterCar(QuarterCar):
-    """A batch of quarter cars with Spencer-model MR dampers (NumPy backend).
+    """
+    A batch of quarter cars with Spencer-model MR dampers (NumPy backend).
 
     Parameters as :class:`QuarterCar`; ``damper`` is a :class:`SpencerDamper`.
     The element stretch ``w`` (mm, shape (batch,)) is not part of
@@ -100,7 +104,7 @@ class SpencerQuarterCar(QuarterCar):
         self._road = road1.copy()
 
     def measure(self) -> Measurement:
-        """Outputs at the present sample, with the command now in effect."""
+        """Return the outputs at the present sample, with the command now in effect."""
         p = self.params
         r = p.installation_ratio
         stroke = r * (self.x_b - self.x_w)
@@ -118,7 +122,7 @@ class SpencerQuarterCar(QuarterCar):
 def quarter_car_for(params: QuarterCarParams | None, damper: BoucWenDamper | SpencerDamper
                     | DamperParams, batch: int = 1, dt_s: float = DEFAULT_DT_S,
                     backend: str = 'numba') -> QuarterCar:
-    """The quarter-car plant of either family (Spencer: NumPy backend, ``backend`` ignored)."""
+    """Return the quarter car of either family (Spencer: NumPy backend, ``backend`` ignored)."""
     if isinstance(damper, DamperParams):
         damper = damper_for(damper)
     if isinstance(damper, SpencerDamper):

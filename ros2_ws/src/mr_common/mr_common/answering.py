@@ -74,7 +74,7 @@ class AnsweringNode(Node):
         self._send = self.faults.publish if self.faults.active else self._pub.publish
         self._refusals = diag.Refusals(self.get_logger())
         self._unmatched_seen = 0
-        self._refused_seen = 0
+        self._seen = (0, 0, 0)  # refused, unmatched, answered at the last report
         self._level = self._worst = loop_timing.OK
         self._pub_diag = publishing.CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
                                              t.DIAGNOSTICS)
@@ -148,11 +148,15 @@ class AnsweringNode(Node):
     def publish_diagnostics(self) -> None:
         if not self.context.ok():
             return
-        # WARN for a period in which inputs were refused or an answer was unusable.
-        refused = self.dropped + self.join.unmatched + self.bad_output
-        self._level = loop_timing.WARN if refused > self._refused_seen else loop_timing.OK
+        # WARN for a period in which inputs were refused or an answer was unusable. Lone
+        # messages that pair with nothing count only in a period the node answered in: an
+        # idle inverse (a current law) sees states and no requests, by design.
+        now = (self.dropped + self.bad_output, self.join.unmatched, self.answered)
+        refused, unmatched, answered = (a - b for a, b in zip(now, self._seen))
+        self._seen = now
+        self._level = (loop_timing.WARN if refused > 0 or (unmatched > 0 and answered > 0)
+                       else loop_timing.OK)
         self._worst = max(self._worst, self._level)
-        self._refused_seen = refused
         status = diag.diagnostic_status(self.get_fully_qualified_name(), self.hardware_id,
                                         self.report(), level=self._level)
         self._pub_diag.publish(diag.diagnostic_array(self.get_clock().now().to_msg(), [status]))

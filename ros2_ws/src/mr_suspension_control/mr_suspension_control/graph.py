@@ -16,7 +16,11 @@ counters.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import hashlib
+import json
 import os
+from pathlib import Path
+import subprocess
 import time
 from typing import Any
 
@@ -63,6 +67,49 @@ class GraphConfig:
         return 1 + int(self.with_inverse or self.force_law) + int(self.record is not None)
 
 
+def _sha256(path: str | None) -> str:
+    if not path:
+        return ''
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return ''
+
+
+def _revision() -> str:
+    """The source revision (git describe of the checkout), or 'unknown'."""
+    try:
+        out = subprocess.run(['git', 'describe', '--always', '--dirty', '--tags'],
+                             cwd=Path(__file__).resolve().parent, capture_output=True,
+                             text=True, timeout=5)
+        return out.stdout.strip() or 'unknown'
+    except (OSError, subprocess.SubprocessError):
+        return 'unknown'
+
+
+def run_metadata(cfg: GraphConfig, params: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """What a recording of ``cfg`` says about itself: every node's parameters, the gains
+    file, the damper file and the weights with their SHA-256, and the source revision."""
+    from mr_damper_plant.params import default_damper_path
+    from mr_inverse_model.weight_files import default_weights_path, weight_paths
+
+    from .gains import default_gains_path, tuned_defaults
+    damper = cfg.damper_yaml or str(default_damper_path())
+    gains = cfg.gains_yaml or str(default_gains_path())
+    npz, _ = weight_paths(cfg.weights or default_weights_path('elman'))
+    try:
+        law_gains = tuned_defaults(cfg.gains_yaml, cfg.gains_profile).laws.get(
+            get_law(cfg.law).name, {})
+    except ValueError:
+        law_gains = {}
+    return {'law': get_law(cfg.law).name, 'mode': cfg.mode,
+            'parameters': {node: dict(p) for node, p in params.items()},
+            'gains': law_gains, 'gains_file': gains, 'gains_file_sha256': _sha256(gains),
+            'damper_file': damper, 'damper_file_sha256': _sha256(damper),
+            'weights_file': str(npz), 'weights_sha256': _sha256(str(npz)),
+            'source_revision': _revision()}
+
+
 def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
     """ROS parameters of each node of ``cfg`` (names as the nodes declare them)."""
     plant: dict[str, Any] = {'mode': cfg.mode, 'loop_rate_hz': float(cfg.loop_rate_hz),
@@ -93,7 +140,10 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
     if cfg.with_inverse or cfg.force_law:
         out['inverse_node'] = inverse
     if cfg.record is not None:
-        recorder.update({'output': str(cfg.record), 'stop_on_complete': True})
+        recorder.update({'output': str(cfg.record), 'stop_on_complete': True,
+                         # lockstep: log time = simulated time, as rosbag2 with sim time
+                         'time_source': 'clock' if cfg.mode == 'lockstep' else 'wall',
+                         'run_metadata': json.dumps(run_metadata(cfg, out), sort_keys=True)})
         out['recorder_node'] = recorder
     for node, params in cfg.extra.items():
         out.setdefault(node, {}).update(params)

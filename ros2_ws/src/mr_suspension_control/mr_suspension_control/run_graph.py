@@ -55,7 +55,8 @@ __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGE
 #: Node (console script) -> package.
 NODE_PACKAGES = {'plant_node': 'mr_damper_plant', 'inverse_node': 'mr_inverse_model',
                  'controller_node': 'mr_suspension_control',
-                 'recorder_node': 'mr_suspension_control'}
+                 'recorder_node': 'mr_suspension_control',
+                 'live_view': 'mr_suspension_control'}
 _START_ORDER = ('recorder_node', 'controller_node', 'inverse_node', 'plant_node')
 
 
@@ -202,8 +203,10 @@ def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:
     passive = laws.get('passive')
     if passive:
         for law, entry in laws.items():
-            entry['change_vs_passive_percent'] = {
-                k: 100.0 * (entry[k] / passive[k] - 1.0)
+            # One sign convention everywhere (README, report, this table): a reduction
+            # against passive, positive = better than passive.
+            entry['reduction_vs_passive_percent'] = {
+                k: 100.0 * (1.0 - entry[k] / passive[k])
                 for k in ('rms_body_accel', 'rms_deflection', 'rms_tire_load')}
     out = {**meta, 'recommended_law': RECOMMENDED, 'laws': laws}
     aliases = {alias: name for alias, name in ALIASES.items() if name in laws}
@@ -226,8 +229,9 @@ def _table(summary: dict[str, Any]) -> str:
         lines.append(label.ljust(34) + ''.join(fmt.format(laws[n][key] * scale).rjust(width)
                                                for n in names))
         if 'passive' in laws:
-            lines.append('  vs passive (%)'.ljust(34) + ''.join(
-                f"{laws[n]['change_vs_passive_percent'][key]:+.2f}".rjust(width) for n in names))
+            lines.append('  reduction vs passive (%, + better)'.ljust(34) + ''.join(
+                f"{laws[n]['reduction_vs_passive_percent'][key]:+.2f}".rjust(width)
+                for n in names))
     loop_rows = [('loop rate achieved (Hz)' if summary['mode'] == 'realtime'
                   else 'lockstep throughput (steps/s)', 'achieved_rate_hz', '{:.0f}'),
                  ('round trip p50 (ms)', 'rtt_p50_ms', '{:.3f}'),
@@ -277,6 +281,68 @@ def _plot(records: dict[str, Path], path: Path) -> None:
     plt.close(fig)
 
 
+def _plot_spectra(records: dict[str, Path], path: Path) -> None:
+    """PSD of body acceleration per law with the ISO 2631-1 Wk band, and transmissibility.
+
+    The PSD is Welch's (4 s Hann segments); the Wk weighting is drawn on a second axis and
+    the band where it is within 3 dB of its peak is shaded (the band the human body is most
+    sensitive to). The transmissibility is |H1| = |P_road,acc| / P_road,road from the road
+    each run was driven on (regenerated from the plant's reported road, speed and seed).
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from scipy import signal
+
+    from mr_damper_plant.metrics import wk_weighting_magnitude
+    from mr_damper_plant.roads import make_road
+
+    from .recording import load_run
+    fig, (ax_psd, ax_tr) = plt.subplots(1, 2, figsize=(12, 4.5))
+    freq_wk = np.logspace(-1, 2, 400)
+    wk = wk_weighting_magnitude(freq_wk)
+    band = freq_wk[wk >= wk.max() / np.sqrt(2.0)]
+    for ax in (ax_psd, ax_tr):
+        ax.axvspan(band.min(), band.max(), color='0.85', zorder=0,
+                   label=f'Wk within 3 dB of its peak ({band.min():.1f}-{band.max():.1f} Hz)')
+    for law, rec in records.items():
+        run = load_run(rec)
+        dt = float(run.plant.get('dt_s', 1e-3))
+        fs = 1.0 / dt
+        acc = np.nan_to_num(run.body_acceleration)
+        nper = min(acc.size, int(4 * fs))
+        f, p_acc = signal.welch(acc, fs=fs, nperseg=nper)
+        ax_psd.loglog(f[1:], p_acc[1:], lw=0.9, label=law)
+        try:
+            road = make_road(run.plant['road'], float(run.plant['speed_m_per_s']),
+                             (acc.size - 1) * dt, dt, int(run.plant['seed']))
+        except (KeyError, ValueError):
+            continue
+        n = min(road.size, acc.size)
+        f, p_rr = signal.welch(road[:n], fs=fs, nperseg=nper)
+        _, p_ra = signal.csd(road[:n], acc[:n], fs=fs, nperseg=nper)
+        keep = (f > 0.3) & (f < 30.0) & (p_rr > 0)
+        ax_tr.loglog(f[keep], np.abs(p_ra[keep]) / p_rr[keep], lw=0.9, label=law)
+    ax_w = ax_psd.twinx()
+    ax_w.semilogx(freq_wk, wk, 'k--', lw=0.8)
+    ax_w.set_ylabel('ISO 2631-1 Wk weighting (dashed)')
+    ax_psd.set_xlim(0.3, 50)
+    ax_psd.set_xlabel('frequency (Hz)')
+    ax_psd.set_ylabel('PSD of body acceleration ((m/s$^2$)$^2$/Hz)')
+    ax_psd.legend(loc='lower left', fontsize=8)
+    ax_tr.set_xlim(0.3, 30)
+    ax_tr.set_xlabel('frequency (Hz)')
+    ax_tr.set_ylabel('|body acceleration / road height| ((m/s$^2$)/m)')
+    ax_tr.set_title('transmissibility (H1 estimate)')
+    ax_tr.legend(loc='lower left', fontsize=8)
+    for ax in (ax_psd, ax_tr):
+        ax.grid(alpha=0.3, which='both')
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def _inverse_available(weights: str | None) -> tuple[bool, str]:
     try:
         from mr_inverse_model.runtime import load_inverse
@@ -309,6 +375,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--composed', action='store_true',
                         help='run all nodes in this process instead of one process each')
     parser.add_argument('--domain-id', type=int, default=None)
+    parser.add_argument('--live', type=int, nargs='?', const=8765, default=None, metavar='PORT',
+                        help='also serve the topics to Foxglove on ws://127.0.0.1:PORT '
+                        '(default 8765) while the runs go (live_view, throttled)')
     rt = parser.add_argument_group(
         'realtime options of the plant, controller and inverse processes (not the recorder); '
         'applied at process start, each falls back with a warning where the OS refuses')
@@ -382,8 +451,31 @@ def main(argv: list[str] | None = None) -> int:
                                  if v not in (0, False, '', -1)})
     records: dict[str, Path] = {}
     t_all = time.monotonic()
+    live = None
+    if args.live is not None:
+        if not 0 < args.live < 65536:
+            parser.error(f'--live port must lie in 1-65535, got {args.live}')
+        live_log = out / 'logs' / 'live_view.log'
+        live_log.parent.mkdir(parents=True, exist_ok=True)
+        with open(live_log, 'w') as log_file:
+            live = subprocess.Popen(node_command('live_view', {'port': args.live}),
+                                    env=graph_env(domain), stdout=log_file,
+                                    stderr=subprocess.STDOUT)
+        print(f'  live view: Foxglove -> open connection -> ws://127.0.0.1:{args.live} '
+              f'(layout: config/foxglove_layout.json; log {live_log})')
+    try:
+        return _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
+                         defaults, options)
+    finally:
+        if live is not None:
+            _stop(live, 5.0)
+
+
+def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio, defaults,
+              options) -> int:
+    """Run each law in turn, then summarise (the body of :func:`main`)."""
     for law in laws:
-        path = out / f'{law}.mcap'
+        path = out / law / f'{law}.mcap'  # one folder per run: a rosbag2 bag
         cfg = replace(base, law=law, record=str(path))
         t0 = time.monotonic()
         try:
@@ -405,11 +497,13 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarise(records, meta)
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=float) + '\n')
     _plot(records, out / 'runs.png')
+    _plot_spectra(records, out / 'spectra.png')
     print()
     print(_table(summary))
     print()
     print(f'run_graph: {len(laws)} runs in {time.monotonic() - t_all:.1f} s; wrote '
-          f'{out / "summary.json"}, {out / "runs.png"} and the recordings')
+          f'{out / "summary.json"}, {out / "runs.png"}, {out / "spectra.png"} and the '
+          'recordings (one rosbag2 folder per law)')
     return 0
 
 

@@ -116,3 +116,34 @@ def test_live_view_refuses_a_taken_port(ros_env):  # noqa: F811
                 LiveViewNode(context=ctx, parameter_overrides=[Parameter('port', value=port)])
         finally:
             rclpy.try_shutdown(context=ctx)
+
+
+def test_shipped_foxglove_layout_plots_contract_fields():
+    """Every plotted path names a contract topic and a float field of its message type."""
+    import json
+    from pathlib import Path
+
+    from mr_common import topics as t
+
+    layout = json.loads((Path(__file__).resolve().parents[1] / 'config'
+                         / 'foxglove_layout.json').read_text())
+    paths = [p['value'] for panel in layout['configById'].values() for p in panel.get('paths', [])]
+    assert len(paths) >= 6
+    for path in paths:
+        topic, _, field = path.partition('.')
+        msg = t.TOPIC_BY_NAME[topic.lstrip('/')].msg_type()
+        value = msg
+        for part in field.split('.'):
+            value = getattr(value, part)
+        assert isinstance(value, float), path
+    # Every panel the layout tree names is configured, and every configured panel is placed.
+    placed = set()
+
+    def walk(node):
+        if isinstance(node, str):
+            placed.add(node)
+        else:
+            walk(node['first'])
+            walk(node['second'])
+    walk(layout['layout'])
+    assert placed == set(layout['configById'])

@@ -14,8 +14,21 @@ ENV := . scripts/env.sh
 .PHONY: setup demo test study bench clean
 setup: $(BUILD_STAMP)
 
+# torch is pinned in requirements.txt; PyPI's wheel of it pulls the multi-GB CUDA build. Where
+# the machine has no local CPU wheel of that version (pip's find-links), take the CPU build
+# from PyTorch's CPU index first, as the Dockerfile does.
+TORCH_CPU_INDEX ?= https://download.pytorch.org/whl/cpu
 $(VENV_STAMP): requirements.txt
 	$(PYTHON) -m venv $(VENV)
+	torch_pin=$$(grep -E '^torch==' requirements.txt)
+	probe=$$(mktemp -d)
+	if ! $(VENV)/bin/pip download --quiet --no-deps --no-index -d "$$probe" "$$torch_pin" \
+	    >/dev/null 2>&1; then
+	  echo "no local wheel for $$torch_pin: installing the CPU build from $(TORCH_CPU_INDEX)"
+	  $(VENV)/bin/pip install --quiet --disable-pip-version-check --index-url \
+	    $(TORCH_CPU_INDEX) "$$torch_pin"
+	fi
+	rm -rf "$$probe"
 	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r requirements.txt
 	touch $@
 

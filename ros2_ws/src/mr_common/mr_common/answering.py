@@ -36,7 +36,7 @@ ANSWERING_PARAMS = (
     cp.Param('reset_gap_s', 0.5, 'a stamp gap longer than this (s) means the plant restarted',
              range=(1e-3, 3600.0)),
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
-            range=(0.05, 3600.0)),
+             range=(0.05, 3600.0)),
 ) + faults.FAULT_PARAMS + runner.REALTIME_PARAMS
 
 
@@ -76,8 +76,8 @@ class AnsweringNode(Node):
         self._unmatched_seen = 0
         self._seen = (0, 0, 0)  # refused, unmatched, answered at the last report
         self._level = self._worst = loop_timing.OK
-        self._pub_diag = publishing.CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
-                                             t.DIAGNOSTICS)
+        self._pub_diag = publishing.CountingPublisher(
+            self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
         self._diag_timer = self.create_timer(params['diagnostics_period_s'],
                                              self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -252,7 +252,8 @@ class LockstepGate:
 
 
 class LoopHealth:
-    """The level a loop reports for each diagnostics period, from its :class:`LoopStats`.
+    """
+    The level a loop reports for each diagnostics period, from its :class:`LoopStats`.
 
     Over the steps taken since the previous :meth:`update`: ERROR on any fail-safe
     fallback (but those of a realtime start, before the first command ever came,
@@ -264,6 +265,7 @@ class LoopHealth:
     ----------
     warn_stale, error_stale : float
         Stale fractions (0-1) of the period's steps.
+
     """
 
     def __init__(self, warn_stale: float = 0.01, error_stale: float = 0.10) -> None:
@@ -276,7 +278,7 @@ class LoopHealth:
         self._fallback = 0
 
     def update(self, stats: LoopStats) -> int:
-        """The level of the period that ends now (and start the next one)."""
+        """Return the level of the period that ends now, and start the next one."""
         startup = stats.startup_fallback
         steps = stats.steps - self._steps
         stale = stats.stale - startup - self._stale

@@ -59,7 +59,7 @@ class Param:
         if self.read_only:  # say why a `ros2 param set` is refused
             desc.additional_constraints = (desc.additional_constraints + '; ' if
                                            desc.additional_constraints else '') + \
-                'read-only: set at start (it shapes the node\'s topics, model or process)'
+                "read-only: set at start (it shapes the node's topics, model or process)"
         return desc
 
     def allowed(self) -> str:

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Realtime options of a loop process, applied before ``rclpy.init()`` (no ROS import).
+"""
+Realtime options of a loop process, applied before ``rclpy.init()`` (no ROS import).
 
 As ros2_control's controller manager offers them, four parameters of the plant,
 controller and inverse nodes:
@@ -33,9 +34,9 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+from dataclasses import dataclass, field
 import os
 import struct
-from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 __all__ = ['RealtimeOptions', 'OPTION_NAMES', 'from_ros_args', 'apply', 'Applied',
@@ -58,7 +59,7 @@ class RealtimeOptions:
     cpu_dma_latency_us: int = -1
 
     @property
-    def any(self) -> bool:
+    def active(self) -> bool:
         return (self.realtime_priority > 0 or self.lock_memory or bool(self.cpu_affinity)
                 or self.cpu_dma_latency_us >= 0)
 
@@ -91,7 +92,7 @@ class Applied:
 
 
 def _normalise(name: str, value: Any) -> Any:
-    """A parameter value as rcl would read it (YAML), checked for the option's type."""
+    """Check a parameter value as rcl read it (YAML) for the option's type; return it."""
     if name == 'lock_memory':
         if isinstance(value, bool):
             return value
@@ -142,7 +143,8 @@ def _from_params_file(path: str, node_name: str) -> dict[str, Any]:
 
 
 def from_ros_args(argv: Sequence[str], node_name: str) -> RealtimeOptions:
-    """The options given on a node's command line (``--ros-args -p`` / ``--params-file``).
+    """
+    Read the options given on a node's command line (``--ros-args -p`` / ``--params-file``).
 
     Later values win, as rcl does. Raises ValueError for a malformed value.
     """
@@ -176,7 +178,8 @@ def from_ros_args(argv: Sequence[str], node_name: str) -> RealtimeOptions:
 
 
 def apply(options: RealtimeOptions) -> Applied:
-    """Apply ``options`` to this process (its calling thread and every thread made later).
+    """
+    Apply ``options`` to this process (its calling thread and every thread made later).
 
     Never raises for a refusal by the OS: each becomes a line in ``warnings``
     saying what is needed on a vehicle computer.

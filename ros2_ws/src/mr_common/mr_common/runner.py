@@ -50,7 +50,7 @@ def realtime_report() -> dict[str, Any]:
 
 
 def usage(prog: str, params: Sequence[Param], description: str = '') -> str:
-    """The ``--help`` text of a node: how to pass parameters, then each one."""
+    """Return the ``--help`` text of a node: how to pass parameters, then each one."""
     lines = [f'usage: {prog} [--ros-args [-p NAME:=VALUE]... [--params-file FILE] '
              '[-r __ns:=/NAMESPACE]]']
     if description:
@@ -79,7 +79,8 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
              realtime_options: bool = False,
              help_params: Callable[[], Sequence[Param]] | None = None,
              description: str = '') -> int:
-    """``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+    """
+    Run the ``main`` of a node process (ros2/examples style): init, build, spin, clean up.
 
     ``-h``/``--help`` (outside ``--ros-args``) prints :func:`usage` of
     ``help_params()`` and returns 0 without starting ROS.

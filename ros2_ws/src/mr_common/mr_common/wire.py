@@ -157,6 +157,8 @@ def decode_clock(data: bytes) -> int:
         return stamp_ns(msg.clock)
     _, sec, nanosec = _PACK_CLOCK.unpack_from(data)
     return sec * NS_PER_S + nanosec
+
+
 _RAW = [True]
 
 

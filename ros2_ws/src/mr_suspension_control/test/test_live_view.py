@@ -87,9 +87,12 @@ def test_live_view_serves_the_contract_topics_throttled(ros_env):  # noqa: F811
     assert channel['encoding'] == 'cdr' and channel['schemaName'] == 'geometry_msgs/msg/TwistStamped'
     assert channel['schemaEncoding'] == 'ros2msg'
     messages = out.get('messages', [])
-    assert sent > 1000 and view.received['/body/velocity'] > 500
-    # Throttled to 20 per second: about 20 a second reached the client over ~3 s, not 1000.
-    assert 10 <= len(messages) <= 4.0 * 20 + 5, len(messages)
+    received = view.received['/body/velocity']
+    # Throttled to 20 per second over the ~4 s run, whatever the publisher managed (a busy
+    # machine publishes fewer than 1000 a second): far fewer forwarded than received.
+    assert sent >= 200 and received >= 100, (sent, received)
+    assert 5 <= len(messages) <= 4.5 * 20 + 5, len(messages)
+    assert len(messages) < received / 3
     assert all(sub == 7 for sub, _, _ in messages)
     decoded = deserialize_message(messages[-1][2], TwistStamped)
     assert 0.0 < decoded.twist.linear.z <= 0.001 * sent

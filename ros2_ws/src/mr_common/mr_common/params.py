@@ -14,7 +14,8 @@ from typing import Any, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-__all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters', 'existing_file']
+__all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters',
+           'existing_file', 'node_key_matches', 'check_params_file_keys', 'params_files']
 
 class NodeParameterError(ValueError):
     """A node parameter is invalid; the message is one line naming it and what is allowed."""
@@ -101,12 +102,15 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
     return values
 
 
-def check_unknown_parameters(node: Any) -> None:
+def check_unknown_parameters(node: Any, argv: Sequence[str] | None = None) -> None:
     """Refuse parameter overrides (``-p``, ``--params-file``) the node does not declare.
 
     Call after every parameter is declared. A misspelt name would otherwise be
-    ignored silently and the default used.
+    ignored silently and the default used. Also refuses a parameter file block meant for
+    this node that rcl would ignore (:func:`check_params_file_keys`, on ``argv``, default
+    the process's command line).
     """
+    check_params_file_keys(node, argv)
     declared = set(node._parameters)
     unknown = sorted(name for name in getattr(node, '_parameter_overrides', {})
                      if name not in declared and not name.startswith('qos_overrides.'))
@@ -126,3 +130,71 @@ def existing_file(name: str, value: str, what: str = 'file') -> Path | None:
             f"parameter '{name}' = {value!r} is not allowed: no such {what}; pass the path of "
             f"an existing {what} or '' for the shipped one")
     return path
+
+
+def params_files(argv: Sequence[str]) -> list[str]:
+    """The ``--params-file`` paths inside ``--ros-args`` of a command line, in order."""
+    out: list[str] = []
+    inside = False
+    args = list(argv)
+    for i, arg in enumerate(args):
+        if arg == '--ros-args':
+            inside = True
+        elif arg == '--':
+            inside = False
+        elif inside and arg == '--params-file' and i + 1 < len(args):
+            out.append(args[i + 1])
+    return out
+
+
+def node_key_matches(key: str, fully_qualified_name: str) -> bool:
+    """Whether a parameter-file key applies to a node, as rcl matches it.
+
+    A key is a node name with optional wildcards: ``*`` one name token, ``/**`` any number
+    of namespace tokens (``/**/plant_node`` is ``plant_node`` in every namespace); a key
+    without a leading ``/`` is taken from the root, so ``plant_node`` matches only
+    ``/plant_node``, never ``/front_left/plant_node``.
+    """
+    import re
+    key = key if key.startswith('/') else '/' + key
+    pattern = ''
+    for token in key.split('/')[1:]:
+        if token == '**':
+            pattern += '(/[^/]+)*'
+        else:
+            pattern += '/' + '[^/]+'.join(re.escape(part) for part in token.split('*'))
+    return re.fullmatch(pattern, fully_qualified_name) is not None
+
+
+def check_params_file_keys(node: Any, argv: Sequence[str] | None = None) -> None:
+    """Refuse a parameter-file block named for this node that rcl would silently ignore.
+
+    Under ``-r __ns:=/front_left`` a file keyed ``plant_node:`` does not apply to
+    ``/front_left/plant_node`` (rcl resolves it from the root), so its values were dropped
+    without a word and the defaults used (a ``seed: 7`` became 0). A top-level key whose
+    last token is this node's name (or matches it through wildcards) but that does not
+    match the node's fully qualified name raises :class:`NodeParameterError` with the fix.
+    """
+    import sys
+
+    import yaml
+
+    fqn = node.get_fully_qualified_name()
+    name = node.get_name()
+    for path in params_files(sys.argv if argv is None else argv):
+        try:
+            with open(path, encoding='utf-8') as stream:
+                data = yaml.safe_load(stream) or {}
+        except (OSError, yaml.YAMLError):
+            continue  # rcl reports an unreadable file itself
+        if not isinstance(data, dict):
+            continue
+        # Blocks named for a node called like this one; one of them must reach it (a file
+        # with a block per corner is fine for every corner).
+        meant = [str(k) for k in data
+                 if node_key_matches('/**/' + str(k).rstrip('/').split('/')[-1], '/' + name)]
+        if meant and not any(node_key_matches(k, fqn) for k in meant):
+            raise NodeParameterError(
+                f"parameter file {path}: block {meant[0]!r} does not apply to node {fqn} "
+                f"(a key without wildcards is resolved from the root namespace); key it "
+                f"'/**/{name}' (every namespace) or '{fqn}'")

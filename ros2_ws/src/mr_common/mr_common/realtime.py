@@ -131,7 +131,7 @@ def _from_params_file(path: str, node_name: str) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if not isinstance(data, dict):
         return out
-    for key in ('/**', node_name, '/' + node_name):
+    for key in ('/**', node_name, '/' + node_name, '/**/' + node_name):
         entry = data.get(key)
         params = entry.get('ros__parameters') if isinstance(entry, dict) else None
         if isinstance(params, dict):

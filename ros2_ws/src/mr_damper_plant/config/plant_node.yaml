@@ -2,7 +2,7 @@
 #   ros2 run mr_damper_plant plant_node --ros-args --params-file plant_node.yaml
 # Every value here is the node's default; ranges and meanings: the node's
 # parameter descriptors (ros2 param describe /plant_node <name>).
-plant_node:
+/**/plant_node:
   ros__parameters:
     mode: realtime               # realtime | lockstep
     loop_rate_hz: 1000.0         # [10, 5000]; dt = 1 / rate
@@ -21,3 +21,4 @@ plant_node:
     settle_s: 0.2
     diagnostics_period_s: 1.0
     stats_file: ""               # also write the final report as JSON here
+    publish_clock: auto          # lockstep /clock: auto = only in the root namespace (one owner)

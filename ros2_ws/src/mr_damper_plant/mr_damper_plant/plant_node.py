@@ -99,6 +99,9 @@ PLANT_PARAMS = (
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
             range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
+    cp.Param('publish_clock', 'auto', 'lockstep: publish the absolute /clock (auto: only in the '
+            'root namespace, since /clock must have one publisher and a namespaced plant is one '
+            'corner of a car)', choices=('auto', 'true', 'false')),
 ) + REALTIME_PARAMS
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
@@ -163,7 +166,12 @@ class PlantNode(Node):
         # -- entities (all created before spinning) --
         self._pubs = {name: CountingPublisher(self, t.TOPIC_BY_NAME[name].msg_type, name)
                       for name in t.PLANT_TOPICS}
-        self._pub_clock = CountingPublisher(self, ClockMsg, t.CLOCK)
+        # Two namespaced lockstep plants both publishing /clock interleaved two simulated
+        # times (673 backward jumps in a recording): one owner only.
+        self.publishes_clock = (p['publish_clock'] == 'true' or
+                                (p['publish_clock'] == 'auto' and self.get_namespace() == '/'))
+        self._pub_clock = (CountingPublisher(self, ClockMsg, t.CLOCK) if self.publishes_clock
+                           else None)
         self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
                                              t.DIAGNOSTICS)
         self._pub_vel = self._pubs[t.BODY_VELOCITY]
@@ -260,7 +268,8 @@ class PlantNode(Node):
         self._pub_load.publish(wire.encode_wrench_force_z(stamp, m.tire_load))
 
     def _publish_clock(self, stamp: int) -> None:
-        self._pub_clock.publish(wire.encode_clock(stamp))
+        if self._pub_clock is not None:
+            self._pub_clock.publish(wire.encode_clock(stamp))
 
     def _step(self, current: float) -> None:
         k = self._k
@@ -335,7 +344,7 @@ class PlantNode(Node):
                     'level': loop_timing.LEVEL_NAMES[self.health.level],
                     'worst_level': loop_timing.LEVEL_NAMES[self.health.worst],
                     **realtime_report()})
-        for pub in (*self._pubs.values(), self._pub_clock):
+        for pub in self._all_data_publishers():
             out[diag.PUBLISHED_PREFIX + pub.topic_name] = pub.count
         # The diagnostics topic counts the message being built.
         out[diag.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
@@ -368,9 +377,13 @@ class PlantNode(Node):
         if not self.done.done():
             self.done.set_result(self.exit_code)
 
+    def _all_data_publishers(self) -> tuple:
+        clock = () if self._pub_clock is None else (self._pub_clock,)
+        return (*self._pubs.values(), *clock)
+
     def published(self) -> dict[str, int]:
         """Messages published so far, per resolved topic."""
-        pubs = (*self._pubs.values(), self._pub_clock, self._pub_diag)
+        pubs = (*self._all_data_publishers(), self._pub_diag)
         return {pub.topic_name: pub.count for pub in pubs}
 
     def finish(self) -> None:
@@ -383,7 +396,7 @@ class PlantNode(Node):
             self._complete()
         if self.context.ok():
             deadline = time.monotonic() + 2.0  # in all, for readers that went away
-            for pub in (self._pub_diag, *self._pubs.values(), self._pub_clock):
+            for pub in (self._pub_diag, *self._all_data_publishers()):
                 pub.wait_for_all_acked(max(0.0, deadline - time.monotonic()))
         if self.params['stats_file']:
             try:

@@ -1,6 +1,6 @@
 # ROS parameters of the inverse node (mr_inverse_model/inverse_node.py):
 #   ros2 run mr_inverse_model inverse_node --ros-args --params-file inverse_node.yaml
-inverse_node:
+/**/inverse_node:
   ros__parameters:
     weights: ""                  # "" = the shipped Elman weights (weights/elman_default)
     current_max_A: 0.0           # 0 = the I_max stored with the weights

@@ -2,7 +2,7 @@
 #   ros2 run mr_suspension_control controller_node --ros-args --params-file controller_node.yaml
 # Gains left out take the shipped grey-wolf-tuned values (config/tuned_gains.yaml,
 # profile gains_profile); values given here or with -p win.
-controller_node:
+/**/controller_node:
   ros__parameters:
     law: fuzzy                   # passive | skyhook | fuzzy | band_skyhook (alias: ours)
     gains_yaml: ""               # "" = the shipped config/tuned_gains.yaml

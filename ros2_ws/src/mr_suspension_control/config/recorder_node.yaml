@@ -1,6 +1,6 @@
 # ROS parameters of the recorder node (mr_suspension_control/recorder_node.py):
 #   ros2 run mr_suspension_control recorder_node --ros-args --params-file recorder_node.yaml
-recorder_node:
+/**/recorder_node:
   ros__parameters:
     output: ""                   # "" = mrsus_<date>_<time>.mcap in the working directory
     topics: [body/velocity, damper/state, damper/force_request, damper/current_command,

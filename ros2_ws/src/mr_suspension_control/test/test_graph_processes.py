@@ -192,11 +192,14 @@ def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env, weights):  #
                'inverse_node': InverseNode, 'recorder_node': RecorderNode}
     files = sorted(p for pkg in ('mr_damper_plant', 'mr_inverse_model', 'mr_suspension_control')
                    for p in (_share(pkg) / 'config').glob('*.yaml')
-                   if not p.name.startswith(('paper_damper', 'quarter_car', 'tuned_gains')))
+                   if not p.name.startswith(('paper_damper', 'quarter_car', 'tuned_gains',
+                                                 'full_vehicle')))
     assert len(files) >= 6
     import yaml
     for path in files:
-        names = [n for n in yaml.safe_load(path.read_text()) if n in classes]
+        # Keys are '/**/<node>' (every namespace, so the files work per wheel corner).
+        names = [n.split('/')[-1] for n in yaml.safe_load(path.read_text())
+                 if n.split('/')[-1] in classes]
         assert names, path
         ctx = Context()
         rclpy.init(args=['--ros-args', '--params-file', str(path)], context=ctx)

@@ -35,7 +35,7 @@ from mr_damper_plant.damper import BoucWenDamper
 from . import controllers as ctl
 from . import law_kernels as lk
 
-__all__ = ['Gain', 'Law', 'LAWS', 'ALIASES', 'RECOMMENDED', 'get_law', 'canonical_name',
+__all__ = ['Gain', 'Law', 'LAWS', 'VEHICLE_LAWS', 'ALIASES', 'RECOMMENDED', 'get_law', 'canonical_name',
            'NODE_LAWS', 'FUSED_LAWS', 'FORCE_LAWS', 'CURRENT_LAWS', 'make_controller',
            'UnknownLawError']
 
@@ -83,6 +83,7 @@ class Law:
     build: Callable[..., Any]    #: (damper, installation_ratio, dt_s, **gains) -> Controller
     kernel: int | None = None    #: code of its compiled kernel (law_kernels.law_output)
     in_node: bool = True         #: the controller node can run it (measured signals only)
+    scope: str = 'corner'        #: 'corner' (one damper) or 'vehicle' (all four, VEHICLE_LAWS)
 
     @property
     def force(self) -> bool:
@@ -172,6 +173,28 @@ LAWS: dict[str, Law] = {law.name: law for law in (
         lambda d, r, dt, **g: ctl.BandSkyhookController(d, installation_ratio=r, **g),
         kernel=lk.BAND_SKYHOOK),
 )}
+
+
+def _vehicle_only(*_args: Any, **_kwargs: Any) -> Any:
+    raise ValueError('modal_skyhook is a full-vehicle law: it reads all four corners; run it '
+                     'with modal_controller_node or mr_suspension_control.full_vehicle_sim')
+
+
+#: Laws of the whole vehicle (all four corners at once), apart from LAWS so that every
+#: per-corner consumer (controller node, fused loop, quarter-car study) keeps its list.
+#: Arithmetic: :mod:`.modal` (NumPy reference and numba twin).
+VEHICLE_LAWS: dict[str, Law] = {law.name: law for law in (
+    Law('modal_skyhook', 'force', 'heave/pitch/roll skyhook: modal rates from the four corner '
+        'body velocities, modal forces -c qdot spread over the corners (least norm), each '
+        'request held in its damper\'s quasi-static band and sent through its inverse',
+        (Gain('heave_damping_N_s_per_m', 12000.0, (0.0, 1e6), 'heave skyhook damping (N s/m)',
+              search=(0.0, 40000.0)),
+         Gain('pitch_damping_N_m_s_per_rad', 12000.0, (0.0, 1e6),
+              'pitch skyhook damping (N m s/rad)', search=(0.0, 40000.0)),
+         Gain('roll_damping_N_m_s_per_rad', 3000.0, (0.0, 1e6),
+              'roll skyhook damping (N m s/rad)', search=(0.0, 15000.0))),
+        _vehicle_only, in_node=False, scope='vehicle'),
+)}
 #: Old names that still resolve.
 ALIASES = {'ours': 'band_skyhook'}
 #: The project's recommended law.
@@ -185,14 +208,16 @@ CURRENT_LAWS = tuple(name for name, law in LAWS.items() if not law.force)
 def canonical_name(name: str) -> str:
     """The registry name of ``name`` (aliases resolved); raises :class:`UnknownLawError`."""
     name = ALIASES.get(name, name)
-    if name not in LAWS:
-        raise UnknownLawError(f'unknown law {name!r}; choose one of {list(LAWS)}')
+    if name not in LAWS and name not in VEHICLE_LAWS:
+        raise UnknownLawError(f'unknown law {name!r}; choose one of '
+                              f'{list(LAWS) + list(VEHICLE_LAWS)}')
     return name
 
 
 def get_law(name: str) -> Law:
-    """The registry entry of ``name`` (or of its alias)."""
-    return LAWS[canonical_name(name)]
+    """The registry entry of ``name`` (or of its alias), per-corner or vehicle law."""
+    name = canonical_name(name)
+    return LAWS[name] if name in LAWS else VEHICLE_LAWS[name]
 
 
 def make_controller(law: str, damper: BoucWenDamper | None = None,

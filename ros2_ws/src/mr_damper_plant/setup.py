@@ -26,6 +26,7 @@ setup(
             'damper_bench_records = mr_damper_plant.bench_records:main',
             'identify_damper = mr_damper_plant.identify:main',
             'plant_node = mr_damper_plant.plant_node:main',
+            'full_vehicle_node = mr_damper_plant.full_vehicle_node:main',
         ],
     },
 )

@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'controller_node = mr_suspension_control.controller_node:main',
+            'modal_controller_node = mr_suspension_control.modal_controller_node:main',
             'recorder_node = mr_suspension_control.recorder_node:main',
             'run_graph = mr_suspension_control.run_graph:main',
             'run_study = mr_suspension_control.study:main',

@@ -1,0 +1,382 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""The full-vehicle plant node: four corners of the contract, one body, one /clock.
+
+``ros2 run mr_damper_plant full_vehicle_node --ros-args -p mode:=lockstep ...``
+
+For each corner c of :data:`~mr_damper_plant.full_vehicle.CORNERS` it publishes the
+plant topics of :mod:`mr_common.topics` under ``c/`` (``front_left/body/velocity`` is the
+sprung-mass velocity *at that corner*, ``front_left/damper/state``, ...) and takes
+``c/damper/current_command``, so per-corner controller and inverse nodes run unchanged
+under ``-r __ns:=/c``. It also publishes ``body/modal_velocity`` (TwistStamped:
+``linear.z`` heave rate m/s, ``angular.y`` pitch rate, ``angular.x`` roll rate rad/s),
+``body/modal_acceleration`` (AccelStamped, the same fields) and, in lockstep, the one
+``/clock``.
+
+The node only converts: messages <-> :class:`~mr_damper_plant.full_vehicle.FullVehicle`
+(one-sample path) <-> :mod:`mr_common.loop_timing`, one scheduler per corner:
+
+lockstep
+    Sample k goes out on all four corners; each corner's :class:`LockstepGate` waits for
+    its answer (resend at half of ``lockstep_timeout_ms``, fail-safe current for that
+    corner at the full timeout); the vehicle steps when all four are in.
+realtime
+    A steady timer at ``loop_rate_hz``; each corner's :class:`RealtimeHold` holds its
+    newest valid command with its own watchdog and fail-safe.
+
+Before sample 0 it waits (``start_timeout_s``) until every corner's ``damper/state`` has
+``min_subscribers`` subscribers and its ``damper/current_command`` a publisher; if one
+corner has none it says which (``no controller for corner(s) [...]``), one line, exit 2.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped
+from mr_common import diagnostics as diag
+from mr_common import loop_timing
+from mr_common import params as cp
+from mr_common import topics as t
+from mr_common import wire
+from mr_common.publishing import CountingPublisher
+from mr_common.runner import run_node
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from .full_vehicle import CORNERS, FullVehicle, load_full_vehicle, load_corner_dampers
+from .params import ParameterError
+from .two_track import TWO_TRACK_ROAD_NAMES, make_two_track_road
+
+__all__ = ['FullVehicleNode', 'FULL_VEHICLE_PARAMS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
+           'main']
+
+MODAL_VELOCITY = 'body/modal_velocity'
+MODAL_ACCELERATION = 'body/modal_acceleration'
+
+FULL_VEHICLE_PARAMS = (
+    cp.Param('mode', 'lockstep', 'realtime: steady timer; lockstep: step when all four '
+            'answers to the last sample are in', choices=('realtime', 'lockstep')),
+    cp.Param('loop_rate_hz', 1000.0, 'sample rate (Hz)', range=(10.0, 5000.0)),
+    cp.Param('command_timeout_ms', 20.0, 'realtime watchdog per corner (ms)',
+            range=(0.1, 60000.0)),
+    cp.Param('failsafe_current_A', 0.0, 'current held when a corner\'s commands stop (A)',
+            range=(0.0, 100.0)),
+    cp.Param('lockstep_timeout_ms', 2000.0, 'lockstep: wall time per corner before its '
+            'fail-safe current (ms); resent at half', range=(1.0, 600000.0)),
+    cp.Param('road', 'iso8608_C', 'two-track road', choices=TWO_TRACK_ROAD_NAMES),
+    cp.Param('speed_m_per_s', 20.0, 'vehicle speed (m/s)', range=(0.1, 100.0)),
+    cp.Param('seed', 0, 'road seed', range=(0, 2 ** 31 - 1)),
+    cp.Param('duration_s', 10.0, 'simulated time (s)', range=(0.002, 86400.0)),
+    cp.Param('full_vehicle_yaml', '', "full-vehicle file ('' = the shipped full_vehicle.yaml)"),
+    cp.Param('min_subscribers', 1, 'subscribers of each corner\'s damper/state to wait for',
+            range=(0, 1000)),
+    cp.Param('start_timeout_s', 30.0, 'how long to wait for every corner (s)',
+            range=(0.0, 3600.0)),
+    cp.Param('settle_s', 0.2, 'extra wait after all peers matched (s)', range=(0.0, 60.0)),
+    cp.Param('diagnostics_period_s', 1.0, 'diagnostics period (s)', range=(0.05, 3600.0)),
+    cp.Param('stats_file', '', "also write the final report as JSON here ('' = no)"),
+)
+
+_WAITING, _RUNNING, _DONE = 0, 1, 2
+_SUPERVISOR_PERIOD_S = 0.02
+
+
+class FullVehicleNode(Node):
+    """The full vehicle as a node; parameters :data:`FULL_VEHICLE_PARAMS`."""
+
+    def __init__(self, node_name: str = 'full_vehicle_node', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        p = cp.declare_parameters(self, FULL_VEHICLE_PARAMS)
+        cp.check_unknown_parameters(self)
+        self.params = p
+        try:
+            vp = load_full_vehicle(cp.existing_file('full_vehicle_yaml', p['full_vehicle_yaml']))
+            dampers = load_corner_dampers(vp)
+        except ParameterError as exc:
+            raise cp.NodeParameterError(f"parameter 'full_vehicle_yaml': {exc}") from None
+        self.current_max = [d.current_max_A for d in dampers]
+        if p['failsafe_current_A'] > min(self.current_max):
+            raise cp.NodeParameterError(
+                f"parameter 'failsafe_current_A' = {p['failsafe_current_A']!r} is not allowed: "
+                f'in [0.0, {min(self.current_max)}] (I_max of the dampers)')
+        self.lockstep = p['mode'] == 'lockstep'
+        self.dt_s = 1.0 / p['loop_rate_hz']
+        self.dt_ns = int(round(1e9 / p['loop_rate_hz']))
+        try:
+            road = make_two_track_road(p['road'], p['speed_m_per_s'], p['duration_s'],
+                                       self.dt_s, p['seed'], 0.5 * (vp.track_front_m
+                                                                    + vp.track_rear_m),
+                                       vp.wheelbase_m)
+        except ValueError as exc:
+            raise cp.NodeParameterError(f"parameter 'duration_s': {exc}") from None
+        self.n_steps = road.shape[1] - 1
+        self._road = road.T.tolist()  # per sample, four floats
+        self.car = FullVehicle(vp, dampers, batch=1, dt_s=self.dt_s)
+        self.car.step_one((0.0,) * 4, self._road[0], self._road[1])  # compile now
+        self.car.measure_one()
+        self.car.reset()
+        self._k = 0
+        failsafe = p['failsafe_current_A']
+        self.stats = [loop_timing.LoopStats(self.n_steps + 1) for _ in CORNERS]
+        self.health = [loop_timing.LoopHealth() for _ in CORNERS]
+        self.holds = [loop_timing.RealtimeHold(s, int(p['command_timeout_ms'] * 1e6), failsafe)
+                      for s in self.stats]
+        self.gates = [loop_timing.LockstepGate(s, int(p['lockstep_timeout_ms'] * 1e6),
+                                               failsafe) for s in self.stats]
+        self._currents = [failsafe] * 4
+
+        def pub(msg_type: type, name: str) -> CountingPublisher:
+            return CountingPublisher(self, msg_type, name)
+
+        self._corner_pubs = [{name: pub(t.TOPIC_BY_NAME[name].msg_type, f'{c}/{name}')
+                              for name in t.PLANT_TOPICS} for c in CORNERS]
+        self._pub_mvel = pub(TwistStamped, MODAL_VELOCITY)
+        self._pub_macc = pub(AccelStamped, MODAL_ACCELERATION)
+        self._pub_clock = pub(ClockMsg, t.CLOCK) if self.lockstep else None
+        self._pub_diag = pub(t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
+        self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
+        self._subs = [self.create_subscription(
+            Vector3Stamped, f'{c}/{t.CURRENT_COMMAND}',
+            lambda data, i=i: self._on_command(i, data), t.control_qos(), raw=True)
+            for i, c in enumerate(CORNERS)]
+        self._refusals = diag.Refusals(self.get_logger())
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._phase = _WAITING
+        self._created_ns = time.monotonic_ns()
+        self._matched_ns: int | None = None
+        self.done = Future()
+        self.exit_code = 0
+        self.error: str | None = None
+        self._finished = False
+        self._last_stamp = -1
+        self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
+        self._timer = (None if self.lockstep else
+                       self.create_timer(self.dt_s, self._tick, clock=steady))
+        self._diag_timer = self.create_timer(p['diagnostics_period_s'],
+                                             self._publish_diagnostics, clock=steady)
+        self.get_logger().info(
+            f"{p['mode']} at {p['loop_rate_hz']:g} Hz, {self.n_steps} steps on {p['road']} at "
+            f"{p['speed_m_per_s']:g} m/s, seed {p['seed']}; waiting for all four corners")
+
+    # -- start-up --------------------------------------------------------------------------
+    def missing_corners(self) -> list[str]:
+        """Corners whose damper/state lacks subscribers or whose command has no publisher."""
+        wanted = self.params['min_subscribers']
+        out = []
+        for i, c in enumerate(CORNERS):
+            state = self._corner_pubs[i][t.DAMPER_STATE].publisher
+            if wanted and (state.get_subscription_count() < wanted
+                           or self.count_publishers(self._subs[i].topic_name) < 1):
+                out.append(c)
+        return out
+
+    def _supervise(self) -> None:
+        now = time.monotonic_ns()
+        if self._phase == _WAITING:
+            if not self.missing_corners():
+                if self._matched_ns is None:
+                    self._matched_ns = now
+                if now - self._matched_ns >= self.params['settle_s'] * 1e9:
+                    self._start()
+                return
+            self._matched_ns = None
+            if now - self._created_ns > self.params['start_timeout_s'] * 1e9:
+                self.error = (f'no controller for corner(s) {self.missing_corners()} after '
+                              f"{self.params['start_timeout_s']:g} s (each needs a node on "
+                              f'<corner>/damper/state publishing <corner>/damper/current_command'
+                              ')')
+                self.exit_code = 2
+                self._complete()
+        elif self._phase == _RUNNING and self.lockstep:
+            for i, gate in enumerate(self.gates):
+                action = gate.poll(now)
+                if action == loop_timing.RESEND:
+                    vel, state = self._sent[i]
+                    self._corner_pubs[i][t.BODY_VELOCITY].publish(vel)
+                    self._corner_pubs[i][t.DAMPER_STATE].publish(state)
+                elif action == loop_timing.FALLBACK:
+                    self._currents[i] = gate.failsafe_current
+            self._maybe_advance()
+
+    def _start(self) -> None:
+        self._phase = _RUNNING
+        self.get_logger().info('all four corners matched; running')
+        if self.lockstep:
+            now = time.monotonic_ns()
+            for s in self.stats:
+                s.first_tick_ns = now
+            self._pub_clock.publish(wire.encode_clock(0))
+            self._publish_sample(0)
+
+    # -- the loop --------------------------------------------------------------------------
+    def _publish_sample(self, stamp: int) -> None:
+        m = self.car.measure_one()
+        self._last_stamp = stamp
+        now = time.monotonic_ns()
+        for i in range(4):
+            pubs = self._corner_pubs[i]
+            vel = wire.encode_twist_linear_z(stamp, m.body_velocity[i])
+            state = wire.encode_vector3_stamped(stamp, m.stroke[i], m.stroke_rate[i],
+                                                m.damper_force[i])
+            self._sent[i] = (vel, state)
+            pubs[t.BODY_VELOCITY].publish(vel)
+            pubs[t.DAMPER_STATE].publish(state)
+            pubs[t.BODY_ACCELERATION].publish(wire.encode_accel_linear_z(
+                stamp, m.body_acceleration[i]))
+            pubs[t.WHEEL_LOAD].publish(wire.encode_wrench_force_z(stamp, m.tire_load[i]))
+            if self.lockstep:
+                self.gates[i].sample_sent(stamp, now)
+            else:
+                self.holds[i].sample_sent(stamp, now)
+        time_msg = wire.ns_to_time(stamp)
+        vel = TwistStamped()
+        vel.header.stamp = time_msg
+        vel.twist.linear.z, vel.twist.angular.y, vel.twist.angular.x = m.modal_velocity
+        acc = AccelStamped()
+        acc.header.stamp = time_msg
+        acc.accel.linear.z, acc.accel.angular.y, acc.accel.angular.x = m.modal_acceleration
+        self._pub_mvel.publish(vel)
+        self._pub_macc.publish(acc)
+
+    def _step(self, currents: list[float]) -> None:
+        k = self._k
+        self.car.step_one(currents, self._road[k], self._road[k + 1])
+        self._k = k + 1
+        now = time.monotonic_ns()
+        for s in self.stats:
+            s.stepped(now)
+
+    def _on_command(self, corner: int, data: bytes) -> None:
+        stats = self.stats[corner]
+        stats.commands += 1
+        stamp, current, _force, _ = wire.decode_vector3_stamped(data)
+        i_max = self.current_max[corner]
+        if not (0.0 <= current <= i_max + t.CURRENT_TOLERANCE_A):
+            stats.dropped += 1
+            self._refusals.refuse(f'{CORNERS[corner]}/{t.CURRENT_COMMAND}',
+                                  f'dropped a command with x = {current!r} A')
+            return
+        current = min(current, i_max)
+        now = time.monotonic_ns()
+        if self._phase != _RUNNING:
+            stats.late += 1
+        elif self.lockstep:
+            if self.gates[corner].offer(stamp, now):
+                self._currents[corner] = current
+                self._maybe_advance()
+        else:
+            self.holds[corner].offer(stamp, current, now)
+
+    def _maybe_advance(self) -> None:
+        if self._phase != _RUNNING or any(g.awaiting for g in self.gates):
+            return
+        if self._k >= self.n_steps:
+            self._complete()
+            return
+        self._step(self._currents)
+        stamp = self._k * self.dt_ns
+        self._pub_clock.publish(wire.encode_clock(stamp))
+        self._publish_sample(stamp)
+
+    def _tick(self) -> None:
+        if self._phase != _RUNNING:
+            return
+        now = time.monotonic_ns()
+        if self._last_stamp >= 0:
+            if self._k >= self.n_steps:
+                self._complete()
+                return
+            self._step([h.current_for_step(now) for h in self.holds])
+        else:
+            for s in self.stats:
+                s.first_tick_ns = now
+        self._publish_sample(self.holds[0].next_stamp(self.get_clock().now().nanoseconds))
+
+    # -- reporting and the end -------------------------------------------------------------
+    def report(self) -> dict[str, Any]:
+        """Diagnostics values: per-corner loop statistics (``<corner>.<counter>``) and totals."""
+        p = self.params
+        out: dict[str, Any] = {diag.ROLE_KEY: t.ROLE_PLANT, 'vehicle': 'full',
+                               'mode': p['mode'], 'loop_rate_hz': p['loop_rate_hz'],
+                               'n_steps': self.n_steps, 'road': p['road'], 'seed': p['seed'],
+                               'speed_m_per_s': p['speed_m_per_s'],
+                               diag.COMPLETE_KEY: self._phase == _DONE and not self.exit_code}
+        worst_stale = 0.0
+        for c, s in zip(CORNERS, self.stats):
+            d = s.as_dict()
+            worst_stale = max(worst_stale, d['stale_fraction'])
+            for key, value in d.items():
+                out[f'{c}.{key}'] = value
+        first = self.stats[0].as_dict()
+        out.update({'steps': first['steps'], 'achieved_rate_hz': first['achieved_rate_hz'],
+                    'stale_fraction_max_corner': worst_stale,
+                    'fallback': sum(s.fallback for s in self.stats),
+                    'level': loop_timing.LEVEL_NAMES[max(h.level for h in self.health)],
+                    'worst_level': loop_timing.LEVEL_NAMES[max(h.worst for h in self.health)]})
+        if self.error:
+            out['error'] = self.error
+        return out
+
+    def _publish_diagnostics(self) -> None:
+        if not self.context.ok():
+            return
+        level = (max(h.update(s) for h, s in zip(self.health, self.stats))
+                 if self._phase != _WAITING else loop_timing.OK)
+        if self.exit_code:
+            level = loop_timing.ERROR
+        status = diag.diagnostic_status(self.get_fully_qualified_name(), 'mr_damper_plant',
+                                        self.report(), message=('complete' if self._phase == _DONE
+                                                                else 'running'), level=level)
+        self._pub_diag.publish(diag.diagnostic_array(wire.ns_to_time(max(self._last_stamp, 0)),
+                                                     [status]))
+
+    def _complete(self) -> None:
+        if self._phase == _DONE:
+            return
+        self._phase = _DONE
+        for timer in (self._timer, self._supervisor, self._diag_timer):
+            if timer is not None:
+                timer.cancel()
+        self._publish_diagnostics()
+        if not self.done.done():
+            self.done.set_result(self.exit_code)
+
+    def published(self) -> dict[str, int]:
+        """Messages published so far, per resolved topic."""
+        pubs = [p for corner in self._corner_pubs for p in corner.values()]
+        pubs += [self._pub_mvel, self._pub_macc, self._pub_diag]
+        if self._pub_clock is not None:
+            pubs.append(self._pub_clock)
+        return {pub.topic_name: pub.count for pub in pubs}
+
+    def finish(self) -> None:
+        """Log the statistics once; an unfinished run counts as interrupted."""
+        if self._finished:
+            return
+        self._finished = True
+        if self._phase != _DONE and self.context.ok():
+            self._complete()
+        if self.error:
+            print(f'full_vehicle_node: error: {self.error}', file=sys.stderr, flush=True)
+            return  # bad input: nothing written
+        if self.params['stats_file']:
+            Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
+        r = self.report()
+        self.get_logger().info(f"{self.params['mode']}: {r['steps']} steps at "
+                               f"{r['achieved_rate_hz']:.1f} Hz, worst corner stale "
+                               f"{100 * r['stale_fraction_max_corner']:.2f} %, fallback "
+                               f"{r['fallback']}")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node('full_vehicle_node', lambda context: FullVehicleNode(context=context), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

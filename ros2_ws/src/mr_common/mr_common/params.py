@@ -147,7 +147,7 @@ def existing_file(name: str, value: str, what: str = 'file') -> Path | None:
 
 
 def params_files(argv: Sequence[str]) -> list[str]:
-    """The ``--params-file`` paths inside ``--ros-args`` of a command line, in order."""
+    """Return the ``--params-file`` paths inside ``--ros-args`` of a command line, in order."""
     out: list[str] = []
     inside = False
     args = list(argv)
@@ -162,7 +162,8 @@ def params_files(argv: Sequence[str]) -> list[str]:
 
 
 def node_key_matches(key: str, fully_qualified_name: str) -> bool:
-    """Whether a parameter-file key applies to a node, as rcl matches it.
+    """
+    Whether a parameter-file key applies to a node, as rcl matches it.
 
     A key is a node name with optional wildcards: ``*`` one name token, ``/**`` any number
     of namespace tokens (``/**/plant_node`` is ``plant_node`` in every namespace); a key
@@ -181,7 +182,8 @@ def node_key_matches(key: str, fully_qualified_name: str) -> bool:
 
 
 def check_params_file_keys(node: Any, argv: Sequence[str] | None = None) -> None:
-    """Refuse a parameter-file block named for this node that rcl would silently ignore.
+    """
+    Refuse a parameter-file block named for this node that rcl would silently ignore.
 
     Under ``-r __ns:=/front_left`` a file keyed ``plant_node:`` does not apply to
     ``/front_left/plant_node`` (rcl resolves it from the root), so its values were dropped
@@ -209,6 +211,6 @@ def check_params_file_keys(node: Any, argv: Sequence[str] | None = None) -> None
                  if node_key_matches('/**/' + str(k).rstrip('/').split('/')[-1], '/' + name)]
         if meant and not any(node_key_matches(k, fqn) for k in meant):
             raise NodeParameterError(
-                f"parameter file {path}: block {meant[0]!r} does not apply to node {fqn} "
-                f"(a key without wildcards is resolved from the root namespace); key it "
+                f'parameter file {path}: block {meant[0]!r} does not apply to node {fqn} '
+                '(a key without wildcards is resolved from the root namespace); key it '
                 f"'/**/{name}' (every namespace) or '{fqn}'")

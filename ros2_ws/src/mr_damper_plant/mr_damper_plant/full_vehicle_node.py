@@ -43,7 +43,7 @@ from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
 from mr_common.publishing import CountingPublisher
-from mr_common.runner import run_node
+from mr_common.runner import REALTIME_PARAMS, run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -81,7 +81,7 @@ FULL_VEHICLE_PARAMS = (
     cp.Param('settle_s', 0.2, 'extra wait after all peers matched (s)', range=(0.0, 60.0)),
     cp.Param('diagnostics_period_s', 1.0, 'diagnostics period (s)', range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON here ('' = no)"),
-)
+) + REALTIME_PARAMS
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
 _SUPERVISOR_PERIOD_S = 0.02
@@ -375,7 +375,9 @@ class FullVehicleNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node('full_vehicle_node', lambda context: FullVehicleNode(context=context), args)
+    return run_node('full_vehicle_node', lambda context: FullVehicleNode(context=context), args,
+                    realtime_options=True, help_params=lambda: FULL_VEHICLE_PARAMS,
+                    description=__doc__.strip().splitlines()[0])
 
 
 if __name__ == '__main__':

@@ -25,7 +25,7 @@ from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
 from mr_common.publishing import CountingPublisher
-from mr_common.runner import run_node
+from mr_common.runner import REALTIME_PARAMS, run_node
 from mr_damper_plant.full_vehicle import CORNERS, load_corner_dampers, load_full_vehicle
 from mr_damper_plant.params import ParameterError
 from rclpy.clock import Clock, ClockType
@@ -43,7 +43,7 @@ MODAL_PARAMS = (
     cp.Param('full_vehicle_yaml', '', "full-vehicle file ('' = the shipped one)"),
     cp.Param('diagnostics_period_s', 1.0, 'diagnostics period (s)', range=(0.05, 3600.0)),
 ) + tuple(cp.Param(LAW.parameter_name(g.name), g.default, g.description, range=g.range)
-          for g in LAW.gains)
+          for g in LAW.gains) + REALTIME_PARAMS
 
 
 class ModalControllerNode(Node):
@@ -144,7 +144,9 @@ class ModalControllerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     return run_node('modal_controller_node',
-                    lambda context: ModalControllerNode(context=context), args)
+                    lambda context: ModalControllerNode(context=context), args,
+                    realtime_options=True, help_params=lambda: MODAL_PARAMS,
+                    description=__doc__.strip().splitlines()[0])
 
 
 if __name__ == '__main__':

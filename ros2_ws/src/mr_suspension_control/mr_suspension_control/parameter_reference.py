@@ -37,6 +37,16 @@ def _recorder():
     return RECORDER_PARAMS
 
 
+def _full_vehicle():
+    from mr_damper_plant.full_vehicle_node import FULL_VEHICLE_PARAMS
+    return FULL_VEHICLE_PARAMS
+
+
+def _modal():
+    from .modal_controller_node import MODAL_PARAMS
+    return MODAL_PARAMS
+
+
 def _live_view():
     from .live_view import LIVE_VIEW_PARAMS
     return LIVE_VIEW_PARAMS
@@ -51,6 +61,10 @@ NODES: tuple[tuple[str, str, str, Callable[[], Sequence]], ...] = (
     ('mr_suspension_control', 'recorder_node', 'every contract topic to MCAP', _recorder),
     ('mr_suspension_control', 'live_view', 'the topics to Foxglove over WebSocket',
      _live_view),
+    ('mr_damper_plant', 'full_vehicle_node', 'the 7-DOF full vehicle, four namespaced corners',
+     _full_vehicle),
+    ('mr_suspension_control', 'modal_controller_node', 'the central heave/pitch/roll law',
+     _modal),
 )
 
 

@@ -14,10 +14,11 @@ from mr_suspension_control.parameter_reference import render
 #: Every console script of the workspace (setup.py entry points), by package.
 SCRIPTS = {
     'mr_damper_plant': ('damper_bench', 'damper_bench_records', 'identify_damper',
-                        'plant_node'),
+                        'plant_node', 'full_vehicle_node'),
     'mr_inverse_model': ('inverse_node', 'train_inverse'),
-    'mr_suspension_control': ('controller_node', 'recorder_node', 'run_graph', 'run_study',
-                              'tune_gwo', 'recover_mcap', 'live_view'),
+    'mr_suspension_control': ('controller_node', 'modal_controller_node', 'recorder_node',
+                              'run_graph', 'run_study', 'tune_gwo', 'recover_mcap',
+                              'live_view'),
 }
 
 #: A wrong argument for each, and a piece of the one-line message it must give.
@@ -26,6 +27,8 @@ MISTAKES = {
     'damper_bench_records': (['--out', '{tmp}/rec', '--duration-s', '-1'], 'duration'),
     'identify_damper': (['--data', '{tmp}/missing', '--out', '{tmp}/d.yaml'], 'not found'),
     'plant_node': (['--ros-args', '-p', 'mode:=warp'], "'mode'"),
+    'full_vehicle_node': (['--ros-args', '-p', 'mode:=warp'], "'mode'"),
+    'modal_controller_node': (['--ros-args', '-p', 'no_such_gain:=1.0'], 'no_such_gain'),
     'inverse_node': (['--ros-args', '-p', 'weights:={tmp}/none'], "'weights'"),
     'train_inverse': (['--epochs', '-1', '--out', '{tmp}/w'], '--epochs'),
     'controller_node': (['--ros-args', '-p', 'fuzzy.k_a:=-1.0'], "'fuzzy.k_a'"),

@@ -75,6 +75,7 @@ class AnsweringNode(Node):
         self._refusals = diag.Refusals(self.get_logger())
         self._unmatched_seen = 0
         self._seen = (0, 0, 0)  # refused, unmatched, answered at the last report
+        self.malformed = 0
         self._level = self._worst = loop_timing.OK
         self._pub_diag = publishing.CountingPublisher(
             self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
@@ -95,6 +96,13 @@ class AnsweringNode(Node):
                                   f'{force!r}): NaN, inf or beyond the contract limits')
             return None
         return stamp, x, rate, force
+
+    def _guard(self, topic: str, callback: Any) -> Any:
+        """``callback`` for a raw subscription, dropping and counting unreadable bytes."""
+        def on_malformed(exc: wire.MalformedMessage) -> None:
+            self.malformed += 1
+            self._refusals.refuse(f'{topic} (malformed)', f'dropped: {exc}')
+        return wire.guarded(callback, on_malformed)
 
     def _offer(self, slot: str, stamp: int, value: Any) -> None:
         """Hand one validated input to the join; answer once the sample is whole."""
@@ -137,7 +145,8 @@ class AnsweringNode(Node):
 
     def report(self) -> dict[str, Any]:
         return {diag.ROLE_KEY: self.role, **self._report_extra(), 'answered': self.answered,
-                'dropped': self.dropped, 'unmatched': self.join.unmatched,
+                'dropped': self.dropped, 'malformed': self.malformed,
+                'unmatched': self.join.unmatched,
                 'bad_output': self.bad_output,
                 'repeats': self.repeats, 'resets': self.resets, **self.faults.report(),
                 diag.PUBLISHED_PREFIX + self._pub.topic_name: self._pub.count,
@@ -151,7 +160,8 @@ class AnsweringNode(Node):
         # WARN for a period in which inputs were refused or an answer was unusable. Lone
         # messages that pair with nothing count only in a period the node answered in: an
         # idle inverse (a current law) sees states and no requests, by design.
-        now = (self.dropped + self.bad_output, self.join.unmatched, self.answered)
+        now = (self.dropped + self.bad_output + self.malformed, self.join.unmatched,
+               self.answered)
         refused, unmatched, answered = (a - b for a, b in zip(now, self._seen))
         self._seen = now
         self._level = (loop_timing.WARN if refused > 0 or (unmatched > 0 and answered > 0)

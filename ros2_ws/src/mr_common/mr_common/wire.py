@@ -25,7 +25,8 @@ from rosgraph_msgs.msg import Clock
 __all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_stamped',
            'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped',
            'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z',
-           'encode_clock', 'decode_clock', 'raw_codec_ok']
+           'encode_clock', 'decode_clock', 'raw_codec_ok', 'MalformedMessage', 'guarded',
+           'deserialize']
 
 NS_PER_S = 1_000_000_000
 
@@ -64,12 +65,40 @@ def _doubles_offset(data: bytes, count: int) -> int:
     return offset if len(data) >= offset + 8 * count else -1
 
 
+class MalformedMessage(ValueError):
+    """Bytes that are not a message of the expected type (truncated, garbage, wrong type)."""
+
+
+def guarded(callback: Callable[[bytes], None], on_malformed: Callable[[MalformedMessage], None]
+            ) -> Callable[[bytes], None]:
+    """Wrap a raw subscription callback: a :class:`MalformedMessage` goes to ``on_malformed``.
+
+    One unreadable message must never end a node: it is dropped, counted and logged by
+    the caller's ``on_malformed``; every other exception still propagates.
+    """
+    def receive(data: bytes) -> None:
+        try:
+            callback(data)
+        except MalformedMessage as exc:
+            on_malformed(exc)
+    return receive
+
+
+def deserialize(data: bytes, msg_type: type) -> Any:
+    """Return rclpy's deserialisation of ``data``; :class:`MalformedMessage` if it fails."""
+    from rclpy.serialization import deserialize_message
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception as exc:  # noqa: BLE001 - rclpy raises RMWError, RuntimeError, ...
+        raise MalformedMessage(f'{len(data)} bytes are not a {msg_type.__name__} '
+                               f'({" ".join(str(exc).split())[:120]})') from None
+
+
 def _decode(data: bytes, msg_type: type, count: int, fields: Callable[[Any], tuple]
             ) -> tuple[int, tuple[float, ...]]:
     offset = _doubles_offset(data, count)
     if offset < 0:
-        from rclpy.serialization import deserialize_message
-        msg = deserialize_message(data, msg_type)
+        msg = deserialize(data, msg_type)
         return stamp_ns(msg.header.stamp), fields(msg)
     sec, nanosec = _HEAD.unpack_from(data, 4)[:2]
     return sec * NS_PER_S + nanosec, _FLOATS[count].unpack_from(data, offset)
@@ -147,14 +176,9 @@ _PACK_CLOCK = struct.Struct('<4siI')
 
 
 def decode_clock(data: bytes) -> int:
-    """Return the nanoseconds of a serialised rosgraph_msgs/Clock; ValueError if not one."""
+    """Return the nanoseconds of a serialised rosgraph_msgs/Clock (MalformedMessage if not)."""
     if len(data) < _PACK_CLOCK.size or data[0] != 0 or data[1] != 1:
-        from rclpy.serialization import deserialize_message
-        try:
-            msg = deserialize_message(data, Clock)
-        except Exception as exc:  # noqa: BLE001 - rclpy raises its own error types
-            raise ValueError(f'not a Clock message ({exc})') from None
-        return stamp_ns(msg.clock)
+        return stamp_ns(deserialize(data, Clock).clock)
     _, sec, nanosec = _PACK_CLOCK.unpack_from(data)
     return sec * NS_PER_S + nanosec
 

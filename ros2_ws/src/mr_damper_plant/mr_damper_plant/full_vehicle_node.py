@@ -141,9 +141,11 @@ class FullVehicleNode(Node):
         self._pub_clock = pub(ClockMsg, t.CLOCK) if self.lockstep else None
         self._pub_diag = pub(t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
         self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
+        self.malformed = 0
         self._subs = [self.create_subscription(
             Vector3Stamped, f'{c}/{t.CURRENT_COMMAND}',
-            lambda data, i=i: self._on_command(i, data), t.control_qos(), raw=True)
+            wire.guarded(lambda data, i=i: self._on_command(i, data), self._malformed),
+            t.control_qos(), raw=True)
             for i, c in enumerate(CORNERS)]
         self._refusals = diag.Refusals(self.get_logger())
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -252,6 +254,10 @@ class FullVehicleNode(Node):
         for s in self.stats:
             s.stepped(now)
 
+    def _malformed(self, exc: wire.MalformedMessage) -> None:
+        self.malformed += 1
+        self._refusals.refuse(f'{t.CURRENT_COMMAND} (malformed)', f'dropped: {exc}')
+
     def _on_command(self, corner: int, data: bytes) -> None:
         stats = self.stats[corner]
         stats.commands += 1
@@ -305,7 +311,7 @@ class FullVehicleNode(Node):
         out: dict[str, Any] = {diag.ROLE_KEY: t.ROLE_PLANT, 'vehicle': 'full',
                                'mode': p['mode'], 'loop_rate_hz': p['loop_rate_hz'],
                                'n_steps': self.n_steps, 'road': p['road'], 'seed': p['seed'],
-                               'speed_m_per_s': p['speed_m_per_s'],
+                               'speed_m_per_s': p['speed_m_per_s'], 'malformed': self.malformed,
                                diag.COMPLETE_KEY: self._phase == _DONE and not self.exit_code}
         worst_stale = 0.0
         for c, s in zip(CORNERS, self.stats):

@@ -181,8 +181,10 @@ class PlantNode(Node):
         self.raw_codec = wire.raw_codec_ok()
         self._m_vel: Any = None    # the last sample's body/velocity and damper/state, as sent
         self._m_state: Any = None
-        self._sub = self.create_subscription(Vector3Stamped, t.CURRENT_COMMAND,
-                                             self._on_command, t.control_qos(), raw=True)
+        self.malformed = 0
+        self._sub = self.create_subscription(
+            Vector3Stamped, t.CURRENT_COMMAND, wire.guarded(self._on_command, self._malformed),
+            t.control_qos(), raw=True)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._phase = _WAITING
         self._created_ns = time.monotonic_ns()
@@ -299,6 +301,11 @@ class PlantNode(Node):
         elif not self.hold.offer(stamp, current, now):
             self._late(stamp)
 
+    def _malformed(self, exc: wire.MalformedMessage) -> None:
+        self.stats.commands += 1
+        self.malformed += 1
+        self._refusals.refuse(f'{t.CURRENT_COMMAND} (malformed)', f'dropped: {exc}')
+
     def _late(self, stamp: int) -> None:
         self._refusals.refuse(f'{t.CURRENT_COMMAND} (late)', f'ignored a command stamped '
                               f'{stamp} ns: it answers no awaited sample (from the past, the '
@@ -339,7 +346,7 @@ class PlantNode(Node):
         out.update(self.stats.as_dict())
         out.update({'installation_ratio': self.installation_ratio, 'road': p['road'],
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
-                    'current_max_A': self.current_max_A,
+                    'current_max_A': self.current_max_A, 'malformed': self.malformed,
                     diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted,
                     'level': loop_timing.LEVEL_NAMES[self.health.level],
                     'worst_level': loop_timing.LEVEL_NAMES[self.health.worst],

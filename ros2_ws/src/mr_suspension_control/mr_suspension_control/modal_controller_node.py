@@ -74,6 +74,8 @@ class ModalControllerNode(Node):
         self._cache: list[Any] = [None] * 4
         self.answers = 0
         self.repeats = 0
+        self.malformed = 0
+        self._refusals = diag.Refusals(self.get_logger())
         self._pubs = [CountingPublisher(self, WrenchStamped, f'{c}/{t.FORCE_REQUEST}')
                       for c in CORNERS]
         self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
@@ -81,14 +83,20 @@ class ModalControllerNode(Node):
         self._subs = []
         for i, c in enumerate(CORNERS):
             self._subs.append(self.create_subscription(
-                TwistStamped, f'{c}/{t.BODY_VELOCITY}', lambda d, i=i: self._on_velocity(i, d),
+                TwistStamped, f'{c}/{t.BODY_VELOCITY}',
+                wire.guarded(lambda d, i=i: self._on_velocity(i, d), self._malformed),
                 t.control_qos(), raw=True))
             self._subs.append(self.create_subscription(
-                Vector3Stamped, f'{c}/{t.DAMPER_STATE}', lambda d, i=i: self._on_state(i, d),
+                Vector3Stamped, f'{c}/{t.DAMPER_STATE}',
+                wire.guarded(lambda d, i=i: self._on_state(i, d), self._malformed),
                 t.control_qos(), raw=True))
         self.done = Future()  # never set: the node runs until stopped
         self._diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _malformed(self, exc: wire.MalformedMessage) -> None:
+        self.malformed += 1
+        self._refusals.refuse('corner input (malformed)', f'dropped: {exc}')
 
     def _on_velocity(self, i: int, data: bytes) -> None:
         stamp, v = wire.decode_twist_linear_z(data)
@@ -124,7 +132,7 @@ class ModalControllerNode(Node):
 
     def report(self) -> dict[str, Any]:
         return {diag.ROLE_KEY: t.ROLE_CONTROLLER, 'law': LAW.name, 'answers': self.answers,
-                'repeats': self.repeats,
+                'repeats': self.repeats, 'malformed': self.malformed,
                 **{LAW.parameter_name(g): float(v) for g, v in zip(LAW.gain_names, self.gains)}}
 
     def publish_diagnostics(self) -> None:

@@ -50,7 +50,6 @@ from mr_common import topics as t
 from mr_common import wire
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from rclpy.task import Future
 
 from .bag_metadata import qos_profiles_yaml, write_metadata_yaml
@@ -108,6 +107,7 @@ class RecorderNode(Node):
         self.received: dict[str, int] = {}
         self.written: dict[str, int] = {}
         self.failed = 0
+        self.malformed = 0  #: messages recorded that could not be read (diagnostics, clock)
         self._last_rx_ns = time.monotonic_ns()
         self._expected: dict[str, int] | None = None
         self._complete_ns: int | None = None
@@ -171,8 +171,8 @@ class RecorderNode(Node):
             if clock_topic and self._use_clock:
                 try:
                     self._sim_ns = max(self._sim_ns, wire.decode_clock(data))
-                except ValueError:
-                    pass  # an unreadable clock moves nothing; the bytes are kept below
+                except wire.MalformedMessage:
+                    self.malformed += 1  # moves no clock; the bytes are still recorded
             try:
                 if channel[0] is None:
                     channel[0] = self._channel(topic, type_name)
@@ -188,7 +188,11 @@ class RecorderNode(Node):
         return on_message
 
     def _on_diagnostics(self, data: bytes) -> None:
-        msg = deserialize_message(data, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type)
+        try:
+            msg = wire.deserialize(data, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type)
+        except wire.MalformedMessage:
+            self.malformed += 1  # the bytes are recorded as they came; only not read here
+            return
         for status in msg.status:
             values = diag.status_values(status)
             if (values.get(diag.ROLE_KEY) == t.ROLE_PLANT
@@ -227,7 +231,8 @@ class RecorderNode(Node):
 
     def counts(self) -> dict[str, Any]:
         out: dict[str, Any] = {'received': sum(self.received.values()),
-                               'written': sum(self.written.values()), 'failed': self.failed}
+                               'written': sum(self.written.values()), 'failed': self.failed,
+                               'malformed': self.malformed}
         for topic in self.received:
             out[f'received:{topic}'] = self.received[topic]
             out[f'written:{topic}'] = self.written[topic]

@@ -306,11 +306,17 @@ def read_summary(path: str | os.PathLike) -> dict[str, Any]:
                 'start_ns': int(stats.message_start_time), 'end_ns': int(stats.message_end_time)}
 
 
-def iter_messages(path: str | os.PathLike, topics: Iterable[str] | None = None
-                  ) -> Iterator[tuple[str, str, int, Any]]:
-    """(topic, type name, log time ns, deserialised message) in log-time order."""
+def iter_messages(path: str | os.PathLike, topics: Iterable[str] | None = None,
+                  skipped: Counter | None = None) -> Iterator[tuple[str, str, int, Any]]:
+    """
+    Yield (topic, type name, log time ns, deserialised message) in log-time order.
+
+    A message whose bytes do not decode (a hostile peer's garbage, kept by the recorder as
+    it came) is skipped and counted per topic in ``skipped``; it never ends the read.
+    """
     from mcap.reader import make_reader
-    from rclpy.serialization import deserialize_message
+
+    from mr_common.wire import deserialize, MalformedMessage
     wanted = None if topics is None else set(topics)
     with _open(path) as stream:
         reader = make_reader(stream)
@@ -318,8 +324,13 @@ def iter_messages(path: str | os.PathLike, topics: Iterable[str] | None = None
                                                              else list(wanted),
                                                              log_time_order=True):
             cls = message_class(schema.name)
-            yield channel.topic, schema.name, message.log_time, deserialize_message(
-                message.data, cls)
+            try:
+                msg = deserialize(message.data, cls)
+            except MalformedMessage:
+                if skipped is not None:
+                    skipped[channel.topic] += 1
+                continue
+            yield channel.topic, schema.name, message.log_time, msg
 
 
 def _stamp(msg: Any) -> int:
@@ -344,6 +355,8 @@ class RunData:
     nodes: dict[str, dict[str, str]]  #: last diagnostics of every node, by name
     recorder: dict[str, str]     #: the recorder's metadata (received / written counts)
     topics: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: messages per topic that could not be decoded (skipped, not fatal)
+    undecodable: dict[str, int] = field(default_factory=dict)
 
     @property
     def installation_ratio(self) -> float:
@@ -410,7 +423,8 @@ def load_run(path: str | os.PathLike, namespace: str = '/') -> RunData:
     series: dict[str, dict[int, Any]] = {n: {} for n in names.values()}
     nodes: dict[str, dict[str, str]] = {}
     plant: dict[str, str] = {}
-    for topic, _type, _t, msg in iter_messages(path, names):
+    skipped: Counter[str] = Counter()
+    for topic, _type, _t, msg in iter_messages(path, names, skipped):
         name = names[topic]
         if name == t.DIAGNOSTICS:
             for status in msg.status:
@@ -450,7 +464,8 @@ def load_run(path: str | os.PathLike, namespace: str = '/') -> RunData:
                    tire_load=_series(series[t.WHEEL_LOAD], stamps),
                    current=_series(series[t.CURRENT_COMMAND], stamps),
                    force_request=_series(series[t.FORCE_REQUEST], stamps),
-                   plant=plant, nodes=nodes, recorder=recorder, topics=topics)
+                   plant=plant, nodes=nodes, recorder=recorder, topics=topics,
+                   undecodable=dict(skipped))
 
 
 # -- recovery --------------------------------------------------------------------------------

@@ -145,3 +145,85 @@ def test_bad_values_are_dropped_and_counted(ros_env, weights):  # noqa: F811
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown(context=ctx)
+
+
+def _garbage(seed):
+    """Bytes that are no message: random, empty, a huge string length, a truncated header."""
+    import random
+    import struct
+    rng = random.Random(seed)
+    cases = [b'', b'\x00\x01\x00\x00', b'\x00\x01\x00\x00' + struct.pack('<iII', 1, 2, 0xFFFFFFFF),
+             b'\x00\x01\x00\x00\x01\x00\x00\x00\x02\x00']
+    cases += [bytes(rng.getrandbits(8) for _ in range(rng.randrange(1, 120))) for _ in range(8)]
+    return cases
+
+
+class RawSaboteur(Node):
+    """Publishes malformed bytes on every input topic of every node, 12 rounds, then stops."""
+
+    TOPICS = ((TwistStamped, t.BODY_VELOCITY), (Vector3Stamped, t.DAMPER_STATE),
+              (WrenchStamped, t.FORCE_REQUEST), (Vector3Stamped, t.CURRENT_COMMAND))
+
+    def __init__(self, context):
+        super().__init__('raw_saboteur', context=context)
+        self.pubs = [self.create_publisher(cls, name, t.publisher_qos())
+                     for cls, name in self.TOPICS]
+        self.payloads = _garbage(3)
+        self.sent = 0
+        self.round = 0
+        self.timer = self.create_timer(0.02, self.tick,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def tick(self):
+        if self.round >= len(self.payloads):
+            self.timer.cancel()
+            return
+        data = self.payloads[self.round]
+        self.round += 1
+        for pub in self.pubs:
+            pub.publish(data)  # raw bytes, straight onto the wire
+        self.sent += 1
+
+
+def test_malformed_bytes_never_kill_a_node_and_are_counted(ros_env, weights):  # noqa: F811
+    ctx = Context()
+    rclpy.init(context=ctx)
+    nodes = []
+    executor = None
+    try:
+        controller = ControllerNode(context=ctx, parameter_overrides=[
+            Parameter('law', value='fuzzy')])
+        inverse = InverseNode(context=ctx, parameter_overrides=[
+            Parameter('weights', value=weights)])
+        saboteur = RawSaboteur(ctx)
+        plant = PlantNode(context=ctx, parameter_overrides=[
+            Parameter('mode', value='realtime'), Parameter('duration_s', value=1.0),
+            Parameter('min_subscribers', value=2), Parameter('settle_s', value=0.0),
+            Parameter('command_timeout_ms', value=50.0)])
+        nodes = [controller, inverse, saboteur, plant]
+        executor = EventsExecutor(context=ctx)
+        for node in nodes:
+            executor.add_node(node)
+        while not plant.done.done():
+            executor.spin_until_future_complete(plant.done, timeout_sec=0.2)
+        for _ in range(3):
+            executor.spin_until_future_complete(rclpy.task.Future(), timeout_sec=0.1)
+        n = saboteur.sent
+        assert n == len(saboteur.payloads)
+        # Nobody died: the loop ran to its end and every node kept answering.
+        assert plant.stats.steps == 1000
+        assert controller.answered == 1001 and inverse.answered == 1001
+        # Each unreadable message was dropped and counted by each node that takes its topic
+        # (a payload that happens to parse as a message is refused by the value checks).
+        assert plant.malformed + plant.stats.dropped + plant.stats.late >= n - 1
+        assert plant.malformed >= n - 3
+        assert controller.malformed >= 2 * (n - 3)
+        assert inverse.malformed >= 2 * (n - 3)
+        assert plant.report()['malformed'] == plant.malformed
+        assert controller.report()['malformed'] == controller.malformed
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        if executor is not None:
+            executor.shutdown()
+        rclpy.try_shutdown(context=ctx)

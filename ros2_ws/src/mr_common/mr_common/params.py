@@ -17,6 +17,8 @@ from typing import Any, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
+from . import safe_yaml
+
 __all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters',
            'existing_file', 'node_key_matches', 'check_params_file_keys', 'params_files']
 
@@ -193,16 +195,15 @@ def check_params_file_keys(node: Any, argv: Sequence[str] | None = None) -> None
     """
     import sys
 
-    import yaml
-
     fqn = node.get_fully_qualified_name()
     name = node.get_name()
     for path in params_files(sys.argv if argv is None else argv):
         try:
-            with open(path, encoding='utf-8') as stream:
-                data = yaml.safe_load(stream) or {}
-        except (OSError, yaml.YAMLError):
+            data = safe_yaml.load(path) or {}
+        except OSError:
             continue  # rcl reports an unreadable file itself
+        except safe_yaml.YamlFileError as exc:
+            raise NodeParameterError(str(exc)) from None
         if not isinstance(data, dict):
             continue
         # Blocks named for a node called like this one; one of them must reach it (a file

@@ -123,12 +123,13 @@ def _parse_value(name: str, text: str) -> Any:
 
 
 def _from_params_file(path: str, node_name: str) -> dict[str, Any]:
-    import yaml
+    from . import safe_yaml
     try:
-        with open(path, encoding='utf-8') as stream:
-            data = yaml.safe_load(stream) or {}
-    except (OSError, yaml.YAMLError):
+        data = safe_yaml.load(path) or {}
+    except OSError:
         return {}  # rcl reports an unreadable file itself, with its own error
+    except safe_yaml.YamlFileError as exc:
+        raise ValueError(str(exc)) from None
     out: dict[str, Any] = {}
     if not isinstance(data, dict):
         return out

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from mr_common import safe_yaml
 import yaml
 
 __all__ = [
@@ -102,9 +103,9 @@ def _read_yaml(path: str | Path) -> Mapping[str, Any]:
     if not path.is_file():
         raise ParameterError(f'{path}: file not found; pass the path of an existing YAML file')
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ParameterError(f'{path}: not valid YAML ({exc})') from None
+        data = safe_yaml.load(path)
+    except (safe_yaml.YamlFileError, OSError) as exc:
+        raise ParameterError(' '.join(str(exc).split())[:300]) from None
     if not isinstance(data, Mapping):
         raise ParameterError(f'{path}: expected a mapping of parameter names to values')
     return data
@@ -254,6 +255,18 @@ class DamperParams:
         Path(path).write_text(text)
 
 
+#: Physical ranges of the quarter-car constants (SI): a passenger car to a heavy truck
+#: corner, and what the 1 ms integrator handles (wheel hop below about 100 Hz).
+QUARTER_CAR_RANGES = {
+    'sprung_mass_kg': (10.0, 20_000.0),
+    'unsprung_mass_kg': (1.0, 2_000.0),
+    'spring_stiffness_N_per_m': (100.0, 5.0e6),
+    'tire_stiffness_N_per_m': (1_000.0, 1.0e7),
+    'installation_ratio': (0.05, 5.0),
+    'coil_time_constant_s': (0.0, 10.0),
+}
+
+
 @dataclass(frozen=True)
 class QuarterCarParams:
     """
@@ -276,11 +289,10 @@ class QuarterCarParams:
         for f in fields(self):
             value = _finite_float(getattr(self, f.name), f.name, source)
             object.__setattr__(self, f.name, value)
-            if f.name == 'coil_time_constant_s':
-                if value < 0:
-                    raise ParameterError(f'{source}: {f.name} must be >= 0 s, got {value}')
-            elif value <= 0:
-                raise ParameterError(f'{source}: {f.name} must be > 0, got {value}')
+            lo, hi = QUARTER_CAR_RANGES[f.name]
+            if not lo <= value <= hi:  # beyond these a 1 ms step is meaningless or NaN
+                raise ParameterError(f'{source}: {f.name} must lie in [{lo:g}, {hi:g}] '
+                                     f'(a physical vehicle), got {value:g}')
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], source: str = 'quarter-car parameters'

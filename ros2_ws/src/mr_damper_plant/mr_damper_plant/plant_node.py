@@ -51,6 +51,7 @@ import time
 from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped
+import numpy as np
 from mr_common import diagnostics as diag
 from mr_common import loop_timing
 from mr_common import params as cp
@@ -109,6 +110,10 @@ PLANT_PARAMS = (
 _WAITING, _RUNNING, _DONE = 0, 1, 2
 _SUPERVISOR_PERIOD_S = 0.02
 _RTT_MEMORY = 512  # realtime: samples whose publish time is kept for the round trip
+#: Memory a run holds per sample: the road (array and list of floats) and its round trip.
+_BYTES_PER_SAMPLE = 8 + 32 + 8
+#: Largest run the plant allocates for (bytes).
+MAX_RUN_BYTES = 1 << 30
 
 
 class PlantNode(Node):
@@ -140,6 +145,13 @@ class PlantNode(Node):
         self.dt_s = 1.0 / rate
         self.dt_ns = int(round(1e9 / rate))
         try:
+            samples = int(round(p['duration_s'] * rate)) + 1
+            need = samples * _BYTES_PER_SAMPLE
+            if need > MAX_RUN_BYTES:  # refuse before allocating, not with an OOM traceback
+                raise ValueError(
+                    f"{p['duration_s']:g} s at {rate:g} Hz is {samples} samples, about "
+                    f'{need / 2**30:.1f} GiB for the road and the loop records (limit '
+                    f'{MAX_RUN_BYTES / 2**30:.0f} GiB); run shorter or slower, or in parts')
             road = make_road(p['road'], p['speed_m_per_s'], p['duration_s'], self.dt_s, p['seed'])
         except ValueError as exc:
             raise cp.NodeParameterError(f"parameter 'duration_s': {exc}") from None
@@ -195,6 +207,7 @@ class PlantNode(Node):
         self._finished = False
         self._refusals = diag.Refusals(self.get_logger())
         self._last_stamp = -1  # stamp of the last sample published
+        self.diverged_at: int | None = None
         self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
         self._timer = (None if self.lockstep else
                        self.create_timer(self.dt_s, self._tick, clock=steady))
@@ -278,6 +291,19 @@ class PlantNode(Node):
         self.car.step_one(current, self._road[k], self._road[k + 1])
         self._k = k + 1
         self.stats.stepped(time.monotonic_ns())
+        if not np.isfinite(self.car.state).all():
+            self._diverged(k + 1)
+
+    def _diverged(self, step: int) -> None:
+        """A non-finite state: fail-safe current, ERROR, and the run ends with status 1."""
+        self.car.state[5, 0] = self.hold.failsafe_current  # what a driver would fall back to
+        self.diverged_at = step
+        self.exit_code = 1
+        self.get_logger().error(
+            f'the plant state became non-finite at step {step} '
+            f'({self.car.state[:, 0].tolist()}); fail-safe current applied, run stopped: '
+            'check the vehicle and damper files')
+        self._complete()
 
     def _on_command(self, data: bytes) -> None:
         stats = self.stats
@@ -316,6 +342,8 @@ class PlantNode(Node):
             self._complete()
             return
         self._step(current)
+        if self._phase == _DONE:  # the state diverged
+            return
         stamp = self._k * self.dt_ns
         self._publish_clock(stamp)
         self._publish_sample(stamp)
@@ -330,6 +358,8 @@ class PlantNode(Node):
                 self._complete()
                 return
             self._step(self.hold.current_for_step(now))
+            if self._phase == _DONE:  # the state diverged
+                return
         else:
             self.stats.first_tick_ns = now
         stamp = self.hold.next_stamp(self.get_clock().now().nanoseconds)
@@ -347,6 +377,7 @@ class PlantNode(Node):
         out.update({'installation_ratio': self.installation_ratio, 'road': p['road'],
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
                     'current_max_A': self.current_max_A, 'malformed': self.malformed,
+                    'diverged_at_step': -1 if self.diverged_at is None else self.diverged_at,
                     diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted,
                     'level': loop_timing.LEVEL_NAMES[self.health.level],
                     'worst_level': loop_timing.LEVEL_NAMES[self.health.worst],

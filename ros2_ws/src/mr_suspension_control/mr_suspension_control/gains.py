@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from mr_damper_plant.params import ParameterError
+from mr_common import safe_yaml
 import yaml
 
 from .laws import canonical_name, get_law, LAWS, UnknownLawError
@@ -52,9 +53,9 @@ def load_gains_file(path: str | Path | None = None) -> dict[str, Any]:
         raise ParameterError(f'{path}: gains file not found; run `make study` to make one or '
                              f'pass an existing file')
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ParameterError(f'{path}: not valid YAML ({" ".join(str(exc).split())})') from None
+        data = safe_yaml.load(path)
+    except (safe_yaml.YamlFileError, OSError) as exc:
+        raise ParameterError(' '.join(str(exc).split())[:300]) from None
     if not isinstance(data, Mapping) or not isinstance(data.get('profiles'), Mapping):
         raise ParameterError(f'{path}: expected keys default_profile and profiles')
     profiles: dict[str, Any] = {}

@@ -96,6 +96,27 @@ def node_command(node: str, params: dict[str, Any]) -> list[str]:
     return cmd
 
 
+class Stopped(BaseException):
+    """SIGTERM or SIGHUP reached run_graph: stop every child, finish the recordings."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_stop_signal(signum: int, _frame: Any) -> None:
+    raise Stopped(signum)
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    """Ask Linux to send SIGTERM to this child when run_graph dies, even by SIGKILL."""
+    import ctypes
+    try:
+        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass  # not Linux: the children then only stop on run_graph's own signals
+
+
 def graph_env(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -147,7 +168,8 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
             logs[node] = log_dir / f'{cfg.law}_{node}.log'
             with open(logs[node], 'w') as out:
                 procs[node] = subprocess.Popen(node_command(node, params[node]), env=env,
-                                               stdout=out, stderr=subprocess.STDOUT)
+                                               stdout=out, stderr=subprocess.STDOUT,
+                                               preexec_fn=_die_with_parent)
         deadline = time.monotonic() + timeout_s
         waited = ['plant_node'] + (['recorder_node'] if 'recorder_node' in procs else [])
         while any(procs[n].poll() is None for n in waited):
@@ -460,15 +482,26 @@ def main(argv: list[str] | None = None) -> int:
         with open(live_log, 'w') as log_file:
             live = subprocess.Popen(node_command('live_view', {'port': args.live}),
                                     env=graph_env(domain), stdout=log_file,
-                                    stderr=subprocess.STDOUT)
+                                    stderr=subprocess.STDOUT, preexec_fn=_die_with_parent)
         print(f'  live view: Foxglove -> open connection -> ws://127.0.0.1:{args.live} '
               f'(layout: config/foxglove_layout.json; log {live_log})')
+    previous = {sig: signal.signal(sig, _on_stop_signal) for sig in (signal.SIGTERM,
+                                                                      signal.SIGHUP)}
     try:
         return _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
                          defaults, options)
+    except (Stopped, KeyboardInterrupt) as exc:
+        # run_separate's clean-up has stopped every child with SIGINT (the recorders
+        # finished their files) by the time this runs.
+        signum = exc.signum if isinstance(exc, Stopped) else signal.SIGINT
+        print(f'run_graph: stopped by {signal.Signals(signum).name}; every node stopped, the '
+              f'recordings so far are in {out}', file=sys.stderr)
+        return 128 + int(signum)
     finally:
         if live is not None:
             _stop(live, 5.0)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio, defaults,

@@ -1,0 +1,74 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""Signals to run_graph: every child stops (even after SIGKILL) and the recordings read back."""
+import os
+from pathlib import Path
+import signal
+import subprocess
+import time
+
+from graph_support import ros_env  # noqa: F401 - fixture
+import pytest
+
+from mr_suspension_control.recording import read_summary
+
+
+def _children(pid):
+    out = []
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / 'stat').read_text().rsplit(')', 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def _alive(pid):
+    try:
+        state = (Path('/proc') / str(pid) / 'stat').read_text().rsplit(')', 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != 'Z'
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT, signal.SIGHUP,
+                                    signal.SIGKILL])
+def test_a_signal_leaves_no_child_and_readable_recordings(signum, tmp_path, ros_env):  # noqa
+    out = tmp_path / 'run'
+    proc = subprocess.Popen(['run_graph', '--mode', 'realtime', '--laws', 'passive',
+                             '--duration', '600', '--out', str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=dict(os.environ))
+    kids = []
+    try:
+        plant_log = out / 'logs' / 'passive_plant_node.log'
+        deadline = time.monotonic() + 60
+        while not (plant_log.is_file() and 'peers matched' in plant_log.read_text()):
+            assert proc.poll() is None, proc.stdout.read()
+            assert time.monotonic() < deadline, 'the graph did not start'
+            time.sleep(0.2)
+        time.sleep(1.0)
+        kids = _children(proc.pid)
+        assert len(kids) >= 3  # recorder, controller, plant (the inverse is idle but runs)
+        proc.send_signal(signum)
+        code = proc.wait(40)
+        if signum == signal.SIGKILL:
+            assert code == -signal.SIGKILL
+        else:
+            assert code == 128 + signum, proc.stdout.read()
+        deadline = time.monotonic() + 20
+        while any(_alive(k) for k in kids) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not [k for k in kids if _alive(k)], 'a child of run_graph outlived it'
+        summary = read_summary(out / 'passive' / 'passive.mcap')  # the recorder finished it
+        assert summary['topics']['/body/velocity']['count'] > 100
+    finally:
+        for pid in [proc.pid, *kids]:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        proc.wait(10)

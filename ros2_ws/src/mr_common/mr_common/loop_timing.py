@@ -135,6 +135,7 @@ class RealtimeHold:
         self.command_stamp = -1                  # stamp of the sample it answers
         self.command_rx_ns: int | None = None
         self.last_stamp = -1                     # stamp of the last sample published
+        self.blocked = False                     # commands are refused: fail-safe each step
         self._sent: dict[int, int] = {}
         self._order: deque[int] = deque()
 
@@ -179,10 +180,11 @@ class RealtimeHold:
         Counts the step as stale (and as a fallback) where it applies.
         """
         stats = self.stats
-        if self.command_rx_ns is None or now_ns - self.command_rx_ns > self.timeout_ns:
+        if (self.blocked or self.command_rx_ns is None
+                or now_ns - self.command_rx_ns > self.timeout_ns):
             stats.fallback += 1
             stats.stale += 1
-            if self.command_rx_ns is None:  # the peers have not answered yet
+            if self.command_rx_ns is None and not self.blocked:  # no peer has answered yet
                 stats.startup_fallback += 1
             return self.failsafe_current
         if self.command_stamp != self.last_stamp:

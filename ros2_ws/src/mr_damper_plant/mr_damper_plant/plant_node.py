@@ -57,6 +57,7 @@ from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
+from mr_common.publisher_guard import PublisherGuard
 from mr_common.publishing import CountingPublisher
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
 from rclpy.clock import Clock, ClockType
@@ -103,8 +104,11 @@ PLANT_PARAMS = (
              range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
     cp.Param('publish_clock', 'auto', 'lockstep: publish the absolute /clock (auto: only in the '
-            'root namespace, since /clock must have one publisher and a namespaced plant is one '
-            'corner of a car)', choices=('auto', 'true', 'false')),
+             'root namespace, since /clock must have one publisher and a namespaced plant is one '
+             'corner of a car)', choices=('auto', 'true', 'false')),
+    cp.Param('max_command_publishers', 1, 'publishers damper/current_command may have (the '
+             'inverse, or the controller for a current law); more = a hijack: every command '
+             'is refused and the fail-safe current held (0 = not watched)', range=(0, 100)),
 ) + REALTIME_PARAMS
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
@@ -197,6 +201,7 @@ class PlantNode(Node):
         self._sub = self.create_subscription(
             Vector3Stamped, t.CURRENT_COMMAND, wire.guarded(self._on_command, self._malformed),
             t.control_qos(), raw=True)
+        self.guard = PublisherGuard(self, {self._sub.topic_name: p['max_command_publishers']})
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._phase = _WAITING
         self._created_ns = time.monotonic_ns()
@@ -229,6 +234,7 @@ class PlantNode(Node):
 
     def _supervise(self) -> None:
         now = time.monotonic_ns()
+        self.hold.blocked = self.guard.check()
         if self._phase == _WAITING:
             if self._peers_ready():
                 if self._matched_ns is None:
@@ -316,6 +322,14 @@ class PlantNode(Node):
             return
         current = min(current, self.current_max_A)
         now = time.monotonic_ns()
+        if self.guard.refuses(self._sub.topic_name):
+            # Hijacked: no command is applied. Lockstep steps on with the fail-safe current
+            # (counted a fallback), realtime holds it (RealtimeHold.blocked).
+            if self.lockstep and self._phase == _RUNNING and self.gate.offer(stamp, now):
+                self.stats.fallback += 1
+                self.stats.stale += 1
+                self._lockstep_advance(self.gate.failsafe_current)
+            return
         if self._phase != _RUNNING:
             stats.late += 1
             self._late(stamp)
@@ -378,6 +392,7 @@ class PlantNode(Node):
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
                     'current_max_A': self.current_max_A, 'malformed': self.malformed,
                     'diverged_at_step': -1 if self.diverged_at is None else self.diverged_at,
+                    **self.guard.report(),
                     diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted,
                     'level': loop_timing.LEVEL_NAMES[self.health.level],
                     'worst_level': loop_timing.LEVEL_NAMES[self.health.worst],
@@ -393,7 +408,7 @@ class PlantNode(Node):
             return
         done = self._phase == _DONE
         level = self.health.update(self.stats) if self._phase != _WAITING else loop_timing.OK
-        if self.exit_code != 0:
+        if self.exit_code != 0 or self.guard.hijacked:
             level = self.health.worst = loop_timing.ERROR
         status = diag.diagnostic_status(self.get_fully_qualified_name(), 'mr_damper_plant',
                                         self.report(), message='complete' if done else

@@ -48,7 +48,7 @@ class GraphConfig:
     gains_profile: str | None = None
     damper_yaml: str | None = None
     quarter_car_yaml: str | None = None
-    with_inverse: bool = True            #: start the inverse node (needed by force laws)
+    with_inverse: bool = False           #: start the inverse node for a current law too
     settle_s: float | None = None
     #: realtime options (mr_common.runner.REALTIME_PARAMS) of the loop nodes, not the recorder
     realtime: dict[str, Any] = field(default_factory=dict)

@@ -468,7 +468,7 @@ def main(argv: list[str] | None = None) -> int:
     base = GraphConfig(mode=args.mode, duration_s=args.duration, loop_rate_hz=rate,
                        road=args.road, seed=args.seed, speed_m_per_s=speed,
                        installation_ratio=ratio, weights=args.weights,
-                       gains_profile=args.gains_profile, with_inverse=have_inverse,
+                       gains_profile=args.gains_profile, with_inverse=False,
                        realtime={k: v for k, v in options.items()
                                  if v not in (0, False, '', -1)})
     records: dict[str, Path] = {}

@@ -227,3 +227,67 @@ def test_malformed_bytes_never_kill_a_node_and_are_counted(ros_env, weights):  #
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown(context=ctx)
+
+
+class Hijacker(Node):
+    """A second publisher on damper/current_command answering every state with 1.0 A."""
+
+    def __init__(self, context):
+        super().__init__('hijacker', context=context)
+        self.pub = self.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, t.publisher_qos())
+        self.sent = 0
+        self.create_subscription(Vector3Stamped, t.DAMPER_STATE, self.answer, t.control_qos())
+
+    def answer(self, state):
+        m = Vector3Stamped()
+        m.header.stamp = state.header.stamp
+        m.vector.x = 1.0
+        self.pub.publish(m)
+        self.sent += 1
+
+
+def test_a_second_command_publisher_never_drives_the_damper(ros_env):  # noqa: F811
+    """While a hijacker publishes, every step takes the fail-safe current; then normal again."""
+    ctx = Context()
+    rclpy.init(context=ctx)
+    nodes = []
+    executor = None
+    try:
+        controller = ControllerNode(context=ctx, parameter_overrides=[
+            Parameter('law', value='skyhook')])
+        hijacker = Hijacker(ctx)
+        plant = PlantNode(context=ctx, parameter_overrides=[
+            Parameter('mode', value='lockstep'), Parameter('duration_s', value=1.5),
+            Parameter('min_subscribers', value=1), Parameter('settle_s', value=0.2),
+            Parameter('lockstep_timeout_ms', value=2000.0)])
+        nodes = [controller, hijacker, plant]
+        executor = EventsExecutor(context=ctx)
+        for node in nodes:
+            executor.add_node(node)
+        at_leave = {}
+        while not plant.done.done():
+            executor.spin_until_future_complete(plant.done, timeout_sec=0.05)
+            if hijacker in nodes and plant.stats.steps >= 500:
+                at_leave = {'steps': plant.stats.steps, 'fallback': plant.stats.fallback,
+                            'level': plant.health.worst, 'extra': dict(plant.guard.extra)}
+                executor.remove_node(hijacker)
+                hijacker.destroy_node()
+                nodes.remove(hijacker)
+        s = plant.stats
+        # While it was there: detected, named, ERROR, and not one step took its 1.0 A.
+        assert at_leave['extra'] and any('hijacker' in n for n in
+                                          next(iter(at_leave['extra'].values())))
+        assert at_leave['level'] == 2  # ERROR
+        assert at_leave['fallback'] >= at_leave['steps'] - 2  # (the first check takes 20 ms)
+        assert plant.guard.refused > 0 and plant.guard.detections == 1
+        # Once it left: the legitimate answers drive the damper again.
+        assert s.steps == 1500
+        assert s.fallback - at_leave['fallback'] < 50
+        assert not plant.guard.hijacked
+        assert plant.report()['hijack_detections'] == 1
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        if executor is not None:
+            executor.shutdown()
+        rclpy.try_shutdown(context=ctx)

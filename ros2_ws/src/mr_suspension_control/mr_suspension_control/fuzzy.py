@@ -11,6 +11,13 @@ and evaluated there on a regular grid; the loop then reads that surface with
 bilinear interpolation (:class:`FuzzySurface`), which differs from
 scikit-fuzzy's own centroid by well under 0.01 (a test bounds it) and costs
 nanoseconds instead of the 0.7-19 ms of one ``compute()``.
+
+The paper's output sets have a defect: the centroid of ZE alone is 1/9 =
+0.11, so the output never falls below 0.11 and the law always adds damping.
+``full_range=True`` builds the repaired variant: the same rules and input
+sets, the output sets symmetric triangles centred on 0, 1/3, 2/3 and 1 on the
+extended universe [-1/3, 4/3] (shouldered sets), so ZE alone defuzzifies to
+0 (no added force) and B alone to 1.
 """
 from __future__ import annotations
 
@@ -25,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ['INPUT_SETS', 'OUTPUT_SETS', 'RULE_TABLE', 'build_skfuzzy_system', 'skfuzzy_output',
-           'FuzzySurface', 'default_surface', 'SURFACE_POINTS']
+           'FuzzySurface', 'default_surface', 'full_range_surface', 'SURFACE_POINTS']
 
 INPUT_SETS = ('NB', 'NS', 'ZE', 'PS', 'PB')
 OUTPUT_SETS = ('ZE', 'S', 'M', 'B')
@@ -35,6 +42,10 @@ _INPUT_TRIANGLES = ((-1.0, -1.0, -0.5), (-1.0, -0.5, 0.0), (-0.5, 0.0, 0.5), (0.
 #: Triangles of the output sets on [0, 1].
 _OUTPUT_TRIANGLES = ((0.0, 0.0, 1 / 3), (0.0, 1 / 3, 2 / 3), (1 / 3, 2 / 3, 1.0),
                      (2 / 3, 1.0, 1.0))
+#: Full-range variant: symmetric triangles on [-1/3, 4/3], so ZE means no added force.
+_FULL_RANGE_UNIVERSE = (-1 / 3, 4 / 3)
+_FULL_RANGE_TRIANGLES = ((-1 / 3, 0.0, 1 / 3), (0.0, 1 / 3, 2 / 3), (1 / 3, 2 / 3, 1.0),
+                         (2 / 3, 1.0, 4 / 3))
 #: Table 3: RULE_TABLE[i][j] is the output set for V_s = INPUT_SETS[i], V_rel = INPUT_SETS[j].
 RULE_TABLE = (
     ('B', 'M', 'S', 'ZE', 'ZE'),
@@ -48,11 +59,12 @@ SURFACE_POINTS = 101
 _UNIVERSE_POINTS = 201  # resolution of scikit-fuzzy's universes
 
 
-def build_skfuzzy_system():
+def build_skfuzzy_system(full_range: bool = False):
     """The controller as a scikit-fuzzy ``ControlSystemSimulation``.
 
     Antecedents ``body_velocity`` and ``relative_velocity`` (scaled, on
-    [-1, 1]), consequent ``damping_factor`` on [0, 1].
+    [-1, 1]), consequent ``damping_factor`` on [0, 1] (the paper's sets) or,
+    with ``full_range``, on [-1/3, 4/3] with the shouldered sets (output in [0, 1]).
     """
     import skfuzzy as fuzz
     from skfuzzy import control as ctrl
@@ -60,25 +72,28 @@ def build_skfuzzy_system():
     universe = np.linspace(-1.0, 1.0, _UNIVERSE_POINTS)
     body = ctrl.Antecedent(universe, 'body_velocity')
     relative = ctrl.Antecedent(universe, 'relative_velocity')
-    factor = ctrl.Consequent(np.linspace(0.0, 1.0, _UNIVERSE_POINTS), 'damping_factor',
+    lo, hi = _FULL_RANGE_UNIVERSE if full_range else (0.0, 1.0)
+    points = _UNIVERSE_POINTS if not full_range else 2 * (_UNIVERSE_POINTS - 1) * 5 // 6 + 1
+    factor = ctrl.Consequent(np.linspace(lo, hi, points), 'damping_factor',
                              defuzzify_method='centroid')
+    triangles = _FULL_RANGE_TRIANGLES if full_range else _OUTPUT_TRIANGLES
     for variable in (body, relative):
         for name, tri in zip(INPUT_SETS, _INPUT_TRIANGLES):
             variable[name] = fuzz.trimf(variable.universe, list(tri))
-    for name, tri in zip(OUTPUT_SETS, _OUTPUT_TRIANGLES):
+    for name, tri in zip(OUTPUT_SETS, triangles):
         factor[name] = fuzz.trimf(factor.universe, list(tri))
     rules = [ctrl.Rule(body[INPUT_SETS[i]] & relative[INPUT_SETS[j]], factor[RULE_TABLE[i][j]])
              for i in range(5) for j in range(5)]
     return ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
 
 
-def skfuzzy_output(scaled_body_velocity: ArrayLike, scaled_relative_velocity: ArrayLike
-                   ) -> NDArray[np.float64]:
+def skfuzzy_output(scaled_body_velocity: ArrayLike, scaled_relative_velocity: ArrayLike,
+                   full_range: bool = False) -> NDArray[np.float64]:
     """scikit-fuzzy's own centroid output for inputs already scaled into [-1, 1]."""
     body = np.clip(np.asarray(scaled_body_velocity, dtype=float), -1.0, 1.0)
     relative = np.clip(np.asarray(scaled_relative_velocity, dtype=float), -1.0, 1.0)
     shape = np.broadcast_shapes(body.shape, relative.shape)
-    sim = build_skfuzzy_system()
+    sim = build_skfuzzy_system(full_range)
     with warnings.catch_warnings():
         # scikit-fuzzy 0.5.0 calls np.maximum with three positional arguments (numpy 2.4).
         warnings.simplefilter('ignore', DeprecationWarning)
@@ -114,10 +129,11 @@ class FuzzySurface:
                 + (1 - fu) * fv * t[i, j + 1] + fu * fv * t[i + 1, j + 1])
 
 
-def _definition_key(points: int) -> str:
+def _definition_key(points: int, full_range: bool = False) -> str:
     """Hash of everything the surface depends on, so a cached copy is never stale."""
     import skfuzzy
-    text = repr((_INPUT_TRIANGLES, _OUTPUT_TRIANGLES, RULE_TABLE, _UNIVERSE_POINTS, points,
+    sets = (_FULL_RANGE_UNIVERSE, _FULL_RANGE_TRIANGLES) if full_range else _OUTPUT_TRIANGLES
+    text = repr((_INPUT_TRIANGLES, sets, RULE_TABLE, _UNIVERSE_POINTS, points,
                  skfuzzy.__version__))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -126,8 +142,8 @@ def _cache_dir() -> Path:
     return Path(os.environ.get('XDG_CACHE_HOME', Path.home() / '.cache')) / 'mrsus'
 
 
-@lru_cache(maxsize=1)
-def default_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
+@lru_cache(maxsize=4)
+def default_surface(points: int = SURFACE_POINTS, full_range: bool = False) -> FuzzySurface:
     """The scikit-fuzzy system evaluated once on a ``points`` x ``points`` grid.
 
     Building takes 2-9 s, so the values are kept in ``$XDG_CACHE_HOME/mrsus``
@@ -135,7 +151,7 @@ def default_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
     scikit-fuzzy version); a missing, unreadable or mismatched cache is rebuilt.
     """
     grid = np.linspace(-1.0, 1.0, points)
-    path = _cache_dir() / f'fuzzy_surface_{_definition_key(points)}.npy'
+    path = _cache_dir() / f'fuzzy_surface_{_definition_key(points, full_range)}.npy'
     values = None
     try:
         cached = np.load(path, allow_pickle=False)
@@ -145,7 +161,7 @@ def default_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
         pass
     if values is None:
         body, relative = np.meshgrid(grid, grid, indexing='ij')
-        values = skfuzzy_output(body, relative)
+        values = skfuzzy_output(body, relative, full_range)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             temporary = path.with_suffix(f'.{os.getpid()}.tmp.npy')
@@ -156,3 +172,8 @@ def default_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
     values = np.array(values, dtype=float)
     values.setflags(write=False)
     return FuzzySurface(grid=grid, values=values)
+
+
+def full_range_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
+    """The repaired variant's surface (output sets whose ZE means no added force)."""
+    return default_surface(points, full_range=True)

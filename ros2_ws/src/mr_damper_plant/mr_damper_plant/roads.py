@@ -141,15 +141,21 @@ def _dip(time_s: NDArray[np.float64], start_s: float, length_s: float, height_m:
 
 def pothole_road(speed_m_per_s: float = 20.0, duration_s: float = 10.0, dt_s: float = 1e-3,
                  seed: int | Sequence[int] = 0, shape: PotholeShape = PotholeShape(),
-                 base_class: str | None = 'C') -> NDArray[np.float64]:
-    """A potholed road: an ISO 8608 road of ``base_class`` (None: flat) with one pothole."""
+                 base_class: str | None = 'C', base_scale: float = 1.0) -> NDArray[np.float64]:
+    """A potholed road: an ISO 8608 road of ``base_class`` (None: flat) with one pothole.
+
+    ``base_scale`` multiplies the base road's heights, i.e. its G_d(n0) is
+    ``base_scale ** 2`` times the class's (the study's Table 5 fit uses it).
+    """
+    if not (np.isfinite(base_scale) and base_scale >= 0):
+        raise ValueError(f'base_scale must be a finite number >= 0, got {base_scale}')
     n_steps = _check_timing(speed_m_per_s, duration_s, dt_s)
     time_s = np.arange(n_steps + 1) * dt_s
     hole = -_dip(time_s, shape.start_s, shape.length_m / speed_m_per_s, shape.depth_m)
     if base_class is None:
         seeds, batched = _seeds(seed)
         return np.tile(hole, (len(seeds), 1)) if batched else hole
-    return iso8608_road(base_class, speed_m_per_s, duration_s, dt_s, seed) + hole
+    return base_scale * iso8608_road(base_class, speed_m_per_s, duration_s, dt_s, seed) + hole
 
 
 def bump_road(height_m: float = 0.05, length_m: float = 0.5, start_s: float = 1.0,

@@ -1,24 +1,35 @@
-"""The study: the paper's Tables 4 and 5 reproduced, explained and beaten (``run_study``).
+"""The study: the paper's Tables 4 and 5 reproduced, explained and bounded (``run_study``).
 
-For each profile (``as_printed``: the paper's damper at installation ratio 1;
-``paper_calibrated``: installation ratio and speed fitted so that passive
-matches the paper's Table 4 passive row) and each road (``iso8608_C``,
-``pothole``) it evaluates passive, on-off skyhook, the fuzzy skyhook at the
-paper's gains and at gains tuned here by the grey wolf optimiser, a clipped
-optimal semi-active reference, and our own law, on the same road seeds, and
-writes ``study.json``, ``report.md`` and PNG figures.
+Profiles (how the unknown installation is calibrated): ``as_printed`` (the
+paper's damper at installation ratio 1, speed fitted), ``paper_calibrated``
+(speed and installation ratio fitted to the paper's Table 4 passive row) and
+``paper_calibrated_c0`` (speed and a scale of the damper's viscous c0(I)
+fitted at ratio 1). Roads: ``iso8608_C``, ``pothole`` (base roughness and the
+pothole's depth and length fitted per profile to Table 5's passive row) and
+``pothole_class_c`` (the former road: class C plus a 60 mm x 0.6 m pothole,
+kept as a documented alternative).
 
-The optimiser and the profile fit use the compiled loop of :mod:`.fast_loop`;
-the tables come from the NumPy reference loop of :mod:`.simulate` (with time
-histories, Wk weighting and VDV), and the study records how far the two differ.
+Laws: passive, on-off skyhook, the fuzzy skyhook at the paper's gains and
+GWO-tuned (the faithful output sets, and the full-range variant whose ZE
+means no added force), the clipped skyhook heuristic, our band skyhook, and
+two references of :mod:`.references`: a causal MPC without preview (the
+strongest causal law made here) and a clairvoyant current trajectory
+optimised with the whole road known (the best found, a local optimum).
+
+Every independent cell (profile fits, pothole fits, GWO runs, evaluation
+cells, MPC and clairvoyant runs) runs on Dask distributed: an embedded local
+cluster by default, or an existing cluster with ``--scheduler ADDRESS``; the
+cells are deterministic, so the results are the same either way.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -26,17 +37,22 @@ import numpy as np
 from scipy import optimize
 
 from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.params import QuarterCarParams, load_damper, load_quarter_car
-from mr_damper_plant.roads import make_road
+from mr_damper_plant.metrics import ride_metrics
+from mr_damper_plant.params import DamperParams, QuarterCarParams, load_damper, load_quarter_car
+from mr_damper_plant.roads import PotholeShape, make_road, pothole_road
 
 from .controllers import (DEFAULT_SKYHOOK_DAMPING, PAPER_GAINS, make_controller,
                           passive_force_estimate)
 from .fast_loop import LoopModel, evaluate, inverse_arrays
+from .fuzzy import default_surface, full_range_surface
 from .gains import default_gains_path, write_gains_file
 from .gwo import grey_wolf_optimize
+from .references import (ExactLoopModel, MpcSettings, clairvoyant_currents, run_mpc,
+                         with_c0_scale)
 from .simulate import NumericalInverse, simulate_closed_loop
 
-__all__ = ['PAPER_TABLES', 'StudyConfig', 'run_study', 'main']
+__all__ = ['PAPER_TABLES', 'StudyConfig', 'run_study', 'main', 'PROFILES', 'ROADS',
+           'CONTROLLERS', 'HEADLINE_LAW']
 
 #: The paper's Table 4 (class C) and Table 5 (pothole): RMS accel (m/s^2), deflection (m),
 #: dynamic tyre load (N) for passive, traditional skyhook and GWO fuzzy skyhook.
@@ -46,17 +62,31 @@ PAPER_TABLES = {
     'pothole': {'passive': (1.3388, 0.0110, 737.9775), 'skyhook': (1.2352, 0.0092, 695.6184),
                 'fuzzy_gwo': (1.0356, 0.0093, 680.7965)},
 }
-ROADS = ('iso8608_C', 'pothole')
-CONTROLLERS = ('passive', 'skyhook', 'fuzzy_paper_gains', 'fuzzy_gwo', 'clipped_optimal', 'ours')
+PROFILES = ('as_printed', 'paper_calibrated', 'paper_calibrated_c0')
+#: ``pothole`` is fitted to Table 5; ``pothole_class_c`` is the former, harsher road.
+ROADS = ('iso8608_C', 'pothole', 'pothole_class_c')
+#: Roads the two references (causal MPC, clairvoyant) are computed on.
+REFERENCE_ROADS = ('iso8608_C', 'pothole')
+CONTROLLERS = ('passive', 'skyhook', 'fuzzy_paper_gains', 'fuzzy_gwo', 'fuzzy_gwo_full_range',
+               'clipped_optimal', 'ours')
+REFERENCES = ('causal_mpc', 'clairvoyant')
+#: The project's recommended law (its name in study.json).
+HEADLINE_LAW = 'ours'
 METRICS = ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'wk_rms_accel', 'vdv')
 FUZZY_BOUNDS = ((1.0, 1.0, 1.0), (10.0, 10.0, 10.0))
 OURS_BOUNDS = ((0.0, 0.0), (30000.0, 6000.0))
 CLIPPED_DAMPING_GRID = (2000.0, 4000.0, 6000.0, 9000.0, 13000.0)
+#: Causal MPC settings tried on the tuning seeds (horizon 40 ms, 11 current levels).
+MPC_GRID = tuple(MpcSettings(40, 11, 1, c, 0, 0.0, 0.0, w)
+                 for c in (6000.0, 12000.0) for w in (1e4, 3e4, 1e5))
+#: The Table 5 pothole fit: start time (s) and bounds of (base scale, depth m, length m).
+POTHOLE_START_S = 2.0
+POTHOLE_FIT_BOUNDS = ((0.2, 0.002, 0.1), (1.5, 0.25, 6.0))
 
 
 @dataclass(frozen=True)
 class StudyConfig:
-    """What the study runs; ``quick()`` is the reduced version for tests."""
+    """What the study runs; ``quick_config()`` and ``tiny_config()`` are reduced versions."""
 
     duration_s: float = 11.0
     settle_s: float = 1.0
@@ -66,261 +96,544 @@ class StudyConfig:
     gwo_population: int = 30
     gwo_iterations: int = 200
     gwo_seed: int = 0
+    gwo_restarts: int = 1
     skyhook_on_current_A: float = 1.0
     fit_speed_bounds: tuple[float, float] = (5.0, 40.0)
     fit_ratio_bounds: tuple[float, float] = (0.3, 1.0)
+    fit_c0_scale_bounds: tuple[float, float] = (0.1, 1.5)
+    fit_max_nfev: int = 40
+    profiles: tuple[str, ...] = PROFILES
+    clairvoyant_seeds: int | None = None  #: None: every evaluation seed
+    clairvoyant_window: int = 600
+    clairvoyant_commit: int = 300
+    clairvoyant_tol: float = 1e-6
     quick: bool = False
 
     @classmethod
     def quick_config(cls) -> 'StudyConfig':
         return cls(duration_s=4.0, settle_s=1.0, eval_seeds=(100, 101, 102), tune_seeds=(0,),
-                   gwo_population=8, gwo_iterations=6, quick=True)
+                   gwo_population=8, gwo_iterations=6, fit_max_nfev=8, clairvoyant_seeds=1,
+                   clairvoyant_window=300, clairvoyant_commit=200, quick=True)
+
+    @classmethod
+    def tiny_config(cls) -> 'StudyConfig':
+        """For the engine test: one profile, 2 s roads, two seeds, a token optimiser."""
+        return cls(duration_s=2.0, settle_s=0.5, eval_seeds=(100, 101), tune_seeds=(0,),
+                   gwo_population=4, gwo_iterations=2, fit_max_nfev=3,
+                   profiles=('paper_calibrated',), clairvoyant_seeds=1,
+                   clairvoyant_window=150, clairvoyant_commit=100, clairvoyant_tol=1e-4,
+                   quick=True)
 
 
-def _roads(name: str, speed: float, seeds: Sequence[int], cfg: StudyConfig) -> np.ndarray:
+# --------------------------------------------------------------------------- plant of a profile
+@dataclass(frozen=True)
+class Plant:
+    """A profile's plant: speed, car (with its ratio), damper (with its c0 scale)."""
+
+    speed_m_per_s: float
+    car: QuarterCarParams
+    damper_params: DamperParams
+    c0_scale: float = 1.0
+
+    @property
+    def damper(self) -> BoucWenDamper:
+        return BoucWenDamper(self.damper_params)
+
+    @property
+    def exact_inverse(self) -> bool:
+        """The Elman network was trained on the unscaled damper only."""
+        return self.c0_scale != 1.0
+
+
+@lru_cache(maxsize=1)
+def _elman():
+    from mr_inverse_model.runtime import load_inverse
+    return load_inverse()
+
+
+def _loop_model(plant: Plant, cfg: StudyConfig, full_range: bool = False):
+    surface = full_range_surface() if full_range else default_surface()
+    if plant.exact_inverse:
+        return ExactLoopModel(plant.car, plant.damper, cfg.dt_s, surface)
+    return LoopModel(plant.car, plant.damper, inverse_arrays(_elman()), dt_s=cfg.dt_s,
+                     surface=surface)
+
+
+def _inverse(plant: Plant, cfg: StudyConfig):
+    return NumericalInverse(plant.damper, cfg.dt_s) if plant.exact_inverse else _elman()
+
+
+def _roads(name: str, speed: float, seeds: Sequence[int], cfg: StudyConfig,
+           pothole: dict[str, float] | None = None) -> np.ndarray:
+    if name == 'pothole':
+        if pothole is None:
+            raise ValueError('the fitted pothole road needs its fit')
+        shape = PotholeShape(pothole['depth_m'], pothole['length_m'], POTHOLE_START_S)
+        return np.atleast_2d(pothole_road(speed, cfg.duration_s, cfg.dt_s, list(seeds), shape,
+                                          'C', pothole['base_scale']))
+    if name == 'pothole_class_c':
+        name = 'pothole'
     return np.atleast_2d(make_road(name, speed, cfg.duration_s, cfg.dt_s, list(seeds)))
 
 
-def _model(car: QuarterCarParams, damper: BoucWenDamper, inverse, cfg: StudyConfig) -> LoopModel:
-    return LoopModel(car, damper, inverse_arrays(inverse), dt_s=cfg.dt_s)
+# --------------------------------------------------------------------------- cells
+def fit_profile_cell(name: str, cfg: StudyConfig) -> dict[str, Any]:
+    """Speed and the profile's installation unknown whose passive best matches Table 4.
 
-
-def fit_profile(damper: BoucWenDamper, base_car: QuarterCarParams, inverse, cfg: StudyConfig,
-                fit_ratio: bool) -> tuple[float, float, dict[str, Any]]:
-    """Speed (and installation ratio) whose passive figures best match Table 4's passive row.
-
-    Least squares on the log ratios of the three RMS figures to the paper's,
-    over the tuning road seeds (class C). Returns (speed, ratio, details).
+    Least squares on the log ratios of the three RMS figures to the paper's
+    passive row, over the tuning road seeds (class C). ``as_printed`` fits the
+    speed only; ``paper_calibrated`` the speed and installation ratio;
+    ``paper_calibrated_c0`` the speed and a scale of c0(I) at ratio 1.
     """
+    base_car = load_quarter_car()
+    base_damper = BoucWenDamper(load_damper())
     target = np.log(np.array(PAPER_TABLES['iso8608_C']['passive']))
+    lo, hi = cfg.fit_speed_bounds
+    second = {'paper_calibrated': 'installation_ratio',
+              'paper_calibrated_c0': 'c0_scale'}.get(name)
+
+    def plant_of(theta) -> Plant:
+        ratio, scale = base_car.installation_ratio, 1.0
+        if second == 'installation_ratio':
+            ratio = float(theta[1])
+        elif second == 'c0_scale':
+            scale = float(theta[1])
+        damper = with_c0_scale(base_damper, scale) if scale != 1.0 else base_damper
+        return Plant(float(theta[0]), replace(base_car, installation_ratio=ratio),
+                     damper.params, scale)
 
     def residual(theta: np.ndarray) -> np.ndarray:
-        speed = theta[0]
-        ratio = theta[1] if fit_ratio else base_car.installation_ratio
-        car = replace(base_car, installation_ratio=ratio)
-        roads = _roads('iso8608_C', speed, cfg.tune_seeds, cfg)
-        figures = evaluate(_model(car, damper, inverse, cfg), 'passive', np.zeros((1, 0)),
-                           roads, cfg.settle_s)[0, :3]
+        plant = plant_of(theta)
+        model = LoopModel(plant.car, plant.damper, inverse_arrays(_elman()), dt_s=cfg.dt_s)
+        roads = _roads('iso8608_C', plant.speed_m_per_s, cfg.tune_seeds, cfg)
+        figures = evaluate(model, 'passive', np.zeros((1, 0)), roads, cfg.settle_s)[0, :3]
         return np.log(figures) - target
 
-    lo, hi = cfg.fit_speed_bounds
-    if fit_ratio:
+    if second == 'installation_ratio':
         starts = [(16.0, 0.6), (25.0, 0.8), (10.0, 0.45)]
         bounds = ([lo, cfg.fit_ratio_bounds[0]], [hi, cfg.fit_ratio_bounds[1]])
+    elif second == 'c0_scale':
+        starts = [(16.0, 0.4), (25.0, 0.7), (10.0, 0.25)]
+        bounds = ([lo, cfg.fit_c0_scale_bounds[0]], [hi, cfg.fit_c0_scale_bounds[1]])
     else:
         starts = [(15.0,), (25.0,)]
         bounds = ([lo], [hi])
     best = None
     for start in starts:
         res = optimize.least_squares(residual, start, bounds=bounds, diff_step=1e-3,
-                                     max_nfev=40 if not cfg.quick else 8)
+                                     max_nfev=cfg.fit_max_nfev)
         if best is None or res.cost < best.cost:
             best = res
-    speed = float(best.x[0])
-    ratio = float(best.x[1]) if fit_ratio else base_car.installation_ratio
+    plant = plant_of(best.x)
     relative_error = (np.exp(best.fun) - 1.0).tolist()
-    return speed, ratio, {'relative_error_vs_paper_passive': dict(zip(
-        ('rms_body_accel', 'rms_deflection', 'rms_tire_load'), relative_error)),
-        'fitted': ['speed_m_per_s'] + (['installation_ratio'] if fit_ratio else [])}
+    return {'plant': plant, 'fit': {
+        'relative_error_vs_paper_passive': dict(zip(
+            ('rms_body_accel', 'rms_deflection', 'rms_tire_load'), relative_error)),
+        'fitted': ['speed_m_per_s'] + ([second] if second else [])}}
 
 
-def tune_fuzzy(model: LoopModel, roads: np.ndarray, cfg: StudyConfig, progress: bool):
-    """GWO on K_a, K_v, K_u in [1, 10] for the lowest RMS body acceleration (Eq. 12)."""
-    def fitness(wolves: np.ndarray) -> np.ndarray:
-        params = np.column_stack([wolves, np.full(len(wolves), DEFAULT_SKYHOOK_DAMPING)])
-        return evaluate(model, 'fuzzy', params, roads, cfg.settle_s)[:, 0]
-    return grey_wolf_optimize(fitness, *FUZZY_BOUNDS, population=cfg.gwo_population,
-                              iterations=cfg.gwo_iterations, seed=cfg.gwo_seed,
-                              progress=progress, description='GWO fuzzy')
+def fit_pothole_cell(fitted: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
+    """Base roughness scale, pothole depth and length whose passive best matches Table 5.
+
+    The pothole is a (1 - cos) dip entered at 2 s on a class C road whose
+    heights are scaled by ``base_scale`` (G_d(n0) x base_scale^2); least
+    squares on the log ratios of the three passive RMS figures, tuning seeds.
+    """
+    plant: Plant = fitted['plant']
+    target = np.log(np.array(PAPER_TABLES['pothole']['passive']))
+    model = LoopModel(plant.car, plant.damper, inverse_arrays(_elman()), dt_s=cfg.dt_s)
+
+    def residual(theta):
+        spec = dict(zip(('base_scale', 'depth_m', 'length_m'), (float(v) for v in theta)))
+        roads = _roads('pothole', plant.speed_m_per_s, cfg.tune_seeds, cfg, spec)
+        figures = evaluate(model, 'passive', np.zeros((1, 0)), roads, cfg.settle_s)[0, :3]
+        return np.log(figures) - target
+
+    best = None
+    for start in ((0.8, 0.03, 0.6), (0.6, 0.08, 1.5), (0.9, 0.01, 0.3)):
+        res = optimize.least_squares(residual, start, bounds=POTHOLE_FIT_BOUNDS, diff_step=1e-3,
+                                     x_scale=(0.1, 0.01, 0.1), max_nfev=cfg.fit_max_nfev)
+        if best is None or res.cost < best.cost:
+            best = res
+    spec = dict(zip(('base_scale', 'depth_m', 'length_m'), (float(v) for v in best.x)))
+    spec['start_s'] = POTHOLE_START_S
+    spec['base_gd_n0_m3'] = 256e-6 * spec['base_scale'] ** 2
+    spec['relative_error_vs_paper_passive'] = dict(zip(
+        ('rms_body_accel', 'rms_deflection', 'rms_tire_load'), (np.exp(best.fun) - 1).tolist()))
+    return spec
 
 
-def tune_ours(model: LoopModel, roads: np.ndarray, passive: np.ndarray, cfg: StudyConfig,
-              progress: bool):
-    """GWO on our law's sky/groundhook dampings: lowest RMS acceleration with deflection and
-    tyre load held at or below 99.5 % of passive (a penalty outside)."""
-    limit = 0.995 * passive[1:3]
+def gwo_cell(fitted: dict[str, Any], law: str, restart: int, cfg: StudyConfig
+             ) -> dict[str, Any]:
+    """One GWO run (restart ``restart``) for ``law``: fuzzy, fuzzy_full_range or ours.
 
-    def fitness(wolves: np.ndarray) -> np.ndarray:
-        figures = evaluate(model, 'ours', wolves, roads, cfg.settle_s)
-        excess = np.maximum(figures[:, 1:3] / limit - 1.0, 0.0).sum(axis=1)
-        return figures[:, 0] * (1.0 + 20.0 * excess)
-    return grey_wolf_optimize(fitness, *OURS_BOUNDS, population=cfg.gwo_population,
-                              iterations=cfg.gwo_iterations, seed=cfg.gwo_seed + 1,
-                              progress=progress, description='GWO ours')
+    Fuzzy: K_a, K_v, K_u in [1, 10], lowest RMS body acceleration (Eq. 12).
+    Ours: sky/groundhook dampings, lowest RMS acceleration with deflection and
+    tyre load held at or below 99.5 % of passive (a penalty outside).
+    """
+    plant: Plant = fitted['plant']
+    model = _loop_model(plant, cfg, full_range=(law == 'fuzzy_full_range'))
+    roads = _roads('iso8608_C', plant.speed_m_per_s, cfg.tune_seeds, cfg)
+    seed = cfg.gwo_seed + 1000 * restart + (1 if law == 'ours' else 0) \
+        + (2 if law == 'fuzzy_full_range' else 0)
+    if law == 'ours':
+        passive = evaluate(model, 'passive', np.zeros((1, 0)), roads, cfg.settle_s)[0]
+        limit = 0.995 * passive[1:3]
+
+        def fitness(wolves):
+            figures = evaluate(model, 'ours', wolves, roads, cfg.settle_s)
+            excess = np.maximum(figures[:, 1:3] / limit - 1.0, 0.0).sum(axis=1)
+            return figures[:, 0] * (1.0 + 20.0 * excess)
+        bounds = OURS_BOUNDS
+    else:
+        def fitness(wolves):
+            params = np.column_stack([wolves, np.full(len(wolves), DEFAULT_SKYHOOK_DAMPING)])
+            return evaluate(model, 'fuzzy', params, roads, cfg.settle_s)[:, 0]
+        bounds = FUZZY_BOUNDS
+    result = grey_wolf_optimize(fitness, *bounds, population=cfg.gwo_population,
+                                iterations=cfg.gwo_iterations, seed=seed, progress=False,
+                                description=f'GWO {law}')
+    return {'best_position': [float(v) for v in result.best_position],
+            'fitness': float(result.best_fitness), 'history': result.history.tolist(),
+            'wall_s': result.wall_s, 'population': result.population,
+            'iterations': result.iterations, 'seed': result.seed, 'restart': restart}
 
 
-def tune_clipped(damper: BoucWenDamper, car: QuarterCarParams, roads: np.ndarray,
-                 cfg: StudyConfig) -> float:
-    """Skyhook damping of the clipped-optimal reference: best of a grid (NumPy loop)."""
+def clipped_cell(fitted: dict[str, Any], cfg: StudyConfig) -> float:
+    """Skyhook damping of the clipped skyhook heuristic: best of a grid (NumPy loop)."""
+    plant: Plant = fitted['plant']
+    roads = _roads('iso8608_C', plant.speed_m_per_s, cfg.tune_seeds, cfg)
     grid = CLIPPED_DAMPING_GRID if not cfg.quick else CLIPPED_DAMPING_GRID[1:3]
     scores = []
     for c_sky in grid:
-        controller = make_controller('clipped_optimal', damper, skyhook_damping_N_s_per_m=c_sky,
-                                     installation_ratio=car.installation_ratio, dt_s=cfg.dt_s)
-        result = simulate_closed_loop(controller, roads, car, damper, dt_s=cfg.dt_s)
+        controller = make_controller('clipped_optimal', plant.damper,
+                                     skyhook_damping_N_s_per_m=c_sky,
+                                     installation_ratio=plant.car.installation_ratio,
+                                     dt_s=cfg.dt_s)
+        result = simulate_closed_loop(controller, roads, plant.car, plant.damper, dt_s=cfg.dt_s)
         scores.append(float(np.mean(result.metrics(cfg.settle_s).rms_body_accel)))
     return float(grid[int(np.argmin(scores))])
 
 
-def _summaries(result, cfg: StudyConfig) -> dict[str, np.ndarray]:
+def mpc_tune_cell(fitted: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
+    """The causal MPC's base-policy damping and terminal weight: best of a grid, tuning seeds."""
+    plant: Plant = fitted['plant']
+    roads = _roads('iso8608_C', plant.speed_m_per_s, cfg.tune_seeds, cfg)
+    grid = MPC_GRID if not cfg.quick else MPC_GRID[1:2]
+    scores = []
+    for settings in grid:
+        run = run_mpc(roads, plant.car, plant.damper, settings, cfg.dt_s)
+        scores.append(float(np.mean(_metrics(run, cfg)['rms_body_accel'])))
+    best = grid[int(np.argmin(scores))]
+    return {'settings': asdict(best), 'grid_scores': scores}
+
+
+def _metrics(run: dict[str, np.ndarray], cfg: StudyConfig) -> dict[str, np.ndarray]:
+    m = ride_metrics(run['body_acceleration'], run['deflection'], run['tire_load'], cfg.dt_s,
+                     settle_s=cfg.settle_s)
+    return {name: np.asarray(getattr(m, name), dtype=float) for name in METRICS}
+
+
+def _trace(result_like, mean_current: np.ndarray) -> dict[str, Any]:
+    """First-seed time histories for the figures, and the mean current per seed."""
+    get = (lambda k: result_like[k]) if isinstance(result_like, dict) else \
+        (lambda k: getattr(result_like, k))
+    return {'body_acceleration': np.asarray(get('body_acceleration'))[0].copy(),
+            'deflection': np.asarray(get('deflection'))[0].copy(),
+            'tire_load': np.asarray(get('tire_load'))[0].copy(),
+            'mean_current_A': np.asarray(mean_current, dtype=float).tolist()}
+
+
+def eval_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str, controller_name: str,
+              gains: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
+    """One law on one road of one profile over the evaluation seeds (NumPy reference loop)."""
+    plant: Plant = fitted['plant']
+    damper = plant.damper
+    law_of = {'fuzzy_paper_gains': 'fuzzy', 'fuzzy_gwo': 'fuzzy', 'fuzzy_gwo_full_range': 'fuzzy'}
+    kwargs = dict(gains[controller_name])
+    if controller_name == 'fuzzy_gwo_full_range':
+        kwargs['surface'] = full_range_surface()
+    controller = make_controller(law_of.get(controller_name, controller_name), damper, **kwargs)
+    inverse = _inverse(plant, cfg) if controller.output == 'force' else None
+    if controller_name == 'clipped_optimal':
+        inverse = NumericalInverse(damper, cfg.dt_s)
+    roads = _roads(road, plant.speed_m_per_s, cfg.eval_seeds, cfg, pothole)
+    result = simulate_closed_loop(controller, roads, plant.car, damper, inverse, cfg.dt_s)
     m = result.metrics(cfg.settle_s)
-    return {name: np.asarray(getattr(m, name)) for name in METRICS}
+    settle = int(round(cfg.settle_s / cfg.dt_s))
+    out = {'per_seed': {name: np.asarray(getattr(m, name), dtype=float) for name in METRICS},
+           'trace': _trace(result, result.current[:, settle:].mean(axis=1))}
+    if controller_name in ('fuzzy_paper_gains', 'fuzzy_gwo', 'fuzzy_gwo_full_range'):
+        out['diagnostics'] = _fuzzy_diagnostic(damper, result)
+    if controller_name == 'fuzzy_gwo':
+        g = gains['fuzzy_gwo']
+        model = _loop_model(plant, cfg)
+        fast = evaluate(model, 'fuzzy', np.array([[g['K_a'], g['K_v'], g['K_u'],
+                                                   DEFAULT_SKYHOOK_DAMPING]]),
+                        roads, cfg.settle_s)[0, 0]
+        out['fast_loop_relative_difference'] = float(
+            abs(fast / np.mean(out['per_seed']['rms_body_accel']) - 1.0))
+    return out
 
 
-def _cell(per_seed: dict[str, np.ndarray], passive: dict[str, np.ndarray]) -> dict[str, Any]:
+def mpc_eval_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str,
+                  tuned: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
+    """The causal MPC over the evaluation seeds; keeps its currents for the clairvoyant start."""
+    plant: Plant = fitted['plant']
+    roads = _roads(road, plant.speed_m_per_s, cfg.eval_seeds, cfg, pothole)
+    t0 = time.perf_counter()
+    run = run_mpc(roads, plant.car, plant.damper, MpcSettings(**tuned['settings']), cfg.dt_s)
+    settle = int(round(cfg.settle_s / cfg.dt_s))
+    return {'per_seed': _metrics(run, cfg), 'current': run['current'],
+            'trace': _trace(run, run['current'][:, settle:].mean(axis=1)),
+            'wall_s': time.perf_counter() - t0}
+
+
+def clairvoyant_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str, index: int,
+                     mpc: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
+    """The clairvoyant current trajectory on evaluation seed number ``index``."""
+    from .references import run_currents
+    plant: Plant = fitted['plant']
+    roads = _roads(road, plant.speed_m_per_s, [cfg.eval_seeds[index]], cfg, pothole)
+    out = clairvoyant_currents(roads[0], plant.car, plant.damper, mpc['current'][index],
+                               cfg.dt_s, cfg.clairvoyant_window, cfg.clairvoyant_commit,
+                               cfg.clairvoyant_tol)
+    run = run_currents(roads, out['current'][None], plant.car, plant.damper, cfg.dt_s)
+    settle = int(round(cfg.settle_s / cfg.dt_s))
+    return {'per_seed': _metrics(run, cfg), 'stats': out['stats'],
+            'trace': _trace(run, run['current'][:, settle:].mean(axis=1))}
+
+
+def _fuzzy_diagnostic(damper: BoucWenDamper, result) -> dict[str, float]:
+    """How often the fuzzy law adds damping where skyhook says 'off', and asks beyond I_max."""
+    request = result.force_request
+    rate = result.stroke_rate
+    base = passive_force_estimate(damper, result.stroke, rate)
+    c = damper.coefficients(damper.current_max_A)
+    top = c.c0_N_s_per_m * rate + c.k0_N_per_m * result.stroke + \
+        c.alpha_N * c.z_saturation * np.sign(rate)
+    off = result.body_velocity * rate < 0
+    return {'fraction_off_quadrant_with_extra_damping': float(
+                np.mean(off & (np.abs(request) > np.abs(base) + 1.0))),
+            'fraction_requests_beyond_I_max_force': float(np.mean(np.abs(request) > np.abs(top))),
+            'mean_current_A': float(np.mean(result.current))}
+
+
+def gains_cell(fitted: dict[str, Any], gwo_runs: dict[str, list[dict[str, Any]]],
+               c_clip: float, cfg: StudyConfig) -> dict[str, Any]:
+    """Every law's gains from the best restart of each GWO."""
+    plant: Plant = fitted['plant']
+    best = {law: min(runs, key=lambda r: r['fitness']) for law, runs in gwo_runs.items()}
+    fz, fr, ours = (best[k]['best_position'] for k in ('fuzzy', 'fuzzy_full_range', 'ours'))
+    ratio = plant.car.installation_ratio
+    return {
+        'passive': {},
+        'skyhook': {'on_current_A': cfg.skyhook_on_current_A},
+        'fuzzy_paper_gains': dict(zip(('K_a', 'K_v', 'K_u'), PAPER_GAINS)),
+        'fuzzy_gwo': dict(zip(('K_a', 'K_v', 'K_u'), fz)),
+        'fuzzy_gwo_full_range': dict(zip(('K_a', 'K_v', 'K_u'), fr)),
+        'clipped_optimal': {'skyhook_damping_N_s_per_m': c_clip, 'installation_ratio': ratio,
+                            'dt_s': cfg.dt_s},
+        'ours': {'skyhook_damping_N_s_per_m': ours[0], 'groundhook_damping_N_s_per_m': ours[1],
+                 'installation_ratio': ratio},
+    }
+
+
+# --------------------------------------------------------------------------- engine
+class _Engine:
+    """Dask distributed: an embedded LocalCluster, or an existing scheduler by address."""
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
+        from dask.distributed import Client, LocalCluster
+        self.cluster = None
+        if scheduler:
+            self.client = Client(scheduler)
+            self.kind = f'existing scheduler {scheduler}'
+        else:
+            n = workers or max(1, min(os.cpu_count() or 1, 4))
+            self.cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                        dashboard_address=None)
+            self.client = Client(self.cluster)
+            self.kind = 'embedded LocalCluster'
+
+    @property
+    def n_workers(self) -> int:
+        return len(self.client.scheduler_info()['workers'])
+
+    def submit(self, fn, *args, key: str | None = None):
+        return self.client.submit(fn, *args, pure=False, key=key)
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _cell(per_seed: dict[str, np.ndarray], passive: dict[str, np.ndarray],
+          index: Sequence[int] | None = None) -> dict[str, Any]:
+    if index is not None:
+        passive = {k: np.asarray(v)[list(index)] for k, v in passive.items()}
     cell: dict[str, Any] = {name: float(np.mean(v)) for name, v in per_seed.items()}
     reduction, spread = {}, {}
     for name, values in per_seed.items():
-        paired = 100.0 * (1.0 - values / passive[name])
+        paired = 100.0 * (1.0 - np.asarray(values) / passive[name])
         reduction[name] = float(np.mean(paired))
         spread[name] = {'std': float(np.std(paired, ddof=1)) if paired.size > 1 else 0.0,
                         'min': float(np.min(paired)), 'max': float(np.max(paired))}
     cell['reduction_pct'] = reduction
     cell['reduction_spread_pct'] = spread
-    cell['per_seed'] = {name: v.tolist() for name, v in per_seed.items()}
+    cell['per_seed'] = {name: np.asarray(v).tolist() for name, v in per_seed.items()}
     return cell
 
 
-def run_profile(name: str, damper: BoucWenDamper, base_car: QuarterCarParams, inverse,
-                cfg: StudyConfig, progress: bool, log) -> tuple[dict[str, Any], dict]:
-    """Fit, tune and evaluate one profile; returns its JSON entry and the runs for figures."""
-    t0 = time.perf_counter()
-    speed, ratio, fit = fit_profile(damper, base_car, inverse, cfg,
-                                    fit_ratio=(name == 'paper_calibrated'))
-    car = replace(base_car, installation_ratio=ratio)
-    log(f'[{name}] speed {speed:.2f} m/s, installation ratio {ratio:.3f}; passive vs paper: '
-        + ', '.join(f'{k} {100 * v:+.1f} %' for k, v in
-                    fit['relative_error_vs_paper_passive'].items()))
-    model = _model(car, damper, inverse, cfg)
-    tune_roads = _roads('iso8608_C', speed, cfg.tune_seeds, cfg)
-    gwo = tune_fuzzy(model, tune_roads, cfg, progress)
-    k_a, k_v, k_u = (float(v) for v in gwo.best_position)
-    log(f'[{name}] GWO fuzzy: K_a {k_a:.3f} K_v {k_v:.3f} K_u {k_u:.3f}, fitness '
-        f'{gwo.best_fitness:.4f} m/s^2 ({gwo.wall_s:.1f} s)')
-    passive_tune = evaluate(model, 'passive', np.zeros((1, 0)), tune_roads, cfg.settle_s)[0]
-    ours = tune_ours(model, tune_roads, passive_tune, cfg, progress)
-    c_sky_ours, c_gnd_ours = (float(v) for v in ours.best_position)
-    log(f'[{name}] GWO ours: c_sky {c_sky_ours:.0f} c_gnd {c_gnd_ours:.0f} N s/m '
-        f'({ours.wall_s:.1f} s)')
-    c_clip = tune_clipped(damper, car, tune_roads, cfg)
-    gains = {
-        'passive': {},
-        'skyhook': {'on_current_A': cfg.skyhook_on_current_A},
-        'fuzzy_paper_gains': dict(zip(('K_a', 'K_v', 'K_u'), PAPER_GAINS)),
-        'fuzzy_gwo': {'K_a': k_a, 'K_v': k_v, 'K_u': k_u},
-        'clipped_optimal': {'skyhook_damping_N_s_per_m': c_clip,
-                            'installation_ratio': ratio, 'dt_s': cfg.dt_s},
-        'ours': {'skyhook_damping_N_s_per_m': c_sky_ours,
-                 'groundhook_damping_N_s_per_m': c_gnd_ours, 'installation_ratio': ratio},
-    }
-    law_of = {'fuzzy_paper_gains': 'fuzzy', 'fuzzy_gwo': 'fuzzy'}
-    roads_out: dict[str, Any] = {}
-    runs: dict[str, dict[str, Any]] = {}
-    checks: dict[str, float] = {}
-    for road in ROADS:
-        eval_roads = _roads(road, speed, cfg.eval_seeds, cfg)
-        per_controller, road_runs = {}, {}
-        for controller_name in CONTROLLERS:
-            controller = make_controller(law_of.get(controller_name, controller_name), damper,
-                                         **gains[controller_name])
-            inv = inverse if controller.output == 'force' else None
-            if controller_name == 'clipped_optimal':
-                inv = NumericalInverse(damper, cfg.dt_s)
-            result = simulate_closed_loop(controller, eval_roads, car, damper, inv, cfg.dt_s)
-            per_controller[controller_name] = _summaries(result, cfg)
-            road_runs[controller_name] = result
-        passive = per_controller['passive']
-        roads_out[road] = {c: _cell(per_controller[c], passive) for c in CONTROLLERS}
-        # The compiled loop the optimiser used must agree with the reference loop.
-        fast = evaluate(model, 'fuzzy', np.array([[k_a, k_v, k_u, DEFAULT_SKYHOOK_DAMPING]]),
-                        eval_roads, cfg.settle_s)[0, 0]
-        checks[road] = float(abs(fast / roads_out[road]['fuzzy_gwo']['rms_body_accel'] - 1.0))
-        runs[road] = road_runs
-        log(f'[{name}] {road}: ' + ', '.join(
-            f'{c} {roads_out[road][c]["rms_body_accel"]:.4f} '
-            f'({roads_out[road][c]["reduction_pct"]["rms_body_accel"]:+.1f} %)'
-            for c in CONTROLLERS))
-    diagnostics = fuzzy_diagnostics(damper, runs['iso8608_C']['fuzzy_paper_gains'],
-                                    runs['iso8608_C']['fuzzy_gwo'])
-    entry = {
-        'speed_m_per_s': speed,
-        'installation_ratio': ratio,
-        'fit': fit,
-        'gwo': {'K_a': k_a, 'K_v': k_v, 'K_u': k_u, 'history': gwo.history.tolist(),
-                'wall_s': gwo.wall_s, 'population': gwo.population,
-                'iterations': gwo.iterations, 'seed': gwo.seed,
-                'tuning_road_seeds': list(cfg.tune_seeds), 'fitness': gwo.best_fitness},
-        'ours_tuning': {'skyhook_damping_N_s_per_m': c_sky_ours,
-                        'groundhook_damping_N_s_per_m': c_gnd_ours,
-                        'history': ours.history.tolist(), 'wall_s': ours.wall_s},
-        'gains': gains,
-        'roads': roads_out,
-        'fast_loop_relative_difference': checks,
-        'fuzzy_diagnostics': diagnostics,
-        'wall_s': time.perf_counter() - t0,
-    }
-    return entry, {'runs': runs, 'gwo': gwo, 'ours': ours, 'gains': gains}
-
-
-def fuzzy_diagnostics(damper: BoucWenDamper, *results) -> dict[str, Any]:
-    """Why the fuzzy law cannot do what the paper reports, measured on its own runs.
-
-    The fraction of samples where the law asks for more than 0 A would give
-    while the skyhook rule says 'off' (V_s V_rel < 0), and where its request
-    lies beyond the damper's force at I_max.
-    """
-    out = {}
-    for label, result in zip(('paper_gains', 'gwo_gains'), results):
-        request = result.force_request
-        rate = result.stroke_rate
-        base = passive_force_estimate(damper, result.stroke, rate)
-        c = damper.coefficients(damper.current_max_A)
-        top = c.c0_N_s_per_m * rate + c.k0_N_per_m * result.stroke + \
-            c.alpha_N * c.z_saturation * np.sign(rate)
-        off = result.body_velocity * rate < 0
-        out[label] = {
-            'fraction_off_quadrant_with_extra_damping': float(
-                np.mean(off & (np.abs(request) > np.abs(base) + 1.0))),
-            'fraction_requests_beyond_I_max_force': float(np.mean(np.abs(request) > np.abs(top))),
-            'mean_current_A': float(np.mean(result.current)),
-        }
-    return out
-
-
 def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
-              progress: bool = True, write_gains: bool | None = None, log=print
-              ) -> dict[str, Any]:
-    """Run the whole study and write ``study.json``, ``report.md`` and figures to ``out_dir``."""
-    from mr_inverse_model.runtime import load_inverse
-
+              progress: bool = True, write_gains: bool | None = None, log=print,
+              scheduler: str | None = None, workers: int | None = None,
+              figures: bool = True) -> dict[str, Any]:
+    """Run the whole study on Dask and write ``study.json``, ``report.md`` and figures."""
     cfg = StudyConfig() if cfg is None else cfg
     out = Path(out_dir)
     (out / 'figures').mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    damper = BoucWenDamper(load_damper())
-    base_car = load_quarter_car()
-    inverse = load_inverse()
-    study: dict[str, Any] = {'config': asdict(cfg), 'profiles': {}, 'paper': PAPER_TABLES}
-    extras = {}
-    for profile in ('as_printed', 'paper_calibrated'):
-        entry, extra = run_profile(profile, damper, base_car, inverse, cfg, progress, log)
-        study['profiles'][profile] = entry
-        extras[profile] = extra
+    engine = _Engine(scheduler, workers)
+    try:
+        study = _run(engine, cfg, log)
+        study['engine'] = {'kind': engine.kind, 'workers': engine.n_workers}
+    finally:
+        engine.close()
+    extras = study.pop('_extras')
     study['wall_s'] = time.perf_counter() - t0
     (out / 'study.json').write_text(json.dumps(study, indent=1))
     from .report import write_figures, write_report
-    figures = write_figures(out / 'figures', study, extras)
-    write_report(out / 'report.md', study, figures)
+    names = write_figures(out / 'figures', study, extras) if figures else {}
+    write_report(out / 'report.md', study, names)
     if write_gains if write_gains is not None else not cfg.quick:
         write_tuned_gains(default_gains_path(), study)
-    log(f'study written to {out}/ in {study["wall_s"]:.0f} s')
+    log(f'study written to {out}/ in {study["wall_s"]:.0f} s on '
+        f'{study["engine"]["workers"]} Dask workers ({study["engine"]["kind"]})')
+    return study
+
+
+def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
+    sub = engine.submit
+    n_cv = len(cfg.eval_seeds) if cfg.clairvoyant_seeds is None else \
+        min(cfg.clairvoyant_seeds, len(cfg.eval_seeds))
+    fits, potholes, gwos, clips, mpc_tunes, gains = {}, {}, {}, {}, {}, {}
+    for p in cfg.profiles:
+        fits[p] = sub(fit_profile_cell, p, cfg)
+        potholes[p] = sub(fit_pothole_cell, fits[p], cfg)
+        gwos[p] = {law: [sub(gwo_cell, fits[p], law, r, cfg) for r in range(cfg.gwo_restarts)]
+                   for law in ('fuzzy', 'fuzzy_full_range', 'ours')}
+        clips[p] = sub(clipped_cell, fits[p], cfg)
+        mpc_tunes[p] = sub(mpc_tune_cell, fits[p], cfg)
+        gains[p] = sub(gains_cell, fits[p], gwos[p], clips[p], cfg)
+    evals, mpcs, cvs = {}, {}, {}
+    for p in cfg.profiles:
+        for road in ROADS:
+            for c in CONTROLLERS:
+                evals[p, road, c] = sub(eval_cell, fits[p], potholes[p], road, c, gains[p], cfg)
+        for road in REFERENCE_ROADS:
+            mpcs[p, road] = sub(mpc_eval_cell, fits[p], potholes[p], road, mpc_tunes[p], cfg)
+            for i in range(n_cv):
+                cvs[p, road, i] = sub(clairvoyant_cell, fits[p], potholes[p], road, i,
+                                      mpcs[p, road], cfg)
+    fits_r = engine.client.gather(fits)
+    for p in cfg.profiles:
+        plant = fits_r[p]['plant']
+        log(f'[{p}] speed {plant.speed_m_per_s:.2f} m/s, ratio {plant.car.installation_ratio:.3f}'
+            f', c0 scale {plant.c0_scale:.3f}; passive vs paper: ' + ', '.join(
+                f'{k} {100 * v:+.1f} %' for k, v in
+                fits_r[p]['fit']['relative_error_vs_paper_passive'].items()))
+    potholes_r, gwos_r, clips_r, tunes_r, gains_r = (engine.client.gather(x) for x in
+                                                     (potholes, gwos, clips, mpc_tunes, gains))
+    evals_r = engine.client.gather(evals)
+    mpcs_r = engine.client.gather(mpcs)
+    cvs_r = engine.client.gather(cvs)
+    study: dict[str, Any] = {'config': asdict(cfg), 'profiles': {}, 'paper': PAPER_TABLES,
+                             'headline': HEADLINE_LAW}
+    extras: dict[str, Any] = {}
+    for p in cfg.profiles:
+        plant = fits_r[p]['plant']
+        roads_out: dict[str, Any] = {}
+        traces: dict[str, dict[str, Any]] = {}
+        checks: dict[str, float] = {}
+        for road in ROADS:
+            passive = evals_r[p, road, 'passive']['per_seed']
+            cells = {c: _cell(evals_r[p, road, c]['per_seed'], passive) for c in CONTROLLERS}
+            traces[road] = {c: evals_r[p, road, c]['trace'] for c in CONTROLLERS}
+            for c in CONTROLLERS:
+                cells[c]['mean_current_A'] = evals_r[p, road, c]['trace']['mean_current_A']
+            checks[road] = evals_r[p, road, 'fuzzy_gwo']['fast_loop_relative_difference']
+            if road in REFERENCE_ROADS:
+                mpc = mpcs_r[p, road]
+                cells['causal_mpc'] = _cell(mpc['per_seed'], passive)
+                cells['causal_mpc']['wall_s'] = mpc['wall_s']
+                traces[road]['causal_mpc'] = mpc['trace']
+                index = list(range(n_cv))
+                per_seed = {m: np.concatenate([cvs_r[p, road, i]['per_seed'][m] for i in index])
+                            for m in METRICS}
+                cv = _cell(per_seed, passive, index)
+                cv['seeds'] = [cfg.eval_seeds[i] for i in index]
+                cv['solver'] = [cvs_r[p, road, i]['stats'] for i in index]
+                mpc_same = np.asarray(mpc['per_seed']['rms_body_accel'])[index]
+                cv['not_worse_than_causal_mpc_per_seed'] = [
+                    bool(a <= b * (1 + 1e-9)) for a, b in zip(per_seed['rms_body_accel'],
+                                                               mpc_same)]
+                cv['causal_mpc_reduction_pct_same_seeds'] = float(np.mean(
+                    100 * (1 - mpc_same / np.asarray(passive['rms_body_accel'])[index])))
+                cells['clairvoyant'] = cv
+                traces[road]['clairvoyant'] = cvs_r[p, road, 0]['trace']
+            cells['headline'] = HEADLINE_LAW
+            roads_out[road] = cells
+            log(f'[{p}] {road}: ' + ', '.join(
+                f'{c} {v["reduction_pct"]["rms_body_accel"]:+.1f} %'
+                for c, v in cells.items() if isinstance(v, dict)))
+        best = {law: min(runs, key=lambda r: r['fitness']) for law, runs in gwos_r[p].items()}
+        g = gains_r[p]
+        study['profiles'][p] = {
+            'speed_m_per_s': plant.speed_m_per_s,
+            'installation_ratio': plant.car.installation_ratio,
+            'c0_scale': plant.c0_scale,
+            'inverse_in_closed_loop': 'exact numerical (41-point grid)' if plant.exact_inverse
+            else 'shipped Elman 3-10-1',
+            'fit': fits_r[p]['fit'],
+            'pothole_fit': potholes_r[p],
+            'gwo': {**g['fuzzy_gwo'], 'history': best['fuzzy']['history'],
+                    'wall_s': sum(r['wall_s'] for r in gwos_r[p]['fuzzy']),
+                    'population': best['fuzzy']['population'],
+                    'iterations': best['fuzzy']['iterations'], 'seed': best['fuzzy']['seed'],
+                    'restarts': [r['fitness'] for r in gwos_r[p]['fuzzy']],
+                    'tuning_road_seeds': list(cfg.tune_seeds), 'fitness': best['fuzzy']['fitness']},
+            'gwo_full_range': {**g['fuzzy_gwo_full_range'],
+                               'history': best['fuzzy_full_range']['history'],
+                               'restarts': [r['fitness'] for r in gwos_r[p]['fuzzy_full_range']],
+                               'fitness': best['fuzzy_full_range']['fitness']},
+            'ours_tuning': {'skyhook_damping_N_s_per_m': g['ours']['skyhook_damping_N_s_per_m'],
+                            'groundhook_damping_N_s_per_m':
+                                g['ours']['groundhook_damping_N_s_per_m'],
+                            'history': best['ours']['history'],
+                            'wall_s': sum(r['wall_s'] for r in gwos_r[p]['ours'])},
+            'causal_mpc_tuning': tunes_r[p],
+            'gains': g,
+            'roads': roads_out,
+            'fast_loop_relative_difference': checks,
+            'fuzzy_diagnostics': {
+                'paper_gains': evals_r[p, 'iso8608_C', 'fuzzy_paper_gains']['diagnostics'],
+                'gwo_gains': evals_r[p, 'iso8608_C', 'fuzzy_gwo']['diagnostics'],
+                'gwo_gains_full_range':
+                    evals_r[p, 'iso8608_C', 'fuzzy_gwo_full_range']['diagnostics']},
+        }
+        extras[p] = {'traces': traces, 'dt_s': cfg.dt_s}
+    study['_extras'] = extras
     return study
 
 
 def write_tuned_gains(path: Path, study: dict[str, Any]) -> None:
-    """Ship the tuned gains of each profile for the nodes and the demo."""
+    """Ship the tuned gains of the profiles the nodes can run (the unscaled damper)."""
     profiles = {}
     for name, entry in study['profiles'].items():
+        if entry.get('c0_scale', 1.0) != 1.0:
+            continue  # the nodes' damper is the unscaled one
         g = entry['gains']
         profiles[name] = {
             'speed_m_per_s': round(entry['speed_m_per_s'], 4),
@@ -345,14 +658,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='run_study', description=__doc__.splitlines()[0])
     parser.add_argument('--out', default='results', help='output directory (default results/)')
     parser.add_argument('--quick', action='store_true',
-                        help='reduced study (short roads, tiny GWO) for tests, under 2 minutes')
-    parser.add_argument('--no-progress', action='store_true', help='no progress bars')
+                        help='reduced study (short roads, tiny optimiser) for tests')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='address of an existing Dask scheduler (default: an embedded '
+                             'local cluster)')
+    parser.add_argument('--workers', type=int, default=None,
+                        help='workers of the embedded cluster (default: CPU count, at most 4)')
+    parser.add_argument('--clairvoyant-seeds', type=int, default=None,
+                        help='clairvoyant reference on the first N evaluation seeds only '
+                             '(default: all)')
+    parser.add_argument('--no-progress', action='store_true', help='(kept for compatibility)')
     parser.add_argument('--no-write-gains', action='store_true',
                         help='do not update config/tuned_gains.yaml')
     args = parser.parse_args(argv)
     cfg = StudyConfig.quick_config() if args.quick else StudyConfig()
-    run_study(args.out, cfg, progress=not args.no_progress and sys.stderr.isatty(),
-              write_gains=False if (args.no_write_gains or args.quick) else None)
+    if args.clairvoyant_seeds is not None:
+        cfg = replace(cfg, clairvoyant_seeds=args.clairvoyant_seeds)
+    run_study(args.out, cfg, progress=False,
+              write_gains=False if (args.no_write_gains or args.quick) else None,
+              scheduler=args.scheduler, workers=args.workers)
     return 0
 
 

@@ -22,10 +22,11 @@ Pure NumPy / numba / CasADi, no ROS. Three things live here:
   for on that road and damper, not a proven bound; the study checks, seed by
   seed, that it is not worse than the causal MPC.
 * :func:`force_law_batch` and :class:`ExactLoopModel` -- the fused loop of
-  :mod:`.fast_loop` for the force laws with the exact numerical inverse
-  (:meth:`~mr_damper_plant.damper.BoucWenDamper.invert`, 41-point grid) in
-  place of the Elman network, for damper variants the network was not trained
-  on (the c0-scaled calibration).
+  :mod:`.fast_loop` for the force laws with an exact inverse of the forward
+  model (root of the one-step-ahead force, :func:`root_current`) in place of
+  the Elman network, for damper variants the network was not trained on (the
+  c0-scaled calibration); the study's tables then use
+  :meth:`~mr_damper_plant.damper.BoucWenDamper.invert` (41-point grid).
 """
 from __future__ import annotations
 
@@ -411,6 +412,41 @@ def exact_current(table, forces, request, stroke, rate, z, dt, current_max):
     return current_max
 
 
+@njit(cache=True)
+def root_current(table, request, stroke, rate, z, dt, current_max):
+    """Current whose one-step-ahead force equals the request (Illinois regula falsi to 1e-5 A),
+    clamped to the band: the optimiser's exact inverse, 5-10x cheaper than the 41-point grid
+    of :func:`exact_current` and within its interpolation error of it."""
+    f_lo = _force_after_step(table, 0.0, z, stroke, rate, dt)
+    f_hi = _force_after_step(table, current_max, z, stroke, rate, dt)
+    direction = 1.0 if f_hi >= f_lo else -1.0
+    target = request * direction
+    g_lo = f_lo * direction - target
+    g_hi = f_hi * direction - target
+    if g_lo >= 0.0:
+        return 0.0
+    if g_hi <= 0.0:
+        return current_max
+    a, b = 0.0, current_max
+    side = 0
+    for _ in range(30):
+        c = (a * g_hi - b * g_lo) / (g_hi - g_lo)
+        g_c = _force_after_step(table, c, z, stroke, rate, dt) * direction - target
+        if g_c > 0.0:
+            b, g_hi = c, g_c
+            if side == -1:
+                g_lo *= 0.5
+            side = -1
+        else:
+            a, g_lo = c, g_c
+            if side == 1:
+                g_hi *= 0.5
+            side = 1
+        if b - a < 1e-5 or g_c == 0.0:
+            break
+    return min(max(c, 0.0), current_max)
+
+
 @njit(cache=True, parallel=True)
 def force_law_batch(code, params, roads, settle, car, table, current_max, dt, band, surface):
     """:func:`.fast_loop.run_batch` with the exact inverse; figures (batch, 4)."""
@@ -448,8 +484,8 @@ def force_law_batch(code, params, roads, settle, car, table, current_max, dt, ba
                 else:
                     request = band_request(band, params[b, 0], params[b, 1], ratio, v_s,
                                            stroke, rate)
-                current = exact_current(table, forces, request, stroke, rate, state[4, 0], dt,
-                                        current_max)
+                current = root_current(table, request, stroke, rate, state[4, 0], dt,
+                                       current_max)
             if k >= settle:
                 cur += current
             if k + 1 < n_samples:

@@ -117,11 +117,11 @@ class StudyConfig:
 
     @classmethod
     def tiny_config(cls) -> 'StudyConfig':
-        """For the engine test: one profile, 2 s roads, two seeds, a token optimiser."""
-        return cls(duration_s=2.0, settle_s=0.5, eval_seeds=(100, 101), tune_seeds=(0,),
+        """For the engine test: one profile, 2.5 s roads, two seeds, a token optimiser."""
+        return cls(duration_s=2.5, settle_s=0.5, eval_seeds=(100, 101), tune_seeds=(0,),
                    gwo_population=4, gwo_iterations=2, fit_max_nfev=3,
                    profiles=('paper_calibrated',), clairvoyant_seeds=1,
-                   clairvoyant_window=150, clairvoyant_commit=100, clairvoyant_tol=1e-4,
+                   clairvoyant_window=100, clairvoyant_commit=100, clairvoyant_tol=1e-4,
                    quick=True)
 
 
@@ -504,14 +504,55 @@ def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
     extras = study.pop('_extras')
     study['wall_s'] = time.perf_counter() - t0
     (out / 'study.json').write_text(json.dumps(study, indent=1))
-    from .report import write_figures, write_report
-    names = write_figures(out / 'figures', study, extras) if figures else {}
-    write_report(out / 'report.md', study, names)
+    _save_traces(out / TRACES_FILE, extras)
+    if figures:
+        write_outputs(out)
+    else:
+        from .report import write_report
+        write_report(out / 'report.md', study, {})
     if write_gains if write_gains is not None else not cfg.quick:
         write_tuned_gains(default_gains_path(), study)
     log(f'study written to {out}/ in {study["wall_s"]:.0f} s on '
         f'{study["engine"]["workers"]} Dask workers ({study["engine"]["kind"]})')
     return study
+
+
+#: First-seed time histories for the figures, beside study.json (not committed: a few MB).
+TRACES_FILE = 'study_traces.npz'
+
+
+def _save_traces(path: Path, extras: dict[str, Any]) -> None:
+    arrays = {}
+    for profile, extra in extras.items():
+        for road, laws in extra['traces'].items():
+            for law, trace in laws.items():
+                for series in ('body_acceleration', 'deflection', 'tire_load'):
+                    arrays[f'{profile}/{road}/{law}/{series}'] = np.asarray(trace[series],
+                                                                            dtype=np.float32)
+    np.savez_compressed(path, dt_s=np.array(next(iter(extras.values()))['dt_s']), **arrays)
+
+
+def _load_traces(path: Path) -> dict[str, Any]:
+    extras: dict[str, Any] = {}
+    with np.load(path) as data:
+        dt = float(data['dt_s'])
+        for key in data.files:
+            if key == 'dt_s':
+                continue
+            profile, road, law, series = key.split('/')
+            entry = extras.setdefault(profile, {'traces': {}, 'dt_s': dt})
+            entry['traces'].setdefault(road, {}).setdefault(law, {})[series] = \
+                data[key].astype(float)
+    return extras
+
+
+def write_outputs(out: Path) -> dict[str, str]:
+    """(Re)write figures and report.md from ``study.json`` and the saved traces."""
+    from .report import write_figures, write_report
+    study = json.loads((out / 'study.json').read_text())
+    names = write_figures(out / 'figures', study, _load_traces(out / TRACES_FILE))
+    write_report(out / 'report.md', study, names)
+    return names
 
 
 def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
@@ -667,11 +708,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--clairvoyant-seeds', type=int, default=None,
                         help='clairvoyant reference on the first N evaluation seeds only '
                              '(default: all)')
+    parser.add_argument('--gwo-iterations', type=int, default=None,
+                        help='GWO iterations (default 200)')
+    parser.add_argument('--report-only', action='store_true',
+                        help='rewrite figures and report.md from OUT/study.json and its traces')
     parser.add_argument('--no-progress', action='store_true', help='(kept for compatibility)')
     parser.add_argument('--no-write-gains', action='store_true',
                         help='do not update config/tuned_gains.yaml')
     args = parser.parse_args(argv)
+    if args.report_only:
+        write_outputs(Path(args.out))
+        return 0
     cfg = StudyConfig.quick_config() if args.quick else StudyConfig()
+    if args.gwo_iterations is not None:
+        cfg = replace(cfg, gwo_iterations=args.gwo_iterations)
     if args.clairvoyant_seeds is not None:
         cfg = replace(cfg, clairvoyant_seeds=args.clairvoyant_seeds)
     run_study(args.out, cfg, progress=False,

@@ -36,9 +36,10 @@ test: setup
 	$(ENV)
 	python -m pytest -q tests
 
+STUDY_ARGS ?=
 study: setup
 	$(ENV)
-	run_study $(if $(OUT),--out $(OUT),)
+	run_study $(STUDY_ARGS) $(if $(OUT),--out $(OUT),)
 
 bench: setup
 	$(ENV)

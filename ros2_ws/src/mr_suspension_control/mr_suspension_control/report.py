@@ -200,6 +200,12 @@ def _headroom(study: dict[str, Any]) -> list[str]:
               'was ' + ', '.join(
                   f'{p}/{r} {max(s["model_max_rel_error"] for s in e["roads"][r]["clairvoyant"]["solver"]):.1e}'
                   for p, e in study['profiles'].items() for r in ('iso8608_C', 'pothole')
+                  if 'clairvoyant' in e['roads'][r]) + '. Windows where IPOPT stopped without '
+              'reporting success (their result is still kept only where the exact plant '
+              'confirms it lowers the window\'s cost): ' + ', '.join(
+                  f'{p}/{r} {sum(s["ipopt_failures"] for s in e["roads"][r]["clairvoyant"]["solver"])}'
+                  f' of {sum(s["windows"] for s in e["roads"][r]["clairvoyant"]["solver"])}'
+                  for p, e in study['profiles'].items() for r in ('iso8608_C', 'pothole')
                   if 'clairvoyant' in e['roads'][r]) + '.', '']
     return lines
 
@@ -257,7 +263,10 @@ def _pothole(study: dict[str, Any]) -> list[str]:
                          f'{100 * err[k]:+.1f} %' for k in
                          ('rms_body_accel', 'rms_deflection', 'rms_tire_load'))
                      + f' | {old["rms_body_accel"]:.3f}, {old["rms_tire_load"]:.0f} |')
-    lines += ['', 'The former road (`pothole_class_c`: class C plus a 60 mm deep, 0.6 m long '
+    lines += ['', 'In `as_printed` no road can match Table 5 (its passive class C figures are '
+              'already 27 % above the paper\'s), so its pothole fit only goes as far as the '
+              'bounds allow and is not a calibration.', '',
+              'The former road (`pothole_class_c`: class C plus a 60 mm deep, 0.6 m long '
               'pothole at 2 s) is kept as a documented alternative; it is harsher than the '
               'paper\'s row, as the last column shows.', '']
     return lines

@@ -3,7 +3,8 @@ import json
 
 import pytest
 
-from mr_suspension_control.study import CONTROLLERS, METRICS, ROADS, main
+from mr_suspension_control.study import (CONTROLLERS, HEADLINE_LAW, METRICS, REFERENCE_ROADS,
+                                         REFERENCES, ROADS, main)
 
 
 @pytest.fixture(scope='module')
@@ -15,20 +16,24 @@ def study(tmp_path_factory):
 
 def test_study_json_has_every_cell_with_seed_means_and_reductions(study):
     out, data = study
-    for profile in ('as_printed', 'paper_calibrated'):
+    for profile in ('as_printed', 'paper_calibrated', 'paper_calibrated_c0'):
         entry = data['profiles'][profile]
         assert entry['speed_m_per_s'] > 0 and 0 < entry['installation_ratio'] <= 1
+        assert entry['c0_scale'] > 0
         gwo = entry['gwo']
         assert all(1.0 <= gwo[k] <= 10.0 for k in ('K_a', 'K_v', 'K_u'))
         assert len(gwo['history']) == gwo['iterations'] + 1 and gwo['wall_s'] > 0
         assert all(a >= b for a, b in zip(gwo['history'], gwo['history'][1:]))
         for road in ROADS:
-            cells = entry['roads'][road]
-            assert set(cells) == set(CONTROLLERS)
+            cells = dict(entry['roads'][road])
+            assert cells.pop('headline') == HEADLINE_LAW
+            laws = set(CONTROLLERS) | (set(REFERENCES) if road in REFERENCE_ROADS else set())
+            assert set(cells) == laws
             for name, cell in cells.items():
+                seeds = cell['seeds'] if name == 'clairvoyant' else data['config']['eval_seeds']
                 for metric in METRICS:
                     assert cell[metric] > 0
-                    assert len(cell['per_seed'][metric]) == len(data['config']['eval_seeds'])
+                    assert len(cell['per_seed'][metric]) == len(seeds)
                     if name == 'passive':
                         assert cell['reduction_pct'][metric] == pytest.approx(0.0, abs=1e-9)
         # The optimiser's compiled loop and the reference loop agree.

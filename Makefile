@@ -50,9 +50,10 @@ test: setup
 	$(ENV)
 	scripts/run_tests.sh
 
+STUDY_ARGS ?=
 study: setup
 	$(ENV)
-	run_study $(if $(OUT),--out $(OUT),)
+	run_study $(STUDY_ARGS) $(if $(OUT),--out $(OUT),)
 
 bench: setup
 	$(ENV)

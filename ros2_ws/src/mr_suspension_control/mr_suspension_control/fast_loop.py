@@ -150,8 +150,9 @@ class LoopModel:
         entry = get_law(law)
         if entry.kernel is None:
             raise ValueError(f'law {entry.name!r} has no compiled kernel')
+        surface = self.surface if entry.surface is None else entry.surface()
         return LawArrays(entry.kernel, entry.force, self._band,
-                         np.ascontiguousarray(self.surface.values))
+                         np.ascontiguousarray(surface.values))
 
     def run(self, law: str, params: np.ndarray, roads: np.ndarray, settle_s: float = 0.0
             ) -> np.ndarray:

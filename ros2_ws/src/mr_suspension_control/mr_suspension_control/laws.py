@@ -15,6 +15,7 @@ law                output   node  fused  gains
 passive            current  yes   yes    --
 skyhook            current  yes   yes    on_current_A
 fuzzy              force    yes   yes    k_a, k_v, k_u, skyhook_damping_N_s_per_m
+fuzzy_full_range   force    yes   yes    the same; output sets whose ZE means no added force
 clipped_optimal    current  no    no     skyhook_damping_N_s_per_m (needs the true z: simulation)
 band_skyhook       force    yes   yes    skyhook_damping_N_s_per_m, groundhook_damping_N_s_per_m
 =================  =======  ====  =====  ==========================================================
@@ -34,6 +35,7 @@ from mr_damper_plant.damper import BoucWenDamper
 
 from . import controllers as ctl
 from . import law_kernels as lk
+from .fuzzy import full_range_surface
 
 __all__ = ['Gain', 'Law', 'LAWS', 'VEHICLE_LAWS', 'ALIASES', 'RECOMMENDED', 'get_law', 'canonical_name',
            'NODE_LAWS', 'FUSED_LAWS', 'FORCE_LAWS', 'CURRENT_LAWS', 'make_controller',
@@ -83,6 +85,8 @@ class Law:
     build: Callable[..., Any]    #: (damper, installation_ratio, dt_s, **gains) -> Controller
     kernel: int | None = None    #: code of its compiled kernel (law_kernels.law_output)
     in_node: bool = True         #: the controller node can run it (measured signals only)
+    #: the fuzzy surface its kernel reads (None: the faithful Table 3 surface)
+    surface: Callable[[], Any] | None = None
     scope: str = 'corner'        #: 'corner' (one damper) or 'vehicle' (all four, VEHICLE_LAWS)
 
     @property
@@ -159,6 +163,17 @@ LAWS: dict[str, Law] = {law.name: law for law in (
          Gain('skyhook_damping_N_s_per_m', ctl.DEFAULT_SKYHOOK_DAMPING, (1e-3, 1e6), _SKY,
               paper=ctl.DEFAULT_SKYHOOK_DAMPING)),
         lambda d, r, dt, **g: ctl.FuzzySkyhookController(d, **g), kernel=lk.FUZZY),
+    Law('fuzzy_full_range', 'force', 'the fuzzy skyhook with its defect repaired: output sets '
+        'whose ZE means no added force, so u spans 0-1 (tuned like the faithful one)',
+        (Gain('k_a', ctl.PAPER_GAINS[0], (1e-6, 1e4), 'body-velocity quantisation factor K_a',
+              search=(1.0, 10.0)),
+         Gain('k_v', ctl.PAPER_GAINS[1], (1e-6, 1e4),
+              'relative-velocity quantisation factor K_v', search=(1.0, 10.0)),
+         Gain('k_u', ctl.PAPER_GAINS[2], (1e-6, 1e4), 'output scale factor K_u',
+              search=(1.0, 10.0)),
+         Gain('skyhook_damping_N_s_per_m', ctl.DEFAULT_SKYHOOK_DAMPING, (1e-3, 1e6), _SKY)),
+        lambda d, r, dt, **g: ctl.FuzzySkyhookController(d, surface=full_range_surface(), **g),
+        kernel=lk.FUZZY, surface=full_range_surface),
     Law('clipped_optimal', 'current', 'reference: ideal skyhook force clipped to the band one '
         'step ahead, with the true hysteretic state (simulation only)',
         (Gain('skyhook_damping_N_s_per_m', 6000.0, (0.0, 1e6), _SKY),),

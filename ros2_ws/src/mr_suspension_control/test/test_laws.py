@@ -11,7 +11,7 @@ import pytest
 
 def test_registry_is_the_one_list_of_laws():
     assert set(laws.NODE_LAWS) | {'clipped_optimal'} == set(laws.LAWS)
-    assert set(laws.FORCE_LAWS) == {'fuzzy', 'band_skyhook'}
+    assert set(laws.FORCE_LAWS) == {'fuzzy', 'fuzzy_full_range', 'band_skyhook'}
     assert laws.get_law('ours') is laws.LAWS[laws.RECOMMENDED]
     with pytest.raises(laws.UnknownLawError, match='unknown law'):
         laws.get_law('sky-hook')

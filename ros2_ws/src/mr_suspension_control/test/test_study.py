@@ -3,9 +3,11 @@
 """The study end to end in its --quick form: files, keys, and the figures it must hold."""
 import json
 
-from mr_suspension_control.laws import ALIASES, RECOMMENDED
-from mr_suspension_control.study import CONTROLLERS, main, METRICS, ROADS
 import pytest
+
+from mr_suspension_control.laws import RECOMMENDED
+from mr_suspension_control.study import (CONTROLLERS, HEADLINE_LAW, METRICS, REFERENCE_ROADS,
+                                         REFERENCES, ROADS, main)
 
 
 @pytest.fixture(scope='module')
@@ -17,24 +19,26 @@ def study(tmp_path_factory):
 
 def test_study_json_has_every_cell_with_seed_means_and_reductions(study):
     out, data = study
-    for profile in ('as_printed', 'paper_calibrated'):
+    for profile in ('as_printed', 'paper_calibrated', 'paper_calibrated_c0'):
         entry = data['profiles'][profile]
         assert entry['speed_m_per_s'] > 0 and 0 < entry['installation_ratio'] <= 1
+        assert entry['c0_scale'] > 0
         gwo = entry['gwo']
         assert all(1.0 <= gwo[k] <= 10.0 for k in ('k_a', 'k_v', 'k_u'))
         assert len(gwo['history']) == gwo['iterations'] + 1 and gwo['wall_s'] > 0
         assert all(a >= b for a, b in zip(gwo['history'], gwo['history'][1:]))
         for road in ROADS:
-            cells = entry['roads'][road]
-            assert set(cells) == set(CONTROLLERS) | set(ALIASES) | {'headline'}
-            assert cells['headline'] == RECOMMENDED
-            for alias, name in ALIASES.items():  # the old key carries the same cell
-                assert cells[alias] == cells[name]
-            for name in CONTROLLERS:
-                cell = cells[name]
+            cells = dict(entry['roads'][road])
+            assert cells.pop('headline') == RECOMMENDED
+            # The project's law under its registry name is the cell of its old key.
+            assert cells.pop(RECOMMENDED) == cells[HEADLINE_LAW]
+            laws = set(CONTROLLERS) | (set(REFERENCES) if road in REFERENCE_ROADS else set())
+            assert set(cells) == laws
+            for name, cell in cells.items():
+                seeds = cell['seeds'] if name == 'clairvoyant' else data['config']['eval_seeds']
                 for metric in METRICS:
                     assert cell[metric] > 0
-                    assert len(cell['per_seed'][metric]) == len(data['config']['eval_seeds'])
+                    assert len(cell['per_seed'][metric]) == len(seeds)
                     if name == 'passive':
                         assert cell['reduction_pct'][metric] == pytest.approx(0.0, abs=1e-9)
         # The optimiser's compiled loop and the reference loop agree.
@@ -44,7 +48,6 @@ def test_study_json_has_every_cell_with_seed_means_and_reductions(study):
 
 def test_calibrated_profile_matches_the_paper_passive_row_better(study):
     _, data = study
-
     def worst(profile):
         errs = data['profiles'][profile]['fit']['relative_error_vs_paper_passive'].values()
         return max(abs(e) for e in errs)

@@ -326,8 +326,9 @@ class PlantNode(Node):
             # Hijacked: no command is applied. Lockstep steps on with the fail-safe current
             # (counted a fallback), realtime holds it (RealtimeHold.blocked).
             if self.lockstep and self._phase == _RUNNING and self.gate.offer(stamp, now):
-                self.stats.fallback += 1
-                self.stats.stale += 1
+                if self._k < self.n_steps:  # a step will be taken, with the fail-safe
+                    self.stats.fallback += 1
+                    self.stats.stale += 1
                 self._lockstep_advance(self.gate.failsafe_current)
             return
         if self._phase != _RUNNING:

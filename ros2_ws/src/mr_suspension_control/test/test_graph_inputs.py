@@ -248,44 +248,70 @@ class Hijacker(Node):
 
 def test_a_second_command_publisher_never_drives_the_damper(ros_env):  # noqa: F811
     """While a hijacker publishes, every step takes the fail-safe current; then normal again."""
+    from rclpy.executors import SingleThreadedExecutor
     ctx = Context()
     rclpy.init(context=ctx)
+    other = Context()  # the hijacker is another participant, as another process would be
+    rclpy.init(context=other)
     nodes = []
     executor = None
+    hijacker = None
     try:
         controller = ControllerNode(context=ctx, parameter_overrides=[
             Parameter('law', value='skyhook')])
-        hijacker = Hijacker(ctx)
+        hijacker = Hijacker(other)
+        side = SingleThreadedExecutor(context=other)
+        side.add_node(hijacker)
+        import threading
+        stop = threading.Event()
+
+        def spin_side():
+            while not stop.is_set() and other.ok():
+                side.spin_once(timeout_sec=0.01)
+        thread = threading.Thread(target=spin_side, daemon=True)
+        thread.start()
         plant = PlantNode(context=ctx, parameter_overrides=[
-            Parameter('mode', value='lockstep'), Parameter('duration_s', value=1.5),
-            Parameter('min_subscribers', value=1), Parameter('settle_s', value=0.2),
-            Parameter('lockstep_timeout_ms', value=2000.0)])
-        nodes = [controller, hijacker, plant]
+            Parameter('mode', value='realtime'), Parameter('duration_s', value=3.0),
+            Parameter('min_subscribers', value=1), Parameter('settle_s', value=0.5),
+            Parameter('command_timeout_ms', value=50.0)])
+        nodes = [controller, plant]
         executor = EventsExecutor(context=ctx)
         for node in nodes:
             executor.add_node(node)
-        at_leave = {}
+        at_leave, cleared = {}, {}
         while not plant.done.done():
-            executor.spin_until_future_complete(plant.done, timeout_sec=0.05)
-            if hijacker in nodes and plant.stats.steps >= 500:
+            executor.spin_until_future_complete(plant.done, timeout_sec=0.002)
+            if hijacker is not None and plant.stats.steps >= 500:
                 at_leave = {'steps': plant.stats.steps, 'fallback': plant.stats.fallback,
-                            'level': plant.health.worst, 'extra': dict(plant.guard.extra)}
-                executor.remove_node(hijacker)
+                            'level': plant.health.worst, 'extra': dict(plant.guard.extra),
+                            'sent': hijacker.sent}
+                stop.set()
+                thread.join(5)
                 hijacker.destroy_node()
-                nodes.remove(hijacker)
+                side.shutdown()
+                rclpy.try_shutdown(context=other)
+                hijacker = None
+            elif at_leave and not cleared and not plant.guard.hijacked:
+                cleared = {'steps': plant.stats.steps, 'fallback': plant.stats.fallback}
         s = plant.stats
         # While it was there: detected, named, ERROR, and not one step took its 1.0 A.
+        assert at_leave['sent'] > 100
         assert at_leave['extra'] and any('hijacker' in n for n in
                                           next(iter(at_leave['extra'].values())))
         assert at_leave['level'] == 2  # ERROR
-        assert at_leave['fallback'] >= at_leave['steps'] - 2  # (the first check takes 20 ms)
+        assert at_leave['fallback'] == at_leave['steps']
         assert plant.guard.refused > 0 and plant.guard.detections == 1
-        # Once it left: the legitimate answers drive the damper again.
-        assert s.steps == 1500
-        assert s.fallback - at_leave['fallback'] < 50
+        # Once the graph no longer shows it: the legitimate answers drive the damper again.
+        assert cleared, 'the extra publisher never left the graph'
+        assert s.steps == plant.n_steps and cleared["steps"] < plant.n_steps - 100, (s.steps, plant.n_steps)
+        assert s.fallback - cleared['fallback'] <= 5
         assert not plant.guard.hijacked
         assert plant.report()['hijack_detections'] == 1
     finally:
+        if hijacker is not None:
+            stop.set()
+            hijacker.destroy_node()
+        rclpy.try_shutdown(context=other)
         for node in nodes:
             node.destroy_node()
         if executor is not None:

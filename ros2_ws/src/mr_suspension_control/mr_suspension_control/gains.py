@@ -89,12 +89,20 @@ def load_tuned_gains(profile: str | None = None, path: str | Path | None = None
     return {law: dict(gains) for law, gains in data['profiles'][profile]['laws'].items()}
 
 
+class _NoAliasDumper(yaml.SafeDumper):
+    """SafeDumper writing every value out (configuration files carry no aliases)."""
+
+    def ignore_aliases(self, data):  # noqa: D102 - PyYAML's hook
+        return True
+
+
 def write_gains_file(path: str | Path, profiles: Mapping[str, Mapping[str, Any]],
                      default_profile: str, header: str = '') -> None:
     """Write the gains file that :func:`load_gains_file` reads."""
     text = ''.join(f'# {line}\n' for line in header.splitlines())
-    text += yaml.safe_dump({'default_profile': default_profile, 'profiles': dict(profiles)},
-                           sort_keys=False)
+    # No anchors/aliases (a profile used twice would get them): the loader refuses aliases.
+    text += yaml.dump({'default_profile': default_profile, 'profiles': dict(profiles)},
+                      Dumper=_NoAliasDumper, sort_keys=False)
     Path(path).write_text(text)
 
 

@@ -441,7 +441,7 @@ def root_current(table, request, stroke, rate, z, dt, current_max):
 
 
 @njit(cache=True, parallel=True)
-def force_law_batch(code, force, params, roads, settle, car, table, current_max, dt, band,
+def force_law_batch(code, force_law, params, roads, settle, car, table, current_max, dt, band,
                     surface):
     """:func:`.fast_loop.run_batch` with the exact inverse; figures (batch, 4)."""
     batch, n_samples = roads.shape
@@ -468,7 +468,7 @@ def force_law_batch(code, force, params, roads, settle, car, table, current_max,
                 tire2 += tire * tire
                 count += 1
             value = law_output(code, params[b], surface, band, ratio, v_s, stroke, rate)
-            if force:  # the exact inverse: the current whose force one step ahead is it
+            if force_law:  # the exact inverse: the current whose force one step ahead is it
                 current = root_current(table, value, stroke, rate, state[4, 0], dt,
                                        current_max)
             else:

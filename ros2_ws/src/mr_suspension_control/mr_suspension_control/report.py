@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from .laws import RECOMMENDED
+
 __all__ = ['write_figures', 'write_report']
 
 _LABELS = {
@@ -95,7 +97,7 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
     axes = axes[0]
     for ax, (profile, entry) in zip(axes, study['profiles'].items()):
         names = [c for c, v in entry['roads']['iso8608_C'].items()
-                 if c != 'passive' and isinstance(v, dict)]
+                 if c != 'passive' and isinstance(v, dict) and c != RECOMMENDED]
         x = np.arange(len(names))
         for offset, road in ((-0.2, 'iso8608_C'), (0.2, 'pothole')):
             cells = entry['roads'][road]
@@ -117,7 +119,9 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
 
 
 def _paper_table(entry: dict[str, Any], road: str, paper: dict[str, Any]) -> list[str]:
-    cells = {c: v for c, v in entry['roads'][road].items() if isinstance(v, dict)}
+    # (the project's law appears once, under its old key; RECOMMENDED is the same cell)
+    cells = {c: v for c, v in entry['roads'][road].items()
+             if isinstance(v, dict) and c != RECOMMENDED}
     paper_cells = paper.get(road, {})
     lines = ['| RMS value | ' + ' | '.join(_LABELS[c] for c in cells) + ' |',
              '|---|' + '---|' * len(cells)]

@@ -631,7 +631,7 @@ def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
             roads_out[road] = cells
             log(f'[{p}] {road}: ' + ', '.join(
                 f'{c} {v["reduction_pct"]["rms_body_accel"]:+.1f} %'
-                for c, v in cells.items() if isinstance(v, dict)))
+                for c, v in cells.items() if isinstance(v, dict) and c != RECOMMENDED))
         best = {law: min(runs, key=lambda r: r['fitness']) for law, runs in gwos_r[p].items()}
         g = gains_r[p]
         study['profiles'][p] = {

@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The full-range fuzzy variant: same rules, an output whose ZE means no added force."""
 import numpy as np
 

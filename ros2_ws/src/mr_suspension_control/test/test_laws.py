@@ -47,9 +47,12 @@ def test_one_sample_path_equals_the_vectorised_law(name):
     np.testing.assert_allclose(one, batch, rtol=1e-12, atol=1e-9)
 
 
-def test_fused_kernel_codes_are_distinct():
-    codes = [laws.LAWS[n].kernel for n in laws.FUSED_LAWS]
-    assert len(set(codes)) == len(codes)
+def test_fused_laws_differ_in_kernel_or_surface():
+    """Two compiled laws may share a kernel only if they read different fuzzy surfaces."""
+    keys = [(laws.LAWS[n].kernel, laws.LAWS[n].surface) for n in laws.FUSED_LAWS]
+    assert len(set(keys)) == len(keys)
+    assert laws.LAWS['fuzzy_full_range'].kernel == laws.LAWS['fuzzy'].kernel
+    assert laws.LAWS['fuzzy_full_range'].surface is not None
 
 
 def test_gains_change_on_a_running_controller_at_a_sample_boundary():

@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The study's references: the causal MPC is causal and beats passive, the clairvoyant
 optimiser's model is the plant's and it never ends worse than its start, the exact-inverse
 loop agrees with the NumPy reference loop."""
@@ -9,8 +11,8 @@ import pytest
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, load_quarter_car
 from mr_damper_plant.roads import make_road
-from mr_suspension_control.controllers import make_controller
-from mr_suspension_control.fast_loop import LoopModel, evaluate, inverse_arrays
+from mr_suspension_control.laws import make_controller
+from mr_suspension_control.fast_loop import LoopModel, evaluate
 from mr_suspension_control.references import (ExactLoopModel, MpcSettings, _casadi_step,
                                               clairvoyant_currents, root_current, run_currents,
                                               run_mpc, with_c0_scale)
@@ -124,10 +126,10 @@ def test_exact_loop_matches_reference_loop_on_a_scaled_damper(plant):
     exact = ExactLoopModel(car, scaled, DT)
     elman_free_passive = evaluate(exact, 'passive', np.zeros((1, 0)), roads, 0.5)
     from mr_inverse_model.runtime import load_inverse
-    fast_passive = evaluate(LoopModel(car, scaled, inverse_arrays(load_inverse()), DT),
+    fast_passive = evaluate(LoopModel(car, scaled, load_inverse(), DT),
                             'passive', np.zeros((1, 0)), roads, 0.5)
     np.testing.assert_allclose(elman_free_passive, fast_passive, rtol=1e-12)
-    gains = dict(K_a=5.0, K_v=3.0, K_u=2.0)
+    gains = dict(k_a=5.0, k_v=3.0, k_u=2.0)
     fast = evaluate(exact, 'fuzzy', np.array([[5.0, 3.0, 2.0, 2000.0]]), roads, 0.5)[0, 0]
     ref = simulate_closed_loop(make_controller('fuzzy', scaled, **gains), roads, car, scaled,
                                NumericalInverse(scaled, DT), DT)

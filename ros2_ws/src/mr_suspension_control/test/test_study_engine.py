@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The study on Dask: a two-worker local cluster (``--scheduler``) gives what the cells give
 in-process, study.json carries the keys the checks read, and the pothole fit reports its own
 residual truthfully."""
@@ -69,7 +71,7 @@ def test_pothole_fit_reports_its_residual(distributed_study):
     fitted = S.fit_profile_cell('paper_calibrated', cfg)
     spec = entry['pothole_fit']
     roads = S._roads('pothole', fitted['plant'].speed_m_per_s, cfg.tune_seeds, cfg, spec)
-    from mr_suspension_control.controllers import make_controller
+    from mr_suspension_control.laws import make_controller
     from mr_suspension_control.simulate import simulate_closed_loop
     plant = fitted['plant']
     m = simulate_closed_loop(make_controller('passive'), roads, plant.car, plant.damper,

@@ -8,6 +8,8 @@ import json
 import numpy as np
 import pytest
 
+from mr_suspension_control.laws import RECOMMENDED
+
 from mr_damper_plant.metrics import ride_metrics  # noqa: F401  (the plant package imports)
 from mr_suspension_control import study as S
 
@@ -35,8 +37,11 @@ def test_keys_the_checks_read(distributed_study):
     entry = saved['profiles']['paper_calibrated']
     for road in ('iso8608_C', 'pothole'):
         cells = entry['roads'][road]
-        assert cells['headline'] == S.HEADLINE_LAW and cells['headline'] in cells
-        for law in ('passive', 'clairvoyant', 'causal_mpc', 'fuzzy_gwo_full_range', 'ours'):
+        # 'headline' names the project's law by its registry name; its old key stays too.
+        assert cells['headline'] == RECOMMENDED and cells['headline'] in cells
+        assert cells[RECOMMENDED] == cells[S.HEADLINE_LAW]
+        for law in ('passive', 'clairvoyant', 'causal_mpc', 'fuzzy_gwo_full_range', 'ours',
+                    RECOMMENDED):
             for key in ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'wk_rms_accel',
                         'vdv', 'reduction_pct'):
                 assert key in cells[law], (road, law, key)

@@ -98,7 +98,7 @@ class AnsweringNode(Node):
         return stamp, x, rate, force
 
     def _guard(self, topic: str, callback: Any) -> Any:
-        """``callback`` for a raw subscription, dropping and counting unreadable bytes."""
+        """Return ``callback`` for a raw subscription, dropping and counting unreadable bytes."""
         def on_malformed(exc: wire.MalformedMessage) -> None:
             self.malformed += 1
             self._refusals.refuse(f'{topic} (malformed)', f'dropped: {exc}')

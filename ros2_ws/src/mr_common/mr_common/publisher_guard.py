@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Who may talk to a node: more publishers on an input than the contract has is a hijack.
+"""
+Who may talk to a node: more publishers on an input than the contract has is a hijack.
 
 rclpy 7.1.6 gives no publisher identity per message (no GID in the message info, and a
 message-info callback under ``EventsExecutor`` raises ``SystemError``), so a message cannot
@@ -20,7 +21,8 @@ __all__ = ['PublisherGuard']
 
 
 class PublisherGuard:
-    """Watch the publishers of a node's input topics.
+    """
+    Watch the publishers of a node's input topics.
 
     Parameters
     ----------
@@ -28,6 +30,7 @@ class PublisherGuard:
     expected : mapping
         Resolved topic name -> largest number of publishers the contract allows there
         (0 or less: not watched).
+
     """
 
     def __init__(self, node: Any, expected: Mapping[str, int]) -> None:
@@ -64,7 +67,7 @@ class PublisherGuard:
         return self.hijacked
 
     def refuses(self, topic: str) -> bool:
-        """True (and counted) if messages on ``topic`` are to be refused now."""
+        """Return True (and count it) if messages on ``topic`` are to be refused now."""
         if topic in self.extra:
             self.refused += 1
             return True

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""YAML files as untrusted input: no aliases, bounded size and node count, one-line errors.
+"""
+YAML files as untrusted input: no aliases, bounded size and node count, one-line errors.
 
 A 477-byte "billion laughs" document expands into gigabytes through aliases under
 ``yaml.safe_load``. Configuration files of mrsus never need aliases, so :func:`load` refuses

@@ -71,7 +71,8 @@ class MalformedMessage(ValueError):
 
 def guarded(callback: Callable[[bytes], None], on_malformed: Callable[[MalformedMessage], None]
             ) -> Callable[[bytes], None]:
-    """Wrap a raw subscription callback: a :class:`MalformedMessage` goes to ``on_malformed``.
+    """
+    Wrap a raw subscription callback: a :class:`MalformedMessage` goes to ``on_malformed``.
 
     One unreadable message must never end a node: it is dropped, counted and logged by
     the caller's ``on_malformed``; every other exception still propagates.

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Full vehicle with four MR dampers: 7 degrees of freedom, vectorised over vehicles.
+"""
+Full vehicle with four MR dampers: 7 degrees of freedom, vectorised over vehicles.
 
 Body heave z (m, up), pitch theta (rad, nose up) and roll phi (rad, left side up) about
 the centre of gravity, and four unsprung masses, corner order
@@ -37,8 +38,8 @@ equal by a test. No ROS import.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple, Sequence
 
@@ -46,7 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .damper import BoucWenCoefficients, BoucWenDamper, z_update
-from .params import ParameterError, _read_yaml, _share_dir, load_damper
+from .params import _read_yaml, _share_dir, load_damper, ParameterError
 
 __all__ = ['CORNERS', 'N_CORNERS', 'STATE_SIZE', 'FullVehicleParams', 'FullVehicle',
            'FullSample', 'load_full_vehicle', 'default_full_vehicle_path', 'load_corner_dampers',
@@ -75,7 +76,8 @@ def default_full_vehicle_path() -> Path:
 
 @dataclass(frozen=True)
 class FullVehicleParams:
-    """Full-vehicle constants (SI). Per-corner fields are tuples in :data:`CORNERS` order.
+    """
+    Full-vehicle constants (SI). Per-corner fields are tuples in :data:`CORNERS` order.
 
     ``damper_yaml`` holds one damper file per corner ('' = the shipped one), resolved to
     absolute paths by :func:`load_full_vehicle`.
@@ -194,7 +196,8 @@ def _corners(value: Any, name: str, source: str, kind: type) -> tuple:
 
 
 def load_full_vehicle(path: str | Path | None = None) -> FullVehicleParams:
-    """Load a full-vehicle YAML file (default: :func:`default_full_vehicle_path`).
+    """
+    Load a full-vehicle YAML file (default: :func:`default_full_vehicle_path`).
 
     Relative damper paths are taken from the file's folder.
     """
@@ -207,7 +210,7 @@ def load_full_vehicle(path: str | Path | None = None) -> FullVehicleParams:
 
 
 def load_corner_dampers(params: FullVehicleParams) -> tuple[BoucWenDamper, ...]:
-    """The four dampers of ``params.damper_yaml``; a bad file names its corner."""
+    """Return the four dampers of ``params.damper_yaml``; a bad file names its corner."""
     dampers = []
     for corner, file in zip(CORNERS, params.damper_yaml):
         try:
@@ -218,7 +221,8 @@ def load_corner_dampers(params: FullVehicleParams) -> tuple[BoucWenDamper, ...]:
 
 
 class FullSample(NamedTuple):
-    """One vehicle at sample k as floats (:meth:`FullVehicle.measure_one`), SI units.
+    """
+    One vehicle at sample k as floats (:meth:`FullVehicle.measure_one`), SI units.
 
     Per-corner entries are tuples of 4 in :data:`CORNERS` order.
     """
@@ -238,7 +242,8 @@ class FullSample(NamedTuple):
 
 
 def quarter_car_equivalent(params: FullVehicleParams, corner: int):
-    """The quarter car that corner ``corner`` equals with a dynamic index of one, no roll.
+    """
+    Return the quarter car that corner ``corner`` equals with a dynamic index of one, no roll.
 
     Sprung mass m b / (2 L) at the front, m a / (2 L) at the rear, the corner's wheel,
     spring, tyre and ratio (a :class:`~mr_damper_plant.params.QuarterCarParams`).
@@ -260,7 +265,8 @@ def _stack_coefficients(parts: Sequence[BoucWenCoefficients]) -> BoucWenCoeffici
 
 
 class FullVehicle:
-    """A batch of full vehicles with four MR dampers (see the module).
+    """
+    A batch of full vehicles with four MR dampers (see the module).
 
     ``state`` has shape (:data:`STATE_SIZE`, batch): z, theta, phi (m, rad, rad), their
     rates, then x_w (4 rows, m), v_w (m/s), the Bouc-Wen z and the current in effect (A).
@@ -273,6 +279,7 @@ class FullVehicle:
     batch : int
     dt_s : float
     backend : {'numba', 'numpy'}
+
     """
 
     def __init__(self, params: FullVehicleParams | None = None,
@@ -328,7 +335,8 @@ class FullVehicle:
         return self.state[3:6]
 
     def reset(self, road_height_m: ArrayLike = 0.0) -> None:
-        """Rest at static equilibrium, 0 A, z = 0, on a level road at ``road_height_m`` (m).
+        """
+        Rest at static equilibrium, 0 A, z = 0, on a level road at ``road_height_m`` (m).
 
         The corners of a non-level start would not be an equilibrium, so the roads of
         :mod:`.two_track` start at 0 under every wheel.
@@ -345,7 +353,7 @@ class FullVehicle:
                                     for i, d in enumerate(self.dampers)])
 
     def _corner_forces(self, q, qd, xw, vw, zeta0, stroke0, coeffs):
-        """Forces on the body at each corner (4, batch) and the damper forces (N)."""
+        """Return the forces on the body at each corner (4, batch) and the damper forces (N)."""
         lx, ly = self.lx[:, None], self.ly[:, None]
         x_b = q[0] + lx * q[1] + ly * q[2]
         v_b = qd[0] + lx * qd[1] + ly * qd[2]
@@ -373,7 +381,8 @@ class FullVehicle:
 
     def step(self, current_command_A: ArrayLike, road_now_m: ArrayLike,
              road_next_m: ArrayLike) -> None:
-        """Advance one ``dt_s`` holding the four commands.
+        """
+        Advance one ``dt_s`` holding the four commands.
 
         Parameters
         ----------
@@ -381,6 +390,7 @@ class FullVehicle:
             Coil currents (A); NaN is the fail-safe 0 A, others clamped to [0, I_max].
         road_now_m, road_next_m : array_like, shape (4,) or (4, batch)
             Road height under each wheel at the start and the end of the step (m).
+
         """
         shape = (N_CORNERS, self.batch)
         cmd = np.broadcast_to(np.asarray(current_command_A, dtype=float).reshape(
@@ -422,7 +432,8 @@ class FullVehicle:
         self._road = road1.copy()
 
     def measure(self) -> dict[str, NDArray[np.float64]]:
-        """Outputs at the present sample, each (4, batch) per corner or (3, batch) modal.
+        """
+        Return the outputs at the present sample, each (4, batch) per corner or (3, batch) modal.
 
         Keys: the per-corner fields of :class:`FullSample`, ``modal_velocity``,
         ``modal_acceleration`` and ``seat_acceleration`` (batch,).

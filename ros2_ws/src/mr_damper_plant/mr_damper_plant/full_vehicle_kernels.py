@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Compiled (numba) twin of :class:`~mr_damper_plant.full_vehicle.FullVehicle`.
+"""
+Compiled (numba) twin of :class:`~mr_damper_plant.full_vehicle.FullVehicle`.
 
 The same arithmetic as the NumPy reference, as scalar loops, so one vehicle steps in a
 few microseconds (the full-vehicle plant node, lockstep at several kHz) and a population
@@ -23,8 +24,8 @@ measure : (47, batch)
 """
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
+import numpy as np
 
 from .kernels import _MM_PER_M, _poly, damper_table, z_step
 
@@ -64,7 +65,7 @@ def damper_tables(dampers) -> np.ndarray:
 
 
 def unpack_measure(out: np.ndarray) -> dict:
-    """The measure array as the dict of :meth:`FullVehicle.measure` (copies)."""
+    """Return the measure array as the dict of :meth:`FullVehicle.measure` (copies)."""
     result = {name: out[row:row + n].copy() for name, (row, n) in MEASURE_LAYOUT.items()}
     result['seat_acceleration'] = result['seat_acceleration'][0]
     return result
@@ -111,7 +112,8 @@ def _rates(consts, y, zeta0, stroke0, cf, road, out, f, force):
 
 @njit(cache=True)
 def fv_step_one(state, b, command, road0, road1, consts, tables, dt):
-    """Advance vehicle ``b`` of ``state`` (22, batch) by ``dt`` in place.
+    """
+    Advance vehicle ``b`` of ``state`` (22, batch) by ``dt`` in place.
 
     ``command`` (4,) A (NaN -> 0 A, clamped to [0, I_max]); ``road0``, ``road1`` (4,) m.
     """

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The full-vehicle plant node: four corners of the contract, one body, one /clock.
+"""
+The full-vehicle plant node: four corners of the contract, one body, one /clock.
 
 ``ros2 run mr_damper_plant full_vehicle_node --ros-args -p mode:=lockstep ...``
 
@@ -31,9 +32,9 @@ corner has none it says which (``no controller for corner(s) [...]``), one line,
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped
@@ -49,9 +50,9 @@ from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from .full_vehicle import CORNERS, FullVehicle, load_full_vehicle, load_corner_dampers
+from .full_vehicle import CORNERS, FullVehicle, load_corner_dampers, load_full_vehicle
 from .params import ParameterError
-from .two_track import TWO_TRACK_ROAD_NAMES, make_two_track_road
+from .two_track import make_two_track_road, TWO_TRACK_ROAD_NAMES
 
 __all__ = ['FullVehicleNode', 'FULL_VEHICLE_PARAMS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
            'main']
@@ -61,23 +62,23 @@ MODAL_ACCELERATION = 'body/modal_acceleration'
 
 FULL_VEHICLE_PARAMS = (
     cp.Param('mode', 'lockstep', 'realtime: steady timer; lockstep: step when all four '
-            'answers to the last sample are in', choices=('realtime', 'lockstep')),
+             'answers to the last sample are in', choices=('realtime', 'lockstep')),
     cp.Param('loop_rate_hz', 1000.0, 'sample rate (Hz)', range=(10.0, 5000.0)),
     cp.Param('command_timeout_ms', 20.0, 'realtime watchdog per corner (ms)',
-            range=(0.1, 60000.0)),
-    cp.Param('failsafe_current_A', 0.0, 'current held when a corner\'s commands stop (A)',
-            range=(0.0, 100.0)),
+             range=(0.1, 60000.0)),
+    cp.Param('failsafe_current_A', 0.0, "current held when a corner's commands stop (A)",
+             range=(0.0, 100.0)),
     cp.Param('lockstep_timeout_ms', 2000.0, 'lockstep: wall time per corner before its '
-            'fail-safe current (ms); resent at half', range=(1.0, 600000.0)),
+             'fail-safe current (ms); resent at half', range=(1.0, 600000.0)),
     cp.Param('road', 'iso8608_C', 'two-track road', choices=TWO_TRACK_ROAD_NAMES),
     cp.Param('speed_m_per_s', 20.0, 'vehicle speed (m/s)', range=(0.1, 100.0)),
     cp.Param('seed', 0, 'road seed', range=(0, 2 ** 31 - 1)),
     cp.Param('duration_s', 10.0, 'simulated time (s)', range=(0.002, 86400.0)),
     cp.Param('full_vehicle_yaml', '', "full-vehicle file ('' = the shipped full_vehicle.yaml)"),
-    cp.Param('min_subscribers', 1, 'subscribers of each corner\'s damper/state to wait for',
-            range=(0, 1000)),
+    cp.Param('min_subscribers', 1, "subscribers of each corner's damper/state to wait for",
+             range=(0, 1000)),
     cp.Param('start_timeout_s', 30.0, 'how long to wait for every corner (s)',
-            range=(0.0, 3600.0)),
+             range=(0.0, 3600.0)),
     cp.Param('settle_s', 0.2, 'extra wait after all peers matched (s)', range=(0.0, 60.0)),
     cp.Param('diagnostics_period_s', 1.0, 'diagnostics period (s)', range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON here ('' = no)"),

@@ -17,8 +17,8 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
-import numpy as np
 from mr_common import safe_yaml
+import numpy as np
 import yaml
 
 __all__ = [

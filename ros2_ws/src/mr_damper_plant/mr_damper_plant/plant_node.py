@@ -51,7 +51,6 @@ import time
 from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped
-import numpy as np
 from mr_common import diagnostics as diag
 from mr_common import loop_timing
 from mr_common import params as cp
@@ -60,6 +59,7 @@ from mr_common import wire
 from mr_common.publisher_guard import PublisherGuard
 from mr_common.publishing import CountingPublisher
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -301,7 +301,7 @@ class PlantNode(Node):
             self._diverged(k + 1)
 
     def _diverged(self, step: int) -> None:
-        """A non-finite state: fail-safe current, ERROR, and the run ends with status 1."""
+        """Handle a non-finite state: fail-safe current, ERROR, and the run ends with status 1."""
         self.car.state[5, 0] = self.hold.failsafe_current  # what a driver would fall back to
         self.diverged_at = step
         self.exit_code = 1

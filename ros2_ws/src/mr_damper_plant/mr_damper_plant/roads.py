@@ -1,4 +1,7 @@
-"""Road profiles: ISO 8608 random roads, a potholed road and a single bump.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Road profiles: ISO 8608 random roads, a potholed road and a single bump.
 
 Every generator is deterministic by seed and returns road heights (m) sampled
 every ``dt_s`` from t = 0 to ``duration_s`` inclusive, shape (n_steps + 1,)
@@ -71,11 +74,13 @@ def _seeds(seed: int | Sequence[int]) -> tuple[list[int], bool]:
 def iso8608_road(road_class: str = 'C', speed_m_per_s: float = 20.0, duration_s: float = 10.0,
                  dt_s: float = 1e-3, seed: int | Sequence[int] = 0,
                  band: tuple[float, float] = ISO8608_BAND) -> NDArray[np.float64]:
-    """Random road of an ISO 8608 class driven at constant speed.
+    """
+    Random road of an ISO 8608 class driven at constant speed.
 
     Parameters
     ----------
     road_class : {'A', ..., 'H'}
+        ISO 8608 road class.
     speed_m_per_s : float
         Vehicle speed v; the temporal PSD is G_d(f / v) / v.
     duration_s, dt_s : float
@@ -89,6 +94,7 @@ def iso8608_road(road_class: str = 'C', speed_m_per_s: float = 20.0, duration_s:
     -------
     ndarray, shape (n_steps + 1,) or (batch, n_steps + 1)
         Road height (m), starting at 0 m.
+
     """
     n_steps = _check_timing(speed_m_per_s, duration_s, dt_s)
     lo, hi = band
@@ -116,9 +122,12 @@ def iso8608_road(road_class: str = 'C', speed_m_per_s: float = 20.0, duration_s:
 
 @dataclass(frozen=True)
 class PotholeShape:
-    """A pothole: a smooth (1 - cos) dip of ``depth_m`` over ``length_m`` along the road,
-    entered at ``start_s`` seconds into the run. The defaults, 60 mm deep and 0.6 m long
-    at 2 s, are a common urban pothole; the paper's Figure 19 does not give its numbers."""
+    """
+    A pothole: a smooth (1 - cos) dip of ``depth_m`` over ``length_m`` along the road.
+
+    It is entered at ``start_s`` seconds into the run. The defaults, 60 mm deep and 0.6 m long
+    at 2 s, are a common urban pothole; the paper's Figure 19 does not give its numbers.
+    """
 
     depth_m: float = 0.06
     length_m: float = 0.6
@@ -142,7 +151,8 @@ def _dip(time_s: NDArray[np.float64], start_s: float, length_s: float, height_m:
 def pothole_road(speed_m_per_s: float = 20.0, duration_s: float = 10.0, dt_s: float = 1e-3,
                  seed: int | Sequence[int] = 0, shape: PotholeShape = PotholeShape(),
                  base_class: str | None = 'C', base_scale: float = 1.0) -> NDArray[np.float64]:
-    """A potholed road: an ISO 8608 road of ``base_class`` (None: flat) with one pothole.
+    """
+    Return a potholed road: an ISO 8608 road of ``base_class`` (None: flat) with one pothole.
 
     ``base_scale`` multiplies the base road's heights, i.e. its G_d(n0) is
     ``base_scale ** 2`` times the class's (the study's Table 5 fit uses it).
@@ -161,7 +171,7 @@ def pothole_road(speed_m_per_s: float = 20.0, duration_s: float = 10.0, dt_s: fl
 def bump_road(height_m: float = 0.05, length_m: float = 0.5, start_s: float = 1.0,
               speed_m_per_s: float = 10.0, duration_s: float = 5.0, dt_s: float = 1e-3
               ) -> NDArray[np.float64]:
-    """A single (1 - cos) bump on a flat road."""
+    """Return a single (1 - cos) bump on a flat road."""
     n_steps = _check_timing(speed_m_per_s, duration_s, dt_s)
     if not (np.isfinite(height_m) and np.isfinite(length_m) and length_m > 0):
         raise ValueError('bump height_m must be finite and length_m > 0')

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Roads with two tracks for the full vehicle: ISO 8608 left and right, pothole, bump.
+"""
+Roads with two tracks for the full vehicle: ISO 8608 left and right, pothole, bump.
 
 Every generator returns road heights (m) under the four wheels, in
 :data:`~mr_damper_plant.full_vehicle.CORNERS` order, sampled every ``dt_s`` from t = 0 to
@@ -33,8 +34,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import special
 
-from .roads import ISO8608_BAND, ISO8608_N0, ISO8608_WAVINESS, PotholeShape, _check_timing, \
-    _dip, _seeds, iso8608_gd_n0
+from .roads import (_check_timing, _dip, _seeds, ISO8608_BAND, iso8608_gd_n0, ISO8608_N0,
+                    ISO8608_WAVINESS, PotholeShape)
 
 __all__ = ['isotropic_coherence', 'two_track_iso8608', 'two_track_pothole',
            'two_track_bump', 'make_two_track_road', 'TWO_TRACK_ROAD_NAMES', 'DEFAULT_FADE_M']
@@ -45,7 +46,8 @@ DEFAULT_FADE_M = 5.0
 
 def isotropic_coherence(spatial_frequency: NDArray[np.float64] | float, track_width_m: float
                         ) -> NDArray[np.float64]:
-    """rho(n) = x K_1(x), x = 2 pi n B: the left-right cross-spectrum ratio (see module).
+    """
+    rho(n) = x K_1(x), x = 2 pi n B: the left-right cross-spectrum ratio (see module).
 
     ``spatial_frequency`` in cycles/m; 1 at n = 0. The magnitude-squared coherence is rho^2.
     """
@@ -78,12 +80,15 @@ def two_track_iso8608(road_class: str = 'C', speed_m_per_s: float = 20.0,
                       seed: int | Sequence[int] = 0, track_width_m: float = 1.55,
                       wheelbase_m: float = 2.6, band: tuple[float, float] = ISO8608_BAND,
                       fade_m: float = DEFAULT_FADE_M) -> NDArray[np.float64]:
-    """Two correlated ISO 8608 tracks under four wheels (see the module).
+    """
+    Two correlated ISO 8608 tracks under four wheels (see the module).
 
     Parameters
     ----------
     road_class : {'A', ..., 'H'}
+        ISO 8608 road class.
     speed_m_per_s, duration_s, dt_s : float
+        Vehicle speed (m/s), length (s) and sample time (s) of the profile.
     seed : int or sequence of int
         One seed per realisation (two independent phase sets are drawn from it).
     track_width_m : float
@@ -99,6 +104,7 @@ def two_track_iso8608(road_class: str = 'C', speed_m_per_s: float = 20.0,
     Returns
     -------
     ndarray, shape (4, n_steps + 1) or (batch, 4, n_steps + 1)
+
     """
     n_steps = _check_timing(speed_m_per_s, duration_s, dt_s)
     if not (np.isfinite(track_width_m) and track_width_m > 0):
@@ -142,8 +148,12 @@ def two_track_pothole(speed_m_per_s: float = 20.0, duration_s: float = 10.0,
                       shape: PotholeShape = PotholeShape(), base_class: str | None = 'C',
                       side: str = 'left', track_width_m: float = 1.55,
                       wheelbase_m: float = 2.6) -> NDArray[np.float64]:
-    """A one-sided pothole (excites roll): in the ``side`` track only, on a two-track ISO
-    road of ``base_class`` (None: flat). The front wheel enters it at ``shape.start_s``."""
+    """
+    Return a one-sided pothole (excites roll), in the ``side`` track only.
+
+    It lies on a two-track ISO road of ``base_class`` (None: flat). The front wheel enters
+    it at ``shape.start_s``.
+    """
     if side not in ('left', 'right'):
         raise ValueError(f"side must be 'left' or 'right', got {side!r}")
     n_steps = _check_timing(speed_m_per_s, duration_s, dt_s)
@@ -167,7 +177,7 @@ def two_track_pothole(speed_m_per_s: float = 20.0, duration_s: float = 10.0,
 def two_track_bump(height_m: float = 0.05, length_m: float = 0.5, start_s: float = 1.0,
                    speed_m_per_s: float = 10.0, duration_s: float = 5.0, dt_s: float = 1e-3,
                    wheelbase_m: float = 2.6) -> NDArray[np.float64]:
-    """A full-width (1 - cos) bump on a flat road (excites heave and pitch), (4, n + 1)."""
+    """Return a full-width (1 - cos) bump on a flat road (excites heave, pitch), (4, n + 1)."""
     n_steps = _check_timing(speed_m_per_s, duration_s, dt_s)
     if not (np.isfinite(height_m) and np.isfinite(length_m) and length_m > 0):
         raise ValueError('bump height_m must be finite and length_m > 0')
@@ -185,7 +195,8 @@ TWO_TRACK_ROAD_NAMES = tuple(f'iso8608_{c}' for c in 'ABCDEFGH') + ('pothole', '
 def make_two_track_road(name: str, speed_m_per_s: float, duration_s: float, dt_s: float,
                         seed: int | Sequence[int] = 0, track_width_m: float = 1.55,
                         wheelbase_m: float = 2.6) -> NDArray[np.float64]:
-    """Two-track road by name (see :data:`TWO_TRACK_ROAD_NAMES`): (4, n + 1) or batched.
+    """
+    Two-track road by name (see :data:`TWO_TRACK_ROAD_NAMES`): (4, n + 1) or batched.
 
     ``pothole`` is one-sided (left), ``bump`` full width.
     """

@@ -5,20 +5,19 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
-import pytest
-import yaml
-
-from mr_damper_plant import BoucWenDamper, ParameterError, QuarterCar, load_damper
+from mr_damper_plant import BoucWenDamper, load_damper, ParameterError, QuarterCar
 from mr_damper_plant.full_vehicle import (CORNERS, FullVehicle, FullVehicleParams,
                                           load_full_vehicle, quarter_car_equivalent)
 from mr_damper_plant.two_track import make_two_track_road, two_track_iso8608
+import numpy as np
+import pytest
+import yaml
 
 DT = 1e-3
 
 
 def softer_damper() -> BoucWenDamper:
-    """A second damper (rear) with other current laws, so per-corner tables are exercised."""
+    """Return a second damper (rear) with other current laws, exercising per-corner tables."""
     p = load_damper()
     return BoucWenDamper(replace(p, c0_N_s_per_mm=(1.2, 2.5), alpha_N=(10.0, 40.0),
                                  lag_rate_per_s=80.0))

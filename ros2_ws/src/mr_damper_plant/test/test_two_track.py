@@ -3,13 +3,12 @@
 """Two-track roads: PSD of each track and left-right coherence against the model, delays."""
 from __future__ import annotations
 
-import numpy as np
-import pytest
-from scipy import signal
-
 from mr_damper_plant.roads import iso8608_psd
 from mr_damper_plant.two_track import (isotropic_coherence, make_two_track_road,
                                        two_track_bump, two_track_iso8608, two_track_pothole)
+import numpy as np
+import pytest
+from scipy import signal
 
 SPEED, DT, B, L = 20.0, 2e-3, 1.55, 2.6
 

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""What rosbag2 (Jazzy, metadata version 9) writes besides the messages: QoS and metadata.yaml.
+"""
+What rosbag2 (Jazzy, metadata version 9) writes besides the messages: QoS and metadata.yaml.
 
 A recording the recorder finishes is a rosbag2 bag directory: the ``.mcap`` file and a
 ``metadata.yaml`` beside it, so ``ros2 bag info DIR`` and ``ros2 bag play DIR`` on a full
@@ -51,7 +52,7 @@ def qos_dict(qos: Any) -> dict[str, Any]:
 
 
 def qos_profiles_yaml(profiles: Iterable[Any]) -> str:
-    """The ``offered_qos_profiles`` string of an MCAP channel (a YAML list)."""
+    """Return the ``offered_qos_profiles`` string of an MCAP channel (a YAML list)."""
     items = [qos_dict(p) for p in profiles]
     return yaml.safe_dump(items, sort_keys=False) if items else ''
 
@@ -59,16 +60,20 @@ def qos_profiles_yaml(profiles: Iterable[Any]) -> str:
 def write_metadata_yaml(mcap_path: str | Path, topics: Mapping[str, Mapping[str, Any]],
                         start_ns: int, end_ns: int, custom: Mapping[str, str] | None = None
                         ) -> Path:
-    """Write ``metadata.yaml`` beside ``mcap_path`` (the bag directory is its folder).
+    """
+    Write ``metadata.yaml`` beside ``mcap_path`` (the bag directory is its folder).
 
     Parameters
     ----------
+    mcap_path : str or Path
+        The MCAP file of the bag.
     topics : mapping
         Topic name -> ``{'type': 'pkg/msg/Type', 'count': int, 'qos': [QoSProfile, ...]}``.
     start_ns, end_ns : int
         Log times (ns) of the first and last message.
     custom : mapping, optional
         ``custom_data`` string pairs (the run's parameters and provenance).
+
     """
     path = Path(mcap_path)
     counts = [int(t['count']) for t in topics.values()]

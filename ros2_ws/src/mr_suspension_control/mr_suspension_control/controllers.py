@@ -1,4 +1,7 @@
-"""Semi-active control laws for the MR damper, vectorised over plants.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Semi-active control laws for the MR damper, vectorised over plants.
 
 Every controller sees what the ROS graph carries (docs/architecture.md, section 2): the
 sprung-mass velocity and the damper state (stroke, stroke rate, force), each
@@ -24,16 +27,15 @@ and builds these classes; this module holds only their arithmetic.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 from typing import Protocol
 
+from mr_damper_plant.damper import BoucWenDamper
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mr_damper_plant.damper import BoucWenDamper
-
-from .fuzzy import FuzzySurface, default_surface
+from .fuzzy import default_surface, FuzzySurface
 from .law_kernels import band_request, band_vector, fuzzy_request
 
 __all__ = [
@@ -68,7 +70,8 @@ class Controller(Protocol):
 
 def passive_force_estimate(damper: BoucWenDamper, stroke: ArrayLike, stroke_rate: ArrayLike
                            ) -> NDArray[np.float64]:
-    """Quasi-static 0 A damper force (N): c0 v + k0 x + alpha z_sat tanh(v / 5 mm/s).
+    """
+    Quasi-static 0 A damper force (N): c0 v + k0 x + alpha z_sat tanh(v / 5 mm/s).
 
     The basic damping force that the paper adds to the fuzzy request. The
     hysteretic part is taken saturated in the direction of motion, smoothed
@@ -102,7 +105,8 @@ class PassiveController:
 
 @dataclass
 class SkyhookController:
-    """Classic on-off skyhook (the paper's Eq. 7) with a fixed on-current.
+    """
+    Classic on-off skyhook (the paper's Eq. 7) with a fixed on-current.
 
     On (``on_current_A``) when V_s V_rel >= 0, the quadrant where the skyhook
     force c_sky V_rel can be made by a damper; otherwise 0 A. Non-finite
@@ -131,7 +135,8 @@ class SkyhookController:
 
 
 class _ForceLaw:
-    """What the two force laws share: masking bad input, and a compiled one-sample path.
+    """
+    What the two force laws share: masking bad input, and a compiled one-sample path.
 
     A subclass gives ``_request`` (vectorised NumPy, the reference) and
     ``_request_one`` (its compiled twin of :mod:`.law_kernels`); a call with
@@ -168,7 +173,8 @@ class _ForceLaw:
 
 @dataclass
 class FuzzySkyhookController(_ForceLaw):
-    """Fuzzy skyhook of the paper's section 4.2 and Figure 14.
+    """
+    Fuzzy skyhook of the paper's section 4.2 and Figure 14.
 
     u = fuzzy(clip(k_a V_s), clip(k_v V_rel)) in [0, 1]; the request is
     F = F_0A(x, V_rel) + k_u u c_sky V_rel, the skyhook-shaped semi-active
@@ -194,7 +200,7 @@ class FuzzySkyhookController(_ForceLaw):
 
     def damping_factor(self, body_velocity: ArrayLike, stroke_rate: ArrayLike
                        ) -> NDArray[np.float64]:
-        """The defuzzified factor u in [0, 1]."""
+        """Return the defuzzified factor u in [0, 1]."""
         return self.surface(self.k_a * np.asarray(body_velocity, dtype=float),
                             self.k_v * np.asarray(stroke_rate, dtype=float))
 
@@ -210,7 +216,8 @@ class FuzzySkyhookController(_ForceLaw):
 
 @dataclass
 class ClippedOptimalController:
-    """Reference heuristic (not a bound): an ideal skyhook force clipped to the damper's band.
+    """
+    Reference heuristic (not a bound): an ideal skyhook force clipped to the damper's band.
 
     The ideal (active) skyhook wants the body force -c V_s, i.e. a damper
     force F* = c V_s / r. The law asks the forward model which current gives
@@ -244,7 +251,8 @@ class ClippedOptimalController:
 
 @dataclass
 class BandSkyhookController(_ForceLaw):
-    """Our law: a continuous skyhook-groundhook request kept inside the damper's band.
+    """
+    Our law: a continuous skyhook-groundhook request kept inside the damper's band.
 
     F* = (c_sky V_s - c_gnd V_w) / r with V_w = V_s - V_rel / r, the force a
     hybrid sky/groundhook would apply, then held between the quasi-static

@@ -1,4 +1,7 @@
-"""Compiled closed loop for the optimiser and the study (numba).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Compiled closed loop for the optimiser and the study (numba).
 
 :func:`run_batch` runs many (law parameters, road) pairs through the same
 loop as :func:`~mr_suspension_control.simulate.simulate_closed_loop` and
@@ -14,19 +17,18 @@ the fuzzy law reads the compiled surface of :mod:`.fuzzy` here too.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 from typing import Any, NamedTuple
-
-import numpy as np
-from numba import njit, prange
 
 from mr_damper_plant import kernels
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
-from mr_inverse_model.kernels import NetworkArrays, network_current
+from mr_inverse_model.kernels import network_current, NetworkArrays
+from numba import njit, prange
+import numpy as np
 
-from .fuzzy import FuzzySurface, default_surface
+from .fuzzy import default_surface, FuzzySurface
 from .law_kernels import band_vector, law_output
 from .laws import get_law
 
@@ -56,11 +58,13 @@ class LawArrays(NamedTuple):
 
 @njit(cache=True, parallel=True)
 def run_batch(law, params, roads, settle, plant, inverse):
-    """Closed-loop runs of one law; run b uses ``params[b]`` on ``roads[b]``.
+    """
+    Closed-loop runs of one law; run b uses ``params[b]`` on ``roads[b]``.
 
     Parameters
     ----------
     law : LawArrays
+        The law to run.
     params : ndarray, shape (batch, n_params)
         Gains in the registry's order.
     roads : ndarray, shape (batch, n_samples)
@@ -68,6 +72,7 @@ def run_batch(law, params, roads, settle, plant, inverse):
     settle : int
         Samples dropped at the start of every figure.
     plant : PlantArrays
+        The quarter car and its damper.
     inverse : NetworkArrays
         The inverse model (force laws).
 
@@ -75,6 +80,7 @@ def run_batch(law, params, roads, settle, plant, inverse):
     -------
     ndarray, shape (batch, 4)
         The :data:`FIGURES` of each run.
+
     """
     batch, n_samples = roads.shape
     out = np.zeros((batch, 4))
@@ -123,7 +129,8 @@ def run_batch(law, params, roads, settle, plant, inverse):
 
 @dataclass
 class LoopModel:
-    """Everything :func:`run_batch` needs but the law: plant, surface and inverse arrays.
+    """
+    Everything :func:`run_batch` needs but the law: plant, surface and inverse arrays.
 
     ``inverse`` is a run-time inverse (:class:`mr_inverse_model.runtime.NetworkInverse`)
     or its :class:`~mr_inverse_model.kernels.NetworkArrays`.
@@ -156,8 +163,11 @@ class LoopModel:
 
     def run(self, law: str, params: np.ndarray, roads: np.ndarray, settle_s: float = 0.0
             ) -> np.ndarray:
-        """Figures (batch, 4) of ``law`` with ``params[b]`` (gains in registry order) on
-        ``roads[b]``."""
+        """
+        Return the figures (batch, 4) of ``law`` with ``params[b]`` on ``roads[b]``.
+
+        The gains in ``params[b]`` are in registry order.
+        """
         roads = np.ascontiguousarray(np.atleast_2d(roads), dtype=float)
         params = np.ascontiguousarray(np.atleast_2d(params), dtype=float)
         if params.shape[1] == 0:
@@ -170,7 +180,8 @@ class LoopModel:
 
 def evaluate(model: LoopModel, law: str, candidates: np.ndarray, roads: np.ndarray,
              settle_s: float = 0.0) -> np.ndarray:
-    """Figures averaged over roads for each candidate: shape (n_candidates, 4).
+    """
+    Figures averaged over roads for each candidate: shape (n_candidates, 4).
 
     Every candidate runs on every road (the same roads for all), all in one batch.
     """
@@ -181,4 +192,3 @@ def evaluate(model: LoopModel, law: str, candidates: np.ndarray, roads: np.ndarr
     tiled = np.tile(roads, (n_c, 1))
     figures = model.run(law, params, tiled, settle_s)
     return figures.reshape(n_c, n_r, -1).mean(axis=1)
-

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The full-vehicle graph in one process (composed): plant, four corners or the modal law.
+"""
+The full-vehicle graph in one process (composed): plant, four corners or the modal law.
 
 ``run_full_vehicle_in_process(law=...)`` builds, in one context and one EventsExecutor,
 the :class:`~mr_damper_plant.full_vehicle_node.FullVehicleNode` and either
@@ -37,7 +38,8 @@ def run_full_vehicle_in_process(law: str = 'passive', mode: str = 'lockstep',
                                 rate_hz: float = 1000.0, gains: dict[str, float] | None = None,
                                 inverse_factory: Any = None, timeout_s: float = 120.0,
                                 plant_extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run the composed full-vehicle graph once; the plant's final report (a dict).
+    """
+    Run the composed full-vehicle graph once; the plant's final report (a dict).
 
     ``inverse_factory()`` makes one inverse model per corner (default: the inverse node
     loads the shipped weights). ``gains`` are the law's gains (registry names).

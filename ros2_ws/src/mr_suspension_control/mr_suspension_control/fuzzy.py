@@ -1,4 +1,7 @@
-"""The fuzzy skyhook inference system of the paper's section 4.2, and its lookup surface.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The fuzzy skyhook inference system of the paper's section 4.2, and its lookup surface.
 
 Inputs (both scaled into the universe [-1, 1]): the sprung-mass velocity
 times K_a and the relative (stroke) velocity times K_v, five triangular sets
@@ -21,12 +24,12 @@ extended universe [-1/3, 4/3] (shouldered sets), so ZE alone defuzzifies to
 """
 from __future__ import annotations
 
-import hashlib
-import os
-import warnings
 from dataclasses import dataclass
 from functools import lru_cache
+import hashlib
+import os
 from pathlib import Path
+import warnings
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -60,7 +63,8 @@ _UNIVERSE_POINTS = 201  # resolution of scikit-fuzzy's universes
 
 
 def build_skfuzzy_system(full_range: bool = False):
-    """The controller as a scikit-fuzzy ``ControlSystemSimulation``.
+    """
+    Build the controller as a scikit-fuzzy ``ControlSystemSimulation``.
 
     Antecedents ``body_velocity`` and ``relative_velocity`` (scaled, on
     [-1, 1]), consequent ``damping_factor`` on [0, 1] (the paper's sets) or,
@@ -105,7 +109,8 @@ def skfuzzy_output(scaled_body_velocity: ArrayLike, scaled_relative_velocity: Ar
 
 @dataclass(frozen=True)
 class FuzzySurface:
-    """The fuzzy controller compiled to a regular grid on [-1, 1]^2.
+    """
+    The fuzzy controller compiled to a regular grid on [-1, 1]^2.
 
     ``values[i, j]`` is the output at body-velocity input ``grid[i]`` and
     relative-velocity input ``grid[j]``.
@@ -144,7 +149,8 @@ def _cache_dir() -> Path:
 
 @lru_cache(maxsize=4)
 def default_surface(points: int = SURFACE_POINTS, full_range: bool = False) -> FuzzySurface:
-    """The scikit-fuzzy system evaluated once on a ``points`` x ``points`` grid.
+    """
+    Return the scikit-fuzzy system evaluated once on a ``points`` x ``points`` grid.
 
     Building takes 2-9 s, so the values are kept in ``$XDG_CACHE_HOME/mrsus``
     (a plain ``.npy``, keyed by a hash of the rules, the sets and the
@@ -175,5 +181,5 @@ def default_surface(points: int = SURFACE_POINTS, full_range: bool = False) -> F
 
 
 def full_range_surface(points: int = SURFACE_POINTS) -> FuzzySurface:
-    """The repaired variant's surface (output sets whose ZE means no added force)."""
+    """Return the repaired variant's surface (output sets whose ZE means no added force)."""
     return default_surface(points, full_range=True)

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from mr_damper_plant.params import ParameterError
 from mr_common import safe_yaml
+from mr_damper_plant.params import ParameterError
 import yaml
 
 from .laws import canonical_name, get_law, LAWS, UnknownLawError

@@ -77,7 +77,7 @@ def _sha256(path: str | None) -> str:
 
 
 def _revision() -> str:
-    """The source revision (git describe of the checkout), or 'unknown'."""
+    """Return the source revision (git describe of the checkout), or 'unknown'."""
     try:
         out = subprocess.run(['git', 'describe', '--always', '--dirty', '--tags'],
                              cwd=Path(__file__).resolve().parent, capture_output=True,
@@ -88,8 +88,12 @@ def _revision() -> str:
 
 
 def run_metadata(cfg: GraphConfig, params: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """What a recording of ``cfg`` says about itself: every node's parameters, the gains
-    file, the damper file and the weights with their SHA-256, and the source revision."""
+    """
+    Return what a recording of ``cfg`` says about itself.
+
+    That is every node's parameters, the gains file, the damper file and the weights with
+    their SHA-256, and the source revision.
+    """
     from mr_damper_plant.params import default_damper_path
     from mr_inverse_model.weight_files import default_weights_path, weight_paths
 

@@ -1,5 +1,10 @@
-"""Compiled scalar forms of the control laws, shared by the ROS controller node and the
-optimiser's closed loop (:mod:`.fast_loop`).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Compiled scalar forms of the control laws.
+
+They are shared by the ROS controller node and the optimiser's closed loop
+(:mod:`.fast_loop`).
 
 Each function is the one-sample twin of a law in :mod:`.controllers`, with
 the same operations in the same order; a test holds the two equal. A node
@@ -15,10 +20,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
+from mr_damper_plant.damper import BoucWenDamper, HYSTERESIS_RATE_SCALE_M_PER_S
 from numba import njit
-
-from mr_damper_plant.damper import HYSTERESIS_RATE_SCALE_M_PER_S, BoucWenDamper
+import numpy as np
 
 __all__ = ['band_vector', 'surface_value', 'quasi_static_force', 'fuzzy_request',
            'band_request', 'law_output', 'PASSIVE', 'SKYHOOK', 'FUZZY', 'BAND_SKYHOOK']
@@ -28,7 +32,7 @@ PASSIVE, SKYHOOK, FUZZY, BAND_SKYHOOK = 0, 1, 2, 3
 
 
 def band_vector(damper: BoucWenDamper) -> np.ndarray:
-    """The (7,) band vector of a damper (see the module docstring)."""
+    """Return the (7,) band vector of a damper (see the module docstring)."""
     return np.append(damper.quasi_static_band(), HYSTERESIS_RATE_SCALE_M_PER_S)
 
 
@@ -48,7 +52,7 @@ def surface_value(values, x, y):
 
 @njit(cache=True, inline='always')
 def quasi_static_force(band, offset, stroke, rate):
-    """c0 v + k0 x + alpha z_sat tanh(v / v0) with the coefficients at ``band[offset:offset+3]``."""
+    """c0 v + k0 x + alpha z_sat tanh(v / v0), coefficients at ``band[offset:offset+3]``."""
     return (band[offset] * rate + band[offset + 1] * stroke
             + band[offset + 2] * math.tanh(rate / band[6]))
 

@@ -1,4 +1,7 @@
-"""The law registry: every control law of mrsus, declared once.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The law registry: every control law of mrsus, declared once.
 
 Each entry says what a law is called, whether it outputs a coil current or
 a force request (which then goes through the inverse model), its gains with
@@ -29,17 +32,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-import numpy as np
-
 from mr_damper_plant.damper import BoucWenDamper
+import numpy as np
 
 from . import controllers as ctl
 from . import law_kernels as lk
 from .fuzzy import full_range_surface
 
-__all__ = ['Gain', 'Law', 'LAWS', 'VEHICLE_LAWS', 'ALIASES', 'RECOMMENDED', 'get_law', 'canonical_name',
-           'NODE_LAWS', 'FUSED_LAWS', 'FORCE_LAWS', 'CURRENT_LAWS', 'make_controller',
-           'UnknownLawError']
+__all__ = ['Gain', 'Law', 'LAWS', 'VEHICLE_LAWS', 'ALIASES', 'RECOMMENDED', 'get_law',
+           'canonical_name', 'NODE_LAWS', 'FUSED_LAWS', 'FORCE_LAWS', 'CURRENT_LAWS',
+           'make_controller', 'UnknownLawError']
 
 
 class UnknownLawError(ValueError):
@@ -48,7 +50,8 @@ class UnknownLawError(ValueError):
 
 @dataclass(frozen=True)
 class Gain:
-    """One gain of a law.
+    """
+    One gain of a law.
 
     Attributes
     ----------
@@ -64,11 +67,12 @@ class Gain:
         Range the grey wolf optimiser searches (None: not tuned).
     paper : float or None
         The seed paper's value, where it gives one.
+
     """
 
     name: str
     default: float
-    range: tuple[float, float]
+    range: tuple[float, float]  # noqa: A003 - public field of Gain (gain range)
     description: str
     search: tuple[float, float] | None = None
     paper: float | None = None
@@ -102,7 +106,7 @@ class Law:
         return {g.name: g.default for g in self.gains}
 
     def paper_gains(self) -> dict[str, float]:
-        """The paper's gains where it gives them, the defaults elsewhere."""
+        """Return the paper's gains where it gives them, the defaults elsewhere."""
         return {g.name: g.default if g.paper is None else g.paper for g in self.gains}
 
     def parameter_name(self, gain: str) -> str:
@@ -143,15 +147,15 @@ class Law:
 _SKY = 'skyhook damping c_sky (N s/m)'
 
 LAWS: dict[str, Law] = {law.name: law for law in (
-    Law('passive', 'current', '0 A always: the damper at its least damping (the paper\'s '
+    Law('passive', 'current', "0 A always: the damper at its least damping (the paper's "
         'passive case)', (), lambda d, r, dt: ctl.PassiveController(), kernel=lk.PASSIVE),
-    Law('skyhook', 'current', 'on-off skyhook, the paper\'s Eq. (7): on_current_A when '
+    Law('skyhook', 'current', "on-off skyhook, the paper's Eq. (7): on_current_A when "
         'V_s V_rel >= 0, else 0 A',
         (Gain('on_current_A', 1.0, (0.0, 100.0), 'current when V_s V_rel >= 0 (A)',
               paper=1.0),),
         lambda d, r, dt, on_current_A: ctl.SkyhookController(on_current_A),
         kernel=lk.SKYHOOK),
-    Law('fuzzy', 'force', 'fuzzy skyhook of the paper\'s section 4.2: F_0A + k_u u c_sky '
+    Law('fuzzy', 'force', "fuzzy skyhook of the paper's section 4.2: F_0A + k_u u c_sky "
         'V_rel with u from the Table 3 rules',
         (Gain('k_a', ctl.PAPER_GAINS[0], (1e-6, 1e4), 'body-velocity quantisation factor K_a',
               search=(1.0, 10.0), paper=ctl.PAPER_GAINS[0]),
@@ -181,7 +185,7 @@ LAWS: dict[str, Law] = {law.name: law for law in (
                                                            **g),
         in_node=False),
     Law('band_skyhook', 'force', 'continuous sky/groundhook force request held inside the '
-        'damper\'s quasi-static band (the project\'s law)',
+        "damper's quasi-static band (the project's law)",
         (Gain('skyhook_damping_N_s_per_m', 4000.0, (0.0, 1e6), _SKY, search=(0.0, 30000.0)),
          Gain('groundhook_damping_N_s_per_m', 0.0, (0.0, 1e6),
               'groundhook damping c_gnd (N s/m)', search=(0.0, 6000.0))),
@@ -201,7 +205,7 @@ def _vehicle_only(*_args: Any, **_kwargs: Any) -> Any:
 VEHICLE_LAWS: dict[str, Law] = {law.name: law for law in (
     Law('modal_skyhook', 'force', 'heave/pitch/roll skyhook: modal rates from the four corner '
         'body velocities, modal forces -c qdot spread over the corners (least norm), each '
-        'request held in its damper\'s quasi-static band and sent through its inverse',
+        "request held in its damper's quasi-static band and sent through its inverse",
         (Gain('heave_damping_N_s_per_m', 12000.0, (0.0, 1e6), 'heave skyhook damping (N s/m)',
               search=(0.0, 40000.0)),
          Gain('pitch_damping_N_m_s_per_rad', 12000.0, (0.0, 1e6),
@@ -221,7 +225,7 @@ CURRENT_LAWS = tuple(name for name, law in LAWS.items() if not law.force)
 
 
 def canonical_name(name: str) -> str:
-    """The registry name of ``name`` (aliases resolved); raises :class:`UnknownLawError`."""
+    """Return the registry name of ``name`` (aliases resolved); raise :class:`UnknownLawError`."""
     name = ALIASES.get(name, name)
     if name not in LAWS and name not in VEHICLE_LAWS:
         raise UnknownLawError(f'unknown law {name!r}; choose one of '
@@ -230,7 +234,7 @@ def canonical_name(name: str) -> str:
 
 
 def get_law(name: str) -> Law:
-    """The registry entry of ``name`` (or of its alias), per-corner or vehicle law."""
+    """Return the registry entry of ``name`` (or of its alias), per-corner or vehicle law."""
     name = canonical_name(name)
     return LAWS[name] if name in LAWS else VEHICLE_LAWS[name]
 
@@ -238,5 +242,5 @@ def get_law(name: str) -> Law:
 def make_controller(law: str, damper: BoucWenDamper | None = None,
                     installation_ratio: float = 1.0, dt_s: float = 1e-3,
                     **gains: float) -> Any:
-    """Controller by name with its gains as keyword arguments (see :meth:`Law.make`)."""
+    """Make a controller by name with its gains as keyword arguments (see :meth:`Law.make`)."""
     return get_law(law).make(damper, installation_ratio, dt_s, **gains)

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``live_view``: the graph's topics served to Foxglove over its WebSocket protocol, throttled.
+"""
+``live_view``: the graph's topics served to Foxglove over its WebSocket protocol, throttled.
 
 ``ros2 run mr_suspension_control live_view --ros-args -p port:=8765``
 (or ``run_graph --live``), then in Foxglove: *Open connection* → *Foxglove WebSocket* →
@@ -44,8 +45,12 @@ LIVE_VIEW_PARAMS = (
 
 
 def live_qos() -> QoSProfile:
-    """Best effort, volatile, depth 1: compatible with the reliable publishers, costs them
-    nothing (no acknowledgements, no history kept for this reader)."""
+    """
+    Return the live view's QoS: best effort, volatile, depth 1.
+
+    It is compatible with the reliable publishers and costs them nothing (no
+    acknowledgements, no history kept for this reader).
+    """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                       reliability=ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.VOLATILE)

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The modal law's arithmetic: heave/pitch/roll skyhook on the full vehicle, four requests.
+"""
+The modal law's arithmetic: heave/pitch/roll skyhook on the full vehicle, four requests.
 
 From the four corners' measured sprung-mass velocities v_b (4,) (m/s, up) the rigid body's
 modal rates follow by least squares (exact for a rigid body)::
@@ -19,8 +20,8 @@ quasi-static band at its present stroke and rate (``law_kernels.quasi_static_for
 """
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
+import numpy as np
 from numpy.typing import NDArray
 
 from . import law_kernels as lk
@@ -34,7 +35,8 @@ MODAL_GAINS = ('heave_damping_N_s_per_m', 'pitch_damping_N_m_s_per_rad',
 
 def modal_matrices(lever_x: NDArray[np.float64], lever_y: NDArray[np.float64]
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """J (4, 3), the modal estimator (J^T J)^-1 J^T (3, 4) and the spreader J (J^T J)^-1 (4, 3).
+    """
+    J (4, 3), the modal estimator (J^T J)^-1 J^T (3, 4) and the spreader J (J^T J)^-1 (4, 3).
 
     ``lever_x``, ``lever_y``: corner positions from the centre of gravity (m), (4,).
     """
@@ -48,7 +50,8 @@ def modal_forces(body_velocity: NDArray[np.float64], stroke: NDArray[np.float64]
                  estimator: NDArray[np.float64], spreader: NDArray[np.float64],
                  ratio: NDArray[np.float64], bands: NDArray[np.float64]
                  ) -> NDArray[np.float64]:
-    """Damper force requests (4,) N of the modal skyhook (see the module).
+    """
+    Damper force requests (4,) N of the modal skyhook (see the module).
 
     Parameters
     ----------
@@ -62,6 +65,7 @@ def modal_forces(body_velocity: NDArray[np.float64], stroke: NDArray[np.float64]
         Installation ratios.
     bands : ndarray, shape (4, 7)
         Each damper's ``law_kernels.band_vector``.
+
     """
     qdot = estimator @ np.asarray(body_velocity, float)
     wrench = -np.asarray(gains, float) * qdot

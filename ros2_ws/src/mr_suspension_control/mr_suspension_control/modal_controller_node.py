@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The modal controller node: one central law for all four corners.
+"""
+The modal controller node: one central law for all four corners.
 
 ``ros2 run mr_suspension_control modal_controller_node``
 
@@ -18,7 +19,6 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-import numpy as np
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from mr_common import diagnostics as diag
 from mr_common import params as cp
@@ -28,6 +28,7 @@ from mr_common.publishing import CountingPublisher
 from mr_common.runner import REALTIME_PARAMS, run_node
 from mr_damper_plant.full_vehicle import CORNERS, load_corner_dampers, load_full_vehicle
 from mr_damper_plant.params import ParameterError
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future

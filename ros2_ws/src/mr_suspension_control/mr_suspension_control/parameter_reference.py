@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The parameter reference (``docs/parameters.md``), generated from the nodes' declarations.
+"""
+The parameter reference (``docs/parameters.md``), generated from the nodes' declarations.
 
 ``python -m mr_suspension_control.parameter_reference --write docs/parameters.md`` rewrites
 it; ``--check docs/parameters.md`` exits 1 when the file is out of date (a test runs the
@@ -73,14 +74,14 @@ def _cell(text: object) -> str:
 
 
 def render() -> str:
-    """The whole reference as Markdown."""
+    """Return the whole reference as Markdown."""
     out = ['# Node parameters', '',
-           'Generated from the nodes\' declarations by `python -m '
+           "Generated from the nodes' declarations by `python -m "
            'mr_suspension_control.parameter_reference --write docs/parameters.md`; a test '
            'fails when this file is out of date. Pass them as `--ros-args -p NAME:=VALUE` or '
            'in a `--params-file`; `NODE --help` prints the same list. Read-only parameters '
            'are fixed for the life of the node (they shape its topics, its model or its '
-           'process); the controller\'s gains (`<law>.<gain>`) can be changed while it '
+           "process); the controller's gains (`<law>.<gain>`) can be changed while it "
            'runs.', '']
     for package, node, what, params in NODES:
         out += [f'## `{node}` ({package}): {what}', '',

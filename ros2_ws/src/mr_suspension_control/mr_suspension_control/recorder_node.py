@@ -75,7 +75,7 @@ RECORDER_PARAMS = (
     cp.Param('complete_timeout_s', 10.0, 'stop_on_complete: give up waiting for missing '
              'messages after this long (s)', range=(0.1, 3600.0)),
     cp.Param('time_source', 'wall', "log_time: 'wall' (reception) or 'clock' (the latest "
-             "/clock: simulated time, for a lockstep run)", choices=('wall', 'clock')),
+             '/clock: simulated time, for a lockstep run)', choices=('wall', 'clock')),
     cp.Param('run_metadata', '', "JSON object stored as the metadata record 'mrsus_run' and "
              "in metadata.yaml's custom_data ('' = none)"),
     cp.Param('bag_metadata', True, 'write the rosbag2 metadata.yaml beside the finished MCAP '

@@ -195,7 +195,8 @@ class McapWriter:
 
     def add_channel(self, topic: str, type_name: str,
                     metadata: Mapping[str, str] | None = None) -> int:
-        """Register ``topic`` of ``pkg/msg/Type``; returns its channel id (idempotent).
+        """
+        Register ``topic`` of ``pkg/msg/Type``; returns its channel id (idempotent).
 
         ``metadata`` is the channel's user data (the ros2 profile's
         ``offered_qos_profiles``).
@@ -379,7 +380,8 @@ class RunData:
                 'rms_tire_load': float(rms(self.tire_load))}
 
     def diagnostics_level(self) -> str:
-        """The worst diagnostics level any node reported over the run: OK, WARN or ERROR.
+        """
+        Return the worst diagnostics level any node reported over the run: OK, WARN or ERROR.
 
         Each loop node carries ``worst_level`` in its diagnostics values; a
         recording from before those existed reads as 'unknown'.

@@ -1,4 +1,7 @@
-"""Reference closed loops for the study: a causal MPC, a clairvoyant trajectory, exact inverse.
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Reference closed loops for the study: a causal MPC, a clairvoyant trajectory, exact inverse.
 
 Pure NumPy / numba / CasADi, no ROS. Three things live here:
 
@@ -30,19 +33,18 @@ Pure NumPy / numba / CasADi, no ROS. Three things live here:
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 import math
 import time
-from dataclasses import dataclass, replace
 from typing import Any
-
-import numpy as np
-from numba import njit, prange
 
 from mr_damper_plant import kernels
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
+from numba import njit, prange
+import numpy as np
 
-from .fuzzy import FuzzySurface, default_surface
+from .fuzzy import default_surface, FuzzySurface
 from .law_kernels import band_vector, law_output
 from .laws import get_law
 
@@ -54,8 +56,12 @@ _MM = 1e-3
 # --------------------------------------------------------------------------- causal MPC
 @njit(cache=True, inline='always')
 def _base_current(state, car, table, current_max, c_sky):
-    """Base policy of the rollouts: the clipped skyhook force c_sky V_s / r, made by the
-    current interpolated linearly between the present forces at 0 A and at I_max."""
+    """
+    Return the base policy of the rollouts: the clipped skyhook force c_sky V_s / r.
+
+    It is made by the current interpolated linearly between the present forces at 0 A
+    and at I_max.
+    """
     r = car[4]
     rate = r * (state[1, 0] - state[3, 0])
     stroke = r * (state[0, 0] - state[2, 0])
@@ -76,7 +82,8 @@ def _base_current(state, car, table, current_max, c_sky):
 @njit(cache=True, parallel=True)
 def mpc_batch(roads, car, table, current_max, dt, horizon, n_levels, hold, c_sky, road_model,
               w_defl, w_tire, w_terminal):
-    """Causal rollout MPC on each road; returns (accel, deflection, tyre load, current) histories.
+    """
+    Causal rollout MPC on each road; returns (accel, deflection, tyre load, current) histories.
 
     Each candidate holds one of ``n_levels`` currents for ``hold`` samples, then
     follows the base policy (:func:`_base_current`, or the same current if
@@ -152,7 +159,7 @@ class MpcSettings:
 
 def run_mpc(roads: np.ndarray, car_params: QuarterCarParams, damper: BoucWenDamper,
             settings: MpcSettings, dt_s: float = 1e-3) -> dict[str, np.ndarray]:
-    """The causal MPC on a batch of roads: time histories (batch, n) of the figures it needs."""
+    """Run the causal MPC on a batch of roads: time histories (batch, n) of its figures."""
     roads = np.ascontiguousarray(np.atleast_2d(roads), dtype=float)
     acc, dfl, tire, cur = mpc_batch(roads, kernels.car_vector(car_params, dt_s),
                                     kernels.damper_table(damper.params),
@@ -192,7 +199,7 @@ def _currents_batch(roads, currents, car, table, current_max, dt):
 
 def run_currents(roads: np.ndarray, currents: np.ndarray, car_params: QuarterCarParams,
                  damper: BoucWenDamper, dt_s: float = 1e-3) -> dict[str, np.ndarray]:
-    """The exact plant driven by a given current trajectory (batch, n): its time histories."""
+    """Drive the exact plant by a given current trajectory (batch, n): its time histories."""
     roads = np.ascontiguousarray(np.atleast_2d(roads), dtype=float)
     currents = np.ascontiguousarray(np.atleast_2d(currents), dtype=float)
     acc, dfl, tire, states = _currents_batch(roads, currents, kernels.car_vector(car_params, dt_s),
@@ -205,7 +212,8 @@ def run_currents(roads: np.ndarray, currents: np.ndarray, car_params: QuarterCar
 # --------------------------------------------------------------------------- clairvoyant
 def _casadi_step(car_params: QuarterCarParams, damper: BoucWenDamper, dt: float,
                  smooth_mm: float = 1e-4):
-    """CasADi function (x[5], I, r0, r1) -> (x_next[5], body accel at x_next with r1).
+    """
+    Build the CasADi function (x[5], I, r0, r1) -> (x_next[5], body accel at x_next, r1).
 
     The plant's step (RK4 on the mechanics, z along each stage's stroke
     increment) with n = 1 and the z branch rate gamma, |du| smoothed.
@@ -304,16 +312,19 @@ def clairvoyant_currents(road: np.ndarray, car_params: QuarterCarParams, damper:
                          initial_currents: np.ndarray, dt_s: float = 1e-3, window: int = 300,
                          commit: int = 200, tol: float = 1e-6, max_iter: int = 200,
                          terminal_weight: float = 0.0) -> dict[str, Any]:
-    """Current trajectory (n,) minimising the sum of squared body accelerations, road known.
+    """
+    Return the current trajectory (n,) minimising the sum of squared body accelerations.
+
+    The road is known.
 
     Windows of ``window`` steps start every ``commit`` steps from the exact
     plant's state under the currents committed so far; each is solved by IPOPT
     from ``initial_currents`` (e.g. the causal MPC's), and its first ``commit``
     currents are kept. ``terminal_weight`` prices the body velocity left at
-    the window's end (what the next windows must absorb). A window's solution is kept only if, run through the
-    exact plant, it lowers that window's cost below the initial currents';
-    otherwise the initial currents stand there. Returns the currents and
-    solver statistics.
+    the window's end (what the next windows must absorb). A window's solution
+    is kept only if, run through the exact plant, it lowers that window's cost
+    below the initial currents'; otherwise the initial currents stand there.
+    Returns the currents and solver statistics.
     """
     road = np.asarray(road, dtype=float).ravel()
     n_total = road.size
@@ -407,9 +418,12 @@ def exact_current(table, forces, request, stroke, rate, z, dt, current_max):
 
 @njit(cache=True)
 def root_current(table, request, stroke, rate, z, dt, current_max):
-    """Current whose one-step-ahead force equals the request (Illinois regula falsi to 1e-5 A),
-    clamped to the band: the optimiser's exact inverse, 5-10x cheaper than the 41-point grid
-    of :func:`exact_current` and within its interpolation error of it."""
+    """
+    Return the current whose one-step-ahead force equals the request, clamped to the band.
+
+    Illinois regula falsi to 1e-5 A: the optimiser's exact inverse, 5-10x cheaper than the
+    41-point grid of :func:`exact_current` and within its interpolation error of it.
+    """
     f_lo = _force_after_step(table, 0.0, z, stroke, rate, dt)
     f_hi = _force_after_step(table, current_max, z, stroke, rate, dt)
     direction = 1.0 if f_hi >= f_lo else -1.0
@@ -449,7 +463,6 @@ def force_law_batch(code, force_law, params, roads, settle, car, table, current_
     ratio = car[4]
     for b in prange(batch):
         state = np.zeros((6, 1))
-        forces = np.zeros(41)
         state[0, 0] = roads[b, 0]
         state[2, 0] = roads[b, 0]
         acc2 = 0.0
@@ -517,7 +530,7 @@ class ExactLoopModel:
 
 
 def with_c0_scale(damper: BoucWenDamper, scale: float) -> BoucWenDamper:
-    """The damper with its viscous coefficient c0(I) multiplied by ``scale`` at every current."""
+    """Return the damper with its viscous coefficient c0(I) times ``scale`` at every current."""
     p = damper.params
     return BoucWenDamper(replace(p, c0_N_s_per_mm=tuple(float(scale) * float(c)
                                                         for c in p.c0_N_s_per_mm)))

@@ -1,3 +1,5 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Figures and the Markdown report of the study (``results/report.md``)."""
 from __future__ import annotations
 
@@ -79,7 +81,7 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
     plt.close(fig)
     files['gwo_convergence'] = 'gwo_convergence.png'
     fig = plt.figure(figsize=(12, 5))
-    for index, (surface, title) in enumerate(((default_surface(), 'paper\'s sets (u ≥ 0.11)'),
+    for index, (surface, title) in enumerate(((default_surface(), "paper's sets (u ≥ 0.11)"),
                                               (full_range_surface(), 'full-range sets'))):
         ax = fig.add_subplot(1, 2, index + 1, projection='3d')
         grid_x, grid_y = np.meshgrid(surface.grid, surface.grid, indexing='ij')
@@ -152,8 +154,8 @@ def _red(entry: dict[str, Any], road: str, law: str, metric: str = 'rms_body_acc
 
 
 def _headroom(study: dict[str, Any]) -> list[str]:
-    """passive -> the paper's laws -> causal best -> clairvoyant, per profile and road."""
-    lines = ['## Headroom: passive → the paper\'s laws → causal best → clairvoyant', '',
+    """Tabulate passive -> the paper's laws -> causal best -> clairvoyant, per profile, road."""
+    lines = ["## Headroom: passive → the paper's laws → causal best → clairvoyant", '',
              'Reduction of the RMS body acceleration against passive (%, mean of the paired '
              'per-seed reductions; positive is better). The clairvoyant column is computed on '
              'the seeds it was run on; the causal MPC on those same seeds is given beside it.',
@@ -178,11 +180,11 @@ def _headroom(study: dict[str, Any]) -> list[str]:
             lines.append('| ' + ' | '.join(row) + ' |')
     lines += ['', 'What each reference is:', '',
               '- **Clipped skyhook** (key `clipped_optimal`, kept for compatibility): the ideal '
-              'skyhook force c V_s / r clipped to the damper\'s band with the true hysteretic '
+              "skyhook force c V_s / r clipped to the damper's band with the true hysteretic "
               'state and an exact inverse. A heuristic, not a bound: the causal MPC below '
               'beats it.',
               '- **Causal MPC** (`causal_mpc`): at every 1 ms sample it rolls the plant model '
-              '(the simulator\'s own kernels, true state including z) 40 ms ahead for 11 '
+              "(the simulator's own kernels, true state including z) 40 ms ahead for 11 "
               'constant currents held one sample and then a clipped-skyhook base policy, with '
               'the road held at its present height (no preview), and applies the current of '
               'the cheapest rollout (sum of squared body accelerations plus a terminal price on '
@@ -192,7 +194,7 @@ def _headroom(study: dict[str, Any]) -> list[str]:
               '- **Clairvoyant** (`clairvoyant`): the current trajectory minimising the sum of '
               'squared body accelerations with the whole road known, by direct multiple '
               'shooting in CasADi/IPOPT over windows with overlap, started from the causal '
-              'MPC\'s trajectory; the optimiser\'s model is the plant with n = 1 and the z '
+              "MPC's trajectory; the optimiser's model is the plant with n = 1 and the z "
               'branch rate gamma, and the trajectory found is rerun through the exact plant, so '
               'its figures are exact for it. IPOPT gives a local optimum of each window to its '
               'tolerance, so this is the best trajectory found: it estimates, it does not '
@@ -200,14 +202,16 @@ def _headroom(study: dict[str, Any]) -> list[str]:
     cfg = study['config']
     lines += [f'Clairvoyant solver: windows of {cfg["clairvoyant_window"]} samples committed '
               f'every {cfg["clairvoyant_commit"]}, IPOPT tol {cfg["clairvoyant_tol"]:g}; the '
-              'largest relative gap between the optimiser\'s window cost and the exact plant\'s '
+              "largest relative gap between the optimiser's window cost and the exact plant's "
               'was ' + ', '.join(
-                  f'{p}/{r} {max(s["model_max_rel_error"] for s in e["roads"][r]["clairvoyant"]["solver"]):.1e}'
+                  f'{p}/{r} ' + format(max(s['model_max_rel_error']
+                                           for s in e['roads'][r]['clairvoyant']['solver']), '.1e')
                   for p, e in study['profiles'].items() for r in ('iso8608_C', 'pothole')
                   if 'clairvoyant' in e['roads'][r]) + '. Windows where IPOPT stopped without '
               'reporting success (their result is still kept only where the exact plant '
-              'confirms it lowers the window\'s cost): ' + ', '.join(
-                  f'{p}/{r} {sum(s["ipopt_failures"] for s in e["roads"][r]["clairvoyant"]["solver"])}'
+              "confirms it lowers the window's cost): " + ', '.join(
+                  f'{p}/{r} '
+                  f'{sum(s["ipopt_failures"] for s in e["roads"][r]["clairvoyant"]["solver"])}'
                   f' of {sum(s["windows"] for s in e["roads"][r]["clairvoyant"]["solver"])}'
                   for p, e in study['profiles'].items() for r in ('iso8608_C', 'pothole')
                   if 'clairvoyant' in e['roads'][r]) + '.', '']
@@ -216,8 +220,8 @@ def _headroom(study: dict[str, Any]) -> list[str]:
 
 def _calibration(study: dict[str, Any]) -> list[str]:
     lines = ['## Calibration is a finding, not a fact', '',
-             'The paper does not give the damper\'s installation. Each profile fits the '
-             'vehicle speed and one installation unknown to the paper\'s Table 4 passive row '
+             "The paper does not give the damper's installation. Each profile fits the "
+             "vehicle speed and one installation unknown to the paper's Table 4 passive row "
              '(least squares on log ratios, tuning seeds); both calibrations match it about '
              'equally well, and the headroom of every law depends on which one is true.', '',
              '| profile | fitted | speed (m/s) | ratio | c0 scale | passive vs paper (accel / '
@@ -236,22 +240,24 @@ def _calibration(study: dict[str, Any]) -> list[str]:
             for law in laws:
                 row.append(f'{_red(e, road, law):+.1f}' if law in e['roads'][road] else '—')
         lines.append('| ' + ' | '.join(row) + ' |')
-    lines += ['', 'In `paper_calibrated_c0` the force laws run through the exact numerical inverse '
-              '(the Elman network was trained on the unscaled damper only); the other profiles '
-              'use the shipped Elman 3-10-1.', '']
+    lines += ['', 'In `paper_calibrated_c0` the force laws run through the exact numerical '
+              'inverse (the Elman network was trained on the unscaled damper only); the other '
+              'profiles use the shipped Elman 3-10-1.', '']
     return lines
 
 
 def _pothole(study: dict[str, Any]) -> list[str]:
     paper = study['paper']
     lines = ['## The potholed road', '',
-             'The paper\'s Table 5 passive row (RMS acceleration '
-             f'{paper["pothole"]["passive"][0]} m/s², tyre load {paper["pothole"]["passive"][2]:.1f} '
+             "The paper's Table 5 passive row (RMS acceleration "
+             f'{paper["pothole"]["passive"][0]} m/s², tyre load '
+             f'{paper["pothole"]["passive"][2]:.1f} '
              'N) is **lower** than its Table 4 (class C) passive row '
-             f'({paper["iso8608_C"]["passive"][0]} m/s², {paper["iso8608_C"]["passive"][2]:.1f} N), '
+             f'({paper["iso8608_C"]["passive"][0]} m/s², '
+             f'{paper["iso8608_C"]["passive"][2]:.1f} N), '
              'so its potholed road cannot be the class C road plus a pothole: adding a pothole '
-             'only adds excitation. The paper gives no dimensions for it. The study\'s '
-             '`pothole` road is therefore fitted, like the class C road\'s speed, to Table 5\'s '
+             "only adds excitation. The paper gives no dimensions for it. The study's "
+             "`pothole` road is therefore fitted, like the class C road's speed, to Table 5's "
              'passive row: a class C realisation with its heights scaled by `base_scale` '
              '(G_d(n0) × base_scale²) and one (1 − cos) pothole of fitted depth and length '
              'entered at 2 s.', '',
@@ -268,17 +274,17 @@ def _pothole(study: dict[str, Any]) -> list[str]:
                          ('rms_body_accel', 'rms_deflection', 'rms_tire_load'))
                      + f' | {old["rms_body_accel"]:.3f}, {old["rms_tire_load"]:.0f} |')
     lines += ['', 'In `as_printed` no road can match Table 5 (its passive class C figures are '
-              'already 27 % above the paper\'s), so its pothole fit only goes as far as the '
+              "already 27 % above the paper's), so its pothole fit only goes as far as the "
               'bounds allow and is not a calibration.', '',
               'The former road (`pothole_class_c`: class C plus a 60 mm deep, 0.6 m long '
               'pothole at 2 s) is kept as a documented alternative; it is harsher than the '
-              'paper\'s row, as the last column shows.', '']
+              "paper's row, as the last column shows.", '']
     return lines
 
 
 def _full_range(study: dict[str, Any]) -> list[str]:
-    lines = ['## The paper\'s fuzzy method with its defect repaired', '',
-             'The paper\'s output sets make the centroid of ZE alone 1/9 = 0.11, so the output '
+    lines = ["## The paper's fuzzy method with its defect repaired", '',
+             "The paper's output sets make the centroid of ZE alone 1/9 = 0.11, so the output "
              'never falls below 0.11 and the law always adds damping. The full-range variant '
              'keeps the rules and input sets and uses symmetric triangles centred on 0, 1/3, '
              '2/3 and 1 on the extended universe [−1/3, 4/3] (shouldered sets), so ZE means no '
@@ -290,23 +296,25 @@ def _full_range(study: dict[str, Any]) -> list[str]:
             fr, sky, faithful = (_red(e, road, c) for c in
                                  ('fuzzy_gwo_full_range', 'skyhook', 'fuzzy_gwo'))
             verdicts.append(f'{road}: full-range {fr:+.1f} % vs faithful {faithful:+.1f} % and '
-                            f'on-off skyhook {sky:+.1f} % ({"beats" if fr > sky else "does not beat"}'
+                            f'on-off skyhook {sky:+.1f} % '
+                            f'({"beats" if fr > sky else "does not beat"}'
                             ' skyhook)')
         both = all(_red(e, r, 'fuzzy_gwo_full_range') > _red(e, r, 'skyhook')
                    for r in ('iso8608_C', 'pothole'))
         g = e['gwo_full_range']
-        lines.append(f'- `{profile}` (K_a {g["k_a"]:.2f}, K_v {g["k_v"]:.2f}, K_u {g["k_u"]:.2f}): '
+        lines.append(f'- `{profile}` (K_a {g["k_a"]:.2f}, K_v {g["k_v"]:.2f}, '
+                     f'K_u {g["k_u"]:.2f}): '
                      + '; '.join(verdicts) + f'. **On both roads: {"yes" if both else "no"}.**')
     lines.append('')
     return lines
 
 
 def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> None:
-    """The headroom, the calibrations, the pothole fit, the repaired fuzzy law, the tables."""
+    """Write the headroom, calibrations, pothole fit, repaired fuzzy law and the tables."""
     paper = study['paper']
     cfg = study['config']
     engine = study.get('engine', {})
-    lines = ['# mrsus study: the paper\'s Tables 4 and 5, reproduced, explained and bounded', '',
+    lines = ["# mrsus study: the paper's Tables 4 and 5, reproduced, explained and bounded", '',
              f'Generated by `run_study` in {study["wall_s"]:.0f} s on '
              f'{engine.get("workers", "?")} Dask workers ({engine.get("kind", "?")}). '
              f'{len(cfg["eval_seeds"])} road seeds per cell (the same for every controller), '
@@ -319,7 +327,7 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
              'own compiled loops on the same plant kernels); the optimisers used the compiled '
              'loop.', '']
     if cfg.get('quick'):
-        lines += ['**This is a reduced (`--quick`) run: its numbers are not the study\'s.**', '']
+        lines += ["**This is a reduced (`--quick`) run: its numbers are not the study's.**", '']
     lines += _headroom(study) + _calibration(study) + _pothole(study) + _full_range(study)
     lines += _account(study)
     for profile, entry in study['profiles'].items():
@@ -329,7 +337,7 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
                   f'{entry["installation_ratio"]:.3f}, c0 scale {entry.get("c0_scale", 1.0):.3f} '
                   f'(fitted: {", ".join(entry["fit"]["fitted"])}); inverse in the loop: '
                   f'{entry.get("inverse_in_closed_loop", "Elman")}. Passive on the tuning seeds '
-                  'against the paper\'s passive row: ' + ', '.join(
+                  "against the paper's passive row: " + ', '.join(
                       f'{k} {100 * v:+.1f} %' for k, v in fit.items()) + '.', '',
                   f'GWO fuzzy: K_a = {entry["gwo"]["k_a"]:.3f}, K_v = {entry["gwo"]["k_v"]:.3f}, '
                   f'K_u = {entry["gwo"]["k_u"]:.3f} (paper: 9.82, 3.11, 1.10). Ours: c_sky = '
@@ -349,7 +357,7 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
                 lines += ['', f'![{key}](figures/{figures[key]})']
             lines += ['']
     lines += ['## Not measured by this study', '',
-              '- The inverse model\'s sensitivity-weighted error and force tracking per road '
+              "- The inverse model's sensitivity-weighted error and force tracking per road "
               'class (issue 14, item 6), the Pareto front of the tunable laws and a law of the '
               'project that reaches the causal reference (item 2) are not part of this run.',
               '']
@@ -368,10 +376,10 @@ def _account(study: dict[str, Any]) -> list[str]:
         return []
     red = _red
     diag = calibrated['fuzzy_diagnostics']
-    best_causal = max(red(calibrated, 'iso8608_C', c) for c in ('causal_mpc', 'ours',
-                                                                 'clipped_optimal'))
+    best_causal = max(red(calibrated, 'iso8608_C', c)
+                      for c in ('causal_mpc', 'ours', 'clipped_optimal'))
     lines = ['## Where and why the numbers differ from the paper', '',
-             '1. **Passive as printed.** At 0 A the paper\'s damper is a 1870 N·s/m viscous '
+             "1. **Passive as printed.** At 0 A the paper's damper is a 1870 N·s/m viscous "
              'damper (3620 N·s/m per A more at 1 A) with about 50 N of Bouc-Wen friction. '
              'With the damper acting on the wheel travel one to one (as printed) no speed '
              'reproduces the three passive figures of Table 4 together: the best speed leaves '
@@ -384,7 +392,7 @@ def _account(study: dict[str, Any]) -> list[str]:
              f'reduces the RMS body acceleration by {best_causal:.1f} % and the clairvoyant '
              'trajectory (whole road known) by '
              f'{red(calibrated, "iso8608_C", "clairvoyant"):.1f} % on its seeds; with the '
-             'c0 calibration the figures are those of the table above. The paper\'s 14.1 % '
+             "c0 calibration the figures are those of the table above. The paper's 14.1 % "
              'lies beyond every figure measured here, but that is a measurement of the laws '
              'and trajectories found, not a proof that no semi-active law could give it.',
              '',
@@ -393,16 +401,17 @@ def _account(study: dict[str, Any]) -> list[str]:
              'wants the least: on the calibrated class C runs it asked for more than the '
              '0 A force while V_s V_rel < 0 in '
              f'{100 * diag["paper_gains"]["fraction_off_quadrant_with_extra_damping"]:.0f} % '
-             'of samples at the paper\'s gains (GWO gains: '
+             "of samples at the paper's gains (GWO gains: "
              f'{100 * diag["gwo_gains"]["fraction_off_quadrant_with_extra_damping"]:.0f} %, '
              'full-range sets at their GWO gains: '
-             f'{100 * diag["gwo_gains_full_range"]["fraction_off_quadrant_with_extra_damping"]:.0f}'
-             ' %). At the paper\'s gains it gives '
+             + format(100 * diag['gwo_gains_full_range'][
+                 'fraction_off_quadrant_with_extra_damping'], '.0f')
+             + " %). At the paper's gains it gives "
              f'{red(calibrated, "iso8608_C", "fuzzy_paper_gains"):+.1f} %; tuned here, '
              f'{red(calibrated, "iso8608_C", "fuzzy_gwo"):+.1f} %; repaired and tuned, '
              f'{red(calibrated, "iso8608_C", "fuzzy_gwo_full_range"):+.1f} %.',
              '',
-             '4. **Ours.** A continuous sky/groundhook force request held inside the damper\'s '
+             "4. **Ours.** A continuous sky/groundhook force request held inside the damper's "
              'quasi-static band, through the same inverse, tuned by the same GWO with '
              'deflection and tyre load held at passive or better: '
              f'{red(calibrated, "iso8608_C", "ours"):+.1f} % (calibrated, class C; causal MPC '
@@ -419,6 +428,6 @@ def _account(study: dict[str, Any]) -> list[str]:
                          for c in ('skyhook', 'fuzzy_gwo', 'fuzzy_gwo_full_range',
                                    'clipped_optimal', 'ours', 'causal_mpc', 'clairvoyant'))
              + ' (negative: worse than passive). The references minimise the unweighted RMS, '
-             'the paper\'s metric; none of them was asked to lower the weighted one.',
+             "the paper's metric; none of them was asked to lower the weighted one.",
              '']
     return lines

@@ -304,7 +304,8 @@ def _plot(records: dict[str, Path], path: Path) -> None:
 
 
 def _plot_spectra(records: dict[str, Path], path: Path) -> None:
-    """PSD of body acceleration per law with the ISO 2631-1 Wk band, and transmissibility.
+    """
+    PSD of body acceleration per law with the ISO 2631-1 Wk band, and transmissibility.
 
     The PSD is Welch's (4 s Hann segments); the Wk weighting is drawn on a second axis and
     the band where it is within 3 dB of its peak is shaded (the band the human body is most
@@ -407,7 +408,7 @@ def main(argv: list[str] | None = None) -> int:
                     help='SCHED_FIFO priority 1-98 (0 = off, the default)')
     rt.add_argument('--lock-memory', action='store_true', help='mlockall in each loop process')
     rt.add_argument('--cpu-affinity', default='', metavar='CORES',
-                    help="cores of the loop processes, comma-separated (default: any)")
+                    help='cores of the loop processes, comma-separated (default: any)')
     rt.add_argument('--cpu-dma-latency-us', type=int, default=-1, metavar='US',
                     help='hold /dev/cpu_dma_latency at this value while running (-1 = off)')
     parser.add_argument('--timeout', type=float, default=300.0, help='per law, seconds')
@@ -485,8 +486,8 @@ def main(argv: list[str] | None = None) -> int:
                                     stderr=subprocess.STDOUT, preexec_fn=_die_with_parent)
         print(f'  live view: Foxglove -> open connection -> ws://127.0.0.1:{args.live} '
               f'(layout: config/foxglove_layout.json; log {live_log})')
-    previous = {sig: signal.signal(sig, _on_stop_signal) for sig in (signal.SIGTERM,
-                                                                      signal.SIGHUP)}
+    previous = {sig: signal.signal(sig, _on_stop_signal)
+                for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
         return _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
                          defaults, options)

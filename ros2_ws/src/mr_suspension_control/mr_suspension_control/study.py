@@ -1,4 +1,7 @@
-"""The study: the paper's Tables 4 and 5 reproduced, explained and bounded (``run_study``).
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The study: the paper's Tables 4 and 5 reproduced, explained and bounded (``run_study``).
 
 Profiles (how the unknown installation is calibrated): ``as_printed`` (the
 paper's damper at installation ratio 1, speed fitted), ``paper_calibrated``
@@ -24,32 +27,30 @@ cells are deterministic, so the results are the same either way.
 from __future__ import annotations
 
 import argparse
+from dataclasses import asdict, dataclass, replace
+from functools import lru_cache
 import json
 import os
+from pathlib import Path
 import sys
 import time
-from dataclasses import asdict, dataclass, field, replace
-from functools import lru_cache
-from pathlib import Path
 from typing import Any, Sequence
-
-import numpy as np
-from scipy import optimize
 
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.metrics import ride_metrics
-from mr_damper_plant.params import DamperParams, QuarterCarParams, load_damper, load_quarter_car
-from mr_damper_plant.roads import PotholeShape, make_road, pothole_road
+from mr_damper_plant.params import DamperParams, load_damper, load_quarter_car, QuarterCarParams
+from mr_damper_plant.roads import make_road, pothole_road, PotholeShape
+import numpy as np
+from scipy import optimize
 
-from .laws import RECOMMENDED, make_controller
 from .controllers import (DEFAULT_SKYHOOK_DAMPING, PAPER_GAINS,
                           passive_force_estimate)
-from .fast_loop import LoopModel, evaluate
+from .fast_loop import evaluate, LoopModel
 from .fuzzy import default_surface, full_range_surface
 from .gains import default_gains_path, write_gains_file
 from .gwo import grey_wolf_optimize
-from .references import (ExactLoopModel, MpcSettings, clairvoyant_currents, run_mpc,
-                         with_c0_scale)
+from .laws import make_controller, RECOMMENDED
+from .references import clairvoyant_currents, ExactLoopModel, MpcSettings, run_mpc, with_c0_scale
 from .simulate import NumericalInverse, simulate_closed_loop
 
 __all__ = ['PAPER_TABLES', 'StudyConfig', 'run_study', 'main', 'PROFILES', 'ROADS',
@@ -142,7 +143,11 @@ class Plant:
 
     @property
     def exact_inverse(self) -> bool:
-        """The Elman network was trained on the unscaled damper only."""
+        """
+        Return True if the force laws need the exact numerical inverse.
+
+        The Elman network was trained on the unscaled damper only.
+        """
         return self.c0_scale != 1.0
 
 
@@ -179,7 +184,8 @@ def _roads(name: str, speed: float, seeds: Sequence[int], cfg: StudyConfig,
 
 # --------------------------------------------------------------------------- cells
 def fit_profile_cell(name: str, cfg: StudyConfig) -> dict[str, Any]:
-    """Speed and the profile's installation unknown whose passive best matches Table 4.
+    """
+    Speed and the profile's installation unknown whose passive best matches Table 4.
 
     Least squares on the log ratios of the three RMS figures to the paper's
     passive row, over the tuning road seeds (class C). ``as_printed`` fits the
@@ -234,7 +240,8 @@ def fit_profile_cell(name: str, cfg: StudyConfig) -> dict[str, Any]:
 
 
 def fit_pothole_cell(fitted: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
-    """Base roughness scale, pothole depth and length whose passive best matches Table 5.
+    """
+    Fit the base roughness scale, pothole depth and length whose passive best matches Table 5.
 
     The pothole is a (1 - cos) dip entered at 2 s on a class C road whose
     heights are scaled by ``base_scale`` (G_d(n0) x base_scale^2); least
@@ -266,7 +273,8 @@ def fit_pothole_cell(fitted: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]
 
 def gwo_cell(fitted: dict[str, Any], law: str, restart: int, cfg: StudyConfig
              ) -> dict[str, Any]:
-    """One GWO run (restart ``restart``) for ``law``: fuzzy, fuzzy_full_range or ours.
+    """
+    One GWO run (restart ``restart``) for ``law``: fuzzy, fuzzy_full_range or ours.
 
     Fuzzy: K_a, K_v, K_u in [1, 10], lowest RMS body acceleration (Eq. 12).
     Ours: sky/groundhook dampings, lowest RMS acceleration with deflection and
@@ -317,7 +325,7 @@ def clipped_cell(fitted: dict[str, Any], cfg: StudyConfig) -> float:
 
 
 def mpc_tune_cell(fitted: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
-    """The causal MPC's base-policy damping and terminal weight: best of a grid, tuning seeds."""
+    """Tune the causal MPC's base-policy damping and terminal weight: grid best, tuning seeds."""
     plant: Plant = fitted['plant']
     roads = _roads('iso8608_C', plant.speed_m_per_s, cfg.tune_seeds, cfg)
     grid = MPC_GRID if not cfg.quick else MPC_GRID[1:2]
@@ -378,7 +386,7 @@ def eval_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str, contro
 
 def mpc_eval_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str,
                   tuned: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
-    """The causal MPC over the evaluation seeds; keeps its currents for the clairvoyant start."""
+    """Run the causal MPC on the evaluation seeds; keep its currents for the clairvoyant start."""
     plant: Plant = fitted['plant']
     roads = _roads(road, plant.speed_m_per_s, cfg.eval_seeds, cfg, pothole)
     t0 = time.perf_counter()
@@ -391,7 +399,7 @@ def mpc_eval_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str,
 
 def clairvoyant_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str, index: int,
                      mpc: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]:
-    """The clairvoyant current trajectory on evaluation seed number ``index``."""
+    """Compute the clairvoyant current trajectory on evaluation seed number ``index``."""
     from .references import run_currents
     plant: Plant = fitted['plant']
     roads = _roads(road, plant.speed_m_per_s, [cfg.eval_seeds[index]], cfg, pothole)
@@ -618,8 +626,8 @@ def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
                 cv['solver'] = [cvs_r[p, road, i]['stats'] for i in index]
                 mpc_same = np.asarray(mpc['per_seed']['rms_body_accel'])[index]
                 cv['not_worse_than_causal_mpc_per_seed'] = [
-                    bool(a <= b * (1 + 1e-9)) for a, b in zip(per_seed['rms_body_accel'],
-                                                               mpc_same)]
+                    bool(a <= b * (1 + 1e-9))
+                    for a, b in zip(per_seed['rms_body_accel'], mpc_same)]
                 cv['causal_mpc_reduction_pct_same_seeds'] = float(np.mean(
                     100 * (1 - mpc_same / np.asarray(passive['rms_body_accel'])[index])))
                 cells['clairvoyant'] = cv
@@ -647,7 +655,8 @@ def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
                     'population': best['fuzzy']['population'],
                     'iterations': best['fuzzy']['iterations'], 'seed': best['fuzzy']['seed'],
                     'restarts': [r['fitness'] for r in gwos_r[p]['fuzzy']],
-                    'tuning_road_seeds': list(cfg.tune_seeds), 'fitness': best['fuzzy']['fitness']},
+                    'tuning_road_seeds': list(cfg.tune_seeds),
+                    'fitness': best['fuzzy']['fitness']},
             'gwo_full_range': {**g['fuzzy_gwo_full_range'],
                                'history': best['fuzzy_full_range']['history'],
                                'restarts': [r['fitness'] for r in gwos_r[p]['fuzzy_full_range']],
@@ -697,12 +706,12 @@ def write_tuned_gains(path: Path, study: dict[str, Any]) -> None:
     write_gains_file(path, profiles, 'as_printed',
                      header='Gains tuned by `make study` (grey wolf optimiser, '
                             'RMS body acceleration on class C roads).\n'
-                            'as_printed: the paper\'s damper and vehicle as printed; '
+                            "as_printed: the paper's damper and vehicle as printed; "
                             'paper_calibrated: installation ratio and speed fitted to Table 4.')
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog='run_study', description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog='run_study', description=__doc__.strip().splitlines()[0])
     parser.add_argument('--out', default='results', help='output directory (default results/)')
     parser.add_argument('--quick', action='store_true',
                         help='reduced study (short roads, tiny optimiser) for tests')

@@ -7,9 +7,8 @@ import re
 import subprocess
 
 from graph_support import ros_env  # noqa: F401 - fixture
-import pytest
-
 from mr_suspension_control.parameter_reference import render
+import pytest
 
 #: Every console script of the workspace (setup.py entry points), by package.
 SCRIPTS = {

@@ -7,13 +7,12 @@ import os
 import shutil
 import subprocess
 
-import numpy as np
-import yaml
-
+from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
 from mr_damper_plant.full_vehicle import FullVehicle, load_full_vehicle
 from mr_damper_plant.two_track import make_two_track_road
 from mr_suspension_control.full_vehicle_graph import run_full_vehicle_in_process
-from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
+import numpy as np
+import yaml
 
 
 def test_lockstep_passive_equals_the_offline_full_vehicle(ros_env):  # noqa: F811

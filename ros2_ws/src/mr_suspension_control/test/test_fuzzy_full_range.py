@@ -1,9 +1,8 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """The full-range fuzzy variant: same rules, an output whose ZE means no added force."""
-import numpy as np
-
 from mr_suspension_control.fuzzy import default_surface, full_range_surface, skfuzzy_output
+import numpy as np
 
 
 def test_faithful_floor_and_full_range_zero():

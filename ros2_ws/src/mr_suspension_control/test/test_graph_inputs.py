@@ -296,14 +296,15 @@ def test_a_second_command_publisher_never_drives_the_damper(ros_env):  # noqa: F
         s = plant.stats
         # While it was there: detected, named, ERROR, and not one step took its 1.0 A.
         assert at_leave['sent'] > 100
-        assert at_leave['extra'] and any('hijacker' in n for n in
-                                          next(iter(at_leave['extra'].values())))
+        assert at_leave['extra'] and any('hijacker' in n
+                                         for n in next(iter(at_leave['extra'].values())))
         assert at_leave['level'] == 2  # ERROR
         assert at_leave['fallback'] == at_leave['steps']
         assert plant.guard.refused > 0 and plant.guard.detections == 1
         # Once the graph no longer shows it: the legitimate answers drive the damper again.
         assert cleared, 'the extra publisher never left the graph'
-        assert s.steps == plant.n_steps and cleared["steps"] < plant.n_steps - 100, (s.steps, plant.n_steps)
+        assert s.steps == plant.n_steps and cleared['steps'] < plant.n_steps - 100, (
+            s.steps, plant.n_steps)
         assert s.fallback - cleared['fallback'] <= 5
         assert not plant.guard.hijacked
         assert plant.report()['hijack_detections'] == 1

@@ -84,7 +84,8 @@ def test_live_view_serves_the_contract_topics_throttled(ros_env):  # noqa: F811
         rclpy.try_shutdown(context=ctx)
     assert 'serverInfo' in out.get('ops', []) and 'advertise' in out['ops']
     channel = out['channel']
-    assert channel['encoding'] == 'cdr' and channel['schemaName'] == 'geometry_msgs/msg/TwistStamped'
+    assert (channel['encoding'] == 'cdr'
+            and channel['schemaName'] == 'geometry_msgs/msg/TwistStamped')
     assert channel['schemaEncoding'] == 'ros2msg'
     messages = out.get('messages', [])
     received = view.received['/body/velocity']

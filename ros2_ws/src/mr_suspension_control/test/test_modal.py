@@ -3,14 +3,13 @@
 """Modal law: twin equality, modal decomposition, band limits, registry entry."""
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
 from mr_damper_plant import BoucWenDamper
 from mr_damper_plant.full_vehicle import FullVehicleParams
 from mr_suspension_control import law_kernels as lk
 from mr_suspension_control.laws import get_law
 from mr_suspension_control.modal import modal_forces, modal_forces_kernel, modal_matrices
+import numpy as np
+import pytest
 
 P = FullVehicleParams(cg_to_front_axle_m=1.1, cg_to_rear_axle_m=1.5, track_rear_m=1.5)
 BANDS = np.stack([lk.band_vector(BoucWenDamper())] * 4)
@@ -18,7 +17,7 @@ RATIO = np.array([0.7, 0.7, 0.9, 0.9])
 
 
 def wide():
-    """A band so wide it never clips: the unclipped arithmetic shows."""
+    """Return a band so wide it never clips: the unclipped arithmetic shows."""
     b = BANDS.copy()
     b[:, 0:6] = 0.0
     b[:, 0], b[:, 3] = -1e9, 1e9  # [-1e9, 1e9] N at a unit stroke rate

@@ -7,11 +7,10 @@ import json
 import os
 import subprocess
 
-import pytest
-
+from graph_support import ros_env  # noqa: F401 - fixture
 from mr_common.params import node_key_matches
 from mr_suspension_control.run_graph import find_executable
-from graph_support import ros_env  # noqa: F401 - fixture
+import pytest
 
 RUN = ['-p', 'duration_s:=0.02', '-p', 'min_subscribers:=0', '-p', 'settle_s:=0.0']
 

@@ -1,22 +1,25 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The study's references: the causal MPC is causal and beats passive, the clairvoyant
-optimiser's model is the plant's and it never ends worse than its start, the exact-inverse
-loop agrees with the NumPy reference loop."""
-from dataclasses import replace
+"""
+The study's references.
 
-import numpy as np
-import pytest
+The causal MPC is causal and beats passive, the clairvoyant optimiser's model is the
+plant's and it never ends worse than its start, the exact-inverse loop agrees with the
+NumPy reference loop.
+"""
+from dataclasses import replace
 
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, load_quarter_car
 from mr_damper_plant.roads import make_road
+from mr_suspension_control.fast_loop import evaluate, LoopModel
 from mr_suspension_control.laws import make_controller
-from mr_suspension_control.fast_loop import LoopModel, evaluate
-from mr_suspension_control.references import (ExactLoopModel, MpcSettings, _casadi_step,
-                                              clairvoyant_currents, root_current, run_currents,
-                                              run_mpc, with_c0_scale)
+from mr_suspension_control.references import (_casadi_step, clairvoyant_currents, ExactLoopModel,
+                                              MpcSettings, root_current, run_currents, run_mpc,
+                                              with_c0_scale)
 from mr_suspension_control.simulate import NumericalInverse, simulate_closed_loop
+import numpy as np
+import pytest
 
 DT = 1e-3
 
@@ -129,7 +132,7 @@ def test_exact_loop_matches_reference_loop_on_a_scaled_damper(plant):
     fast_passive = evaluate(LoopModel(car, scaled, load_inverse(), DT),
                             'passive', np.zeros((1, 0)), roads, 0.5)
     np.testing.assert_allclose(elman_free_passive, fast_passive, rtol=1e-12)
-    gains = dict(k_a=5.0, k_v=3.0, k_u=2.0)
+    gains = {'k_a': 5.0, 'k_v': 3.0, 'k_u': 2.0}
     fast = evaluate(exact, 'fuzzy', np.array([[5.0, 3.0, 2.0, 2000.0]]), roads, 0.5)[0, 0]
     ref = simulate_closed_loop(make_controller('fuzzy', scaled, **gains), roads, car, scaled,
                                NumericalInverse(scaled, DT), DT)

@@ -8,9 +8,8 @@ import subprocess
 import time
 
 from graph_support import ros_env  # noqa: F401 - fixture
-import pytest
-
 from mr_suspension_control.recording import read_summary
+import pytest
 
 
 def _children(pid):

@@ -3,11 +3,10 @@
 """The study end to end in its --quick form: files, keys, and the figures it must hold."""
 import json
 
-import pytest
-
 from mr_suspension_control.laws import RECOMMENDED
-from mr_suspension_control.study import (CONTROLLERS, HEADLINE_LAW, METRICS, REFERENCE_ROADS,
-                                         REFERENCES, ROADS, main)
+from mr_suspension_control.study import (CONTROLLERS, HEADLINE_LAW, main, METRICS, REFERENCE_ROADS,
+                                         REFERENCES, ROADS)
+import pytest
 
 
 @pytest.fixture(scope='module')
@@ -48,6 +47,7 @@ def test_study_json_has_every_cell_with_seed_means_and_reductions(study):
 
 def test_calibrated_profile_matches_the_paper_passive_row_better(study):
     _, data = study
+
     def worst(profile):
         errs = data['profiles'][profile]['fit']['relative_error_vs_paper_passive'].values()
         return max(abs(e) for e in errs)

@@ -1,15 +1,18 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The study on Dask: a two-worker local cluster (``--scheduler``) gives what the cells give
-in-process, study.json carries the keys the checks read, and the pothole fit reports its own
-residual truthfully."""
-import json
+"""
+The study on Dask.
 
-import numpy as np
-import pytest
+A two-worker local cluster (``--scheduler``) gives what the cells give in-process,
+study.json carries the keys the checks read, and the pothole fit reports its own residual
+truthfully.
+"""
+import json
 
 from mr_damper_plant.metrics import ride_metrics  # noqa: F401  (the plant package imports)
 from mr_suspension_control import study as S
+import numpy as np
+import pytest
 
 pytestmark = pytest.mark.filterwarnings('ignore::DeprecationWarning')
 

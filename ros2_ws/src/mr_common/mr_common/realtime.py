@@ -126,10 +126,10 @@ def _from_params_file(path: str, node_name: str) -> dict[str, Any]:
     from . import safe_yaml
     try:
         data = safe_yaml.load(path) or {}
-    except OSError:
-        return {}  # rcl reports an unreadable file itself, with its own error
-    except safe_yaml.YamlFileError as exc:
-        raise ValueError(str(exc)) from None
+    except (OSError, safe_yaml.YamlFileError):
+        # rcl reports an unreadable or invalid file itself, with its own error; an alias
+        # bomb was refused before it expanded.
+        return {}
     out: dict[str, Any] = {}
     if not isinstance(data, dict):
         return out

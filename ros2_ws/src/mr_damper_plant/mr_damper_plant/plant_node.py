@@ -98,6 +98,10 @@ PLANT_PARAMS = (
              range=(0, 1000)),
     cp.Param('start_timeout_s', 30.0, 'how long to wait for them (s); lockstep gives up with an '
              'error, realtime starts anyway', range=(0.0, 3600.0)),
+    cp.Param('first_answer_timeout_s', 0.0, 'realtime: republish sample 0 each tick, without '
+             'stepping, until the loop answers it, at most this long (s), so the run starts '
+             'with the loop closed rather than with fail-safe steps while discovery between '
+             'the other nodes finishes (0 = off; run_graph uses 2)', range=(0.0, 600.0)),
     cp.Param('settle_s', 0.2, 'extra wait after the peers are matched (s), so every pair of '
              'nodes has discovered each other', range=(0.0, 60.0)),
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
@@ -213,6 +217,9 @@ class PlantNode(Node):
         self._refusals = diag.Refusals(self.get_logger())
         self._last_stamp = -1  # stamp of the last sample published
         self.diverged_at: int | None = None
+        self._running_ns = 0
+        self.warmup_samples = 0  # realtime: republications of sample 0 before the first answer
+        self._first_answer_ns = int(p['first_answer_timeout_s'] * 1e9)
         self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
         self._timer = (None if self.lockstep else
                        self.create_timer(self.dt_s, self._tick, clock=steady))
@@ -268,6 +275,7 @@ class PlantNode(Node):
 
     def _start(self) -> None:
         self._phase = _RUNNING
+        self._running_ns = time.monotonic_ns()
         self.get_logger().info('peers matched; running')
         if self.lockstep:
             self.stats.first_tick_ns = time.monotonic_ns()
@@ -368,7 +376,12 @@ class PlantNode(Node):
         if self._phase != _RUNNING:
             return
         now = time.monotonic_ns()
-        if self._last_stamp >= 0:  # a sample is out: step to the next one
+        if (self._last_stamp >= 0 and self.hold.command_rx_ns is None and self._k == 0
+                and now - self._running_ns < self._first_answer_ns):
+            # Not one answer yet (discovery between the other nodes may still be going on):
+            # sample 0 again, with a new stamp; the plant does not move.
+            self.warmup_samples += 1
+        elif self._last_stamp >= 0:  # a sample is out: step to the next one
             if self._k >= self.n_steps:
                 self._complete()
                 return
@@ -377,6 +390,8 @@ class PlantNode(Node):
                 return
         else:
             self.stats.first_tick_ns = now
+        if self._k == 0 and self.stats.steps == 0:
+            self.stats.first_tick_ns = now  # the rate counts from the loop's first step
         stamp = self.hold.next_stamp(self.get_clock().now().nanoseconds)
         self._publish_sample(stamp)
         self.hold.sample_sent(stamp, time.monotonic_ns())
@@ -392,6 +407,7 @@ class PlantNode(Node):
         out.update({'installation_ratio': self.installation_ratio, 'road': p['road'],
                     'speed_m_per_s': p['speed_m_per_s'], 'seed': p['seed'],
                     'current_max_A': self.current_max_A, 'malformed': self.malformed,
+                    'warmup_samples': self.warmup_samples,
                     'diverged_at_step': -1 if self.diverged_at is None else self.diverged_at,
                     **self.guard.report(),
                     diag.COMPLETE_KEY: self._phase == _DONE, 'interrupted': self.interrupted,

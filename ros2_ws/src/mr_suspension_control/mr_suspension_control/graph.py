@@ -26,6 +26,9 @@ from typing import Any
 
 from .laws import get_law
 
+#: Realtime runs republish sample 0 until the loop first answers, at most this long (s).
+FIRST_ANSWER_TIMEOUT_S = 2.0
+
 __all__ = ['GraphConfig', 'GraphResult', 'node_parameters', 'run_in_process']
 
 
@@ -131,6 +134,8 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
         plant['command_timeout_ms'] = float(cfg.command_timeout_ms)
     if cfg.settle_s is not None:
         plant['settle_s'] = float(cfg.settle_s)
+    if cfg.mode == 'realtime':  # start with the loop closed (see plant_node)
+        plant['first_answer_timeout_s'] = FIRST_ANSWER_TIMEOUT_S
     for key, target in (('damper_yaml', (plant, controller)),
                         ('quarter_car_yaml', (plant,)), ('gains_yaml', (controller,)),
                         ('gains_profile', (controller,)), ('weights', (inverse,))):

@@ -72,7 +72,9 @@ def test_delayed_commands_realtime_latency_reports_it(ros_env, weights):  # noqa
     rate, duration, delay_ms = 500.0, 1.0, 25.0
     cfg = GraphConfig(law='fuzzy', mode='realtime', loop_rate_hz=rate, duration_s=duration,
                       settle_s=0.0, command_timeout_ms=100.0, weights=weights or None,
-                      extra={'inverse_node': {'fault_delay_ms': delay_ms}})
+                      # no warm-up: the start before any answer is part of what is measured
+                      extra={'inverse_node': {'fault_delay_ms': delay_ms},
+                             'plant_node': {'first_answer_timeout_s': 0.0}})
     result = run_in_process(cfg, timeout_s=60)
     plant, inv = result.plant, result.inverse
     n = int(rate * duration)

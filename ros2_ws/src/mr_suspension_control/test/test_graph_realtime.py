@@ -32,7 +32,9 @@ def test_realtime_loop_at_1khz_counts_add_up(tmp_path, ros_env, weights):  # noq
     # The chain: every sample reached the controller, every request the inverse, every
     # current the plant (reliable QoS, one process: nothing lost).
     published = result.published
-    samples = n_steps + 1
+    # n_steps + 1 samples, plus sample 0 republished until the loop first answered it.
+    samples = n_steps + 1 + plant['warmup_samples']
+    assert 0 <= plant['warmup_samples'] < 2000
     for topic in ('/body/velocity', '/damper/state', '/body/acceleration',
                   '/wheel/dynamic_load'):
         assert published[topic] == samples

@@ -133,6 +133,9 @@ def test_hostile_messages_on_every_input_topic_lockstep(tmp_path, ros_env, weigh
                       installation_ratio=ratio, seed=seed, record=str(record), settle_s=0.0,
                       weights=weights or None)
     params = node_parameters(cfg)
+    # The hostile node publishes bad values on damper/current_command too; here the value
+    # checks are under test, so the plant's hijack guard (test_graph_inputs) is off.
+    params['plant_node']['max_command_publishers'] = 0
     n = int(round(duration * 1000))
     ctx = Context()
     rclpy.init(context=ctx)

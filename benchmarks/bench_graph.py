@@ -181,11 +181,14 @@ def in_process(cfg) -> dict:
     return out
 
 
-def separate(cfg, domain: int, work: Path, tag: str | None = None) -> dict:
+def separate(cfg, domain: int, work: Path, tag: str | None = None,
+             tolerate: tuple[str, ...] = ()) -> dict:
     from mr_suspension_control.run_graph import run_separate
     tag = tag or f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
     stats = work / f'{tag}.json'
-    cfg = replace(cfg, extra={'plant_node': {'stats_file': str(stats)}})
+    extra = {node: dict(p) for node, p in cfg.extra.items()}
+    extra.setdefault('plant_node', {})['stats_file'] = str(stats)
+    cfg = replace(cfg, extra=extra)
     logs = work / 'logs' / tag
     plant_log = logs / f'{cfg.law}_plant_node.log'
 
@@ -200,10 +203,15 @@ def separate(cfg, domain: int, work: Path, tag: str | None = None) -> dict:
         window.start()
     t0 = time.monotonic()
     try:
-        run_separate(cfg, domain, logs, timeout_s=600)
+        codes = run_separate(cfg, domain, logs, timeout_s=600, tolerate=tolerate)
     finally:
         window.stop.set()
     out = json.loads(stats.read_text())
+    if cfg.record:
+        from mr_suspension_control.recording import read_summary, RECORDER_METADATA
+        rec = read_summary(cfg.record)['metadata'].get(RECORDER_METADATA, {})
+        out['recorder'] = {k: rec.get(k) for k in ('received', 'written', 'missing')}
+        out['recorder']['exit_status'] = codes.get('recorder_node')
     out['wall_s'] = time.monotonic() - t0
     if cfg.mode == 'realtime':
         window.join(2)
@@ -287,9 +295,11 @@ def main(argv=None) -> dict:
                               ('realtime_3proc_1khz_loaded_rt', rt_on)):
                 print(f'realtime, 3 processes + recorder, 1 kHz, two CPU burners, options '
                       f'{"on" if cfg.realtime else "off"} ...', flush=True)
+                # The recorder runs at normal priority beside the burners, off the loop's
+                # path; what it loses there is reported, not fatal to the case.
                 with CpuLoad(2, args.realtime_s + 40.0) as load:
                     cases[name] = separate(replace(cfg, record=str(work / f'{name}.mcap')),
-                                           domain, work, name)
+                                           domain, work, name, tolerate=('recorder_node',))
                 cases[name]['loop_load'] = load.describe()
                 figures['loop_load'] = load.describe()
     print('MCAP writes ...', flush=True)

@@ -148,13 +148,15 @@ def _tail(path: Path, lines: int = 15) -> str:
 
 
 def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: float = 300.0,
-                 log: Any = print) -> dict[str, int]:
+                 log: Any = print, tolerate: tuple[str, ...] = ()) -> dict[str, int]:
     """
     Run ``cfg`` with one process per node; returns every process's exit status.
 
     Waits for the plant to finish and the recorder to end by itself (it has
     every message), then stops the controller and inverse with SIGINT.
-    Raises RuntimeError if a process fails.
+    Raises RuntimeError if a process fails, but for the nodes named in
+    ``tolerate`` once they have ended (a benchmark records a recorder that lost
+    messages under a CPU load instead of aborting).
     """
     params = node_parameters(cfg)
     env = graph_env(domain_id)
@@ -175,7 +177,8 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
         while any(procs[n].poll() is None for n in waited):
             for node, proc in procs.items():
                 code = proc.poll()
-                if code is not None and (code != 0 or node not in waited):
+                if (code is not None and node not in tolerate
+                        and (code != 0 or node not in waited)):
                     raise RuntimeError(f'{node} exited with status {code}:\n{_tail(logs[node])}')
             if time.monotonic() > deadline:
                 raise RuntimeError(f'timed out after {timeout_s:g} s; plant log:\n'
@@ -187,7 +190,7 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
                 codes[node] = _stop(procs[node], 10.0)
         for node in waited:
             codes[node] = procs[node].returncode
-        bad = {n: code for n, code in codes.items() if code != 0}
+        bad = {n: code for n, code in codes.items() if code != 0 and n not in tolerate}
         if bad:
             raise RuntimeError('processes failed: ' + ', '.join(
                 f'{n} (status {code}):\n{_tail(logs[n])}' for n, code in bad.items()))

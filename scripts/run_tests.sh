@@ -6,7 +6,7 @@ set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 status=0
 summary=()
-for pkg in mr_common mr_damper_plant mr_inverse_model mr_suspension_control; do
+for pkg in mr_common mr_damper_plant mr_inverse_model mr_suspension_control mr_damper_bridge; do
   echo "== $pkg"
   out=$(cd "$root/ros2_ws/src/$pkg" && python -m pytest -q -p no:cacheprovider test "$@" 2>&1)
   rc=$?

@@ -1,0 +1,263 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""State estimation of one corner from its sensors, pure NumPy.
+
+On a vehicle nothing measures the body velocity, the stroke rate or the
+damper force the laws read. :class:`CornerEstimator` gets them from the body
+and wheel accelerometers, the stroke sensor and the current applied:
+
+* a **Kalman filter on the quarter car** (steady-state gain, computed once):
+  states d = x_b - x_w (m), e = x_w - x_r (m), v_b, v_w (m/s), a damper-force
+  correction dF (N, first-order Gauss-Markov), and the two accelerometer
+  biases (m/s^2, random walks). The road velocity is white noise of the
+  ISO 8608 class's intensity (w = 2 makes it white): q = 2 pi^2 n0^2 G_d(n0) V.
+  The modelled damper force F (the Bouc-Wen force of the estimated stroke and
+  stroke rate at the applied current, :mod:`mr_damper_plant.damper`) is the
+  filter's input; the accelerometers measure (-k_s d - r(F + dF))/m_b + b_b and
+  (k_s d + r(F + dF) - k_t e)/m_w + b_w, the stroke sensor r d.
+* the **damper force** F + dF,
+* the **dynamic tyre load** -(m_b a_b + m_w a_w) from the bias-corrected
+  accelerations (Newton on both masses: k_t (x_w - x_r) = -(m_b a_b + m_w a_w)).
+
+:class:`HighPassIntegrator` is the plain alternative (integrate the
+accelerations, high-pass the result) the Kalman filter is measured against.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from mr_damper_plant import kernels
+from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import QuarterCarParams
+
+__all__ = ['Estimate', 'EstimatorConfig', 'CornerEstimator', 'HighPassIntegrator',
+           'road_velocity_intensity', 'expm']
+
+#: ISO 8608 reference spatial frequency (cycles/m).
+N0 = 0.1
+
+
+class Estimate(NamedTuple):
+    """What the bridge publishes of one sample (SI units)."""
+
+    body_velocity: float       #: m/s, up positive
+    stroke: float              #: m
+    stroke_rate: float         #: m/s
+    damper_force: float        #: N, resisting extension
+    body_acceleration: float   #: m/s^2, bias-corrected measurement
+    wheel_acceleration: float  #: m/s^2, bias-corrected measurement
+    tire_load: float           #: N
+
+
+def road_velocity_intensity(gd_n0_m3: float, speed_m_per_s: float) -> float:
+    """Intensity (m^2/s) of the white road velocity of an ISO 8608 road with w = 2."""
+    return 2.0 * math.pi ** 2 * N0 ** 2 * gd_n0_m3 * speed_m_per_s
+
+
+def expm(a: np.ndarray) -> np.ndarray:
+    """Matrix exponential by scaling and squaring of a Taylor series (small dense matrices)."""
+    norm = float(np.max(np.sum(np.abs(a), axis=1)))
+    squarings = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
+    scaled = a / (2.0 ** squarings)
+    out = np.eye(a.shape[0])
+    term = np.eye(a.shape[0])
+    for k in range(1, 20):
+        term = term @ scaled / k
+        out = out + term
+    for _ in range(squarings):
+        out = out @ out
+    return out
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Noise model of the filter (SI; standard deviations per sample unless said)."""
+
+    road_gd_n0_m3: float = 256e-6         #: ISO 8608 class C
+    speed_m_per_s: float = 20.0
+    body_accel_std: float = 0.02
+    wheel_accel_std: float = 0.15
+    stroke_std: float = 2e-5
+    lsb: tuple[float, float, float] = (0.0095768066, 0.0766144531, 3.662109375e-5)
+    force_error_std_N: float = 30.0       #: stationary std of dF
+    force_error_tau_s: float = 0.02       #: its correlation time
+    bias_walk: tuple[float, float] = (1e-3, 1e-3)   #: m/s^2 per sqrt(s)
+    coil_time_constant_s: float = 0.0
+
+
+class CornerEstimator:
+    """Kalman filter + Bouc-Wen force + tyre load of one corner (see the module).
+
+    Parameters
+    ----------
+    car : QuarterCarParams
+    damper : BoucWenDamper
+    dt_s : float
+        Sample period (s).
+    config : EstimatorConfig
+    """
+
+    N_STATES = 7
+
+    def __init__(self, car: QuarterCarParams, damper: BoucWenDamper, dt_s: float,
+                 config: EstimatorConfig | None = None) -> None:
+        self.car = car
+        self.damper = damper
+        self.dt_s = float(dt_s)
+        self.cfg = cfg = config or EstimatorConfig()
+        ks, kt = car.spring_stiffness_N_per_m, car.tire_stiffness_N_per_m
+        mb, mw, r = car.sprung_mass_kg, car.unsprung_mass_kg, car.installation_ratio
+        self.mb, self.mw, self.r = mb, mw, r
+        a = np.zeros((7, 7))
+        a[0, 2], a[0, 3] = 1.0, -1.0
+        a[1, 3] = 1.0
+        a[2, 0], a[2, 4] = -ks / mb, -r / mb
+        a[3, 0], a[3, 1], a[3, 4] = ks / mw, -kt / mw, r / mw
+        a[4, 4] = -1.0 / cfg.force_error_tau_s
+        b = np.zeros(7)
+        b[2], b[3] = -r / mb, r / mw
+        g = np.zeros((7, 4))
+        g[1, 0] = -1.0   # road velocity
+        g[4, 1] = 1.0    # dF driving noise
+        g[5, 2] = g[6, 3] = 1.0
+        qc = np.diag([road_velocity_intensity(cfg.road_gd_n0_m3, cfg.speed_m_per_s),
+                      2.0 * cfg.force_error_std_N ** 2 / cfg.force_error_tau_s,
+                      cfg.bias_walk[0] ** 2, cfg.bias_walk[1] ** 2])
+        dt = self.dt_s
+        # Van Loan: the exact discretisation of the state, the input and the process noise.
+        n = 7
+        big = np.zeros((2 * n, 2 * n))
+        big[:n, :n] = -a
+        big[:n, n:] = g @ qc @ g.T
+        big[n:, n:] = a.T
+        vl = expm(big * dt)
+        self.phi = vl[n:, n:].T
+        qd = self.phi @ vl[:n, n:]
+        self.qd = 0.5 * (qd + qd.T)
+        aug = np.zeros((n + 1, n + 1))
+        aug[:n, :n] = a
+        aug[:n, n] = b
+        self.gamma = expm(aug * dt)[:n, n]
+        h = np.zeros((3, 7))
+        h[0, 0], h[0, 4], h[0, 5] = -ks / mb, -r / mb, 1.0
+        h[1, 0], h[1, 1], h[1, 4], h[1, 6] = ks / mw, -kt / mw, r / mw, 1.0
+        h[2, 0] = r
+        self.h = h
+        self.d = np.array([-r / mb, r / mw, 0.0])
+        stds = (cfg.body_accel_std, cfg.wheel_accel_std, cfg.stroke_std)
+        self.rm = np.diag([s ** 2 + q ** 2 / 12.0 for s, q in zip(stds, cfg.lsb)])
+        self.gain, self.p_steady = self._steady_gain()
+        self._coeffs: dict[float, tuple[float, ...]] = {}
+        self._lag = (0.0 if cfg.coil_time_constant_s <= 0.0
+                     else math.exp(-dt / cfg.coil_time_constant_s))
+        self.reset()
+
+    def _steady_gain(self) -> tuple[np.ndarray, np.ndarray]:
+        """Steady-state gain from the filter's Riccati equation (structured doubling)."""
+        a = self.phi.T
+        g = self.h.T @ np.linalg.solve(self.rm, self.h)
+        q = self.qd.copy()
+        eye = np.eye(7)
+        for _ in range(100):
+            w = np.linalg.inv(eye + g @ q)
+            a_next = a @ w @ a
+            g = g + a @ w @ g @ a.T
+            q_next = q + a.T @ q @ w @ a
+            done = np.max(np.abs(q_next - q)) <= 1e-14 * max(1e-300, np.max(np.abs(q_next)))
+            a, q = a_next, 0.5 * (q_next + q_next.T)
+            if done:
+                break
+        prior = q
+        gain = prior @ self.h.T @ np.linalg.inv(self.h @ prior @ self.h.T + self.rm)
+        return gain, prior
+
+    def reset(self) -> None:
+        """At rest at static equilibrium, z = 0, no bias known."""
+        self.x = np.zeros(7)
+        self.z = 0.0
+        self.stroke = 0.0
+        self.rate = 0.0
+        self.force = 0.0
+        self.current = 0.0
+        self.started = False
+
+    def _coefficients(self, current: float) -> tuple[float, ...]:
+        """(c0, k0, alpha, A, beta, gamma, n) at ``current`` as floats, cached per current."""
+        c = self._coeffs.get(current)
+        if c is None:
+            if len(self._coeffs) > 4096:
+                self._coeffs.clear()
+            co = self.damper.coefficients(np.array([current]))
+            c = self._coeffs[current] = tuple(float(np.ravel(v)[0]) for v in (
+                co.c0_N_s_per_m, co.k0_N_per_m, co.alpha_N, co.A_per_mm, co.beta_per_mm,
+                co.gamma_per_mm, co.n))
+        return c
+
+    @staticmethod
+    def _bouc_wen(stroke: float, rate: float, z_start: float, stroke_start: float,
+                  c: tuple[float, ...]) -> tuple[float, float]:
+        z = kernels.z_step(z_start, stroke - stroke_start, c[5], c[4], c[3], c[6])
+        return z, c[0] * rate + c[1] * stroke + c[2] * z
+
+    def update(self, body_accel: float, wheel_accel: float, stroke: float,
+               current_A: float) -> Estimate:
+        """One sample: the measurements (m/s^2, m/s^2, m) and the current applied since the
+        previous one (A) -> the estimate."""
+        if self._lag and self.started:
+            self.current = current_A + (self.current - current_A) * self._lag
+        else:
+            self.current = current_A
+        coeffs = self._coefficients(self.current)
+        r = self.r
+        if self.started:
+            # The force over the step: the model at the start of the step, new current.
+            force_in = coeffs[0] * self.rate + coeffs[1] * self.stroke + coeffs[2] * self.z
+            prior = self.phi @ self.x + self.gamma * force_in
+        else:
+            prior = self.x.copy()
+            prior[0] = stroke / r  # start on the first stroke reading
+        stroke_p = r * prior[0]
+        rate_p = r * (prior[2] - prior[3])
+        _, force_p = self._bouc_wen(stroke_p, rate_p, self.z, self.stroke if self.started
+                                    else stroke_p, coeffs)
+        y = np.array([body_accel, wheel_accel, stroke])
+        innovation = y - (self.h @ prior + self.d * force_p)
+        x = prior + self.gain @ innovation
+        new_stroke = r * x[0]
+        new_rate = r * (x[2] - x[3])
+        self.z, force_bw = self._bouc_wen(new_stroke, new_rate, self.z,
+                                          self.stroke if self.started else new_stroke, coeffs)
+        self.x = x
+        self.stroke, self.rate, self.force = new_stroke, new_rate, force_bw
+        self.started = True
+        a_b = body_accel - x[5]
+        a_w = wheel_accel - x[6]
+        return Estimate(float(x[2]), float(new_stroke), float(new_rate),
+                        float(force_bw + x[4]), float(a_b), float(a_w),
+                        float(-(self.mb * a_b + self.mw * a_w)))
+
+
+class HighPassIntegrator:
+    """The plain estimate: integrate the accelerations, high-pass at ``cutoff_hz``.
+
+    Body velocity = HP(integral of a_b); stroke rate = r HP(integral of (a_b - a_w));
+    a first-order leaky integrator v_k = alpha (v_{k-1} + a_k dt), alpha = tau / (tau + dt).
+    """
+
+    def __init__(self, installation_ratio: float, dt_s: float, cutoff_hz: float = 0.3) -> None:
+        tau = 1.0 / (2.0 * math.pi * cutoff_hz)
+        self.alpha = tau / (tau + dt_s)
+        self.dt_s = dt_s
+        self.r = installation_ratio
+        self.v_b = 0.0
+        self.v_rel = 0.0
+
+    def update(self, body_accel: float, wheel_accel: float) -> tuple[float, float]:
+        """(body velocity m/s, stroke rate m/s) after one sample."""
+        self.v_b = self.alpha * (self.v_b + body_accel * self.dt_s)
+        self.v_rel = self.alpha * (self.v_rel + (body_accel - wheel_accel) * self.dt_s)
+        return self.v_b, self.r * self.v_rel

@@ -103,11 +103,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import (AccelStamped, PointStamped, TwistStamped, Vector3Stamped,
+                               WrenchStamped)
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-__all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND', 'BODY_ACCELERATION', 'WHEEL_LOAD', 'CLOCK', 'DIAGNOSTICS', 'type_name', 'Topic', 'TOPICS', 'TOPIC_BY_NAME', 'PLANT_TOPICS', 'PUBLISH_DEPTH', 'CONTROL_DEPTH', 'RECORD_DEPTH', 'publisher_qos', 'control_qos', 'record_qos', 'LIMITS', 'CURRENT_TOLERANCE_A', 'within', 'ROLE_PLANT', 'ROLE_CONTROLLER', 'ROLE_INVERSE', 'ROLE_RECORDER', 'ROLES']
+__all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND', 'BODY_ACCELERATION', 'WHEEL_LOAD', 'CLOCK', 'DIAGNOSTICS', 'type_name', 'Topic', 'TOPICS', 'TOPIC_BY_NAME', 'PLANT_TOPICS', 'PUBLISH_DEPTH', 'CONTROL_DEPTH', 'RECORD_DEPTH', 'publisher_qos', 'control_qos', 'record_qos', 'LIMITS', 'CURRENT_TOLERANCE_A', 'within', 'ROLE_PLANT', 'ROLE_CONTROLLER', 'ROLE_INVERSE', 'ROLE_RECORDER', 'ROLES', 'SENSOR_BODY_ACCELERATION', 'SENSOR_WHEEL_ACCELERATION', 'SENSOR_STROKE', 'SENSOR_TOPICS']
 
 BODY_VELOCITY = 'body/velocity'
 DAMPER_STATE = 'damper/state'
@@ -162,6 +163,22 @@ TOPICS: tuple[Topic, ...] = (
           'status[]: one per node; values: loop statistics and drop counters'),
 )
 TOPIC_BY_NAME: dict[str, Topic] = {t.name: t for t in TOPICS}
+#: Raw sensor values a hardware bridge publishes besides the contract topics, so a recording
+#: keeps what was measured (recorded when named in the recorder's ``topics``; not in
+#: :data:`TOPICS`, which the simulated plant fills). ``accel.linear.z`` (m/s^2) of the body
+#: and wheel accelerometers, ``point.z`` the stroke sensor (m), as converted from its counts.
+SENSOR_BODY_ACCELERATION = 'sensors/body_acceleration'
+SENSOR_WHEEL_ACCELERATION = 'sensors/wheel_acceleration'
+SENSOR_STROKE = 'sensors/stroke'
+SENSOR_TOPICS: tuple[Topic, ...] = (
+    Topic(SENSOR_BODY_ACCELERATION, AccelStamped, 'plant (hardware bridge)', ('recorder',),
+          'accel.linear.z: body accelerometer as measured (m/s^2)'),
+    Topic(SENSOR_WHEEL_ACCELERATION, AccelStamped, 'plant (hardware bridge)', ('recorder',),
+          'accel.linear.z: wheel accelerometer as measured (m/s^2)'),
+    Topic(SENSOR_STROKE, PointStamped, 'plant (hardware bridge)', ('recorder',),
+          'point.z: stroke sensor as measured (m)'),
+)
+TOPIC_BY_NAME.update({topic.name: topic for topic in SENSOR_TOPICS})
 #: The topics the plant publishes each sample (in publish order).
 PLANT_TOPICS = (BODY_VELOCITY, DAMPER_STATE, BODY_ACCELERATION, WHEEL_LOAD)
 #: Samples a publisher keeps for reliable delivery and for a late-joining recorder (1 s at 1 kHz).

@@ -1,0 +1,295 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""``virtual_ecu``: the damper ECU and sensors of one corner, on slcan, in its own process.
+
+It creates a pseudo-terminal and speaks slcan on it as a USB CAN adapter with
+the driver behind it would (:mod:`.slcan`, :mod:`.ecu`), and announces the
+device path on stdout (``virtual_ecu: slcan on /dev/pts/N``) and, with
+``--link PATH``, as a symbolic link (as udev names a real adapter under
+``/dev/serial/by-id/``), so the bridge opens it exactly as a real adapter:
+python-can interface ``slcan``, channel = the path. With ``--tcp PORT`` it
+serves slcan on a TCP port instead (pyserial URL ``socket://127.0.0.1:PORT``).
+
+Frames flow once the host opens the channel (``O``).
+
+realtime
+    Its own steady clock at ``--rate``: each tick steps the vehicle with the
+    held command (no valid command for ``--watchdog-ms``: the fail-safe
+    current, ``FaultCmdTimeout`` set and one line on stderr), then sends the
+    sensor frame; the status frame every ``--status-every`` samples.
+lockstep
+    Deterministic: after the host's first valid command it sends sample 0,
+    then steps when the next valid command arrives and sends the next
+    sample; no command within ``--lockstep-timeout-ms``: fail-safe step.
+
+``--truth FILE.npz`` writes the true plant states of every sample when the
+road ends (or at exit). Bad arguments: one line, exit 2.
+"""
+from __future__ import annotations
+
+import argparse
+import errno
+import os
+import select
+import signal
+import socket
+import sys
+import time
+import tty
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ['main']
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='virtual_ecu', description='A damper ECU and the sensors '
+                                'of one corner on slcan (a pseudo-terminal or a TCP port).')
+    p.add_argument('--mode', choices=('realtime', 'lockstep'), default='realtime')
+    p.add_argument('--rate', type=float, default=1000.0, help='sample rate (Hz)')
+    p.add_argument('--duration', type=float, default=10.0, help='road length (s)')
+    p.add_argument('--road', default='iso8608_C')
+    p.add_argument('--speed', type=float, default=20.0, help='vehicle speed (m/s)')
+    p.add_argument('--seed', type=int, default=0, help='road seed')
+    p.add_argument('--sensor-seed', type=int, default=0, help='seed of sensor noise and bias')
+    p.add_argument('--installation-ratio', type=float, default=0.0,
+                   help='0: the value of the quarter-car file')
+    p.add_argument('--damper-yaml', default='')
+    p.add_argument('--quarter-car-yaml', default='')
+    p.add_argument('--watchdog-ms', type=float, default=20.0)
+    p.add_argument('--failsafe-current', type=float, default=0.0, help='A')
+    p.add_argument('--lockstep-timeout-ms', type=float, default=2000.0)
+    p.add_argument('--status-every', type=int, default=10, help='samples per status frame')
+    p.add_argument('--link', default='', help='symbolic link to the device to create')
+    p.add_argument('--tcp', type=int, default=0, help='serve slcan on this TCP port instead')
+    p.add_argument('--truth', default='', help='write the true states to this .npz')
+    p.add_argument('--open-coil-at', type=float, default=-1.0,
+                   help='inject an open coil at this time (s; -1 = never)')
+    return p
+
+
+def _fail(text: str) -> int:
+    print(f'virtual_ecu: error: {text}', file=sys.stderr, flush=True)
+    return 2
+
+
+class _Port:
+    """The ECU's end of the serial line: a pty master or one TCP client."""
+
+    def __init__(self, tcp_port: int) -> None:
+        self.server = None
+        self.slave = -1
+        self.fd = -1
+        if tcp_port:
+            self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self.server.bind(('127.0.0.1', tcp_port))
+            self.server.listen(1)
+            self.server.setblocking(False)
+            self.path = f'socket://127.0.0.1:{tcp_port}'
+        else:
+            self.fd, self.slave = os.openpty()
+            tty.setraw(self.slave)  # no echo even before the host configures the line
+            os.set_blocking(self.fd, False)
+            self.path = os.ttyname(self.slave)
+        self.tx_dropped = 0
+
+    def fds(self) -> list[int]:
+        return [f for f in (self.fd, self.server.fileno() if self.server else -1) if f >= 0]
+
+    def read(self, ready: list[int]) -> bytes:
+        if self.server is not None and self.server.fileno() in ready:
+            conn, _ = self.server.accept()
+            if self.fd >= 0:
+                os.close(self.fd)
+            conn.setblocking(False)
+            self.fd = conn.detach()
+            return b''
+        if self.fd < 0 or self.fd not in ready:
+            return b''
+        try:
+            data = os.read(self.fd, 4096)
+        except BlockingIOError:
+            return b''
+        except OSError:
+            data = b''
+        if not data and self.server is not None:  # the client went away
+            os.close(self.fd)
+            self.fd = -1
+        return data
+
+    def write(self, data: bytes) -> None:
+        if self.fd < 0 or not data:
+            return
+        try:
+            os.write(self.fd, data)
+        except BlockingIOError:
+            self.tx_dropped += 1  # nobody reads: drop, as an adapter's full buffer does
+        except OSError as exc:
+            if exc.errno in (errno.EIO, errno.EPIPE, errno.ECONNRESET):
+                self.tx_dropped += 1
+            else:
+                raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from mr_damper_plant.damper import BoucWenDamper
+    from mr_damper_plant.params import load_damper, load_quarter_car, ParameterError
+    from mr_damper_plant.roads import make_road
+
+    from .codec import CanCodec, SENSORS, STATUS
+    from .offline import make_ecu
+    from .slcan import frame_line, SlcanDevice
+
+    if not 10.0 <= args.rate <= 5000.0:
+        return _fail(f'--rate {args.rate:g} is not allowed: in [10, 5000] Hz')
+    if not 0.1 <= args.watchdog_ms <= 60000.0:
+        return _fail(f'--watchdog-ms {args.watchdog_ms:g} is not allowed: in [0.1, 60000]')
+    dt_s = 1.0 / args.rate
+    try:
+        damper = BoucWenDamper(load_damper(args.damper_yaml or None))
+        overrides = ({'installation_ratio': args.installation_ratio}
+                     if args.installation_ratio > 0 else {})
+        car = load_quarter_car(args.quarter_car_yaml or None, **overrides)
+        road = make_road(args.road, args.speed, args.duration, dt_s, args.seed)
+        codec = CanCodec()
+    except (ParameterError, ValueError, OSError) as exc:
+        return _fail(' '.join(str(exc).split()))
+    if not 0.0 <= args.failsafe_current <= damper.current_max_A:
+        return _fail(f'--failsafe-current {args.failsafe_current:g} is not allowed: in '
+                     f'[0, {damper.current_max_A:g}] A')
+    ecu = make_ecu(car, damper, road, dt_s, args.sensor_seed, codec,
+                   watchdog_ns=int(args.watchdog_ms * 1e6),
+                   failsafe_current_A=args.failsafe_current, status_every=args.status_every,
+                   record=bool(args.truth))
+    ecu.car.step_one(0.0, ecu.road[0], ecu.road[0])  # compile the kernels before the loop
+    ecu.car.reset(ecu.road[0])
+    try:
+        port = _Port(args.tcp)
+    except OSError as exc:
+        return _fail(f'cannot open the port: {exc}')
+    link = Path(args.link) if args.link else None
+    if link is not None:
+        try:
+            if link.is_symlink() or link.exists():
+                link.unlink()
+            link.symlink_to(port.path)
+        except OSError as exc:
+            return _fail(f'--link {args.link}: {exc}')
+    device = SlcanDevice()
+    ids = codec.ids
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    print(f'virtual_ecu: slcan on {port.path}' + (f' (link {link})' if link else '')
+          + f'; {args.mode} at {args.rate:g} Hz, {ecu.n_steps} steps of {args.road} at '
+          f'{args.speed:g} m/s, seed {args.seed}, sensor seed {args.sensor_seed}', flush=True)
+    truth_written = []
+
+    def write_truth() -> None:
+        if args.truth and not truth_written:
+            truth_written.append(1)
+            np.savez(args.truth, dt_s=dt_s, **ecu.truth_arrays())
+
+    def send_sample() -> None:
+        port.write(frame_line(ids[SENSORS], ecu.sensor_frame()))
+        if ecu.status_due():
+            port.write(frame_line(ids[STATUS], ecu.status_frame()))
+
+    dt_ns = int(round(1e9 / args.rate))
+    lockstep = args.mode == 'lockstep'
+    lock_ns = int(args.lockstep_timeout_ms * 1e6)
+    open_coil_k = int(round(args.open_coil_at * args.rate)) if args.open_coil_at >= 0 else -1
+    armed = False          # lockstep: the host's first command came
+    awaiting_since = None  # lockstep: when the last sample went out
+    sent_any = False
+    next_tick = time.monotonic_ns()
+    next_status = next_tick
+    was_timed_out = True
+    last_valid_ns = None
+    while not stop:
+        now = time.monotonic_ns()
+        if lockstep:
+            wait_ns = 10_000_000
+            if awaiting_since is not None and now - awaiting_since >= lock_ns:
+                if ecu.finished:
+                    awaiting_since = None
+                    write_truth()
+                else:  # no answer: step with the fail-safe current, as the watchdog would
+                    ecu.timed_out = True
+                    ecu.fallback_steps += 1
+                    ecu.step(ecu.failsafe_current)
+                    send_sample()
+                    awaiting_since = time.monotonic_ns()
+            if now >= next_status and device.is_open and (ecu.finished or not armed):
+                port.write(frame_line(ids[STATUS], ecu.status_frame()))
+                next_status = now + 10_000_000
+        else:
+            wait_ns = max(0, next_tick - now)
+            if now >= next_tick:
+                if device.is_open:
+                    if sent_any:
+                        if ecu.k == open_coil_k:
+                            ecu.open_coil = True
+                        ecu.step(ecu.current_for_step(now))
+                        if ecu.timed_out and not was_timed_out:
+                            since = ('never' if last_valid_ns is None else
+                                     f'{(now - last_valid_ns) * 1e-6:.2f} ms')
+                            print(f'virtual_ecu: watchdog: no valid command for {since} '
+                                  f'(limit {args.watchdog_ms:g} ms); fail-safe current '
+                                  f'{args.failsafe_current:g} A', file=sys.stderr, flush=True)
+                        was_timed_out = ecu.timed_out
+                    send_sample()
+                    sent_any = True
+                    if ecu.finished:
+                        write_truth()
+                next_tick += dt_ns
+                if now - next_tick > 100 * dt_ns:  # far behind (suspended): start afresh
+                    next_tick = now + dt_ns
+                continue
+        ready, _, _ = select.select(port.fds(), [], [], wait_ns * 1e-9)
+        if not ready:
+            continue
+        data = port.read(ready)
+        if not data:
+            continue
+        frames, reply = device.feed(data)
+        port.write(reply)
+        rx_ns = time.monotonic_ns()
+        for frame_id, payload in frames:
+            if not ecu.receive(frame_id, payload, rx_ns):
+                continue
+            last_valid_ns = rx_ns
+            if not lockstep:
+                if was_timed_out and sent_any:
+                    print('virtual_ecu: valid commands again', file=sys.stderr, flush=True)
+                was_timed_out = False
+                continue
+            if not armed:
+                armed = True
+                send_sample()
+                awaiting_since = time.monotonic_ns()
+            elif awaiting_since is not None:
+                if ecu.finished:
+                    awaiting_since = None
+                    write_truth()
+                    continue
+                if ecu.k + 1 == open_coil_k:
+                    ecu.open_coil = True
+                ecu.step(ecu.commanded_current())
+                send_sample()
+                awaiting_since = time.monotonic_ns()
+    write_truth()
+    counts = ecu.counts.as_dict()
+    print(f'virtual_ecu: {ecu.k} steps; commands rx {counts["frames_rx"]}, accepted '
+          f'{counts["accepted"]}, dropped {counts["dropped"]}; slcan garbage {device.garbage}; '
+          f'fail-safe steps {ecu.fallback_steps}; tx dropped {port.tx_dropped}', flush=True)
+    if link is not None and link.is_symlink():
+        link.unlink()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

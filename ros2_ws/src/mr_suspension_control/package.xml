@@ -16,6 +16,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>mr_damper_plant</exec_depend>
   <exec_depend>mr_inverse_model</exec_depend>
+  <exec_depend>mr_damper_bridge</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 

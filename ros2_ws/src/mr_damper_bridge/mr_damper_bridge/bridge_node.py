@@ -402,7 +402,9 @@ class BridgeNode(LifecycleNode):
         if name == STATUS:
             bits = tuple(b for b in FAULT_BITS if raw[b])
             if bits and not self.ecu_fault_bits:
-                self.ecu_faults += 1
+                # Counted while the loop runs; before it, a driver reports the command
+                # timeout of a host that has not started yet (the bits still show it).
+                self.ecu_faults += self.phase == _RUNNING
                 self.get_logger().error(f'ECU fault: {", ".join(bits)}')
             self.ecu_fault_bits = bits
             self.ecu_coil_current_A = raw['CoilCurrent'] * 1e-3

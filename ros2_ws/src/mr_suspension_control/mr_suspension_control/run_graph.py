@@ -45,7 +45,8 @@ __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGE
 #: Node (console script) -> package.
 NODE_PACKAGES = {'plant_node': 'mr_damper_plant', 'inverse_node': 'mr_inverse_model',
                  'controller_node': 'mr_suspension_control',
-                 'recorder_node': 'mr_suspension_control'}
+                 'recorder_node': 'mr_suspension_control', 'bridge_node': 'mr_damper_bridge',
+                 'virtual_ecu': 'mr_damper_bridge', 'lifecycle_drive': 'mr_damper_bridge'}
 _START_ORDER = ('recorder_node', 'controller_node', 'inverse_node', 'plant_node')
 
 
@@ -297,7 +298,14 @@ def main(argv: list[str] | None = None) -> int:
                         help='run all nodes in this process instead of one process each')
     parser.add_argument('--domain-id', type=int, default=None)
     parser.add_argument('--timeout', type=float, default=300.0, help='per law, seconds')
+    parser.add_argument('--plant', choices=('sim', 'bridge'), default='sim',
+                        help='sim: plant_node; bridge: virtual_ecu + bridge_node (lifecycle) '
+                        'on slcan, states estimated from the virtual sensors')
+    parser.add_argument('--sensor-seed', type=int, default=0,
+                        help='--plant bridge: seed of the sensor noise and bias')
     args = parser.parse_args(argv)
+    if args.plant == 'bridge' and args.composed:
+        parser.error('--plant bridge runs one process per node; drop --composed')
 
     laws = [ALIASES.get(law.strip(), law.strip()) for law in args.laws.split(',')
             if law.strip()]
@@ -335,13 +343,18 @@ def main(argv: list[str] | None = None) -> int:
                        installation_ratio=ratio, weights=args.weights,
                        gains_profile=args.gains_profile, with_inverse=have_inverse)
     records: dict[str, Path] = {}
+    truths: dict[str, Path] = {}
     t_all = time.monotonic()
     for law in laws:
         path = out / f'{law}.mcap'
         cfg = replace(base, law=law, record=str(path))
         t0 = time.monotonic()
         try:
-            if args.composed:
+            if args.plant == 'bridge':
+                from .bridge_graph import run_separate_bridge
+                truths[law] = run_separate_bridge(cfg, domain, out / 'logs', args.timeout,
+                                                  args.sensor_seed)['truth']
+            elif args.composed:
                 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
                 run_in_process(cfg, domain_id=domain, timeout_s=args.timeout)
             else:
@@ -354,12 +367,22 @@ def main(argv: list[str] | None = None) -> int:
     meta = {'mode': args.mode, 'loop_rate_hz': rate, 'duration_s': args.duration,
             'road': args.road, 'seed': args.seed, 'speed_m_per_s': speed,
             'installation_ratio': ratio, 'processes': 'composed' if args.composed else 'separate',
-            'gains': defaults.source, 'ros_domain_id': domain}
+            'gains': defaults.source, 'ros_domain_id': domain, 'plant': args.plant}
+    if args.plant == 'bridge':
+        meta['sensor_seed'] = args.sensor_seed
     summary = summarise(records, meta)
+    if args.plant == 'bridge':
+        from .bridge_graph import bridge_entry
+        for law, path in records.items():
+            summary['laws'][law].update(bridge_entry(path, truths[law], args.mode))
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=float) + '\n')
     _plot(records, out / 'runs.png')
     print()
     print(_table(summary))
+    if args.plant == 'bridge':
+        from .bridge_graph import bridge_table
+        print()
+        print(bridge_table(summary))
     print()
     print(f'run_graph: {len(laws)} runs in {time.monotonic() - t_all:.1f} s; wrote '
           f'{out / "summary.json"}, {out / "runs.png"} and the recordings')

@@ -1,0 +1,193 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""``run_graph --plant bridge``: the virtual ECU and the bridge in place of the plant node.
+
+Per law it starts recorder, controller and inverse as :func:`run_graph.run_separate`
+does, then ``virtual_ecu`` (the damper ECU and sensors on an slcan
+pseudo-terminal, announced as a link in the log folder), then
+``bridge_node`` (a lifecycle node, channel = that link), and drives the
+bridge through ``configure`` and ``activate`` with ``lifecycle_drive``
+(the lifecycle services). Controller, inverse and recorder are the very same
+processes and parameters as with the simulated plant. The ECU writes the
+true plant states to ``<law>_truth.npz``; :func:`bridge_entry` adds to the
+summary the bridge's bus counters, the true ride figures and, in lockstep,
+the estimator's RMS errors against the truth.
+"""
+from __future__ import annotations
+
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .graph import GraphConfig, node_parameters
+
+__all__ = ['run_separate_bridge', 'bridge_entry', 'ecu_command', 'bridge_parameters',
+           'BRIDGE_KEYS', 'bridge_table']
+
+#: The bridge counters summary.json carries per law.
+BRIDGE_KEYS = ('frames_rx', 'frames_tx', 'crc_errors', 'counter_errors', 'dropped',
+               'ecu_faults', 'estimator', 'garbage', 'bus_errors', 'reconnects', 'out_of_range')
+
+
+def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int) -> list[str]:
+    """The ``virtual_ecu`` command line for ``cfg`` (what the plant node would simulate)."""
+    from .run_graph import find_executable
+    plant = node_parameters(cfg)['plant_node']
+    cmd = [find_executable('virtual_ecu'), '--mode', cfg.mode, '--rate', repr(cfg.loop_rate_hz),
+           '--duration', repr(cfg.duration_s), '--road', cfg.road, '--seed', str(cfg.seed),
+           '--sensor-seed', str(sensor_seed), '--link', str(link), '--truth', str(truth)]
+    if 'speed_m_per_s' in plant:
+        cmd += ['--speed', repr(plant['speed_m_per_s'])]
+    if 'installation_ratio' in plant:
+        cmd += ['--installation-ratio', repr(plant['installation_ratio'])]
+    for key, flag in (('damper_yaml', '--damper-yaml'), ('quarter_car_yaml',
+                                                         '--quarter-car-yaml')):
+        if key in plant:
+            cmd += [flag, str(plant[key])]
+    return cmd
+
+
+def bridge_parameters(cfg: GraphConfig, link: Path) -> dict[str, Any]:
+    """The bridge node's parameters: the plant node's that apply, plus the bus."""
+    plant = node_parameters(cfg)['plant_node']
+    out: dict[str, Any] = {'interface': 'slcan', 'channel': str(link)}
+    for key in ('mode', 'loop_rate_hz', 'duration_s', 'road', 'speed_m_per_s',
+                'installation_ratio', 'damper_yaml', 'quarter_car_yaml', 'min_subscribers',
+                'settle_s', 'command_timeout_ms'):
+        if key in plant:
+            out[key] = plant[key]
+    return out
+
+
+def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
+                        timeout_s: float = 300.0, sensor_seed: int = 0) -> dict[str, Any]:
+    """Run ``cfg`` with the ECU and the bridge as the plant; returns exit codes and paths.
+
+    Raises RuntimeError if a process fails.
+    """
+    from mr_common import topics as t
+
+    from .run_graph import _stop, _tail, graph_env, node_command
+    params = node_parameters(cfg)
+    params.pop('plant_node')
+    if 'recorder_node' in params:
+        params['recorder_node']['topics'] = ([topic.name for topic in t.TOPICS]
+                                             + [topic.name for topic in t.SENSOR_TOPICS])
+    env = graph_env(domain_id)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    link = log_dir / f'{cfg.law}_ecu_slcan'
+    truth = log_dir / f'{cfg.law}_truth.npz'
+    for stale in (link, truth):
+        if stale.is_symlink() or stale.exists():
+            stale.unlink()
+    procs: dict[str, subprocess.Popen] = {}
+    logs: dict[str, Path] = {}
+
+    def start(name: str, cmd: list[str]) -> None:
+        logs[name] = log_dir / f'{cfg.law}_{name}.log'
+        with open(logs[name], 'w') as out:
+            procs[name] = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
+
+    try:
+        for node in ('recorder_node', 'controller_node', 'inverse_node'):
+            if node in params:
+                start(node, node_command(node, params[node]))
+        start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed))
+        deadline = time.monotonic() + 30.0
+        while not link.is_symlink():
+            if procs['virtual_ecu'].poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError('virtual_ecu did not announce its device:\n'
+                                   + _tail(logs['virtual_ecu']))
+            time.sleep(0.05)
+        start('bridge_node', node_command('bridge_node', bridge_parameters(cfg, link)))
+        drive = subprocess.run(node_command('lifecycle_drive', {})[:1]
+                               + ['/bridge_node', 'configure', 'activate', '--timeout', '30'],
+                               env=env, capture_output=True, text=True, timeout=90)
+        if drive.returncode != 0:
+            raise RuntimeError(f'lifecycle_drive: {drive.stderr.strip()}\n'
+                               + _tail(logs['bridge_node']))
+        deadline = time.monotonic() + timeout_s
+        waited = ['bridge_node'] + (['recorder_node'] if 'recorder_node' in procs else [])
+        while any(procs[n].poll() is None for n in waited):
+            for node, proc in procs.items():
+                code = proc.poll()
+                if code is not None and (code != 0 or node not in waited):
+                    raise RuntimeError(f'{node} exited with status {code}:\n{_tail(logs[node])}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'timed out after {timeout_s:g} s; bridge log:\n'
+                                   f'{_tail(logs["bridge_node"])}')
+            time.sleep(0.05)
+        codes = {}
+        for node in ('controller_node', 'inverse_node', 'virtual_ecu'):
+            if node in procs:
+                codes[node] = _stop(procs[node], 10.0)
+        for node in waited:
+            codes[node] = procs[node].returncode
+        bad = {n: code for n, code in codes.items() if code != 0}
+        if bad:
+            raise RuntimeError('processes failed: ' + ', '.join(
+                f'{n} (status {code}):\n{_tail(logs[n])}' for n, code in bad.items()))
+        return {'codes': codes, 'truth': truth, 'logs': logs}
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                _stop(proc, 5.0)
+
+
+def _rms(x: np.ndarray) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x))) if x.size else float('nan')
+
+
+def bridge_entry(record: Path, truth: Path, mode: str) -> dict[str, Any]:
+    """The bridge's counters, the true ride figures and (lockstep) the estimator's errors."""
+    from .recording import load_run
+    run = load_run(record)
+    loop = run.loop()
+    out: dict[str, Any] = {'bridge': {key: loop.get(f'bridge.{key}') for key in BRIDGE_KEYS}}
+    if not truth.is_file():
+        return out
+    with np.load(truth) as data:
+        tr = {k: data[k] for k in data.files}
+    ratio = run.installation_ratio
+    out['true'] = {'rms_body_accel': _rms(tr['body_acceleration']),
+                   'rms_deflection': _rms(tr['deflection']),
+                   'rms_tire_load': _rms(tr['tire_load']), 'samples': int(tr['tire_load'].size)}
+    if mode == 'lockstep':
+        n = min(tr['body_velocity'].size, run.body_velocity.size)
+        out['estimator_rms_error'] = {
+            'body_velocity_m_per_s': _rms(run.body_velocity[:n] - tr['body_velocity'][:n]),
+            'stroke_rate_m_per_s': _rms(run.stroke_rate[:n] - tr['stroke_rate'][:n]),
+            'stroke_m': _rms(run.stroke[:n] - tr['stroke'][:n]),
+            'damper_force_N': _rms(run.damper_force[:n] - tr['damper_force'][:n]),
+            'tire_load_N': _rms(run.tire_load[:n] - tr['tire_load'][:n]),
+            'deflection_m': _rms(run.stroke[:n] / ratio - tr['deflection'][:n])}
+    return out
+
+
+def bridge_table(summary: dict[str, Any]) -> str:
+    """The true ride figures and the bridge counters, one column per law."""
+    laws = summary['laws']
+    names = list(laws)
+    width = max(12, *(len(n) + 2 for n in names))
+    lines = ['true plant (virtual ECU)'.ljust(34) + ''.join(n.rjust(width) for n in names)]
+    rows = [('RMS body acceleration (m/s^2)', 'rms_body_accel', 1.0, '{:.4f}'),
+            ('RMS suspension deflection (mm)', 'rms_deflection', 1e3, '{:.3f}'),
+            ('RMS dynamic tyre load (N)', 'rms_tire_load', 1.0, '{:.1f}')]
+    for label, key, scale, fmt in rows:
+        lines.append(label.ljust(34) + ''.join(
+            (fmt.format(laws[n]['true'][key] * scale) if 'true' in laws[n] else '-').rjust(width)
+            for n in names))
+    for label, key in (('estimator error v_b (m/s)', 'body_velocity_m_per_s'),
+                       ('estimator error stroke rate (m/s)', 'stroke_rate_m_per_s')):
+        lines.append(label.ljust(34) + ''.join(
+            (f"{laws[n]['estimator_rms_error'][key]:.4f}" if 'estimator_rms_error' in laws[n]
+             else '-').rjust(width) for n in names))
+    for key in ('frames_rx', 'frames_tx', 'crc_errors', 'counter_errors', 'dropped',
+                'ecu_faults'):
+        lines.append(f'bridge {key}'.ljust(34) + ''.join(
+            str(laws[n]['bridge'].get(key)).rjust(width) for n in names))
+    return '\n'.join(lines)

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""mr_damper_bridge: the plant node's swap for a damper ECU and sensors on a CAN bus.
+"""
+mr_damper_bridge: the plant node's swap for a damper ECU and sensors on a CAN bus.
 
 ================  ==============================================================
 ``codec``         the CAN database (``mr_damper.dbc``), CRC-8 SAE J1850, rolling

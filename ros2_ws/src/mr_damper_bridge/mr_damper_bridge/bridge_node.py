@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The bridge node: a damper ECU and its sensors on a CAN bus, in place of the plant node.
+"""
+The bridge node: a damper ECU and its sensors on a CAN bus, in place of the plant node.
 
 ``ros2 run mr_damper_bridge bridge_node --ros-args -p interface:=slcan -p channel:=/dev/ttyACM0``
 
@@ -40,13 +41,13 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 import sys
 import threading
 import time
-from pathlib import Path
 from typing import Any
 
-from geometry_msgs.msg import AccelStamped, PointStamped, Vector3Stamped
+from geometry_msgs.msg import PointStamped, Vector3Stamped
 from mr_common import diagnostics as diag
 from mr_common import loop_timing
 from mr_common import params as cp
@@ -112,14 +113,15 @@ def _one_line(exc: BaseException) -> str:
 
 def open_bus(interface: str, channel: str, bitrate: int = 0, sleep_after_open_s: float = 0.0,
              handshake_s: float = 1.0) -> Any:
-    """A python-can bus, or ValueError with one line saying why not.
+    """
+    Open a python-can bus, or raise ValueError with one line saying why not.
 
     An slcan channel must answer the version request (``V``) within
     ``handshake_s``: a path that exists but is no CAN adapter is refused.
     """
     import can
     if interface not in can.VALID_INTERFACES:
-        raise ValueError(f"unknown CAN interface {interface!r}: one of "
+        raise ValueError(f'unknown CAN interface {interface!r}: one of '
                          f"{', '.join(sorted(can.VALID_INTERFACES))}")
     if not channel:
         raise ValueError(f'no channel given for interface {interface!r} (parameter channel)')
@@ -239,8 +241,8 @@ class BridgeNode(LifecycleNode):
             from .codec import CanCodec
             from .offline import make_estimator
             try:
-                damper = BoucWenDamper(load_damper(cp.existing_file('damper_yaml',
-                                                                     p['damper_yaml'])))
+                damper_file = cp.existing_file('damper_yaml', p['damper_yaml'])
+                damper = BoucWenDamper(load_damper(damper_file))
                 overrides = ({'installation_ratio': p['installation_ratio']}
                              if p['installation_ratio'] > 0 else {})
                 car = load_quarter_car(cp.existing_file('quarter_car_yaml',
@@ -369,7 +371,7 @@ class BridgeNode(LifecycleNode):
                 self._on_frame(msg.arbitration_id, bytes(msg.data))
 
     def _send_command(self, current: float, failsafe: bool = False) -> None:
-        """DamperCommand with ``current`` (A) in integer mA; caller holds the lock."""
+        """Send a DamperCommand with ``current`` (A) in integer mA; caller holds the lock."""
         from .codec import current_to_mA
         bus = self.bus
         if bus is None or self.codec is None:
@@ -435,8 +437,8 @@ class BridgeNode(LifecycleNode):
                 self._complete()
                 return
             current = self.hold.current_for_step(now)
-            if self.hold.command_rx_ns is None or now - self.hold.command_rx_ns > \
-                    self.hold.timeout_ns:
+            rx = self.hold.command_rx_ns
+            if rx is None or now - rx > self.hold.timeout_ns:
                 self._send_command(current, failsafe=True)  # keep the ECU's watchdog fed
             self.stats.stepped(now)
         else:
@@ -532,7 +534,7 @@ class BridgeNode(LifecycleNode):
             if silent != self.ecu_silent:
                 self.ecu_silent = silent
                 if silent:
-                    self.get_logger().error(f"ECU silent: no sensor frame for "
+                    self.get_logger().error('ECU silent: no sensor frame for '
                                             f"{p['ecu_timeout_ms']:g} ms")
                 else:
                     self.get_logger().info('ECU frames again')

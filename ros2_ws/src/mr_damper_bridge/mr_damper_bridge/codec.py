@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The CAN database of the corner and its end-to-end protection, free of ROS.
+"""
+The CAN database of the corner and its end-to-end protection, free of ROS.
 
 Three frames (``config/mr_damper.dbc``, read with cantools):
 
@@ -62,7 +63,7 @@ def crc8_j1850(data: bytes, crc: int = 0xFF) -> int:
 
 
 def current_to_mA(current_A: float) -> int:
-    """The command's integer milliamperes (what travels), rounded half away from zero."""
+    """Round a current (A) to the whole milliamperes a command carries (half away from 0)."""
     value = float(current_A) * 1000.0
     return int(value + 0.5) if value >= 0 else -int(-value + 0.5)
 
@@ -80,7 +81,8 @@ def default_dbc_path() -> Path:
 
 
 class CounterCheck:
-    """A receiver's view of one rolling counter: 'ok', 'repeated' or 'skipped'.
+    """
+    A receiver's view of one rolling counter: 'ok', 'repeated' or 'skipped'.
 
     The first frame, and the frame after a repeated or skipped one, set the
     expectation (resynchronisation), so a restarted sender costs one drop.
@@ -133,7 +135,8 @@ class FrameCounts:
 
 
 class CanCodec:
-    """Encode and check the corner's frames with the DBC (cantools).
+    """
+    Encode and check the corner's frames with the DBC (cantools).
 
     Parameters
     ----------
@@ -141,6 +144,7 @@ class CanCodec:
         Database to load (default: the shipped ``mr_damper.dbc``). Another
         damper driver's database works if it names the same frames and
         signals (see the README, "On a vehicle").
+
     """
 
     def __init__(self, dbc_path: str | Path | None = None) -> None:
@@ -180,7 +184,8 @@ class CanCodec:
 
     def check(self, frame_id: int, data: bytes, counts: FrameCounts,
               counters: dict[int, CounterCheck]) -> tuple[str, dict[str, int]] | None:
-        """(frame name, raw signal values) of a valid frame, or None (counted in ``counts``).
+        """
+        (frame name, raw signal values) of a valid frame, or None (counted in ``counts``).
 
         The counter is checked after the CRC, so a corrupted frame does not
         move the expectation.

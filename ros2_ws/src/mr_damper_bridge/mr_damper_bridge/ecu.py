@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The damper driver (ECU) of one corner, free of ROS and of any transport.
+"""
+The damper driver (ECU) of one corner, free of ROS and of any transport.
 
 It runs the quarter car and MR damper of :mod:`mr_damper_plant` as the
 vehicle behind it, samples the sensors (:mod:`.sensors`), and behaves as a
@@ -30,7 +31,8 @@ TRUTH_FIELDS = ('body_velocity', 'wheel_velocity', 'stroke', 'stroke_rate', 'dam
 
 
 class VirtualEcu:
-    """The driver's logic (see the module).
+    """
+    The driver's logic (see the module).
 
     Parameters
     ----------
@@ -45,6 +47,7 @@ class VirtualEcu:
     failsafe_current_A : float
     status_every : int
         Status frame once every this many samples.
+
     """
 
     def __init__(self, car, road, codec: CanCodec, sensors: CornerSensors,
@@ -76,8 +79,8 @@ class VirtualEcu:
         self.fallback_steps = 0
         self.applied = self.failsafe_current
         self.coil_temp_C = 25.0
-        self.truth: dict[str, list[float]] | None = ({f: [] for f in TRUTH_FIELDS}
-                                                      if record else None)
+        self.truth: dict[str, list[float]] | None = (
+            {f: [] for f in TRUTH_FIELDS} if record else None)
 
     # -- frames out ------------------------------------------------------------------------
     def _next(self, name: str) -> int:
@@ -86,7 +89,7 @@ class VirtualEcu:
         return c
 
     def sensor_frame(self) -> bytes:
-        """The sensor frame of the present sample (records the truth)."""
+        """Sample the sensors into the present sample's frame (and record the truth)."""
         m = self.car.measure_one()
         wheel_acc = (self._ks * m.deflection + self._r * m.damper_force - m.tire_load) / self._mw
         if self.truth is not None:
@@ -100,11 +103,12 @@ class VirtualEcu:
         return self.codec.encode(SENSORS, raw, self._next(SENSORS))
 
     def status_frame(self) -> bytes:
-        """The status frame (measured coil current, faults, coil temperature)."""
+        """Build the status frame (measured coil current, faults, coil temperature)."""
         coil = 0 if self.open_coil else int(math.floor(self.applied * 1000.0 + 0.5))
         raw = {'Mode': MODE_FAILSAFE if (self.timed_out or self.command_mode == MODE_FAILSAFE)
                else MODE_NORMAL, 'CoilCurrent': coil,
-               'FaultOpenCoil': int(self.open_coil), 'FaultOverTemp': int(self.coil_temp_C > 150.0),
+               'FaultOpenCoil': int(self.open_coil),
+               'FaultOverTemp': int(self.coil_temp_C > 150.0),
                'FaultCmdTimeout': int(self.timed_out),
                'FaultCmdInvalid': int(self.invalid_commands > 0),
                'CoilTemp': min(max(int(round(self.coil_temp_C)) + 40, 0), 255)}
@@ -115,7 +119,7 @@ class VirtualEcu:
 
     # -- frames in -------------------------------------------------------------------------
     def receive(self, frame_id: int, data: bytes, now_ns: int) -> bool:
-        """A frame from the bus; True if it was a valid command (now held)."""
+        """Take a frame from the bus; True if it was a valid command (now held)."""
         checked = self.codec.check(frame_id, data, self.counts, self.counters)
         if checked is None or checked[0] != COMMAND:
             if checked is None and frame_id == self.codec.ids[COMMAND]:
@@ -130,13 +134,13 @@ class VirtualEcu:
         return True
 
     def commanded_current(self) -> float:
-        """The current the held command asks for (A): the fail-safe in fail-safe mode."""
+        """Return the current the held command asks for (A); the fail-safe in fail-safe mode."""
         if self.command_mode != MODE_NORMAL:
             return self.failsafe_current
         return min(self.command_mA * 1e-3, self.i_max)
 
     def current_for_step(self, now_ns: int, timeout_ns: int | None = None) -> float:
-        """The current to step with: the held command, or the fail-safe after the watchdog."""
+        """Return the current to step with: the held command, or the fail-safe after 20 ms."""
         limit = self.watchdog_ns if timeout_ns is None else timeout_ns
         if self.command_rx_ns is None or now_ns - self.command_rx_ns > limit:
             self.timed_out = True

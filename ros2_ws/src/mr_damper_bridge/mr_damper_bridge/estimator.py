@@ -1,20 +1,29 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""State estimation of one corner from its sensors, pure NumPy.
+"""
+State estimation of one corner from its sensors, pure NumPy.
 
 On a vehicle nothing measures the body velocity, the stroke rate or the
 damper force the laws read. :class:`CornerEstimator` gets them from the body
 and wheel accelerometers, the stroke sensor and the current applied:
 
-* a **Kalman filter on the quarter car** (steady-state gain, computed once):
+* a **Kalman filter on the quarter car** (covariance propagated from a prior in
+  which the accelerometer biases are unknown; the steady-state gain, computed once
+  by structured doubling, is what it converges to):
   states d = x_b - x_w (m), e = x_w - x_r (m), v_b, v_w (m/s), a damper-force
-  correction dF (N, first-order Gauss-Markov), and the two accelerometer
-  biases (m/s^2, random walks). The road velocity is white noise of the
-  ISO 8608 class's intensity (w = 2 makes it white): q = 2 pi^2 n0^2 G_d(n0) V.
+  correction dF (N, first-order Gauss-Markov), the two accelerometer biases
+  (m/s^2) and the stroke sensor's offset (m) (random walks; without the
+  offset state a mounting offset of 0.1 mm reads as a spring force and the
+  body velocity drifts). The low-frequency (common-mode) body velocity is only
+  weakly observable from these sensors, so a pseudo-measurement v_b = 0 with a
+  standard deviation of 0.3 m/s per sample holds it (0.3 was chosen on road
+  seeds 21-24, which no test or benchmark uses). The road velocity is white
+  noise of the ISO 8608 class's intensity (w = 2 makes it white):
+  q = 2 pi^2 n0^2 G_d(n0) V.
   The modelled damper force F (the Bouc-Wen force of the estimated stroke and
   stroke rate at the applied current, :mod:`mr_damper_plant.damper`) is the
   filter's input; the accelerometers measure (-k_s d - r(F + dF))/m_b + b_b and
-  (k_s d + r(F + dF) - k_t e)/m_w + b_w, the stroke sensor r d.
+  (k_s d + r(F + dF) - k_t e)/m_w + b_w, the stroke sensor r d + b_s.
 * the **damper force** F + dF,
 * the **dynamic tyre load** -(m_b a_b + m_w a_w) from the bias-corrected
   accelerations (Newton on both masses: k_t (x_w - x_r) = -(m_b a_b + m_w a_w)).
@@ -24,15 +33,14 @@ accelerations, high-pass the result) the Kalman filter is measured against.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import NamedTuple
-
-import numpy as np
 
 from mr_damper_plant import kernels
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
+import numpy as np
 
 __all__ = ['Estimate', 'EstimatorConfig', 'CornerEstimator', 'HighPassIntegrator',
            'road_velocity_intensity', 'expm']
@@ -86,11 +94,19 @@ class EstimatorConfig:
     force_error_std_N: float = 30.0       #: stationary std of dF
     force_error_tau_s: float = 0.02       #: its correlation time
     bias_walk: tuple[float, float] = (1e-3, 1e-3)   #: m/s^2 per sqrt(s)
+    #: Prior standard deviations of the accelerometer biases (m/s^2), larger than the parts'.
+    bias_prior_std: tuple[float, float] = (0.05, 0.3)
+    stroke_offset_prior_std_m: float = 1e-3
+    stroke_offset_walk: float = 1e-6      #: m per sqrt(s)
+    #: Standard deviation (m/s, per sample) of the pseudo-measurement v_b = 0 that keeps
+    #: the weakly observable low-frequency body velocity from drifting (0 = off).
+    body_velocity_anchor_std: float = 0.3
     coil_time_constant_s: float = 0.0
 
 
 class CornerEstimator:
-    """Kalman filter + Bouc-Wen force + tyre load of one corner (see the module).
+    """
+    Kalman filter + Bouc-Wen force + tyre load of one corner (see the module).
 
     Parameters
     ----------
@@ -99,9 +115,10 @@ class CornerEstimator:
     dt_s : float
         Sample period (s).
     config : EstimatorConfig
+
     """
 
-    N_STATES = 7
+    N_STATES = 8
 
     def __init__(self, car: QuarterCarParams, damper: BoucWenDamper, dt_s: float,
                  config: EstimatorConfig | None = None) -> None:
@@ -112,24 +129,25 @@ class CornerEstimator:
         ks, kt = car.spring_stiffness_N_per_m, car.tire_stiffness_N_per_m
         mb, mw, r = car.sprung_mass_kg, car.unsprung_mass_kg, car.installation_ratio
         self.mb, self.mw, self.r = mb, mw, r
-        a = np.zeros((7, 7))
+        n = self.N_STATES
+        a = np.zeros((n, n))
         a[0, 2], a[0, 3] = 1.0, -1.0
         a[1, 3] = 1.0
         a[2, 0], a[2, 4] = -ks / mb, -r / mb
         a[3, 0], a[3, 1], a[3, 4] = ks / mw, -kt / mw, r / mw
         a[4, 4] = -1.0 / cfg.force_error_tau_s
-        b = np.zeros(7)
+        b = np.zeros(n)
         b[2], b[3] = -r / mb, r / mw
-        g = np.zeros((7, 4))
+        g = np.zeros((n, 5))
         g[1, 0] = -1.0   # road velocity
         g[4, 1] = 1.0    # dF driving noise
-        g[5, 2] = g[6, 3] = 1.0
+        g[5, 2] = g[6, 3] = g[7, 4] = 1.0
         qc = np.diag([road_velocity_intensity(cfg.road_gd_n0_m3, cfg.speed_m_per_s),
                       2.0 * cfg.force_error_std_N ** 2 / cfg.force_error_tau_s,
-                      cfg.bias_walk[0] ** 2, cfg.bias_walk[1] ** 2])
+                      cfg.bias_walk[0] ** 2, cfg.bias_walk[1] ** 2,
+                      cfg.stroke_offset_walk ** 2])
         dt = self.dt_s
         # Van Loan: the exact discretisation of the state, the input and the process noise.
-        n = 7
         big = np.zeros((2 * n, 2 * n))
         big[:n, :n] = -a
         big[:n, n:] = g @ qc @ g.T
@@ -142,15 +160,26 @@ class CornerEstimator:
         aug[:n, :n] = a
         aug[:n, n] = b
         self.gamma = expm(aug * dt)[:n, n]
-        h = np.zeros((3, 7))
+        anchor = cfg.body_velocity_anchor_std > 0
+        h = np.zeros((4 if anchor else 3, n))
         h[0, 0], h[0, 4], h[0, 5] = -ks / mb, -r / mb, 1.0
         h[1, 0], h[1, 1], h[1, 4], h[1, 6] = ks / mw, -kt / mw, r / mw, 1.0
-        h[2, 0] = r
-        self.h = h
-        self.d = np.array([-r / mb, r / mw, 0.0])
+        h[2, 0], h[2, 7] = r, 1.0
         stds = (cfg.body_accel_std, cfg.wheel_accel_std, cfg.stroke_std)
-        self.rm = np.diag([s ** 2 + q ** 2 / 12.0 for s, q in zip(stds, cfg.lsb)])
+        variances = [s ** 2 + q ** 2 / 12.0 for s, q in zip(stds, cfg.lsb)]
+        self.d = np.array([-r / mb, r / mw, 0.0])
+        if anchor:
+            h[3, 2] = 1.0
+            variances.append(cfg.body_velocity_anchor_std ** 2)
+            self.d = np.append(self.d, 0.0)
+        self.h = h
+        self.rm = np.diag(variances)
         self.gain, self.p_steady = self._steady_gain()
+        p0 = self.p_steady.copy()
+        p0[5, 5] += cfg.bias_prior_std[0] ** 2
+        p0[6, 6] += cfg.bias_prior_std[1] ** 2
+        p0[7, 7] += cfg.stroke_offset_prior_std_m ** 2
+        self._p0 = p0
         self._coeffs: dict[float, tuple[float, ...]] = {}
         self._lag = (0.0 if cfg.coil_time_constant_s <= 0.0
                      else math.exp(-dt / cfg.coil_time_constant_s))
@@ -161,7 +190,7 @@ class CornerEstimator:
         a = self.phi.T
         g = self.h.T @ np.linalg.solve(self.rm, self.h)
         q = self.qd.copy()
-        eye = np.eye(7)
+        eye = np.eye(self.N_STATES)
         for _ in range(100):
             w = np.linalg.inv(eye + g @ q)
             a_next = a @ w @ a
@@ -177,13 +206,14 @@ class CornerEstimator:
 
     def reset(self) -> None:
         """At rest at static equilibrium, z = 0, no bias known."""
-        self.x = np.zeros(7)
+        self.x = np.zeros(self.N_STATES)
         self.z = 0.0
         self.stroke = 0.0
         self.rate = 0.0
         self.force = 0.0
         self.current = 0.0
         self.started = False
+        self.p = self._p0.copy()
 
     def _coefficients(self, current: float) -> tuple[float, ...]:
         """(c0, k0, alpha, A, beta, gamma, n) at ``current`` as floats, cached per current."""
@@ -205,8 +235,23 @@ class CornerEstimator:
 
     def update(self, body_accel: float, wheel_accel: float, stroke: float,
                current_A: float) -> Estimate:
-        """One sample: the measurements (m/s^2, m/s^2, m) and the current applied since the
-        previous one (A) -> the estimate."""
+        """
+        Estimate one sample.
+
+        Parameters
+        ----------
+        body_accel, wheel_accel : float
+            Accelerometer readings (m/s^2).
+        stroke : float
+            Stroke sensor reading (m).
+        current_A : float
+            Coil current applied since the previous sample (A).
+
+        Returns
+        -------
+        Estimate
+
+        """
         if self._lag and self.started:
             self.current = current_A + (self.current - current_A) * self._lag
         else:
@@ -224,9 +269,19 @@ class CornerEstimator:
         rate_p = r * (prior[2] - prior[3])
         _, force_p = self._bouc_wen(stroke_p, rate_p, self.z, self.stroke if self.started
                                     else stroke_p, coeffs)
-        y = np.array([body_accel, wheel_accel, stroke])
+        y = (np.array([body_accel, wheel_accel, stroke]) if self.h.shape[0] == 3
+             else np.array([body_accel, wheel_accel, stroke, 0.0]))
         innovation = y - (self.h @ prior + self.d * force_p)
-        x = prior + self.gain @ innovation
+        # Time-varying gain from the prior covariance: the biases start unknown (a
+        # steady-state gain from sample 0 would learn them only at the random walk's pace).
+        h = self.h
+        p = self.p
+        if self.started:
+            p = self.phi @ p @ self.phi.T + self.qd
+        gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + self.rm)
+        p = p - gain @ h @ p
+        self.p = 0.5 * (p + p.T)
+        x = prior + gain @ innovation
         new_stroke = r * x[0]
         new_rate = r * (x[2] - x[3])
         self.z, force_bw = self._bouc_wen(new_stroke, new_rate, self.z,
@@ -242,7 +297,8 @@ class CornerEstimator:
 
 
 class HighPassIntegrator:
-    """The plain estimate: integrate the accelerations, high-pass at ``cutoff_hz``.
+    """
+    The plain estimate: integrate the accelerations, high-pass at ``cutoff_hz``.
 
     Body velocity = HP(integral of a_b); stroke rate = r HP(integral of (a_b - a_w));
     a first-order leaky integrator v_k = alpha (v_{k-1} + a_k dt), alpha = tau / (tau + dt).

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``lifecycle_drive NODE TRANSITION...``: drive a managed node through its lifecycle services.
+"""
+``lifecycle_drive NODE TRANSITION...``: drive a managed node through its lifecycle services.
 
 ``lifecycle_drive /bridge_node configure activate`` calls
 ``/bridge_node/change_state`` once per transition (``configure``,
@@ -22,7 +23,8 @@ TRANSITIONS = {'configure': 1, 'cleanup': 2, 'activate': 3, 'deactivate': 4, 'sh
 
 def change_state(node: object, target: str, transitions: list[str], timeout_s: float = 10.0,
                  executor: object = None) -> tuple[bool, str]:
-    """Ask ``target`` (a node name) for each transition from ``node``; (ok, last state).
+    """
+    Ask ``target`` (a node name) for each transition from ``node``; (ok, last state).
 
     ``executor`` spins ``node`` (it must have been added to it).
     """

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The sensing loop without ROS: ECU, CAN frames, estimator and a control policy.
+"""
+The sensing loop without ROS: ECU, CAN frames, estimator and a control policy.
 
 The arithmetic the graph runs with ``run_graph --plant bridge`` in lockstep,
 sample by sample: the ECU samples its sensors and sends frame k; the bridge
@@ -15,11 +16,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-import numpy as np
-
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.quarter_car import QuarterCar
+import numpy as np
 
 from .codec import CanCodec, COMMAND, current_to_mA, FrameCounts, MODE_NORMAL, SENSORS
 from .ecu import VirtualEcu
@@ -44,7 +44,7 @@ class SensingResult:
 
 def make_ecu(car_params: QuarterCarParams, damper: BoucWenDamper, road: np.ndarray,
              dt_s: float, sensor_seed: int, codec: CanCodec, **kwargs) -> VirtualEcu:
-    """A VirtualEcu on a fresh quarter car (numba path, as the plant node steps it)."""
+    """Build a VirtualEcu on a fresh quarter car (numba path, as the plant node steps it)."""
     car = QuarterCar(car_params, damper, batch=1, dt_s=dt_s, backend='numba')
     car.reset(road[0])
     sensors = CornerSensors(codec.sensor_scale, sensor_seed, 1.0 / dt_s)
@@ -53,7 +53,7 @@ def make_ecu(car_params: QuarterCarParams, damper: BoucWenDamper, road: np.ndarr
 
 def make_estimator(car_params: QuarterCarParams, damper: BoucWenDamper, dt_s: float,
                    gd_n0_m3: float, speed_m_per_s: float) -> CornerEstimator:
-    """The bridge's estimator for this vehicle and road class."""
+    """Build the bridge's estimator for this vehicle and road class."""
     return CornerEstimator(car_params, damper, dt_s,
                            EstimatorConfig(road_gd_n0_m3=gd_n0_m3, speed_m_per_s=speed_m_per_s,
                                            coil_time_constant_s=car_params.coil_time_constant_s))

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The corner's sensors as a real car has them: seeded noise, bias, 12-bit counts, rates.
+"""
+The corner's sensors as a real car has them: seeded noise, bias, 12-bit counts, rates.
 
 ==============  =========================================  =======  ========  ========  =======
 sensor          part (typical)                             range    noise     bias      rate
@@ -22,8 +23,8 @@ between the samples of a sensor slower than the loop.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -45,7 +46,8 @@ DEFAULT_SPECS = (SensorSpec('BodyAccel', 0.02, 0.02), SensorSpec('WheelAccel', 0
 
 
 class CornerSensors:
-    """The three sensors of a corner, sampled each loop step (see the module).
+    """
+    The three sensors of a corner, sampled each loop step (see the module).
 
     Parameters
     ----------
@@ -56,6 +58,7 @@ class CornerSensors:
     loop_rate_hz : float
         Rate of :meth:`sample` calls; each sensor's rate must divide it.
     specs : sequence of SensorSpec
+
     """
 
     def __init__(self, scales: dict[str, tuple[float, float]], seed: int,
@@ -76,7 +79,7 @@ class CornerSensors:
         self.k = 0
 
     def sample(self, true_values: tuple[float, ...]) -> dict[str, int]:
-        """Counts of each sensor's signal at this loop step, from the true values (SI)."""
+        """Convert the true values (SI) into each sensor's counts at this loop step."""
         noise = self.rng.standard_normal(len(self.specs))  # drawn every step: deterministic
         for i, (spec, (scale, offset)) in enumerate(zip(self.specs, self.scales)):
             if self.k % self.every[i] == 0:

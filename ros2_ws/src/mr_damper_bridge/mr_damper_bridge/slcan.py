@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-r"""The serial-line CAN protocol (Lawicel slcan), device side, free of ROS.
+r"""
+The serial-line CAN protocol (Lawicel slcan), device side, free of ROS.
 
 What a USB CAN adapter running slcan firmware does with the bytes a host
 writes: commands end with ``\r``; ``O`` opens the channel, ``C`` closes it,
@@ -24,7 +25,7 @@ _BITRATES = {str(i): r for i, r in enumerate(
 
 
 def frame_line(frame_id: int, data: bytes, extended: bool = False) -> bytes:
-    r"""The slcan line of one frame, ``\r`` included."""
+    r"""Format the slcan line of one frame, ``\r`` included."""
     head = f'T{frame_id:08X}' if extended else f't{frame_id:03X}'
     return (head + f'{len(data):d}' + bytes(data).hex().upper() + '\r').encode('ascii')
 

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``virtual_ecu``: the damper ECU and sensors of one corner, on slcan, in its own process.
+"""
+``virtual_ecu``: the damper ECU and sensors of one corner, on slcan, in its own process.
 
 It creates a pseudo-terminal and speaks slcan on it as a USB CAN adapter with
 the driver behind it would (:mod:`.slcan`, :mod:`.ecu`), and announces the
@@ -30,13 +31,13 @@ from __future__ import annotations
 import argparse
 import errno
 import os
+from pathlib import Path
 import select
 import signal
 import socket
 import sys
 import time
 import tty
-from pathlib import Path
 
 import numpy as np
 

@@ -1,6 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``run_graph --plant bridge``: the virtual ECU and the bridge in place of the plant node.
+"""
+``run_graph --plant bridge``: the virtual ECU and the bridge in place of the plant node.
 
 Per law it starts recorder, controller and inverse as :func:`run_graph.run_separate`
 does, then ``virtual_ecu`` (the damper ECU and sensors on an slcan
@@ -64,7 +65,8 @@ def bridge_parameters(cfg: GraphConfig, link: Path) -> dict[str, Any]:
 
 def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
                         timeout_s: float = 300.0, sensor_seed: int = 0) -> dict[str, Any]:
-    """Run ``cfg`` with the ECU and the bridge as the plant; returns exit codes and paths.
+    """
+    Run ``cfg`` with the ECU and the bridge as the plant; returns exit codes and paths.
 
     Raises RuntimeError if a process fails.
     """

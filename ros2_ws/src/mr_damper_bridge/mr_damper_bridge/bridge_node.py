@@ -355,6 +355,15 @@ class BridgeNode(LifecycleNode):
                                       f'({_one_line(exc)})')
                 continue
             except (can.CanError, OSError) as exc:
+                if isinstance(exc.__cause__, UnicodeDecodeError) and hasattr(bus, '_buffer'):
+                    # python-can 4.6.1's slcan reader keeps an undecodable byte in its line
+                    # buffer and fails on every later read; drop the line and go on.
+                    bus._buffer.clear()
+                    with self._lock:
+                        self.garbage += 1
+                    self._refusals.refuse('bus (garbage)', 'dropped a line with non-ASCII '
+                                          'bytes')
+                    continue
                 with self._lock:
                     self.bus_errors += 1
                     self.bus = None

@@ -1,0 +1,211 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The bridge node's lifecycle and faults, each with one clear outcome.
+
+Configure errors (missing device, no adapter, unknown interface), garbage and
+bad frames on the line, the ECU killed and restarted, the bridge killed (the
+ECU's 20 ms watchdog). ROS traffic stays on this machine in the domain the
+conftest set; every process started here is killed by process group.
+"""
+import re
+import signal
+import sys
+import time
+
+from bridge_support import ecu_command, FakeAdapter, kill, spin_for, start, wait_for
+from mr_damper_bridge import codec as c
+from mr_damper_bridge.slcan import frame_line
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+
+@pytest.fixture
+def ros():
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    context = Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+
+    def make(**params):
+        from mr_damper_bridge.bridge_node import BridgeNode
+        from rclpy.parameter import Parameter
+        base = {'min_subscribers': 0, 'settle_s': 0.0, 'duration_s': 0.0}
+        base.update(params)
+        node = BridgeNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in base.items()])
+        executor.add_node(node)
+        nodes.append(node)
+        return node
+
+    yield make, executor, context
+    for node in nodes:
+        node._close_bus()
+        node.destroy_node()
+    executor.shutdown()
+    rclpy.try_shutdown(context=context)
+
+
+def _state(node) -> str:
+    return node._state_machine.current_state[1]
+
+
+@pytest.mark.parametrize('case', ['missing', 'not_an_adapter', 'dev_null', 'interface'])
+def test_configure_errors_leave_the_node_unconfigured(ros, case):
+    from rclpy.lifecycle import TransitionCallbackReturn
+    make, _executor, _ = ros
+    fake = FakeAdapter(answer=False) if case == 'not_an_adapter' else None
+    try:
+        channel = {'missing': '/dev/serial/by-id/no-such-adapter', 'dev_null': '/dev/null',
+                   'not_an_adapter': fake.path if fake else '', 'interface': 'can0'}[case]
+        node = make(channel=channel, interface='nosuchcan' if case == 'interface' else 'slcan')
+        assert node.trigger_configure() == TransitionCallbackReturn.FAILURE
+        assert _state(node) == 'unconfigured' and node.bus is None
+        expected = {'missing': 'cannot open slcan channel', 'dev_null': 'cannot open slcan',
+                    'not_an_adapter': 'is not an slcan CAN adapter',
+                    'interface': 'unknown CAN interface'}[case]
+        assert expected in node.configure_error, node.configure_error
+        assert '\n' not in node.configure_error
+    finally:
+        if fake:
+            fake.close()
+
+
+def test_bad_frames_and_garbage_are_dropped_and_counted(ros):
+    from rclpy.lifecycle import TransitionCallbackReturn
+    make, executor, _ = ros
+    fake = FakeAdapter()
+    try:
+        node = make(channel=fake.path, mode='realtime')
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        assert node.trigger_activate() == TransitionCallbackReturn.SUCCESS
+        assert _state(node) == 'active'
+        assert spin_for(executor, 2.0, lambda: node.phase == 'running')
+        published = node._pubs['body/velocity']
+
+        def feed(line: bytes) -> None:
+            fake.write(line)
+            spin_for(executor, 0.03)
+
+        for _ in range(5):
+            feed(fake.sensors())
+        assert spin_for(executor, 2.0, lambda: published.count == 5)
+        feed(b'\xff\xfe\x00garbage\r')               # not ASCII
+        feed(b't13\r')                                # a line python-can cannot parse
+        feed(fake.sensors()[:9] + b'\r')              # truncated: dlc 8, two bytes
+        bad = bytearray(fake.codec.encode(c.SENSORS, {'BodyAccel': 2050, 'WheelAccel': 2040,
+                                                      'Stroke': 2048}, 7))
+        bad[4] ^= 0x10
+        feed(frame_line(0x130, bytes(bad)))           # wrong CRC
+        fake.counter = 7
+        line = fake.sensors()
+        feed(line)                                    # counter 7 after 4: skipped
+        feed(line)                                    # the same again: repeated
+        feed(fake.sensors({'BodyAccel': 4095}))       # a saturated converter
+        feed(frame_line(0x7FF, bytes(8)))             # nobody's id
+        for _ in range(3):
+            feed(fake.sensors())
+        assert spin_for(executor, 2.0, lambda: node.counts.accepted == 8)
+        r = node.bridge_report()
+        assert (r['crc_errors'], r['counter_errors'], r['out_of_range'], r['unknown_id'],
+                r['bad_length'], r['garbage']) == (1, 2, 1, 1, 1, 2), r
+        assert r['dropped'] == 8
+        assert published.count == 8                   # one sample per accepted frame
+        assert node.report()['bridge.crc_errors'] == 1
+        # No controller: each step the bridge kept the ECU's watchdog fed with fail-safe.
+        commands = [fake.codec.check(i, d, c.FrameCounts(), {}) for i, d in fake.frames]
+        assert commands and all(x and x[1]['Mode'] == c.MODE_FAILSAFE for x in commands)
+        assert node.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+        assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+        assert _state(node) == 'unconfigured' and node.bus is None
+    finally:
+        fake.close()
+
+
+def test_ecu_killed_gives_error_and_a_restarted_ecu_resynchronises(ros, tmp_path):
+    from rclpy.lifecycle import TransitionCallbackReturn
+    make, executor, _ = ros
+    link = tmp_path / 'ecu'
+    ecu = start(ecu_command(link), tmp_path / 'ecu1.log')
+    try:
+        wait_for(link)
+        node = make(channel=str(link), mode='realtime', reconnect_period_s=0.1)
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        node.trigger_activate()
+        assert spin_for(executor, 5.0, lambda: node.counts.accepted > 300 and node._level == 0)
+        kill(ecu)
+        assert spin_for(executor, 3.0, lambda: node.ecu_silent and node._level == 2)
+        assert node.bus_errors >= 1
+        before = node.counts.accepted
+        ecu = start(ecu_command(link), tmp_path / 'ecu2.log')
+        assert spin_for(executor, 10.0, lambda: not node.ecu_silent and node.reconnects >= 1
+                        and node.counts.accepted > before + 300), node.bridge_report()
+        assert node._level == 0
+        assert node.counts.counter_skipped <= 2       # the new ECU's counters: resynchronised
+    finally:
+        kill(ecu)
+
+
+def test_bridge_killed_the_ecu_falls_back_within_its_watchdog(tmp_path):
+    """The bridge runs as its own process, driven by lifecycle_drive; a node here answers."""
+    import can
+    from mr_common import topics as t
+    from mr_common import wire
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from geometry_msgs.msg import Vector3Stamped
+    link = tmp_path / 'ecu'
+    procs = [start(ecu_command(link, '--failsafe-current', '0.0'), tmp_path / 'ecu.log')]
+    context = Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('answer', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        wait_for(link)
+        procs.append(start([sys.executable, '-m', 'mr_damper_bridge.bridge_node', '--ros-args',
+                            '-p', f'channel:={link}', '-p', 'duration_s:=0.0',
+                            '-p', 'settle_s:=0.1'], tmp_path / 'bridge.log'))
+        pub = node.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, t.control_qos())
+        answered = []
+
+        def on_state(data):
+            stamp = wire.decode_vector3_stamped(data)[0]
+            pub.publish(wire.encode_vector3_stamped(stamp, 0.8, float('nan'), 0.0))
+            answered.append(stamp)
+
+        node.create_subscription(Vector3Stamped, t.DAMPER_STATE, on_state, t.control_qos(),
+                                 raw=True)
+        drive = start([sys.executable, '-m', 'mr_damper_bridge.lifecycle_drive', '/bridge_node',
+                       'configure', 'activate', '--timeout', '20'], tmp_path / 'drive.log')
+        assert spin_for(executor, 40.0, lambda: len(answered) > 500), \
+            (tmp_path / 'bridge.log').read_text()
+        assert drive.wait(5) == 0
+        kill(procs[1])                                # the bridge, SIGKILL: no goodbye
+        time.sleep(0.3)
+        bus = can.Bus(interface='slcan', channel=str(link), sleep_after_open=0.0)
+        try:
+            deadline, status = time.monotonic() + 1.0, []
+            codec = c.CanCodec()
+            while time.monotonic() < deadline:
+                msg = bus.recv(0.05)
+                if msg is not None and msg.arbitration_id == codec.ids[c.STATUS]:
+                    status.append(codec.messages[c.STATUS].decode(bytes(msg.data)))
+        finally:
+            bus.shutdown()
+        assert status and status[-1]['FaultCmdTimeout'] == 1 and status[-1]['CoilCurrent'] == 0
+        kill(procs[0], signal.SIGINT)
+        log = (tmp_path / 'ecu.log').read_text()
+        found = re.findall(r'watchdog: no valid command for ([0-9.]+) ms', log)
+        assert found, log
+        # The first expiry after commands flowed: within 20 ms plus one 1 ms tick.
+        assert float(found[-1]) <= 21.5, log
+    finally:
+        for proc in procs:
+            kill(proc)
+        node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)

@@ -1,0 +1,101 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``run_graph --plant bridge``: virtual ECU + lifecycle bridge in place of the plant node.
+
+Lockstep through the real processes (virtual_ecu on an slcan pty, bridge_node
+driven by lifecycle_drive, controller, inverse, recorder) equals the offline
+sensing loop (mr_damper_bridge.offline) with the same road, sensor seed,
+estimator, law and inverse, sample for sample; realtime at 1 kHz completes
+and reports its stale figures.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401 - fixtures
+from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.params import load_quarter_car
+from mr_damper_plant.roads import make_road
+from mr_suspension_control.bridge_graph import bridge_entry, run_separate_bridge
+from mr_suspension_control.graph import GraphConfig
+from mr_suspension_control.recording import load_run
+
+DURATION_S = 1.0
+SPEED = 16.0
+RATIO = 0.63
+SEED = 3
+SENSOR_SEED = 9
+
+
+def _policy(law, damper, weights):
+    from test_graph_lockstep import _same_controller
+    controller = _same_controller(law, damper)
+    controller.reset()
+    inverse = make_inverse(weights) if law == 'fuzzy' else None
+    i_max = damper.current_max_A
+
+    def policy(v, s, r):
+        out = controller.compute_one(v, s, r)
+        if inverse is None:
+            return out
+        return min(max(inverse.predict_one(s, r, out), 0.0), i_max)
+
+    return policy
+
+
+@pytest.mark.parametrize('law', ['skyhook', 'fuzzy'])
+def test_lockstep_bridge_equals_the_offline_sensing_loop(law, tmp_path, ros_env,  # noqa: F811
+                                                         weights):  # noqa: F811
+    from mr_damper_bridge.offline import run_sensing_loop
+    path = tmp_path / f'{law}.mcap'
+    cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,
+                      installation_ratio=RATIO, seed=SEED, record=str(path), settle_s=0.0,
+                      weights=weights or None)
+    try:
+        out = run_separate_bridge(cfg, ros_env, tmp_path / 'logs', timeout_s=90,
+                                  sensor_seed=SENSOR_SEED)
+    finally:
+        shm_clean()
+    run = load_run(path)
+    n = int(round(DURATION_S * 1000)) + 1
+    assert run.stamp_ns.size == n and np.all(np.diff(run.stamp_ns) == 1_000_000)
+    loop = run.loop()
+    assert loop['fallback'] == 0 and loop['stale'] == 0 and loop['bridge.dropped'] == 0
+    assert loop['role'] == 'plant' and loop['bridge.crc_errors'] == 0
+
+    damper = BoucWenDamper()
+    car = load_quarter_car(installation_ratio=RATIO)
+    road = make_road('iso8608_C', SPEED, DURATION_S, 1e-3, SEED)
+    ref = run_sensing_loop(_policy(law, damper, weights), road, car, damper, 1e-3,
+                           SENSOR_SEED, SPEED)
+    with np.load(out['truth']) as truth:
+        for key in ('body_acceleration', 'deflection', 'tire_load', 'body_velocity'):
+            np.testing.assert_allclose(truth[key], ref.truth[key], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(run.body_velocity, ref.estimate['body_velocity'], rtol=0,
+                               atol=1e-9)
+    np.testing.assert_allclose(run.damper_force, ref.estimate['damper_force'], rtol=0,
+                               atol=1e-9)
+    # The recorded command is the controller's float; the ECU got it in whole mA.
+    from mr_damper_bridge.codec import current_to_mA
+    sent = np.array([current_to_mA(x) * 1e-3 for x in run.current[:-1]])
+    np.testing.assert_allclose(sent, ref.current[:-1], rtol=0, atol=1e-12)
+    entry = bridge_entry(path, out['truth'], 'lockstep')
+    assert entry['bridge']['frames_tx'] >= n and entry['bridge']['estimator']
+    assert entry['estimator_rms_error']['body_velocity_m_per_s'] < 0.05
+
+
+def test_realtime_bridge_at_1khz_reports_stale_figures(tmp_path, ros_env):  # noqa: F811
+    path = tmp_path / 'skyhook.mcap'
+    cfg = GraphConfig(law='skyhook', mode='realtime', duration_s=1.0, loop_rate_hz=1000.0,
+                      speed_m_per_s=SPEED, installation_ratio=RATIO, seed=SEED,
+                      record=str(path), settle_s=0.2, with_inverse=False)
+    try:
+        run_separate_bridge(cfg, ros_env, tmp_path / 'logs', timeout_s=90)
+    finally:
+        shm_clean()
+    loop = load_run(path).loop()
+    assert loop['steps'] == 1000 and loop['complete'] is True
+    assert 0.0 <= loop['stale_fraction'] <= 1.0 and not math.isnan(loop['achieved_rate_hz'])
+    assert loop['bridge.frames_rx'] > 1000 and loop['commands'] > 0

@@ -469,10 +469,16 @@ class BridgeNode(LifecycleNode):
         s = self._pub_sensors
         s[t.SENSOR_BODY_ACCELERATION].publish(wire.encode_accel_linear_z(stamp, a_b))
         s[t.SENSOR_WHEEL_ACCELERATION].publish(wire.encode_accel_linear_z(stamp, a_w))
+        # PointStamped has Vector3Stamped's CDR layout (a header, three float64).
+        s[t.SENSOR_STROKE].publish(wire.encode_vector3_stamped(stamp, 0.0, 0.0, stroke)
+                                   if self.raw_codec else self._point(stamp, stroke))
+
+    @staticmethod
+    def _point(stamp: int, stroke: float) -> PointStamped:
         point = PointStamped()
         point.header.stamp = wire.ns_to_time(stamp)
         point.point.z = stroke
-        s[t.SENSOR_STROKE].publish(point)
+        return point
 
     # -- commands from the graph -----------------------------------------------------------
     def _on_command(self, data: bytes) -> None:

@@ -99,3 +99,80 @@ def test_realtime_bridge_at_1khz_reports_stale_figures(tmp_path, ros_env):  # no
     assert loop['steps'] == 1000 and loop['complete'] is True
     assert 0.0 <= loop['stale_fraction'] <= 1.0 and not math.isnan(loop['achieved_rate_hz'])
     assert loop['bridge.frames_rx'] > 1000 and loop['commands'] > 0
+
+
+def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights):  # noqa: F811
+    """
+    Kill the ECU mid-run, restart it: bridge ERROR then resynchronised, the rest unmoved.
+
+    Controller and inverse keep running (never restarted), the recorder keeps every message
+    the bridge published, and the recording holds the bridge's ERROR status.
+    """
+    import os
+    import signal
+    import subprocess
+    import time
+
+    from mr_common import topics as t
+    from mr_suspension_control.bridge_graph import bridge_parameters, ecu_command
+    from mr_suspension_control.graph import node_parameters
+    from mr_suspension_control.recording import iter_messages
+    from mr_suspension_control.run_graph import graph_env, node_command
+    path = tmp_path / 'fuzzy.mcap'
+    cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=3.0, loop_rate_hz=500.0,
+                      speed_m_per_s=SPEED, installation_ratio=RATIO, seed=SEED,
+                      record=str(path), settle_s=0.2, weights=weights or None)
+    params = node_parameters(cfg)
+    params['recorder_node']['topics'] = [x.name for x in t.TOPICS + t.SENSOR_TOPICS]
+    env = graph_env(ros_env)
+    link = tmp_path / 'ecu'
+    procs = {}
+
+    def start(name, cmd):
+        with open(tmp_path / f'{name}.log', 'w') as out:
+            procs[name] = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT,
+                                           start_new_session=True)
+
+    try:
+        for node in ('recorder_node', 'controller_node', 'inverse_node'):
+            start(node, node_command(node, params[node]))
+        start('ecu', ecu_command(cfg, link, tmp_path / 'truth.npz', 0))
+        while not link.is_symlink():
+            time.sleep(0.05)
+        bridge = bridge_parameters(cfg, link)
+        bridge['reconnect_period_s'] = 0.1
+        start('bridge', node_command('bridge_node', bridge))
+        drive = subprocess.run(node_command('lifecycle_drive', {})[:1] + [
+            '/bridge_node', 'configure', 'activate', '--timeout', '30'], env=env,
+            capture_output=True, text=True, timeout=60)
+        assert drive.returncode == 0, drive.stderr
+        time.sleep(2.0)                              # running (peers, settle, then 1 s)
+        os.killpg(procs['ecu'].pid, signal.SIGKILL)
+        procs['ecu'].wait(5)
+        time.sleep(0.6)
+        start('ecu', ecu_command(cfg, link, tmp_path / 'truth2.npz', 0))
+        deadline = time.monotonic() + 40
+        while procs['bridge'].poll() is None or procs['recorder_node'].poll() is None:
+            assert time.monotonic() < deadline, (tmp_path / 'bridge.log').read_text()
+            time.sleep(0.1)
+        assert procs['bridge'].returncode == 0 and procs['recorder_node'].returncode == 0
+        assert procs['controller_node'].poll() is None and procs['inverse_node'].poll() is None
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGINT)
+                try:
+                    proc.wait(10)
+                except subprocess.TimeoutExpired:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait(5)
+        shm_clean()
+    loop = load_run(path).loop()  # the recorder's status 0: nothing the bridge sent is missing
+    assert loop['complete'] is True and loop['bridge.reconnects'] >= 1
+    assert loop['bridge.bus_errors'] >= 1
+    levels = [status.level[0] if isinstance(status.level, bytes) else status.level
+              for _topic, _type, _t, msg in iter_messages(path, {'/diagnostics'})
+              for status in msg.status if 'bridge_node' in status.name]
+    assert 2 in levels and levels[-1] == 0, levels
+    log = (tmp_path / 'bridge.log').read_text()
+    assert 'ECU silent' in log and 'reopened' in log

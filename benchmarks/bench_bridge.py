@@ -1,0 +1,213 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The cost of real sensing: the laws on true states against states estimated from sensors.
+
+``python benchmarks/bench_bridge.py [--seeds 5] [--duration 10] [--out results/bridge]``
+
+For passive, skyhook, fuzzy (the GWO gains of the tuned profile) and the project's own law
+(band_skyhook) on the calibrated class C road (profile ``paper_calibrated``), over the same
+road and sensor seeds, offline:
+
+* **true states**: the law reads the plant's true body velocity, stroke and stroke rate
+  (what ``plant_node`` publishes), its command goes to the virtual ECU in whole mA;
+* **estimated states**: the law reads what the bridge estimates from the virtual sensors
+  (12-bit accelerometers and stroke sensor with noise and bias, CAN frames with CRC and
+  counter, :class:`mr_damper_bridge.estimator.CornerEstimator`), the same loop the bridge
+  runs in the graph (``mr_damper_bridge.offline.run_sensing_loop``; the graph in lockstep
+  equals it, ``test_graph_bridge.py``).
+
+The ride figures are those of the true plant. Reported per law: RMS body acceleration,
+deflection and tyre load, the change against passive in both cases, the fraction of the
+body-acceleration reduction kept with estimated states, and the estimator's RMS errors
+(body velocity, stroke rate, damper force, tyre load) against the plain alternative
+(integration with a high-pass, the best of three cut-offs). Writes ``OUT/sensing.json``.
+"""
+import argparse
+import json
+from pathlib import Path
+import time
+
+import numpy as np
+
+LAWS = ('passive', 'skyhook', 'fuzzy', 'band_skyhook')
+
+
+def _rms(x):
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x)))
+
+
+def _policy(law, damper, defaults, inverse, ratio):
+    from mr_suspension_control.laws import get_law, make_controller
+    entry = get_law(law)
+    gains = {g.name: defaults.gain(law, g.name) for g in entry.gains}
+    controller = make_controller(law, damper, installation_ratio=ratio, **gains)
+    controller.reset()
+    if inverse is not None:
+        inverse.reset()
+    i_max = damper.current_max_A
+
+    def policy(v, s, r):
+        out = controller.compute_one(v, s, r)
+        if not entry.force:
+            return out
+        return min(max(inverse.predict_one(s, r, out), 0.0), i_max)
+
+    return policy, gains
+
+
+def _high_pass_errors(truth, ratio, codec, sensor_seed, settle):
+    """RMS errors of integration with a high-pass at each of three cut-offs (Hz)."""
+    from mr_damper_bridge.estimator import HighPassIntegrator
+    from mr_damper_bridge.sensors import CornerSensors
+    out = {}
+    for cutoff in (0.1, 0.3, 1.0):
+        hp = HighPassIntegrator(ratio, 1e-3, cutoff)
+        sensors = CornerSensors(codec.sensor_scale, sensor_seed)
+        est = np.array([hp.update(*codec.physical(sensors.sample(values))[:2]) for values in
+                        zip(truth['body_acceleration'], truth['wheel_acceleration'],
+                            truth['stroke'])])
+        out[str(cutoff)] = {
+            'body_velocity': _rms(est[settle:, 0] - truth['body_velocity'][settle:]),
+            'stroke_rate': _rms(est[settle:, 1] - truth['stroke_rate'][settle:])}
+    return out
+
+
+def _graph(args, out_dir):
+    """Run the graph through the bridge (lockstep and realtime) for seed 0 and compare."""
+    import subprocess
+    import sys
+    results = {}
+    for mode, extra in (('lockstep', []), ('realtime', ['--rate', '1000'])):
+        folder = out_dir / f'graph_{mode}'
+        cmd = [sys.executable, '-m', 'mr_suspension_control.run_graph', '--plant', 'bridge',
+               '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
+               '--gains-profile', args.profile, '--seed', '0', '--sensor-seed', '1000',
+               '--out', str(folder), *extra]
+        print(' '.join(cmd[1:]), flush=True)
+        subprocess.run(cmd, check=True)
+        results[mode] = json.loads((folder / 'summary.json').read_text())
+    return results
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='bench_bridge', description=__doc__.split('\n')[1])
+    parser.add_argument('--seeds', type=int, default=5)
+    parser.add_argument('--duration', type=float, default=10.0)
+    parser.add_argument('--profile', default='paper_calibrated')
+    parser.add_argument('--out', type=Path, default=Path('results/bridge'))
+    parser.add_argument('--graph', action='store_true',
+                        help='also run_graph --plant bridge, lockstep and realtime at 1 kHz, '
+                        'seed 0 (sensor seed 1000), and compare lockstep with the offline loop')
+    args = parser.parse_args(argv)
+    from mr_damper_bridge.codec import CanCodec
+    from mr_damper_bridge.offline import run_sensing_loop
+    from mr_damper_plant.damper import BoucWenDamper
+    from mr_damper_plant.params import load_quarter_car
+    from mr_damper_plant.roads import make_road
+    from mr_inverse_model.runtime import load_inverse
+    from mr_suspension_control.gains import tuned_defaults
+
+    defaults = tuned_defaults(None, args.profile)
+    speed, ratio = defaults.speed_m_per_s, defaults.installation_ratio
+    damper = BoucWenDamper()
+    car = load_quarter_car(installation_ratio=ratio)
+    codec = CanCodec()
+    settle = 1000  # the first second: the filter's start-up, left out of its error figures
+    seeds = list(range(args.seeds))
+    t0 = time.monotonic()
+    runs = {law: {'true': [], 'estimated': []} for law in LAWS}
+    errors = []
+    baseline = []
+    seed0 = {}
+    gains_used = {}
+    for seed in seeds:
+        road = make_road('iso8608_C', speed, args.duration, 1e-3, seed)
+        sensor_seed = 1000 + seed
+        for law in LAWS:
+            for kind in ('true', 'estimated'):
+                if law == 'passive' and kind == 'estimated':
+                    runs[law][kind].append(runs[law]['true'][-1])  # reads no state
+                    continue
+                inverse = load_inverse() if law in ('fuzzy', 'band_skyhook') else None
+                policy, gains_used[law] = _policy(law, damper, defaults, inverse, ratio)
+                res = run_sensing_loop(policy, road, car, damper, 1e-3, sensor_seed, speed,
+                                       use_estimates=kind == 'estimated', codec=codec)
+                tr, est = res.truth, res.estimate
+                runs[law][kind].append({'rms_body_accel': _rms(tr['body_acceleration']),
+                                        'rms_deflection': _rms(tr['deflection']),
+                                        'rms_tire_load': _rms(tr['tire_load'])})
+                if seed == 0 and kind == 'estimated':
+                    seed0[law] = runs[law][kind][-1]
+                if kind == 'estimated':
+                    errors.append({k: _rms(est[k][settle:] - tr[k][settle:]) for k in (
+                        'body_velocity', 'stroke_rate', 'damper_force', 'tire_load')}
+                        | {'law': law, 'seed': seed})
+            if law == 'skyhook':
+                baseline.append(_high_pass_errors(tr, ratio, codec, sensor_seed, settle))
+        print(f'seed {seed} done, {time.monotonic() - t0:.0f} s', flush=True)
+    table = {}
+    for law in LAWS:
+        entry = {'gains': gains_used.get(law, {})}
+        for kind in ('true', 'estimated'):
+            per = runs[law][kind]
+            entry[kind] = {k: float(np.mean([p[k] for p in per])) for k in per[0]}
+            entry[kind]['change_vs_passive_percent'] = {
+                k: float(np.mean([100.0 * (p[k] / q[k] - 1.0) for p, q in
+                                  zip(per, runs['passive']['true'])])) for k in per[0]}
+        red_true = -entry['true']['change_vs_passive_percent']['rms_body_accel']
+        red_est = -entry['estimated']['change_vs_passive_percent']['rms_body_accel']
+        entry['body_accel_reduction_kept'] = (red_est / red_true if law != 'passive'
+                                              and red_true != 0 else None)
+        table[law] = entry
+    out = {'profile': args.profile, 'speed_m_per_s': speed, 'installation_ratio': ratio,
+           'road': 'iso8608_C', 'duration_s': args.duration, 'road_seeds': seeds,
+           'sensor_seeds': [1000 + s for s in seeds],
+           'settle_s_for_errors': settle * 1e-3, 'laws': table,
+           'estimator_rms_error_mean': {k: float(np.mean([e[k] for e in errors])) for k in (
+               'body_velocity', 'stroke_rate', 'damper_force', 'tire_load')},
+           'estimator_rms_error_max': {k: float(np.max([e[k] for e in errors])) for k in (
+               'body_velocity', 'stroke_rate', 'damper_force', 'tire_load')},
+           'estimator_rms_error_runs': errors,
+           'high_pass_integration_rms_error_skyhook_runs': baseline,
+           'high_pass_integration_rms_error_mean': {
+               cut: {k: float(np.mean([b[cut][k] for b in baseline])) for k in
+                     ('body_velocity', 'stroke_rate')} for cut in baseline[0]},
+           'kalman_rms_error_skyhook_runs': [{k: e[k] for k in ('body_velocity', 'stroke_rate')}
+                                             for e in errors if e['law'] == 'skyhook'],
+           'wall_s': time.monotonic() - t0}
+    if args.graph:
+        graph = _graph(args, args.out)
+        lock = graph['lockstep']['laws']
+        out['graph'] = {
+            'lockstep_true_minus_offline_seed0': {
+                law: {k: lock[law]['true'][k] - seed0.get(law, runs['passive']['true'][0])[k]
+                      for k in ('rms_body_accel', 'rms_deflection', 'rms_tire_load')}
+                for law in LAWS},
+            'lockstep': {law: {'true': lock[law]['true'], 'bridge': lock[law]['bridge'],
+                               'estimator_rms_error': lock[law]['estimator_rms_error']}
+                         for law in LAWS},
+            'realtime_1khz': {law: {'loop': e['loop'], 'true': e.get('true'),
+                                    'bridge': e['bridge']}
+                              for law, e in graph['realtime']['laws'].items()}}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / 'sensing.json').write_text(json.dumps(out, indent=1) + '\n')
+    print(f"{'law':14s} {'true dRMS a_b %':>16s} {'est. dRMS a_b %':>16s} {'kept':>6s}")
+    for law, e in table.items():
+        kept = e['body_accel_reduction_kept']
+        print(f"{law:14s} {e['true']['change_vs_passive_percent']['rms_body_accel']:16.2f} "
+              f"{e['estimated']['change_vs_passive_percent']['rms_body_accel']:16.2f} "
+              f"{'' if kept is None else f'{100 * kept:5.1f}%':>6s}")
+    print('estimator RMS error (mean over runs):', out['estimator_rms_error_mean'])
+    print('high-pass integration, mean over the skyhook runs:',
+          out['high_pass_integration_rms_error_mean'])
+    if args.graph:
+        print('graph lockstep true - offline (seed 0):',
+              out['graph']['lockstep_true_minus_offline_seed0'])
+    print(f'wrote {args.out / "sensing.json"} in {out["wall_s"]:.0f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -70,8 +70,9 @@ class CornerSensors:
                      * np.array([s.bias_std for s in self.specs])]
         self.every = []
         for spec in self.specs:
-            ratio = loop_rate_hz / spec.rate_hz
-            if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+            # A sensor faster than the loop is read once per loop sample.
+            ratio = max(loop_rate_hz / spec.rate_hz, 1.0)
+            if abs(ratio - round(ratio)) > 1e-9:
                 raise ValueError(f'{spec.signal}: rate {spec.rate_hz:g} Hz must divide the loop '
                                  f'rate {loop_rate_hz:g} Hz')
             self.every.append(int(round(ratio)))

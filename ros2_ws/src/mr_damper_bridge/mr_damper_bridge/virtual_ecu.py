@@ -161,10 +161,13 @@ def main(argv: list[str] | None = None) -> int:
     if not 0.0 <= args.failsafe_current <= damper.current_max_A:
         return _fail(f'--failsafe-current {args.failsafe_current:g} is not allowed: in '
                      f'[0, {damper.current_max_A:g}] A')
-    ecu = make_ecu(car, damper, road, dt_s, args.sensor_seed, codec,
-                   watchdog_ns=int(args.watchdog_ms * 1e6),
-                   failsafe_current_A=args.failsafe_current, status_every=args.status_every,
-                   record=bool(args.truth))
+    try:
+        ecu = make_ecu(car, damper, road, dt_s, args.sensor_seed, codec,
+                       watchdog_ns=int(args.watchdog_ms * 1e6),
+                       failsafe_current_A=args.failsafe_current,
+                       status_every=args.status_every, record=bool(args.truth))
+    except ValueError as exc:
+        return _fail(' '.join(str(exc).split()))
     ecu.car.step_one(0.0, ecu.road[0], ecu.road[0])  # compile the kernels before the loop
     ecu.car.reset(ecu.road[0])
     try:

@@ -39,9 +39,13 @@ def test_sensors_are_seeded_quantised_and_saturate():
     assert ra != [other.sample(v) for v in values]
     assert all(0 <= x <= 4095 and isinstance(x, int) for r in ra for x in r.values())
     assert CornerSensors(k.sensor_scale, 0).sample((1e3, 0.0, 0.0))['BodyAccel'] == 4095
+    from mr_damper_bridge.sensors import SensorSpec
     with pytest.raises(ValueError, match='must divide'):
-        from mr_damper_bridge.sensors import SensorSpec
         CornerSensors(k.sensor_scale, 0, 1000.0, (SensorSpec('BodyAccel', 0, 0, 300.0),))
+    slow = CornerSensors(k.sensor_scale, 0, 1000.0, (SensorSpec('Stroke', 0, 0, 250.0),))
+    held = [slow.sample((1e-3 * i,))['Stroke'] for i in range(8)]
+    assert held[:4] == [held[0]] * 4 and held[4] != held[0]   # 250 Hz: held for 4 samples
+    assert CornerSensors(k.sensor_scale, 0, 500.0).every == [1, 1, 1]
 
 
 def test_ecu_watchdog_fails_safe_after_20_ms(plant):

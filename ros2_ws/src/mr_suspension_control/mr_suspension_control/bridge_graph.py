@@ -155,9 +155,15 @@ def bridge_entry(record: Path, truth: Path, mode: str) -> dict[str, Any]:
     with np.load(truth) as data:
         tr = {k: data[k] for k in data.files}
     ratio = run.installation_ratio
-    out['true'] = {'rms_body_accel': _rms(tr['body_acceleration']),
-                   'rms_deflection': _rms(tr['deflection']),
-                   'rms_tire_load': _rms(tr['tire_load']), 'samples': int(tr['tire_load'].size)}
+    true = {'rms_body_accel': _rms(tr['body_acceleration']),
+            'rms_deflection': _rms(tr['deflection']),
+            'rms_tire_load': _rms(tr['tire_load']), 'samples': int(tr['tire_load'].size)}
+    if mode != 'lockstep':
+        # Realtime: the ECU's road starts when the bus opens (configure), before the loop
+        # runs, so these samples are not the bridge's: kept apart, never compared.
+        out['true_whole_ecu_run'] = true
+        return out
+    out['true'] = true
     if mode == 'lockstep':
         n = min(tr['body_velocity'].size, run.body_velocity.size)
         out['estimator_rms_error'] = {

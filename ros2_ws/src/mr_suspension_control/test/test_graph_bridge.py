@@ -137,7 +137,9 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
         for node in ('recorder_node', 'controller_node', 'inverse_node'):
             start(node, node_command(node, params[node]))
         start('ecu', ecu_command(cfg, link, tmp_path / 'truth.npz', 0))
+        deadline = time.monotonic() + 20
         while not link.is_symlink():
+            assert time.monotonic() < deadline, (tmp_path / 'ecu.log').read_text()
             time.sleep(0.05)
         bridge = bridge_parameters(cfg, link)
         bridge['reconnect_period_s'] = 0.1

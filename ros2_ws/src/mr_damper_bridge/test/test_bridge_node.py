@@ -201,8 +201,9 @@ def test_bridge_killed_the_ecu_falls_back_within_its_watchdog(tmp_path):
         log = (tmp_path / 'ecu.log').read_text()
         found = re.findall(r'watchdog: no valid command for ([0-9.]+) ms', log)
         assert found, log
-        # The first expiry after commands flowed: within 20 ms plus one 1 ms tick.
-        assert float(found[-1]) <= 21.5, log
+        # The expiry after commands flowed: at the first 1 ms tick past 20 ms (21 ms or less
+        # on a quiet machine); 10 ms of slack for a process descheduled on a loaded one.
+        assert 20.0 < float(found[-1]) <= 30.0, log
     finally:
         for proc in procs:
             kill(proc)

@@ -92,6 +92,7 @@ def _graph(args, out_dir):
 
 
 def main(argv=None):
+    """Run the offline comparison (and with ``--graph`` the graph), write the JSON."""
     parser = argparse.ArgumentParser(prog='bench_bridge', description=__doc__.split('\n')[1])
     parser.add_argument('--seeds', type=int, default=5)
     parser.add_argument('--duration', type=float, default=10.0)

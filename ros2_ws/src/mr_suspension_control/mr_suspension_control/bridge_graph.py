@@ -16,9 +16,9 @@ the estimator's RMS errors against the truth.
 """
 from __future__ import annotations
 
+from pathlib import Path
 import subprocess
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,7 +34,7 @@ BRIDGE_KEYS = ('frames_rx', 'frames_tx', 'crc_errors', 'counter_errors', 'droppe
 
 
 def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int) -> list[str]:
-    """The ``virtual_ecu`` command line for ``cfg`` (what the plant node would simulate)."""
+    """Build the ``virtual_ecu`` command line for ``cfg`` (what the plant node would run)."""
     from .run_graph import find_executable
     plant = node_parameters(cfg)['plant_node']
     cmd = [find_executable('virtual_ecu'), '--mode', cfg.mode, '--rate', repr(cfg.loop_rate_hz),
@@ -52,7 +52,7 @@ def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int) -> 
 
 
 def bridge_parameters(cfg: GraphConfig, link: Path) -> dict[str, Any]:
-    """The bridge node's parameters: the plant node's that apply, plus the bus."""
+    """Build the bridge node's parameters: the plant node's that apply, plus the bus."""
     plant = node_parameters(cfg)['plant_node']
     out: dict[str, Any] = {'interface': 'slcan', 'channel': str(link)}
     for key in ('mode', 'loop_rate_hz', 'duration_s', 'road', 'speed_m_per_s',
@@ -145,7 +145,7 @@ def _rms(x: np.ndarray) -> float:
 
 
 def bridge_entry(record: Path, truth: Path, mode: str) -> dict[str, Any]:
-    """The bridge's counters, the true ride figures and (lockstep) the estimator's errors."""
+    """Collect the bridge's counters, the true figures and (lockstep) the estimator errors."""
     from .recording import load_run
     run = load_run(record)
     loop = run.loop()
@@ -177,7 +177,7 @@ def bridge_entry(record: Path, truth: Path, mode: str) -> dict[str, Any]:
 
 
 def bridge_table(summary: dict[str, Any]) -> str:
-    """The true ride figures and the bridge counters, one column per law."""
+    """Format the true ride figures and the bridge counters, one column per law."""
     laws = summary['laws']
     names = list(laws)
     width = max(12, *(len(n) + 2 for n in names))

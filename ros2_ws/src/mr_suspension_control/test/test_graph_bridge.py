@@ -11,9 +11,6 @@ and reports its stale figures.
 """
 import math
 
-import numpy as np
-import pytest
-
 from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401 - fixtures
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
@@ -21,6 +18,8 @@ from mr_damper_plant.roads import make_road
 from mr_suspension_control.bridge_graph import bridge_entry, run_separate_bridge
 from mr_suspension_control.graph import GraphConfig
 from mr_suspension_control.recording import load_run
+import numpy as np
+import pytest
 
 DURATION_S = 1.0
 SPEED = 16.0
@@ -29,7 +28,7 @@ SEED = 3
 SENSOR_SEED = 9
 
 
-def _policy(law, damper, weights):
+def _policy(law, damper, weights):  # noqa: F811 - the fixture's value
     from test_graph_lockstep import _same_controller
     controller = _same_controller(law, damper)
     controller.reset()
@@ -46,8 +45,8 @@ def _policy(law, damper, weights):
 
 
 @pytest.mark.parametrize('law', ['skyhook', 'fuzzy'])
-def test_lockstep_bridge_equals_the_offline_sensing_loop(law, tmp_path, ros_env,  # noqa: F811
-                                                         weights):  # noqa: F811
+def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
+        law, tmp_path, ros_env, weights):  # noqa: F811
     from mr_damper_bridge.offline import run_sensing_loop
     path = tmp_path / f'{law}.mcap'
     cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,

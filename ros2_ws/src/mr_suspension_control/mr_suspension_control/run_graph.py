@@ -56,7 +56,8 @@ __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGE
 NODE_PACKAGES = {'plant_node': 'mr_damper_plant', 'inverse_node': 'mr_inverse_model',
                  'controller_node': 'mr_suspension_control',
                  'recorder_node': 'mr_suspension_control',
-                 'live_view': 'mr_suspension_control'}
+                 'live_view': 'mr_suspension_control', 'bridge_node': 'mr_damper_bridge',
+                 'virtual_ecu': 'mr_damper_bridge', 'lifecycle_drive': 'mr_damper_bridge'}
 _START_ORDER = ('recorder_node', 'controller_node', 'inverse_node', 'plant_node')
 
 
@@ -415,7 +416,14 @@ def main(argv: list[str] | None = None) -> int:
     rt.add_argument('--cpu-dma-latency-us', type=int, default=-1, metavar='US',
                     help='hold /dev/cpu_dma_latency at this value while running (-1 = off)')
     parser.add_argument('--timeout', type=float, default=300.0, help='per law, seconds')
+    parser.add_argument('--plant', choices=('sim', 'bridge'), default='sim',
+                        help='sim: plant_node; bridge: virtual_ecu + bridge_node (lifecycle) '
+                        'on slcan, states estimated from the virtual sensors')
+    parser.add_argument('--sensor-seed', type=int, default=0,
+                        help='--plant bridge: seed of the sensor noise and bias')
     args = parser.parse_args(argv)
+    if args.plant == 'bridge' and args.composed:
+        parser.error('--plant bridge runs one process per node; drop --composed')
 
     laws = [ALIASES.get(law.strip(), law.strip()) for law in args.laws.split(',')
             if law.strip()]
@@ -511,12 +519,17 @@ def main(argv: list[str] | None = None) -> int:
 def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio, defaults,
               options) -> int:
     """Run each law in turn, then summarise (the body of :func:`main`)."""
+    truths: dict[str, Path] = {}  # --plant bridge: the ECU's record of the true plant
     for law in laws:
         path = out / law / f'{law}.mcap'  # one folder per run: a rosbag2 bag
         cfg = replace(base, law=law, record=str(path))
         t0 = time.monotonic()
         try:
-            if args.composed:
+            if args.plant == 'bridge':
+                from .bridge_graph import run_separate_bridge
+                truths[law] = run_separate_bridge(cfg, domain, out / 'logs', args.timeout,
+                                                  args.sensor_seed)['truth']
+            elif args.composed:
                 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
                 run_in_process(cfg, domain_id=domain, timeout_s=args.timeout)
             else:
@@ -529,14 +542,24 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
     meta = {'mode': args.mode, 'loop_rate_hz': rate, 'duration_s': args.duration,
             'road': args.road, 'seed': args.seed, 'speed_m_per_s': speed,
             'installation_ratio': ratio, 'processes': 'composed' if args.composed else 'separate',
-            'gains': defaults.source, 'ros_domain_id': domain,
+            'gains': defaults.source, 'ros_domain_id': domain, 'plant': args.plant,
             'realtime_options': {k: v for k, v in options.items() if v not in (0, False, '', -1)}}
+    if args.plant == 'bridge':
+        meta['sensor_seed'] = args.sensor_seed
     summary = summarise(records, meta)
+    if args.plant == 'bridge':
+        from .bridge_graph import bridge_entry
+        for law, path in records.items():
+            summary['laws'][law].update(bridge_entry(path, truths[law], args.mode))
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=float) + '\n')
     _plot(records, out / 'runs.png')
     _plot_spectra(records, out / 'spectra.png')
     print()
     print(_table(summary))
+    if args.plant == 'bridge':
+        from .bridge_graph import bridge_table
+        print()
+        print(bridge_table(summary))
     print()
     print(f'run_graph: {len(laws)} runs in {time.monotonic() - t_all:.1f} s; wrote '
           f'{out / "summary.json"}, {out / "runs.png"}, {out / "spectra.png"} and the '

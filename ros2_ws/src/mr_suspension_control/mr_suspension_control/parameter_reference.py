@@ -48,6 +48,11 @@ def _modal():
     return MODAL_PARAMS
 
 
+def _bridge():
+    from mr_damper_bridge.bridge_node import BRIDGE_PARAMS
+    return BRIDGE_PARAMS
+
+
 def _live_view():
     from .live_view import LIVE_VIEW_PARAMS
     return LIVE_VIEW_PARAMS
@@ -66,6 +71,8 @@ NODES: tuple[tuple[str, str, str, Callable[[], Sequence]], ...] = (
      _full_vehicle),
     ('mr_suspension_control', 'modal_controller_node', 'the central heave/pitch/roll law',
      _modal),
+    ('mr_damper_bridge', 'bridge_node', 'the lifecycle bridge to a damper ECU on CAN',
+     _bridge),
 )
 
 

@@ -180,9 +180,10 @@ def test_bridge_killed_the_ecu_falls_back_within_its_watchdog(tmp_path):
         node.create_subscription(Vector3Stamped, t.DAMPER_STATE, on_state, t.control_qos(),
                                  raw=True)
         drive = start([sys.executable, '-m', 'mr_damper_bridge.lifecycle_drive', '/bridge_node',
-                       'configure', 'activate', '--timeout', '20'], tmp_path / 'drive.log')
-        assert spin_for(executor, 40.0, lambda: len(answered) > 500), \
-            (tmp_path / 'bridge.log').read_text()
+                       # a fresh machine compiles the bridge's kernels during configure
+                       'configure', 'activate', '--timeout', '90'], tmp_path / 'drive.log')
+        assert spin_for(executor, 120.0, lambda: len(answered) > 500), \
+            (tmp_path / 'bridge.log').read_text() + (tmp_path / 'drive.log').read_text()
         assert drive.wait(5) == 0
         kill(procs[1])                                # the bridge, SIGKILL: no goodbye
         time.sleep(0.3)

@@ -72,9 +72,10 @@ def test_live_view_serves_the_contract_topics_throttled(ros_env):  # noqa: F811
         while time.monotonic() < t_end:
             msg = TwistStamped()
             msg.twist.linear.z = 0.001 * sent
-            pub.publish(msg)  # 1 kHz, as the plant
+            pub.publish(msg)  # about 1 kHz, as the plant
             sent += 1
-            executor.spin_once(timeout_sec=0.001)
+            executor.spin_once(timeout_sec=0.0)
+            time.sleep(0.001)  # leave the client thread the interpreter between samples
         client.join(10)
     finally:
         view.finish()

@@ -9,10 +9,9 @@ truthfully.
 """
 import json
 
-from mr_suspension_control.laws import RECOMMENDED
-
 from mr_damper_plant.metrics import ride_metrics  # noqa: F401  (the plant package imports)
 from mr_suspension_control import study as S
+from mr_suspension_control.laws import RECOMMENDED
 import numpy as np
 import pytest
 

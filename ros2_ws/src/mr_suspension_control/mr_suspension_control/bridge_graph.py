@@ -106,8 +106,8 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
             time.sleep(0.05)
         start('bridge_node', node_command('bridge_node', bridge_parameters(cfg, link)))
         drive = subprocess.run(node_command('lifecycle_drive', {})[:1]
-                               + ['/bridge_node', 'configure', 'activate', '--timeout', '30'],
-                               env=env, capture_output=True, text=True, timeout=90)
+                               + ['/bridge_node', 'configure', 'activate', '--timeout', '90'],
+                               env=env, capture_output=True, text=True, timeout=200)
         if drive.returncode != 0:
             raise RuntimeError(f'lifecycle_drive: {drive.stderr.strip()}\n'
                                + _tail(logs['bridge_node']))

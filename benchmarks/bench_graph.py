@@ -219,6 +219,97 @@ def separate(cfg, domain: int, work: Path, tag: str | None = None,
     return out
 
 
+class FoxgloveClient(threading.Thread):
+    """A WebSocket client subscribed to every channel the live view advertises."""
+
+    def __init__(self, port: int, seconds: float) -> None:
+        super().__init__(daemon=True)
+        self.port, self.seconds = port, seconds
+        self.messages = 0
+        self.channels = 0
+
+    def run(self) -> None:
+        import asyncio
+
+        import websockets
+
+        async def session() -> None:
+            deadline = time.monotonic() + self.seconds
+            while time.monotonic() < deadline:  # the server may not listen yet
+                try:
+                    ws = await websockets.connect(f'ws://127.0.0.1:{self.port}',
+                                                  subprotocols=['foxglove.sdk.v1'])
+                    break
+                except OSError:
+                    await asyncio.sleep(0.2)
+            else:
+                return
+            async with ws:
+                while time.monotonic() < deadline:
+                    try:
+                        msg = await asyncio.wait_for(ws.recv(), timeout=0.5)
+                    except asyncio.TimeoutError:
+                        continue
+                    if isinstance(msg, str):
+                        data = json.loads(msg)
+                        if data.get('op') == 'advertise':
+                            subs = [{'id': i + 1, 'channelId': c['id']}
+                                    for i, c in enumerate(data['channels'])]
+                            self.channels = len(subs)
+                            await ws.send(json.dumps({'op': 'subscribe',
+                                                      'subscriptions': subs}))
+                    else:
+                        self.messages += 1
+        try:
+            asyncio.run(session())
+        except websockets.ConnectionClosed:
+            pass  # the live view stopped at the end of the case
+
+
+def live_view_cost(args, domain: int) -> dict:
+    """The 1 kHz 3-process loop (options on) without and with a live view and a client."""
+    import subprocess
+
+    from mr_suspension_control.graph import GraphConfig
+    from mr_suspension_control.run_graph import graph_env, node_command
+    port = 8799
+    cases: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=args.realtime_s,
+                          settle_s=0.2, command_timeout_ms=20.0, loop_rate_hz=1000.0,
+                          realtime=dict(RT_OPTIONS), record=str(work / 'a.mcap'))
+        print('realtime, 3 processes + recorder, 1 kHz, options on, no live view ...',
+              flush=True)
+        cases['realtime_3proc_1khz_rt'] = separate(cfg, domain, work, 'no_live')
+        print('the same with live_view and a Foxglove client subscribed to everything ...',
+              flush=True)
+        with open(work / 'live.log', 'w') as log:
+            live = subprocess.Popen(node_command('live_view', {'port': port}),
+                                    env=graph_env(domain), stdout=log, stderr=subprocess.STDOUT)
+        client = FoxgloveClient(port, args.realtime_s + 30.0)
+        client.start()
+        try:
+            cases['realtime_3proc_1khz_rt_live'] = separate(
+                replace(cfg, record=str(work / 'b.mcap')), domain, work, 'live')
+        finally:
+            live.send_signal(2)
+            live.wait(10)
+        client.join(1)
+        cases['realtime_3proc_1khz_rt_live']['live_view'] = {
+            'client_channels': client.channels, 'client_messages': client.messages}
+    figures = {'machine': {'cpus': os.cpu_count(), 'load': _load()}, 'cases': cases}
+    for name, f in cases.items():
+        print(f"{name:32s} stale {100 * f['stale_fraction']:.2f} %  p99 {f['rtt_p99_ms']:.3f} "
+              f"ms  fallback {f['fallback']}")
+    print(f"client: {client.channels} channels, {client.messages} messages")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(figures, indent=1, default=float) + '\n')
+    print(f'wrote {out}')
+    return figures
+
+
 def mcap_rate(n: int = 200_000) -> dict:
     from geometry_msgs.msg import Vector3Stamped
     from rclpy.serialization import serialize_message
@@ -248,6 +339,9 @@ def main(argv=None) -> dict:
                         help='simulated seconds of each lockstep case')
     parser.add_argument('--domain-id', type=int, default=None)
     parser.add_argument('--skip-processes', action='store_true')
+    parser.add_argument('--live-view', action='store_true',
+                        help='only the live-view cost: the 1 kHz 3-process loop (options on) '
+                        'without, then with live_view serving a connected Foxglove client')
     args = parser.parse_args(argv)
 
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -256,6 +350,8 @@ def main(argv=None) -> dict:
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     from mr_suspension_control.graph import GraphConfig
 
+    if args.live_view:
+        return live_view_cost(args, domain)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         weights, source = _weights(work)

@@ -30,6 +30,8 @@ key                              figure
                                  processes at normal priority, options off
 ``realtime_3proc_1khz_loaded_rt``  the same load, options on
 ``loop_load``                    the background load: processes, CPU share each got
+``live_view_1khz_rt``            the 1 kHz 3-process loop (options on) without and with the
+                                 live view serving a Foxglove client subscribed to every topic
   ``.achieved_rate_hz``          steps per second of wall time (Hz)
   ``.stale_fraction``            steps taken without the answer to the sample before (0..1)
   ``.rtt_p50_ms`` / ``p99`` /    round trip state -> force -> current -> plant (ms)
@@ -227,6 +229,7 @@ def main(argv: list[str] | None = None) -> int:
             weights_note = 'stand-in weights (train_inverse --epochs 3 --duration-s 5)'
 
         graph_runs: list[dict] = []
+        live_runs: list[dict] = []
         gwo_runs: list[dict] = []
         inverse_runs: list[dict] = []
         for r in range(args.repeats):
@@ -240,6 +243,14 @@ def main(argv: list[str] | None = None) -> int:
                       str(args.lockstep_s), '--domain-id', str(d)], d,
                      raw / f'graph_{r}.log', 1800)
                 graph_runs.append(json.loads(path.read_text()))
+                print(f'[{r + 1}/{args.repeats}] graph: the live view\'s cost at 1 kHz ...',
+                      flush=True)
+                path = raw / f'live_{r}.json'
+                d = next(domain)
+                _run([sys.executable, str(HERE / 'bench_graph.py'), '--live-view', '--out',
+                      str(path), '--realtime-s', str(args.realtime_s), '--domain-id', str(d)],
+                     d, raw / f'live_{r}.log', 900)
+                live_runs.append(json.loads(path.read_text()))
             if 'inverse' not in skip:
                 print(f'[{r + 1}/{args.repeats}] inverse-model run time ...', flush=True)
                 path = raw / f'inverse_{r}.json'
@@ -284,6 +295,15 @@ def main(argv: list[str] | None = None) -> int:
                 'steps/s'),
             'graph_inverse_weights': graph_runs[0].get('inverse'),
         }
+    if live_runs:
+        figures['live_view_1khz_rt'] = {
+            variant: {k: stat([g['cases'][case].get(k) for g in live_runs], UNITS[k])
+                      for k in ('stale_fraction', 'rtt_p99_ms', 'fallback')}
+            for variant, case in (('without', 'realtime_3proc_1khz_rt'),
+                                  ('with_client', 'realtime_3proc_1khz_rt_live'))}
+        figures['live_view_1khz_rt']['client_messages'] = stat(
+            [g['cases']['realtime_3proc_1khz_rt_live']['live_view']['client_messages']
+             for g in live_runs], 'messages')
     if gwo_runs:
         figures['gwo_full_tuning_s'] = stat([g['gwo_full_tuning_s'] for g in gwo_runs], 's')
         figures['gwo_speedup_vs_skfuzzy'] = stat([g['gwo_speedup_vs_skfuzzy'] for g in gwo_runs],

@@ -166,7 +166,10 @@ def test_bridge_killed_the_ecu_falls_back_within_its_watchdog(tmp_path):
     executor.add_node(node)
     try:
         wait_for(link)
+        # A name of its own: the in-process bridge_node of the test before may still be in
+        # the graph, and its lifecycle services would answer instead.
         procs.append(start([sys.executable, '-m', 'mr_damper_bridge.bridge_node', '--ros-args',
+                            '-r', '__node:=bridge_process',
                             '-p', f'channel:={link}', '-p', 'duration_s:=0.0',
                             '-p', 'settle_s:=0.1'], tmp_path / 'bridge.log'))
         pub = node.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, t.control_qos())
@@ -179,7 +182,7 @@ def test_bridge_killed_the_ecu_falls_back_within_its_watchdog(tmp_path):
 
         node.create_subscription(Vector3Stamped, t.DAMPER_STATE, on_state, t.control_qos(),
                                  raw=True)
-        drive = start([sys.executable, '-m', 'mr_damper_bridge.lifecycle_drive', '/bridge_node',
+        drive = start([sys.executable, '-m', 'mr_damper_bridge.lifecycle_drive', '/bridge_process',
                        # a fresh machine compiles the bridge's kernels during configure
                        'configure', 'activate', '--timeout', '90'], tmp_path / 'drive.log')
         assert spin_for(executor, 120.0, lambda: len(answered) > 500), \

@@ -144,8 +144,8 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
         bridge['reconnect_period_s'] = 0.1
         start('bridge', node_command('bridge_node', bridge))
         drive = subprocess.run(node_command('lifecycle_drive', {})[:1] + [
-            '/bridge_node', 'configure', 'activate', '--timeout', '30'], env=env,
-            capture_output=True, text=True, timeout=60)
+            '/bridge_node', 'configure', 'activate', '--timeout', '90'], env=env,
+            capture_output=True, text=True, timeout=200)
         assert drive.returncode == 0, drive.stderr
         time.sleep(2.0)                              # running (peers, settle, then 1 s)
         os.killpg(procs['ecu'].pid, signal.SIGKILL)

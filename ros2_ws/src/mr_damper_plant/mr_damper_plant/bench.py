@@ -51,7 +51,8 @@ from .damper import BoucWenDamper, M_PER_MM
 from .params import DamperParams, load_damper, ParameterError
 
 __all__ = [
-    'BENCH_COLUMNS', 'PAPER_CURRENTS_A', 'PAPER_AMPLITUDES_MM', 'PAPER_FREQUENCIES_HZ',
+    'BENCH_COLUMNS', 'BENCH_LIMITS', 'check_bench_ranges', 'PAPER_CURRENTS_A',
+    'PAPER_AMPLITUDES_MM', 'PAPER_FREQUENCIES_HZ',
     'DEFAULT_SAMPLE_RATE_HZ', 'DEFAULT_CYCLES', 'FIG4_PNG', 'MANIFEST_JSON',
     'BenchDataError', 'BenchCondition', 'BenchRecord', 'bench_conditions', 'condition_name',
     'condition_seed', 'sine_stroke', 'run_condition', 'run_bench', 'write_bench_csv',
@@ -60,6 +61,14 @@ __all__ = [
 
 #: Exact CSV header, SI units, in this order.
 BENCH_COLUMNS = ('time_s', 'displacement_m', 'velocity_m_per_s', 'current_A', 'force_N')
+
+#: Magnitude beyond which a bench column is not a measurement of an MR damper but a
+#: corrupt or mis-scaled file (a force of 1e308 N, a stroke in millimetres under a metre header):
+#: an order of magnitude or more above any automotive damper bench, so that no real record
+#: is refused, yet far below where the identification's sums overflow.
+BENCH_LIMITS = {'time_s': 1e6, 'displacement_m': 1.0, 'velocity_m_per_s': 20.0,
+                'current_A': 50.0, 'voltage_V': 1000.0, 'force_N': 1e6}
+
 #: The paper's working conditions (section 2.1).
 PAPER_CURRENTS_A = (0.0, 0.25, 0.5, 0.75, 1.0)
 PAPER_AMPLITUDES_MM = (5.0, 10.0)
@@ -283,6 +292,38 @@ def write_bench_csv(path: str | Path, record: BenchRecord) -> Path:
     return path
 
 
+def check_bench_ranges(path: str | Path, names: Sequence[str], table: NDArray[np.float64]
+                       ) -> None:
+    """
+    Refuse a column whose magnitude exceeds :data:`BENCH_LIMITS`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, for the message.
+    names : sequence of str
+        Column names of ``table``, in order.
+    table : ndarray, shape (n_rows, len(names))
+        Finite values read from ``path``.
+
+    Raises
+    ------
+    BenchDataError
+        Naming the file, the column, the first offending file line and its value.
+
+    """
+    for j, name in enumerate(names):
+        limit = BENCH_LIMITS.get(name)
+        if limit is None:
+            continue
+        bad = np.flatnonzero(np.abs(table[:, j]) > limit)
+        if bad.size:
+            raise BenchDataError(
+                f'{path}: {name} = {table[bad[0], j]:.4g} at file line {bad[0] + 2} is beyond '
+                f'±{limit:g}, not a damper bench measurement ({bad.size} row(s)); check the '
+                f'units and repair the file')
+
+
 def read_bench_csv(path: str | Path) -> BenchRecord:
     """
     Read and validate one bench CSV.
@@ -290,7 +331,8 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
     The header must name every column of :data:`BENCH_COLUMNS` (any order;
     extra columns are ignored). Rejected, with :class:`BenchDataError`
     naming the file and the problem: a missing column, text that is not a
-    number, NaN or infinite values, fewer than 10 rows, time that is not
+    number, NaN or infinite values, a magnitude beyond :data:`BENCH_LIMITS`,
+    fewer than 10 rows, time that is not
     strictly increasing, a stroke that does not move, a current that is not
     constant (one file is one working condition) or negative.
 
@@ -328,6 +370,7 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
                              f'remove or repair them')
     if table.shape[0] < 10:
         raise BenchDataError(f'{path}: only {table.shape[0]} data row(s); need at least 10')
+    check_bench_ranges(path, BENCH_COLUMNS, table)
     time, stroke, rate, current, force = table.T
     steps = np.diff(time)
     if np.any(steps <= 0):

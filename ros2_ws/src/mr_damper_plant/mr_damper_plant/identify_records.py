@@ -86,7 +86,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
-from .bench import BenchDataError
+from .bench import BenchDataError, check_bench_ranges
 from .damper import M_PER_MM
 from .identify import _bounded_gram_solve, _lagrange, _quadratic_through, _to_jsonable
 from .kernels import z_step
@@ -166,7 +166,8 @@ def read_record_csv(path: str | Path) -> Record:
     ------
     BenchDataError
         Missing file or column, both or neither command column, text that is
-        not a number, NaN or infinite values, fewer than 10 rows, time not
+        not a number, NaN or infinite values, a magnitude beyond
+        :data:`~mr_damper_plant.bench.BENCH_LIMITS`, fewer than 10 rows, time not
         strictly increasing or not uniformly sampled, a stroke that does not
         move, a command that is mostly negative.
 
@@ -204,6 +205,7 @@ def read_record_csv(path: str | Path) -> Record:
                              f'file line {bad[0] + 2}); remove or repair them')
     if table.shape[0] < 10:
         raise BenchDataError(f'{path}: only {table.shape[0]} data row(s); need at least 10')
+    check_bench_ranges(path, names, table)
     time, stroke, rate, force, command = table.T
     steps = np.diff(time)
     if np.any(steps <= 0):

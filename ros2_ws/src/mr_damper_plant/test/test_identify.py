@@ -224,6 +224,22 @@ def _corrupt_nan(data: Path) -> None:
     _rewrite(path, ','.join(BENCH_COLUMNS), table)
 
 
+def _corrupt_huge_force(data: Path) -> None:
+    # Finite, so the NaN check passes it; before the range check it gave "NRMSE max inf %".
+    path = data / 'I1.00A_a05mm_f1.0Hz.csv'
+    table = _table(path)
+    table[7, 4] = 1e308
+    _rewrite(path, ','.join(BENCH_COLUMNS), table)
+
+
+def _corrupt_stroke_units(data: Path) -> None:
+    # A stroke written in millimetres under a metre header.
+    path = data / 'I0.50A_a05mm_f1.0Hz.csv'
+    table = _table(path)
+    table[:, 1] *= 1e3
+    _rewrite(path, ','.join(BENCH_COLUMNS), table)
+
+
 def _one_level(data: Path) -> None:
     for name in ('I0.00A_a05mm_f1.0Hz.csv', 'I1.00A_a05mm_f1.0Hz.csv'):
         (data / name).unlink()
@@ -247,11 +263,14 @@ def _missing(data: Path) -> None:
     (_corrupt_missing_column, 'missing column(s) current_A'),
     (_corrupt_time, 'time_s is not strictly increasing'),
     (_corrupt_nan, 'NaN'),
+    (_corrupt_huge_force, 'force_N = 1e+308 at file line 9 is beyond ±1e+06'),
+    (_corrupt_stroke_units, 'displacement_m = '),
     (_one_level, '1 current level(s) (0.5 A); the quadratic current laws'),
     (_two_levels, '2 current level(s) (0 A, 0.5 A)'),
     (_empty, 'no *.csv bench files'),
     (_missing, 'directory not found'),
-], ids=['missing-column', 'time', 'nan', 'one-level', 'two-levels', 'empty', 'missing-dir'])
+], ids=['missing-column', 'time', 'nan', 'huge-force', 'stroke-units', 'one-level', 'two-levels',
+        'empty', 'missing-dir'])
 def test_bad_input_exits_2_with_a_message(small_bench: Path, tmp_path: Path, capsys, corrupt,
                                           message: str) -> None:
     corrupt(small_bench)

@@ -100,6 +100,11 @@ def test_reader_clips_counts_and_refuses(tmp_path: Path) -> None:
         'jitter.csv': ('time_s,displacement_m,velocity_m_per_s,current_A,force_N',
                        np.column_stack([t + np.r_[0, 0.0004, np.zeros(198)], x, v, command, v]),
                        'not uniformly sampled'),
+        'huge.csv': ('time_s,displacement_m,velocity_m_per_s,current_A,force_N',
+                     np.column_stack([t, x, v, command, np.r_[np.zeros(50), 1e308, v[51:]]]),
+                     'force_N = 1e\\+308 at file line 52'),
+        'kilovolts.csv': ('time_s,displacement_m,velocity_m_per_s,voltage_V,force_N',
+                          np.column_stack([t, x, v, 1e4 * np.abs(command), v]), 'voltage_V = '),
     }
     for name, (header, table, message) in cases.items():
         folder = tmp_path / name.replace('.csv', '')

@@ -51,7 +51,7 @@ from .damper import BoucWenDamper, M_PER_MM
 from .params import DamperParams, load_damper, ParameterError
 
 __all__ = [
-    'BENCH_COLUMNS', 'BENCH_LIMITS', 'check_bench_ranges', 'PAPER_CURRENTS_A',
+    'BENCH_COLUMNS', 'BENCH_LIMITS', 'check_bench_ranges', 'read_columns', 'PAPER_CURRENTS_A',
     'PAPER_AMPLITUDES_MM', 'PAPER_FREQUENCIES_HZ',
     'DEFAULT_SAMPLE_RATE_HZ', 'DEFAULT_CYCLES', 'FIG4_PNG', 'MANIFEST_JSON',
     'BenchDataError', 'BenchCondition', 'BenchRecord', 'bench_conditions', 'condition_name',
@@ -324,6 +324,51 @@ def check_bench_ranges(path: str | Path, names: Sequence[str], table: NDArray[np
                 f'units and repair the file')
 
 
+def read_columns(path: Path, header: Sequence[str], names: Sequence[str]
+                 ) -> NDArray[np.float64]:
+    """
+    Read the columns ``names`` of a bench or record CSV whose header is ``header``.
+
+    Checks shared by every bench reader: numbers only, finite, at least 10 rows,
+    magnitudes within :data:`BENCH_LIMITS`, ``time_s`` strictly increasing.
+
+    Returns
+    -------
+    ndarray, shape (n_rows, len(names))
+        In the order of ``names``.
+
+    Raises
+    ------
+    BenchDataError
+        Naming the file, the problem and the first offending file line.
+
+    """
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore', UserWarning)  # "no data": reported below instead
+            table = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2,
+                               usecols=[header.index(name) for name in names])
+    except ValueError as exc:
+        raise BenchDataError(f'{path}: a row is not {len(header)} comma-separated numbers '
+                             f'({exc})') from None
+    bad_rows = np.flatnonzero(~np.all(np.isfinite(table), axis=1))
+    if bad_rows.size:
+        rows = ', '.join(str(r + 2) for r in bad_rows[:5])  # +2: 1-based, after the header
+        raise BenchDataError(f'{path}: {bad_rows.size} row(s) hold NaN or infinite values '
+                             f'(file line(s) {rows}{", ..." if bad_rows.size > 5 else ""}); '
+                             f'remove or repair them')
+    if table.shape[0] < 10:
+        raise BenchDataError(f'{path}: only {table.shape[0]} data row(s); need at least 10')
+    check_bench_ranges(path, names, table)
+    time = table[:, names.index('time_s')]
+    steps = np.diff(time)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0))
+        raise BenchDataError(f'{path}: time_s is not strictly increasing (file line {k + 3}: '
+                             f'{time[k + 1]:.6g} s after {time[k]:.6g} s)')
+    return table
+
+
 def read_bench_csv(path: str | Path) -> BenchRecord:
     """
     Read and validate one bench CSV.
@@ -354,29 +399,8 @@ def read_bench_csv(path: str | Path) -> BenchRecord:
         raise BenchDataError(
             f'{path}: missing column(s) {", ".join(missing)}; the header must name '
             f'{",".join(BENCH_COLUMNS)} (found {",".join(header) or "an empty line"})')
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter('ignore', UserWarning)  # "no data": reported below instead
-            table = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2,
-                               usecols=[header.index(name) for name in BENCH_COLUMNS])
-    except ValueError as exc:
-        raise BenchDataError(f'{path}: a row is not {len(header)} comma-separated numbers '
-                             f'({exc})') from None
-    bad_rows = np.flatnonzero(~np.all(np.isfinite(table), axis=1))
-    if bad_rows.size:
-        rows = ', '.join(str(r + 2) for r in bad_rows[:5])  # +2: 1-based, after the header
-        raise BenchDataError(f'{path}: {bad_rows.size} row(s) hold NaN or infinite values '
-                             f'(file line(s) {rows}{", ..." if bad_rows.size > 5 else ""}); '
-                             f'remove or repair them')
-    if table.shape[0] < 10:
-        raise BenchDataError(f'{path}: only {table.shape[0]} data row(s); need at least 10')
-    check_bench_ranges(path, BENCH_COLUMNS, table)
+    table = read_columns(path, header, BENCH_COLUMNS)
     time, stroke, rate, current, force = table.T
-    steps = np.diff(time)
-    if np.any(steps <= 0):
-        k = int(np.argmax(steps <= 0))
-        raise BenchDataError(f'{path}: time_s is not strictly increasing (file line {k + 3}: '
-                             f'{time[k + 1]:.6g} s after {time[k]:.6g} s)')
     if not np.ptp(stroke) > 0:
         raise BenchDataError(f'{path}: displacement_m does not change; nothing to identify')
     level = float(np.median(current))

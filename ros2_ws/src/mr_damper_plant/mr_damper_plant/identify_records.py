@@ -78,7 +78,6 @@ import math
 from pathlib import Path
 import time as _time
 from typing import Any, Sequence
-import warnings
 
 from numba import njit
 import numpy as np
@@ -86,7 +85,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
-from .bench import BenchDataError, check_bench_ranges
+from .bench import BenchDataError, read_columns
 from .damper import M_PER_MM
 from .identify import _bounded_gram_solve, _lagrange, _quadratic_through, _to_jsonable
 from .kernels import z_step
@@ -191,27 +190,9 @@ def read_record_csv(path: str | Path) -> Record:
                              f'voltage_V; found both')
     kind = commands[0]
     names = RECORD_COLUMNS + (kind,)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter('ignore', UserWarning)
-            table = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2,
-                               usecols=[header.index(n) for n in names])
-    except ValueError as exc:
-        raise BenchDataError(f'{path}: a row is not {len(header)} comma-separated numbers '
-                             f'({exc})') from None
-    bad = np.flatnonzero(~np.all(np.isfinite(table), axis=1))
-    if bad.size:
-        raise BenchDataError(f'{path}: {bad.size} row(s) hold NaN or infinite values (first at '
-                             f'file line {bad[0] + 2}); remove or repair them')
-    if table.shape[0] < 10:
-        raise BenchDataError(f'{path}: only {table.shape[0]} data row(s); need at least 10')
-    check_bench_ranges(path, names, table)
+    table = read_columns(path, header, names)
     time, stroke, rate, force, command = table.T
     steps = np.diff(time)
-    if np.any(steps <= 0):
-        k = int(np.argmax(steps <= 0))
-        raise BenchDataError(f'{path}: time_s is not strictly increasing (file line {k + 3}: '
-                             f'{time[k + 1]:.6g} s after {time[k]:.6g} s)')
     dt = float(np.median(steps))
     if np.max(np.abs(steps - dt)) > _DT_TOLERANCE * dt:
         raise BenchDataError(f'{path}: time_s is not uniformly sampled (steps '

@@ -147,31 +147,80 @@ def _cache_dir() -> Path:
     return Path(os.environ.get('XDG_CACHE_HOME', Path.home() / '.cache')) / 'mrsus'
 
 
+#: Grid points (row, column fractions of the grid) a cached surface is re-evaluated at by
+#: scikit-fuzzy before use: corners, centre and interior points (about 0.1 s in all).
+_SPOT_CHECK = tuple((a, b) for a in (0.0, 0.13, 0.37, 0.5, 0.71, 1.0)
+                    for b in (0.0, 0.29, 0.5, 0.83, 1.0))
+_SPOT_TOLERANCE = 1e-9
+
+
+def _content_sha256(values: NDArray[np.float64]) -> str:
+    return hashlib.sha256(np.ascontiguousarray(values, dtype='<f8').tobytes()).hexdigest()
+
+
+def _verified_cache(path: Path, points: int, full_range: bool,
+                    grid: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    """
+    Return the cached surface at ``path`` if it passes every check, else None (warned).
+
+    Checks, in order: the ``.npy`` loads without pickles with the right shape and
+    finite values; its content's SHA-256 equals the one written beside it
+    (``.sha256``), so a truncated, corrupted or edited file is refused; and
+    scikit-fuzzy itself, re-evaluated at :data:`_SPOT_CHECK` grid points, gives the
+    cached values, so a file that is self-consistent but not this system's surface
+    is refused too.
+    """
+    if not path.exists():
+        return None
+    try:
+        cached = np.load(path, allow_pickle=False)
+        digest = path.with_suffix('.sha256').read_text(encoding='ascii').strip()
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        problem = f'unreadable ({type(exc).__name__})'
+    else:
+        if cached.shape != (points, points) or cached.dtype != np.float64:
+            problem = f'shape {cached.shape} {cached.dtype}, expected ({points}, {points})'
+        elif not np.all(np.isfinite(cached)):
+            problem = 'non-finite values'
+        elif _content_sha256(cached) != digest:
+            problem = 'content does not match its SHA-256'
+        else:
+            rows = [round(a * (points - 1)) for a, _ in _SPOT_CHECK]
+            cols = [round(b * (points - 1)) for _, b in _SPOT_CHECK]
+            fresh = skfuzzy_output(grid[rows], grid[cols], full_range)
+            error = float(np.max(np.abs(fresh - cached[rows, cols])))
+            if error <= _SPOT_TOLERANCE:
+                return cached
+            problem = f'differs from scikit-fuzzy by {error:.3g} at a checked point'
+    warnings.warn(f'fuzzy surface cache {path}: {problem}; rebuilding it', stacklevel=3)
+    return None
+
+
 @lru_cache(maxsize=4)
 def default_surface(points: int = SURFACE_POINTS, full_range: bool = False) -> FuzzySurface:
     """
     Return the scikit-fuzzy system evaluated once on a ``points`` x ``points`` grid.
 
     Building takes 2-9 s, so the values are kept in ``$XDG_CACHE_HOME/mrsus``
-    (a plain ``.npy``, keyed by a hash of the rules, the sets and the
-    scikit-fuzzy version); a missing, unreadable or mismatched cache is rebuilt.
+    (a plain ``.npy`` and its content's SHA-256 beside it, keyed by a hash of the
+    rules, the sets and the scikit-fuzzy version). A cached copy is verified before
+    use (:func:`_verified_cache`); a missing, unreadable, mismatched or tampered one is
+    rebuilt, with a warning for all but a missing one.
     """
     grid = np.linspace(-1.0, 1.0, points)
     path = _cache_dir() / f'fuzzy_surface_{_definition_key(points, full_range)}.npy'
-    values = None
-    try:
-        cached = np.load(path, allow_pickle=False)
-        if cached.shape == (points, points) and np.all(np.isfinite(cached)):
-            values = cached
-    except (OSError, ValueError):
-        pass
+    values = _verified_cache(path, points, full_range, grid)
     if values is None:
         body, relative = np.meshgrid(grid, grid, indexing='ij')
-        values = skfuzzy_output(body, relative, full_range)
+        values = np.asarray(skfuzzy_output(body, relative, full_range), dtype=np.float64)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             temporary = path.with_suffix(f'.{os.getpid()}.tmp.npy')
             np.save(temporary, values)
+            digest = path.with_suffix(f'.{os.getpid()}.tmp.sha256')
+            digest.write_text(_content_sha256(values) + '\n', encoding='ascii')
+            # The digest lands first: a reader between the two sees a mismatch and rebuilds.
+            os.replace(digest, path.with_suffix('.sha256'))
             os.replace(temporary, path)
         except OSError:
             pass  # a read-only home only costs the rebuild next time

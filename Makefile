@@ -43,7 +43,7 @@ $(BUILD_STAMP): $(VENV_STAMP) $(PKG_FILES)
 DEMO_ARGS ?= --gains-profile paper_calibrated --laws passive,skyhook,fuzzy,band_skyhook
 demo: setup
 	$(ENV)
-	run_graph $(DEMO_ARGS) $(if $(OUT),--out $(OUT),)
+	run_graph $(DEMO_ARGS) --force $(if $(OUT),--out $(OUT),)
 
 # Each package's test/ folder, linters included (the same tests `colcon test` runs).
 test: setup
@@ -53,7 +53,7 @@ test: setup
 STUDY_ARGS ?=
 study: setup
 	$(ENV)
-	run_study $(STUDY_ARGS) $(if $(OUT),--out $(OUT),)
+	run_study $(STUDY_ARGS) --force $(if $(OUT),--out $(OUT),)
 
 bench: setup
 	$(ENV)

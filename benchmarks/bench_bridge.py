@@ -84,7 +84,7 @@ def _graph(args, out_dir):
         cmd = [sys.executable, '-m', 'mr_suspension_control.run_graph', '--plant', 'bridge',
                '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
                '--gains-profile', args.profile, '--seed', '0', '--sensor-seed', '1000',
-               '--out', str(folder), *extra]
+               '--out', str(folder), '--force', *extra]  # refreshes its own results
         print(' '.join(cmd[1:]), flush=True)
         subprocess.run(cmd, check=True)
         results[mode] = json.loads((folder / 'summary.json').read_text())

@@ -187,7 +187,8 @@ def separate(cfg, domain: int, work: Path, tag: str | None = None,
     tag = tag or f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
     stats = work / f'{tag}.json'
     extra = {node: dict(p) for node, p in cfg.extra.items()}
-    extra.setdefault('plant_node', {})['stats_file'] = str(stats)
+    # The bench owns its work folder: a repeat replaces its own earlier file.
+    extra.setdefault('plant_node', {}).update({'stats_file': str(stats), 'overwrite': True})
     cfg = replace(cfg, extra=extra)
     logs = work / 'logs' / tag
     plant_log = logs / f'{cfg.law}_plant_node.log'
@@ -278,7 +279,7 @@ def live_view_cost(args, domain: int) -> dict:
         work = Path(tmp)
         cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=args.realtime_s,
                           settle_s=0.2, command_timeout_ms=20.0, loop_rate_hz=1000.0,
-                          realtime=dict(RT_OPTIONS), record=str(work / 'a.mcap'))
+                          realtime=dict(RT_OPTIONS), record=str(work / 'a' / 'a.mcap'))
         print('realtime, 3 processes + recorder, 1 kHz, options on, no live view ...',
               flush=True)
         cases['realtime_3proc_1khz_rt'] = separate(cfg, domain, work, 'no_live')
@@ -291,7 +292,7 @@ def live_view_cost(args, domain: int) -> dict:
         client.start()
         try:
             cases['realtime_3proc_1khz_rt_live'] = separate(
-                replace(cfg, record=str(work / 'b.mcap')), domain, work, 'live')
+                replace(cfg, record=str(work / 'b' / 'b.mcap')), domain, work, 'live')
         finally:
             live.send_signal(2)
             live.wait(10)
@@ -368,7 +369,7 @@ def main(argv=None) -> dict:
         print('lockstep, 1 process ...', flush=True)
         cases['lockstep_1proc'] = in_process(ls)
         print('lockstep, 1 process, with the recorder ...', flush=True)
-        cases['lockstep_1proc_recorded'] = in_process(replace(ls, record=str(work / 'ls.mcap')))
+        cases['lockstep_1proc_recorded'] = in_process(replace(ls, record=str(work / 'ls' / 'ls.mcap')))
         print('lockstep, 1 process, passive law (no inverse; messaging cost only) ...',
               flush=True)
         cases['lockstep_1proc_passive'] = in_process(replace(ls, law='passive',
@@ -386,7 +387,7 @@ def main(argv=None) -> dict:
             print('realtime, 3 processes + recorder, 1 kHz, realtime options on ...',
                   flush=True)
             cases['realtime_3proc_1khz_rt'] = separate(
-                replace(rt_on, record=str(work / 'rt.mcap')), domain, work, 'rt')
+                replace(rt_on, record=str(work / 'rt' / 'rt.mcap')), domain, work, 'rt')
             for name, cfg in (('realtime_3proc_1khz_loaded', layout),
                               ('realtime_3proc_1khz_loaded_rt', rt_on)):
                 print(f'realtime, 3 processes + recorder, 1 kHz, two CPU burners, options '
@@ -394,7 +395,7 @@ def main(argv=None) -> dict:
                 # The recorder runs at normal priority beside the burners, off the loop's
                 # path; what it loses there is reported, not fatal to the case.
                 with CpuLoad(2, args.realtime_s + 40.0) as load:
-                    cases[name] = separate(replace(cfg, record=str(work / f'{name}.mcap')),
+                    cases[name] = separate(replace(cfg, record=str(work / name / f'{name}.mcap')),
                                            domain, work, name, tolerate=('recorder_node',))
                 cases[name]['loop_load'] = load.describe()
                 figures['loop_load'] = load.describe()

@@ -52,7 +52,8 @@ def run_case(name: str, out_dir: Path) -> dict:
         case_dir = out_dir / name
         started = time.perf_counter()
         code = main(['--data', str(data), '--out', str(case_dir / 'damper.yaml'), '--model',
-                     'both', '--holdout', 'tail:0.3', '--plot', str(case_dir), '--seed', '0'])
+                     'both', '--holdout', 'tail:0.3', '--plot', str(case_dir), '--seed', '0',
+                     '--force'])  # the bench's own folder: a rerun replaces its result
         wall = time.perf_counter() - started
     if code != 0:
         raise SystemExit(f'{name}: identify_damper exited {code}')

@@ -20,7 +20,8 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from . import safe_yaml
 
 __all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters',
-           'existing_file', 'node_key_matches', 'check_params_file_keys', 'params_files']
+           'existing_file', 'node_key_matches', 'check_params_file_keys', 'params_files',
+           'OVERWRITE', 'output_file']
 
 
 class NodeParameterError(ValueError):
@@ -134,6 +135,25 @@ def check_unknown_parameters(node: Any, argv: Sequence[str] | None = None) -> No
         raise NodeParameterError(
             f'parameter(s) {unknown} given but {node.get_name()} has no such parameter; '
             f'it takes: {", ".join(sorted(declared))}')
+
+
+#: Every node that writes files takes this: an existing output is refused unless it is true.
+OVERWRITE = Param('overwrite', False, 'replace output files that exist (by default a node '
+                  'refuses to start rather than overwrite one)')
+
+
+def output_file(name: str, value: str, overwrite: bool) -> Path:
+    """
+    Check file parameter ``name`` = ``value`` before the node does any work.
+
+    Raises :class:`NodeParameterError` if the file exists and ``overwrite`` is false
+    (:data:`OVERWRITE`), or it cannot be a file.
+    """
+    from .outputs import check_output_file
+    try:
+        return check_output_file(value, overwrite, how='-p overwrite:=true')
+    except ValueError as exc:
+        raise NodeParameterError(f"parameter '{name}' = {value!r} is not allowed: {exc}") from None
 
 
 def existing_file(name: str, value: str, what: str = 'file') -> Path | None:

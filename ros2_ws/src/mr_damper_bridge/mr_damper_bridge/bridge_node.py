@@ -101,6 +101,7 @@ BRIDGE_PARAMS = (
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
              range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "write the final report as JSON here ('' = no)"),
+    cp.OVERWRITE,
 ) + REALTIME_PARAMS
 
 _IDLE, _WAITING, _RUNNING, _DONE = 'idle', 'waiting', 'running', 'done'
@@ -159,6 +160,8 @@ class BridgeNode(LifecycleNode):
         super().__init__(node_name, **kwargs)
         p = cp.declare_parameters(self, BRIDGE_PARAMS)
         cp.check_unknown_parameters(self)
+        if p['stats_file']:  # refused before any work, not after the run
+            cp.output_file('stats_file', p['stats_file'], p['overwrite'])
         self.params = p
         self.lockstep = p['mode'] == 'lockstep'
         rate = p['loop_rate_hz']

@@ -44,6 +44,7 @@ import sys
 from typing import Iterable, Sequence
 import warnings
 
+from mr_common.outputs import check_output_dir
 import numpy as np
 from numpy.typing import NDArray
 
@@ -585,6 +586,8 @@ def _parser() -> argparse.ArgumentParser:
                     '(5 currents x 2 amplitudes x 3 frequencies), one CSV each, and the '
                     'Figure 4 loops.')
     parser.add_argument('--out', required=True, type=Path, help='output directory')
+    parser.add_argument('--force', action='store_true',
+                        help='overwrite the files of an earlier run in --out')
     parser.add_argument('--noise-N', type=float, default=0.0,
                         help='standard deviation of Gaussian force noise, N (default 0)')
     parser.add_argument('--seed', type=int, default=0, help='noise seed (default 0)')
@@ -610,10 +613,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         params = load_damper(args.damper)
+        conditions = bench_conditions(args.currents_A, args.amplitudes_mm, args.frequencies_hz)
+        check_output_dir(args.out, args.force, [f'{c.name}.csv' for c in conditions]
+                         + [FIG4_PNG, MANIFEST_JSON])
         paths = write_bench(args.out, params, noise_N=args.noise_N, seed=args.seed,
                             sample_rate_hz=args.rate_hz, cycles=args.cycles,
-                            conditions=bench_conditions(args.currents_A, args.amplitudes_mm,
-                                                        args.frequencies_hz))
+                            conditions=conditions)
     except (ParameterError, ValueError, OSError) as exc:
         print(f'damper_bench: {exc}', file=sys.stderr)
         return 2

@@ -34,6 +34,7 @@ from pathlib import Path
 import sys
 from typing import Sequence
 
+from mr_common.outputs import check_output_dir
 import numpy as np
 from numpy.typing import NDArray
 
@@ -151,6 +152,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='damper_bench_records',
                                      description=__doc__.strip().splitlines()[0])
     parser.add_argument('--out', required=True, type=Path, help='output directory')
+    parser.add_argument('--force', action='store_true',
+                        help='overwrite the files of an earlier run in --out')
     parser.add_argument('--damper', type=Path, default=None, help='damper YAML (the truth)')
     parser.add_argument('--truth', choices=('spencer', 'bouc_wen'), default='spencer',
                         help='built-in truth when no --damper: Spencer 1997 or the paper in V')
@@ -177,6 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ValueError(f'--{name.replace("_", "-")} must be > 0')
         record, _ = synthetic_record(truth, args.duration_s, args.rate_hz, args.amplitude_mm,
                                      args.v_max, args.noise, seed=args.seed, name='record')
+        check_output_dir(args.out, args.force, ('record.csv', 'record_manifest.json'))
         args.out.mkdir(parents=True, exist_ok=True)
         path = write_record_csv(args.out / 'record.csv', record)
         (args.out / 'record_manifest.json').write_text(json.dumps({

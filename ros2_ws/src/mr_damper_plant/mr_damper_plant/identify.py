@@ -99,6 +99,7 @@ import sys
 import time as _time
 from typing import Any, Sequence
 
+from mr_common.outputs import check_output_dir, check_output_file
 from numba import njit
 import numpy as np
 from numpy.typing import NDArray
@@ -959,6 +960,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--data', required=True, type=Path, help='directory of bench CSVs')
     parser.add_argument('--out', required=True, type=Path, help='damper YAML to write')
     parser.add_argument('--plot', type=Path, default=None, help='directory for the PNG plots')
+    parser.add_argument('--force', action='store_true',
+                        help='overwrite --out, its report and the plots if they exist')
     parser.add_argument('--holdout', default='auto',
                         help='held-out check: auto (condition sets: largest amplitude; records: '
                              'tail:0.3), amplitude, frequency, none, or tail:F (fit on the first '
@@ -984,6 +987,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from . import identify_records as records_mod
         mode, _ = records_mod.parse_holdout(args.holdout)
+        check_output_file(args.out, args.force)
+        check_output_file(args.out.with_name(args.out.stem + '_report.json'), args.force)
+        if args.plot is not None:
+            check_output_dir(args.plot, args.force, ('fig7_identified_loops.png',
+                                                     'fig8_holdout_loops.png', 'heldout_*.png'))
         records = records_mod.load_records(args.data)
         # Today's path for what it was built for: constant-current conditions, Bouc-Wen.
         if (records_mod.is_condition_set(records) and args.model in (None, 'bouc_wen')

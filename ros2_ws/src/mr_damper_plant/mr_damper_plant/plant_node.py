@@ -107,6 +107,7 @@ PLANT_PARAMS = (
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
              range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON to this file ('' = no)"),
+    cp.OVERWRITE,
     cp.Param('publish_clock', 'auto', 'lockstep: publish the absolute /clock (auto: only in the '
              'root namespace, since /clock must have one publisher and a namespaced plant is one '
              'corner of a car)', choices=('auto', 'true', 'false')),
@@ -131,6 +132,8 @@ class PlantNode(Node):
         super().__init__(node_name, **kwargs)
         p = cp.declare_parameters(self, PLANT_PARAMS)
         cp.check_unknown_parameters(self)
+        if p['stats_file']:  # refused before any work, not after the run
+            cp.output_file('stats_file', p['stats_file'], p['overwrite'])
         self.params = p
         try:
             damper = BoucWenDamper(load_damper(cp.existing_file('damper_yaml', p['damper_yaml'])))

@@ -53,6 +53,7 @@ class GraphConfig:
     quarter_car_yaml: str | None = None
     with_inverse: bool = False           #: start the inverse node for a current law too
     settle_s: float | None = None
+    overwrite: bool = False              #: the recorder may replace an existing ``record``
     #: realtime options (mr_common.runner.REALTIME_PARAMS) of the loop nodes, not the recorder
     realtime: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)  #: node -> params
@@ -150,6 +151,7 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
         out['inverse_node'] = inverse
     if cfg.record is not None:
         recorder.update({'output': str(cfg.record), 'stop_on_complete': True,
+                         'overwrite': bool(cfg.overwrite),
                          # lockstep: log time = simulated time, as rosbag2 with sim time
                          'time_source': 'clock' if cfg.mode == 'lockstep' else 'wall',
                          'run_metadata': json.dumps(run_metadata(cfg, out), sort_keys=True)})
@@ -241,7 +243,7 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
         if recorder is not None:
             recorder.finish()
             rec_counts = recorder.counts()
-            rec_counts['missing'] = sum(recorder.missing().values())
+            rec_counts['missing'] = recorder.missing_count()  # or 'unknown'
         return GraphResult(config=cfg, plant=plant.report(), controller=controller.report(),
                            inverse=None if inv is None else inv.report(), recorder=rec_counts,
                            published=published, wall_s=time.monotonic() - t0,

@@ -33,17 +33,29 @@ and ``ros2 bag play`` take: keep one recording per folder.
 With ``stop_on_complete`` the node ends by itself once the plant's final
 diagnostics have arrived and every message the plant says it published has
 been received (then ``quiet_s`` without traffic), or after
-``complete_timeout_s`` (exit status 1 if messages are missing).
+``complete_timeout_s`` (exit status 1 if messages are missing). Every wait is
+bounded: a plant that disappears from the graph without a final report (killed,
+crashed) ends the recording ``complete_timeout_s`` later, with exit status 1 and
+``missing`` recorded as ``unknown`` (what the plant published is not known, so
+no count is claimed).
+
+An existing ``output`` (or the ``metadata.yaml`` beside it) is refused unless
+``overwrite`` is true. Write and flush errors (a full disk, a removed folder) are
+logged at most once a second with the number suppressed; failing for
+``io_give_up_s`` without a success ends the node with exit status 1, the file
+finished as far as the sink allows.
 """
 from __future__ import annotations
 
 from datetime import datetime
 import json
+from pathlib import Path
 import sys
 import time
 from typing import Any, Callable
 
 from mr_common import diagnostics as diag
+from mr_common import outputs
 from mr_common import params as cp
 from mr_common import runner
 from mr_common import topics as t
@@ -80,7 +92,12 @@ RECORDER_PARAMS = (
              "in metadata.yaml's custom_data ('' = none)"),
     cp.Param('bag_metadata', True, 'write the rosbag2 metadata.yaml beside the finished MCAP '
              '(the folder becomes a bag)'),
+    cp.Param('io_give_up_s', 5.0, 'end the node (exit 1) when writing has failed this long '
+             'without a success (s)', range=(0.1, 3600.0)),
+    cp.OVERWRITE,
 )
+#: How often the graph is looked at for the plant while waiting for its final report (s).
+_PLANT_WATCH_PERIOD_S = 0.25
 
 
 class RecorderNode(Node):
@@ -97,6 +114,14 @@ class RecorderNode(Node):
                 f"parameter 'topics' = {unknown!r} is not allowed: each one of "
                 f"[{', '.join(topic.name for topic in t.TOPICS)}]")
         output = p['output'] or datetime.now().strftime('mrsus_%Y%m%d_%H%M%S.mcap')
+        cp.output_file('output', output, p['overwrite'])
+        if p['bag_metadata']:
+            beside = Path(output).expanduser().parent / 'metadata.yaml'
+            if beside.exists() and not p['overwrite']:
+                raise cp.NodeParameterError(
+                    f"parameter 'output' = {output!r} is not allowed: {beside} exists (another "
+                    'bag in this folder); keep one recording per folder, or pass '
+                    '-p overwrite:=true')
         try:
             self.writer = McapWriter(output, compression=p['compression'],
                                      chunk_size=p['chunk_size_kib'] * 1024)
@@ -111,6 +136,14 @@ class RecorderNode(Node):
         self._last_rx_ns = time.monotonic_ns()
         self._expected: dict[str, int] | None = None
         self._complete_ns: int | None = None
+        self._io = outputs.FailureThrottle(period_s=1.0, give_up_s=p['io_give_up_s'])
+        self.io_failed = False   #: writing gave up (io_give_up_s of failures)
+        # The plant, watched on the graph: seen once, then gone -> stop without its report.
+        self._plant_topic = self.resolve_topic_name(t.BODY_ACCELERATION)
+        self._plant_seen = False
+        self._plant_gone_ns: int | None = None
+        self._next_watch_ns = 0
+        self.missing_unknown = False  #: ended without the plant's final report
         self.done = Future()
         self.exit_code = 0
         self._finished = False
@@ -179,10 +212,11 @@ class RecorderNode(Node):
                 write(channel[0], data, self._sim_ns if self._use_clock else now, now)
             except Exception as exc:  # noqa: BLE001 - count it, keep recording the rest
                 self.failed += 1
-                self.get_logger().error(f'{topic}: write failed: {exc}')
+                self._io_failure(f'{topic}: write failed', exc)
                 return
+            self._io.ok()
             written[topic] += 1
-            if diagnostics and self.params['stop_on_complete']:
+            if diagnostics:
                 self._on_diagnostics(data)
 
         return on_message
@@ -208,19 +242,74 @@ class RecorderNode(Node):
         try:
             self.writer.flush()
         except Exception as exc:  # noqa: BLE001 - keep recording; the next flush may work
-            self.get_logger().error(f'flush failed: {exc}')
+            self._io_failure('flush failed', exc)
+        else:
+            self._io.ok()
+
+    def _io_failure(self, what: str, exc: BaseException) -> None:
+        verdict = self._io.failed()
+        if verdict == 'report':
+            quiet = self._io.take_suppressed()
+            more = f' ({quiet} more failures since the last report)' if quiet else ''
+            self.get_logger().error(f'{what}: {str(exc)[:200]}{more}')
+        elif verdict == 'give_up' and not self.done.done():
+            self.io_failed = True
+            self.exit_code = 1
+            self.get_logger().error(
+                f"{self.output}: writing has failed for {self.params['io_give_up_s']:g} s "
+                f'({self._io.failures} failures, last: {str(exc)[:200]}); stopping. Free the '
+                'disk or fix the folder and record again')
+            self.done.set_result(1)
 
     def missing(self) -> dict[str, int]:
-        """Messages the plant published that have not arrived (after its final report)."""
+        """
+        Messages the plant published that have not arrived (after its final report).
+
+        Empty before the final report; see :attr:`missing_unknown` for a run that ended
+        without one.
+        """
         if self._expected is None:
             return {}
         return {name: n - self.received.get(name, 0) for name, n in self._expected.items()
                 if name in self.received and self.received[name] < n}
 
+    def missing_count(self) -> int | str:
+        """Messages missing in all, or ``'unknown'`` while no final report has come."""
+        return 'unknown' if self._expected is None else sum(self.missing().values())
+
+    def _watch_plant(self, now: int) -> None:
+        """Before the final report: end ``complete_timeout_s`` after the plant left."""
+        if now < self._next_watch_ns:
+            return
+        self._next_watch_ns = now + int(_PLANT_WATCH_PERIOD_S * 1e9)
+        try:
+            present = self.count_publishers(self._plant_topic) > 0
+        except Exception:  # noqa: BLE001 - the context is going down
+            return
+        if present:
+            self._plant_seen, self._plant_gone_ns = True, None
+        elif self._plant_seen and self._plant_gone_ns is None:
+            self._plant_gone_ns = now
+            self.get_logger().warning(
+                f'the plant left the graph ({self._plant_topic} has no publisher) without a '
+                f"final report; stopping in {self.params['complete_timeout_s']:g} s unless it "
+                'comes back')
+        if (self._plant_gone_ns is not None
+                and now - self._plant_gone_ns > self.params['complete_timeout_s'] * 1e9):
+            self.missing_unknown = True
+            self.exit_code = 1
+            self.get_logger().error(
+                'the plant is gone and sent no final report: the recording may be incomplete '
+                "and how much is missing is unknown ('missing: unknown' in the file)")
+            self.done.set_result(1)
+
     def _check_complete(self) -> None:
-        if self._complete_ns is None or self.done.done():
+        if self.done.done():
             return
         now = time.monotonic_ns()
+        if self._complete_ns is None:
+            self._watch_plant(now)
+            return
         missing = self.missing()
         if not missing and now - self._last_rx_ns >= self.params['quiet_s'] * 1e9:
             self.done.set_result(0)
@@ -246,8 +335,10 @@ class RecorderNode(Node):
         if self._flush_timer is not None:
             self._flush_timer.cancel()
         counts = self.counts()
-        missing = self.missing()
-        counts['missing'] = sum(missing.values())
+        # Without the plant's final report nothing says what was published: no count.
+        counts['missing'] = self.missing_count()
+        if self.io_failed:
+            counts['io_failed'] = 'true'
         self.writer.add_metadata(RECORDER_METADATA, counts)
         run = {k: v if isinstance(v, str) else json.dumps(v, sort_keys=True)
                for k, v in self.run_metadata.items()}

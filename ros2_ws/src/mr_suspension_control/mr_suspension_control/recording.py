@@ -36,6 +36,7 @@ import re
 import sys
 from typing import Any, IO, Iterable, Iterator, Mapping
 
+from mr_common.outputs import check_output_file
 import numpy as np
 
 __all__ = [
@@ -559,9 +560,17 @@ def recover_main(argv: list[str] | None = None) -> int:
     parser.add_argument('input', type=Path, help='the truncated .mcap')
     parser.add_argument('output', type=Path, help='the .mcap to write')
     parser.add_argument('--compression', default='zstd', choices=('zstd', 'lz4', 'none'))
+    parser.add_argument('--force', action='store_true', help='overwrite OUT if it exists')
     args = parser.parse_args(argv)
     if not args.input.is_file():
         print(f'recover_mcap: error: {args.input}: no such file', file=sys.stderr)
+        return 2
+    try:
+        check_output_file(args.output, args.force)
+        if args.output.resolve() == args.input.resolve():
+            raise ValueError('OUT is IN; write the recovered file beside the damaged one')
+    except ValueError as exc:
+        print(f'recover_mcap: error: {exc}', file=sys.stderr)
         return 2
     try:
         report = recover(args.input, args.output, args.compression)

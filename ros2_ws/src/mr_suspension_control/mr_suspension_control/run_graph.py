@@ -44,6 +44,7 @@ import sys
 import time
 from typing import Any
 
+from mr_common.outputs import check_output_dir, OutputExists
 from mr_damper_plant.params import ParameterError
 
 from .gains import tuned_defaults
@@ -223,7 +224,9 @@ def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:
                      'realtime': {k[3:]: v for k, v in loop.items() if k.startswith('rt_')}},
             'recorder': {'received': int(rec.get('received', -1)),
                          'written': int(rec.get('written', -1)),
-                         'missing': int(rec.get('missing', -1))},
+                         # 'unknown' when the plant's final report never came
+                         'missing': (int(rec['missing']) if str(rec.get('missing', '')).isdigit()
+                                     else rec.get('missing', 'unknown'))},
             'recording': str(path),
         }
     passive = laws.get('passive')
@@ -385,6 +388,8 @@ def main(argv: list[str] | None = None) -> int:
         'record every topic to MCAP and compare the laws from the recordings.')
     parser.add_argument('--out', type=Path, default=Path('results/demo'),
                         help='output directory (default: results/demo)')
+    parser.add_argument('--force', action='store_true',
+                        help='overwrite the files of an earlier run in --out')
     parser.add_argument('--laws', default='passive,skyhook,fuzzy',
                         help=f'comma-separated laws, of {",".join(NODE_LAWS)} '
                         f'({", ".join(f"{a} = {n}" for a, n in ALIASES.items())})')
@@ -463,7 +468,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f'run_graph: error: the force laws need the inverse model: {why}', file=sys.stderr)
         return 2
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    try:  # before any node starts: an earlier run's files are never replaced unasked
+        check_output_dir(out, args.force, ('summary.json', 'runs.png', 'spectra.png',
+                                           *(f'{law}/{law}.mcap' for law in laws),
+                                           *(f'{law}/metadata.yaml' for law in laws)))
+        out.mkdir(parents=True, exist_ok=True)
+    except (OutputExists, OSError, ValueError) as exc:
+        parser.error(' '.join(str(exc).split()))
     how = 'composed in one process' if args.composed else 'one process per node'
     print(f'run_graph: mode {args.mode} at {rate:g} Hz ({how}), {args.duration:g} s of '
           f'{args.road} per law, seed {args.seed}; laws {", ".join(laws)}; ROS domain {domain}')
@@ -478,7 +489,7 @@ def main(argv: list[str] | None = None) -> int:
         print('  realtime: steady-clock plant timer; loop figures are achieved rate, round '
               'trip and stale commands')
     base = GraphConfig(mode=args.mode, duration_s=args.duration, loop_rate_hz=rate,
-                       road=args.road, seed=args.seed, speed_m_per_s=speed,
+                       overwrite=args.force, road=args.road, seed=args.seed, speed_m_per_s=speed,
                        installation_ratio=ratio, weights=args.weights,
                        gains_profile=args.gains_profile, with_inverse=False,
                        realtime={k: v for k, v in options.items()

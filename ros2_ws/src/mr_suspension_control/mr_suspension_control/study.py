@@ -36,6 +36,7 @@ import sys
 import time
 from typing import Any, Sequence
 
+from mr_common.outputs import check_output_dir
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.metrics import ride_metrics
 from mr_damper_plant.params import DamperParams, load_damper, load_quarter_car, QuarterCarParams
@@ -713,6 +714,8 @@ def write_tuned_gains(path: Path, study: dict[str, Any]) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='run_study', description=__doc__.strip().splitlines()[0])
     parser.add_argument('--out', default='results', help='output directory (default results/)')
+    parser.add_argument('--force', action='store_true',
+                        help='overwrite the study of an earlier run in --out')
     parser.add_argument('--quick', action='store_true',
                         help='reduced study (short roads, tiny optimiser) for tests')
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
@@ -734,6 +737,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.report_only:
         write_outputs(Path(args.out))
         return 0
+    try:  # before hours of work, not after
+        check_output_dir(args.out, args.force, ('study.json', 'report.md', TRACES_FILE))
+    except ValueError as exc:
+        parser.error(' '.join(str(exc).split()))
     cfg = StudyConfig.quick_config() if args.quick else StudyConfig()
     if args.gwo_iterations is not None:
         cfg = replace(cfg, gwo_iterations=args.gwo_iterations)

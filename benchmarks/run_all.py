@@ -47,6 +47,12 @@ key                              figure
                                  calls it, force-band rules on (us)
 ``inverse_batch300_us_per_sample``  one Elman predict() for 300 plants, per plant (us)
 ``mcap_write_msgs_per_s``        raw CDR Vector3Stamped into McapWriter, zstd (messages/s)
+``soak_realtime_1khz``           one run (not repeated) of ``bench_soak.py``: the 3-process
+                                 + recorder layout at 1 kHz, options on, for 600 s (120 s with
+                                 ``--quick``): ``rss.<node>`` resident memory after warm-up,
+                                 at the end, ``growth_MB`` (goal <= 5), ``slope_MB_per_min``;
+                                 ``loop`` stale fraction, p99, fallback; ``recorder`` received,
+                                 written, missing (goal received = written)
 ``machine``                      cpu_model, cpu_cores, python, platform, load averages
 ``settings``                     repeats, durations, weights used, wall time of the bench
 ``extra``                        further cases of bench_graph (lockstep with the recorder,
@@ -59,7 +65,7 @@ Options: ``--out DIR`` (default results/bench), ``--repeats N``, ``--realtime-s`
 QUICK=1``: 1 repeat, 2 s cases, a GWO of 10 x 20: a smoke run whose GWO figure is not the
 full tuning), ROS domain ids from ``MRSUS_BENCH_DOMAINS`` or ``ROS_DOMAIN_ID`` (an id, a
 range A-B or a list; default 20-41),
-``--skip gwo,inverse,graph``.
+``--skip gwo,inverse,graph,soak``, ``--soak-s`` (the soak's length).
 """
 from __future__ import annotations
 
@@ -203,12 +209,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--lockstep-s', type=float, default=5.0)
     parser.add_argument('--quick', action='store_true',
                         help='smoke run: 1 repeat, 2 s graph cases, a small GWO')
-    parser.add_argument('--skip', default='', help='comma-separated: graph, gwo, inverse')
+    parser.add_argument('--skip', default='', help='comma-separated: graph, gwo, inverse, soak')
+    parser.add_argument('--soak-s', type=float, default=None,
+                        help='length of the soak case (default 600 s, 120 s with --quick)')
     args = parser.parse_args(argv)
     if args.quick:
         args.repeats, args.realtime_s, args.lockstep_s = 1, 2.0, 2.0
     skip = {s.strip() for s in args.skip.split(',') if s.strip()}
-    unknown = skip - {'graph', 'gwo', 'inverse'}
+    unknown = skip - {'graph', 'gwo', 'inverse', 'soak'}
     if unknown or args.repeats < 1:
         parser.error(f'bad --skip {sorted(unknown)} or --repeats {args.repeats}')
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -268,6 +276,17 @@ def main(argv: list[str] | None = None) -> int:
                 _run(_weights_wrapper(weights_dir, HERE / 'bench_gwo.py')
                      + ['--out', str(path), *extra], d, raw / f'gwo_{r}.log', 3600)
                 gwo_runs.append(json.loads(path.read_text()))
+
+        if 'soak' not in skip:
+            soak_s = args.soak_s or (120.0 if args.quick else 600.0)
+            print(f'soak: the 3-process layout at 1 kHz for {soak_s:g} s ...', flush=True)
+            path = raw / 'soak.json'
+            d = next(domain)
+            _run([sys.executable, str(HERE / 'bench_soak.py'), '--out', str(path),
+                  '--duration-s', str(soak_s), '--domain-id', str(d)], d, raw / 'soak.log',
+                 soak_s + 600)
+            figures['soak_realtime_1khz'] = json.loads(path.read_text())['cases'][
+                'soak_realtime_1khz']
 
     if graph_runs:
         for key, case in GRAPH_CASES.items():
@@ -376,6 +395,20 @@ def _goals(figures: dict) -> dict[str, bool | None]:
                                    'startup_fallback') or 0) == 0),
         'inverse single call < 20 us': check(
             _median(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
+        **_soak_goals(figures.get('soak_realtime_1khz')),
+    }
+
+
+def _soak_goals(soak: dict | None) -> dict[str, bool | None]:
+    if not soak:
+        return {}
+    growth = [r.get('growth_MB') for r in soak.get('rss', {}).values()]
+    rec = soak.get('recorder', {})
+    return {
+        'soak: every node RSS growth <= 5 MB': (None if not growth or None in growth
+                                                 else max(growth) <= 5.0),
+        'soak: recorder received = written': (None if rec.get('received') is None
+                                              else str(rec['received']) == str(rec['written'])),
     }
 
 
@@ -414,6 +447,18 @@ def _table(figures: dict) -> str:
         lines.append(f"{name.ljust(width)}  {_fmt(s['median'], unit):>12s}  "
                      f"{_fmt(s['min'], unit):>12s}  {_fmt(s['max'], unit):>12s}  "
                      f"{'%' if unit == 'fraction' else unit}")
+    soak = figures.get('soak_realtime_1khz')
+    if soak:
+        loop = soak['loop']
+        lines.append(f"soak_realtime_1khz ({soak['duration_s']:g} s, one run): stale "
+                     f"{_fmt(loop.get('stale_fraction'), 'fraction')}, p99 "
+                     f"{loop.get('rtt_p99_ms')} ms, fallback {loop.get('fallback')}, recorder "
+                     f"received {soak['recorder'].get('received')} written "
+                     f"{soak['recorder'].get('written')} missing "
+                     f"{soak['recorder'].get('missing')}")
+        for name, r in soak['rss'].items():
+            lines.append(f"  {name}: RSS {r.get('start_MB')} -> {r.get('end_MB')} MB, growth "
+                         f"{r.get('growth_MB')} MB ({r.get('slope_MB_per_min')} MB/min)")
     m = figures['machine']
     lines.append(f"machine: {m['cpu_model']}, {m['cpu_cores']} cores, Python {m['python']}, "
                  f"{m['platform']}; load average {m['load_average_start']} -> "

@@ -21,7 +21,7 @@ from . import safe_yaml
 
 __all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters',
            'existing_file', 'node_key_matches', 'check_params_file_keys', 'params_files',
-           'OVERWRITE', 'output_file']
+           'OVERWRITE', 'output_file', 'freeze_use_sim_time', 'USE_SIM_TIME_FIXED']
 
 
 class NodeParameterError(ValueError):
@@ -115,7 +115,33 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
             raise NodeParameterError(
                 f"parameter '{p.name}' = {value!r} is not allowed: {p.allowed()}")
         values[p.name] = value
+    freeze_use_sim_time(node)
     return values
+
+
+#: Why ``use_sim_time`` cannot change on a running node (shown to ``ros2 param set``).
+USE_SIM_TIME_FIXED = ('read-only: set at start; switching a running loop between wall and '
+                      'simulated time would collapse its stamps (give -p use_sim_time:=... '
+                      'when the node starts)')
+
+
+def freeze_use_sim_time(node: Any) -> None:
+    """
+    Make rclpy's ``use_sim_time`` read-only once the node is built.
+
+    rclpy lets any peer flip it at run time (``ros2 param set``, a parameter service
+    call); on a realtime node that has no ``/clock`` its stamps would then all collapse
+    to one instant. A value given at start still applies; later sets are refused with
+    :data:`USE_SIM_TIME_FIXED` as the reason, before any callback sees them.
+    """
+    from rcl_interfaces.msg import ParameterType
+    name = 'use_sim_time'
+    if not node.has_parameter(name) or node.describe_parameter(name).read_only:
+        return
+    node.set_descriptor(name, ParameterDescriptor(
+        name=name, type=ParameterType.PARAMETER_BOOL, read_only=True,
+        description='use the /clock topic as the time source',
+        additional_constraints=USE_SIM_TIME_FIXED))
 
 
 def check_unknown_parameters(node: Any, argv: Sequence[str] | None = None) -> None:

@@ -51,14 +51,34 @@ def loads(text: str, source: str = '<text>') -> Any:
                             'file')
     loader = _Loader(text)
     try:
-        return loader.get_single_data()
+        data = loader.get_single_data()
     except YamlFileError as exc:
         raise YamlFileError(f'{source}: {exc}') from None
     except yaml.YAMLError as exc:
         raise YamlFileError(f'{source}: not valid YAML ({" ".join(str(exc).split())[:200]})'
                             ) from None
+    except RecursionError:  # PyYAML's parser recurses once per nesting level
+        raise YamlFileError(f'{source}: nested too deeply; not a configuration file') from None
     finally:
         loader.dispose()
+    _check_keys(data, source)
+    return data
+
+
+def _check_keys(data: Any, source: str) -> None:
+    """Refuse a mapping key that is not a string: configuration keys are names."""
+    stack = [data]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, dict):
+            for key, value in item.items():
+                if not isinstance(key, str):
+                    raise YamlFileError(f'{source}: key {str(key)[:40]!r} is a '
+                                        f'{type(key).__name__}, not a name; configuration '
+                                        'keys are strings (quote it)')
+                stack.append(value)
+        elif isinstance(item, list):
+            stack.extend(item)
 
 
 def load(path: str | Path) -> Any:

@@ -152,9 +152,10 @@ class CanCodec:
         path = Path(dbc_path) if dbc_path else default_dbc_path()
         try:
             self.db = cantools.database.load_file(str(path))
-        except (OSError, cantools.database.UnsupportedDatabaseFormatError) as exc:
+        except Exception as exc:  # noqa: BLE001 - cantools raises many kinds on a bad file
             raise ValueError(f'cannot load the CAN database {str(path)!r}: '
-                             f'{" ".join(str(exc).split())}') from None
+                             f'{type(exc).__name__}: {" ".join(str(exc).split())[:200]}'
+                             ) from None
         self.path = path
         try:
             self.messages = {name: self.db.get_message_by_name(name)

@@ -620,7 +620,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                             sample_rate_hz=args.rate_hz, cycles=args.cycles,
                             conditions=conditions)
     except (ParameterError, ValueError, OSError) as exc:
-        print(f'damper_bench: {exc}', file=sys.stderr)
+        print(f'damper_bench: error: {" ".join(str(exc).split())[:500]}', file=sys.stderr)
         return 2
     print(f'damper_bench: wrote {len(paths)} conditions, {FIG4_PNG} and {MANIFEST_JSON} '
           f'to {args.out}')

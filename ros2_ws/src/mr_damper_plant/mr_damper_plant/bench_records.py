@@ -188,7 +188,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             'rate_hz': args.rate_hz, 'amplitude_mm': args.amplitude_mm, 'v_max': args.v_max,
             'noise_fraction': args.noise, 'seed': args.seed}, indent=2) + '\n')
     except (ParameterError, ValueError, OSError) as exc:
-        print(f'damper_bench_records: {exc}', file=sys.stderr)
+        print(f'damper_bench_records: error: {" ".join(str(exc).split())[:500]}',
+              file=sys.stderr)
         return 2
     print(f'damper_bench_records: wrote {path}')
     return 0

@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .damper import BoucWenCoefficients, BoucWenDamper, z_update
-from .params import _read_yaml, _share_dir, load_damper, ParameterError
+from .params import _read_yaml, _share_dir, load_damper, ParameterError, QUARTER_CAR_RANGES
 
 __all__ = ['CORNERS', 'N_CORNERS', 'STATE_SIZE', 'FullVehicleParams', 'FullVehicle',
            'FullSample', 'load_full_vehicle', 'default_full_vehicle_path', 'load_corner_dampers',
@@ -67,6 +67,23 @@ _CORNER_FIELDS = ('unsprung_mass_kg', 'spring_stiffness_N_per_m', 'tire_stiffnes
                   'installation_ratio')
 _OPTIONAL = {'anti_roll_front_N_per_m': 0.0, 'anti_roll_rear_N_per_m': 0.0,
              'seat_x_m': 0.0, 'seat_y_m': 0.0, 'damper_yaml': ''}
+#: Physical ranges (SI, inclusive): a small car to a heavy truck, and what the 1 ms
+#: integrator handles; the per-corner ones are the quarter car's. Outside them a step gives
+#: NaN or meaningless numbers (a 1e-300 kg body, a 1e308 m wheelbase).
+FULL_VEHICLE_RANGES = {
+    'body_mass_kg': (50.0, 60_000.0),
+    'pitch_inertia_kg_m2': (5.0, 1.0e6),
+    'roll_inertia_kg_m2': (1.0, 3.0e5),
+    'cg_to_front_axle_m': (0.05, 10.0),
+    'cg_to_rear_axle_m': (0.05, 10.0),
+    'track_front_m': (0.3, 4.0),
+    'track_rear_m': (0.3, 4.0),
+    'anti_roll_front_N_per_m': (0.0, 5.0e6),
+    'anti_roll_rear_N_per_m': (0.0, 5.0e6),
+    'seat_x_m': (-10.0, 10.0),
+    'seat_y_m': (-3.0, 3.0),
+    **{name: QUARTER_CAR_RANGES[name] for name in _CORNER_FIELDS},
+}
 
 
 def default_full_vehicle_path() -> Path:
@@ -109,6 +126,7 @@ class FullVehicleParams:
             value = _number(getattr(self, name), name, source)
             if value <= 0:
                 raise ParameterError(f'{source}: {name} must be > 0, got {value:g}')
+            _in_range(name, value, source)
             object.__setattr__(self, name, value)
         for name in _CORNER_FIELDS:
             values = _corners(getattr(self, name), name, source, float)
@@ -116,15 +134,19 @@ class FullVehicleParams:
                 if value <= 0:
                     raise ParameterError(f'{source}: {name} must be > 0 at every corner, got '
                                          f'{value:g} at {corner}')
+                _in_range(name, value, source, corner)
             object.__setattr__(self, name, values)
         for name in ('anti_roll_front_N_per_m', 'anti_roll_rear_N_per_m'):
             value = _number(getattr(self, name), name, source)
             if value < 0:
                 raise ParameterError(f'{source}: {name} must be >= 0 (0 = no bar), got '
                                      f'{value:g}')
+            _in_range(name, value, source)
             object.__setattr__(self, name, value)
         for name in ('seat_x_m', 'seat_y_m'):
-            object.__setattr__(self, name, _number(getattr(self, name), name, source))
+            value = _number(getattr(self, name), name, source)
+            _in_range(name, value, source)
+            object.__setattr__(self, name, value)
         object.__setattr__(self, 'damper_yaml',
                            _corners(self.damper_yaml, 'damper_yaml', source, str))
 
@@ -179,6 +201,14 @@ def _number(value: Any, name: str, source: str) -> float:
     if not math.isfinite(number):
         raise ParameterError(f'{source}: {name} must be finite, got {value!r}')
     return number
+
+
+def _in_range(name: str, value: float, source: str, corner: str = '') -> None:
+    lo, hi = FULL_VEHICLE_RANGES[name]
+    if not lo <= value <= hi:
+        where = f' at {corner}' if corner else ''
+        raise ParameterError(f'{source}: {name} must lie in [{lo:g}, {hi:g}] (a physical '
+                             f'vehicle), got {value:g}{where}')
 
 
 def _corners(value: Any, name: str, source: str, kind: type) -> tuple:

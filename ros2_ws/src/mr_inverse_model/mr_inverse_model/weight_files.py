@@ -384,7 +384,10 @@ def _read_metadata(json_path: Path) -> dict:
         text = json_path.read_text(encoding='utf-8')
         metadata = json.loads(text)
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InverseModelError(f'{source}: not a JSON metadata file ({exc})') from None
+        raise InverseModelError(f'{source}: not a JSON metadata file ({str(exc)[:200]})'
+                                ) from None
+    except RecursionError:
+        raise InverseModelError(f'{source}: nested too deeply; not a metadata file') from None
     if not isinstance(metadata, dict):
         raise InverseModelError(f'{source}: metadata must be a JSON object')
     if metadata.get('format') != FORMAT_NAME:

@@ -345,7 +345,13 @@ class RecorderNode(Node):
         if run:
             self.writer.add_metadata(RUN_METADATA, run)
         self.writer.close()
-        if self.params['bag_metadata'] and self.writer.path is not None:
+        beside = (self.writer.path.parent / 'metadata.yaml'
+                  if self.params['bag_metadata'] and self.writer.path is not None else None)
+        if beside is not None and beside.exists() and not self.params['overwrite']:
+            # Another recorder finished in this folder meanwhile: its bag keeps its metadata.
+            self.get_logger().error(f'{beside} appeared while recording (another bag in this '
+                                    'folder); not replaced, so this MCAP is not a bag')
+        elif beside is not None:
             topics = {topic: {'type': self.writer.types[topic], 'count': n,
                               'qos': self.qos_offered.get(topic, [])}
                       for topic, n in self.writer.per_topic.items()}

@@ -297,7 +297,7 @@ def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # no
             raise AssertionError(f'{name} did not stop:\n{log_of(name)}')
         return code
 
-    term, kill = tmp_path / 'term.mcap', tmp_path / 'kill.mcap'
+    term, kill = tmp_path / 'term' / 'term.mcap', tmp_path / 'kill' / 'kill.mcap'
     stats1, stats2 = tmp_path / 'plant1.json', tmp_path / 'plant2.json'
     inverse_params = {'diagnostics_period_s': 0.1}
     if weights:

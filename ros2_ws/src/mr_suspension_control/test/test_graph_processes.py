@@ -66,7 +66,7 @@ def test_separate_processes_lockstep_and_realtime(tmp_path, ros_env, procs):  # 
     logs = {name: open(tmp_path / f'{name}.log', 'w') for name in (
         'plant', 'controller', 'recorder', 'plant_rt', 'controller_rt', 'rec_term', 'rec_kill')}
     # -- lockstep: runs to completion by itself --
-    lock = tmp_path / 'lockstep.mcap'
+    lock = tmp_path / 'lockstep' / 'lockstep.mcap'  # one recording (bag) per folder
     recorder = _start('recorder_node', {'output': str(lock), 'stop_on_complete': True},
                       logs['recorder'])
     controller = _start('controller_node', {'law': 'skyhook'}, logs['controller'])
@@ -87,8 +87,8 @@ def test_separate_processes_lockstep_and_realtime(tmp_path, ros_env, procs):  # 
                                                   run.stamp_ns[:3])
 
     # -- realtime: runs until stopped --
-    term = tmp_path / 'term.mcap'
-    kill = tmp_path / 'kill.mcap'
+    term = tmp_path / 'term' / 'term.mcap'
+    kill = tmp_path / 'kill' / 'kill.mcap'
     rec_term = _start('recorder_node', {'output': str(term)}, logs['rec_term'])
     rec_kill = _start('recorder_node', {'output': str(kill), 'chunk_size_kib': 8},
                       logs['rec_kill'])
@@ -214,7 +214,8 @@ def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env, weights):  #
                 if name == 'inverse_node':
                     extra['inverse'] = make_inverse(weights)
                 if name == 'recorder_node':
-                    overrides.append(Parameter('output', value=str(tmp_path / 'x.mcap')))
+                    overrides.append(Parameter('output', value=str(tmp_path / path.stem
+                                                                   / 'x.mcap')))
                 node = classes[name](context=ctx, parameter_overrides=overrides, **extra)
                 node.destroy_node()
         finally:

@@ -47,8 +47,8 @@ def _start(procs, tmp_path, name, node, params, env=None):
     return log
 
 
-def test_recorder_ends_when_the_plant_vanishes_without_a_report(tmp_path, ros_env,  # noqa
-                                                                  procs, monkeypatch):
+def test_recorder_ends_when_the_plant_vanishes_without_a_report(tmp_path, ros_env,  # noqa: F811
+                                                                procs, monkeypatch):
     profile = tmp_path / 'lease.xml'
     profile.write_text(LEASE_PROFILE)
     monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))

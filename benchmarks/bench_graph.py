@@ -182,7 +182,7 @@ def in_process(cfg) -> dict:
 
 
 def separate(cfg, domain: int, work: Path, tag: str | None = None,
-             tolerate: tuple[str, ...] = ()) -> dict:
+             tolerate: tuple[str, ...] = (), timeout_s: float = 600.0) -> dict:
     from mr_suspension_control.run_graph import run_separate
     tag = tag or f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
     stats = work / f'{tag}.json'
@@ -204,7 +204,7 @@ def separate(cfg, domain: int, work: Path, tag: str | None = None,
         window.start()
     t0 = time.monotonic()
     try:
-        codes = run_separate(cfg, domain, logs, timeout_s=600, tolerate=tolerate)
+        codes = run_separate(cfg, domain, logs, timeout_s=timeout_s, tolerate=tolerate)
     finally:
         window.stop.set()
     out = json.loads(stats.read_text())
@@ -283,27 +283,39 @@ def live_view_cost(args, domain: int) -> dict:
         print('realtime, 3 processes + recorder, 1 kHz, options on, no live view ...',
               flush=True)
         cases['realtime_3proc_1khz_rt'] = separate(cfg, domain, work, 'no_live')
-        print('the same with live_view and a Foxglove client subscribed to everything ...',
-              flush=True)
-        with open(work / 'live.log', 'w') as log:
-            live = subprocess.Popen(node_command('live_view', {'port': port}),
-                                    env=graph_env(domain), stdout=log, stderr=subprocess.STDOUT)
+        # run_graph --live: the recorder serves what it receives (no extra reader).
+        print('the same with the recorder serving a Foxglove client subscribed to '
+              'everything ...', flush=True)
         client = FoxgloveClient(port, args.realtime_s + 30.0)
         client.start()
+        cases['realtime_3proc_1khz_rt_live'] = separate(
+            replace(cfg, record=str(work / 'b' / 'b.mcap'),
+                    extra={'recorder_node': {'live_port': port}}), domain, work, 'live')
+        client.join(1)
+        cases['realtime_3proc_1khz_rt_live']['live_view'] = {
+            'client_channels': client.channels, 'client_messages': client.messages}
+        # A separate live_view node (a graph without a recorder): one more reader per topic.
+        print('the same with a live_view node and the client ...', flush=True)
+        with open(work / 'live.log', 'w') as log:
+            live = subprocess.Popen(node_command('live_view', {'port': port + 1}),
+                                    env=graph_env(domain), stdout=log, stderr=subprocess.STDOUT)
+        client = FoxgloveClient(port + 1, args.realtime_s + 30.0)
+        client.start()
         try:
-            cases['realtime_3proc_1khz_rt_live'] = separate(
-                replace(cfg, record=str(work / 'b' / 'b.mcap')), domain, work, 'live')
+            cases['realtime_3proc_1khz_rt_live_node'] = separate(
+                replace(cfg, record=str(work / 'c' / 'c.mcap')), domain, work, 'live_node')
         finally:
             live.send_signal(2)
             live.wait(10)
         client.join(1)
-        cases['realtime_3proc_1khz_rt_live']['live_view'] = {
+        cases['realtime_3proc_1khz_rt_live_node']['live_view'] = {
             'client_channels': client.channels, 'client_messages': client.messages}
     figures = {'machine': {'cpus': os.cpu_count(), 'load': _load()}, 'cases': cases}
     for name, f in cases.items():
         print(f"{name:32s} stale {100 * f['stale_fraction']:.2f} %  p99 {f['rtt_p99_ms']:.3f} "
               f"ms  fallback {f['fallback']}")
-    print(f"client: {client.channels} channels, {client.messages} messages")
+    for name in ('realtime_3proc_1khz_rt_live', 'realtime_3proc_1khz_rt_live_node'):
+        print(f"{name}: client {cases[name]['live_view']}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(figures, indent=1, default=float) + '\n')

@@ -123,7 +123,7 @@ def soak(duration_s: float, domain: int, warmup_s: float, sample_s: float) -> di
         sampler = RssSampler(started, sample_s)
         sampler.start()
         try:
-            out = separate(cfg, domain, work, 'soak')
+            out = separate(cfg, domain, work, 'soak', timeout_s=duration_s + 300.0)
         finally:
             sampler.stop.set()
             sampler.join(5)

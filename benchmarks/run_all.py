@@ -30,8 +30,11 @@ key                              figure
                                  processes at normal priority, options off
 ``realtime_3proc_1khz_loaded_rt``  the same load, options on
 ``loop_load``                    the background load: processes, CPU share each got
-``live_view_1khz_rt``            the 1 kHz 3-process loop (options on) without and with the
-                                 live view serving a Foxglove client subscribed to every topic
+``live_view_1khz_rt``            the 1 kHz 3-process loop (options on) without a live view,
+                                 with the recorder serving a Foxglove client subscribed to
+                                 every topic (``with_client``: ``run_graph --live``), and with
+                                 a separate live_view node serving it
+                                 (``with_client_live_view_node``)
   ``.achieved_rate_hz``          steps per second of wall time (Hz)
   ``.stale_fraction``            steps taken without the answer to the sample before (0..1)
   ``.rtt_p50_ms`` / ``p99`` /    round trip state -> force -> current -> plant (ms)
@@ -319,10 +322,15 @@ def main(argv: list[str] | None = None) -> int:
             variant: {k: stat([g['cases'][case].get(k) for g in live_runs], UNITS[k])
                       for k in ('stale_fraction', 'rtt_p99_ms', 'fallback')}
             for variant, case in (('without', 'realtime_3proc_1khz_rt'),
-                                  ('with_client', 'realtime_3proc_1khz_rt_live'))}
-        figures['live_view_1khz_rt']['client_messages'] = stat(
-            [g['cases']['realtime_3proc_1khz_rt_live']['live_view']['client_messages']
-             for g in live_runs], 'messages')
+                                  ('with_client', 'realtime_3proc_1khz_rt_live'),
+                                  ('with_client_live_view_node',
+                                   'realtime_3proc_1khz_rt_live_node'))}
+        for variant, case in (('client_messages', 'realtime_3proc_1khz_rt_live'),
+                              ('client_messages_live_view_node',
+                               'realtime_3proc_1khz_rt_live_node')):
+            figures['live_view_1khz_rt'][variant] = stat(
+                [g['cases'][case]['live_view']['client_messages'] for g in live_runs],
+                'messages')
     if gwo_runs:
         figures['gwo_full_tuning_s'] = stat([g['gwo_full_tuning_s'] for g in gwo_runs], 's')
         figures['gwo_speedup_vs_skfuzzy'] = stat([g['gwo_speedup_vs_skfuzzy'] for g in gwo_runs],

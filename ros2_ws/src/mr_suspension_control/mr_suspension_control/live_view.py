@@ -15,6 +15,11 @@ CDR bytes with their ros2msg schema (the same schemas the recorder writes), so F
 decodes them as it decodes a recording. The server listens on ``host`` (default
 ``127.0.0.1``: nothing leaves this machine unless asked) and is the ``foxglove-sdk``
 package's (the C++ foxglove_bridge is not installable here).
+
+The forwarding itself is :class:`LiveForwarder` (no ROS in it), which the recorder also
+runs (``recorder_node`` ``live_port``, what ``run_graph --live`` uses): there it is fed
+from the subscriptions the recorder has anyway, so the loop's publishers gain no reader
+and the live view costs the loop nothing on the wire.
 """
 from __future__ import annotations
 
@@ -32,7 +37,7 @@ from rclpy.task import Future
 
 from .recording import message_definition
 
-__all__ = ['LiveViewNode', 'LIVE_VIEW_PARAMS', 'main', 'live_qos']
+__all__ = ['LiveViewNode', 'LiveForwarder', 'LIVE_VIEW_PARAMS', 'main', 'live_qos']
 
 LIVE_VIEW_PARAMS = (
     cp.Param('host', '127.0.0.1', 'address the WebSocket server listens on (127.0.0.1: this '
@@ -56,6 +61,54 @@ def live_qos() -> QoSProfile:
                       durability=DurabilityPolicy.VOLATILE)
 
 
+class LiveForwarder:
+    """
+    The newest CDR message per topic, sent to a Foxglove WebSocket server when asked.
+
+    Parameters
+    ----------
+    topics : dict
+        Resolved topic name -> ``pkg/msg/Type`` of every topic to serve.
+    host, port : str, int
+        Where the server listens (port 0: any free port, then :attr:`port`).
+
+    Raises
+    ------
+    ValueError
+        The server cannot listen there (one line).
+
+    """
+
+    def __init__(self, topics: dict[str, str], host: str, port: int) -> None:
+        import foxglove
+        try:
+            self.server = foxglove.start_server(name='mrsus', host=host, port=port)
+        except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
+            raise ValueError(f"cannot serve on {host}:{port} ({' '.join(str(exc).split())}); "
+                             'pick a free port') from None
+        self.host, self.port = host, self.server.port
+        self.channels = {
+            topic: foxglove.Channel(topic, schema=foxglove.Schema(
+                name=type_name, encoding='ros2msg',
+                data=message_definition(type_name).encode()), message_encoding='cdr')
+            for topic, type_name in topics.items()}
+        #: topic -> (CDR bytes, wall time ns) of the newest message not yet sent; a
+        #: subscription callback only stores into it (a dict assignment, nothing more).
+        self.latest: dict[str, tuple[bytes, int]] = {}
+        self.forwarded = dict.fromkeys(topics, 0)
+
+    def forward(self) -> None:
+        """Send the newest message of each topic that has a new one."""
+        latest = self.latest  # the callbacks hold this dict: empty it, do not replace it
+        for topic, (data, stamp) in list(latest.items()):
+            self.channels[topic].log(data, log_time=stamp)
+            self.forwarded[topic] += 1
+        latest.clear()
+
+    def stop(self) -> None:
+        self.server.stop()
+
+
 class LiveViewNode(Node):
     """Contract topics -> Foxglove WebSocket, throttled per topic (see the module)."""
 
@@ -69,39 +122,28 @@ class LiveViewNode(Node):
             raise cp.NodeParameterError(
                 f"parameter 'topics' = {unknown!r} is not allowed: each one of "
                 f"[{', '.join(topic.name for topic in t.TOPICS)}]")
-        import foxglove
+        resolved = {self.resolve_topic_name(name): t.TOPIC_BY_NAME[name] for name in p['topics']}
         try:
-            self.server = foxglove.start_server(name='mrsus', host=p['host'], port=p['port'])
-        except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
+            self.live = LiveForwarder({name: topic.type_name for name, topic in resolved.items()},
+                                      p['host'], p['port'])
+        except ValueError as exc:
             raise cp.NodeParameterError(
-                f"parameter 'port' = {p['port']!r} is not allowed: cannot serve on "
-                f"{p['host']}:{p['port']} ({' '.join(str(exc).split())}); pick a free port")
-        self.port = self.server.port
-        self.received: dict[str, int] = {}
-        self.forwarded: dict[str, int] = {}
-        self._latest: dict[str, tuple[bytes, int]] = {}
-        self._channels: dict[str, Any] = {}
-        self._subs = []
-        for name in p['topics']:
-            topic = t.TOPIC_BY_NAME[name]
-            resolved = self.resolve_topic_name(name)
-            schema = foxglove.Schema(name=topic.type_name, encoding='ros2msg',
-                                     data=message_definition(topic.type_name).encode())
-            self._channels[resolved] = foxglove.Channel(resolved, schema=schema,
-                                                        message_encoding='cdr')
-            self.received[resolved] = 0
-            self.forwarded[resolved] = 0
-            self._subs.append(self.create_subscription(
-                topic.msg_type, name, self._make_callback(resolved), live_qos(), raw=True))
-        self._timer = self.create_timer(1.0 / p['max_rate_hz'], self._forward,
+                f"parameter 'port' = {p['port']!r} is not allowed: {exc}") from None
+        self.port = self.live.port
+        self.received = dict.fromkeys(resolved, 0)
+        self.forwarded = self.live.forwarded
+        self._subs = [self.create_subscription(topic.msg_type, name, self._make_callback(name),
+                                               live_qos(), raw=True)
+                      for name, topic in resolved.items()]
+        self._timer = self.create_timer(1.0 / p['max_rate_hz'], self.live.forward,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.done = Future()  # runs until stopped
-        self.get_logger().info(f'serving {len(self._channels)} topics to Foxglove on '
+        self.get_logger().info(f'serving {len(resolved)} topics to Foxglove on '
                                f"ws://{p['host']}:{self.port} at most {p['max_rate_hz']:g} "
                                'messages/s per topic')
 
     def _make_callback(self, topic: str):
-        latest = self._latest
+        latest = self.live.latest
         received = self.received
 
         def on_message(data: bytes) -> None:
@@ -109,17 +151,9 @@ class LiveViewNode(Node):
             received[topic] += 1
         return on_message
 
-    def _forward(self) -> None:
-        """Send the newest message of each topic that has a new one."""
-        latest = self._latest  # the callbacks hold this dict: empty it, do not replace it
-        for topic, (data, stamp) in latest.items():
-            self._channels[topic].log(data, log_time=stamp)
-            self.forwarded[topic] += 1
-        latest.clear()
-
     def finish(self) -> None:
         self._timer.cancel()
-        self.server.stop()
+        self.live.stop()
         self.get_logger().info(f'received {sum(self.received.values())}, forwarded '
                                f'{sum(self.forwarded.values())} messages')
 

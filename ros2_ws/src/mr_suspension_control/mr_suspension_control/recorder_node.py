@@ -39,6 +39,11 @@ crashed) ends the recording ``complete_timeout_s`` later, with exit status 1 and
 ``missing`` recorded as ``unknown`` (what the plant published is not known, so
 no count is claimed).
 
+With ``live_port`` >= 0 the recorder also serves what it records to Foxglove over its
+WebSocket protocol (:class:`~mr_suspension_control.live_view.LiveForwarder`: the newest
+message per topic, at most ``live_max_rate_hz`` a second each); fed from the recorder's
+own subscriptions, a live view this way adds no reader to the loop's topics.
+
 An existing ``output`` (or the ``metadata.yaml`` beside it) is refused unless
 ``overwrite`` is true. Write and flush errors (a full disk, a removed folder) are
 logged at most once a second with the number suppressed; failing for
@@ -92,6 +97,12 @@ RECORDER_PARAMS = (
              "in metadata.yaml's custom_data ('' = none)"),
     cp.Param('bag_metadata', True, 'write the rosbag2 metadata.yaml beside the finished MCAP '
              '(the folder becomes a bag)'),
+    cp.Param('live_port', -1, 'also serve the recorded topics to Foxglove on this WebSocket '
+             'port (-1 = off, 0 = any free port)', range=(-1, 65535)),
+    cp.Param('live_host', '127.0.0.1', 'address the live view listens on (127.0.0.1: this '
+             'machine only)'),
+    cp.Param('live_max_rate_hz', 100.0, 'live view: most messages sent per second and topic',
+             range=(0.1, 5000.0)),
     cp.Param('io_give_up_s', 5.0, 'end the node (exit 1) when writing has failed this long '
              'without a success (s)', range=(0.1, 3600.0)),
     cp.OVERWRITE,
@@ -158,6 +169,21 @@ class RecorderNode(Node):
         self._sim_ns = 0      # the latest /clock (time_source 'clock')
         self._use_clock = p['time_source'] == 'clock'
         self.qos_offered: dict[str, list] = {}
+        self.live = None
+        if p['live_port'] >= 0:
+            from .live_view import LiveForwarder
+            try:
+                self.live = LiveForwarder(
+                    {self.resolve_topic_name(n): t.TOPIC_BY_NAME[n].type_name
+                     for n in p['topics']}, p['live_host'], p['live_port'])
+            except ValueError as exc:
+                self.writer.close()
+                Path(output).unlink(missing_ok=True)  # made a moment ago; it holds nothing
+                raise cp.NodeParameterError(
+                    f"parameter 'live_port' = {p['live_port']} is not allowed: {exc}") from None
+            self.create_timer(1.0 / p['live_max_rate_hz'], self.live.forward,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.get_logger().info(f"live view: ws://{p['live_host']}:{self.live.port}")
         qos = t.record_qos(p['transient_local'])
         self._subs = []
         for name in p['topics']:
@@ -196,6 +222,7 @@ class RecorderNode(Node):
         write = self.writer.write
         wall = time.time_ns
         channel = [None]
+        live = None if self.live is None else self.live.latest
 
         def on_message(data: bytes) -> None:
             received[topic] += 1
@@ -216,6 +243,8 @@ class RecorderNode(Node):
                 return
             self._io.ok()
             written[topic] += 1
+            if live is not None:
+                live[topic] = (data, now)
             if diagnostics:
                 self._on_diagnostics(data)
 
@@ -334,6 +363,8 @@ class RecorderNode(Node):
         self._finished = True
         if self._flush_timer is not None:
             self._flush_timer.cancel()
+        if self.live is not None:
+            self.live.stop()
         counts = self.counts()
         # Without the plant's final report nothing says what was published: no count.
         counts['missing'] = self.missing_count()

@@ -409,7 +409,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--domain-id', type=int, default=None)
     parser.add_argument('--live', type=int, nargs='?', const=8765, default=None, metavar='PORT',
                         help='also serve the topics to Foxglove on ws://127.0.0.1:PORT '
-                        '(default 8765) while the runs go (live_view, throttled)')
+                        "(default 8765) while the runs go (the recorder's live view, "
+                        'throttled; it reconnects between laws)')
     rt = parser.add_argument_group(
         'realtime options of the plant, controller and inverse processes (not the recorder); '
         'applied at process start, each falls back with a warning where the OS refuses')
@@ -496,18 +497,14 @@ def main(argv: list[str] | None = None) -> int:
                                  if v not in (0, False, '', -1)})
     records: dict[str, Path] = {}
     t_all = time.monotonic()
-    live = None
     if args.live is not None:
         if not 0 < args.live < 65536:
             parser.error(f'--live port must lie in 1-65535, got {args.live}')
-        live_log = out / 'logs' / 'live_view.log'
-        live_log.parent.mkdir(parents=True, exist_ok=True)
-        with open(live_log, 'w') as log_file:
-            live = subprocess.Popen(node_command('live_view', {'port': args.live}),
-                                    env=graph_env(domain), stdout=log_file,
-                                    stderr=subprocess.STDOUT, preexec_fn=_die_with_parent)
+        # Served by the recorder from the messages it receives anyway: no extra reader on
+        # the loop's topics (a live_view node would add one to every publisher).
+        base = replace(base, extra={'recorder_node': {'live_port': int(args.live)}})
         print(f'  live view: Foxglove -> open connection -> ws://127.0.0.1:{args.live} '
-              f'(layout: config/foxglove_layout.json; log {live_log})')
+              f'(layout: config/foxglove_layout.json)')
     previous = {sig: signal.signal(sig, _on_stop_signal)
                 for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
@@ -521,8 +518,6 @@ def main(argv: list[str] | None = None) -> int:
               f'recordings so far are in {out}', file=sys.stderr)
         return 128 + int(signum)
     finally:
-        if live is not None:
-            _stop(live, 5.0)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 

@@ -43,7 +43,9 @@ def _client(port, want_topic, seconds, out):
     asyncio.run(run())
 
 
-def test_live_view_serves_the_contract_topics_throttled(ros_env):  # noqa: F811
+@pytest.mark.parametrize('server', ['live_view', 'recorder'])
+def test_live_view_serves_the_contract_topics_throttled(server, ros_env, tmp_path):  # noqa: F811
+    """The live_view node, and the recorder with live_port (what run_graph --live uses)."""
     import rclpy
     from geometry_msgs.msg import TwistStamped
     from mr_common import topics as t
@@ -53,18 +55,26 @@ def test_live_view_serves_the_contract_topics_throttled(ros_env):  # noqa: F811
     from rclpy.serialization import deserialize_message
 
     from mr_suspension_control.live_view import LiveViewNode
+    from mr_suspension_control.recorder_node import RecorderNode
 
     ctx = Context()
     rclpy.init(context=ctx)
-    view = LiveViewNode(context=ctx, parameter_overrides=[
-        Parameter('port', value=0), Parameter('max_rate_hz', value=20.0)])
+    if server == 'live_view':
+        view = LiveViewNode(context=ctx, parameter_overrides=[
+            Parameter('port', value=0), Parameter('max_rate_hz', value=20.0)])
+        port = view.port
+    else:
+        view = RecorderNode(context=ctx, parameter_overrides=[
+            Parameter('output', value=str(tmp_path / 'live' / 'live.mcap')),
+            Parameter('live_port', value=0), Parameter('live_max_rate_hz', value=20.0)])
+        port = view.live.port
     source = rclpy.create_node('source', context=ctx)
     pub = source.create_publisher(TwistStamped, t.BODY_VELOCITY, t.publisher_qos())
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(view)
     executor.add_node(source)
     out: dict = {}
-    client = threading.Thread(target=_client, args=(view.port, '/body/velocity', 4.0, out))
+    client = threading.Thread(target=_client, args=(port, '/body/velocity', 4.0, out))
     client.start()
     sent = 0
     try:
@@ -98,6 +108,8 @@ def test_live_view_serves_the_contract_topics_throttled(ros_env):  # noqa: F811
     assert all(sub == 7 for sub, _, _ in messages)
     decoded = deserialize_message(messages[-1][2], TwistStamped)
     assert 0.0 < decoded.twist.linear.z <= 0.001 * sent
+    if server == 'recorder':  # and it recorded every message as well
+        assert view.written['/body/velocity'] == received
 
 
 def test_live_view_refuses_a_taken_port(ros_env):  # noqa: F811

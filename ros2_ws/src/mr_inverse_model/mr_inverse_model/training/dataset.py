@@ -58,14 +58,24 @@ from numpy.typing import NDArray
 
 __all__ = [
     'INPUT_NAMES', 'OUTPUT_NAME', 'Scenario', 'DatasetRecipe', 'InverseDataset',
-    'default_recipe', 'held_random_current', 'generate_split', 'generate_dataset',
-    'check_disjoint', 'combined_hash',
+    'default_recipe', 'class_c_recipe', 'wide_recipe', 'RECIPES', 'DEFAULT_RECIPE',
+    'held_random_current', 'generate_split', 'generate_dataset',
+    'check_disjoint', 'combined_hash', 'road_class_scenarios', 'ROAD_CLASSES',
+    'CLASS_SPEEDS_M_PER_S', 'INSTALLATION_RATIOS',
 ]
 
 #: Names (and units) of the three network inputs, in column order.
 INPUT_NAMES = ('stroke_m', 'stroke_rate_m_per_s', 'force_N')
 #: Name of the network output.
 OUTPUT_NAME = 'current_A'
+#: ISO 8608 classes the inverse must hold up on.
+ROAD_CLASSES = 'ABCDE'
+#: Speeds (m/s) of the per-class evaluation, the range the inverse must cover.
+CLASS_SPEEDS_M_PER_S = (10.0, 20.0, 30.0)
+#: Installation ratios of the data: the paper's 1.0 and the calibrated ~0.63.
+INSTALLATION_RATIOS = (1.0, 0.63)
+#: First road seed of the per-class evaluation runs (no recipe uses seeds from 5000 on).
+CLASS_EVALUATION_SEED = 5000
 
 
 @dataclass(frozen=True)
@@ -122,37 +132,109 @@ class DatasetRecipe:
         return asdict(self)
 
 
-def default_recipe(duration_s: float = 30.0) -> DatasetRecipe:
+def _test_scenarios() -> tuple[Scenario, ...]:
+    """Return the test runs of every recipe: centred on the paper's condition (C, 20 m/s)."""
+    return tuple(Scenario(c, s, r, 3000 + i) for i, (c, s, r) in enumerate(
+        (('C', 20.0, 1.0), ('C', 20.0, 0.63), ('C', 12.0, 1.0), ('C', 28.0, 0.63),
+         ('B', 20.0, 1.0), ('D', 15.0, 0.63))))
+
+
+def class_c_recipe(duration_s: float = 30.0) -> DatasetRecipe:
     """
-    Return the recipe of the shipped model: 24 training, 6 validation and 6 test runs.
+    Return the first shipped model's recipe: class C mainly, 24 training, 6 validation runs.
 
     Parameters
     ----------
     duration_s : float
-        Length of every run (s); 30 s gives 720 000 training samples. Shorter
-        runs give a quick data set for tests.
+        Length of every run (s); 30 s gives 720 000 training samples.
 
     """
     train: list[Scenario] = []
     seed = 1000
     # Class C mainly (20 of 24 runs), at five speeds, both installation ratios.
     for speed in (10.0, 15.0, 20.0, 25.0, 30.0):
-        for ratio in (1.0, 0.63):
+        for ratio in INSTALLATION_RATIOS:
             for _ in range(2):
                 train.append(Scenario('C', speed, ratio, seed))
                 seed += 1
     for road_class, speed in (('B', 20.0), ('D', 15.0)):
-        for ratio in (1.0, 0.63):
+        for ratio in INSTALLATION_RATIOS:
             train.append(Scenario(road_class, speed, ratio, seed))
             seed += 1
     validation = tuple(Scenario(c, s, r, 2000 + i) for i, (c, s, r) in enumerate(
         (('C', 15.0, 1.0), ('C', 25.0, 0.63), ('C', 20.0, 1.0), ('C', 20.0, 0.63),
          ('B', 25.0, 1.0), ('D', 12.0, 0.63))))
-    # The test set centres on the paper's condition (class C at 20 m/s).
-    test = tuple(Scenario(c, s, r, 3000 + i) for i, (c, s, r) in enumerate(
-        (('C', 20.0, 1.0), ('C', 20.0, 0.63), ('C', 12.0, 1.0), ('C', 28.0, 0.63),
-         ('B', 20.0, 1.0), ('D', 15.0, 0.63))))
-    return DatasetRecipe(tuple(train), validation, test, duration_s=float(duration_s))
+    return DatasetRecipe(tuple(train), validation, _test_scenarios(), duration_s=float(duration_s))
+
+
+def wide_recipe(duration_s: float = 20.0) -> DatasetRecipe:
+    """
+    Return the widened recipe: every class A-E at every speed 10-30 m/s and both ratios.
+
+    50 training runs (5 classes x 5 speeds x 2 ratios), 10 validation runs
+    (each class at 12 m/s, ratio 1.0, and 28 m/s, ratio 0.63); the test runs
+    are those of :func:`class_c_recipe`, so the paper's figure stays comparable.
+
+    Parameters
+    ----------
+    duration_s : float
+        Length of every run (s); 20 s gives 1 000 000 training samples.
+
+    """
+    train: list[Scenario] = []
+    seed = 1000
+    for road_class in ROAD_CLASSES:
+        for speed in (10.0, 15.0, 20.0, 25.0, 30.0):
+            for ratio in INSTALLATION_RATIOS:
+                train.append(Scenario(road_class, speed, ratio, seed))
+                seed += 1
+    validation = []
+    for road_class in ROAD_CLASSES:
+        for speed, ratio in ((12.0, 1.0), (28.0, 0.63)):
+            validation.append(Scenario(road_class, speed, ratio, 2000 + len(validation)))
+    return DatasetRecipe(tuple(train), tuple(validation), _test_scenarios(),
+                         duration_s=float(duration_s))
+
+
+#: Dataset recipes by name; ``DEFAULT_RECIPE`` is the shipped model's.
+RECIPES = {'class_c': class_c_recipe, 'wide': wide_recipe}
+DEFAULT_RECIPE = 'wide'
+
+
+def default_recipe(duration_s: float | None = None) -> DatasetRecipe:
+    """
+    Return the shipped model's recipe (:data:`DEFAULT_RECIPE`).
+
+    Parameters
+    ----------
+    duration_s : float, optional
+        Length of every run (s); None: the recipe's own default. Shorter runs
+        give a quick data set for tests.
+
+    """
+    make = RECIPES[DEFAULT_RECIPE]
+    return make() if duration_s is None else make(duration_s)
+
+
+def road_class_scenarios(road_class: str) -> tuple[Scenario, ...]:
+    """
+    Return the per-class evaluation runs: each speed of :data:`CLASS_SPEEDS_M_PER_S`, both ratios.
+
+    Seeds start at ``CLASS_EVALUATION_SEED + 100 * index of the class``, so
+    they are disjoint from every recipe's and from each other class's.
+
+    Parameters
+    ----------
+    road_class : str
+        One of :data:`ROAD_CLASSES`.
+
+    """
+    if road_class not in ROAD_CLASSES:
+        raise ValueError(f'road class must be one of {ROAD_CLASSES!r}, got {road_class!r}')
+    seed = CLASS_EVALUATION_SEED + 100 * ROAD_CLASSES.index(road_class)
+    runs = [(speed, ratio) for speed in CLASS_SPEEDS_M_PER_S for ratio in INSTALLATION_RATIOS]
+    return tuple(Scenario(road_class, speed, ratio, seed + i)
+                 for i, (speed, ratio) in enumerate(runs))
 
 
 def held_random_current(n_steps: int, dt_s: float, hold_range_s: tuple[float, float],

@@ -14,6 +14,16 @@ Test-set figures of an inverse model: current error, force tracking, clamping (N
   the force in the data. With the true current this reproduces the data's
   force exactly, which :func:`produced_force` callers can check.
 * **Clamped fraction**: how often the raw network output left [0, I_max].
+* **Sensitivity** |dF/dI| (N/A): how much the force of a sample moves per
+  ampere of the current in effect over its step, from the true hysteretic
+  state before the step (:func:`current_sensitivity`). Where it is small the
+  current hardly shows in the force and no inverse can recover it; the
+  **sensitivity-weighted current error** (A) weights each sample's squared
+  error by |dF/dI| and is reported beside the paper's plain RMS, with the RMS
+  error per band of |dF/dI| (:data:`SENSITIVITY_BANDS_N_PER_A`).
+* **Per road class** (:func:`evaluate_by_road_class`): the same figures on
+  the runs of :func:`~.dataset.road_class_scenarios` (ISO 8608 classes A-E,
+  10-30 m/s, both installation ratios), one split per class.
 
 Figures are given for the network alone (``enforce_force_band=False``, the
 paper's measure) and with the quasi-static force band rules on.
@@ -23,18 +33,21 @@ from __future__ import annotations
 import math
 
 from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
+from mr_damper_plant.damper import z_update
 from mr_damper_plant.kernels import z_step
 from numba import njit
 import numpy as np
 from numpy.typing import NDArray
 
-from .dataset import InverseDataset
+from .dataset import generate_split, InverseDataset, road_class_scenarios
 from ..runtime import (BPInverse, DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED,
                        ElmanInverse, NetworkInverse)
 from ..weight_files import InverseWeights
 
 __all__ = ['predict_split', 'produced_force', 'rms', 'error_by_stroke_rate', 'evaluate_weights',
-           'RATE_BANDS_M_PER_S']
+           'RATE_BANDS_M_PER_S', 'SENSITIVITY_BANDS_N_PER_A', 'current_sensitivity',
+           'weighted_rms', 'error_by_sensitivity', 'evaluate_by_road_class', 'class_splits',
+           'CLASS_FIGURES']
 
 
 def rms(x: NDArray[np.float64]) -> float:
@@ -145,6 +158,71 @@ def error_by_stroke_rate(error_A: NDArray[np.float64], stroke_rate_m_per_s: NDAr
     return out
 
 
+#: Bands of |dF/dI| (N/A) of the sensitivity breakdown: below 30 N/A the current hardly
+#: shows in the force (just after a stroke reversal), above 100 N/A it is well posed.
+SENSITIVITY_BANDS_N_PER_A = ((0.0, 30.0), (30.0, 100.0), (100.0, math.inf))
+#: Half-width (A) of the central difference of :func:`current_sensitivity`.
+SENSITIVITY_STEP_A = 0.01
+
+
+def current_sensitivity(split: InverseDataset, damper_params: DamperParams | None = None,
+                        step_A: float = SENSITIVITY_STEP_A) -> NDArray[np.float64]:
+    """
+    |dF/dI| (N/A) of every sample: the force's change per ampere of the current in effect.
+
+    The force of sample k is the forward model's after the step that ends at
+    k, from the true hysteretic state before it (the data's z of sample k - 1,
+    0 before the first) over the recorded stroke increment; the derivative is
+    a central difference of ``step_A`` around the recorded current, one-sided
+    at 0 A and I_max.
+
+    Parameters
+    ----------
+    split : InverseDataset
+        Recorded runs (stroke m, stroke rate m/s, current A, z).
+    damper_params : DamperParams, optional
+        Default: the paper's Table 2.
+    step_A : float
+        Half-width of the difference (A).
+
+    Returns
+    -------
+    ndarray, shape (n_runs, n_steps)
+        |dF/dI| in N/A.
+
+    """
+    damper = BoucWenDamper(load_damper() if damper_params is None else damper_params)
+    z_before = np.concatenate([np.zeros((split.n_runs, 1)), split.z[:, :-1]], axis=1)
+    increment = np.diff(split.stroke_m, axis=1, prepend=0.0)
+    low = np.clip(split.current_A - step_A, 0.0, damper.current_max_A)
+    high = np.clip(split.current_A + step_A, 0.0, damper.current_max_A)
+
+    def force_at(current):
+        coeffs = damper.coefficients(current)
+        z = z_update(z_before, increment, coeffs)
+        return BoucWenDamper.force(split.stroke_m, split.stroke_rate_m_per_s, z, coeffs)
+
+    return np.abs(force_at(high) - force_at(low)) / np.maximum(high - low, 1e-12)
+
+
+def weighted_rms(error: NDArray[np.float64], weight: NDArray[np.float64]) -> float:
+    """sqrt(sum(w e^2) / sum(w)): the RMS of ``error`` with non-negative weights ``weight``."""
+    error, weight = np.asarray(error, dtype=float), np.asarray(weight, dtype=float)
+    return float(np.sqrt(np.sum(weight * error * error) / np.sum(weight)))
+
+
+def error_by_sensitivity(error_A: NDArray[np.float64], sensitivity_N_per_A: NDArray[np.float64]
+                         ) -> list[dict]:
+    """RMS current error (A) and sample fraction in each band of |dF/dI| (N/A)."""
+    out = []
+    for low, high in SENSITIVITY_BANDS_N_PER_A:
+        mask = (sensitivity_N_per_A >= low) & (sensitivity_N_per_A < high)
+        out.append({'abs_dF_dI_N_per_A': [low, high if math.isfinite(high) else None],
+                    'fraction': float(np.mean(mask)),
+                    'rms_current_error_A': rms(error_A[mask]) if np.any(mask) else None})
+    return out
+
+
 def evaluate_weights(weights: InverseWeights, split: InverseDataset,
                      damper_params: DamperParams | None = None) -> dict:
     """
@@ -158,14 +236,18 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
         requested force), ``clamped_fraction`` (raw output outside [0, I_max]),
         ``clamped_low_fraction``, ``clamped_high_fraction``,
         ``rms_current_error_by_run_A`` (one per run, in scenario order),
-        ``rms_current_error_by_stroke_rate`` (see :func:`error_by_stroke_rate`), and
+        ``rms_current_error_by_stroke_rate`` (see :func:`error_by_stroke_rate`),
+        ``sensitivity_weighted_current_error_A`` (:func:`weighted_rms` with
+        |dF/dI| as the weight), ``rms_current_error_by_sensitivity`` (see
+        :func:`error_by_sensitivity`), ``force_rms_N`` (RMS requested force), and
         ``with_force_band``: the same current and force figures with the band
         rules on, plus ``band_zero_fraction`` and ``band_max_fraction``.
         Also ``arrays``: the predicted currents (not JSON; for plots).
 
     """
     cls = ElmanInverse if weights.architecture == 'elman' else BPInverse
-    out: dict = {}
+    sensitivity = current_sensitivity(split, damper_params)
+    out: dict = {'force_rms_N': rms(split.force_N)}
     arrays: dict = {}
     for band in (False, True):
         model = cls(weights, batch=split.n_runs, enforce_force_band=band)
@@ -180,6 +262,10 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
         figures['rms_current_error_by_run_A'] = [rms(row) for row in current - split.current_A]
         figures['rms_current_error_by_stroke_rate'] = error_by_stroke_rate(
             current - split.current_A, split.stroke_rate_m_per_s)
+        figures['sensitivity_weighted_current_error_A'] = weighted_rms(
+            current - split.current_A, sensitivity)
+        figures['rms_current_error_by_sensitivity'] = error_by_sensitivity(
+            current - split.current_A, sensitivity)
         if band:
             figures['band_zero_fraction'] = float(np.mean(decision == DECISION_BAND_ZERO))
             figures['band_max_fraction'] = float(np.mean(decision == DECISION_BAND_MAX))
@@ -195,3 +281,58 @@ def evaluate_weights(weights: InverseWeights, split: InverseDataset,
             arrays['force'] = force
     out['arrays'] = arrays
     return out
+
+
+#: Figures of :func:`evaluate_weights` kept per road class (network alone and with the band).
+CLASS_FIGURES = ('force_tracking_rms_N', 'force_tracking_relative', 'force_rms_N',
+                 'rms_current_error_A', 'sensitivity_weighted_current_error_A')
+
+
+def evaluate_by_road_class(weights: InverseWeights, duration_s: float,
+                           damper_params: DamperParams | None = None,
+                           classes: str = 'ABCDE', splits: dict | None = None) -> dict:
+    """
+    Force tracking and current error of one model on every road class (A-E, 10-30 m/s).
+
+    Parameters
+    ----------
+    weights : InverseWeights
+        The model.
+    duration_s : float
+        Length of every run (s).
+    damper_params : DamperParams, optional
+        Default: the paper's Table 2.
+    classes : str
+        ISO 8608 classes to run, one letter each.
+    splits : dict, optional
+        Already generated splits by class (from an earlier call's ``'splits'``
+        or :func:`class_splits`), so several models share one data set.
+
+    Returns
+    -------
+    dict
+        ``{class: {figure: value, ..., 'with_force_band': {...}}}`` for the
+        :data:`CLASS_FIGURES`, plus ``force_tracking_relative_by_class``
+        (``{class: RMS force error / RMS requested force}``, network alone) and
+        ``scenarios`` (per class, the runs).
+
+    """
+    splits = class_splits(duration_s, damper_params, classes) if splits is None else splits
+    by_class = {}
+    for road_class, split in splits.items():
+        figures = evaluate_weights(weights, split, damper_params)
+        entry = {name: figures[name] for name in CLASS_FIGURES}
+        entry['with_force_band'] = {name: figures['with_force_band'][name]
+                                    for name in CLASS_FIGURES if name != 'force_rms_N'}
+        by_class[road_class] = entry
+    return {'by_road_class': by_class,
+            'force_tracking_relative_by_class': {c: by_class[c]['force_tracking_relative']
+                                                 for c in by_class},
+            'scenarios': {c: [vars(s) for s in split.scenarios] for c, split in splits.items()}}
+
+
+def class_splits(duration_s: float, damper_params: DamperParams | None = None,
+                 classes: str = 'ABCDE') -> dict[str, InverseDataset]:
+    """One split per road class from :func:`~.dataset.road_class_scenarios`."""
+    return {c: generate_split(road_class_scenarios(c), duration_s, damper_params=damper_params)
+            for c in classes}

@@ -58,21 +58,56 @@ import sys
 import time
 from typing import Any, Sequence
 
-from mr_damper_plant import BoucWenDamper, load_damper
+from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
 import numpy as np
 import torch
 from tqdm import tqdm
 
-from .dataset import combined_hash, default_recipe, generate_dataset, InverseDataset
-from .evaluation import evaluate_weights, rms
-from .networks import BPNetwork, ElmanNetwork, Normalisation
-from ..weight_files import ForceBandCoefficients, InverseWeights, save_weights
+from .closed_loop import closed_loop_loss, ClosedLoopSettings
+from .dataset import (combined_hash, DEFAULT_RECIPE, generate_dataset, generate_split,
+                      InverseDataset, RECIPES)
+from .evaluation import (class_splits, current_sensitivity, evaluate_by_road_class,
+                         evaluate_weights, rms, weighted_rms)
+from .networks import BPNetwork, ElmanNetwork, HIDDEN_UNITS, Normalisation
+from ..weight_files import ForceBandCoefficients, InverseWeights, load_weights, save_weights
 
 __all__ = ['DEFAULT_EPOCHS', 'TrainingConfig', 'train_bp', 'train_elman', 'network_weights',
            'run_training', 'main']
 
 #: Epochs of the shipped model.
 DEFAULT_EPOCHS = 250
+#: Loss blend of the shipped model (:func:`sample_weights`; 0 is the paper's plain MSE).
+DEFAULT_SENSITIVITY_WEIGHT = 0.0
+#: Goal of the force tracking on every road class: RMS error / RMS requested force.
+FORCE_TRACKING_GOAL = 0.03
+#: Goal of the closed-loop difference to the exact inverse (percentage points).
+CLOSED_LOOP_GOAL_POINTS = 0.1
+#: Length (s) of every per-class evaluation run.
+CLASS_DURATION_S = 10.0
+#: Notes of the report.
+NOTES = [
+    "Headline figures are the network alone, clamped to [0, I_max] (the paper's "
+    'measure); with_force_band applies the run-time band rules.',
+    'The error concentrates where the current hardly shows in the force: |stroke rate| '
+    '< 0.01 m/s (hysteretic variable not settled after a reversal) and the first '
+    'milliseconds after a current change; see rms_current_error_by_stroke_rate.',
+    'The band rules set requests below the settled (quasi-static) 0 A force to 0 A; just '
+    'after a reversal the real 0 A force is lower, so on this test set they override the '
+    'current that drove the data in band_zero_fraction of the samples. That raises the '
+    'current error but barely the force-tracking error, because there the force hardly '
+    'depends on the current.',
+    'sensitivity_weighted_current_error_A weights every squared current error by |dF/dI| '
+    '(the force change per ampere over the step of that sample, from the true hysteretic '
+    'state); '
+    'rms_current_error_by_sensitivity splits the error by |dF/dI| band.',
+    'by_road_class: the test figures on ISO 8608 classes A-E at 10, 20 and 30 m/s and both '
+    'installation ratios (class_evaluation), road seeds no recipe uses; '
+    'force_tracking_relative_by_class = RMS force-tracking error / RMS requested force.',
+    'closed_loop_loss_vs_exact_inverse_points: the recommended law (gains of the '
+    'paper_calibrated profile) on class C roads, RMS body-acceleration reduction against '
+    'passive with the exact inverse of the damper model minus that with the network '
+    '(closed_loop).',
+]
 #: Paper's reported test RMS current errors (A).
 PAPER_RMS_A = {'elman': 0.0236, 'bp': 0.0301}
 
@@ -97,6 +132,27 @@ class TrainingConfig:
     GRAD_CLIP = 1.0              #: gradient norm clip of the Elman (BPTT can spike)
     VALIDATE_EVERY = 5           #: epochs between validation checks
     INPUT_WEIGHT_SCALE = 1.0     #: multiplier of torch's default W1/b_h initialisation
+
+
+def sample_weights(split: InverseDataset, sensitivity_weight: float,
+                   damper_params: DamperParams | None = None) -> np.ndarray:
+    """
+    Per-sample loss weights (n_runs, n_steps), mean 1: the paper's plain MSE blended with force.
+
+    ``w = (1 - s) + s w_F`` with ``s = sensitivity_weight`` in [0, 1] and
+    ``w_F`` proportional to ``(|dF/dI| / RMS force of the run)^2``
+    (:func:`~.evaluation.current_sensitivity`): the squared current error
+    times w_F is, to first order, the squared force-tracking error relative to
+    the run's force, so every road class counts alike. s = 0 is the paper's loss.
+    """
+    if not 0.0 <= sensitivity_weight <= 1.0:
+        raise ValueError(f'sensitivity_weight must be in [0, 1], got {sensitivity_weight}')
+    if sensitivity_weight == 0.0:
+        return np.ones((split.n_runs, split.n_steps))
+    force_rms = np.sqrt(np.mean(split.force_N ** 2, axis=1, keepdims=True))
+    relative = (current_sensitivity(split, damper_params) / force_rms) ** 2
+    relative /= np.mean(relative)
+    return (1.0 - sensitivity_weight) + sensitivity_weight * relative
 
 
 def _windows(n_runs: int, n_steps: int, generator: torch.Generator, window: int, burn_in: int
@@ -140,25 +196,56 @@ def _tensors(split: InverseDataset, norm: Normalisation) -> tuple[torch.Tensor, 
     return torch.as_tensor(u, dtype=torch.float64), torch.as_tensor(y, dtype=torch.float64)
 
 
+def _weight_tensors(train: InverseDataset, weights: tuple | None
+                    ) -> tuple[torch.Tensor, np.ndarray | None]:
+    """Training weights as a tensor (ones if None) and the validation weights as given."""
+    if weights is None:
+        return torch.ones(train.n_runs, train.n_steps, dtype=torch.float64), None
+    return torch.as_tensor(weights[0], dtype=torch.float64), weights[1]
+
+
 def _validation_rms_bp(net: BPNetwork, u: torch.Tensor, current: np.ndarray,
-                       current_max_A: float) -> float:
+                       current_max_A: float, weight: np.ndarray | None = None) -> float:
     with torch.no_grad():
         out = net.denormalise_current(net.forward_normalised(u)).numpy()
-    return rms(np.clip(out, 0.0, current_max_A) - current)
+    error = np.clip(out, 0.0, current_max_A) - current
+    return rms(error) if weight is None else weighted_rms(error, weight)
 
 
 def _validation_rms_elman(net: ElmanNetwork, u: torch.Tensor, current: np.ndarray,
-                          current_max_A: float) -> float:
+                          current_max_A: float, weight: np.ndarray | None = None) -> float:
     with torch.no_grad():
         out = net.denormalise_current(net.forward_normalised(u)[0]).numpy()
-    return rms(np.clip(out, 0.0, current_max_A) - current)
+    error = np.clip(out, 0.0, current_max_A) - current
+    return rms(error) if weight is None else weighted_rms(error, weight)
 
 
 def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
-             epochs: int, seed: int, progress: bool = True, current_max_A: float = 1.0
+             epochs: int, seed: int, progress: bool = True, current_max_A: float = 1.0,
+             hidden_units: int = HIDDEN_UNITS, weights: tuple | None = None
              ) -> tuple[BPNetwork, dict]:
     """
-    Train the 3-10-1 BP network (see the module docstring).
+    Train the 3-H-1 BP network (see the module docstring).
+
+    Parameters
+    ----------
+    train, validation : InverseDataset
+        The training set, and the set that picks the best epoch.
+    norm : Normalisation
+        Input and output scaling of the networks.
+    epochs : int
+        Passes over the training samples.
+    seed : int
+        Seed of torch's global generator and of the batch draws.
+    progress : bool
+        Show a tqdm progress bar.
+    current_max_A : float
+        I_max (A): validation predictions are clamped to [0, I_max].
+    hidden_units : int
+        H (the paper's 10).
+    weights : (ndarray, ndarray), optional
+        Per-sample loss weights of the training and validation sets
+        (:func:`sample_weights`); None: plain MSE and plain validation RMS.
 
     Returns
     -------
@@ -169,11 +256,12 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
     """
     cfg = TrainingConfig
     generator = _seed_everything(seed)
-    net = BPNetwork(norm, input_weight_scale=cfg.INPUT_WEIGHT_SCALE)
+    net = BPNetwork(norm, hidden_units, input_weight_scale=cfg.INPUT_WEIGHT_SCALE)
     u, y = _tensors(train, norm)
     u_val, _ = _tensors(validation, norm)
+    w_train, w_val = _weight_tensors(train, weights)
     optimiser = torch.optim.Adam(net.parameters(), lr=cfg.BP_LEARNING_RATE)
-    u_flat, y_flat = u.reshape(-1, u.shape[-1]), y.reshape(-1)
+    u_flat, y_flat, w_flat = u.reshape(-1, u.shape[-1]), y.reshape(-1), w_train.reshape(-1)
     per_epoch = math.ceil(len(y_flat) / cfg.BP_BATCH)
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=cfg.BP_LEARNING_RATE,
                                                    total_steps=max(1, epochs * per_epoch),
@@ -185,7 +273,8 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
         order = torch.randperm(len(y_flat), generator=generator)
         for start in range(0, len(y_flat), cfg.BP_BATCH):
             index = order[start:start + cfg.BP_BATCH]
-            loss = torch.mean((net.forward_normalised(u_flat[index]) - y_flat[index]) ** 2)
+            loss = torch.mean(w_flat[index]
+                              * (net.forward_normalised(u_flat[index]) - y_flat[index]) ** 2)
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -193,7 +282,7 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
                 schedule.step()
             history['steps'] += 1
         best = _validate(net, epoch, epochs, history, best, bar, loss, lambda: _validation_rms_bp(
-            net, u_val, validation.current_A, current_max_A))
+            net, u_val, validation.current_A, current_max_A, w_val))
     net.load_state_dict(best[1])
     return net, history
 
@@ -213,10 +302,11 @@ def _validate(net: Any, epoch: int, epochs: int, history: dict, best: tuple, bar
 
 def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
                 epochs: int, seed: int, start_from: BPNetwork | None = None,
-                progress: bool = True, current_max_A: float = 1.0
+                progress: bool = True, current_max_A: float = 1.0,
+                hidden_units: int = HIDDEN_UNITS, weights: tuple | None = None
                 ) -> tuple[ElmanNetwork, dict]:
     """
-    Train the 3-10-1 Elman network by truncated BPTT (see the module docstring).
+    Train the 3-H-1 Elman network by truncated BPTT (see the module docstring).
 
     Parameters
     ----------
@@ -234,6 +324,11 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
         Show a tqdm progress bar.
     current_max_A : float
         I_max (A): validation predictions are clamped to [0, I_max].
+    hidden_units : int
+        H (the paper's 10); a BP start must have the same.
+    weights : (ndarray, ndarray), optional
+        Per-sample loss weights of the training and validation sets
+        (:func:`sample_weights`); None: plain MSE and plain validation RMS.
 
     Returns
     -------
@@ -242,7 +337,7 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
     """
     cfg = TrainingConfig
     generator = _seed_everything(seed)
-    net = ElmanNetwork(norm, input_weight_scale=cfg.INPUT_WEIGHT_SCALE)
+    net = ElmanNetwork(norm, hidden_units, input_weight_scale=cfg.INPUT_WEIGHT_SCALE)
     if start_from is not None:
         with torch.no_grad():
             for name in ('W1', 'b_h', 'W3', 'b_o'):
@@ -250,6 +345,7 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
             net.W2.zero_()
     u, y = _tensors(train, norm)
     u_val, _ = _tensors(validation, norm)
+    w_train, w_val = _weight_tensors(train, weights)
     optimiser = torch.optim.Adam(net.parameters(), lr=cfg.ELMAN_LEARNING_RATE)
     per_epoch = len(_batches(_windows(train.n_runs, train.n_steps,
                                       torch.Generator().manual_seed(0), cfg.WINDOW, cfg.BURN_IN),
@@ -265,8 +361,9 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
                                        cfg.BURN_IN), cfg.WINDOWS_PER_BATCH):
             inputs = _gather(u, batch, -cfg.BURN_IN, cfg.BURN_IN + cfg.WINDOW)
             target = _gather(y, batch, 0, cfg.WINDOW)
+            weight = _gather(w_train, batch, 0, cfg.WINDOW)
             output, _ = net.forward_normalised(inputs)
-            loss = torch.mean((output[:, cfg.BURN_IN:] - target) ** 2)
+            loss = torch.mean(weight * (output[:, cfg.BURN_IN:] - target) ** 2)
             optimiser.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.GRAD_CLIP)
@@ -276,7 +373,7 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
             history['steps'] += 1
         best = _validate(net, epoch, epochs, history, best, bar, loss,
                          lambda: _validation_rms_elman(net, u_val, validation.current_A,
-                                                       current_max_A))
+                                                       current_max_A, w_val))
     net.load_state_dict(best[1])
     return net, history
 
@@ -365,11 +462,115 @@ def _public(figures: dict) -> dict:
     return {k: v for k, v in figures.items() if k != 'arrays'}
 
 
+def evaluate_models(weights: dict[str, InverseWeights], test: InverseDataset,
+                    damper_params: DamperParams, class_duration_s: float = CLASS_DURATION_S,
+                    closed_loop: ClosedLoopSettings = ClosedLoopSettings()) -> dict:
+    """
+    Every figure of every model: test set, road classes A-E, closed loop against the exact inverse.
+
+    Parameters
+    ----------
+    weights : dict
+        ``{'elman': InverseWeights, 'bp': InverseWeights}``.
+    test : InverseDataset
+        The recipe's test split.
+    damper_params : DamperParams
+        The damper the data came from.
+    class_duration_s : float
+        Length (s) of every per-class run (:func:`~.evaluation.evaluate_by_road_class`).
+    closed_loop : ClosedLoopSettings
+        Set-up of :func:`~.closed_loop.closed_loop_loss`.
+
+    Returns
+    -------
+    dict
+        Per model: :func:`~.evaluation.evaluate_weights`' figures (with
+        ``arrays``), ``by_road_class``, ``force_tracking_relative_by_class``,
+        ``closed_loop_loss_vs_exact_inverse_points`` and ``closed_loop`` (its details).
+
+    """
+    shared = class_splits(class_duration_s, damper_params)
+    results = {}
+    for name, model in weights.items():
+        figures = evaluate_weights(model, test, damper_params)
+        by_class = evaluate_by_road_class(model, class_duration_s, damper_params, splits=shared)
+        figures['by_road_class'] = by_class['by_road_class']
+        figures['force_tracking_relative_by_class'] = by_class['force_tracking_relative_by_class']
+        loop = closed_loop_loss(model, closed_loop, damper_params)
+        figures['closed_loop_loss_vs_exact_inverse_points'] = loop['loss_points']
+        figures['closed_loop'] = loop
+        results[name] = figures
+    results['class_scenarios'] = by_class['scenarios']
+    return results
+
+
+def _evaluation_report(results: dict, class_duration_s: float) -> dict:
+    """Return the report's evaluation part (everything :func:`evaluate_models` measured)."""
+    elman, bp = results['elman'], results['bp']
+    improvement = 1.0 - elman['rms_current_error_A'] / bp['rms_current_error_A']
+    worst = max(elman['force_tracking_relative_by_class'].values())
+    return {
+        'elman': _public(elman),
+        'bp': _public(bp),
+        'clamped_fraction': elman['clamped_fraction'],
+        'clamped_fraction_of': 'elman (the shipped default); bp: bp.clamped_fraction',
+        'closed_loop_loss_vs_exact_inverse_points':
+            elman['closed_loop_loss_vs_exact_inverse_points'],
+        'closed_loop_loss_of': 'elman (the shipped default); bp: '
+                               'bp.closed_loop_loss_vs_exact_inverse_points',
+        'elman_improvement_over_bp': improvement,
+        'paper': {'elman.rms_current_error_A': PAPER_RMS_A['elman'],
+                  'bp.rms_current_error_A': PAPER_RMS_A['bp'],
+                  'elman_improvement_over_bp': 0.2159},
+        'goal': {
+            'elman_at_or_below_paper': bool(elman['rms_current_error_A']
+                                            <= PAPER_RMS_A['elman']),
+            'elman_better_than_bp': bool(elman['rms_current_error_A']
+                                         < bp['rms_current_error_A']),
+            'force_tracking_relative_max': FORCE_TRACKING_GOAL,
+            'elman_force_tracking_within_goal_every_class': bool(worst <= FORCE_TRACKING_GOAL),
+            'closed_loop_loss_max_points': CLOSED_LOOP_GOAL_POINTS,
+            'elman_closed_loop_within_goal': bool(
+                abs(elman['closed_loop_loss_vs_exact_inverse_points'])
+                <= CLOSED_LOOP_GOAL_POINTS),
+        },
+        'class_evaluation': {'run_duration_s': float(class_duration_s),
+                             'scenarios': results['class_scenarios']},
+        'notes': NOTES,
+    }
+
+
 def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
-                 duration_s: float = 30.0, plots: bool = True, progress: bool = True,
-                 threads: int = 1) -> dict:
+                 duration_s: float | None = None, plots: bool = True, progress: bool = True,
+                 threads: int = 1, hidden_units: int = HIDDEN_UNITS,
+                 sensitivity_weight: float = DEFAULT_SENSITIVITY_WEIGHT,
+                 recipe_name: str = DEFAULT_RECIPE, class_duration_s: float = CLASS_DURATION_S,
+                 closed_loop: ClosedLoopSettings = ClosedLoopSettings()) -> dict:
     """
     Generate data, train both networks, evaluate, write weights, figures and report.json.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output directory.
+    epochs, seed : int
+        Training epochs of each network and the training seed.
+    duration_s : float, optional
+        Length of every data run (s); None: the recipe's default.
+    plots, progress : bool
+        Write the figures; show progress bars.
+    threads : int
+        torch CPU threads.
+    hidden_units : int
+        H of both 3-H-1 networks (the paper's 10).
+    sensitivity_weight : float
+        Blend of the force-relative loss weight (:func:`sample_weights`; 0: the paper's MSE).
+    recipe_name : str
+        Key of :data:`~.dataset.RECIPES`.
+    class_duration_s : float
+        Length of every per-class evaluation run (s).
+    closed_loop : ClosedLoopSettings
+        Set-up of the closed-loop comparison.
 
     Returns
     -------
@@ -379,92 +580,124 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     """
     if epochs < 1:
         raise ValueError(f'epochs must be >= 1, got {epochs}')
+    if recipe_name not in RECIPES:
+        raise ValueError(f'recipe must be one of {sorted(RECIPES)}, got {recipe_name!r}')
     started = time.perf_counter()
     torch.set_num_threads(int(threads))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     damper_params = load_damper()
-    recipe = default_recipe(duration_s)
+    make_recipe = RECIPES[recipe_name]
+    recipe = make_recipe() if duration_s is None else make_recipe(duration_s)
     splits = generate_dataset(recipe, damper_params)
-    data_seconds = time.perf_counter() - started
     data_hash = combined_hash(splits)
     train, validation, test = splits['train'], splits['validation'], splits['test']
     norm = Normalisation.fit(train.inputs(), train.current_A)
     band = ForceBandCoefficients.from_band(BoucWenDamper(damper_params).quasi_static_band())
+    loss_weights = (sample_weights(train, sensitivity_weight, damper_params),
+                    sample_weights(validation, sensitivity_weight, damper_params))
+    data_seconds = time.perf_counter() - started
 
     t0 = time.perf_counter()
     current_max = damper_params.current_max_A
-    bp, bp_history = train_bp(train, validation, norm, epochs, seed, progress, current_max)
+    bp, bp_history = train_bp(train, validation, norm, epochs, seed, progress, current_max,
+                              hidden_units, loss_weights)
     bp_seconds = time.perf_counter() - t0
     t0 = time.perf_counter()
     elman, elman_history = train_elman(train, validation, norm, epochs, seed, start_from=bp,
-                                       progress=progress, current_max_A=current_max)
+                                       progress=progress, current_max_A=current_max,
+                                       hidden_units=hidden_units, weights=loss_weights)
     elman_seconds = time.perf_counter() - t0
 
     training_meta = {'seed': int(seed), 'epochs': int(epochs), 'data_hash': data_hash,
                      'dt_s': recipe.dt_s, 'window': TrainingConfig.WINDOW,
                      'burn_in': TrainingConfig.BURN_IN,
                      'windows_per_batch': TrainingConfig.WINDOWS_PER_BATCH,
-                     'train_samples': train.n_samples, 'torch': torch.__version__}
-    results = {}
-    for name, net, history in (('elman', elman, elman_history), ('bp', bp, bp_history)):
-        weights = network_weights(net, damper_params.current_max_A, band,
-                                  {'training': dict(training_meta,
-                                                    best_epoch=history['best_epoch'])})
-        save_weights(out / f'{name}_default', weights)
-        results[name] = evaluate_weights(weights, test, damper_params)
-        results[name]['validation_rms_A'] = history['validation_rms_A'][-1][1] \
+                     'train_samples': train.n_samples, 'torch': torch.__version__,
+                     'recipe': recipe_name, 'hidden_units': int(hidden_units),
+                     'sensitivity_weight': float(sensitivity_weight)}
+    weights, histories = {}, {'elman': elman_history, 'bp': bp_history}
+    for name, net in (('elman', elman), ('bp', bp)):
+        weights[name] = network_weights(net, damper_params.current_max_A, band, {
+            'training': dict(training_meta, best_epoch=histories[name]['best_epoch'])})
+        save_weights(out / f'{name}_default', weights[name])
+    t0 = time.perf_counter()
+    results = evaluate_models(weights, test, damper_params, class_duration_s, closed_loop)
+    evaluation_seconds = time.perf_counter() - t0
+    for name, history in histories.items():
+        results[name]['validation_score_A'] = history['validation_rms_A'][-1][1] \
             if history['validation_rms_A'] else None
         results[name]['best_epoch'] = history['best_epoch']
     figures = _plots(out, test, results) if plots else []
-    improvement = (1.0 - results['elman']['rms_current_error_A']
-                   / results['bp']['rms_current_error_A'])
     report = {
-        'elman': _public(results['elman']),
-        'bp': _public(results['bp']),
-        'clamped_fraction': results['elman']['clamped_fraction'],
-        'clamped_fraction_of': 'elman (the shipped default); bp: bp.clamped_fraction',
-        'elman_improvement_over_bp': improvement,
-        'paper': {'elman.rms_current_error_A': PAPER_RMS_A['elman'],
-                  'bp.rms_current_error_A': PAPER_RMS_A['bp'],
-                  'elman_improvement_over_bp': 0.2159},
-        'goal': {
-            'elman_at_or_below_paper': bool(results['elman']['rms_current_error_A']
-                                            <= PAPER_RMS_A['elman']),
-            'elman_better_than_bp': bool(results['elman']['rms_current_error_A']
-                                         < results['bp']['rms_current_error_A']),
-        },
-        'notes': [
-            "Headline figures are the network alone, clamped to [0, I_max] (the paper's "
-            'measure); with_force_band applies the run-time band rules.',
-            'The error concentrates where the current hardly shows in the force: |stroke rate| '
-            '< 0.01 m/s (hysteretic variable not settled after a reversal) and the first '
-            'milliseconds after a current change; see rms_current_error_by_stroke_rate.',
-            'The band rules set requests below the settled (quasi-static) 0 A force to 0 A; just '
-            'after a reversal the real 0 A force is lower, so on this test set they override the '
-            'current that drove the data in band_zero_fraction of the samples. That raises the '
-            'current error but barely the force-tracking error, because there the force hardly '
-            'depends on the current.',
-        ],
+        **_evaluation_report(results, class_duration_s),
         'dataset': {
+            'recipe': recipe_name,
             'train_samples': train.n_samples, 'validation_samples': validation.n_samples,
             'test_samples': test.n_samples, 'train_runs': train.n_runs,
             'validation_runs': validation.n_runs, 'test_runs': test.n_runs,
             'run_duration_s': recipe.duration_s, 'dt_s': recipe.dt_s,
             'current_hold_range_s': list(recipe.hold_range_s), 'data_hash': data_hash,
             'split_hashes': {k: v.data_hash for k, v in splits.items()},
+            'train_scenarios': [vars(s) for s in train.scenarios],
             'test_scenarios': [vars(s) for s in test.scenarios],
         },
+        'training': {'hidden_units': int(hidden_units),
+                     'sensitivity_weight': float(sensitivity_weight),
+                     'validation_score': 'RMS current error (A) on the validation runs, '
+                                         'weighted by the loss weights'},
         'seed': int(seed),
         'epochs': int(epochs),
         'wall_time_s': {'total': time.perf_counter() - started, 'data': data_seconds,
-                        'bp': bp_seconds, 'elman': elman_seconds},
+                        'bp': bp_seconds, 'elman': elman_seconds,
+                        'evaluation': evaluation_seconds},
         'machine': {'python': platform.python_version(), 'torch': torch.__version__,
                     'threads': int(threads)},
         'figures': figures,
         'weights': ['elman_default.npz', 'elman_default.json', 'bp_default.npz',
                     'bp_default.json'],
     }
+    (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
+    return report
+
+
+def run_evaluation(out: str | Path, plots: bool = True,
+                   class_duration_s: float = CLASS_DURATION_S,
+                   closed_loop: ClosedLoopSettings = ClosedLoopSettings()) -> dict:
+    """
+    Re-evaluate the weights in ``out`` without training and rewrite the report's figures.
+
+    The test split is regenerated from the recipe and run length named in
+    ``out/report.json`` (its hash must match the weights' data hash); the
+    dataset, training and timing entries of the report are kept.
+
+    Returns
+    -------
+    dict
+        The updated report (also written to ``out/report.json``).
+
+    """
+    out = Path(out)
+    previous = json.loads((out / 'report.json').read_text())
+    damper_params = load_damper()
+    weights = {name: load_weights(out / f'{name}_default') for name in ('elman', 'bp')}
+    dataset = previous['dataset']
+    make_recipe = RECIPES[dataset.get('recipe', 'class_c')]
+    recipe = make_recipe(dataset['run_duration_s'])
+    test = generate_split(recipe.test, recipe.duration_s, recipe.dt_s, recipe.hold_range_s,
+                          damper_params)
+    if test.data_hash != dataset['split_hashes']['test']:
+        raise ValueError(f"{out}: the regenerated test split does not match the report's hash")
+    t0 = time.perf_counter()
+    results = evaluate_models(weights, test, damper_params, class_duration_s, closed_loop)
+    for name in weights:
+        for key in ('validation_rms_A', 'validation_score_A', 'best_epoch'):
+            if key in previous[name]:
+                results[name][key] = previous[name][key]
+    figures = _plots(out, test, results) if plots else previous.get('figures', [])
+    report = {**previous, **_evaluation_report(results, class_duration_s), 'figures': figures}
+    report['wall_time_s'] = dict(previous.get('wall_time_s', {}),
+                                 evaluation=time.perf_counter() - t0)
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
 
@@ -479,32 +712,76 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--epochs', type=int, default=DEFAULT_EPOCHS,
                         help=f'training epochs of each network (default {DEFAULT_EPOCHS})')
     parser.add_argument('--seed', type=int, default=0, help='training seed (default 0)')
-    parser.add_argument('--duration-s', type=float, default=30.0,
-                        help='length of every data run in s (default 30; shorter = quicker)')
+    parser.add_argument('--duration-s', type=float, default=None,
+                        help="length of every data run in s (default: the recipe's; "
+                             'shorter = quicker)')
+    parser.add_argument('--recipe', choices=sorted(RECIPES), default=DEFAULT_RECIPE,
+                        help=f'training data recipe (default {DEFAULT_RECIPE})')
+    parser.add_argument('--hidden-units', type=int, default=HIDDEN_UNITS,
+                        help=f'hidden units H of both 3-H-1 networks (default {HIDDEN_UNITS}, '
+                             "the paper's)")
+    parser.add_argument('--sensitivity-weight', type=float, default=DEFAULT_SENSITIVITY_WEIGHT,
+                        help='blend in [0, 1] of the force-relative loss weight (0: the '
+                             f"paper's MSE; default {DEFAULT_SENSITIVITY_WEIGHT:g})")
+    parser.add_argument('--class-duration-s', type=float, default=CLASS_DURATION_S,
+                        help='length of every per-class evaluation run in s '
+                             f'(default {CLASS_DURATION_S:g})')
+    parser.add_argument('--closed-loop-seeds', type=int, default=None,
+                        help="road seeds of the closed-loop comparison (default: the study's 12)")
+    parser.add_argument('--evaluate-only', action='store_true',
+                        help='do not train: re-evaluate the weights already in --out (e.g. the '
+                             "package's weights/) and rewrite the figures of their report")
     parser.add_argument('--threads', type=int, default=1,
                         help='torch CPU threads (default 1: the machine is shared)')
     parser.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     parser.add_argument('--quiet', action='store_true', help='no progress bars')
     args = parser.parse_args(argv)
-    for name, value, low in (('--epochs', args.epochs, 1), ('--threads', args.threads, 1)):
+    for name, value, low in (('--epochs', args.epochs, 1), ('--threads', args.threads, 1),
+                             ('--hidden-units', args.hidden_units, 1),
+                             ('--closed-loop-seeds', args.closed_loop_seeds or 1, 1)):
         if value < low:
             parser.error(f'{name} must be >= {low}, got {value}')
-    if not (math.isfinite(args.duration_s) and args.duration_s > 0):
-        parser.error(f'--duration-s must be a number > 0, got {args.duration_s}')
+    for name, value in (('--duration-s', args.duration_s), ('--class-duration-s',
+                                                            args.class_duration_s)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            parser.error(f'{name} must be a number > 0, got {value}')
+    if not 0.0 <= args.sensitivity_weight <= 1.0:
+        parser.error(f'--sensitivity-weight must be in [0, 1], got {args.sensitivity_weight}')
     if args.seed < 0:
         parser.error(f'--seed must be >= 0, got {args.seed}')
+    loop = ClosedLoopSettings()
+    if args.closed_loop_seeds is not None:
+        loop = ClosedLoopSettings(seeds=loop.seeds[:1] + tuple(
+            range(loop.seeds[0] + 1, loop.seeds[0] + args.closed_loop_seeds)))
     try:
-        report = run_training(args.out, epochs=args.epochs, seed=args.seed,
-                              duration_s=args.duration_s, plots=not args.no_plots,
-                              progress=not args.quiet, threads=args.threads)
+        if args.evaluate_only:
+            report = run_evaluation(args.out, plots=not args.no_plots,
+                                    class_duration_s=args.class_duration_s, closed_loop=loop)
+        else:
+            report = run_training(args.out, epochs=args.epochs, seed=args.seed,
+                                  duration_s=args.duration_s, plots=not args.no_plots,
+                                  progress=not args.quiet, threads=args.threads,
+                                  hidden_units=args.hidden_units,
+                                  sensitivity_weight=args.sensitivity_weight,
+                                  recipe_name=args.recipe,
+                                  class_duration_s=args.class_duration_s, closed_loop=loop)
     except (ValueError, OSError) as exc:
         print(f'train_inverse: error: {" ".join(str(exc).split())}', file=sys.stderr)
         return 2
     print(json.dumps({
         'elman.rms_current_error_A': report['elman']['rms_current_error_A'],
         'bp.rms_current_error_A': report['bp']['rms_current_error_A'],
+        'elman.sensitivity_weighted_current_error_A':
+            report['elman']['sensitivity_weighted_current_error_A'],
         'elman.force_tracking_rms_N': report['elman']['force_tracking_rms_N'],
         'bp.force_tracking_rms_N': report['bp']['force_tracking_rms_N'],
+        'elman.force_tracking_relative_by_class':
+            report['elman']['force_tracking_relative_by_class'],
+        'bp.force_tracking_relative_by_class': report['bp']['force_tracking_relative_by_class'],
+        'closed_loop_loss_vs_exact_inverse_points':
+            report['closed_loop_loss_vs_exact_inverse_points'],
+        'bp.closed_loop_loss_vs_exact_inverse_points':
+            report['bp']['closed_loop_loss_vs_exact_inverse_points'],
         'clamped_fraction': report['clamped_fraction'],
         'wall_time_s': round(report['wall_time_s']['total'], 1),
     }, indent=2))

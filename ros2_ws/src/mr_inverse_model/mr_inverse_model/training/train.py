@@ -77,7 +77,7 @@ __all__ = ['DEFAULT_EPOCHS', 'TrainingConfig', 'train_bp', 'train_elman', 'netwo
 #: Epochs of the shipped model.
 DEFAULT_EPOCHS = 250
 #: Loss blend of the shipped model (:func:`sample_weights`; 0 is the paper's plain MSE).
-DEFAULT_SENSITIVITY_WEIGHT = 0.0
+DEFAULT_SENSITIVITY_WEIGHT = 0.7
 #: Goal of the force tracking on every road class: RMS error / RMS requested force.
 FORCE_TRACKING_GOAL = 0.03
 #: Goal of the closed-loop difference to the exact inverse (percentage points).

@@ -1,0 +1,153 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The inverse's figures beyond the paper's: |dF/dI|, per road class, closed loop, widened data.
+
+Small deterministic cases: a one-sample current perturbation checks the
+sensitivity against the forward model's force, an exact inverse gives no
+closed-loop loss and an inverse that always answers 0 A loses exactly the
+whole reduction, and training on the widened recipe repeats under a seed.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+from mr_damper_plant import BoucWenDamper, load_damper
+from mr_inverse_model.runtime import BPInverse
+from mr_inverse_model.training.closed_loop import closed_loop_loss, ClosedLoopSettings
+from mr_inverse_model.training.dataset import (generate_dataset, generate_split,
+                                               road_class_scenarios, ROAD_CLASSES, Scenario,
+                                               wide_recipe)
+from mr_inverse_model.training.evaluation import (current_sensitivity, error_by_sensitivity,
+                                                  evaluate_by_road_class, evaluate_weights,
+                                                  produced_force, weighted_rms)
+from mr_inverse_model.training.networks import Normalisation
+from mr_inverse_model.training.train import (network_weights, sample_weights, train_bp,
+                                             train_elman)
+from mr_inverse_model.weight_files import ForceBandCoefficients, InverseWeights
+import numpy as np
+import pytest
+import torch
+
+#: Two short closed-loop roads: enough for a reduction, cheap to run twice.
+TINY_LOOP = ClosedLoopSettings(seeds=(100, 101), duration_s=3.0, settle_s=0.5)
+
+
+@pytest.fixture(scope='module')
+def split():
+    """Two runs of 1.2 s on different classes and ratios."""
+    return generate_split((Scenario('C', 20.0, 1.0, 41), Scenario('E', 30.0, 0.63, 42)), 1.2)
+
+
+def _constant_weights(current_A: float) -> InverseWeights:
+    """A 3-2-1 BP network whose raw output is ``current_A`` whatever the input."""
+    arrays = {'W1': np.zeros((2, 3)), 'b_h': np.zeros(2), 'W3': np.zeros((1, 2)),
+              'b_o': np.array([current_A]), 'input_mean': np.zeros(3),
+              'input_std': np.ones(3), 'output_mean': np.asarray(0.0),
+              'output_std': np.asarray(1.0)}
+    band = ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band())
+    return InverseWeights.from_arrays('bp', arrays, current_max_A=1.0, force_band=band)
+
+
+def test_sensitivity_is_the_forward_models_one_sample_derivative(split):
+    """Perturbing one sample's current moves that sample's force by |dF/dI| times the step."""
+    sensitivity = current_sensitivity(split, step_A=1e-4)
+    assert sensitivity.shape == split.force_N.shape and np.all(np.isfinite(sensitivity))
+    assert np.all(sensitivity >= 0.0) and np.median(sensitivity) > 30.0
+    rows = np.arange(split.n_runs)
+    for k in (5, 300, 1100):
+        current = np.clip(split.current_A[:, k], 1e-3, 1.0 - 1e-3)
+        base = split.current_A.copy()
+        base[rows, k] = current
+        up, down = base.copy(), base.copy()
+        up[rows, k] += 1e-4
+        down[rows, k] -= 1e-4
+        moved = (produced_force(split, up) - produced_force(split, down))[rows, k] / 2e-4
+        lifted = replace(split, current_A=base)
+        np.testing.assert_allclose(current_sensitivity(lifted, step_A=1e-4)[rows, k],
+                                   np.abs(moved), rtol=1e-4, atol=1e-3)
+
+
+def test_weighted_error_and_bands_on_known_errors():
+    sensitivity = np.array([10.0, 20.0, 50.0, 200.0, 400.0])
+    error = np.array([0.3, 0.3, 0.1, 0.01, 0.01])
+    # sqrt(sum w e^2 / sum w) by hand.
+    expected = np.sqrt((10 * 0.09 + 20 * 0.09 + 50 * 0.01 + 600 * 1e-4) / 680.0)
+    assert weighted_rms(error, sensitivity) == pytest.approx(expected, rel=1e-12)
+    assert weighted_rms(np.full(5, 0.2), sensitivity) == pytest.approx(0.2, rel=1e-12)
+    bands = error_by_sensitivity(error, sensitivity)
+    assert [b['fraction'] for b in bands] == [0.4, 0.2, 0.4]
+    assert [b['rms_current_error_A'] for b in bands] == pytest.approx([0.3, 0.1, 0.01])
+    assert bands[-1]['abs_dF_dI_N_per_A'] == [100.0, None]
+
+
+def test_constant_current_model_has_the_errors_of_that_constant(split):
+    """A model that always answers 0.5 A: its weighted error is the |dF/dI|-weighted RMS."""
+    figures = evaluate_weights(_constant_weights(0.5), split)
+    error = 0.5 - split.current_A
+    assert figures['rms_current_error_A'] == pytest.approx(np.sqrt(np.mean(error ** 2)))
+    assert figures['sensitivity_weighted_current_error_A'] == pytest.approx(
+        weighted_rms(error, current_sensitivity(split)), rel=1e-12)
+    assert figures['force_rms_N'] == pytest.approx(np.sqrt(np.mean(split.force_N ** 2)))
+    assert sum(b['fraction'] for b in figures['rms_current_error_by_sensitivity']) == \
+        pytest.approx(1.0)
+
+
+def test_per_class_evaluation_keys_are_present_and_finite():
+    result = evaluate_by_road_class(_constant_weights(0.5), 0.4)
+    assert list(result['by_road_class']) == list(ROAD_CLASSES)
+    force_rms = []
+    for road_class, entry in result['by_road_class'].items():
+        for key in ('force_tracking_rms_N', 'force_tracking_relative', 'force_rms_N',
+                    'rms_current_error_A', 'sensitivity_weighted_current_error_A'):
+            assert np.isfinite(entry[key]) and entry[key] > 0.0, (road_class, key)
+        assert np.isfinite(entry['with_force_band']['force_tracking_relative'])
+        assert result['force_tracking_relative_by_class'][road_class] == \
+            entry['force_tracking_relative']
+        force_rms.append(entry['force_rms_N'])
+        speeds = {s['speed_m_per_s'] for s in result['scenarios'][road_class]}
+        assert min(speeds) == 10.0 and max(speeds) == 30.0
+    assert np.all(np.diff(force_rms) > 0.0)  # rougher roads, larger forces
+    seeds = [s.seed for c in ROAD_CLASSES for s in road_class_scenarios(c)]
+    assert len(set(seeds)) == len(seeds)
+
+
+def test_closed_loop_loss_is_zero_for_the_exact_inverse_and_whole_for_zero_amps():
+    exact = closed_loop_loss(None, TINY_LOOP)
+    assert exact['loss_points'] == 0.0
+    assert exact['reduction_pct_exact'] > 1.0  # the law does reduce acceleration here
+    # An inverse that always answers 0 A (no band rules) turns the law into passive.
+    zero = closed_loop_loss(BPInverse(_constant_weights(-1.0), batch=1,
+                                      enforce_force_band=False), TINY_LOOP)
+    assert zero['reduction_pct'] == pytest.approx(0.0, abs=1e-9)
+    assert zero['loss_points'] == pytest.approx(exact['reduction_pct_exact'], abs=1e-9)
+    assert len(zero['per_seed_loss_points']) == 2
+    # Half the current everywhere loses part of it.
+    half = closed_loop_loss(_constant_weights(0.5), TINY_LOOP)
+    assert abs(half['loss_points']) > 0.1
+
+
+def test_widened_training_is_deterministic_by_seed():
+    torch.set_num_threads(1)
+    recipe = wide_recipe(0.4)
+    small = replace(recipe, train=recipe.train[::10], validation=recipe.validation[::5])
+    assert {s.road_class for s in recipe.train} == set(ROAD_CLASSES)
+    assert {s.speed_m_per_s for s in recipe.train} == {10.0, 15.0, 20.0, 25.0, 30.0}
+    splits = generate_dataset(small)
+    train, val = splits['train'], splits['validation']
+    norm = Normalisation.fit(train.inputs(), train.current_A)
+    weights = (sample_weights(train, 0.5), sample_weights(val, 0.5))
+    assert np.mean(weights[0]) == pytest.approx(1.0) and np.all(weights[0] >= 0.5)
+
+    def trained(seed):
+        bp, _ = train_bp(train, val, norm, epochs=1, seed=seed, progress=False,
+                         hidden_units=12, weights=weights)
+        elman, _ = train_elman(train, val, norm, epochs=1, seed=seed, start_from=bp,
+                               progress=False, hidden_units=12, weights=weights)
+        return network_weights(elman, 1.0, None).arrays()
+
+    first, second, other = trained(4), trained(4), trained(5)
+    assert first['W2'].shape == (12, 12)
+    for name in first:
+        np.testing.assert_array_equal(first[name], second[name])
+    assert not np.array_equal(first['W1'], other['W1'])

@@ -151,3 +151,18 @@ def test_widened_training_is_deterministic_by_seed():
     for name in first:
         np.testing.assert_array_equal(first[name], second[name])
     assert not np.array_equal(first['W1'], other['W1'])
+
+
+def test_law_driven_runs_follow_the_law_and_repeat():
+    """A law-driven run: the recommended law's requests through the exact inverse."""
+    runs = (Scenario('C', 20.0, 0.63, 51, 'band_skyhook'), Scenario('C', 20.0, 0.63, 51))
+    data = generate_split(runs, 0.5)
+    assert data.data_hash == generate_split(runs, 0.5).data_hash
+    law, held = data.current_A
+    assert np.all((law >= 0.0) & (law <= 1.0)) and not np.array_equal(law, held)
+    # Part of the time the law asks for the least damping: exactly 0 A there, which random
+    # held levels never give.
+    assert 0.05 < np.mean(law == 0.0) < 0.95 and np.mean(held == 0.0) == 0.0
+    assert np.max(np.abs(produced_force(data, data.current_A) - data.force_N)) < 1e-6
+    with pytest.raises(ValueError, match='force law'):
+        generate_split((Scenario('C', 20.0, 1.0, 52, 'skyhook'),), 0.2)

@@ -47,7 +47,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 import hashlib
 import json
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 from mr_damper_plant import DamperParams, load_damper, load_quarter_car
 from mr_damper_plant.roads import iso8608_road
@@ -61,7 +61,7 @@ __all__ = [
     'default_recipe', 'class_c_recipe', 'wide_recipe', 'RECIPES', 'DEFAULT_RECIPE',
     'held_random_current', 'generate_split', 'generate_dataset',
     'check_disjoint', 'combined_hash', 'road_class_scenarios', 'ROAD_CLASSES',
-    'CLASS_SPEEDS_M_PER_S', 'INSTALLATION_RATIOS',
+    'CLASS_SPEEDS_M_PER_S', 'INSTALLATION_RATIOS', 'LAW_RUNS', 'law_gains',
 ]
 
 #: Names (and units) of the three network inputs, in column order.
@@ -74,6 +74,8 @@ ROAD_CLASSES = 'ABCDE'
 CLASS_SPEEDS_M_PER_S = (10.0, 20.0, 30.0)
 #: Installation ratios of the data: the paper's 1.0 and the calibrated ~0.63.
 INSTALLATION_RATIOS = (1.0, 0.63)
+#: Force laws of the law-driven runs (``mr_suspension_control.laws``), the recommended first.
+LAW_RUNS = ('band_skyhook', 'fuzzy', 'fuzzy_full_range')
 #: First road seed of the per-class evaluation runs (no recipe uses seeds from 5000 on).
 CLASS_EVALUATION_SEED = 5000
 
@@ -93,6 +95,11 @@ class Scenario:
         Damper motion ratio of the quarter car (stroke = ratio * wheel travel).
     seed : int
         Road seed; the current signal uses a seed derived from it.
+    law : str
+        '' (default): random current levels (:func:`held_random_current`); a
+        force law of ``mr_suspension_control.laws``: that law in closed loop,
+        its requests turned into current by the exact inverse (gains from
+        :func:`law_gains`), so the data hold the requests the laws issue.
 
     """
 
@@ -100,6 +107,7 @@ class Scenario:
     speed_m_per_s: float
     installation_ratio: float
     seed: int
+    law: str = ''
 
 
 @dataclass(frozen=True)
@@ -167,18 +175,22 @@ def class_c_recipe(duration_s: float = 30.0) -> DatasetRecipe:
     return DatasetRecipe(tuple(train), validation, _test_scenarios(), duration_s=float(duration_s))
 
 
-def wide_recipe(duration_s: float = 20.0) -> DatasetRecipe:
+def wide_recipe(duration_s: float = 15.0) -> DatasetRecipe:
     """
-    Return the widened recipe: every class A-E at every speed 10-30 m/s and both ratios.
+    Return the widened recipe: every class A-E at 10-30 m/s, both ratios, held and law currents.
 
-    50 training runs (5 classes x 5 speeds x 2 ratios), 10 validation runs
-    (each class at 12 m/s, ratio 1.0, and 28 m/s, ratio 0.63); the test runs
-    are those of :func:`class_c_recipe`, so the paper's figure stays comparable.
+    Training: 50 runs of random held currents (5 classes x 5 speeds x 2
+    ratios) and 30 law-driven runs (5 classes x 10, 20, 30 m/s x 2 ratios,
+    the force laws of :data:`LAW_RUNS` in turn, gains drawn by
+    :func:`law_gains`). Validation: each class at 12 m/s, ratio 1.0, and at
+    28 m/s, ratio 0.63, with held currents, and each class at 18 m/s with the
+    recommended law. The test runs are those of :func:`class_c_recipe`, so the
+    paper's figure stays comparable.
 
     Parameters
     ----------
     duration_s : float
-        Length of every run (s); 20 s gives 1 000 000 training samples.
+        Length of every run (s); 15 s gives 1 200 000 training samples.
 
     """
     train: list[Scenario] = []
@@ -188,10 +200,19 @@ def wide_recipe(duration_s: float = 20.0) -> DatasetRecipe:
             for ratio in INSTALLATION_RATIOS:
                 train.append(Scenario(road_class, speed, ratio, seed))
                 seed += 1
+    for road_class in ROAD_CLASSES:
+        for speed in CLASS_SPEEDS_M_PER_S:
+            for ratio in INSTALLATION_RATIOS:
+                train.append(Scenario(road_class, speed, ratio, seed,
+                                      LAW_RUNS[(seed - 1000) % len(LAW_RUNS)]))
+                seed += 1
     validation = []
     for road_class in ROAD_CLASSES:
         for speed, ratio in ((12.0, 1.0), (28.0, 0.63)):
             validation.append(Scenario(road_class, speed, ratio, 2000 + len(validation)))
+    for road_class in ROAD_CLASSES:
+        validation.append(Scenario(road_class, 18.0, 0.63, 2000 + len(validation),
+                                   LAW_RUNS[0]))
     return DatasetRecipe(tuple(train), tuple(validation), _test_scenarios(),
                          duration_s=float(duration_s))
 
@@ -366,27 +387,84 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
     n_steps = int(round(duration_s / dt_s))
     shape = (len(scenarios), n_steps)
     stroke, rate, force, current, z = (np.empty(shape) for _ in range(5))
-    ratios = sorted({s.installation_ratio for s in scenarios})
-    for ratio in ratios:
-        rows = [i for i, s in enumerate(scenarios) if s.installation_ratio == ratio]
-        car = quarter_car_for(load_quarter_car(installation_ratio=ratio), damper,
-                              batch=len(rows), dt_s=dt_s)
-        roads = np.stack([iso8608_road(scenarios[i].road_class, scenarios[i].speed_m_per_s,
-                                       duration_s, dt_s, scenarios[i].seed) for i in rows])
+    columns = (stroke, rate, force, current, z)
+    held = [i for i, s in enumerate(scenarios) if not s.law]
+    for ratio in sorted({scenarios[i].installation_ratio for i in held}):
+        rows = [i for i in held if scenarios[i].installation_ratio == ratio]
         # The current's seed is derived from the road seed, so each run is reproducible alone.
-        commands = np.stack([held_random_current(
+        commands_t = np.ascontiguousarray(np.stack([held_random_current(
             n_steps, dt_s, hold_range_s, damper.current_max_A,
-            np.random.default_rng([scenarios[i].seed, 8608])) for i in rows])
-        record = np.empty((n_steps, 5, len(rows)))  # time-major: one contiguous write per step
-        commands_t = np.ascontiguousarray(commands.T)
-        roads_t = np.ascontiguousarray(roads.T)
-        for k in range(n_steps):
-            car.step(commands_t[k], roads_t[k], roads_t[k + 1])
-            m = car.measure()
-            record[k] = (m.stroke, m.stroke_rate, m.damper_force, m.current, m.z)
-        for column, target in enumerate((stroke, rate, force, current, z)):
+            np.random.default_rng([scenarios[i].seed, 8608])) for i in rows]).T)
+        record = _record([scenarios[i] for i in rows], damper, duration_s, dt_s,
+                         lambda k, m: commands_t[k])
+        for column, target in enumerate(columns):
             target[rows] = record[:, column].T
+    for i in (i for i, s in enumerate(scenarios) if s.law):
+        record = _record([scenarios[i]], damper, duration_s, dt_s,
+                         _law_command(scenarios[i], damper, dt_s))
+        for column, target in enumerate(columns):
+            target[i] = record[:, column, 0]
     return InverseDataset(stroke, rate, force, current, z, scenarios, float(dt_s))
+
+
+def _record(scenarios: Sequence[Scenario], damper, duration_s: float, dt_s: float,
+            command: Callable[[int, Any], NDArray[np.float64]]) -> NDArray[np.float64]:
+    """
+    Drive one batch of quarter cars (one installation ratio) and record every step.
+
+    ``command(k, measurement)`` gives the current commands (A) of step k from
+    the measurement the step starts from. Returns (n_steps, 5, batch): stroke,
+    stroke rate, force, current in effect and z after each step.
+    """
+    n_steps = int(round(duration_s / dt_s))
+    car = quarter_car_for(load_quarter_car(installation_ratio=scenarios[0].installation_ratio),
+                          damper, batch=len(scenarios), dt_s=dt_s)
+    roads_t = np.ascontiguousarray(np.stack([iso8608_road(
+        s.road_class, s.speed_m_per_s, duration_s, dt_s, s.seed) for s in scenarios]).T)
+    record = np.empty((n_steps, 5, len(scenarios)))  # time-major: one contiguous write a step
+    m = car.measure()
+    for k in range(n_steps):
+        car.step(command(k, m), roads_t[k], roads_t[k + 1])
+        m = car.measure()
+        record[k] = (m.stroke, m.stroke_rate, m.damper_force, m.current, m.z)
+    return record
+
+
+def law_gains(law: str, seed: int) -> dict[str, float]:
+    """
+    Gains of a law-driven run: each searchable gain drawn uniformly in its search range.
+
+    Gains without a search range keep their defaults (the registry's,
+    ``mr_suspension_control.laws``); the draw is seeded by the run's seed.
+    """
+    from mr_suspension_control.laws import get_law
+    rng = np.random.default_rng([seed, 8610])
+    return {g.name: float(rng.uniform(*g.search)) if g.search else float(g.default)
+            for g in get_law(law).gains}
+
+
+def _law_command(scenario: Scenario, damper, dt_s: float
+                 ) -> Callable[[int, Any], NDArray[np.float64]]:
+    """
+    Commands of a law-driven run: the law's force request through the exact inverse.
+
+    The law is built from the registry (``mr_suspension_control.laws``, read
+    only) with :func:`law_gains`; the exact inverse is the forward model's
+    (:meth:`~mr_damper_plant.damper.BoucWenDamper.invert`, true hysteretic state).
+    """
+    from mr_suspension_control.laws import get_law, make_controller
+    if not hasattr(damper, 'invert') or not get_law(scenario.law).force:
+        raise ValueError(f'law-driven runs need a force law and a Bouc-Wen damper, got '
+                         f'{scenario.law!r} on {type(damper).__name__}')
+    controller = make_controller(scenario.law, damper, scenario.installation_ratio, dt_s,
+                                 **law_gains(scenario.law, scenario.seed))
+    controller.reset()
+
+    def command(k: int, m: Any) -> NDArray[np.float64]:
+        request = controller.compute(m.body_velocity, m.stroke, m.stroke_rate, m.damper_force)
+        return damper.invert(request, m.stroke, m.stroke_rate, m.z, dt_s)
+
+    return command
 
 
 def check_disjoint(recipe: DatasetRecipe) -> None:

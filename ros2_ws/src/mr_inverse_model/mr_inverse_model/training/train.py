@@ -668,8 +668,9 @@ def run_evaluation(out: str | Path, plots: bool = True,
     Re-evaluate the weights in ``out`` without training and rewrite the report's figures.
 
     The test split is regenerated from the recipe and run length named in
-    ``out/report.json`` (its hash must match the weights' data hash); the
-    dataset, training and timing entries of the report are kept.
+    ``out/report.json``; ``evaluated_without_training`` records its hash and
+    whether it equals the training-time one (the plant may have changed since).
+    The dataset, training and timing entries of the report are kept.
 
     Returns
     -------
@@ -686,8 +687,9 @@ def run_evaluation(out: str | Path, plots: bool = True,
     recipe = make_recipe(dataset['run_duration_s'])
     test = generate_split(recipe.test, recipe.duration_s, recipe.dt_s, recipe.hold_range_s,
                           damper_params)
-    if test.data_hash != dataset['split_hashes']['test']:
-        raise ValueError(f"{out}: the regenerated test split does not match the report's hash")
+    # The plant may have changed since training: say whether the test data are the same.
+    regenerated = {'test_split_hash': test.data_hash,
+                   'same_as_training': test.data_hash == dataset['split_hashes']['test']}
     t0 = time.perf_counter()
     results = evaluate_models(weights, test, damper_params, class_duration_s, closed_loop)
     for name in weights:
@@ -695,7 +697,8 @@ def run_evaluation(out: str | Path, plots: bool = True,
             if key in previous[name]:
                 results[name][key] = previous[name][key]
     figures = _plots(out, test, results) if plots else previous.get('figures', [])
-    report = {**previous, **_evaluation_report(results, class_duration_s), 'figures': figures}
+    report = {**previous, **_evaluation_report(results, class_duration_s), 'figures': figures,
+              'evaluated_without_training': regenerated}
     report['wall_time_s'] = dict(previous.get('wall_time_s', {}),
                                  evaluation=time.perf_counter() - t0)
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')

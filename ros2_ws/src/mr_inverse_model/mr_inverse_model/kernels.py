@@ -31,12 +31,15 @@ from numba import njit
 import numpy as np
 
 __all__ = ['NetworkArrays', 'band_decision', 'network_current', 'BAND_NETWORK', 'BAND_ZERO',
-           'BAND_MAX', 'NOT_FINITE']
+           'BAND_MAX', 'NOT_FINITE', 'BAND_EDGE_TOLERANCE_N']
 
 #: :func:`band_decision` results (and :func:`network_current`'s decision codes).
 BAND_NETWORK, BAND_ZERO, BAND_MAX = 0, 1, 2
 #: :func:`network_current`: a non-finite input, answered with 0 A (context kept).
 NOT_FINITE = 3
+#: Requests within this much (N) of a band edge count as on the edge (rounding of a law that
+#: clips its request to the band must not decide between 0 A and the network's answer).
+BAND_EDGE_TOLERANCE_N = 1e-6
 
 
 class NetworkArrays(NamedTuple):
@@ -65,7 +68,8 @@ def band_decision(band, stroke, rate, request):
 
     In the frame where the stroke rate is positive the force grows with the
     current: a request that does not dissipate (including rate 0) or lies at
-    or below the 0 A force gets 0 A; one at or beyond the I_max force gets I_max.
+    or below the 0 A force gets 0 A; one at or beyond the I_max force gets I_max
+    ("at": within :data:`BAND_EDGE_TOLERANCE_N`).
     """
     s = 1.0 if rate > 0.0 else (-1.0 if rate < 0.0 else 0.0)
     work = s * request
@@ -74,9 +78,9 @@ def band_decision(band, stroke, rate, request):
     speed = s * rate
     spring = s * stroke
     shape = 1.0 if band[6] == 0.0 else math.tanh(speed / band[6])
-    if work <= band[0] * speed + band[1] * spring + band[2] * shape:
+    if work <= band[0] * speed + band[1] * spring + band[2] * shape + BAND_EDGE_TOLERANCE_N:
         return BAND_ZERO
-    if work >= band[3] * speed + band[4] * spring + band[5] * shape:
+    if work >= band[3] * speed + band[4] * spring + band[5] * shape - BAND_EDGE_TOLERANCE_N:
         return BAND_MAX
     return BAND_NETWORK
 

@@ -207,8 +207,11 @@ class QuasiStaticForceBand:
         shape = self._hysteresis_shape(speed)
         low = self._c_lo * speed + self._k_lo * spring + self._f_lo * shape
         high = self._c_hi * speed + self._k_hi * spring + self._f_hi * shape
-        zero = (work <= 0.0) | (work <= low)
-        full = (work >= high) & ~zero
+        # Within BAND_EDGE_TOLERANCE_N of an edge counts as on it: a law that clips its request
+        # to the band computes the edge with its own rounding, and a 1e-13 N miss must not
+        # hand a request the law meant as "0 A" to the network.
+        zero = (work <= 0.0) | (work <= low + kernels.BAND_EDGE_TOLERANCE_N)
+        full = (work >= high - kernels.BAND_EDGE_TOLERANCE_N) & ~zero
         return zero, full
 
     def decide_scalar(self, stroke_m: float, stroke_rate_m_per_s: float, force_request_N: float

@@ -40,7 +40,7 @@ def split():
 
 
 def _constant_weights(current_A: float) -> InverseWeights:
-    """A 3-2-1 BP network whose raw output is ``current_A`` whatever the input."""
+    """Return a 3-2-1 BP network whose raw output is ``current_A`` whatever the input."""
     arrays = {'W1': np.zeros((2, 3)), 'b_h': np.zeros(2), 'W3': np.zeros((1, 2)),
               'b_o': np.array([current_A]), 'input_mean': np.zeros(3),
               'input_std': np.ones(3), 'output_mean': np.asarray(0.0),

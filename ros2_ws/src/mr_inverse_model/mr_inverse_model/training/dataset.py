@@ -34,10 +34,23 @@ Splits
 ------
 Train, validation and test sets come from disjoint road seeds (and their
 current signals from seeds derived from the road seed), so the test set is
-never seen in training; :func:`check_disjoint` proves it. The roads are
-class C mainly, with B and D and several speeds for coverage, at the paper's
-installation ratio 1.0 and at 0.63 (docs/architecture.md, section 6), so the strokes and
-forces of both vehicle set-ups are inside the training range.
+never seen in training; :func:`check_disjoint` proves it. The shipped
+model's recipe (:func:`wide_recipe`) covers every ISO 8608 class A-E at
+10-30 m/s, at the paper's installation ratio 1.0 and at 0.63
+(docs/architecture.md, section 6), so the strokes and forces of all these
+roads and both vehicle set-ups are inside the training range; the first
+shipped model's class-C-centred recipe is :func:`class_c_recipe`. The test
+runs of both recipes are the same (class C mainly, the paper's condition).
+
+Law-driven runs
+---------------
+Random held levels do not contain the requests a control law issues: a
+law asks for the least damping (0 A) much of the time and moves its request
+every sample. A :class:`Scenario` with ``law`` set runs that force law of
+``mr_suspension_control.laws`` in closed loop (gains drawn in the law's search
+ranges by :func:`law_gains`) and turns each request into current with the
+exact inverse of the forward model, so the data also hold the (stroke,
+stroke rate, force) the laws produce and the current that gives them.
 
 Every split carries a SHA-256 hash of its arrays and its recipe
 (:attr:`InverseDataset.data_hash`), stored with the trained weights.

@@ -166,3 +166,22 @@ def test_law_driven_runs_follow_the_law_and_repeat():
     assert np.max(np.abs(produced_force(data, data.current_A) - data.force_N)) < 1e-6
     with pytest.raises(ValueError, match='force law'):
         generate_split((Scenario('C', 20.0, 1.0, 52, 'skyhook'),), 0.2)
+
+
+def test_requests_on_a_band_edge_to_rounding_get_the_edge_current():
+    """A law that clips to the band computes the edge with its own rounding: still the edge."""
+    from mr_inverse_model import kernels
+    from mr_inverse_model.runtime import QuasiStaticForceBand
+    band = QuasiStaticForceBand.from_band(BoucWenDamper(load_damper()).quasi_static_band(), 1.0)
+    x, v = np.array([0.002, -0.001]), np.array([0.08, -0.05])
+    low, high = band.bounds(x, v)
+    for nudge, on_edge in ((1e-9, True), (1e-3, False)):
+        above_low = low + np.sign(v) * nudge   # just inside the band from its 0 A edge
+        below_high = high - np.sign(v) * nudge  # just inside from its I_max edge
+        assert list(band.decide(x, v, above_low)[0]) == [on_edge] * 2
+        assert list(band.decide(x, v, below_high)[1]) == [on_edge] * 2
+        for i in range(2):
+            codes = (kernels.band_decision(band.vector(), x[i], v[i], above_low[i]),
+                     kernels.band_decision(band.vector(), x[i], v[i], below_high[i]))
+            assert codes == ((kernels.BAND_ZERO, kernels.BAND_MAX) if on_edge
+                             else (kernels.BAND_NETWORK, kernels.BAND_NETWORK))

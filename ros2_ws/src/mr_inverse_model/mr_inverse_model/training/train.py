@@ -5,18 +5,29 @@ Train the Elman and BP inverse models, evaluate them on the test set, write weig
 
 Command::
 
-    train_inverse --out DIR [--epochs N] [--seed S] [--duration-s T]
+    train_inverse --out DIR [--epochs N] [--seed S] [--duration-s T] [--recipe wide|class_c]
+                  [--hidden-units H] [--sensitivity-weight W] [--class-duration-s T]
+                  [--closed-loop-seeds N]
+    train_inverse --out DIR --evaluate-only
 
 writes ``DIR/elman_default.{npz,json}``, ``DIR/bp_default.{npz,json}``,
 ``DIR/report.json`` and the figures ``DIR/fig11_current_prediction.png``,
 ``DIR/fig12_current_error.png`` and ``DIR/force_tracking.png``. Copying DIR
-into the package's ``weights/`` directory ships the result.
+into the package's ``weights/`` directory ships the result. ``--evaluate-only``
+trains nothing: it re-evaluates the weights in DIR (for example a copy of the
+package's ``weights/``) and rewrites the figures of their report.
 
 Training
 --------
 Both networks see the training data the same number of times (``--epochs``
-passes), with MSE on the normalised current and Adam on a one-cycle
-learning-rate schedule:
+passes), with a weighted MSE on the normalised current and Adam on a
+one-cycle learning-rate schedule. The weight of a sample blends the paper's
+plain MSE (weight 1) with ``(|dF/dI| / RMS force of its run)^2``
+(:func:`sample_weights`, blend ``--sensitivity-weight``, 0.7 shipped; 0 is the
+paper's loss): the squared current error times the second term is, to first
+order, the squared force error relative to the run's force, so the loss
+counts a sample by how much its current shows in the force and every road
+class alike.
 
 * The **Elman** network is trained by truncated back-propagation through
   time: an epoch cuts every training run into windows of ``WINDOW`` samples
@@ -31,20 +42,29 @@ learning-rate schedule:
 * The **BP** network takes every training sample once per epoch in shuffled
   batches of ``BP_BATCH``.
 
-The parameters with the lowest validation RMS (whole validation runs from a
-reset, checked every ``VALIDATE_EVERY`` epochs) are kept. Everything is seeded
+The parameters with the lowest validation score (the loss-weighted RMS
+current error over whole validation runs from a reset, checked every
+``VALIDATE_EVERY`` epochs) are kept. Everything is seeded
 (``torch.manual_seed``, a seeded generator for windows and batches) and
 deterministic (``torch.use_deterministic_algorithms``); two runs with one
 seed give identical weights.
 
-Shipped default (``train_inverse --out DIR``: seed 0, 250 epochs, about 3 min
-on the 2-core development machine: data 4 s, BP 40 s, Elman 140 s): test RMS
-current error Elman 0.036 A, BP 0.100 A (paper: 0.0236 A and 0.0301 A);
-force tracking 14 N and 28 N RMS. The paper's 0.0236 A is not reached on this
-data: the error sits at |stroke rate| < 0.01 m/s and right after current
-changes, where the force barely depends on the current (report.json
-``notes``); above 0.05 m/s (two thirds of the samples) the Elman gives 0.021 A.
-A second seed gave 0.038 A and 0.097 A.
+Evaluation (:func:`evaluate_models`)
+------------------------------------
+Beside the paper's RMS current error on the test set: the current error
+weighted by |dF/dI| and per |dF/dI| band; force tracking on every ISO 8608
+class A-E at 10-30 m/s (``by_road_class``, ``force_tracking_relative_by_class``);
+and the closed-loop loss of the recommended law against an exact inverse
+(:mod:`.closed_loop`). Goals: force tracking at most ``FORCE_TRACKING_GOAL``
+of the RMS requested force on every class, closed-loop loss at most
+``CLOSED_LOOP_GOAL_POINTS``.
+
+Shipped default (``train_inverse --out DIR``: 3-10-1 networks, the ``wide``
+recipe, seed 0, 250 epochs, 11 min on the shared 2-core development machine,
+4 min of it data): figures in ``weights/report.json``; they are reproduced
+without training by ``train_inverse --out COPY --evaluate-only``. The
+paper's 0.0236 A is not reached: the error sits where the force barely
+depends on the current (|dF/dI| below 100 N/A, 15 % of the test samples).
 """
 from __future__ import annotations
 

@@ -511,3 +511,10 @@ def test_train_inverse_command_writes_weights_figures_and_report(tmp_path):
                     'closed_loop_loss_vs_exact_inverse_points'):
             assert again[net][key] == report[net][key], (net, key)
     assert again['dataset'] == report['dataset'] and again['epochs'] == 1
+    # A second training into the same folder is refused before any work: nothing replaced.
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    refused = subprocess.run([sys.executable, '-m', 'mr_inverse_model.training.train', '--out',
+                              str(out), '--epochs', '1', '--duration-s', '1.2'] + quick,
+                             timeout=240, env=env, capture_output=True, text=True)
+    assert refused.returncode == 2 and 'pass --force' in refused.stderr, refused.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before

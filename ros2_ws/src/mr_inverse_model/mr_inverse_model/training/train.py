@@ -78,6 +78,7 @@ import sys
 import time
 from typing import Any, Sequence
 
+from mr_common.outputs import check_output_dir
 from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
 import numpy as np
 import torch
@@ -732,6 +733,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         description='Train the Elman and BP inverse models of the MR damper, evaluate them on '
                     'an unseen test set and write weights, figures and report.json.')
     parser.add_argument('--out', required=True, help='output directory')
+    parser.add_argument('--force', action='store_true',
+                        help='overwrite the weights and report of an earlier run in --out')
     parser.add_argument('--epochs', type=int, default=DEFAULT_EPOCHS,
                         help=f'training epochs of each network (default {DEFAULT_EPOCHS})')
     parser.add_argument('--seed', type=int, default=0, help='training seed (default 0)')
@@ -777,6 +780,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         loop = ClosedLoopSettings(seeds=loop.seeds[:1] + tuple(
             range(loop.seeds[0] + 1, loop.seeds[0] + args.closed_loop_seeds)))
     try:
+        if not args.evaluate_only:  # (--evaluate-only rewrites the report by definition)
+            check_output_dir(args.out, args.force, ('elman_default.*', 'bp_default.*',
+                                                    'report.json'))
         if args.evaluate_only:
             report = run_evaluation(args.out, plots=not args.no_plots,
                                     class_duration_s=args.class_duration_s, closed_loop=loop)

@@ -36,6 +36,10 @@ late               valid commands that answer no awaited sample                -
 resent             lockstep samples published a second time                    --
 rtt                round trip of each answered sample                          ns
 =================  ==========================================================  ====
+
+Round trips go into a fixed histogram (log-spaced bins 0.1 % wide from 1 us to 100 s), so
+a run of any length keeps the same memory; percentiles are read at a bin's upper edge,
+never below the true value and at most 0.1 % above it (the maximum is exact).
 """
 from __future__ import annotations
 
@@ -53,6 +57,14 @@ RESEND, FALLBACK = 'resend', 'fallback'
 #: Levels of ``diagnostic_msgs/DiagnosticStatus`` (OK, WARN, ERROR) and their names.
 OK, WARN, ERROR = 0, 1, 2
 LEVEL_NAMES = ('OK', 'WARN', 'ERROR')
+#: Round-trip histogram: bin 0 holds <= 1 us, bin i (MIN R^(i-1), MIN R^i] ns, the last all
+#: beyond 100 s.
+_RTT_MIN_NS = 1_000
+_RTT_RATIO = 1.001
+_RTT_INV_LOG = 1.0 / math.log(_RTT_RATIO)
+_RTT_BINS = int(math.ceil(math.log(1e11 / _RTT_MIN_NS) * _RTT_INV_LOG)) + 2
+#: Round trips also kept one by one (the first ones), for inspection.
+RTT_KEPT = 4096
 
 
 class LoopStats:
@@ -62,13 +74,16 @@ class LoopStats:
     Parameters
     ----------
     capacity : int
-        Round trips kept (one per sample at most; later ones are not stored).
+        Round trips kept one by one in :attr:`rtt_ns` (at most :data:`RTT_KEPT`); every
+        round trip counts in the percentiles whatever this is.
 
     """
 
-    def __init__(self, capacity: int) -> None:
-        self.rtt_ns = np.zeros(max(int(capacity), 1), dtype=np.int64)
-        self.n_rtt = 0
+    def __init__(self, capacity: int = RTT_KEPT) -> None:
+        self.rtt_ns = np.zeros(min(max(int(capacity), 1), RTT_KEPT), dtype=np.int64)
+        self.n_rtt = 0  #: round trips measured
+        self._rtt_hist = np.zeros(_RTT_BINS, dtype=np.int64)
+        self._rtt_max_ns = 0
         self.steps = 0
         self.stale = 0
         self.fallback = 0
@@ -83,7 +98,26 @@ class LoopStats:
     def add_rtt(self, ns: int) -> None:
         if self.n_rtt < self.rtt_ns.size:
             self.rtt_ns[self.n_rtt] = ns
-            self.n_rtt += 1
+        self.n_rtt += 1
+        if ns > _RTT_MIN_NS:
+            self._rtt_hist[min(int(math.log(ns / _RTT_MIN_NS) * _RTT_INV_LOG) + 1,
+                               _RTT_BINS - 1)] += 1
+        else:
+            self._rtt_hist[0] += 1
+        if ns > self._rtt_max_ns:
+            self._rtt_max_ns = ns
+
+    def rtt_percentile_ns(self, q: float) -> float:
+        """
+        Round trip below which ``q`` percent of them lie (nearest rank), ns; NaN if none.
+
+        Read at the upper edge of its histogram bin and capped at the exact maximum.
+        """
+        if self.n_rtt == 0:
+            return math.nan
+        rank = max(1, math.ceil(q / 100.0 * self.n_rtt))
+        index = int(np.searchsorted(np.cumsum(self._rtt_hist), rank))
+        return float(min(_RTT_MIN_NS * _RTT_RATIO ** index, self._rtt_max_ns))
 
     def stepped(self, now_ns: int) -> None:
         """Count one plant step taken at ``now_ns``."""
@@ -92,9 +126,8 @@ class LoopStats:
 
     def as_dict(self) -> dict[str, Any]:
         """Counters, achieved rate (Hz) and round-trip percentiles (ms)."""
-        rtt = self.rtt_ns[:self.n_rtt] * 1e-6
-        p50, p99, peak = ((float(np.percentile(rtt, 50)), float(np.percentile(rtt, 99)),
-                           float(rtt.max())) if rtt.size else (math.nan,) * 3)
+        p50, p99 = (self.rtt_percentile_ns(50) * 1e-6, self.rtt_percentile_ns(99) * 1e-6)
+        peak = self._rtt_max_ns * 1e-6 if self.n_rtt else math.nan
         span = ((self.last_tick_ns - self.first_tick_ns) * 1e-9
                 if self.first_tick_ns is not None and self.last_tick_ns is not None else 0.0)
         return {

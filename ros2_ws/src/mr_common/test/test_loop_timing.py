@@ -1,9 +1,11 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """The ROS-free loop scheduler: hold, watchdog, stale and late accounting, lockstep gate."""
+import math
 import sys
 
 from mr_common import loop_timing as lt
+import numpy as np
 import pytest
 
 MS = 1_000_000
@@ -80,8 +82,29 @@ def test_stats_report():
         stats.add_rtt(k * 100_000)
     report = stats.as_dict()
     assert report['steps'] == 5 and report['achieved_rate_hz'] == pytest.approx(1000.0)
-    assert report['rtt_max_ms'] == pytest.approx(0.4)  # capacity 4: the fifth is not kept
+    # Every round trip counts (the fifth too), whatever the one-by-one capacity of 4.
+    assert report['rtt_max_ms'] == pytest.approx(0.5)
+    assert stats.n_rtt == 5 and list(stats.rtt_ns) == [100_000, 200_000, 300_000, 400_000]
     assert report['stale_fraction'] == 0.0
+
+
+def test_rtt_percentiles_in_fixed_memory_match_numpy():
+    """A million round trips: the histogram's percentiles within 0.1 % above the exact ones."""
+    rng = np.random.default_rng(3)
+    rtt = np.concatenate([rng.lognormal(np.log(3e5), 0.4, 1_000_000).astype(np.int64),
+                          [500, 2_000_000_000]])  # below the first bin, a 2 s outlier
+    stats = lt.LoopStats(10 ** 7)
+    size = stats.rtt_ns.nbytes + stats._rtt_hist.nbytes
+    for ns in rtt:
+        stats.add_rtt(int(ns))
+    assert stats.rtt_ns.size == lt.RTT_KEPT and size < 200_000  # not 8 bytes per sample
+    ordered = np.sort(rtt)
+    for q in (1, 50, 90, 99, 99.9):
+        exact = float(ordered[int(np.ceil(q / 100 * rtt.size)) - 1])  # nearest rank
+        got = stats.rtt_percentile_ns(q)
+        assert exact <= got <= exact * 1.001 + 1, (q, exact, got)
+    assert stats.rtt_percentile_ns(100) == 2_000_000_000 == stats.as_dict()['rtt_max_ms'] * 1e6
+    assert math.isnan(lt.LoopStats(4).rtt_percentile_ns(50))
 
 
 def test_health_levels_per_period():

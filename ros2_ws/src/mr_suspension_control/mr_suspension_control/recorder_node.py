@@ -79,8 +79,11 @@ RECORDER_PARAMS = (
     cp.Param('topics', [topic.name for topic in t.TOPICS],
              'contract topics to record (relative names resolve in the node namespace)'),
     cp.Param('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
-    cp.Param('chunk_size_kib', 64, 'chunk size (KiB, uncompressed); a killed recorder loses at '
-             'most one chunk', range=(1, 65536)),
+    # 768 KiB: at the graph's ~0.7 MB/s the 0.5 s flush closes a chunk before it fills, so
+    # the writer keeps about 2 chunk indexes a second for the summary (64 KiB: 11, which
+    # was most of the recorder's memory growth over a 10-minute soak).
+    cp.Param('chunk_size_kib', 768, 'chunk size (KiB, uncompressed); a killed recorder loses '
+             'at most one chunk or flush_period_s of data', range=(1, 65536)),
     cp.Param('flush_period_s', 0.5, 'write the open chunk and flush the file at least this '
              'often (s); 0 = only when a chunk is full', range=(0.0, 3600.0)),
     cp.Param('transient_local', True, 'subscribe TRANSIENT_LOCAL (gets the start of a run if it '

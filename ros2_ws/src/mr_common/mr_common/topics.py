@@ -35,6 +35,13 @@ Each entry: topic, type, from -> to, then its fields (SI units).
 ``diagnostics``: diagnostic_msgs/DiagnosticArray, every node
     loop statistics and drop counters (below)
 
+Full vehicle (four corners): every topic above but ``/clock`` once per corner under
+``<corner>/`` (:data:`CORNER_TOPICS`; ``front_left/body/velocity`` is the sprung-mass
+velocity at that corner), plus ``body/modal_velocity`` (TwistStamped) and
+``body/modal_acceleration`` (AccelStamped): ``linear.z`` heave, ``angular.y`` pitch,
+``angular.x`` roll (:data:`MODAL_TOPICS`), and one ``/clock``; :func:`full_vehicle_topics`
+lists them all.
+
 Rules
 -----
 * **Stamps.** The plant stamps the four state topics of sample k alike
@@ -124,7 +131,8 @@ __all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND',
            'RECORD_DEPTH', 'publisher_qos', 'control_qos', 'record_qos', 'LIMITS',
            'CURRENT_TOLERANCE_A', 'within', 'ROLE_PLANT', 'ROLE_CONTROLLER', 'ROLE_INVERSE',
            'ROLE_RECORDER', 'ROLES', 'SENSOR_BODY_ACCELERATION', 'SENSOR_WHEEL_ACCELERATION',
-           'SENSOR_STROKE', 'SENSOR_TOPICS']
+           'SENSOR_STROKE', 'SENSOR_TOPICS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
+           'MODAL_TOPICS', 'CORNER_TOPICS', 'full_vehicle_topics', 'full_vehicle_topic']
 
 BODY_VELOCITY = 'body/velocity'
 DAMPER_STATE = 'damper/state'
@@ -198,6 +206,39 @@ SENSOR_TOPICS: tuple[Topic, ...] = (
 TOPIC_BY_NAME.update({topic.name: topic for topic in SENSOR_TOPICS})
 #: The topics the plant publishes each sample (in publish order).
 PLANT_TOPICS = (BODY_VELOCITY, DAMPER_STATE, BODY_ACCELERATION, WHEEL_LOAD)
+#: Full vehicle (docs/architecture.md, section 2): the body's modal rates and accelerations,
+#: published by the full-vehicle plant beside every corner's contract topics.
+MODAL_VELOCITY = 'body/modal_velocity'
+MODAL_ACCELERATION = 'body/modal_acceleration'
+MODAL_TOPICS: tuple[Topic, ...] = (
+    Topic(MODAL_VELOCITY, TwistStamped, 'plant (full vehicle)', ('controller', 'recorder'),
+          'twist.linear.z heave rate (m/s, up), angular.y pitch rate (rad/s, nose up), '
+          'angular.x roll rate (rad/s, left side up)'),
+    Topic(MODAL_ACCELERATION, AccelStamped, 'plant (full vehicle)', ('recorder',),
+          'accel.linear.z heave (m/s^2), angular.y pitch, angular.x roll (rad/s^2)'),
+)
+#: The contract topics that exist once per wheel corner, as ``<corner>/<name>`` (all but the
+#: absolute ``/clock``; ``<corner>/diagnostics`` carries that corner's controller and inverse).
+CORNER_TOPICS: tuple[Topic, ...] = tuple(topic for topic in TOPICS if topic.name != CLOCK)
+
+
+def full_vehicle_topics(corners: tuple[str, ...]) -> dict[str, Topic]:
+    """
+    Every topic of a full-vehicle graph with these corner namespaces, by (relative) name.
+
+    ``<corner>/<name>`` for each of :data:`CORNER_TOPICS`, then :data:`MODAL_TOPICS`,
+    ``/clock`` and the plant's ``diagnostics``. ``corners`` comes from the full-vehicle
+    model (``mr_damper_plant.full_vehicle.CORNERS``), the one list of corner names.
+    """
+    out = {f'{corner}/{topic.name}': topic for corner in corners for topic in CORNER_TOPICS}
+    out.update({topic.name: topic for topic in MODAL_TOPICS})
+    out.update({name: TOPIC_BY_NAME[name] for name in (CLOCK, DIAGNOSTICS)})
+    return out
+
+
+def full_vehicle_topic(name: str, corners: tuple[str, ...]) -> Topic | None:
+    """The :class:`Topic` of ``name`` in a full-vehicle graph (see above), None if it is none."""
+    return full_vehicle_topics(corners).get(name)
 #: Samples a publisher keeps for reliable delivery and for a late-joining recorder (1 s at 1 kHz).
 PUBLISH_DEPTH = 1000
 #: Queue of the loop's own subscriptions.

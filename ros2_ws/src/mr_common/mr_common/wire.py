@@ -26,7 +26,7 @@ __all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_st
            'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped',
            'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z',
            'encode_clock', 'decode_clock', 'raw_codec_ok', 'MalformedMessage', 'guarded',
-           'deserialize']
+           'deserialize', 'encode_twist', 'encode_accel', 'decode_twist', 'decode_accel']
 
 NS_PER_S = 1_000_000_000
 
@@ -166,6 +166,47 @@ def encode_wrench_force_z(stamp: int, fz: float) -> Any:
     return msg
 
 
+def encode_twist(stamp: int, lx: float, ly: float, lz: float, ax: float, ay: float,
+                 az: float) -> Any:
+    """A TwistStamped with all six fields (linear x y z, angular x y z), empty frame_id."""
+    sec, nanosec = divmod(stamp, NS_PER_S)
+    if _RAW[0]:
+        return _PACK6.pack(_ENCAP_LE, sec, nanosec, 1, 0, lx, ly, lz, ax, ay, az)
+    msg = TwistStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    lin, ang = msg.twist.linear, msg.twist.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = lx, ly, lz, ax, ay, az
+    return msg
+
+
+def encode_accel(stamp: int, lx: float, ly: float, lz: float, ax: float, ay: float,
+                 az: float) -> Any:
+    """An AccelStamped with all six fields (linear x y z, angular x y z), empty frame_id."""
+    sec, nanosec = divmod(stamp, NS_PER_S)
+    if _RAW[0]:
+        return _PACK6.pack(_ENCAP_LE, sec, nanosec, 1, 0, lx, ly, lz, ax, ay, az)
+    msg = AccelStamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    lin, ang = msg.accel.linear, msg.accel.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = lx, ly, lz, ax, ay, az
+    return msg
+
+
+def _six(vector_pair: Any) -> tuple[float, ...]:
+    lin, ang = vector_pair.linear, vector_pair.angular
+    return (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
+
+
+def decode_twist(data: bytes) -> tuple[int, tuple[float, ...]]:
+    """(stamp ns, (linear x y z, angular x y z)) of a serialised TwistStamped."""
+    return _decode(data, TwistStamped, 6, lambda m: _six(m.twist))
+
+
+def decode_accel(data: bytes) -> tuple[int, tuple[float, ...]]:
+    """(stamp ns, (linear x y z, angular x y z)) of a serialised AccelStamped."""
+    return _decode(data, AccelStamped, 6, lambda m: _six(m.accel))
+
+
 def encode_clock(stamp: int) -> Any:
     sec, nanosec = divmod(stamp, NS_PER_S)
     if _RAW[0]:
@@ -202,10 +243,15 @@ def raw_codec_ok() -> bool:
         a = deserialize_message(encode_accel_linear_z(stamp, 9.5), AccelStamped)
         w = deserialize_message(encode_wrench_force_z(stamp, 123.0), WrenchStamped)
         k = deserialize_message(encode_clock(stamp), Clock)
+        tw6 = deserialize_message(encode_twist(stamp, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0),
+                                  TwistStamped)
+        ac6 = deserialize_message(encode_accel(stamp, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0),
+                                  AccelStamped)
         ok = (stamp_ns(v.header.stamp) == stamp and (v.vector.x, v.vector.y, v.vector.z)
               == (0.25, -1.5, 3e3) and t.twist.linear.z == -0.75 and a.accel.linear.z == 9.5
               and w.wrench.force.z == 123.0 and t.twist.angular.z == 0.0
-              and stamp_ns(k.clock) == stamp)
+              and stamp_ns(k.clock) == stamp
+              and _six(tw6.twist) == _six(ac6.accel) == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0))
         msg = Vector3Stamped()
         msg.header.frame_id = 'frame_of_any_length'
         msg.header.stamp.sec, msg.header.stamp.nanosec = 7, 8

@@ -54,6 +54,35 @@ def test_wire_format_matches_rclpy():
         assert wire.decode_wrench_force_z(serialize_message(w)) == (0, 42.0)
 
 
+def test_six_field_twist_and_accel_match_rclpy():
+    from geometry_msgs.msg import AccelStamped
+    stamp = 5 * wire.NS_PER_S + 6
+    values = (0.5, -1.0, 2.25, -3.5, 4.0, 1e-9)
+    tw = deserialize_message(wire.encode_twist(stamp, *values), TwistStamped)
+    ac = deserialize_message(wire.encode_accel(stamp, *values), AccelStamped)
+    for part in (tw.twist, ac.accel):
+        assert (part.linear.x, part.linear.y, part.linear.z, part.angular.x, part.angular.y,
+                part.angular.z) == values
+    assert (tw.header.stamp.sec, tw.header.stamp.nanosec) == (5, 6)
+    m = AccelStamped()
+    m.header.frame_id = 'body'
+    m.accel.angular.y = -7.0
+    assert wire.decode_accel(serialize_message(m)) == (0, (0.0, 0.0, 0.0, 0.0, -7.0, 0.0))
+    assert wire.decode_twist(wire.encode_twist(stamp, *values)) == (stamp, values)
+
+
+def test_full_vehicle_topics_are_corner_contract_topics_modal_and_one_clock():
+    corners = ('front_left', 'rear_right')
+    names = t.full_vehicle_topics(corners)
+    assert '/clock' in names and 'front_left//clock' not in names
+    assert names['rear_right/damper/state'] is t.TOPIC_BY_NAME['damper/state']
+    assert names['front_left/diagnostics'].msg_type is t.TOPIC_BY_NAME['diagnostics'].msg_type
+    assert names['body/modal_acceleration'].type_name == 'geometry_msgs/msg/AccelStamped'
+    assert len(names) == 2 * (len(t.TOPICS) - 1) + 2 + 2
+    assert t.full_vehicle_topic('rear_left/body/velocity', corners) is None
+    assert t.full_vehicle_topic('front_left/sensors/stroke', corners) is None
+
+
 def test_within_rejects_nan_inf_and_absurd_values():
     assert t.within(0.5, 1.0) and t.within(-1.0, 1.0)
     assert not t.within(math.nan, 1.0)

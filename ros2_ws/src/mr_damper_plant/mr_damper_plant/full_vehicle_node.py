@@ -37,7 +37,7 @@ import sys
 import time
 from typing import Any
 
-from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped
+from geometry_msgs.msg import Vector3Stamped
 from mr_common import diagnostics as diag
 from mr_common import loop_timing
 from mr_common import params as cp
@@ -57,8 +57,8 @@ from .two_track import make_two_track_road, TWO_TRACK_ROAD_NAMES
 __all__ = ['FullVehicleNode', 'FULL_VEHICLE_PARAMS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
            'main']
 
-MODAL_VELOCITY = 'body/modal_velocity'
-MODAL_ACCELERATION = 'body/modal_acceleration'
+MODAL_VELOCITY = t.MODAL_VELOCITY          # defined in mr_common.topics
+MODAL_ACCELERATION = t.MODAL_ACCELERATION
 
 FULL_VEHICLE_PARAMS = (
     cp.Param('mode', 'lockstep', 'realtime: steady timer; lockstep: step when all four '
@@ -119,6 +119,7 @@ class FullVehicleNode(Node):
         self.n_steps = road.shape[1] - 1
         self._road = road.T.tolist()  # per sample, four floats
         self.car = FullVehicle(vp, dampers, batch=1, dt_s=self.dt_s)
+        self.vehicle = vp
         self.car.step_one((0.0,) * 4, self._road[0], self._road[1])  # compile now
         self.car.measure_one()
         self.car.reset()
@@ -137,8 +138,9 @@ class FullVehicleNode(Node):
 
         self._corner_pubs = [{name: pub(t.TOPIC_BY_NAME[name].msg_type, f'{c}/{name}')
                               for name in t.PLANT_TOPICS} for c in CORNERS]
-        self._pub_mvel = pub(TwistStamped, MODAL_VELOCITY)
-        self._pub_macc = pub(AccelStamped, MODAL_ACCELERATION)
+        modal = {topic.name: topic for topic in t.MODAL_TOPICS}
+        self._pub_mvel = pub(modal[MODAL_VELOCITY].msg_type, MODAL_VELOCITY)
+        self._pub_macc = pub(modal[MODAL_ACCELERATION].msg_type, MODAL_ACCELERATION)
         self._pub_clock = pub(ClockMsg, t.CLOCK) if self.lockstep else None
         self._pub_diag = pub(t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
         self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
@@ -237,15 +239,10 @@ class FullVehicleNode(Node):
                 self.gates[i].sample_sent(stamp, now)
             else:
                 self.holds[i].sample_sent(stamp, now)
-        time_msg = wire.ns_to_time(stamp)
-        vel = TwistStamped()
-        vel.header.stamp = time_msg
-        vel.twist.linear.z, vel.twist.angular.y, vel.twist.angular.x = m.modal_velocity
-        acc = AccelStamped()
-        acc.header.stamp = time_msg
-        acc.accel.linear.z, acc.accel.angular.y, acc.accel.angular.x = m.modal_acceleration
-        self._pub_mvel.publish(vel)
-        self._pub_macc.publish(acc)
+        heave, pitch, roll = m.modal_velocity
+        self._pub_mvel.publish(wire.encode_twist(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
+        heave, pitch, roll = m.modal_acceleration
+        self._pub_macc.publish(wire.encode_accel(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
 
     def _step(self, currents: list[float]) -> None:
         k = self._k
@@ -309,11 +306,16 @@ class FullVehicleNode(Node):
     def report(self) -> dict[str, Any]:
         """Diagnostics values: per-corner loop statistics (``<corner>.<counter>``) and totals."""
         p = self.params
+        vp = self.vehicle
         out: dict[str, Any] = {diag.ROLE_KEY: t.ROLE_PLANT, 'vehicle': 'full',
                                'mode': p['mode'], 'loop_rate_hz': p['loop_rate_hz'],
-                               'n_steps': self.n_steps, 'road': p['road'], 'seed': p['seed'],
-                               'speed_m_per_s': p['speed_m_per_s'], 'malformed': self.malformed,
+                               'dt_s': self.dt_s, 'n_steps': self.n_steps, 'road': p['road'],
+                               'seed': p['seed'], 'speed_m_per_s': p['speed_m_per_s'],
+                               'malformed': self.malformed, 'seat_x_m': vp.seat_x_m,
+                               'seat_y_m': vp.seat_y_m,
                                diag.COMPLETE_KEY: self._phase == _DONE and not self.exit_code}
+        for c, ratio in zip(CORNERS, vp.installation_ratio):
+            out[f'{c}.installation_ratio'] = ratio
         worst_stale = 0.0
         for c, s in zip(CORNERS, self.stats):
             d = s.as_dict()
@@ -328,6 +330,10 @@ class FullVehicleNode(Node):
                     'worst_level': loop_timing.LEVEL_NAMES[max(h.worst for h in self.health)]})
         if self.error:
             out['error'] = self.error
+        for topic, count in self.published().items():  # the recorder's 'none lost' check
+            out[diag.PUBLISHED_PREFIX + topic] = count
+        # The diagnostics topic counts the message being built.
+        out[diag.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
         return out
 
     def _publish_diagnostics(self) -> None:

@@ -1,30 +1,127 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The full-vehicle graph in one process (composed): plant, four corners or the modal law.
+The full-vehicle graph: plant, four corners or the modal law, recorder; composed or separate.
 
-``run_full_vehicle_in_process(law=...)`` builds, in one context and one EventsExecutor,
-the :class:`~mr_damper_plant.full_vehicle_node.FullVehicleNode` and either
+:class:`FullVehicleConfig` holds one run; :func:`full_vehicle_nodes` turns it into each
+node's (name, namespace, ROS parameters), the one parameter set both forms use:
 
 * a per-corner law (``passive``, ``skyhook``, ``fuzzy``, ``band_skyhook``, ...): one
-  unchanged controller node per corner under ``/<corner>`` (and an inverse node per corner
-  for a force law), or
+  unchanged controller node per corner under ``/<corner>`` (its installation ratio and
+  damper file from the full-vehicle file), and an inverse node per corner for a force law;
 * ``modal_skyhook``: the central :class:`ModalControllerNode` and an inverse node per
-  corner under ``/<corner>``,
+  corner under ``/<corner>``;
+* with ``record``, a recorder of every full-vehicle topic
+  (:func:`mr_common.topics.full_vehicle_topics`).
 
-runs it to the end and returns the plant's report. ``python -m
-mr_suspension_control.full_vehicle_graph --law modal_skyhook --mode lockstep`` runs one.
+:func:`run_full_vehicle_in_process` runs them in one context and one EventsExecutor (the
+composed form), :func:`run_full_vehicle_separate` as one process per node, started as
+``ros2 run PKG NODE --ros-args -r __ns:=/<corner> -p ...`` would. A corner left without a
+controller (``corners`` a subset) makes the plant wait, then name it: both raise
+:class:`FullVehicleGraphError` with the plant's one line, and the recording is removed
+(nothing written). ``python -m mr_suspension_control.full_vehicle_graph --law
+modal_skyhook --mode lockstep`` runs one composed.
 """
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import json
 import os
+from pathlib import Path
 import sys
 import time
 from typing import Any
 
-__all__ = ['run_full_vehicle_in_process', 'main']
+__all__ = ['FullVehicleConfig', 'FullVehicleGraphError', 'full_vehicle_nodes',
+           'run_full_vehicle_in_process', 'run_full_vehicle_separate', 'main']
+
+
+class FullVehicleGraphError(ValueError):
+    """The plant refused the run (a corner without controller); the plant's own line."""
+
+
+@dataclass(frozen=True)
+class FullVehicleConfig:
+    """One full-vehicle run. ``gains`` None: each node's defaults (the tuned gains file)."""
+
+    law: str = 'passive'
+    mode: str = 'lockstep'
+    duration_s: float = 1.0
+    road: str = 'iso8608_C'
+    seed: int = 0
+    speed_m_per_s: float = 20.0
+    loop_rate_hz: float = 1000.0
+    full_vehicle_yaml: str = ''
+    corners: tuple[str, ...] | None = None   #: corners given a controller (None: all four)
+    gains: dict[str, float] | None = None
+    gains_profile: str | None = None
+    weights: str | None = None
+    record: str | None = None
+    start_timeout_s: float | None = None
+    settle_s: float = 0.3
+    command_timeout_ms: float | None = None
+    realtime: dict[str, Any] = field(default_factory=dict)
+    plant_extra: dict[str, Any] = field(default_factory=dict)
+    run_metadata: dict[str, Any] = field(default_factory=dict)
+
+
+def full_vehicle_nodes(cfg: FullVehicleConfig) -> list[tuple[str, str, dict[str, Any]]]:
+    """(node, namespace ('' = root), ROS parameters) of each node of ``cfg``, start order."""
+    from mr_common import topics as t
+    from mr_damper_plant.full_vehicle import CORNERS, load_full_vehicle
+
+    from .laws import get_law
+    entry = get_law(cfg.law)
+    vp = load_full_vehicle(cfg.full_vehicle_yaml or None)
+    corners = CORNERS if cfg.corners is None else tuple(cfg.corners)
+    gains = {entry.parameter_name(g): float(v) for g, v in (cfg.gains or {}).items()}
+    nodes: list[tuple[str, str, dict[str, Any]]] = []
+    if entry.scope == 'vehicle':
+        modal = {**gains, **cfg.realtime}
+        if cfg.full_vehicle_yaml:
+            modal['full_vehicle_yaml'] = cfg.full_vehicle_yaml
+        nodes.append(('modal_controller_node', '', modal))
+    else:
+        for i, corner in enumerate(CORNERS):
+            if corner not in corners:
+                continue
+            params: dict[str, Any] = {'law': entry.name,
+                                      'installation_ratio': float(vp.installation_ratio[i]),
+                                      **gains, **cfg.realtime}
+            if vp.damper_yaml[i]:
+                params['damper_yaml'] = vp.damper_yaml[i]
+            if cfg.gains_profile:
+                params['gains_profile'] = cfg.gains_profile
+            nodes.append(('controller_node', corner, params))
+    if entry.force:
+        for corner in CORNERS:
+            if corner in corners:
+                inverse = dict(cfg.realtime)
+                if cfg.weights:
+                    inverse['weights'] = cfg.weights
+                nodes.append(('inverse_node', corner, inverse))
+    plant: dict[str, Any] = {
+        'mode': cfg.mode, 'duration_s': float(cfg.duration_s), 'road': cfg.road,
+        'seed': int(cfg.seed), 'speed_m_per_s': float(cfg.speed_m_per_s),
+        'loop_rate_hz': float(cfg.loop_rate_hz), 'settle_s': float(cfg.settle_s),
+        'min_subscribers': 1 + int(entry.force) + int(cfg.record is not None),
+        **cfg.realtime, **cfg.plant_extra}
+    for key in ('full_vehicle_yaml', 'start_timeout_s', 'command_timeout_ms'):
+        value = getattr(cfg, key)
+        if value not in (None, ''):
+            plant[key] = value if isinstance(value, str) else float(value)
+    nodes.append(('full_vehicle_node', '', plant))
+    if cfg.record is not None:
+        meta = {'law': entry.name, 'mode': cfg.mode, 'vehicle': 'full',
+                'parameters': {f'{ns}/{name}' if ns else name: p for name, ns, p in nodes},
+                **cfg.run_metadata}
+        recorder = {'output': str(cfg.record), 'stop_on_complete': True,
+                    'topics': list(t.full_vehicle_topics(CORNERS)),
+                    'time_source': 'clock' if cfg.mode == 'lockstep' else 'wall',
+                    'run_metadata': json.dumps(meta, sort_keys=True, default=str)}
+        nodes.insert(0, ('recorder_node', '', recorder))
+    return nodes
 
 
 def _params(values: dict[str, Any]) -> list[Any]:
@@ -32,32 +129,57 @@ def _params(values: dict[str, Any]) -> list[Any]:
     return [Parameter(k, value=v) for k, v in values.items()]
 
 
-def run_full_vehicle_in_process(law: str = 'passive', mode: str = 'lockstep',
-                                duration_s: float = 1.0, road: str = 'iso8608_C',
-                                seed: int = 0, speed_m_per_s: float = 20.0,
-                                rate_hz: float = 1000.0, gains: dict[str, float] | None = None,
+def _discard(record: str | None) -> None:
+    """Remove a refused run's recording (and its metadata.yaml): nothing written."""
+    if record is None:
+        return
+    path = Path(record)
+    for stale in (path, path.parent / 'metadata.yaml'):
+        try:
+            stale.unlink()
+        except OSError:
+            pass
+    try:
+        path.parent.rmdir()  # only if this run made it and nothing else is there
+    except OSError:
+        pass
+
+
+def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
+                                mode: str = 'lockstep', duration_s: float = 1.0,
+                                road: str = 'iso8608_C', seed: int = 0,
+                                speed_m_per_s: float = 20.0, rate_hz: float = 1000.0,
+                                gains: dict[str, float] | None = None,
                                 inverse_factory: Any = None, timeout_s: float = 120.0,
-                                plant_extra: dict[str, Any] | None = None) -> dict[str, Any]:
+                                plant_extra: dict[str, Any] | None = None,
+                                nodes_out: list | None = None) -> dict[str, Any]:
     """
     Run the composed full-vehicle graph once; the plant's final report (a dict).
 
-    ``inverse_factory()`` makes one inverse model per corner (default: the inverse node
-    loads the shipped weights). ``gains`` are the law's gains (registry names).
+    ``law`` is a law name (with the keyword arguments) or a whole
+    :class:`FullVehicleConfig`. ``inverse_factory()`` makes one inverse model per corner
+    (default: the inverse node loads its weights). With a recorder the report has
+    ``recorder`` (its counts). ``nodes_out`` receives the node objects.
     """
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
 
-    from mr_damper_plant.full_vehicle import CORNERS
     from mr_damper_plant.full_vehicle_node import FullVehicleNode
     from mr_inverse_model.inverse_node import InverseNode
 
     from .controller_node import ControllerNode
-    from .laws import get_law
     from .modal_controller_node import ModalControllerNode
+    from .recorder_node import RecorderNode
 
-    entry = get_law(law)
-    gains = dict(gains or {})
+    cfg = law if isinstance(law, FullVehicleConfig) else FullVehicleConfig(
+        law=law, mode=mode, duration_s=duration_s, road=road, seed=seed,
+        speed_m_per_s=speed_m_per_s, loop_rate_hz=rate_hz, gains=gains,
+        plant_extra=dict(plant_extra or {}))
+    classes = {'controller_node': ControllerNode, 'inverse_node': InverseNode,
+               'modal_controller_node': ModalControllerNode,
+               'full_vehicle_node': FullVehicleNode, 'recorder_node': RecorderNode}
+    specs = full_vehicle_nodes(cfg)
     context = Context()
     kwargs = {}
     if os.environ.get('ROS_DOMAIN_ID'):
@@ -65,44 +187,133 @@ def run_full_vehicle_in_process(law: str = 'passive', mode: str = 'lockstep',
     rclpy.init(context=context, **kwargs)
     nodes: list[Any] = []
     executor = None
+    recorder = plant = None
+    t0 = time.monotonic()
     try:
-        if entry.scope == 'vehicle':
-            nodes.append(ModalControllerNode(context=context, parameter_overrides=_params(
-                {entry.parameter_name(g): float(v) for g, v in gains.items()})))
-        else:
-            for corner in CORNERS:
-                values = {'law': entry.name, **{entry.parameter_name(g): float(v)
-                                                for g, v in gains.items()}}
-                nodes.append(ControllerNode(context=context, namespace=corner,
-                                            parameter_overrides=_params(values)))
-        if entry.force:
-            for corner in CORNERS:
-                extra = {} if inverse_factory is None else {'inverse': inverse_factory()}
-                nodes.append(InverseNode(context=context, namespace=corner, **extra))
-        plant = FullVehicleNode(context=context, parameter_overrides=_params({
-            'mode': mode, 'duration_s': float(duration_s), 'road': road, 'seed': int(seed),
-            'speed_m_per_s': float(speed_m_per_s), 'loop_rate_hz': float(rate_hz),
-            'settle_s': 0.3, **(plant_extra or {})}))
-        nodes.append(plant)
+        for name, namespace, params in specs:
+            extra: dict[str, Any] = {}
+            if name == 'inverse_node' and inverse_factory is not None:
+                extra['inverse'] = inverse_factory()
+            if namespace:
+                extra['namespace'] = namespace
+            node = classes[name](context=context, parameter_overrides=_params(params), **extra)
+            nodes.append(node)
+            if name == 'recorder_node':
+                recorder = node
+            elif name == 'full_vehicle_node':
+                plant = node
+        if nodes_out is not None:
+            nodes_out.extend(nodes)
         executor = EventsExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
-        deadline = time.monotonic() + timeout_s
-        while not plant.done.done():
-            if time.monotonic() > deadline:
-                raise TimeoutError('timed out waiting for the full-vehicle plant to finish')
-            executor.spin_until_future_complete(plant.done, timeout_sec=0.2)
+        _spin(executor, plant.done, t0 + timeout_s, 'the full-vehicle plant to finish')
+        if plant.exit_code:  # its one line is ours to print
+            raise FullVehicleGraphError(plant.error)
+        for node in nodes:
+            if node is not plant and node is not recorder:
+                node.stop_reporting()
+                node.publish_diagnostics()
+        if recorder is not None:
+            _spin(executor, recorder.done, time.monotonic() + 30.0,
+                  'the recorder to receive every message')
         plant.finish()
         report = plant.report()
-        report['wall_s'] = time.monotonic() - deadline + timeout_s
+        report['wall_s'] = time.monotonic() - t0
         report['state'] = plant.car.state[:, 0].tolist()
+        if recorder is not None:
+            recorder.finish()
+            report['recorder'] = {**recorder.counts(),
+                                  'missing': sum(recorder.missing().values())}
         return report
+    except BaseException:
+        if recorder is not None:
+            recorder.finish()  # close the file even when the run failed
+            if plant is not None and plant.exit_code:
+                _discard(cfg.record)
+        raise
     finally:
         for node in nodes:
             node.destroy_node()
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown(context=context)
+
+
+def _spin(executor: Any, future: Any, deadline: float, what: str) -> None:
+    while not future.done():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'timed out waiting for {what}')
+        executor.spin_until_future_complete(future, timeout_sec=0.2)
+
+
+def run_full_vehicle_separate(cfg: FullVehicleConfig, domain_id: int, log_dir: Path,
+                              timeout_s: float = 300.0) -> dict[str, Any]:
+    """
+    Run ``cfg`` with one process per node; returns the plant's report (its stats file).
+
+    Corner nodes get ``-r __ns:=/<corner>``. Waits for the plant and the recorder to end,
+    then stops the others with SIGINT. A plant that exits 2 raises
+    :class:`FullVehicleGraphError` with its last line (the recording removed); any other
+    failure raises RuntimeError with the log's tail.
+    """
+    import subprocess
+
+    from .run_graph import _die_with_parent, _stop, _tail, graph_env, node_command
+    stats = log_dir / f'{cfg.law}_plant_stats.json'
+    specs = full_vehicle_nodes(cfg)
+    env = graph_env(domain_id)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    procs: dict[str, subprocess.Popen] = {}
+    logs: dict[str, Path] = {}
+    try:
+        for name, namespace, params in specs:
+            if name == 'full_vehicle_node':
+                params = {**params, 'stats_file': str(stats)}
+            key = f'{namespace}/{name}' if namespace else name
+            logs[key] = log_dir / f'{cfg.law}_{key.replace("/", "_")}.log'
+            cmd = node_command(name, params)
+            if namespace:
+                cmd[2:2] = ['-r', f'__ns:=/{namespace}']
+            with open(logs[key], 'w') as out:
+                procs[key] = subprocess.Popen(cmd, env=env, stdout=out,
+                                              stderr=subprocess.STDOUT,
+                                              preexec_fn=_die_with_parent)
+        waited = ['full_vehicle_node'] + (['recorder_node'] if 'recorder_node' in procs else [])
+        deadline = time.monotonic() + timeout_s
+        while any(procs[n].poll() is None for n in waited):
+            plant_code = procs['full_vehicle_node'].poll()
+            if plant_code == 2:
+                break
+            for key, proc in procs.items():
+                code = proc.poll()
+                if code is not None and (code != 0 or key not in waited):
+                    raise RuntimeError(f'{key} exited with status {code}:\n{_tail(logs[key])}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'timed out after {timeout_s:g} s; plant log:\n'
+                                   f'{_tail(logs["full_vehicle_node"])}')
+            time.sleep(0.05)
+        plant_code = procs['full_vehicle_node'].returncode
+        if plant_code == 2:
+            lines = [line for line in _tail(logs['full_vehicle_node'], 5).splitlines()
+                     if 'error:' in line]
+            for proc in procs.values():
+                _stop(proc, 10.0)
+            _discard(cfg.record)
+            message = lines[-1].split('error:', 1)[1].strip() if lines else 'exit status 2'
+            raise FullVehicleGraphError(message)
+        for key, proc in procs.items():
+            if key not in waited:
+                _stop(proc, 10.0)
+        bad = {k: p.returncode for k, p in procs.items() if k in waited and p.returncode != 0}
+        if bad:
+            raise RuntimeError('processes failed: ' + ', '.join(
+                f'{k} (status {code}):\n{_tail(logs[k])}' for k, code in bad.items()))
+        return json.loads(stats.read_text())
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                _stop(proc, 5.0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,7 +331,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f'full_vehicle_graph: error: {exc}', file=sys.stderr)
         return 2
     report.pop('state')
-    print(json.dumps({k: v for k, v in report.items() if '.' not in k}, indent=1))
+    print(json.dumps({k: v for k, v in report.items() if '.' not in k and ':' not in k},
+                     indent=1))
     return 0
 
 

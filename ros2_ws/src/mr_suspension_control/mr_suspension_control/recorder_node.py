@@ -48,6 +48,7 @@ from mr_common import params as cp
 from mr_common import runner
 from mr_common import topics as t
 from mr_common import wire
+from mr_damper_plant.full_vehicle import CORNERS
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -91,11 +92,15 @@ class RecorderNode(Node):
         p = cp.declare_parameters(self, RECORDER_PARAMS)
         cp.check_unknown_parameters(self)
         self.params = p
-        unknown = [name for name in p['topics'] if name not in t.TOPIC_BY_NAME]
+        # A quarter car's contract topics, or a full vehicle's (<corner>/<topic>, modal).
+        known = {**t.full_vehicle_topics(CORNERS), **t.TOPIC_BY_NAME}
+        unknown = [name for name in p['topics'] if name not in known]
         if unknown:
             raise cp.NodeParameterError(
                 f"parameter 'topics' = {unknown!r} is not allowed: each one of "
-                f"[{', '.join(topic.name for topic in t.TOPICS)}]")
+                f"[{', '.join(topic.name for topic in t.TOPICS)}], or <corner>/<one of "
+                f"those but /clock> for a corner of [{', '.join(CORNERS)}], or "
+                f"{' or '.join(topic.name for topic in t.MODAL_TOPICS)}")
         output = p['output'] or datetime.now().strftime('mrsus_%Y%m%d_%H%M%S.mcap')
         try:
             self.writer = McapWriter(output, compression=p['compression'],
@@ -128,7 +133,7 @@ class RecorderNode(Node):
         qos = t.record_qos(p['transient_local'])
         self._subs = []
         for name in p['topics']:
-            topic = t.TOPIC_BY_NAME[name]
+            topic = known[name]
             resolved = self.resolve_topic_name(name)
             self.received[resolved] = 0
             self.written[resolved] = 0

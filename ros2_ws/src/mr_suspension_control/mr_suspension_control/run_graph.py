@@ -46,6 +46,7 @@ from typing import Any
 
 from mr_damper_plant.params import ParameterError
 
+from . import full_vehicle_run
 from .gains import tuned_defaults
 from .graph import GraphConfig, node_parameters, run_in_process
 from .laws import ALIASES, get_law, NODE_LAWS, RECOMMENDED
@@ -57,7 +58,9 @@ NODE_PACKAGES = {'plant_node': 'mr_damper_plant', 'inverse_node': 'mr_inverse_mo
                  'controller_node': 'mr_suspension_control',
                  'recorder_node': 'mr_suspension_control',
                  'live_view': 'mr_suspension_control', 'bridge_node': 'mr_damper_bridge',
-                 'virtual_ecu': 'mr_damper_bridge', 'lifecycle_drive': 'mr_damper_bridge'}
+                 'virtual_ecu': 'mr_damper_bridge', 'lifecycle_drive': 'mr_damper_bridge',
+                 'full_vehicle_node': 'mr_damper_plant',
+                 'modal_controller_node': 'mr_suspension_control'}
 _START_ORDER = ('recorder_node', 'controller_node', 'inverse_node', 'plant_node')
 
 
@@ -385,7 +388,7 @@ def main(argv: list[str] | None = None) -> int:
         'record every topic to MCAP and compare the laws from the recordings.')
     parser.add_argument('--out', type=Path, default=Path('results/demo'),
                         help='output directory (default: results/demo)')
-    parser.add_argument('--laws', default='passive,skyhook,fuzzy',
+    parser.add_argument('--laws', default=None,  # passive,skyhook,fuzzy (full: + modal)
                         help=f'comma-separated laws, of {",".join(NODE_LAWS)} '
                         f'({", ".join(f"{a} = {n}" for a, n in ALIASES.items())})')
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
@@ -421,12 +424,15 @@ def main(argv: list[str] | None = None) -> int:
                         'on slcan, states estimated from the virtual sensors')
     parser.add_argument('--sensor-seed', type=int, default=0,
                         help='--plant bridge: seed of the sensor noise and bias')
+    full_vehicle_run.add_arguments(parser)
     args = parser.parse_args(argv)
+    if args.vehicle == 'full':
+        return full_vehicle_run.run(args, parser)
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
 
-    laws = [ALIASES.get(law.strip(), law.strip()) for law in args.laws.split(',')
-            if law.strip()]
+    laws = [ALIASES.get(law.strip(), law.strip())
+            for law in (args.laws or 'passive,skyhook,fuzzy').split(',') if law.strip()]
     unknown = [law for law in laws if law not in NODE_LAWS]
     if unknown or not laws:
         parser.error(f'unknown law(s) {unknown}; choose from {list(NODE_LAWS)}')

@@ -237,8 +237,10 @@ def full_vehicle_topics(corners: tuple[str, ...]) -> dict[str, Topic]:
 
 
 def full_vehicle_topic(name: str, corners: tuple[str, ...]) -> Topic | None:
-    """The :class:`Topic` of ``name`` in a full-vehicle graph (see above), None if it is none."""
+    """Return the :class:`Topic` of ``name`` in a full-vehicle graph (None if none)."""
     return full_vehicle_topics(corners).get(name)
+
+
 #: Samples a publisher keeps for reliable delivery and for a late-joining recorder (1 s at 1 kHz).
 PUBLISH_DEPTH = 1000
 #: Queue of the loop's own subscriptions.

@@ -168,7 +168,7 @@ def encode_wrench_force_z(stamp: int, fz: float) -> Any:
 
 def encode_twist(stamp: int, lx: float, ly: float, lz: float, ax: float, ay: float,
                  az: float) -> Any:
-    """A TwistStamped with all six fields (linear x y z, angular x y z), empty frame_id."""
+    """Encode a TwistStamped with all six fields (linear x y z, angular x y z)."""
     sec, nanosec = divmod(stamp, NS_PER_S)
     if _RAW[0]:
         return _PACK6.pack(_ENCAP_LE, sec, nanosec, 1, 0, lx, ly, lz, ax, ay, az)
@@ -181,7 +181,7 @@ def encode_twist(stamp: int, lx: float, ly: float, lz: float, ax: float, ay: flo
 
 def encode_accel(stamp: int, lx: float, ly: float, lz: float, ax: float, ay: float,
                  az: float) -> Any:
-    """An AccelStamped with all six fields (linear x y z, angular x y z), empty frame_id."""
+    """Encode an AccelStamped with all six fields (linear x y z, angular x y z)."""
     sec, nanosec = divmod(stamp, NS_PER_S)
     if _RAW[0]:
         return _PACK6.pack(_ENCAP_LE, sec, nanosec, 1, 0, lx, ly, lz, ax, ay, az)

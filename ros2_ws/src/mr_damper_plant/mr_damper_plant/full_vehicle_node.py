@@ -378,6 +378,12 @@ class FullVehicleNode(Node):
         if self.error:
             print(f'full_vehicle_node: error: {self.error}', file=sys.stderr, flush=True)
             return  # bad input: nothing written
+        if self.context.ok():  # let reliable readers (a recorder) take the last samples
+            deadline = time.monotonic() + 2.0  # in all, for readers that went away
+            pubs = [p for corner in self._corner_pubs for p in corner.values()]
+            for pub in (self._pub_diag, self._pub_mvel, self._pub_macc, *pubs,
+                        *([self._pub_clock] if self._pub_clock is not None else [])):
+                pub.wait_for_all_acked(max(0.0, deadline - time.monotonic()))
         if self.params['stats_file']:
             Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
         r = self.report()

@@ -251,7 +251,7 @@ def _table(summary: dict[str, Any]) -> str:
 
 
 def _plot_modal(records: dict[str, Path], path: Path) -> None:
-    """The body's modal responses (heave, pitch, roll acceleration) and the seat, per law."""
+    """Plot the body's modal responses (heave, pitch, roll acceleration) and the seat, per law."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

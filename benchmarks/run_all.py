@@ -41,6 +41,12 @@ key                              figure
   ``.fallback``                  fail-safe steps (count)
 ``lockstep_inproc_steps_per_s``  lockstep, one process (steps/s)
 ``lockstep_3proc_steps_per_s``   lockstep, three processes (steps/s)
+``realtime_full_vehicle_composed_1khz``  the full vehicle (7 DOF, four corners) in one
+                                 process: plant + a controller node per corner (passive),
+                                 1 kHz; ``stale_fraction`` of the worst corner,
+                                 ``achieved_rate_hz``, ``fallback`` (all corners),
+                                 ``rtt_p99_ms`` (worst corner), ``cpu_cores``
+``lockstep_full_vehicle_composed_steps_per_s``  the same graph in lockstep (steps/s)
 ``gwo_full_tuning_s``            30 wolves x 200 iterations x 3 roads of 10 s at 1 ms (s)
 ``gwo_speedup_vs_skfuzzy``       scikit-fuzzy compute() per step, extrapolated, / the above
 ``inverse_single_call_us``       one Elman predict() with 1-element arrays, as the ROS node
@@ -50,7 +56,10 @@ key                              figure
 ``machine``                      cpu_model, cpu_cores, python, platform, load averages
 ``settings``                     repeats, durations, weights used, wall time of the bench
 ``extra``                        further cases of bench_graph (lockstep with the recorder,
-                                 the passive law), same statistics
+                                 the passive law), same statistics; the full vehicle with
+                                 the modal law (modal controller + four inverse nodes):
+                                 ``realtime_full_vehicle_composed_1khz_modal``,
+                                 ``lockstep_full_vehicle_composed_modal_steps_per_s``
 ``goals``                        the issue's goals, met or not on the medians
 ===============================  ===========================================================
 
@@ -59,7 +68,7 @@ Options: ``--out DIR`` (default results/bench), ``--repeats N``, ``--realtime-s`
 QUICK=1``: 1 repeat, 2 s cases, a GWO of 10 x 20: a smoke run whose GWO figure is not the
 full tuning), ROS domain ids from ``MRSUS_BENCH_DOMAINS`` or ``ROS_DOMAIN_ID`` (an id, a
 range A-B or a list; default 20-41),
-``--skip gwo,inverse,graph``.
+``--skip gwo,inverse,graph,full_vehicle``.
 """
 from __future__ import annotations
 
@@ -109,6 +118,8 @@ REALTIME_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms
 UNITS = {'achieved_rate_hz': 'Hz', 'stale_fraction': 'fraction', 'rtt_p50_ms': 'ms',
          'rtt_p99_ms': 'ms', 'rtt_max_ms': 'ms', 'cpu_cores': 'cores', 'fallback': 'steps',
          'startup_fallback': 'steps'}
+FULL_VEHICLE_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p99_ms', 'cpu_cores',
+                     'fallback')
 GRAPH_CASES = {'realtime_inproc_1khz': 'realtime_1proc_1000Hz',
                'realtime_3proc_500hz': 'realtime_3proc_500Hz',
                'realtime_3proc_1khz': 'realtime_3proc_1000Hz',
@@ -203,12 +214,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--lockstep-s', type=float, default=5.0)
     parser.add_argument('--quick', action='store_true',
                         help='smoke run: 1 repeat, 2 s graph cases, a small GWO')
-    parser.add_argument('--skip', default='', help='comma-separated: graph, gwo, inverse')
+    parser.add_argument('--skip', default='',
+                        help='comma-separated: graph, gwo, inverse, full_vehicle')
     args = parser.parse_args(argv)
     if args.quick:
         args.repeats, args.realtime_s, args.lockstep_s = 1, 2.0, 2.0
     skip = {s.strip() for s in args.skip.split(',') if s.strip()}
-    unknown = skip - {'graph', 'gwo', 'inverse'}
+    unknown = skip - {'graph', 'gwo', 'inverse', 'full_vehicle'}
     if unknown or args.repeats < 1:
         parser.error(f'bad --skip {sorted(unknown)} or --repeats {args.repeats}')
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -232,7 +244,18 @@ def main(argv: list[str] | None = None) -> int:
         live_runs: list[dict] = []
         gwo_runs: list[dict] = []
         inverse_runs: list[dict] = []
+        full_runs: list[dict] = []
         for r in range(args.repeats):
+            if 'full_vehicle' not in skip:
+                print(f'[{r + 1}/{args.repeats}] full vehicle, composed: realtime 1 kHz and '
+                      f'lockstep, passive and modal ...', flush=True)
+                path = raw / f'full_vehicle_{r}.json'
+                d = next(domain)
+                _run([sys.executable, str(HERE / 'bench_full_vehicle.py'), '--out', str(path),
+                      '--realtime-s', str(args.realtime_s), '--lockstep-s',
+                      str(args.lockstep_s), '--domain-id', str(d)], d,
+                     raw / f'full_vehicle_{r}.log', 900)
+                full_runs.append(json.loads(path.read_text()))
             if 'graph' not in skip:
                 print(f'[{r + 1}/{args.repeats}] graph: realtime and lockstep, 1 and 3 '
                       f'processes, MCAP ...', flush=True)
@@ -295,6 +318,20 @@ def main(argv: list[str] | None = None) -> int:
                 'steps/s'),
             'graph_inverse_weights': graph_runs[0].get('inverse'),
         }
+    if full_runs:
+        for key, case in (('realtime_full_vehicle_composed_1khz', 'realtime_passive_1khz'),
+                          ('realtime_full_vehicle_composed_1khz_modal', 'realtime_modal_1khz')):
+            entry = {k: stat([g['cases'][case].get(k) for g in full_runs], UNITS[k])
+                     for k in FULL_VEHICLE_KEYS}
+            if key.endswith('_modal'):
+                figures.setdefault('extra', {})[key] = entry
+            else:
+                figures[key] = entry
+        figures['lockstep_full_vehicle_composed_steps_per_s'] = stat(
+            [g['cases']['lockstep_passive']['achieved_rate_hz'] for g in full_runs], 'steps/s')
+        figures.setdefault('extra', {})['lockstep_full_vehicle_composed_modal_steps_per_s'] = (
+            stat([g['cases']['lockstep_modal']['achieved_rate_hz'] for g in full_runs],
+                 'steps/s'))
     if live_runs:
         figures['live_view_1khz_rt'] = {
             variant: {k: stat([g['cases'][case].get(k) for g in live_runs], UNITS[k])
@@ -374,6 +411,12 @@ def _goals(figures: dict) -> dict[str, bool | None]:
             _median(figures, 'realtime_3proc_1khz_loaded_rt', 'fallback'),
             lambda v: v - (_median(figures, 'realtime_3proc_1khz_loaded_rt',
                                    'startup_fallback') or 0) == 0),
+        'realtime_full_vehicle_composed_1khz stale <= 1 %': check(
+            _median(figures, 'realtime_full_vehicle_composed_1khz', 'stale_fraction'),
+            lambda v: v <= 0.01),
+        'lockstep_full_vehicle_composed >= 3000 steps/s': check(
+            _median(figures, 'lockstep_full_vehicle_composed_steps_per_s'),
+            lambda v: v >= 3e3),
         'inverse single call < 20 us': check(
             _median(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
     }
@@ -399,7 +442,12 @@ def _table(figures: dict) -> str:
         if key in figures:
             for sub in REALTIME_KEYS:
                 rows.append((f'{key}.{sub}', figures[key][sub]))
+    if 'realtime_full_vehicle_composed_1khz' in figures:
+        for sub in FULL_VEHICLE_KEYS:
+            rows.append((f'realtime_full_vehicle_composed_1khz.{sub}',
+                         figures['realtime_full_vehicle_composed_1khz'][sub]))
     for key in ('lockstep_inproc_steps_per_s', 'lockstep_3proc_steps_per_s',
+                'lockstep_full_vehicle_composed_steps_per_s',
                 'gwo_full_tuning_s', 'gwo_speedup_vs_skfuzzy', 'inverse_single_call_us',
                 'inverse_batch300_us_per_sample', 'mcap_write_msgs_per_s'):
         if key in figures:

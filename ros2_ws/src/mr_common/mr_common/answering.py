@@ -71,7 +71,10 @@ class AnsweringNode(Node):
         self._pub = publishing.CountingPublisher(self, answer_type, answer_topic)
         self.faults = faults.FaultInjector(self, self._pub.publish, params['fault_drop_fraction'],
                                            params['fault_delay_ms'], params['fault_seed'])
-        self._send = self.faults.publish if self.faults.active else self._pub.publish
+        # Answers are wire.encode_* bytes when the raw codec works: the raw sender is half
+        # the cost of publish() (the full-vehicle graph has four to eight answers a sample).
+        self._send = (self.faults.publish if self.faults.active
+                      else self._pub.raw_sender() if self.raw_codec else self._pub.publish)
         self._refusals = diag.Refusals(self.get_logger())
         self._unmatched_seen = 0
         self._seen = (0, 0, 0)  # refused, unmatched, answered at the last report

@@ -143,6 +143,16 @@ class FullVehicleNode(Node):
         self._pub_macc = pub(modal[MODAL_ACCELERATION].msg_type, MODAL_ACCELERATION)
         self._pub_clock = pub(ClockMsg, t.CLOCK) if self.lockstep else None
         self._pub_diag = pub(t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
+        # The loop publishes through raw senders (half the cost of publish(); bytes only).
+        raw = wire.raw_codec_ok()
+
+        def sender(publisher: CountingPublisher) -> Any:
+            return publisher.raw_sender() if raw else publisher.publish
+
+        self._send_corner = [tuple(sender(pubs[name]) for name in t.PLANT_TOPICS)
+                             for pubs in self._corner_pubs]
+        self._send_mvel, self._send_macc = sender(self._pub_mvel), sender(self._pub_macc)
+        self._send_clock = sender(self._pub_clock) if self.lockstep else None
         self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
         self.malformed = 0
         self._subs = [self.create_subscription(
@@ -224,25 +234,23 @@ class FullVehicleNode(Node):
         m = self.car.measure_one()
         self._last_stamp = stamp
         now = time.monotonic_ns()
-        for i in range(4):
-            pubs = self._corner_pubs[i]
-            vel = wire.encode_twist_linear_z(stamp, m.body_velocity[i])
-            state = wire.encode_vector3_stamped(stamp, m.stroke[i], m.stroke_rate[i],
-                                                m.damper_force[i])
-            self._sent[i] = (vel, state)
-            pubs[t.BODY_VELOCITY].publish(vel)
-            pubs[t.DAMPER_STATE].publish(state)
-            pubs[t.BODY_ACCELERATION].publish(wire.encode_accel_linear_z(
-                stamp, m.body_acceleration[i]))
-            pubs[t.WHEEL_LOAD].publish(wire.encode_wrench_force_z(stamp, m.tire_load[i]))
-            if self.lockstep:
-                self.gates[i].sample_sent(stamp, now)
-            else:
-                self.holds[i].sample_sent(stamp, now)
+        sent = self._sent
+        schedulers = self.gates if self.lockstep else self.holds
+        velocity, stroke, rate, force = m.body_velocity, m.stroke, m.stroke_rate, m.damper_force
+        accel, load = m.body_acceleration, m.tire_load
+        for i, (send_vel, send_state, send_acc, send_load) in enumerate(self._send_corner):
+            vel = wire.encode_twist_linear_z(stamp, velocity[i])
+            state = wire.encode_vector3_stamped(stamp, stroke[i], rate[i], force[i])
+            sent[i] = (vel, state)
+            send_vel(vel)
+            send_state(state)
+            send_acc(wire.encode_accel_linear_z(stamp, accel[i]))
+            send_load(wire.encode_wrench_force_z(stamp, load[i]))
+            schedulers[i].sample_sent(stamp, now)
         heave, pitch, roll = m.modal_velocity
-        self._pub_mvel.publish(wire.encode_twist(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
+        self._send_mvel(wire.encode_twist(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
         heave, pitch, roll = m.modal_acceleration
-        self._pub_macc.publish(wire.encode_accel(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
+        self._send_macc(wire.encode_accel(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
 
     def _step(self, currents: list[float]) -> None:
         k = self._k
@@ -285,7 +293,7 @@ class FullVehicleNode(Node):
             return
         self._step(self._currents)
         stamp = self._k * self.dt_ns
-        self._pub_clock.publish(wire.encode_clock(stamp))
+        self._send_clock(wire.encode_clock(stamp))
         self._publish_sample(stamp)
 
     def _tick(self) -> None:

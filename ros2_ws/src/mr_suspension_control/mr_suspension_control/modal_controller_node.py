@@ -79,6 +79,8 @@ class ModalControllerNode(Node):
         self._refusals = diag.Refusals(self.get_logger())
         self._pubs = [CountingPublisher(self, WrenchStamped, f'{c}/{t.FORCE_REQUEST}')
                       for c in CORNERS]
+        self._send = [pub.raw_sender() if wire.raw_codec_ok() else pub.publish
+                      for pub in self._pubs]  # the raw sender: half the cost of publish()
         self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
                                            t.DIAGNOSTICS)
         self._subs = []
@@ -116,8 +118,8 @@ class ModalControllerNode(Node):
         if stamp == self._answered:
             if all(s == stamp for s in self._stamp_v + self._stamp_s):
                 self.repeats += 1  # a resend: answer from the cache once all eight are in
-                for pub, msg in zip(self._pubs, self._cache):
-                    pub.publish(msg)
+                for send, msg in zip(self._send, self._cache):
+                    send(msg)
             return
         if not all(s == stamp for s in self._stamp_v + self._stamp_s):
             return
@@ -125,9 +127,10 @@ class ModalControllerNode(Node):
                             self.spreader, self.ratio, self.bands, self._out)
         self._answered = stamp
         self.answers += 1
-        for i, pub in enumerate(self._pubs):
-            self._cache[i] = wire.encode_wrench_force_z(stamp, float(self._out[i]))
-            pub.publish(self._cache[i])
+        out, cache = self._out.tolist(), self._cache
+        for i, send in enumerate(self._send):
+            cache[i] = wire.encode_wrench_force_z(stamp, out[i])
+            send(cache[i])
         self._stamp_v = [-1] * 4  # a resend has to bring all eight again
         self._stamp_s = [-1] * 4
 

@@ -37,6 +37,7 @@ from mr_inverse_model.kernels import network_current, NetworkArrays
 from numba import njit, prange
 import numpy as np
 
+from .law_kernels import law_output
 from .modal import modal_forces_kernel
 
 __all__ = ['FULL_FIGURES', 'FullVehicleLoop', 'run_full_batch', 'full_vehicle_roads',
@@ -46,21 +47,26 @@ __all__ = ['FULL_FIGURES', 'FullVehicleLoop', 'run_full_batch', 'full_vehicle_ro
 #: the worst corner's RMS deflection (m) and dynamic tyre load (N), mean current (A).
 FULL_FIGURES = ('rms_heave_accel', 'rms_pitch_accel', 'rms_roll_accel', 'rms_seat_accel',
                 'rms_deflection_max_corner', 'rms_tire_load_max_corner', 'mean_current_A')
-_PASSIVE, _MODAL = 0, 1
+_PASSIVE, _MODAL, _CORNER = 0, 1, 2
 
 
 @njit(cache=True, parallel=True)
-def run_full_batch(mode, gains, roads, settle, consts, tables, dt, estimator, spreader, ratio,
-                   bands, inverse):
+def run_full_batch(mode, code, force, surface, gains, roads, settle, consts, tables, dt,
+                   estimator, spreader, ratio, bands, inverse):
     """
     Closed-loop runs of the full vehicle; run b uses ``gains[b]`` on ``roads[b]``.
 
     Parameters
     ----------
     mode : int
-        0 passive (0 A), 1 the modal law through each corner's inverse.
-    gains : ndarray, shape (batch, 3)
-        Modal gains (:data:`.modal.MODAL_GAINS`).
+        0 passive (0 A); 1 the modal law, each request through its corner's inverse; 2 a
+        per-corner law (``code``), one per corner as the controller node runs it, a force
+        law's request through that corner's inverse.
+    code, force, surface
+        The per-corner law: its kernel code (:func:`.law_kernels.law_output`), whether it
+        outputs a force, the fuzzy surface values it reads.
+    gains : ndarray, shape (batch, n_gains)
+        Modal gains (:data:`.modal.MODAL_GAINS`) or the per-corner law's, registry order.
     roads : ndarray, shape (batch, 4, n_samples)
         Road heights under each wheel (m), corner order.
     settle : int
@@ -80,11 +86,14 @@ def run_full_batch(mode, gains, roads, settle, consts, tables, dt, estimator, sp
         The :data:`FULL_FIGURES` of each run.
     final_state : ndarray, shape (batch, 22)
         Each vehicle's state after the last step (``FullVehicle.state``).
+    history : ndarray, shape (batch, 4, n_samples)
+        Heave (m/s^2), pitch, roll (rad/s^2) and seat (m/s^2) acceleration at every sample.
 
     """
     batch, _, n_samples = roads.shape
     out = np.zeros((batch, 7))
     final = np.zeros((batch, 22))
+    history = np.zeros((batch, 4, n_samples))
     hidden = inverse.w_in.shape[0]
     for b in prange(batch):
         state = np.zeros((22, 1))
@@ -107,6 +116,8 @@ def run_full_batch(mode, gains, roads, settle, consts, tables, dt, estimator, sp
             for i in range(4):
                 road0[i] = roads[b, i, k]
             fv_measure_one(state, 0, road0, consts, tables, m)
+            for j in range(4):
+                history[b, j, k] = m[43 + j]
             if k >= settle:
                 for j in range(3):
                     sums[j] += m[43 + j] * m[43 + j]
@@ -126,6 +137,14 @@ def run_full_batch(mode, gains, roads, settle, consts, tables, dt, estimator, sp
                     current = network_current(inverse, h[i], h_new, x[i], r[i],
                                               request[i])[0]
                     command[i] = min(max(current, 0.0), inverse.current_max)
+            elif mode == _CORNER:
+                for i in range(4):
+                    value = law_output(code, gains[b], surface, bands[i], ratio[i], m[i],
+                                       m[8 + i], m[12 + i])
+                    if force:
+                        value = network_current(inverse, h[i], h_new, m[8 + i], m[12 + i],
+                                                value)[0]
+                    command[i] = min(max(value, 0.0), consts[8, i])
             if k >= settle:
                 for i in range(4):
                     cur += command[i]
@@ -144,7 +163,7 @@ def run_full_batch(mode, gains, roads, settle, consts, tables, dt, estimator, sp
         out[b, 5] = worst_t
         out[b, 6] = cur / (4 * count)
         final[b] = state[:, 0]
-    return out, final
+    return out, final, history
 
 
 @dataclass
@@ -185,29 +204,39 @@ class FullVehicleLoop:
                         else self.inverse.arrays)}
 
     def run(self, law: str, gains: np.ndarray, roads: np.ndarray, settle_s: float = 0.0,
-            final_state: bool = False) -> Any:
+            details: bool = False) -> Any:
         """
         Return the figures (batch, 7) of ``law``, ``gains[b]`` on ``roads[b]`` (4, n).
 
-        ``law`` is passive or modal_skyhook; ``final_state``: also each vehicle's last state.
+        ``law``: passive, modal_skyhook or a per-corner law of the fused loop (every
+        corner runs it, with the gains ``gains[b]`` in registry order). ``details``:
+        return (figures, final states (batch, 22), histories (batch, 4, n)) instead.
         """
-        if law not in ('passive', 'modal_skyhook'):
-            raise ValueError(f'the offline full-vehicle loop runs passive and modal_skyhook, '
-                             f'not {law!r}')
+        from .fuzzy import default_surface
+        from .laws import FUSED_LAWS, get_law
+        if law not in FUSED_LAWS and law != 'modal_skyhook':
+            raise ValueError(f'the offline full-vehicle loop runs modal_skyhook and '
+                             f'{list(FUSED_LAWS)}, not {law!r}')
+        entry = get_law(law)
         roads = np.ascontiguousarray(roads, dtype=float)
         if roads.ndim == 2:
             roads = roads[None]
         gains = np.ascontiguousarray(np.atleast_2d(gains), dtype=float)
-        if gains.shape[1] != 3:
-            gains = np.zeros((roads.shape[0], 3))
+        if gains.shape[1] == 0:
+            gains = np.zeros((roads.shape[0], 1))
         if gains.shape[0] != roads.shape[0]:
             raise ValueError(f'gains has {gains.shape[0]} rows for {roads.shape[0]} roads')
+        if entry.name == 'modal_skyhook':
+            mode, code = _MODAL, 0
+        else:
+            mode, code = (_PASSIVE if entry.name == 'passive' else _CORNER), entry.kernel
+        surface = (default_surface() if entry.surface is None else entry.surface()).values
         a = self.arrays
-        figures, state = run_full_batch(
-            _MODAL if law == 'modal_skyhook' else _PASSIVE, gains, roads,
+        figures, state, history = run_full_batch(
+            mode, code, entry.force, np.ascontiguousarray(surface), gains, roads,
             int(round(settle_s / self.dt_s)), a['consts'], a['tables'], self.dt_s,
             a['estimator'], a['spreader'], a['ratio'], a['bands'], a['inverse'])
-        return (figures, state) if final_state else figures
+        return (figures, state, history) if details else figures
 
     def evaluate(self, law: str, candidates: np.ndarray, roads: np.ndarray,
                  settle_s: float = 0.0) -> np.ndarray:

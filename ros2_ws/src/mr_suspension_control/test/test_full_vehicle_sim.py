@@ -15,17 +15,24 @@ import pytest
 LAW = VEHICLE_LAWS['modal_skyhook']
 
 
-@pytest.mark.parametrize('law', ['passive', 'modal_skyhook'])
+@pytest.mark.parametrize('law', ['passive', 'skyhook', 'band_skyhook', 'modal_skyhook'])
 def test_fused_loop_equals_the_lockstep_graph_bit_for_bit(ros_env, weights, law):  # noqa: F811
-    gains = {g.name: v for g, v in zip(LAW.gains, (20000.0, 5000.0, 9000.0))}
+    from mr_suspension_control.gains import tuned_defaults
+    from mr_suspension_control.laws import get_law
+    entry = get_law(law)
+    if law == 'modal_skyhook':
+        gains = {g.name: v for g, v in zip(LAW.gains, (20000.0, 5000.0, 9000.0))}
+    else:  # the quarter car's tuned gains, as the corner controller nodes take them
+        gains = dict(tuned_defaults().laws.get(law, {}))
     loop = FullVehicleLoop(inverse=make_inverse(weights))
     roads = full_vehicle_roads(loop.params, 'iso8608_C', [4], 0.4, 18.0)
-    _, state = loop.run(law, LAW.gain_vector(gains)[None], roads, final_state=True)
+    _, state, history = loop.run(law, entry.gain_vector(gains)[None], roads, details=True)
     report = run_full_vehicle_in_process(FullVehicleConfig(
         law=law, duration_s=0.4, seed=4, speed_m_per_s=18.0, weights=weights or None,
-        gains=gains if law == 'modal_skyhook' else None))
+        gains=gains or None))
     assert report['steps'] == 400 and report['fallback'] == 0
     assert np.array_equal(np.array(report['state']), state[0])
+    assert history.shape == (1, 4, 401) and np.isfinite(history).all()
 
 
 def test_figures_fitness_and_a_short_search(weights):  # noqa: F811

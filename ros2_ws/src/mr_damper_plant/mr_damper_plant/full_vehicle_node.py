@@ -80,6 +80,9 @@ FULL_VEHICLE_PARAMS = (
     cp.Param('start_timeout_s', 30.0, 'how long to wait for every corner (s)',
              range=(0.0, 3600.0)),
     cp.Param('settle_s', 0.2, 'extra wait after all peers matched (s)', range=(0.0, 60.0)),
+    cp.Param('first_answer_timeout_s', 0.0, 'realtime: republish sample 0 each tick, without '
+             'stepping, until every corner has answered, at most this long (s), so the run '
+             'starts with the loop closed (0 = off; run_graph uses 2)', range=(0.0, 600.0)),
     cp.Param('diagnostics_period_s', 1.0, 'diagnostics period (s)', range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON here ('' = no)"),
 ) + REALTIME_PARAMS
@@ -124,6 +127,9 @@ class FullVehicleNode(Node):
         self.car.measure_one()
         self.car.reset()
         self._k = 0
+        self.warmup_samples = 0  # realtime: republications of sample 0 before every answer
+        self._first_answer_ns = int(p['first_answer_timeout_s'] * 1e9)
+        self._running_ns = 0
         failsafe = p['failsafe_current_A']
         self.stats = [loop_timing.LoopStats(self.n_steps + 1) for _ in CORNERS]
         self.health = [loop_timing.LoopHealth() for _ in CORNERS]
@@ -221,6 +227,7 @@ class FullVehicleNode(Node):
 
     def _start(self) -> None:
         self._phase = _RUNNING
+        self._running_ns = time.monotonic_ns()
         self.get_logger().info('all four corners matched; running')
         if self.lockstep:
             now = time.monotonic_ns()
@@ -300,13 +307,19 @@ class FullVehicleNode(Node):
         if self._phase != _RUNNING:
             return
         now = time.monotonic_ns()
-        if self._last_stamp >= 0:
+        if (self._last_stamp >= 0 and self._k == 0
+                and any(h.command_rx_ns is None for h in self.holds)
+                and now - self._running_ns < self._first_answer_ns):
+            # A corner has not answered yet (discovery between the other nodes may still be
+            # going on): sample 0 again, with a new stamp; the vehicle does not move.
+            self.warmup_samples += 1
+        elif self._last_stamp >= 0:
             if self._k >= self.n_steps:
                 self._complete()
                 return
             self._step([h.current_for_step(now) for h in self.holds])
-        else:
-            for s in self.stats:
+        if self._k == 0 and self.stats[0].steps == 0:
+            for s in self.stats:  # the rate counts from the loop's first step
                 s.first_tick_ns = now
         self._publish_sample(self.holds[0].next_stamp(self.get_clock().now().nanoseconds))
 
@@ -320,6 +333,7 @@ class FullVehicleNode(Node):
                                'dt_s': self.dt_s, 'n_steps': self.n_steps, 'road': p['road'],
                                'seed': p['seed'], 'speed_m_per_s': p['speed_m_per_s'],
                                'malformed': self.malformed, 'seat_x_m': vp.seat_x_m,
+                               'warmup_samples': self.warmup_samples,
                                'seat_y_m': vp.seat_y_m,
                                diag.COMPLETE_KEY: self._phase == _DONE and not self.exit_code}
         for c, ratio in zip(CORNERS, vp.installation_ratio):

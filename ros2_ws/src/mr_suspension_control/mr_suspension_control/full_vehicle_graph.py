@@ -107,6 +107,9 @@ def full_vehicle_nodes(cfg: FullVehicleConfig) -> list[tuple[str, str, dict[str,
         'loop_rate_hz': float(cfg.loop_rate_hz), 'settle_s': float(cfg.settle_s),
         'min_subscribers': 1 + int(entry.force) + int(cfg.record is not None),
         **cfg.realtime, **cfg.plant_extra}
+    if cfg.mode == 'realtime':  # start with the loop closed, as the quarter car's graph
+        from .graph import FIRST_ANSWER_TIMEOUT_S
+        plant.setdefault('first_answer_timeout_s', FIRST_ANSWER_TIMEOUT_S)
     for key in ('full_vehicle_yaml', 'start_timeout_s', 'command_timeout_ms'):
         value = getattr(cfg, key)
         if value not in (None, ''):

@@ -146,3 +146,19 @@ def test_recorder_accepts_corner_and_modal_topics_only(ros_env, tmp_path):  # no
                     Parameter('output', value=str(tmp_path / 'b.mcap'))])
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_realtime_composed_run_is_recorded_whole(ros_env, tmp_path):  # noqa: F811
+    out = tmp_path / 'rt'
+    assert run_graph.main(_RUN + ['--composed', '--mode', 'realtime', '--laws', 'passive',
+                                  '--out', str(out)]) == 0
+    entry = json.loads((out / 'summary.json').read_text())['laws']['passive']
+    assert entry['loop']['steps'] == 300 and entry['samples'] >= 301
+    assert entry['recorder']['received'] == entry['recorder']['written'] > 0
+    assert entry['recorder']['missing'] == 0
+    # Loose: the machine is shared; a closed loop answers most samples in time.
+    assert entry['loop']['stale_fraction_max_corner'] < 0.5
+    run = load_full_vehicle_run(out / 'passive' / 'passive.mcap')
+    assert np.all(np.diff(run.stamp_ns) > 0)  # wall-clock stamps, strictly increasing
+    assert int(run.plant['warmup_samples']) >= 0 and run.plant['mode'] == 'realtime'
+    assert np.isfinite(run.modal_acceleration).all()

@@ -10,7 +10,12 @@ no recorder, the class C two-track road:
   corner (law passive) - the issue's ``realtime_full_vehicle_composed_1khz``;
 * ``realtime_modal_1khz``: the modal law (one modal controller, four inverse nodes);
 * ``lockstep_passive`` - the issue's ``lockstep_full_vehicle_composed_steps_per_s`` - and
-  ``lockstep_modal``: steps per second of wall time.
+  ``lockstep_modal``: steps per second of wall time;
+* ``realtime_passive_1khz_loaded`` and ``..._loaded_rt``: the first case with both cores kept
+  busy by two CPU-bound processes at normal priority (``bench_graph.CpuLoad``), realtime
+  options off, then on (``bench_graph.RT_OPTIONS``: SCHED_FIFO 50 applied before
+  ``rclpy.init``, mlockall, ``/dev/cpu_dma_latency`` 0); ``realtime_modal_1khz_loaded_rt``
+  the modal law so; ``lockstep_passive_rt``: lockstep with the options on (no burners).
 
 Figures per case: ``achieved_rate_hz`` (steps per wall second), ``stale_fraction`` (the
 worst corner's), ``fallback`` (fail-safe steps, all corners), ``rtt_p99_ms`` (the worst
@@ -31,17 +36,24 @@ import threading
 import time
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))  # bench_graph's CPU load and realtime options
 CASES = {'realtime_passive_1khz': ('passive', 'realtime'),
          'realtime_modal_1khz': ('modal_skyhook', 'realtime'),
          'lockstep_passive': ('passive', 'lockstep'),
-         'lockstep_modal': ('modal_skyhook', 'lockstep')}
+         'lockstep_modal': ('modal_skyhook', 'lockstep'),
+         # both cores kept busy by two CPU-bound processes at normal priority; the realtime
+         # options (SCHED_FIFO from before rclpy.init) last: they stay with this process
+         'realtime_passive_1khz_loaded': ('passive', 'realtime'),
+         'realtime_passive_1khz_loaded_rt': ('passive', 'realtime'),
+         'realtime_modal_1khz_loaded_rt': ('modal_skyhook', 'realtime'),
+         'lockstep_passive_rt': ('passive', 'lockstep')}
 
 
 def _load() -> list[float]:
     return [round(x, 2) for x in os.getloadavg()]
 
 
-def run_case(law: str, mode: str, seconds: float) -> dict:
+def run_case(law: str, mode: str, seconds: float, realtime: dict | None = None) -> dict:
     """One composed run; the plant's figures and this process's CPU while the loop ran."""
     from mr_damper_plant.full_vehicle import CORNERS
     from mr_suspension_control.full_vehicle_graph import (FullVehicleConfig,
@@ -67,7 +79,8 @@ def run_case(law: str, mode: str, seconds: float) -> dict:
     if mode == 'realtime':
         sampler.start()
     cfg = FullVehicleConfig(law=law, mode=mode, duration_s=seconds, seed=0,
-                            speed_m_per_s=20.0, command_timeout_ms=20.0, settle_s=0.2)
+                            speed_m_per_s=20.0, command_timeout_ms=20.0, settle_s=0.2,
+                            realtime=dict(realtime or {}))
     report = run_full_vehicle_in_process(cfg, timeout_s=600, nodes_out=nodes)
     stop.set()
     if mode == 'realtime':
@@ -81,6 +94,7 @@ def run_case(law: str, mode: str, seconds: float) -> dict:
 
 
 def main(argv: list[str] | None = None) -> dict:
+    """Run the cases (``--cases``), print a table, write ``--out``; return the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--out', default='results/bench_full_vehicle.json')
     parser.add_argument('--realtime-s', type=float, default=5.0)
@@ -105,7 +119,19 @@ def main(argv: list[str] | None = None) -> dict:
         law, mode = CASES[name]
         seconds = args.realtime_s if mode == 'realtime' else args.lockstep_s
         print(f'{name}: {law}, {mode}, {seconds:g} s ...', flush=True)
-        figures['cases'][name] = run_case(law, mode, seconds)
+        if name == 'lockstep_passive_rt':  # no burners: whatever else the machine runs
+            from bench_graph import RT_OPTIONS
+            figures['cases'][name] = run_case(law, mode, seconds, RT_OPTIONS)
+            figures['cases'][name]['realtime_options'] = RT_OPTIONS
+        elif name.endswith('_loaded') or name.endswith('_loaded_rt'):
+            from bench_graph import CpuLoad, RT_OPTIONS
+            options = RT_OPTIONS if name.endswith('_rt') else None
+            with CpuLoad(2, seconds + 20.0) as load:
+                figures['cases'][name] = run_case(law, mode, seconds, options)
+            figures['cases'][name]['loop_load'] = load.describe()
+            figures['cases'][name]['realtime_options'] = options or {}
+        else:
+            figures['cases'][name] = run_case(law, mode, seconds)
     figures['machine']['load_end'] = _load()
     print()
     print(f"{'case':24s} {'rate (Hz | steps/s)':>20s} {'stale %':>8s} {'fallback':>9s} "
@@ -125,6 +151,9 @@ def main(argv: list[str] | None = None) -> dict:
     if 'lockstep_passive' in cases:
         goals['lockstep_full_vehicle_composed >= 3000 steps/s'] = (
             cases['lockstep_passive']['achieved_rate_hz'] >= 3000.0)
+    if 'realtime_passive_1khz_loaded_rt' in cases:
+        goals['realtime_full_vehicle_composed_1khz_loaded_rt stale <= 1 %'] = (
+            cases['realtime_passive_1khz_loaded_rt']['stale_fraction'] <= 0.01)
     figures['goals_met'] = goals
     for goal, met in goals.items():
         print(f"  goal {goal}: {'met' if met else 'NOT met'}")

@@ -59,7 +59,12 @@ key                              figure
                                  the passive law), same statistics; the full vehicle with
                                  the modal law (modal controller + four inverse nodes):
                                  ``realtime_full_vehicle_composed_1khz_modal``,
-                                 ``lockstep_full_vehicle_composed_modal_steps_per_s``
+                                 ``lockstep_full_vehicle_composed_modal_steps_per_s``; both
+                                 cores kept busy by two CPU burners, realtime options off
+                                 and on: ``realtime_full_vehicle_composed_1khz_loaded``,
+                                 ``..._loaded_rt``, ``..._modal_loaded_rt``; lockstep
+                                 with the options on:
+                                 ``lockstep_full_vehicle_composed_rt_steps_per_s``
 ``goals``                        the issue's goals, met or not on the medians
 ===============================  ===========================================================
 
@@ -327,8 +332,22 @@ def main(argv: list[str] | None = None) -> int:
                 figures.setdefault('extra', {})[key] = entry
             else:
                 figures[key] = entry
+        for key, case in (('realtime_full_vehicle_composed_1khz_loaded',
+                           'realtime_passive_1khz_loaded'),
+                          ('realtime_full_vehicle_composed_1khz_loaded_rt',
+                           'realtime_passive_1khz_loaded_rt'),
+                          ('realtime_full_vehicle_composed_1khz_modal_loaded_rt',
+                           'realtime_modal_1khz_loaded_rt')):
+            if all(case in g['cases'] for g in full_runs):
+                figures.setdefault('extra', {})[key] = {
+                    k: stat([g['cases'][case].get(k) for g in full_runs], UNITS[k])
+                    for k in FULL_VEHICLE_KEYS}
         figures['lockstep_full_vehicle_composed_steps_per_s'] = stat(
             [g['cases']['lockstep_passive']['achieved_rate_hz'] for g in full_runs], 'steps/s')
+        if all('lockstep_passive_rt' in g['cases'] for g in full_runs):
+            figures.setdefault('extra', {})['lockstep_full_vehicle_composed_rt_steps_per_s'] = (
+                stat([g['cases']['lockstep_passive_rt']['achieved_rate_hz'] for g in full_runs],
+                     'steps/s'))
         figures.setdefault('extra', {})['lockstep_full_vehicle_composed_modal_steps_per_s'] = (
             stat([g['cases']['lockstep_modal']['achieved_rate_hz'] for g in full_runs],
                  'steps/s'))
@@ -414,6 +433,9 @@ def _goals(figures: dict) -> dict[str, bool | None]:
         'realtime_full_vehicle_composed_1khz stale <= 1 %': check(
             _median(figures, 'realtime_full_vehicle_composed_1khz', 'stale_fraction'),
             lambda v: v <= 0.01),
+        'realtime_full_vehicle_composed_1khz_loaded_rt stale <= 1 %': check(
+            _median(figures, 'extra', 'realtime_full_vehicle_composed_1khz_loaded_rt',
+                    'stale_fraction'), lambda v: v <= 0.01),
         'lockstep_full_vehicle_composed >= 3000 steps/s': check(
             _median(figures, 'lockstep_full_vehicle_composed_steps_per_s'),
             lambda v: v >= 3e3),

@@ -183,6 +183,8 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
                'modal_controller_node': ModalControllerNode,
                'full_vehicle_node': FullVehicleNode, 'recorder_node': RecorderNode}
     specs = full_vehicle_nodes(cfg)
+    if cfg.realtime:
+        _apply_realtime(cfg.realtime)
     context = Context()
     kwargs = {}
     if os.environ.get('ROS_DOMAIN_ID'):
@@ -241,6 +243,24 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown(context=context)
+
+
+def _apply_realtime(options: dict[str, Any]) -> None:
+    """
+    Apply the realtime options to this process before rclpy.init (the composed form).
+
+    As ``run_node`` does for a node process, so the loop and the DDS threads made after it
+    run with them; each refusal is one warning on stderr and the run goes on without it.
+    """
+    from mr_common import realtime, runner
+
+    from .run_graph import _ros_value
+    args = ['--ros-args'] + [a for k, v in options.items()
+                             for a in ('-p', f'{k}:={_ros_value(v)}')]
+    applied = runner._APPLIED[0] = realtime.apply(
+        realtime.from_ros_args(args, 'full_vehicle_graph'))
+    for warning in applied.warnings:
+        print(f'full_vehicle_graph: warning: {warning}', file=sys.stderr)
 
 
 def _spin(executor: Any, future: Any, deadline: float, what: str) -> None:

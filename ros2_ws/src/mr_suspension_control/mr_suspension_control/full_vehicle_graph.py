@@ -37,6 +37,10 @@ __all__ = ['FullVehicleConfig', 'FullVehicleGraphError', 'full_vehicle_nodes',
            'run_full_vehicle_in_process', 'run_full_vehicle_separate', 'main']
 
 
+#: Separate processes: the plant's settle time once every corner is matched (s).
+SEPARATE_SETTLE_S = 1.0
+
+
 class FullVehicleGraphError(ValueError):
     """The plant refused the run (a corner without controller); the plant's own line."""
 
@@ -284,7 +288,13 @@ def run_full_vehicle_separate(cfg: FullVehicleConfig, domain_id: int, log_dir: P
 
     from .run_graph import _die_with_parent, _stop, _tail, graph_env, node_command
     stats = log_dir / f'{cfg.law}_plant_stats.json'
-    specs = full_vehicle_nodes(cfg)
+    from dataclasses import replace
+    # The recorder starts after the corner nodes, just before the plant, and the plant
+    # settles SEPARATE_SETTLE_S once it sees every corner: a recorder started first was
+    # seen to miss a corner's publishers for over a second (discovery between processes
+    # under load), so that corner's commands were not recorded.
+    specs = full_vehicle_nodes(replace(cfg, settle_s=max(cfg.settle_s, SEPARATE_SETTLE_S)))
+    specs.sort(key=lambda spec: {'recorder_node': 1, 'full_vehicle_node': 2}.get(spec[0], 0))
     env = graph_env(domain_id)
     log_dir.mkdir(parents=True, exist_ok=True)
     procs: dict[str, subprocess.Popen] = {}

@@ -37,7 +37,7 @@ import sys
 import time
 from typing import Any
 
-from geometry_msgs.msg import AccelStamped, TwistStamped, Vector3Stamped
+from geometry_msgs.msg import Vector3Stamped
 from mr_common import diagnostics as diag
 from mr_common import loop_timing
 from mr_common import params as cp
@@ -57,8 +57,8 @@ from .two_track import make_two_track_road, TWO_TRACK_ROAD_NAMES
 __all__ = ['FullVehicleNode', 'FULL_VEHICLE_PARAMS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
            'main']
 
-MODAL_VELOCITY = 'body/modal_velocity'
-MODAL_ACCELERATION = 'body/modal_acceleration'
+MODAL_VELOCITY = t.MODAL_VELOCITY          # defined in mr_common.topics
+MODAL_ACCELERATION = t.MODAL_ACCELERATION
 
 FULL_VEHICLE_PARAMS = (
     cp.Param('mode', 'lockstep', 'realtime: steady timer; lockstep: step when all four '
@@ -80,8 +80,12 @@ FULL_VEHICLE_PARAMS = (
     cp.Param('start_timeout_s', 30.0, 'how long to wait for every corner (s)',
              range=(0.0, 3600.0)),
     cp.Param('settle_s', 0.2, 'extra wait after all peers matched (s)', range=(0.0, 60.0)),
+    cp.Param('first_answer_timeout_s', 0.0, 'realtime: republish sample 0 each tick, without '
+             'stepping, until every corner has answered, at most this long (s), so the run '
+             'starts with the loop closed (0 = off; run_graph uses 2)', range=(0.0, 600.0)),
     cp.Param('diagnostics_period_s', 1.0, 'diagnostics period (s)', range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON here ('' = no)"),
+    cp.OVERWRITE,
 ) + REALTIME_PARAMS
 
 _WAITING, _RUNNING, _DONE = 0, 1, 2
@@ -95,6 +99,8 @@ class FullVehicleNode(Node):
         super().__init__(node_name, **kwargs)
         p = cp.declare_parameters(self, FULL_VEHICLE_PARAMS)
         cp.check_unknown_parameters(self)
+        if p['stats_file']:  # refused before any work, not after the run
+            cp.output_file('stats_file', p['stats_file'], p['overwrite'])
         self.params = p
         try:
             vp = load_full_vehicle(cp.existing_file('full_vehicle_yaml', p['full_vehicle_yaml']))
@@ -119,10 +125,14 @@ class FullVehicleNode(Node):
         self.n_steps = road.shape[1] - 1
         self._road = road.T.tolist()  # per sample, four floats
         self.car = FullVehicle(vp, dampers, batch=1, dt_s=self.dt_s)
+        self.vehicle = vp
         self.car.step_one((0.0,) * 4, self._road[0], self._road[1])  # compile now
         self.car.measure_one()
         self.car.reset()
         self._k = 0
+        self.warmup_samples = 0  # realtime: republications of sample 0 before every answer
+        self._first_answer_ns = int(p['first_answer_timeout_s'] * 1e9)
+        self._running_ns = 0
         failsafe = p['failsafe_current_A']
         self.stats = [loop_timing.LoopStats(self.n_steps + 1) for _ in CORNERS]
         self.health = [loop_timing.LoopHealth() for _ in CORNERS]
@@ -137,10 +147,21 @@ class FullVehicleNode(Node):
 
         self._corner_pubs = [{name: pub(t.TOPIC_BY_NAME[name].msg_type, f'{c}/{name}')
                               for name in t.PLANT_TOPICS} for c in CORNERS]
-        self._pub_mvel = pub(TwistStamped, MODAL_VELOCITY)
-        self._pub_macc = pub(AccelStamped, MODAL_ACCELERATION)
+        modal = {topic.name: topic for topic in t.MODAL_TOPICS}
+        self._pub_mvel = pub(modal[MODAL_VELOCITY].msg_type, MODAL_VELOCITY)
+        self._pub_macc = pub(modal[MODAL_ACCELERATION].msg_type, MODAL_ACCELERATION)
         self._pub_clock = pub(ClockMsg, t.CLOCK) if self.lockstep else None
         self._pub_diag = pub(t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
+        # The loop publishes through raw senders (half the cost of publish(); bytes only).
+        raw = wire.raw_codec_ok()
+
+        def sender(publisher: CountingPublisher) -> Any:
+            return publisher.raw_sender() if raw else publisher.publish
+
+        self._send_corner = [tuple(sender(pubs[name]) for name in t.PLANT_TOPICS)
+                             for pubs in self._corner_pubs]
+        self._send_mvel, self._send_macc = sender(self._pub_mvel), sender(self._pub_macc)
+        self._send_clock = sender(self._pub_clock) if self.lockstep else None
         self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
         self.malformed = 0
         self._subs = [self.create_subscription(
@@ -209,6 +230,7 @@ class FullVehicleNode(Node):
 
     def _start(self) -> None:
         self._phase = _RUNNING
+        self._running_ns = time.monotonic_ns()
         self.get_logger().info('all four corners matched; running')
         if self.lockstep:
             now = time.monotonic_ns()
@@ -222,30 +244,23 @@ class FullVehicleNode(Node):
         m = self.car.measure_one()
         self._last_stamp = stamp
         now = time.monotonic_ns()
-        for i in range(4):
-            pubs = self._corner_pubs[i]
-            vel = wire.encode_twist_linear_z(stamp, m.body_velocity[i])
-            state = wire.encode_vector3_stamped(stamp, m.stroke[i], m.stroke_rate[i],
-                                                m.damper_force[i])
-            self._sent[i] = (vel, state)
-            pubs[t.BODY_VELOCITY].publish(vel)
-            pubs[t.DAMPER_STATE].publish(state)
-            pubs[t.BODY_ACCELERATION].publish(wire.encode_accel_linear_z(
-                stamp, m.body_acceleration[i]))
-            pubs[t.WHEEL_LOAD].publish(wire.encode_wrench_force_z(stamp, m.tire_load[i]))
-            if self.lockstep:
-                self.gates[i].sample_sent(stamp, now)
-            else:
-                self.holds[i].sample_sent(stamp, now)
-        time_msg = wire.ns_to_time(stamp)
-        vel = TwistStamped()
-        vel.header.stamp = time_msg
-        vel.twist.linear.z, vel.twist.angular.y, vel.twist.angular.x = m.modal_velocity
-        acc = AccelStamped()
-        acc.header.stamp = time_msg
-        acc.accel.linear.z, acc.accel.angular.y, acc.accel.angular.x = m.modal_acceleration
-        self._pub_mvel.publish(vel)
-        self._pub_macc.publish(acc)
+        sent = self._sent
+        schedulers = self.gates if self.lockstep else self.holds
+        velocity, stroke, rate, force = m.body_velocity, m.stroke, m.stroke_rate, m.damper_force
+        accel, load = m.body_acceleration, m.tire_load
+        for i, (send_vel, send_state, send_acc, send_load) in enumerate(self._send_corner):
+            vel = wire.encode_twist_linear_z(stamp, velocity[i])
+            state = wire.encode_vector3_stamped(stamp, stroke[i], rate[i], force[i])
+            sent[i] = (vel, state)
+            send_vel(vel)
+            send_state(state)
+            send_acc(wire.encode_accel_linear_z(stamp, accel[i]))
+            send_load(wire.encode_wrench_force_z(stamp, load[i]))
+            schedulers[i].sample_sent(stamp, now)
+        heave, pitch, roll = m.modal_velocity
+        self._send_mvel(wire.encode_twist(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
+        heave, pitch, roll = m.modal_acceleration
+        self._send_macc(wire.encode_accel(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
 
     def _step(self, currents: list[float]) -> None:
         k = self._k
@@ -288,20 +303,26 @@ class FullVehicleNode(Node):
             return
         self._step(self._currents)
         stamp = self._k * self.dt_ns
-        self._pub_clock.publish(wire.encode_clock(stamp))
+        self._send_clock(wire.encode_clock(stamp))
         self._publish_sample(stamp)
 
     def _tick(self) -> None:
         if self._phase != _RUNNING:
             return
         now = time.monotonic_ns()
-        if self._last_stamp >= 0:
+        if (self._last_stamp >= 0 and self._k == 0
+                and any(h.command_rx_ns is None for h in self.holds)
+                and now - self._running_ns < self._first_answer_ns):
+            # A corner has not answered yet (discovery between the other nodes may still be
+            # going on): sample 0 again, with a new stamp; the vehicle does not move.
+            self.warmup_samples += 1
+        elif self._last_stamp >= 0:
             if self._k >= self.n_steps:
                 self._complete()
                 return
             self._step([h.current_for_step(now) for h in self.holds])
-        else:
-            for s in self.stats:
+        if self._k == 0 and self.stats[0].steps == 0:
+            for s in self.stats:  # the rate counts from the loop's first step
                 s.first_tick_ns = now
         self._publish_sample(self.holds[0].next_stamp(self.get_clock().now().nanoseconds))
 
@@ -309,11 +330,17 @@ class FullVehicleNode(Node):
     def report(self) -> dict[str, Any]:
         """Diagnostics values: per-corner loop statistics (``<corner>.<counter>``) and totals."""
         p = self.params
+        vp = self.vehicle
         out: dict[str, Any] = {diag.ROLE_KEY: t.ROLE_PLANT, 'vehicle': 'full',
                                'mode': p['mode'], 'loop_rate_hz': p['loop_rate_hz'],
-                               'n_steps': self.n_steps, 'road': p['road'], 'seed': p['seed'],
-                               'speed_m_per_s': p['speed_m_per_s'], 'malformed': self.malformed,
+                               'dt_s': self.dt_s, 'n_steps': self.n_steps, 'road': p['road'],
+                               'seed': p['seed'], 'speed_m_per_s': p['speed_m_per_s'],
+                               'malformed': self.malformed, 'seat_x_m': vp.seat_x_m,
+                               'warmup_samples': self.warmup_samples,
+                               'seat_y_m': vp.seat_y_m,
                                diag.COMPLETE_KEY: self._phase == _DONE and not self.exit_code}
+        for c, ratio in zip(CORNERS, vp.installation_ratio):
+            out[f'{c}.installation_ratio'] = ratio
         worst_stale = 0.0
         for c, s in zip(CORNERS, self.stats):
             d = s.as_dict()
@@ -328,6 +355,10 @@ class FullVehicleNode(Node):
                     'worst_level': loop_timing.LEVEL_NAMES[max(h.worst for h in self.health)]})
         if self.error:
             out['error'] = self.error
+        for topic, count in self.published().items():  # the recorder's 'none lost' check
+            out[diag.PUBLISHED_PREFIX + topic] = count
+        # The diagnostics topic counts the message being built.
+        out[diag.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
         return out
 
     def _publish_diagnostics(self) -> None:
@@ -372,8 +403,17 @@ class FullVehicleNode(Node):
         if self.error:
             print(f'full_vehicle_node: error: {self.error}', file=sys.stderr, flush=True)
             return  # bad input: nothing written
+        if self.context.ok():  # let reliable readers (a recorder) take the last samples
+            deadline = time.monotonic() + 2.0  # in all, for readers that went away
+            pubs = [p for corner in self._corner_pubs for p in corner.values()]
+            for pub in (self._pub_diag, self._pub_mvel, self._pub_macc, *pubs,
+                        *([self._pub_clock] if self._pub_clock is not None else [])):
+                pub.wait_for_all_acked(max(0.0, deadline - time.monotonic()))
         if self.params['stats_file']:
-            Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
+            try:
+                Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
+            except OSError as exc:
+                self.get_logger().error(f'stats_file: {exc}')
         r = self.report()
         self.get_logger().info(f"{self.params['mode']}: {r['steps']} steps at "
                                f"{r['achieved_rate_hz']:.1f} Hz, worst corner stale "

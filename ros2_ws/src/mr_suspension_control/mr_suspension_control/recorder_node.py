@@ -65,6 +65,7 @@ from mr_common import params as cp
 from mr_common import runner
 from mr_common import topics as t
 from mr_common import wire
+from mr_damper_plant.full_vehicle import CORNERS
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -122,11 +123,15 @@ class RecorderNode(Node):
         p = cp.declare_parameters(self, RECORDER_PARAMS)
         cp.check_unknown_parameters(self)
         self.params = p
-        unknown = [name for name in p['topics'] if name not in t.TOPIC_BY_NAME]
+        # A quarter car's contract topics, or a full vehicle's (<corner>/<topic>, modal).
+        known = {**t.full_vehicle_topics(CORNERS), **t.TOPIC_BY_NAME}
+        unknown = [name for name in p['topics'] if name not in known]
         if unknown:
             raise cp.NodeParameterError(
                 f"parameter 'topics' = {unknown!r} is not allowed: each one of "
-                f"[{', '.join(topic.name for topic in t.TOPICS)}]")
+                f"[{', '.join(topic.name for topic in t.TOPICS)}], or <corner>/<one of "
+                f"those but /clock> for a corner of [{', '.join(CORNERS)}], or "
+                f"{' or '.join(topic.name for topic in t.MODAL_TOPICS)}")
         output = p['output'] or datetime.now().strftime('mrsus_%Y%m%d_%H%M%S.mcap')
         cp.output_file('output', output, p['overwrite'])
         if p['bag_metadata']:
@@ -153,7 +158,9 @@ class RecorderNode(Node):
         self._io = outputs.FailureThrottle(period_s=1.0, give_up_s=p['io_give_up_s'])
         self.io_failed = False   #: writing gave up (io_give_up_s of failures)
         # The plant, watched on the graph: seen once, then gone -> stop without its report.
-        self._plant_topic = self.resolve_topic_name(t.BODY_ACCELERATION)
+        # (every recorded topic the plant publishes: a full vehicle has no root body/...)
+        self._plant_topics = [self.resolve_topic_name(n) for n in p['topics']
+                              if known[n].source.startswith(t.ROLE_PLANT)]
         self._plant_seen = False
         self._plant_gone_ns: int | None = None
         self._next_watch_ns = 0
@@ -177,8 +184,8 @@ class RecorderNode(Node):
             from .live_view import LiveForwarder
             try:
                 self.live = LiveForwarder(
-                    {self.resolve_topic_name(n): t.TOPIC_BY_NAME[n].type_name
-                     for n in p['topics']}, p['live_host'], p['live_port'])
+                    {self.resolve_topic_name(n): known[n].type_name for n in p['topics']},
+                    p['live_host'], p['live_port'])
             except ValueError as exc:
                 self.writer.close()
                 Path(output).unlink(missing_ok=True)  # made a moment ago; it holds nothing
@@ -190,7 +197,7 @@ class RecorderNode(Node):
         qos = t.record_qos(p['transient_local'])
         self._subs = []
         for name in p['topics']:
-            topic = t.TOPIC_BY_NAME[name]
+            topic = known[name]
             resolved = self.resolve_topic_name(name)
             self.received[resolved] = 0
             self.written[resolved] = 0
@@ -315,7 +322,7 @@ class RecorderNode(Node):
             return
         self._next_watch_ns = now + int(_PLANT_WATCH_PERIOD_S * 1e9)
         try:
-            present = self.count_publishers(self._plant_topic) > 0
+            present = any(self.count_publishers(name) > 0 for name in self._plant_topics)
         except Exception:  # noqa: BLE001 - the context is going down
             return
         if present:
@@ -323,7 +330,8 @@ class RecorderNode(Node):
         elif self._plant_seen and self._plant_gone_ns is None:
             self._plant_gone_ns = now
             self.get_logger().warning(
-                f'the plant left the graph ({self._plant_topic} has no publisher) without a '
+                f'the plant left the graph ({", ".join(self._plant_topics[:2])} have no '
+                'publisher) without a '
                 f"final report; stopping in {self.params['complete_timeout_s']:g} s unless it "
                 'comes back')
         if (self._plant_gone_ns is not None

@@ -135,24 +135,35 @@ def test_live_view_refuses_a_taken_port(ros_env):  # noqa: F811
             rclpy.try_shutdown(context=ctx)
 
 
-def test_shipped_foxglove_layout_plots_contract_fields():
-    """Every plotted path names a contract topic and a float field of its message type."""
+@pytest.mark.parametrize('name', ['foxglove_layout.json', 'foxglove_layout_full_vehicle.json'])
+def test_shipped_foxglove_layout_plots_contract_fields(name):
+    """Every plotted path names a graph topic and a float field of its message type."""
     import json
     from pathlib import Path
 
     from mr_common import topics as t
+    from mr_damper_plant.full_vehicle import CORNERS
 
-    layout = json.loads((Path(__file__).resolve().parents[1] / 'config'
-                         / 'foxglove_layout.json').read_text())
+    from mr_suspension_control.foxglove_layout import render
+
+    path = Path(__file__).resolve().parents[1] / 'config' / name
+    assert path.read_text(encoding='utf-8') == render(name), \
+        'out of date: python -m mr_suspension_control.foxglove_layout --write config'
+    layout = json.loads(path.read_text())
+    known = t.TOPIC_BY_NAME if name == 'foxglove_layout.json' else t.full_vehicle_topics(CORNERS)
     paths = [p['value'] for panel in layout['configById'].values() for p in panel.get('paths', [])]
     assert len(paths) >= 6
-    for path in paths:
-        topic, _, field = path.partition('.')
-        msg = t.TOPIC_BY_NAME[topic.lstrip('/')].msg_type()
+    for plotted in paths:
+        topic, _, field = plotted.partition('.')
+        msg = known[topic.lstrip('/')].msg_type()
         value = msg
         for part in field.split('.'):
             value = getattr(value, part)
-        assert isinstance(value, float), path
+        assert isinstance(value, float), plotted
+    if name != 'foxglove_layout.json':  # one column of plots per corner, each corner whole
+        for corner in CORNERS:
+            mine = {p.split('.')[0] for p in paths if p.startswith(f'/{corner}/')}
+            assert len(mine) == 5, (corner, mine)
     # Every panel the layout tree names is configured, and every configured panel is placed.
     placed = set()
 

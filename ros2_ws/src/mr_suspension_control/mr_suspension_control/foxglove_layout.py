@@ -55,7 +55,7 @@ def _plot(title: str, series: Sequence[tuple[str, str, str]], prefix: str = '') 
 
 
 def _split(ids: Sequence[Any], direction: str) -> Any:
-    """A balanced tree of equal splits over ``ids`` (panel ids or subtrees)."""
+    """Return a balanced tree of equal splits over ``ids`` (panel ids or subtrees)."""
     if len(ids) == 1:
         return ids[0]
     half = len(ids) // 2
@@ -73,7 +73,7 @@ def _layout(config: dict, tree: Any) -> dict:
 
 
 def quarter_car_layout() -> dict:
-    """One plot per quantity of :data:`QUANTITIES`, two columns, and the diagnostics."""
+    """Lay out one plot per quantity of :data:`QUANTITIES`, two columns, and diagnostics."""
     config = {f'Plot!q{i}': _plot(title, series) for i, (title, series) in enumerate(QUANTITIES)}
     ids = list(config)
     half = len(ids) // 2
@@ -82,7 +82,7 @@ def quarter_car_layout() -> dict:
 
 
 def full_vehicle_layout(corners: Sequence[str]) -> dict:
-    """The body's modal accelerations on top, then one column of plots per corner."""
+    """Lay out the body's modal accelerations on top, then one column of plots per corner."""
     config = {'Plot!modal': _plot(*MODAL)}
     columns = []
     for corner in corners:

@@ -235,7 +235,7 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
         if recorder is not None:
             recorder.finish()
             report['recorder'] = {**recorder.counts(),
-                                  'missing': sum(recorder.missing().values())}
+                                  'missing': recorder.missing_count()}
         return report
     except BaseException:
         if recorder is not None:
@@ -304,7 +304,8 @@ def run_full_vehicle_separate(cfg: FullVehicleConfig, domain_id: int, log_dir: P
     try:
         for name, namespace, params in specs:
             if name == 'full_vehicle_node':
-                params = {**params, 'stats_file': str(stats)}
+                # the graph's own log folder (run_graph checked --out): a rerun replaces it
+                params = {**params, 'stats_file': str(stats), 'overwrite': True}
             key = f'{namespace}/{name}' if namespace else name
             logs[key] = log_dir / f'{cfg.law}_{key.replace("/", "_")}.log'
             cmd = node_command(name, params)

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+import re
 from typing import Any
 
 import numpy as np
@@ -309,6 +310,44 @@ def _full_range(study: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _full_vehicle(study: dict[str, Any]) -> list[str]:
+    """Write the full-vehicle section: per road, each law's figures against passive."""
+    section = study.get('full_vehicle')
+    if not section:
+        return []
+    settings = section['settings']
+    gains = re.sub(r'\S*/(config/\S+)', r'\1', str(settings['gains']))  # no machine paths
+    inverse = settings.get('inverse', {})
+    keys = ('rms_heave_accel', 'rms_pitch_accel', 'rms_roll_accel', 'seat_wk_rms_accel',
+            'seat_vdv', 'rms_deflection_max_corner', 'rms_tire_load_max_corner')
+    lines = ['## Full vehicle (7 degrees of freedom, four dampers)', '',
+             f"`config/full_vehicle.yaml` at {settings['speed_m_per_s']:.2f} m/s, "
+             f"{len(settings['eval_seeds'])} seeds of {settings['duration_s']:g} s "
+             f"(the first {settings['settle_s']:g} s dropped); per-corner laws with the quarter "
+             f"car's gains ({gains}), the modal law GWO-tuned on the full car "
+             f"({section['modal_search']['population']} wolves x "
+             f"{section['modal_search']['iterations']} iterations). Reduction against passive, "
+             'positive = better; the loop is the one a test holds bit for bit equal to the '
+             'lockstep graph. Figure: `figures/full_vehicle_modal.png`. Inverse weights: '
+             f"{inverse.get('weights_file', '?')} (SHA-256 "
+             f"{inverse.get('weights_sha256', '?')[:12]}), source "
+             f"{inverse.get('source_revision', '?')}"
+             + ('.' if 'inverse' in study else
+                '; the profile sections above predate the record of the weights they used '
+                '(the weights shipped before the widened retraining of the inverse model, whose '
+                'closed-loop effect `train_inverse` measures against an exact inverse).'), '']
+    for road, entries in section['roads'].items():
+        lines += [f'### {road}', '',
+                  '| law | ' + ' | '.join(k.replace('rms_', 'RMS ').replace('_', ' ')
+                                          for k in keys) + ' |',
+                  '|---|' + '---|' * len(keys)]
+        for law, entry in entries.items():
+            lines.append(f'| {law} | ' + ' | '.join(
+                f"{entry[k]:.4g} ({entry['reduction_pct'][k]:+.1f} %)" for k in keys) + ' |')
+        lines.append('')
+    return lines
+
+
 def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> None:
     """Write the headroom, calibrations, pothole fit, repaired fuzzy law and the tables."""
     paper = study['paper']
@@ -329,7 +368,7 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
     if cfg.get('quick'):
         lines += ["**This is a reduced (`--quick`) run: its numbers are not the study's.**", '']
     lines += _headroom(study) + _calibration(study) + _pothole(study) + _full_range(study)
-    lines += _account(study)
+    lines += _account(study) + _full_vehicle(study)
     for profile, entry in study['profiles'].items():
         fit = entry['fit']['relative_error_vs_paper_passive']
         lines += [f'## Profile `{profile}`', '',
@@ -357,10 +396,12 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
                 lines += ['', f'![{key}](figures/{figures[key]})']
             lines += ['']
     lines += ['## Not measured by this study', '',
-              "- The inverse model's sensitivity-weighted error and force tracking per road "
-              'class (issue 14, item 6), the Pareto front of the tunable laws and a law of the '
-              'project that reaches the causal reference (item 2) are not part of this run.',
-              '']
+              "- The inverse model's sensitivity-weighted error, force tracking per road class "
+              'A-E and its closed-loop loss against an exact inverse are measured by '
+              '`train_inverse` (`mr_inverse_model/weights/report.json`, `train_inverse --out '
+              'DIR --evaluate-only` on a copy of the shipped weights), not here. The Pareto '
+              'front of the tunable laws and a law of the project that reaches the causal '
+              'reference (issue 14, item 2) are not part of this run.', '']
     lines += ['## Figures', '', '![GWO convergence](figures/gwo_convergence.png)', '',
               '![fuzzy surfaces](figures/fuzzy_surface.png)', '',
               '![reductions](figures/reductions.png)', '']

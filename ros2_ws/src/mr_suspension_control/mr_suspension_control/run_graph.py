@@ -433,7 +433,18 @@ def main(argv: list[str] | None = None) -> int:
     full_vehicle_run.add_arguments(parser)
     args = parser.parse_args(argv)
     if args.vehicle == 'full':
-        return full_vehicle_run.run(args, parser)
+        previous = {sig: signal.signal(sig, _on_stop_signal)
+                    for sig in (signal.SIGTERM, signal.SIGHUP)}
+        try:
+            return full_vehicle_run.run(args, parser)
+        except (Stopped, KeyboardInterrupt) as exc:  # children stopped, recorders finished
+            signum = exc.signum if isinstance(exc, Stopped) else signal.SIGINT
+            print(f'run_graph: stopped by {signal.Signals(signum).name}; every node stopped, '
+                  f'the recordings so far are in {args.out}', file=sys.stderr)
+            return 128 + int(signum)
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
 

@@ -510,6 +510,8 @@ def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
         study['engine'] = {'kind': engine.kind, 'workers': engine.n_workers}
     finally:
         engine.close()
+    study['inverse'] = inverse_weights_record()
+    study['full_vehicle'] = full_vehicle_entry(out, cfg.quick, log)
     extras = study.pop('_extras')
     study['wall_s'] = time.perf_counter() - t0
     (out / 'study.json').write_text(json.dumps(study, indent=1))
@@ -523,6 +525,49 @@ def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
         write_tuned_gains(default_gains_path(), study)
     log(f'study written to {out}/ in {study["wall_s"]:.0f} s on '
         f'{study["engine"]["workers"]} Dask workers ({study["engine"]["kind"]})')
+    return study
+
+
+def inverse_weights_record() -> dict[str, str]:
+    """Return the shipped Elman weights the loops use (file, SHA-256) and the revision."""
+    from mr_inverse_model.weight_files import default_weights_path, weight_paths
+
+    from .graph import _revision, _sha256
+    npz, _ = weight_paths(default_weights_path('elman'))
+    return {'weights_file': Path(npz).name, 'weights_sha256': _sha256(str(npz)),
+            'source_revision': _revision()}
+
+
+def full_vehicle_entry(out: Path, quick: bool, log=print) -> dict[str, Any]:
+    """
+    Run the full-vehicle section (:mod:`.full_vehicle_study`, in this process, not on Dask).
+
+    Writes ``figures/full_vehicle_modal.png``; returns ``study.json``'s ``full_vehicle``.
+    """
+    from .full_vehicle_study import (full_vehicle_section, FullVehicleStudyConfig,
+                                     plot_modal_responses)
+    fv_cfg = FullVehicleStudyConfig.quick() if quick else FullVehicleStudyConfig()
+    histories: dict = {}
+    section = full_vehicle_section(fv_cfg, histories=histories)
+    section['settings']['inverse'] = inverse_weights_record()
+    (out / 'figures').mkdir(parents=True, exist_ok=True)
+    plot_modal_responses(histories, out / 'figures' / 'full_vehicle_modal.png', fv_cfg.dt_s)
+    log(f"full-vehicle section: {section['settings']['wall_s']:.0f} s")
+    return section
+
+
+def update_full_vehicle(out: Path, quick: bool = False, log=print) -> dict[str, Any]:
+    """Recompute only ``full_vehicle`` of an existing ``OUT/study.json``; rewrite the report."""
+    path = out / 'study.json'
+    study = json.loads(path.read_text())
+    study['full_vehicle'] = full_vehicle_entry(out, quick, log)
+    path.write_text(json.dumps(study, indent=1))
+    if (out / TRACES_FILE).is_file():
+        write_outputs(out)
+    else:  # a clone has the figures but not the traces (not committed): reuse the figures
+        from .report import write_report
+        write_report(out / 'report.md', study,
+                     {p.stem: p.name for p in (out / 'figures').glob('time_*.png')})
     return study
 
 
@@ -730,12 +775,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='GWO iterations (default 200)')
     parser.add_argument('--report-only', action='store_true',
                         help='rewrite figures and report.md from OUT/study.json and its traces')
+    parser.add_argument('--full-vehicle-only', action='store_true',
+                        help="recompute only OUT/study.json's full-vehicle section (about "
+                             '30 s) and rewrite the report')
     parser.add_argument('--no-progress', action='store_true', help='(kept for compatibility)')
     parser.add_argument('--no-write-gains', action='store_true',
                         help='do not update config/tuned_gains.yaml')
     args = parser.parse_args(argv)
     if args.report_only:
         write_outputs(Path(args.out))
+        return 0
+    if args.full_vehicle_only:
+        if not (Path(args.out) / 'study.json').is_file():
+            parser.error(f'{args.out}/study.json not found; run the whole study first')
+        update_full_vehicle(Path(args.out), quick=args.quick)
         return 0
     try:  # before hours of work, not after
         check_output_dir(args.out, args.force, ('study.json', 'report.md', TRACES_FILE))

@@ -71,3 +71,37 @@ def test_a_signal_leaves_no_child_and_readable_recordings(signum, tmp_path, ros_
             except (ProcessLookupError, PermissionError):
                 pass
         proc.wait(10)
+
+
+def test_sigterm_to_a_full_vehicle_run_stops_every_corner(tmp_path, ros_env):  # noqa: F811
+    out = tmp_path / 'full'
+    proc = subprocess.Popen(['run_graph', '--vehicle', 'full', '--mode', 'realtime', '--laws',
+                             'passive', '--duration', '600', '--out', str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=dict(os.environ))
+    kids = []
+    try:
+        plant_log = out / 'logs' / 'passive_full_vehicle_node.log'
+        deadline = time.monotonic() + 90
+        while not (plant_log.is_file() and 'running' in plant_log.read_text()):
+            assert proc.poll() is None, proc.stdout.read()
+            assert time.monotonic() < deadline, 'the full-vehicle graph did not start'
+            time.sleep(0.2)
+        time.sleep(1.5)
+        kids = _children(proc.pid)
+        assert len(kids) >= 6  # plant, recorder, four corner controllers
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(60) == 128 + signal.SIGTERM, proc.stdout.read()
+        deadline = time.monotonic() + 20
+        while any(_alive(k) for k in kids) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not [k for k in kids if _alive(k)], 'a child of run_graph outlived it'
+        summary = read_summary(out / 'passive' / 'passive.mcap')  # the recorder finished it
+        assert summary['topics']['/front_left/body/velocity']['count'] > 100
+    finally:
+        for pid in [proc.pid, *kids]:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        proc.wait(10)

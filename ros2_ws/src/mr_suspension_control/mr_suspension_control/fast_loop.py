@@ -32,10 +32,39 @@ from .fuzzy import default_surface, FuzzySurface
 from .law_kernels import band_vector, law_output
 from .laws import get_law
 
-__all__ = ['PlantArrays', 'LawArrays', 'LoopModel', 'run_batch', 'evaluate', 'FIGURES']
+__all__ = ['PlantArrays', 'LawArrays', 'LoopModel', 'run_batch', 'evaluate', 'FIGURES',
+           'accumulate_sample', 'write_figures']
 
 #: Figures returned per run: RMS body acceleration, deflection, tyre load; mean current.
 FIGURES = ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'mean_current_A')
+#: Running sums of a run: acceleration^2, deflection^2, tyre load^2, current, samples.
+N_SUMS = 5
+
+
+@njit(cache=True)
+def accumulate_sample(sums, state, body_acc, tire, current):
+    """
+    Add one counted sample to ``sums`` (:data:`N_SUMS`,): the one definition of the figures.
+
+    ``state`` is the quarter car's (6, 1) state before the step (deflection = x_b - x_w).
+    Every compiled loop of the study (this module's, the references') calls it.
+    """
+    deflection = state[0, 0] - state[2, 0]
+    sums[0] += body_acc * body_acc
+    sums[1] += deflection * deflection
+    sums[2] += tire * tire
+    sums[3] += current
+    sums[4] += 1.0
+
+
+@njit(cache=True)
+def write_figures(sums, out_row):
+    """Turn the running sums into :data:`FIGURES` in ``out_row`` (4,)."""
+    count = sums[4]
+    out_row[0] = math.sqrt(sums[0] / count)
+    out_row[1] = math.sqrt(sums[1] / count)
+    out_row[2] = math.sqrt(sums[2] / count)
+    out_row[3] = sums[3] / count
 
 
 class PlantArrays(NamedTuple):
@@ -95,35 +124,22 @@ def run_batch(law, params, roads, settle, plant, inverse):
         h = np.zeros(hidden)
         h_new = np.zeros(hidden)
         p = params[b]
-        acc2 = 0.0
-        dfl2 = 0.0
-        tire2 = 0.0
-        cur = 0.0
-        count = 0
+        sums = np.zeros(N_SUMS)
         for k in range(n_samples):
             stroke, rate, force, body_acc, tire = kernels.measure_one(state, 0, roads[b, k],
                                                                       car, table)
             v_s = state[1, 0]
-            if k >= settle:
-                deflection = state[0, 0] - state[2, 0]
-                acc2 += body_acc * body_acc
-                dfl2 += deflection * deflection
-                tire2 += tire * tire
-                count += 1
             value = law_output(law.code, p, law.surface, law.band, ratio, v_s, stroke, rate)
             if law.force:
                 current = network_current(inverse, h, h_new, stroke, rate, value)[0]
             else:
                 current = value
             if k >= settle:
-                cur += current
+                accumulate_sample(sums, state, body_acc, tire, current)
             if k + 1 < n_samples:
                 kernels.step_one(state, 0, current, roads[b, k], roads[b, k + 1], car, table,
                                  plant.current_max, plant.dt)
-        out[b, 0] = math.sqrt(acc2 / count)
-        out[b, 1] = math.sqrt(dfl2 / count)
-        out[b, 2] = math.sqrt(tire2 / count)
-        out[b, 3] = cur / count
+        write_figures(sums, out[b])
     return out
 
 

@@ -34,7 +34,6 @@ Pure NumPy / numba / CasADi, no ROS. Three things live here:
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-import math
 import time
 from typing import Any
 
@@ -44,6 +43,7 @@ from mr_damper_plant.params import QuarterCarParams
 from numba import njit, prange
 import numpy as np
 
+from .fast_loop import accumulate_sample, N_SUMS, write_figures
 from .fuzzy import default_surface, FuzzySurface
 from .law_kernels import band_vector, law_output
 from .laws import get_law
@@ -465,21 +465,11 @@ def force_law_batch(code, force_law, params, roads, settle, car, table, current_
         state = np.zeros((6, 1))
         state[0, 0] = roads[b, 0]
         state[2, 0] = roads[b, 0]
-        acc2 = 0.0
-        dfl2 = 0.0
-        tire2 = 0.0
-        cur = 0.0
-        count = 0
+        sums = np.zeros(N_SUMS)
         for k in range(n_samples):
             stroke, rate, force, body_acc, tire = kernels.measure_one(state, 0, roads[b, k],
                                                                       car, table)
             v_s = state[1, 0]
-            if k >= settle:
-                deflection = state[0, 0] - state[2, 0]
-                acc2 += body_acc * body_acc
-                dfl2 += deflection * deflection
-                tire2 += tire * tire
-                count += 1
             value = law_output(code, params[b], surface, band, ratio, v_s, stroke, rate)
             if force_law:  # the exact inverse: the current whose force one step ahead is it
                 current = root_current(table, value, stroke, rate, state[4, 0], dt,
@@ -487,14 +477,11 @@ def force_law_batch(code, force_law, params, roads, settle, car, table, current_
             else:
                 current = value
             if k >= settle:
-                cur += current
+                accumulate_sample(sums, state, body_acc, tire, current)
             if k + 1 < n_samples:
                 kernels.step_one(state, 0, current, roads[b, k], roads[b, k + 1], car, table,
                                  current_max, dt)
-        out[b, 0] = math.sqrt(acc2 / count)
-        out[b, 1] = math.sqrt(dfl2 / count)
-        out[b, 2] = math.sqrt(tire2 / count)
-        out[b, 3] = cur / count
+        write_figures(sums, out[b])
     return out
 
 

@@ -6,6 +6,11 @@ Loads the shipped Elman (and BP) weights, warms up, then times ``--calls`` calls
 force-band rules on (the run-time default) and off. Inputs vary from call to call along a
 recorded-like trajectory so no branch is always taken. Prints the figures and writes them
 as JSON to ``--out``.
+
+``laws``: one call of each registry law's one-sample path (``compute_one``, what the
+controller node runs per sample), and for the force laws that call plus the Elman's
+``predict_one`` (what the controller and inverse nodes compute between a state and its
+current, messaging left out), in microseconds; the goal for the project's law is <= 20 us.
 """
 from __future__ import annotations
 
@@ -58,6 +63,42 @@ def time_calls(model, stroke: np.ndarray, rate: np.ndarray, request: np.ndarray,
     return out
 
 
+def time_laws(calls: int, repeats: int) -> dict:
+    """Microseconds per one-sample law call (and law + Elman for force laws), median."""
+    from mr_damper_plant.damper import BoucWenDamper
+    from mr_suspension_control.laws import LAWS, NODE_LAWS, RECOMMENDED
+    damper = BoucWenDamper()
+    inverse = load_inverse(default_weights_path('elman'), batch=1)
+    x, v, f = _inputs(1, calls)
+    rows = [(0.3 * float(b), float(a), float(b)) for a, b in zip(x[:, 0], v[:, 0])]
+    out: dict = {}
+    for name in NODE_LAWS:  # the laws a controller node runs
+        entry = LAWS[name]
+        law = entry.make(damper, 1.0, 1e-3)
+        compute = law.compute_one
+        predict = inverse.predict_one
+        for args in rows[:200]:
+            compute(*args)
+        law_us, both_us = [], []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            for args in rows:
+                compute(*args)
+            law_us.append((time.perf_counter() - start) / calls * 1e6)
+            if entry.force:
+                inverse.reset()
+                start = time.perf_counter()
+                for v_s, stroke, rate in rows:
+                    predict(stroke, rate, compute(v_s, stroke, rate))
+                both_us.append((time.perf_counter() - start) / calls * 1e6)
+        out[name] = {'law_call_us': float(np.median(law_us)),
+                     'law_plus_inverse_us': float(np.median(both_us)) if both_us else None}
+    out['recommended'] = RECOMMENDED
+    rec = out[RECOMMENDED]
+    out['recommended_meets_20us'] = (rec['law_plus_inverse_us'] or rec['law_call_us']) <= GOAL_US
+    return out
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--out', default='results/bench_inverse.json')
@@ -89,6 +130,7 @@ def main(argv=None) -> dict:
                 f'batch_{args.batch}_call_us_spread': [float(min(batch)), float(max(batch))],
                 f'batch_{args.batch}_us_per_row': float(np.median(batch)) / args.batch,
             }
+    figures['laws'] = time_laws(args.calls, args.repeats)
     headline = figures['cases']['elman_band']
     figures['elman_one_call_us'] = headline['one_call_array_args_us']
     figures[f'elman_batch_{args.batch}_call_us'] = headline[f'batch_{args.batch}_call_us']
@@ -105,6 +147,11 @@ def main(argv=None) -> dict:
               f"{case['one_call_float_args_us']:6.2f} us (float args); batch of {args.batch}: "
               f"{case[f'batch_{args.batch}_call_us']:7.2f} us per call "
               f"({case[f'batch_{args.batch}_us_per_row'] * 1e3:.0f} ns per row)")
+    for name, case in figures['laws'].items():
+        if isinstance(case, dict):
+            both = case['law_plus_inverse_us']
+            print(f"law {name:18s} {case['law_call_us']:6.2f} us"
+                  + (f", with the Elman {both:6.2f} us" if both is not None else ''))
     print(f"Elman, force band on: one call {figures['elman_one_call_us']:.2f} us "
           f"(goal < {GOAL_US:g} us: {'met' if figures['meets_goal'] else 'MISSED'}, "
           f"aim < {AIM_US:g} us: {'met' if figures['meets_aim'] else 'missed'})")

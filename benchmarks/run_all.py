@@ -55,6 +55,9 @@ key                              figure
 ``inverse_single_call_us``       one Elman predict() with 1-element arrays, as the ROS node
                                  calls it, force-band rules on (us)
 ``inverse_batch300_us_per_sample``  one Elman predict() for 300 plants, per plant (us)
+``recommended_law_plus_inverse_us``  the project's law's one-sample call plus the Elman's
+                                 predict_one: what the controller and inverse nodes compute
+                                 per sample, messaging left out (us; goal <= 20)
 ``mcap_write_msgs_per_s``        raw CDR Vector3Stamped into McapWriter, zstd (messages/s)
 ``soak_realtime_1khz``           one run (not repeated) of ``bench_soak.py``: the 3-process
                                  + recorder layout at 1 kHz, options on, for 600 s (120 s with
@@ -400,6 +403,11 @@ def main(argv: list[str] | None = None) -> int:
             [g['cases']['elman_band']['one_call_array_args_us'] for g in inverse_runs], 'us')
         figures['inverse_batch300_us_per_sample'] = stat(
             [g['cases']['elman_band']['batch_300_us_per_row'] for g in inverse_runs], 'us')
+        if all('laws' in g for g in inverse_runs):
+            rec = inverse_runs[0]['laws']['recommended']
+            figures['recommended_law_plus_inverse_us'] = stat(
+                [g['laws'][rec]['law_plus_inverse_us'] or g['laws'][rec]['law_call_us']
+                 for g in inverse_runs], 'us')
         figures.setdefault('extra', {})['inverse_single_call_float_args_us'] = stat(
             [g['cases']['elman_band']['one_call_float_args_us'] for g in inverse_runs], 'us')
 
@@ -468,6 +476,8 @@ def _goals(figures: dict) -> dict[str, bool | None]:
             lambda v: v >= 3e3),
         'inverse single call < 20 us': check(
             _median(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
+        "recommended law's call + the Elman <= 20 us": check(
+            _median(figures, 'recommended_law_plus_inverse_us'), lambda v: v <= 20.0),
         **_soak_goals(figures.get('soak_realtime_1khz')),
     }
 
@@ -512,7 +522,8 @@ def _table(figures: dict) -> str:
     for key in ('lockstep_inproc_steps_per_s', 'lockstep_3proc_steps_per_s',
                 'lockstep_full_vehicle_composed_steps_per_s',
                 'gwo_full_tuning_s', 'gwo_speedup_vs_skfuzzy', 'inverse_single_call_us',
-                'inverse_batch300_us_per_sample', 'mcap_write_msgs_per_s'):
+                'inverse_batch300_us_per_sample', 'recommended_law_plus_inverse_us',
+                'mcap_write_msgs_per_s'):
         if key in figures:
             rows.append((key, figures[key]))
     for key, value in figures.get('extra', {}).items():

@@ -127,6 +127,10 @@ def full_vehicle_nodes(cfg: FullVehicleConfig) -> list[tuple[str, str, dict[str,
         recorder = {'output': str(cfg.record), 'stop_on_complete': True,
                     'overwrite': bool(cfg.overwrite),
                     'topics': list(t.full_vehicle_topics(CORNERS)),
+                    # every corner's command publisher known before the plant may start
+                    # (it waits for the recorder on <corner>/damper/state), so no corner's
+                    # commands are missed while discovery between processes catches up
+                    'wait_for_publishers': [f'{c}/{t.CURRENT_COMMAND}' for c in corners],
                     'time_source': 'clock' if cfg.mode == 'lockstep' else 'wall',
                     'run_metadata': json.dumps(meta, sort_keys=True, default=str)}
         nodes.insert(0, ('recorder_node', '', recorder))

@@ -107,6 +107,10 @@ RECORDER_PARAMS = (
              'machine only)'),
     cp.Param('live_max_rate_hz', 100.0, 'live view: most messages sent per second and topic',
              range=(0.1, 5000.0)),
+    cp.Param('wait_for_publishers', [''], 'recorded topics whose publishers must be known '
+             "before the recorder subscribes to the plant's topics, so a plant that waits for "
+             "its subscribers starts only once they are (['']: none; bounded by "
+             'complete_timeout_s)'),
     cp.Param('io_give_up_s', 5.0, 'end the node (exit 1) when writing has failed this long '
              'without a success (s)', range=(0.1, 3600.0)),
     cp.OVERWRITE,
@@ -196,6 +200,14 @@ class RecorderNode(Node):
             self.get_logger().info(f"live view: ws://{p['live_host']}:{self.live.port}")
         qos = t.record_qos(p['transient_local'])
         self._subs = []
+        awaited = [name for name in p['wait_for_publishers'] if name]
+        strange = [name for name in awaited if name not in p['topics']]
+        if strange:
+            raise cp.NodeParameterError(
+                f"parameter 'wait_for_publishers' = {strange!r} is not allowed: each must be "
+                "one of the recorded 'topics'")
+        self._awaited = [self.resolve_topic_name(name) for name in awaited]
+        self._deferred = []  # the plant's topics, subscribed once the awaited are known
         for name in p['topics']:
             topic = known[name]
             resolved = self.resolve_topic_name(name)
@@ -203,8 +215,16 @@ class RecorderNode(Node):
             self.written[resolved] = 0
             callback = self._make_callback(resolved, topic.type_name, name == t.DIAGNOSTICS,
                                            name == t.CLOCK)
-            self._subs.append(self.create_subscription(topic.msg_type, name, callback, qos,
-                                                       raw=True))
+            if self._awaited and topic.source.startswith(t.ROLE_PLANT):
+                self._deferred.append((topic.msg_type, name, callback, qos))
+            else:
+                self._subs.append(self.create_subscription(topic.msg_type, name, callback, qos,
+                                                           raw=True))
+        self._await_timer = None
+        if self._deferred:
+            self._await_deadline = time.monotonic() + p['complete_timeout_s']
+            self._await_timer = self.create_timer(
+                0.05, self._subscribe_when_known, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._flush_timer = None
         if p['flush_period_s'] > 0:
             self._flush_timer = self.create_timer(p['flush_period_s'], self._flush,
@@ -214,6 +234,20 @@ class RecorderNode(Node):
             self._timer = self.create_timer(0.05, self._check_complete,
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(self._subs)} topics to {output}')
+
+    def _subscribe_when_known(self) -> None:
+        """Subscribe to the plant's topics once every awaited publisher is known."""
+        unknown = [name for name in self._awaited if self.count_publishers(name) == 0]
+        if unknown and time.monotonic() < self._await_deadline:
+            return
+        if unknown:
+            self.get_logger().warning(
+                f'publishers of {unknown} still unknown after '
+                f"{self.params['complete_timeout_s']:g} s; recording without waiting longer")
+        self._await_timer.cancel()
+        for msg_type, name, callback, qos in self._deferred:
+            self._subs.append(self.create_subscription(msg_type, name, callback, qos, raw=True))
+        self._deferred = []
 
     def _channel(self, topic: str, type_name: str) -> int:
         """Register the channel at the topic's first message, with its publishers' QoS."""
@@ -352,11 +386,30 @@ class RecorderNode(Node):
             return
         missing = self.missing()
         if not missing and now - self._last_rx_ns >= self.params['quiet_s'] * 1e9:
-            self.done.set_result(0)
-        elif now - self._complete_ns > self.params['complete_timeout_s'] * 1e9:
+            # A publisher this recorder knows of but has not heard yet (discovery between
+            # processes still matching it, e.g. one corner's controller): its transient-local
+            # history is still to come, so wait for it as for a missing message.
+            unheard = self._unheard_publishers()
+            if not unheard:
+                self.done.set_result(0)
+                return
+            missing = dict.fromkeys(unheard, 'publisher known, nothing received')
+        if now - self._complete_ns > self.params['complete_timeout_s'] * 1e9:
             self.get_logger().error(f'plant complete but messages missing: {missing}')
             self.exit_code = 1
             self.done.set_result(1)
+
+    def _unheard_publishers(self) -> list[str]:
+        """List the recorded topics with a publisher on the graph and no message yet."""
+        unheard = []
+        for name, count in self.received.items():
+            if count == 0:
+                try:
+                    if self.count_publishers(name) > 0:
+                        unheard.append(name)
+                except Exception:  # noqa: BLE001 - the context is going down
+                    return []
+        return unheard
 
     def counts(self) -> dict[str, Any]:
         out: dict[str, Any] = {'received': sum(self.received.values()),

@@ -116,3 +116,22 @@ def test_recorder_never_overwrites_unasked(tmp_path, ros_env, procs):  # noqa: F
     assert procs['recorder2'].wait(30) == 2
     assert 'keep one recording per folder' in log.read_text(errors='replace')
     assert not (tmp_path / 'new.mcap').exists()
+
+
+def test_wait_for_publishers_must_name_recorded_topics(tmp_path, ros_env):  # noqa: F811
+    import rclpy
+    from mr_common.params import NodeParameterError
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from mr_suspension_control.recorder_node import RecorderNode
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        with pytest.raises(NodeParameterError, match="'wait_for_publishers'"):
+            RecorderNode(context=ctx, parameter_overrides=[
+                Parameter('output', value=str(tmp_path / 'r' / 'r.mcap')),
+                Parameter('wait_for_publishers', value=['front_left/damper/state'])])
+    finally:
+        rclpy.try_shutdown(context=ctx)

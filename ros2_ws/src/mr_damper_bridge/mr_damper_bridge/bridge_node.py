@@ -132,7 +132,11 @@ def open_bus(interface: str, channel: str, bitrate: int = 0, sleep_after_open_s:
     if interface == 'slcan':
         kwargs['sleep_after_open'] = sleep_after_open_s
     try:
-        bus = can.Bus(**kwargs)
+        if interface == 'slcan':  # python-can's slcan bus with a chunked reader (slcan_host)
+            from .slcan_host import BulkSlcanBus
+            bus = BulkSlcanBus(**{k: v for k, v in kwargs.items() if k != 'interface'})
+        else:
+            bus = can.Bus(**kwargs)
     except Exception as exc:  # noqa: BLE001 - python-can raises many kinds; one line for all
         raise ValueError(f'cannot open {interface} channel {channel!r}: {_one_line(exc)}'
                          ) from None

@@ -98,3 +98,37 @@ def test_slcan_device_parses_frames_and_counts_garbage():
     assert dev.garbage == 3
     frames, _ = dev.feed(b'C\r' + line)      # closed: frames are refused
     assert frames == [] and not dev.is_open
+
+
+def test_bulk_slcan_reader_returns_one_line_at_a_time_like_python_can():
+    """Lines split anywhere across chunks come out whole, terminator included, in order."""
+    import os
+    import pty
+
+    from mr_damper_bridge.slcan_host import BulkSlcanBus, take_line
+
+    buffer = bytearray(b't1232AABB\rt12')
+    assert take_line(buffer) == b't1232AABB\r' and buffer == bytearray(b't12')
+    assert take_line(buffer) is None and buffer == bytearray(b't12')
+    buffer += b'\a\rV1013\r'
+    assert [take_line(buffer) for _ in range(3)] == [b't12\a', b'\r', b'V1013\r']
+    assert take_line(buffer) is None and not buffer
+
+    # Through a pseudo-terminal, as the bridge reads a USB adapter: the bus's own reader.
+    host, device = pty.openpty()
+    bus = BulkSlcanBus.__new__(BulkSlcanBus)  # the reader only: no adapter to open
+    import serial
+    bus.serialPortOrig = serial.serial_for_url(os.ttyname(device), timeout=0.001)
+    bus._buffer = bytearray()
+    try:
+        os.write(host, b't1232AABBt45')  # a line cut short: nothing complete yet
+        assert bus._read(0.05) is None
+        os.write(host, b'6\r\x07t7891CC\r')  # the rest, then an error byte and another line
+        assert bus._read(0.5) == 't1232AABBt456\r'
+        assert bus._read(0.5) == '\a'
+        assert bus._read(0.5) == 't7891CC\r'
+        assert bus._read(0.05) is None
+    finally:
+        bus.serialPortOrig.close()
+        os.close(host)
+        os.close(device)

@@ -1,0 +1,59 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+r"""
+The host side of slcan: python-can's ``slcan`` bus with a reader that takes whole chunks.
+
+python-can 4.6.1's :class:`can.interfaces.slcan.slcanBus` reads the serial line one byte
+per ``read(1)`` call (each a ``select`` and a ``read`` system call): about 50 system calls
+per 26-byte frame line, several frames per millisecond at 1 kHz. :class:`BulkSlcanBus` is
+that bus with :meth:`_read` replaced: it reads everything the port holds in one call
+(``read(in_waiting)``, at least one byte), keeps the rest of a chunk for the next call and
+returns one line (``\r`` or ``\a`` included) at a time, as the original does. Everything
+else (opening, the version request, bitrate, writing, frame parsing) is python-can's own,
+so it talks to any slcan adapter the original talks to.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+from can.interfaces.slcan import slcanBus
+import serial
+
+__all__ = ['BulkSlcanBus', 'take_line']
+
+_TERMINATORS = (0x0D, 0x07)  # \r (OK, end of a line), \a (error)
+
+
+def take_line(buffer: bytearray) -> Optional[bytes]:
+    r"""
+    Remove and return the first complete line of ``buffer`` (terminator included).
+
+    None when no ``\r`` or ``\a`` is in it yet (the bytes stay for the next chunk).
+    """
+    ends = [i for i in (buffer.find(b'\r'), buffer.find(b'\a')) if i >= 0]
+    if not ends:
+        return None
+    end = min(ends) + 1
+    line = bytes(buffer[:end])
+    del buffer[:end]
+    return line
+
+
+class BulkSlcanBus(slcanBus):
+    """python-can's slcan bus, reading the serial line in chunks (see the module)."""
+
+    def _read(self, timeout: Optional[float]) -> Optional[str]:
+        from can.exceptions import error_check
+        deadline = serial.Timeout(timeout)
+        with error_check('Could not read from serial device'):
+            while True:
+                line = take_line(self._buffer)
+                if line is not None:
+                    return line.decode()  # a non-ASCII byte raises, as python-can's does
+                port = self.serialPortOrig
+                chunk = port.read(max(1, port.in_waiting))  # waits the port's timeout for 1
+                if chunk:
+                    self._buffer.extend(chunk)
+                    continue
+                if deadline.expired():
+                    return None

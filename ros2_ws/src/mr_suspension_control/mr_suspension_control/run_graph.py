@@ -433,18 +433,7 @@ def main(argv: list[str] | None = None) -> int:
     full_vehicle_run.add_arguments(parser)
     args = parser.parse_args(argv)
     if args.vehicle == 'full':
-        previous = {sig: signal.signal(sig, _on_stop_signal)
-                    for sig in (signal.SIGTERM, signal.SIGHUP)}
-        try:
-            return full_vehicle_run.run(args, parser)
-        except (Stopped, KeyboardInterrupt) as exc:  # children stopped, recorders finished
-            signum = exc.signum if isinstance(exc, Stopped) else signal.SIGINT
-            print(f'run_graph: stopped by {signal.Signals(signum).name}; every node stopped, '
-                  f'the recordings so far are in {args.out}', file=sys.stderr)
-            return 128 + int(signum)
-        finally:
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
+        return _stoppable(lambda: full_vehicle_run.run(args, parser), args.out)
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
 
@@ -522,14 +511,22 @@ def main(argv: list[str] | None = None) -> int:
         base = replace(base, extra={'recorder_node': {'live_port': int(args.live)}})
         print(f'  live view: Foxglove -> open connection -> ws://127.0.0.1:{args.live} '
               f'(layout: config/foxglove_layout.json)')
+    return _stoppable(lambda: _run_laws(args, laws, base, domain, out, records, t_all, rate,
+                                        speed, ratio, defaults, options), out)
+
+
+def _stoppable(run, out: Path) -> int:
+    """
+    Return ``run()``, with SIGTERM and SIGHUP handled like SIGINT (exit 128 + signal).
+
+    By the time a stop lands here the graph's clean-up has stopped every child with SIGINT
+    (the recorders finished their files).
+    """
     previous = {sig: signal.signal(sig, _on_stop_signal)
                 for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
-        return _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
-                         defaults, options)
+        return run()
     except (Stopped, KeyboardInterrupt) as exc:
-        # run_separate's clean-up has stopped every child with SIGINT (the recorders
-        # finished their files) by the time this runs.
         signum = exc.signum if isinstance(exc, Stopped) else signal.SIGINT
         print(f'run_graph: stopped by {signal.Signals(signum).name}; every node stopped, the '
               f'recordings so far are in {out}', file=sys.stderr)

@@ -45,6 +45,28 @@ def shm_clean() -> None:
         pass
 
 
+#: A Fast DDS profile with a 2 s lease (20 s by default): a killed process stops being a DDS
+#: peer within about 2 s, so what waits for it (acknowledgements, a recorder watching the
+#: plant) is not held up for 20 s.
+SHORT_LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="mrsus_short_lease" is_default_profile="true">
+    <rtps><builtin><discovery_config>
+      <leaseDuration><sec>2</sec></leaseDuration>
+      <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+    </discovery_config></builtin></rtps>
+  </participant>
+</profiles>
+"""
+
+
+def use_short_lease(tmp_path, monkeypatch) -> None:
+    """Make the processes a test starts from now on use :data:`SHORT_LEASE_PROFILE`."""
+    profile = tmp_path / 'fastdds_short_lease.xml'
+    profile.write_text(SHORT_LEASE_PROFILE)
+    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))
+
+
 def write_test_weights(directory) -> str:
     """
     Write a random (untrained) Elman weight file of the shipped format; return its stem path.

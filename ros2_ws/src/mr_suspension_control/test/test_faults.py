@@ -34,7 +34,8 @@ import subprocess
 import threading
 import time
 
-from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401
+from graph_support import (make_inverse, ros_env, shm_clean, use_short_lease,  # noqa: F401
+                           weights)
 from mr_common import diagnostics as diag
 from mr_common import topics as t
 from mr_common import wire
@@ -252,27 +253,13 @@ def procs():
     shm_clean()
 
 
-LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="mrsus_fault_tests" is_default_profile="true">
-    <rtps><builtin><discovery_config>
-      <leaseDuration><sec>2</sec></leaseDuration>
-      <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
-    </discovery_config></builtin></rtps>
-  </participant>
-</profiles>
-"""
-
-
 def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # noqa: F811
                                         monkeypatch):
     rate, timeout_ms = 500.0, 20.0
     # A killed process stays a DDS peer until its lease runs out (20 s by default); its
     # readers never acknowledge, so a plant that ends meanwhile waits for them in vain while
     # the recorder may still be catching up. A 2 s lease (Fast DDS profile) for this test.
-    profile = tmp_path / 'fastdds_lease.xml'
-    profile.write_text(LEASE_PROFILE)
-    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))
+    use_short_lease(tmp_path, monkeypatch)
     env = dict(os.environ)
     logs = {}
 

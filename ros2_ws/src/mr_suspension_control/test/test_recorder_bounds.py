@@ -10,22 +10,10 @@ import signal
 import subprocess
 import time
 
-from graph_support import ros_env, shm_clean  # noqa: F401 - fixture
+from graph_support import ros_env, shm_clean, use_short_lease  # noqa: F401 - fixture
 from mr_suspension_control.recording import read_summary
 from mr_suspension_control.run_graph import node_command
 import pytest
-
-#: A killed process stays a DDS peer until its lease runs out (20 s by default); 2 s here.
-LEASE_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="mrsus_bound_tests" is_default_profile="true">
-    <rtps><builtin><discovery_config>
-      <leaseDuration><sec>2</sec></leaseDuration>
-      <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
-    </discovery_config></builtin></rtps>
-  </participant>
-</profiles>
-"""
 
 
 @pytest.fixture
@@ -49,9 +37,7 @@ def _start(procs, tmp_path, name, node, params, env=None):
 
 def test_recorder_ends_when_the_plant_vanishes_without_a_report(tmp_path, ros_env,  # noqa: F811
                                                                 procs, monkeypatch):
-    profile = tmp_path / 'lease.xml'
-    profile.write_text(LEASE_PROFILE)
-    monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))
+    use_short_lease(tmp_path, monkeypatch)  # the killed plant leaves the graph in ~2 s
     record = tmp_path / 'run' / 'run.mcap'
     timeout_s = 2.0
     rec_log = _start(procs, tmp_path, 'recorder', 'recorder_node', {

@@ -33,27 +33,38 @@ def _alive(pid):
     return state != 'Z'
 
 
-@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT, signal.SIGHUP,
-                                    signal.SIGKILL])
-def test_a_signal_leaves_no_child_and_readable_recordings(signum, tmp_path, ros_env):  # noqa
+#: (extra run_graph arguments, plant log, word the plant logs when running, children at
+#: least, a recorded topic) of the quarter car and of the full vehicle.
+GRAPHS = {
+    'quarter': ([], 'passive_plant_node.log', 'peers matched', 3, '/body/velocity'),
+    'full': (['--vehicle', 'full'], 'passive_full_vehicle_node.log', 'running', 6,
+             '/front_left/body/velocity'),
+}
+
+
+@pytest.mark.parametrize('graph, signum', [('quarter', s) for s in (
+    signal.SIGTERM, signal.SIGINT, signal.SIGHUP, signal.SIGKILL)] + [('full', signal.SIGTERM)])
+def test_a_signal_leaves_no_child_and_readable_recordings(graph, signum, tmp_path,
+                                                          ros_env):  # noqa: F811
+    extra, log_name, running, at_least, topic = GRAPHS[graph]
     out = tmp_path / 'run'
-    proc = subprocess.Popen(['run_graph', '--mode', 'realtime', '--laws', 'passive',
+    proc = subprocess.Popen(['run_graph', *extra, '--mode', 'realtime', '--laws', 'passive',
                              '--duration', '600', '--out', str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=dict(os.environ))
     kids = []
     try:
-        plant_log = out / 'logs' / 'passive_plant_node.log'
-        deadline = time.monotonic() + 60
-        while not (plant_log.is_file() and 'peers matched' in plant_log.read_text()):
+        plant_log = out / 'logs' / log_name
+        deadline = time.monotonic() + 90
+        while not (plant_log.is_file() and running in plant_log.read_text()):
             assert proc.poll() is None, proc.stdout.read()
             assert time.monotonic() < deadline, 'the graph did not start'
             time.sleep(0.2)
-        time.sleep(1.0)
+        time.sleep(1.5)
         kids = _children(proc.pid)
-        assert len(kids) >= 3  # recorder, controller, plant (the inverse is idle but runs)
+        assert len(kids) >= at_least  # recorder, controller(s), plant (and the inverse)
         proc.send_signal(signum)
-        code = proc.wait(40)
+        code = proc.wait(60)
         if signum == signal.SIGKILL:
             assert code == -signal.SIGKILL
         else:
@@ -63,41 +74,7 @@ def test_a_signal_leaves_no_child_and_readable_recordings(signum, tmp_path, ros_
             time.sleep(0.2)
         assert not [k for k in kids if _alive(k)], 'a child of run_graph outlived it'
         summary = read_summary(out / 'passive' / 'passive.mcap')  # the recorder finished it
-        assert summary['topics']['/body/velocity']['count'] > 100
-    finally:
-        for pid in [proc.pid, *kids]:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
-        proc.wait(10)
-
-
-def test_sigterm_to_a_full_vehicle_run_stops_every_corner(tmp_path, ros_env):  # noqa: F811
-    out = tmp_path / 'full'
-    proc = subprocess.Popen(['run_graph', '--vehicle', 'full', '--mode', 'realtime', '--laws',
-                             'passive', '--duration', '600', '--out', str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=dict(os.environ))
-    kids = []
-    try:
-        plant_log = out / 'logs' / 'passive_full_vehicle_node.log'
-        deadline = time.monotonic() + 90
-        while not (plant_log.is_file() and 'running' in plant_log.read_text()):
-            assert proc.poll() is None, proc.stdout.read()
-            assert time.monotonic() < deadline, 'the full-vehicle graph did not start'
-            time.sleep(0.2)
-        time.sleep(1.5)
-        kids = _children(proc.pid)
-        assert len(kids) >= 6  # plant, recorder, four corner controllers
-        proc.send_signal(signal.SIGTERM)
-        assert proc.wait(60) == 128 + signal.SIGTERM, proc.stdout.read()
-        deadline = time.monotonic() + 20
-        while any(_alive(k) for k in kids) and time.monotonic() < deadline:
-            time.sleep(0.2)
-        assert not [k for k in kids if _alive(k)], 'a child of run_graph outlived it'
-        summary = read_summary(out / 'passive' / 'passive.mcap')  # the recorder finished it
-        assert summary['topics']['/front_left/body/velocity']['count'] > 100
+        assert summary['topics'][topic]['count'] > 100
     finally:
         for pid in [proc.pid, *kids]:
             try:

@@ -22,13 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from .recording import iter_messages, read_summary, RECORDER_METADATA, RecordingError
+from .recording import (header_ns, iter_messages, loop_values, read_summary,
+                        RECORDER_METADATA, RecordingError)
 
 __all__ = ['FullVehicleRun', 'load_full_vehicle_run']
-
-
-def _stamp(msg: Any) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 @dataclass
@@ -82,16 +79,7 @@ class FullVehicleRun:
 
     def loop(self) -> dict[str, Any]:
         """Return the plant's loop statistics, as numbers where they are numbers."""
-        out: dict[str, Any] = {}
-        for key, value in self.plant.items():
-            try:
-                out[key] = int(value)
-            except ValueError:
-                try:
-                    out[key] = float(value)
-                except ValueError:
-                    out[key] = {'true': True, 'false': False}.get(value, value)
-        return out
+        return loop_values(self.plant)
 
     def metrics(self) -> dict[str, Any]:
         """
@@ -144,7 +132,7 @@ def load_full_vehicle_run(path: str | os.PathLike) -> FullVehicleRun:
                     plant = values
             continue
         store = series[key]
-        stamp = _stamp(msg)
+        stamp = header_ns(msg)
         if name == t.DAMPER_STATE:
             store[stamp] = (msg.vector.x, msg.vector.y, msg.vector.z)
         elif name == t.BODY_VELOCITY:

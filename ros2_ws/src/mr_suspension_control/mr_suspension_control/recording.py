@@ -41,7 +41,8 @@ import numpy as np
 
 __all__ = [
     'message_definition', 'McapWriter', 'read_summary', 'iter_messages', 'RunData',
-    'load_run', 'recover', 'recover_main', 'RecordingError', 'message_class',
+    'load_run', 'recover', 'recover_main', 'RecordingError', 'message_class', 'header_ns',
+    'loop_values',
 ]
 
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',
@@ -335,8 +336,23 @@ def iter_messages(path: str | os.PathLike, topics: Iterable[str] | None = None,
             yield channel.topic, schema.name, message.log_time, msg
 
 
-def _stamp(msg: Any) -> int:
+def header_ns(msg: Any) -> int:
+    """Return a stamped message's header stamp in nanoseconds."""
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def loop_values(plant: Mapping[str, str]) -> dict[str, Any]:
+    """Return a plant's diagnostics values as numbers where they are numbers."""
+    out: dict[str, Any] = {}
+    for key, value in plant.items():
+        try:
+            out[key] = int(value)
+        except ValueError:
+            try:
+                out[key] = float(value)
+            except ValueError:
+                out[key] = {'true': True, 'false': False}.get(value, value)
+    return out
 
 
 @dataclass
@@ -394,16 +410,7 @@ class RunData:
 
     def loop(self) -> dict[str, Any]:
         """Return the plant's loop statistics, as numbers where they are numbers."""
-        out: dict[str, Any] = {}
-        for key, value in self.plant.items():
-            try:
-                out[key] = int(value)
-            except ValueError:
-                try:
-                    out[key] = float(value)
-                except ValueError:
-                    out[key] = {'true': True, 'false': False}.get(value, value)
-        return out
+        return loop_values(self.plant)
 
 
 def _series(by_stamp: dict[int, Any], stamps: np.ndarray) -> np.ndarray:
@@ -436,7 +443,7 @@ def load_run(path: str | os.PathLike, namespace: str = '/') -> RunData:
                 if values.get(diag.ROLE_KEY) == t.ROLE_PLANT:
                     plant = values
             continue
-        stamp = _stamp(msg)
+        stamp = header_ns(msg)
         store = series[name]
         if name == t.DAMPER_STATE:
             store[stamp] = (msg.vector.x, msg.vector.y, msg.vector.z)

@@ -67,6 +67,18 @@ def use_short_lease(tmp_path, monkeypatch) -> None:
     monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile))
 
 
+@pytest.fixture
+def procs():
+    """Name -> Popen of the processes a test starts; every one still running is killed after."""
+    started: dict = {}
+    yield started
+    for proc in started.values():
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    shm_clean()
+
+
 def write_test_weights(directory) -> str:
     """
     Write a random (untrained) Elman weight file of the shipped format; return its stem path.

@@ -34,7 +34,7 @@ import subprocess
 import threading
 import time
 
-from graph_support import (make_inverse, ros_env, shm_clean, use_short_lease,  # noqa: F401
+from graph_support import (make_inverse, procs, ros_env, use_short_lease,  # noqa: F401
                            weights)
 from mr_common import diagnostics as diag
 from mr_common import topics as t
@@ -214,7 +214,7 @@ class Monitor:
         rclpy.try_shutdown(context=self.context)
 
 
-def _wait_for(condition, timeout_s, what, procs=()):
+def _wait_for(condition, timeout_s, what, procs=()):  # noqa: F811 - not the fixture
     deadline = time.monotonic() + timeout_s
     while not condition():
         for name, proc in procs:
@@ -240,17 +240,6 @@ def _flushed_messages(path):
         except Exception:  # noqa: BLE001 - the cut-off end
             pass
     return count
-
-
-@pytest.fixture
-def procs():
-    started = {}
-    yield started
-    for proc in started.values():
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    shm_clean()
 
 
 def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # noqa: F811

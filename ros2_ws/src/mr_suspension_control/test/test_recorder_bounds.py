@@ -10,24 +10,13 @@ import signal
 import subprocess
 import time
 
-from graph_support import ros_env, shm_clean, use_short_lease  # noqa: F401 - fixture
+from graph_support import procs, ros_env, use_short_lease  # noqa: F401 - fixtures
 from mr_suspension_control.recording import read_summary
 from mr_suspension_control.run_graph import node_command
 import pytest
 
 
-@pytest.fixture
-def procs():
-    started = {}
-    yield started
-    for proc in started.values():
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    shm_clean()
-
-
-def _start(procs, tmp_path, name, node, params, env=None):
+def _start(procs, tmp_path, name, node, params, env=None):  # noqa: F811 - the fixture's dict
     log = tmp_path / f'{name}.log'
     with open(log, 'w') as out:
         procs[name] = subprocess.Popen(node_command(node, params), stdout=out,
@@ -35,8 +24,8 @@ def _start(procs, tmp_path, name, node, params, env=None):
     return log
 
 
-def test_recorder_ends_when_the_plant_vanishes_without_a_report(tmp_path, ros_env,  # noqa: F811
-                                                                procs, monkeypatch):
+def test_recorder_ends_when_the_plant_vanishes_without_a_report(tmp_path, ros_env,  # noqa
+                                                                procs, monkeypatch):  # noqa: F811
     use_short_lease(tmp_path, monkeypatch)  # the killed plant leaves the graph in ~2 s
     record = tmp_path / 'run' / 'run.mcap'
     timeout_s = 2.0

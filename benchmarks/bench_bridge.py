@@ -79,15 +79,18 @@ def _graph(args, out_dir):
     import subprocess
     import sys
     results = {}
-    for mode, extra in (('lockstep', []), ('realtime', ['--rate', '1000'])):
-        folder = out_dir / f'graph_{mode}'
+    rt = ['--realtime-priority', '50', '--lock-memory', '--cpu-dma-latency-us', '0']
+    for case, mode, extra in (('lockstep', 'lockstep', []),
+                              ('realtime', 'realtime', ['--rate', '1000']),
+                              ('realtime_rt', 'realtime', ['--rate', '1000', *rt])):
+        folder = out_dir / f'graph_{case}'
         cmd = [sys.executable, '-m', 'mr_suspension_control.run_graph', '--plant', 'bridge',
                '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
                '--gains-profile', args.profile, '--seed', '0', '--sensor-seed', '1000',
                '--out', str(folder), '--force', *extra]  # refreshes its own results
         print(' '.join(cmd[1:]), flush=True)
         subprocess.run(cmd, check=True)
-        results[mode] = json.loads((folder / 'summary.json').read_text())
+        results[case] = json.loads((folder / 'summary.json').read_text())
     return results
 
 
@@ -99,8 +102,10 @@ def main(argv=None):
     parser.add_argument('--profile', default='paper_calibrated')
     parser.add_argument('--out', type=Path, default=Path('results/bridge'))
     parser.add_argument('--graph', action='store_true',
-                        help='also run_graph --plant bridge, lockstep and realtime at 1 kHz, '
-                        'seed 0 (sensor seed 1000), and compare lockstep with the offline loop')
+                        help='also run_graph --plant bridge, lockstep and realtime at 1 kHz '
+                        '(realtime options off, then SCHED_FIFO 50 + mlockall + '
+                        'cpu_dma_latency 0), seed 0 (sensor seed 1000), and compare lockstep '
+                        'with the offline loop')
     args = parser.parse_args(argv)
     from mr_damper_bridge.codec import CanCodec
     from mr_damper_bridge.offline import run_sensing_loop
@@ -189,9 +194,10 @@ def main(argv=None):
             'lockstep': {law: {'true': lock[law]['true'], 'bridge': lock[law]['bridge'],
                                'estimator_rms_error': lock[law]['estimator_rms_error']}
                          for law in LAWS},
-            'realtime_1khz': {law: {'loop': e['loop'], 'true': e.get('true'),
-                                    'bridge': e['bridge']}
-                              for law, e in graph['realtime']['laws'].items()}}
+            **{key: {law: {'loop': e['loop'], 'true': e.get('true'), 'bridge': e['bridge']}
+                     for law, e in graph[case]['laws'].items()}
+               for key, case in (('realtime_1khz', 'realtime'),
+                                 ('realtime_1khz_rt', 'realtime_rt'))}}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / 'sensing.json').write_text(json.dumps(out, indent=1) + '\n')
     print(f"{'law':14s} {'true dRMS a_b %':>16s} {'est. dRMS a_b %':>16s} {'kept':>6s}")

@@ -106,6 +106,9 @@ BRIDGE_PARAMS = (
 
 _IDLE, _WAITING, _RUNNING, _DONE = 'idle', 'waiting', 'running', 'done'
 _SUPERVISOR_PERIOD_S = 0.01
+#: The bus reader and the executor share the GIL; Python's default 5 ms switch interval let
+#: one wait up to 5 ms for the other (a sensor frame or a command that late is stale).
+SWITCH_INTERVAL_S = 2e-4
 
 
 def _one_line(exc: BaseException) -> str:
@@ -669,6 +672,7 @@ class BridgeNode(LifecycleNode):
 
 
 def main(args: list[str] | None = None) -> int:
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     return run_node('bridge_node', lambda context: BridgeNode(context=context), args,
                     realtime_options=True)
 

@@ -42,6 +42,8 @@ from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
 import numpy as np
 
+from .estimator_kernel import update_step
+
 __all__ = ['Estimate', 'EstimatorConfig', 'CornerEstimator', 'HighPassIntegrator',
            'road_velocity_intensity', 'expm']
 
@@ -181,6 +183,8 @@ class CornerEstimator:
         p0[7, 7] += cfg.stroke_offset_prior_std_m ** 2
         self._p0 = p0
         self._coeffs: dict[float, tuple[float, ...]] = {}
+        self._table = kernels.damper_table(damper.params)
+        self._current_max = float(damper.current_max_A)
         self._lag = (0.0 if cfg.coil_time_constant_s <= 0.0
                      else math.exp(-dt / cfg.coil_time_constant_s))
         self.reset()
@@ -214,6 +218,8 @@ class CornerEstimator:
         self.current = 0.0
         self.started = False
         self.p = self._p0.copy()
+        self._mem = np.zeros(4)
+        self._out = np.zeros(2)
 
     def _coefficients(self, current: float) -> tuple[float, ...]:
         """(c0, k0, alpha, A, beta, gamma, n) at ``current`` as floats, cached per current."""
@@ -236,7 +242,35 @@ class CornerEstimator:
     def update(self, body_accel: float, wheel_accel: float, stroke: float,
                current_A: float) -> Estimate:
         """
-        Estimate one sample.
+        Estimate one sample (compiled: :func:`.estimator_kernel.update_step`).
+
+        The same arguments, arithmetic and result as :meth:`update_reference`,
+        to rounding; the bridge calls this one on every sensor frame.
+        """
+        if self._lag and self.started:
+            self.current = current_A + (self.current - current_A) * self._lag
+        else:
+            self.current = current_A
+        y = ((body_accel, wheel_accel, stroke) if self.h.shape[0] == 3
+             else (body_accel, wheel_accel, stroke, 0.0))
+        x, mem, out = self.x, self._mem, self._out
+        mem[0], mem[1], mem[2] = self.z, self.stroke, self.rate
+        current = self.current if self.current >= 0.0 else 0.0  # NaN -> 0 A, as clamp does
+        update_step(x, self.p, mem, self.started, self._table,
+                    min(current, self._current_max), self.phi, self.qd, self.gamma, self.h,
+                    self.d, self.rm, self.r, np.array(y), out)
+        self.z, self.stroke, self.rate, self.force = (float(mem[0]), float(mem[1]),
+                                                      float(mem[2]), float(mem[3]))
+        self.started = True
+        a_b = body_accel - float(x[5])
+        a_w = wheel_accel - float(x[6])
+        return Estimate(float(x[2]), self.stroke, self.rate, self.force + float(x[4]), a_b,
+                        a_w, -(self.mb * a_b + self.mw * a_w))
+
+    def update_reference(self, body_accel: float, wheel_accel: float, stroke: float,
+                         current_A: float) -> Estimate:
+        """
+        Estimate one sample: the NumPy reference of :meth:`update`.
 
         Parameters
         ----------

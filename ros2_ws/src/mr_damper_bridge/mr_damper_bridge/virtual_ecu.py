@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import gc
 import os
 from pathlib import Path
 import select
@@ -67,6 +68,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--truth', default='', help='write the true states to this .npz')
     p.add_argument('--open-coil-at', type=float, default=-1.0,
                    help='inject an open coil at this time (s; -1 = never)')
+    # A real driver is its own microcontroller, never starved by the host; these let the
+    # stand-in hold its clock on a loaded machine (mr_common.realtime; refused -> warning).
+    p.add_argument('--realtime-priority', type=int, default=0,
+                   help='SCHED_FIFO priority 1-98 (0 = off)')
+    p.add_argument('--lock-memory', action='store_true', help='mlockall')
+    p.add_argument('--cpu-dma-latency-us', type=int, default=-1,
+                   help='hold /dev/cpu_dma_latency at this value (-1 = off)')
     return p
 
 
@@ -146,6 +154,14 @@ def main(argv: list[str] | None = None) -> int:
 
     if not 10.0 <= args.rate <= 5000.0:
         return _fail(f'--rate {args.rate:g} is not allowed: in [10, 5000] Hz')
+    from mr_common import realtime
+    options = realtime.RealtimeOptions(realtime_priority=args.realtime_priority,
+                                       lock_memory=args.lock_memory,
+                                       cpu_dma_latency_us=args.cpu_dma_latency_us)
+    try:
+        options.check()
+    except ValueError as exc:
+        return _fail(' '.join(str(exc).split()).replace("parameter '", "option '"))
     if not 0.1 <= args.watchdog_ms <= 60000.0:
         return _fail(f'--watchdog-ms {args.watchdog_ms:g} is not allowed: in [0.1, 60000]')
     dt_s = 1.0 / args.rate
@@ -170,6 +186,13 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(' '.join(str(exc).split()))
     ecu.car.step_one(0.0, ecu.road[0], ecu.road[0])  # compile the kernels before the loop
     ecu.car.reset(ecu.road[0])
+    applied = realtime.apply(options)  # kept: it holds /dev/cpu_dma_latency open
+    # numba and numpy leave some 10^5 objects; a full collection scanning them stalled the
+    # clock for 100 ms (measured: a 100.35 ms watchdog gap); frozen, a collection is short.
+    gc.collect()
+    gc.freeze()
+    for warning in applied.warnings:
+        print(f'virtual_ecu: warning: {warning}', file=sys.stderr, flush=True)
     try:
         port = _Port(args.tcp)
     except OSError as exc:

@@ -118,3 +118,32 @@ def test_the_sensing_loop_is_deterministic_and_seeded(plant):
     assert not np.array_equal(a.estimate['body_velocity'], other.estimate['body_velocity'])
     assert np.array_equal(a.truth['tire_load'], other.truth['tire_load'])  # same plant input
     assert isinstance(a.estimate, dict) and CornerEstimator.N_STATES == 8
+
+
+@pytest.mark.parametrize('anchor', [True, False])
+def test_the_compiled_update_equals_the_numpy_reference(plant, anchor):
+    from mr_damper_bridge.estimator import EstimatorConfig
+    car, damper = plant
+    res = run_sensing_loop(lambda v, s, r: 1.0 if v * r >= 0 else 0.0,
+                           make_road('iso8608_C', SPEED, 1.5, 1e-3, 3), car, damper, 1e-3,
+                           sensor_seed=2, speed_m_per_s=SPEED)
+    tr = res.truth
+    cfg = EstimatorConfig(speed_m_per_s=SPEED, body_velocity_anchor_std=0.3 if anchor else 0.0,
+                          coil_time_constant_s=0.004)
+    fast, ref = (CornerEstimator(car, damper, 1e-3, cfg) for _ in range(2))
+    rng = np.random.default_rng(4)
+    worst = np.zeros(7)
+    scale = np.zeros(7)
+    for k, (a_b, a_w, s) in enumerate(zip(tr['body_acceleration'], tr['wheel_acceleration'],
+                                          tr['stroke'])):
+        current = min(float(res.current[k]) + 0.3 * rng.random(), damper.current_max_A)
+        noisy = (a_b + 0.02 * rng.standard_normal(), a_w + 0.1 * rng.standard_normal(),
+                 s + 1e-4)  # a stroke offset the filter must learn
+        e_fast = np.array(fast.update(*noisy, current))
+        e_ref = np.array(ref.update_reference(*noisy, current))
+        worst = np.maximum(worst, np.abs(e_fast - e_ref))
+        scale = np.maximum(scale, np.abs(e_ref))
+    assert np.all(np.isfinite(worst)) and np.all(scale > 0)
+    assert np.all(worst <= 1e-9 * scale), worst / scale
+    assert np.allclose(fast.p, ref.p, rtol=1e-9, atol=1e-18)
+    assert fast.z == pytest.approx(ref.z, rel=1e-9, abs=1e-12)

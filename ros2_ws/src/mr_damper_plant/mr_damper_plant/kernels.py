@@ -69,6 +69,19 @@ def _poly(table, row, x):
     return value
 
 
+@njit(cache=True)
+def coefficients_one(table, current):
+    """
+    Bouc-Wen coefficients at ``current`` (A, already in [0, I_max]) from a :func:`damper_table`.
+
+    Scalar twin of :meth:`mr_damper_plant.damper.BoucWenDamper.coefficients`:
+    (c0 N s/m, k0 N/m, alpha N, A, beta, gamma (1/mm), n).
+    """
+    return (_poly(table, 0, current) * _MM_PER_M, _poly(table, 6, current) * _MM_PER_M,
+            _poly(table, 2, current), _poly(table, 1, current), _poly(table, 3, current),
+            _poly(table, 4, current), _poly(table, 5, current))
+
+
 @njit(cache=True, inline='always')
 def _z_exact(z, du, s, gamma, beta, amplitude):
     # z = 0 takes the sign of the motion (twin of damper._z_exact).

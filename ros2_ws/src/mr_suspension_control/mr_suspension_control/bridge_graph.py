@@ -28,6 +28,8 @@ from .graph import GraphConfig, node_parameters
 __all__ = ['run_separate_bridge', 'bridge_entry', 'ecu_command', 'bridge_parameters',
            'BRIDGE_KEYS', 'bridge_table']
 
+#: SCHED_FIFO levels the virtual ECU runs above the loop's nodes (with --realtime-priority).
+ECU_PRIORITY_ABOVE = 10
 #: The bridge counters summary.json carries per law.
 BRIDGE_KEYS = ('frames_rx', 'frames_tx', 'crc_errors', 'counter_errors', 'dropped',
                'ecu_faults', 'estimator', 'garbage', 'bus_errors', 'reconnects', 'out_of_range')
@@ -48,6 +50,16 @@ def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int) -> 
                                                          '--quarter-car-yaml')):
         if key in plant:
             cmd += [flag, str(plant[key])]
+    rt = cfg.realtime  # the plant's realtime options: the ECU stands in for it
+    if rt.get('realtime_priority'):
+        # Above the loop's nodes: a real driver's clock runs on its own microcontroller and
+        # no load on the host delays it (at equal priority it ran up to 3.6 ms late here).
+        cmd += ['--realtime-priority', str(min(int(rt['realtime_priority']) + ECU_PRIORITY_ABOVE,
+                                               98))]
+    if rt.get('lock_memory'):
+        cmd += ['--lock-memory']
+    if rt.get('cpu_dma_latency_us', -1) not in (-1, None):
+        cmd += ['--cpu-dma-latency-us', str(int(rt['cpu_dma_latency_us']))]
     return cmd
 
 
@@ -55,9 +67,10 @@ def bridge_parameters(cfg: GraphConfig, link: Path) -> dict[str, Any]:
     """Build the bridge node's parameters: the plant node's that apply, plus the bus."""
     plant = node_parameters(cfg)['plant_node']
     out: dict[str, Any] = {'interface': 'slcan', 'channel': str(link)}
+    from mr_common.realtime import OPTION_NAMES
     for key in ('mode', 'loop_rate_hz', 'duration_s', 'road', 'speed_m_per_s',
                 'installation_ratio', 'damper_yaml', 'quarter_car_yaml', 'min_subscribers',
-                'settle_s', 'command_timeout_ms'):
+                'settle_s', 'command_timeout_ms', *OPTION_NAMES):
         if key in plant:
             out[key] = plant[key]
     return out

@@ -1,0 +1,194 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Compiled twin of :meth:`.estimator.CornerEstimator.update_reference` (one sample).
+
+The bridge estimates every sensor frame; the NumPy update costs about 45 µs
+per sample in small-matrix overhead, this about 3 µs. The arithmetic is the
+reference's, in the same order, with the matrix products written out and the
+innovation covariance inverted by Cholesky (it is symmetric positive
+definite); ``test_estimator.py`` holds the two equal to rounding.
+
+Memory (``mem``, float64, length 4): z (Bouc-Wen hysteretic variable, 1),
+stroke (m), stroke rate (m/s) and damper force (N) of the previous estimate.
+"""
+from __future__ import annotations
+
+import math
+
+from mr_damper_plant.kernels import coefficients_one, z_step
+from numba import njit
+import numpy as np
+
+__all__ = ['update_step']
+
+
+@njit(cache=True)
+def _cholesky_inverse(s, out):
+    """Inverse of the symmetric positive definite ``s`` (m, m) into ``out``."""
+    m = s.shape[0]
+    low = np.zeros((m, m))
+    for i in range(m):
+        for j in range(i + 1):
+            acc = s[i, j]
+            for k in range(j):
+                acc -= low[i, k] * low[j, k]
+            if i == j:
+                low[i, i] = math.sqrt(acc)
+            else:
+                low[i, j] = acc / low[j, j]
+    inv_low = np.zeros((m, m))
+    for i in range(m):
+        inv_low[i, i] = 1.0 / low[i, i]
+        for j in range(i):
+            acc = 0.0
+            for k in range(j, i):
+                acc -= low[i, k] * inv_low[k, j]
+            inv_low[i, j] = acc / low[i, i]
+    for i in range(m):
+        for j in range(m):
+            acc = 0.0
+            for k in range(max(i, j), m):
+                acc += inv_low[k, i] * inv_low[k, j]
+            out[i, j] = acc
+
+
+@njit(cache=True)
+def update_step(x, p, mem, started, table, current, phi, qd, gamma, h, d, rm, r, y, out):
+    """
+    One Kalman update of the corner filter plus its Bouc-Wen force (in place).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        State estimate (see :mod:`.estimator`); replaced by the new one.
+    p : ndarray, shape (n, n)
+        Its covariance; replaced.
+    mem : ndarray, shape (4,)
+        z, stroke (m), stroke rate (m/s), force (N) of the previous sample; replaced.
+    started : bool
+        False on the first sample (the prior starts on the stroke reading).
+    table : ndarray
+        The damper's :func:`mr_damper_plant.kernels.damper_table`.
+    current : float
+        Coil current applied over the step (A, in [0, I_max]).
+    phi, qd : ndarray, shape (n, n)
+        Transition and process-noise covariance of one sample.
+    gamma : ndarray, shape (n,)
+        Input vector of the damper force.
+    h : ndarray, shape (m, n)
+        Measurement matrix.
+    d : ndarray, shape (m,)
+        The modelled damper force's direct feed-through into the measurements.
+    rm : ndarray, shape (m, m)
+        Measurement-noise covariance.
+    r : float
+        Installation ratio.
+    y : ndarray, shape (m,)
+        Measurements: body and wheel acceleration (m/s^2), stroke (m)[, 0 anchor].
+    out : ndarray, shape (2,)
+        Receives the new stroke (m) and stroke rate (m/s) of the estimate.
+
+    """
+    n = x.shape[0]
+    m = y.shape[0]
+    coeffs = coefficients_one(table, current)
+    c0, k0, alpha = coeffs[0], coeffs[1], coeffs[2]
+    z, stroke, rate = mem[0], mem[1], mem[2]
+    prior = np.empty(n)
+    if started:
+        force_in = c0 * rate + k0 * stroke + alpha * z
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += phi[i, j] * x[j]
+            prior[i] = acc + gamma[i] * force_in
+    else:
+        for i in range(n):
+            prior[i] = x[i]
+        prior[0] = y[2] / r
+    stroke_p = r * prior[0]
+    rate_p = r * (prior[2] - prior[3])
+    z_p = z_step(z, stroke_p - (stroke if started else stroke_p), coeffs[5], coeffs[4],
+                 coeffs[3], coeffs[6])
+    force_p = c0 * rate_p + k0 * stroke_p + alpha * z_p
+    innovation = np.empty(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += h[i, j] * prior[j]
+        innovation[i] = y[i] - (acc + d[i] * force_p)
+    pp = np.empty((n, n))
+    if started:
+        tmp = np.empty((n, n))
+        for i in range(n):
+            for j in range(n):
+                acc = 0.0
+                for k in range(n):
+                    acc += phi[i, k] * p[k, j]
+                tmp[i, j] = acc
+        for i in range(n):
+            for j in range(n):
+                acc = 0.0
+                for k in range(n):
+                    acc += tmp[i, k] * phi[j, k]
+                pp[i, j] = acc + qd[i, j]
+    else:
+        for i in range(n):
+            for j in range(n):
+                pp[i, j] = p[i, j]
+    pht = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for k in range(n):
+                acc += pp[i, k] * h[j, k]
+            pht[i, j] = acc
+    s = np.empty((m, m))
+    for i in range(m):
+        for j in range(m):
+            acc = 0.0
+            for k in range(n):
+                acc += h[i, k] * pht[k, j]
+            s[i, j] = acc + rm[i, j]
+    s_inv = np.empty((m, m))
+    _cholesky_inverse(s, s_inv)
+    gain = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for k in range(m):
+                acc += pht[i, k] * s_inv[k, j]
+            gain[i, j] = acc
+    hp = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += h[i, k] * pp[k, j]
+            hp[i, j] = acc
+    for i in range(n):  # p = pp - gain h pp, then symmetrised
+        for j in range(n):
+            acc = 0.0
+            for k in range(m):
+                acc += gain[i, k] * hp[k, j]
+            p[i, j] = pp[i, j] - acc
+    for i in range(n):
+        for j in range(i + 1, n):
+            v = 0.5 * (p[i, j] + p[j, i])
+            p[i, j] = v
+            p[j, i] = v
+    for i in range(n):
+        acc = 0.0
+        for k in range(m):
+            acc += gain[i, k] * innovation[k]
+        x[i] = prior[i] + acc
+    new_stroke = r * x[0]
+    new_rate = r * (x[2] - x[3])
+    mem[0] = z_step(z, new_stroke - (stroke if started else new_stroke), coeffs[5], coeffs[4],
+                    coeffs[3], coeffs[6])
+    mem[1] = new_stroke
+    mem[2] = new_rate
+    mem[3] = c0 * new_rate + k0 * new_stroke + alpha * mem[0]
+    out[0] = new_stroke
+    out[1] = new_rate

@@ -18,6 +18,7 @@
     # fuzzy.skyhook_damping_N_s_per_m: 2000.0
     # band_skyhook.skyhook_damping_N_s_per_m: 4000.0
     # band_skyhook.groundhook_damping_N_s_per_m: 0.0
+    # band_skyhook.negative_stiffness_N_per_m: 0.0
     # installation_ratio: 1.0
     # Fault injection, for tests only (default off):
     # fault_drop_fraction: 0.0            # drop this fraction of the answers

@@ -19,7 +19,7 @@ passive            current    0 A always
 skyhook            current    on-off skyhook, the paper's Eq. (7): I_on if V_s V_rel >= 0
 fuzzy              force      fuzzy skyhook of section 4.2 (Fig. 14): F_0A + K_u u c_sky V_rel
 clipped_optimal    current    ideal skyhook force clipped to the damper's band (reference)
-band_skyhook       force      continuous skyhook/groundhook request within the band
+band_skyhook       force      continuous sky/groundhook request, less k_neg x, in the band
 =================  =========  ===========================================================
 
 The registry of :mod:`.laws` declares each law once (name, output, gains)
@@ -254,17 +254,30 @@ class BandSkyhookController(_ForceLaw):
     """
     Our law: a continuous skyhook-groundhook request kept inside the damper's band.
 
-    F* = (c_sky V_s - c_gnd V_w) / r with V_w = V_s - V_rel / r, the force a
-    hybrid sky/groundhook would apply, then held between the quasi-static
-    0 A force (the least the damper can give, so the inverse answers 0 A
-    there) and the force at I_max. Unlike the fuzzy law it can ask for the
-    least damping when the skyhook force has the wrong sign, which is where
-    the fuzzy law's floor (u >= 0.11) costs comfort.
+    F* = (c_sky V_s - c_gnd V_w) / r - k_neg x with V_w = V_s - V_rel / r: the
+    force a hybrid sky/groundhook would apply, less a negative-stiffness term
+    on the stroke x that cancels part of the spring's force on the body (what
+    the causal MPC's currents do; k_neg = 0 is the plain sky/groundhook), then
+    held between the quasi-static 0 A force (the least the damper can give, so
+    the inverse answers 0 A there) and the force at I_max. Unlike the fuzzy law
+    it can ask for the least damping when the skyhook force has the wrong sign,
+    which is where the fuzzy law's floor (u >= 0.11) costs comfort.
+
+    Attributes
+    ----------
+    skyhook_damping_N_s_per_m, groundhook_damping_N_s_per_m : float
+        c_sky and c_gnd (N s/m).
+    negative_stiffness_N_per_m : float
+        k_neg (N/m, at the damper).
+    installation_ratio : float
+        r (stroke = r x wheel travel).
+
     """
 
     damper: BoucWenDamper
     skyhook_damping_N_s_per_m: float = 4000.0
     groundhook_damping_N_s_per_m: float = 0.0
+    negative_stiffness_N_per_m: float = 0.0
     installation_ratio: float = 1.0
     output: str = field(default='force', init=False)
     _band: NDArray[np.float64] | None = field(default=None, init=False, repr=False)
@@ -273,7 +286,8 @@ class BandSkyhookController(_ForceLaw):
         r = self.installation_ratio
         v_w = v_s - v_rel / r
         target = (self.skyhook_damping_N_s_per_m * v_s
-                  - self.groundhook_damping_N_s_per_m * v_w) / r
+                  - self.groundhook_damping_N_s_per_m * v_w) / r \
+            - self.negative_stiffness_N_per_m * stroke
         low = self.damper.quasi_static_force(False, stroke, v_rel)
         high = self.damper.quasi_static_force(True, stroke, v_rel)
         # Outside the band the nearest feasible force is its edge.
@@ -281,5 +295,5 @@ class BandSkyhookController(_ForceLaw):
 
     def _request_one(self, band, v_s, stroke, v_rel):
         return band_request(band, self.skyhook_damping_N_s_per_m,
-                            self.groundhook_damping_N_s_per_m, self.installation_ratio, v_s,
-                            stroke, v_rel)
+                            self.groundhook_damping_N_s_per_m, self.negative_stiffness_N_per_m,
+                            self.installation_ratio, v_s, stroke, v_rel)

@@ -33,7 +33,7 @@ from .law_kernels import band_vector, law_output
 from .laws import get_law
 
 __all__ = ['PlantArrays', 'LawArrays', 'LoopModel', 'run_batch', 'evaluate', 'FIGURES',
-           'accumulate_sample', 'write_figures']
+           'accumulate_sample', 'write_figures', 'gain_rows']
 
 #: Figures returned per run: RMS body acceleration, deflection, tyre load; mean current.
 FIGURES = ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'mean_current_A')
@@ -143,6 +143,23 @@ def run_batch(law, params, roads, settle, plant, inverse):
     return out
 
 
+def gain_rows(entry: Any, params: np.ndarray, n_roads: int) -> np.ndarray:
+    """
+    Return ``params`` as the contiguous (batch, n_gains) rows a compiled loop reads.
+
+    A law without gains gets a column of zeros per road (its kernel reads none);
+    a law with gains must get exactly one column per registry gain, since a
+    compiled kernel reads its gains by position, unchecked.
+    """
+    if not entry.gains:
+        return np.zeros((n_roads, 1))
+    params = np.ascontiguousarray(np.atleast_2d(params), dtype=float)
+    if params.shape[1] != len(entry.gains):
+        raise ValueError(f'{entry.name} takes {len(entry.gains)} gains per row '
+                         f'({", ".join(entry.gain_names)}), got {params.shape[1]}')
+    return params
+
+
 @dataclass
 class LoopModel:
     """
@@ -185,9 +202,7 @@ class LoopModel:
         The gains in ``params[b]`` are in registry order.
         """
         roads = np.ascontiguousarray(np.atleast_2d(roads), dtype=float)
-        params = np.ascontiguousarray(np.atleast_2d(params), dtype=float)
-        if params.shape[1] == 0:
-            params = np.zeros((roads.shape[0], 1))
+        params = gain_rows(get_law(law), params, roads.shape[0])
         if params.shape[0] != roads.shape[0]:
             raise ValueError(f'params has {params.shape[0]} rows for {roads.shape[0]} roads')
         settle = int(round(settle_s / self.dt_s))

@@ -65,10 +65,34 @@ def fuzzy_request(values, band, k_a, k_v, k_u, c_sky, v_s, stroke, rate):
 
 
 @njit(cache=True)
-def band_request(band, c_sky, c_gnd, ratio, v_s, stroke, rate):
-    """Our law's request (N): the sky/groundhook force held inside the quasi-static band."""
+def band_request(band, c_sky, c_gnd, k_neg, ratio, v_s, stroke, rate):
+    """
+    Request of the band skyhook (N): a sky/groundhook force less a stroke term, in the band.
+
+    Parameters
+    ----------
+    band : ndarray, shape (7,)
+        :func:`band_vector` of the damper.
+    c_sky, c_gnd : float
+        Skyhook and groundhook dampings (N s/m, on the body and the wheel).
+    k_neg : float
+        Negative stiffness (N/m, at the damper): ``k_neg * stroke`` is taken off the
+        request, cancelling part of the spring's force on the body; 0 leaves the
+        sky/groundhook request exactly as it was.
+    ratio : float
+        Installation ratio r (stroke = r x wheel travel).
+    v_s, stroke, rate : float
+        Body velocity (m/s), stroke (m) and stroke rate (m/s).
+
+    Returns
+    -------
+    float
+        (c_sky v_s - c_gnd v_w) / r - k_neg x, held between the quasi-static forces at
+        0 A and at I_max (N).
+
+    """
     v_w = v_s - rate / ratio
-    target = (c_sky * v_s - c_gnd * v_w) / ratio
+    target = (c_sky * v_s - c_gnd * v_w) / ratio - k_neg * stroke
     low = quasi_static_force(band, 0, stroke, rate)
     high = quasi_static_force(band, 3, stroke, rate)
     return min(max(target, min(low, high)), max(low, high))
@@ -82,5 +106,5 @@ def law_output(code, p, surface, band, ratio, v_s, stroke, rate):
     if code == FUZZY:
         return fuzzy_request(surface, band, p[0], p[1], p[2], p[3], v_s, stroke, rate)
     if code == BAND_SKYHOOK:
-        return band_request(band, p[0], p[1], ratio, v_s, stroke, rate)
+        return band_request(band, p[0], p[1], p[2], ratio, v_s, stroke, rate)
     return 0.0

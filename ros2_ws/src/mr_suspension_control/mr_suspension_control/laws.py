@@ -20,7 +20,8 @@ skyhook            current  yes   yes    on_current_A
 fuzzy              force    yes   yes    k_a, k_v, k_u, skyhook_damping_N_s_per_m
 fuzzy_full_range   force    yes   yes    the same; output sets whose ZE means no added force
 clipped_optimal    current  no    no     skyhook_damping_N_s_per_m (needs the true z: simulation)
-band_skyhook       force    yes   yes    skyhook_damping_N_s_per_m, groundhook_damping_N_s_per_m
+band_skyhook       force    yes   yes    skyhook_damping_N_s_per_m, groundhook_damping_N_s_per_m,
+                                         negative_stiffness_N_per_m
 =================  =======  ====  =====  ==========================================================
 
 ``band_skyhook`` is the project's own law (until 2026-12 called ``ours``;
@@ -184,11 +185,16 @@ LAWS: dict[str, Law] = {law.name: law for law in (
         lambda d, r, dt, **g: ctl.ClippedOptimalController(d, installation_ratio=r, dt_s=dt,
                                                            **g),
         in_node=False),
-    Law('band_skyhook', 'force', 'continuous sky/groundhook force request held inside the '
-        "damper's quasi-static band (the project's law)",
+    Law('band_skyhook', 'force', 'continuous sky/groundhook force request less a '
+        "negative-stiffness stroke term, held inside the damper's quasi-static band (the "
+        "project's law)",
         (Gain('skyhook_damping_N_s_per_m', 4000.0, (0.0, 1e6), _SKY, search=(0.0, 30000.0)),
          Gain('groundhook_damping_N_s_per_m', 0.0, (0.0, 1e6),
-              'groundhook damping c_gnd (N s/m)', search=(0.0, 6000.0))),
+              'groundhook damping c_gnd (N s/m)', search=(0.0, 6000.0)),
+         Gain('negative_stiffness_N_per_m', 0.0, (0.0, 1e6),
+              'negative stiffness k_neg: k_neg x taken off the request, cancelling part of '
+              'the spring force (N/m at the damper; 0: plain sky/groundhook)',
+              search=(0.0, 150000.0))),
         lambda d, r, dt, **g: ctl.BandSkyhookController(d, installation_ratio=r, **g),
         kernel=lk.BAND_SKYHOOK),
 )}

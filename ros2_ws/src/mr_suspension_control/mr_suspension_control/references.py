@@ -43,7 +43,7 @@ from mr_damper_plant.params import QuarterCarParams
 from numba import njit, prange
 import numpy as np
 
-from .fast_loop import accumulate_sample, N_SUMS, write_figures
+from .fast_loop import accumulate_sample, gain_rows, N_SUMS, write_figures
 from .fuzzy import default_surface, FuzzySurface
 from .law_kernels import band_vector, law_output
 from .laws import get_law
@@ -507,9 +507,7 @@ class ExactLoopModel:
         code = entry.kernel
         surface = self.surface if entry.surface is None else entry.surface()
         roads = np.ascontiguousarray(np.atleast_2d(roads), dtype=float)
-        params = np.ascontiguousarray(np.atleast_2d(params), dtype=float)
-        if params.shape[1] == 0:
-            params = np.zeros((roads.shape[0], 1))
+        params = gain_rows(entry, params, roads.shape[0])
         settle = int(round(settle_s / self.dt_s))
         return force_law_batch(code, entry.force, params, roads, settle, self._car, self._table,
                                float(self.damper.current_max_A), self.dt_s, self._band,

@@ -381,7 +381,9 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
                   f'GWO fuzzy: K_a = {entry["gwo"]["k_a"]:.3f}, K_v = {entry["gwo"]["k_v"]:.3f}, '
                   f'K_u = {entry["gwo"]["k_u"]:.3f} (paper: 9.82, 3.11, 1.10). Ours: c_sky = '
                   f'{entry["ours_tuning"]["skyhook_damping_N_s_per_m"]:.0f} N·s/m, c_gnd = '
-                  f'{entry["ours_tuning"]["groundhook_damping_N_s_per_m"]:.0f} N·s/m. '
+                  f'{entry["ours_tuning"]["groundhook_damping_N_s_per_m"]:.0f} N·s/m'
+                  + (f', k_neg = {entry["ours_tuning"]["negative_stiffness_N_per_m"]:.0f} N/m'
+                     if 'negative_stiffness_N_per_m' in entry['ours_tuning'] else '') + '. '
                   'Compiled vs reference loop, relative difference of the GWO fuzzy RMS '
                   'acceleration: ' + ', '.join(
                       f'{r} {v:.1e}' for r, v in entry['fast_loop_relative_difference'].items())

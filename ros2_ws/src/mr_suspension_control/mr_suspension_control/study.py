@@ -50,7 +50,7 @@ from .fast_loop import evaluate, LoopModel
 from .fuzzy import default_surface, full_range_surface
 from .gains import default_gains_path, write_gains_file
 from .gwo import grey_wolf_optimize
-from .laws import make_controller, RECOMMENDED
+from .laws import get_law, make_controller, RECOMMENDED
 from .references import clairvoyant_currents, ExactLoopModel, MpcSettings, run_mpc, with_c0_scale
 from .simulate import NumericalInverse, simulate_closed_loop
 
@@ -77,7 +77,9 @@ REFERENCES = ('causal_mpc', 'clairvoyant')
 HEADLINE_LAW = 'ours'
 METRICS = ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'wk_rms_accel', 'vdv')
 FUZZY_BOUNDS = ((1.0, 1.0, 1.0), (10.0, 10.0, 10.0))
-OURS_BOUNDS = ((0.0, 0.0), (30000.0, 6000.0))
+#: Our law's gains in registry order (c_sky, c_gnd, k_neg) and their GWO search box.
+OURS_GAINS = get_law(HEADLINE_LAW).gain_names
+OURS_BOUNDS = tuple(zip(*(g.search for g in get_law(HEADLINE_LAW).gains)))
 CLIPPED_DAMPING_GRID = (2000.0, 4000.0, 6000.0, 9000.0, 13000.0)
 #: Causal MPC settings tried on the tuning seeds (horizon 40 ms, 11 current levels).
 MPC_GRID = tuple(MpcSettings(40, 11, 1, c, 0, 0.0, 0.0, w)
@@ -278,8 +280,9 @@ def gwo_cell(fitted: dict[str, Any], law: str, restart: int, cfg: StudyConfig
     One GWO run (restart ``restart``) for ``law``: fuzzy, fuzzy_full_range or ours.
 
     Fuzzy: K_a, K_v, K_u in [1, 10], lowest RMS body acceleration (Eq. 12).
-    Ours: sky/groundhook dampings, lowest RMS acceleration with deflection and
-    tyre load held at or below 99.5 % of passive (a penalty outside).
+    Ours: sky/groundhook dampings and negative stiffness (:data:`OURS_GAINS`),
+    lowest RMS acceleration with deflection and tyre load held at or below
+    99.5 % of passive (a penalty outside).
     """
     plant: Plant = fitted['plant']
     model = _loop_model(plant, cfg, full_range=(law == 'fuzzy_full_range'))
@@ -443,8 +446,7 @@ def gains_cell(fitted: dict[str, Any], gwo_runs: dict[str, list[dict[str, Any]]]
         'fuzzy_gwo_full_range': dict(zip(('k_a', 'k_v', 'k_u'), fr)),
         'clipped_optimal': {'skyhook_damping_N_s_per_m': c_clip, 'installation_ratio': ratio,
                             'dt_s': cfg.dt_s},
-        'ours': {'skyhook_damping_N_s_per_m': ours[0], 'groundhook_damping_N_s_per_m': ours[1],
-                 'installation_ratio': ratio},
+        'ours': {**dict(zip(OURS_GAINS, ours)), 'installation_ratio': ratio},
     }
 
 
@@ -707,9 +709,7 @@ def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
                                'history': best['fuzzy_full_range']['history'],
                                'restarts': [r['fitness'] for r in gwos_r[p]['fuzzy_full_range']],
                                'fitness': best['fuzzy_full_range']['fitness']},
-            'ours_tuning': {'skyhook_damping_N_s_per_m': g['ours']['skyhook_damping_N_s_per_m'],
-                            'groundhook_damping_N_s_per_m':
-                                g['ours']['groundhook_damping_N_s_per_m'],
+            'ours_tuning': {**{k: g['ours'][k] for k in OURS_GAINS},
                             'history': best['ours']['history'],
                             'wall_s': sum(r['wall_s'] for r in gwos_r[p]['ours'])},
             'causal_mpc_tuning': tunes_r[p],
@@ -745,8 +745,7 @@ def write_tuned_gains(path: Path, study: dict[str, Any]) -> None:
                 'fuzzy_full_range': {**{k: round(v, 4) for k, v in
                                         g['fuzzy_gwo_full_range'].items()},
                                      'skyhook_damping_N_s_per_m': DEFAULT_SKYHOOK_DAMPING},
-                'band_skyhook': {k: round(g['ours'][k], 2) for k in
-                                 ('skyhook_damping_N_s_per_m', 'groundhook_damping_N_s_per_m')},
+                'band_skyhook': {k: round(g['ours'][k], 2) for k in OURS_GAINS},
             },
         }
     write_gains_file(path, profiles, 'as_printed',

@@ -28,7 +28,10 @@ def setup():
     ('passive', {}),
     ('skyhook', {'on_current_A': 0.6}),
     ('fuzzy', {'k_a': 9.82, 'k_v': 3.11, 'k_u': 1.1, 'skyhook_damping_N_s_per_m': 2000.0}),
-    ('band_skyhook', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0}),
+    ('band_skyhook', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0,
+                      'negative_stiffness_N_per_m': 0.0}),
+    ('band_skyhook', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0,
+                      'negative_stiffness_N_per_m': 50000.0}),
 ])
 def test_compiled_loop_equals_reference_loop(setup, law, gains):
     damper, car, inverse, model, roads = setup
@@ -43,6 +46,13 @@ def test_compiled_loop_equals_reference_loop(setup, law, gains):
     np.testing.assert_allclose(fast[:3], expected, rtol=1e-7)
     settle = int(SETTLE_S / 1e-3)
     np.testing.assert_allclose(fast[3], reference.current[:, settle:].mean(), rtol=1e-6, atol=1e-9)
+
+
+def test_compiled_loop_refuses_a_gain_row_of_the_wrong_length(setup):
+    """A kernel reads its gains by position: a short row would read past its end."""
+    damper, car, inverse, model, roads = setup
+    with pytest.raises(ValueError, match='takes 3 gains per row'):
+        evaluate(model, 'band_skyhook', np.array([[5000.0, 800.0]]), roads, SETTLE_S)
 
 
 def test_each_candidate_runs_on_every_road(setup):

@@ -1,11 +1,14 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """Control laws: the fuzzy surface against scikit-fuzzy, the rules, skyhook quadrants, safety."""
+import math
+
 from mr_damper_plant.damper import BoucWenDamper
 from mr_suspension_control.controllers import (BandSkyhookController, FuzzySkyhookController,
                                                passive_force_estimate, PassiveController,
                                                SkyhookController)
 from mr_suspension_control.fuzzy import default_surface, RULE_TABLE, skfuzzy_output
+from mr_suspension_control.law_kernels import band_request, band_vector
 from mr_suspension_control.laws import make_controller
 import numpy as np
 import pytest
@@ -87,6 +90,55 @@ def test_band_skyhook_stays_inside_the_quasi_static_band(damper):
     np.testing.assert_allclose(request[off], low[off])
 
 
+def test_band_skyhook_without_negative_stiffness_is_the_plain_sky_groundhook(damper):
+    """k_neg = 0 gives, bit for bit, the clipped sky/groundhook request of before."""
+    rng = np.random.default_rng(7)
+    v_s, v_rel, stroke = rng.normal(0, 0.3, (3, 500))
+    stroke *= 0.05
+    r, c_sky, c_gnd = 0.64, 8500.0, 300.0
+    v_w = v_s - v_rel / r
+    low = damper.quasi_static_force(False, stroke, v_rel)
+    high = damper.quasi_static_force(True, stroke, v_rel)
+    plain = np.clip((c_sky * v_s - c_gnd * v_w) / r, np.minimum(low, high),
+                    np.maximum(low, high))
+    law = BandSkyhookController(damper, skyhook_damping_N_s_per_m=c_sky,
+                                groundhook_damping_N_s_per_m=c_gnd, installation_ratio=r)
+    assert law.negative_stiffness_N_per_m == 0.0
+    np.testing.assert_array_equal(law.compute(v_s, stroke, v_rel, 0 * v_s), plain)
+    # The compiled path against the former kernel's arithmetic, written out in Python.
+    band = band_vector(damper)
+
+    def edge(o, x, v):
+        return band[o] * v + band[o + 1] * x + band[o + 2] * math.tanh(v / band[6])
+
+    for a, x, v in zip(v_s, stroke, v_rel):
+        target = (c_sky * a - c_gnd * (a - v / r)) / r
+        lo, hi = edge(0, x, v), edge(3, x, v)
+        assert law.compute_one(a, x, v) == min(max(target, min(lo, hi)), max(lo, hi))
+        assert band_request(band, c_sky, c_gnd, 0.0, r, a, x, v) == law.compute_one(a, x, v)
+
+
+def test_band_skyhook_negative_stiffness_takes_k_x_off_the_request(damper):
+    """Inside the band the request is the sky/groundhook force less k_neg x, then clipped."""
+    rng = np.random.default_rng(8)
+    v_s, v_rel, stroke = rng.normal(0, 0.3, (3, 500))
+    stroke *= 0.05
+    plain = BandSkyhookController(damper, skyhook_damping_N_s_per_m=1e9)
+    stiff = BandSkyhookController(damper, skyhook_damping_N_s_per_m=1e9,
+                                  negative_stiffness_N_per_m=6e4)
+    # Huge c_sky: both sit on a band edge, the same edge, whatever the stroke term.
+    np.testing.assert_array_equal(plain.compute(v_s, stroke, v_rel, 0 * v_s),
+                                  stiff.compute(v_s, stroke, v_rel, 0 * v_s))
+    law = BandSkyhookController(damper, skyhook_damping_N_s_per_m=0.0,
+                                negative_stiffness_N_per_m=6e4)
+    request = law.compute(v_s, stroke, v_rel, 0 * v_s)
+    low = damper.quasi_static_force(False, stroke, v_rel)
+    high = damper.quasi_static_force(True, stroke, v_rel)
+    np.testing.assert_allclose(request, np.clip(-6e4 * stroke, np.minimum(low, high),
+                                                np.maximum(low, high)), rtol=1e-12)
+    assert np.any(request != low)
+
+
 def test_make_controller_knows_every_law_and_refuses_others(damper):
     for law in ('passive', 'skyhook', 'fuzzy', 'clipped_optimal', 'band_skyhook'):
         assert make_controller(law, damper).output in ('current', 'force')
@@ -98,6 +150,8 @@ def test_make_controller_knows_every_law_and_refuses_others(damper):
     ('fuzzy', {'k_a': 4.0, 'k_v': 2.0, 'k_u': 1.7}),
     ('band_skyhook', {'skyhook_damping_N_s_per_m': 7000.0, 'groundhook_damping_N_s_per_m': 900.0,
                       'installation_ratio': 0.64}),
+    ('band_skyhook', {'skyhook_damping_N_s_per_m': 7000.0, 'groundhook_damping_N_s_per_m': 900.0,
+                      'negative_stiffness_N_per_m': 58000.0, 'installation_ratio': 0.64}),
 ])
 def test_compiled_one_sample_path_equals_the_vectorised_law(damper, law, gains):
     controller = make_controller(law, damper, **gains)

@@ -9,7 +9,8 @@ import pytest
 PROFILE = {'speed_m_per_s': 16.0, 'installation_ratio': 0.6, 'laws': {
     'passive': {}, 'skyhook': {'on_current_A': 1.0},
     'fuzzy': {'k_a': 2.0, 'k_v': 3.0, 'k_u': 4.0, 'skyhook_damping_N_s_per_m': 2000.0},
-    'ours': {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 10.0}}}
+    'ours': {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 10.0,
+             'negative_stiffness_N_per_m': 20000.0}}}
 
 
 def test_round_trip(tmp_path):

@@ -22,6 +22,7 @@ def test_node_parameters_derive_from_the_registry():
     expected = {f'{name}.{g.name}' for name in laws.NODE_LAWS for g in laws.LAWS[name].gains}
     assert expected <= names
     assert 'fuzzy.k_a' in names and 'band_skyhook.groundhook_damping_N_s_per_m' in names
+    assert 'band_skyhook.negative_stiffness_N_per_m' in names
 
 
 def test_each_entry_builds_its_law_with_defaults_and_refuses_unknown_gains():
@@ -87,6 +88,41 @@ def test_gains_change_on_a_running_controller_at_a_sample_boundary():
         assert not fixed.successful and 'read-only' in fixed.reason.lower()
         high = node.set_parameters([Parameter('skyhook.on_current_A', value=5.0)])[0]
         assert not high.successful and 'I_max' in high.reason
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def test_node_runs_band_skyhook_with_its_negative_stiffness():
+    """The controller node's answer is the registry law's one-sample request, k_neg included."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from mr_common import wire
+    from mr_suspension_control.controller_node import ControllerNode
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(__import__('os').environ['ROS_DOMAIN_ID']))
+    try:
+        node = ControllerNode(context=ctx, parameter_overrides=[
+            Parameter('law', value='band_skyhook'), Parameter('installation_ratio', value=1.0),
+            Parameter('band_skyhook.skyhook_damping_N_s_per_m', value=3000.0),
+            Parameter('band_skyhook.groundhook_damping_N_s_per_m', value=0.0),
+            Parameter('band_skyhook.negative_stiffness_N_per_m', value=0.0)])
+        # Body 0.2 m/s, stroke 10 mm, rate 0.1 m/s: the skyhook's 600 N lies inside the
+        # damper's band there (about 442-724 N), and so does 600 N - 10 kN/m x 10 mm.
+        sample = {'v': 0.2, 's': (0.01, 0.1, 500.0)}
+        plain = wire.decode_wrench_force_z(node._answer(1, sample))[1]
+        assert plain == pytest.approx(600.0, rel=1e-12)
+        assert node.set_parameters([Parameter('band_skyhook.negative_stiffness_N_per_m',
+                                              value=10000.0)])[0].successful
+        stiff = wire.decode_wrench_force_z(node._answer(2, sample))[1]
+        assert node.gains['negative_stiffness_N_per_m'] == 10000.0
+        expected = laws.make_controller('band_skyhook', node._damper, installation_ratio=1.0,
+                                        **node.gains)
+        assert stiff == expected.compute_one(0.2, 0.01, 0.1)
+        assert stiff == pytest.approx(500.0, rel=1e-12)
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=ctx)

@@ -20,8 +20,9 @@ for RMS body acceleration, deflection and tyre load.
 Usage::
 
     . scripts/env.sh
-    python scripts/law_harness.py --law band_skyhook --gains 8491.05,0 --profile paper_calibrated
-    python scripts/law_harness.py --law band_skyhook --profile paper_calibrated  # study gains
+    python scripts/law_harness.py --profile paper_calibrated   # study's and shipped gains
+    python scripts/law_harness.py --law band_skyhook --gains 7033.82,17.65,57518.93 \
+        --profile paper_calibrated_c0
 """
 from __future__ import annotations
 
@@ -83,7 +84,7 @@ class Harness:
         return self.model.run(get_law(law).name, params, roads, self.cfg.settle_s)[:, :3]
 
     def reduction(self, figures: np.ndarray, road: str) -> np.ndarray:
-        """Paired mean reduction (%) vs passive of (accel, deflection, tyre load)."""
+        """Return the paired mean reductions in % against passive (accel, deflection, tyre)."""
         return np.mean(100.0 * (1.0 - figures / self.passive[road]), axis=0)
 
     def law(self, law: str, gains: np.ndarray) -> dict[str, np.ndarray]:
@@ -124,22 +125,38 @@ def table(rows: dict[str, dict[str, np.ndarray]], mpc: dict[str, np.ndarray]) ->
     return '\n'.join(lines)
 
 
+def study_gains(entry: dict) -> np.ndarray:
+    """Return the study's band_skyhook gains of a profile (registry defaults for missing)."""
+    law = get_law('band_skyhook')
+    return law.gain_vector({**law.defaults(), **{k: v for k, v in entry['gains']['ours'].items()
+                                                 if k in law.gain_names}})
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--profile', default='paper_calibrated')
     parser.add_argument('--law', default='band_skyhook')
     parser.add_argument('--gains', default=None,
-                        help="comma-separated gains in registry order (default: the study's "
-                             'tuned gains of band_skyhook)')
+                        help='comma-separated gains in registry order (default: band_skyhook '
+                             "at the study's gains of results/study.json and at the shipped "
+                             'gains of config/tuned_gains.yaml where it has the profile)')
     args = parser.parse_args(argv)
     h = Harness(args.profile)
-    if args.gains is None:
-        g = h.entry['gains']['ours']
-        gains = np.array([g['skyhook_damping_N_s_per_m'], g['groundhook_damping_N_s_per_m']])
+    if args.gains is not None:
+        candidates = {args.law: (args.law, np.array([float(v) for v in args.gains.split(',')]))}
     else:
-        gains = np.array([float(v) for v in args.gains.split(',')])
-    print(f'{args.profile}: {args.law} {gains.tolist()}')
-    print(table({args.law: h.law(args.law, gains)}, h.mpc()))
+        from mr_suspension_control.gains import load_gains_file
+        law = get_law('band_skyhook')
+        candidates = {'band_skyhook (study.json)': (law.name, study_gains(h.entry))}
+        shipped = load_gains_file()['profiles'].get(args.profile)
+        if shipped is not None:
+            candidates['band_skyhook (tuned_gains)'] = (
+                law.name, law.gain_vector(shipped['laws'][law.name]))
+    rows = {}
+    for label, (law, gains) in candidates.items():
+        print(f'{args.profile}: {label}: {law} {gains.tolist()}')
+        rows[label] = h.law(law, gains)
+    print(table(rows, h.mpc()))
     return 0
 
 

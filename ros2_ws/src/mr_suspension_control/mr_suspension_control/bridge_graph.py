@@ -85,71 +85,42 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     """
     from mr_common import topics as t
 
-    from .run_graph import _stop, _tail, graph_env, node_command
+    from .processes import NodeProcesses
+    from .run_graph import graph_env, node_command
     params = node_parameters(cfg)
     params.pop('plant_node')
     if 'recorder_node' in params:
         params['recorder_node']['topics'] = ([topic.name for topic in t.TOPICS]
                                              + [topic.name for topic in t.SENSOR_TOPICS])
-    env = graph_env(domain_id)
-    log_dir.mkdir(parents=True, exist_ok=True)
     link = log_dir / f'{cfg.law}_ecu_slcan'
     truth = log_dir / f'{cfg.law}_truth.npz'
-    for stale in (link, truth):
-        if stale.is_symlink() or stale.exists():
-            stale.unlink()
-    procs: dict[str, subprocess.Popen] = {}
-    logs: dict[str, Path] = {}
-
-    def start(name: str, cmd: list[str]) -> None:
-        logs[name] = log_dir / f'{cfg.law}_{name}.log'
-        with open(logs[name], 'w') as out:
-            procs[name] = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
-
-    try:
+    with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:
+        for stale in (link, truth):
+            if stale.is_symlink() or stale.exists():
+                stale.unlink()
         for node in ('recorder_node', 'controller_node', 'inverse_node'):
             if node in params:
-                start(node, node_command(node, params[node]))
-        start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed))
+                procs.start(node, node_command(node, params[node]))
+        ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed))
         deadline = time.monotonic() + 30.0
         while not link.is_symlink():
-            if procs['virtual_ecu'].poll() is not None or time.monotonic() > deadline:
+            if ecu.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError('virtual_ecu did not announce its device:\n'
-                                   + _tail(logs['virtual_ecu']))
+                                   + procs.tail('virtual_ecu'))
             time.sleep(0.05)
-        start('bridge_node', node_command('bridge_node', bridge_parameters(cfg, link)))
+        procs.start('bridge_node', node_command('bridge_node', bridge_parameters(cfg, link)))
         drive = subprocess.run(node_command('lifecycle_drive', {})[:1]
                                + ['/bridge_node', 'configure', 'activate', '--timeout', '90'],
-                               env=env, capture_output=True, text=True, timeout=200)
+                               env=procs.env, capture_output=True, text=True, timeout=200)
         if drive.returncode != 0:
             raise RuntimeError(f'lifecycle_drive: {drive.stderr.strip()}\n'
-                               + _tail(logs['bridge_node']))
-        deadline = time.monotonic() + timeout_s
-        waited = ['bridge_node'] + (['recorder_node'] if 'recorder_node' in procs else [])
-        while any(procs[n].poll() is None for n in waited):
-            for node, proc in procs.items():
-                code = proc.poll()
-                if code is not None and (code != 0 or node not in waited):
-                    raise RuntimeError(f'{node} exited with status {code}:\n{_tail(logs[node])}')
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'timed out after {timeout_s:g} s; bridge log:\n'
-                                   f'{_tail(logs["bridge_node"])}')
-            time.sleep(0.05)
-        codes = {}
-        for node in ('controller_node', 'inverse_node', 'virtual_ecu'):
-            if node in procs:
-                codes[node] = _stop(procs[node], 10.0)
-        for node in waited:
-            codes[node] = procs[node].returncode
-        bad = {n: code for n, code in codes.items() if code != 0}
-        if bad:
-            raise RuntimeError('processes failed: ' + ', '.join(
-                f'{n} (status {code}):\n{_tail(logs[n])}' for n, code in bad.items()))
-        return {'codes': codes, 'truth': truth, 'logs': logs}
-    finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                _stop(proc, 5.0)
+                               + procs.tail('bridge_node'))
+        waited = ['bridge_node', 'recorder_node']
+        procs.wait(waited, timeout_s)
+        codes = procs.stop(('controller_node', 'inverse_node', 'virtual_ecu'))
+        codes.update({n: procs.procs[n].returncode for n in waited if n in procs.procs})
+        procs.check(codes)
+        return {'codes': codes, 'truth': truth, 'logs': procs.logs}
 
 
 def _rms(x: np.ndarray) -> float:

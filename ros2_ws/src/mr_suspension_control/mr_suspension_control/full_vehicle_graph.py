@@ -290,9 +290,8 @@ def run_full_vehicle_separate(cfg: FullVehicleConfig, domain_id: int, log_dir: P
     :class:`FullVehicleGraphError` with its last line (the recording removed); any other
     failure raises RuntimeError with the log's tail.
     """
-    import subprocess
-
-    from .run_graph import _die_with_parent, _stop, _tail, graph_env, node_command
+    from .processes import NodeProcesses
+    from .run_graph import graph_env, node_command
     stats = log_dir / f'{cfg.law}_plant_stats.json'
     from dataclasses import replace
     # The recorder starts after the corner nodes, just before the plant, and the plant
@@ -301,59 +300,28 @@ def run_full_vehicle_separate(cfg: FullVehicleConfig, domain_id: int, log_dir: P
     # under load), so that corner's commands were not recorded.
     specs = full_vehicle_nodes(replace(cfg, settle_s=max(cfg.settle_s, SEPARATE_SETTLE_S)))
     specs.sort(key=lambda spec: {'recorder_node': 1, 'full_vehicle_node': 2}.get(spec[0], 0))
-    env = graph_env(domain_id)
-    log_dir.mkdir(parents=True, exist_ok=True)
-    procs: dict[str, subprocess.Popen] = {}
-    logs: dict[str, Path] = {}
-    try:
+    with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:
         for name, namespace, params in specs:
             if name == 'full_vehicle_node':
                 # the graph's own log folder (run_graph checked --out): a rerun replaces it
                 params = {**params, 'stats_file': str(stats), 'overwrite': True}
-            key = f'{namespace}/{name}' if namespace else name
-            logs[key] = log_dir / f'{cfg.law}_{key.replace("/", "_")}.log'
             cmd = node_command(name, params)
             if namespace:
                 cmd[2:2] = ['-r', f'__ns:=/{namespace}']
-            with open(logs[key], 'w') as out:
-                procs[key] = subprocess.Popen(cmd, env=env, stdout=out,
-                                              stderr=subprocess.STDOUT,
-                                              preexec_fn=_die_with_parent)
-        waited = ['full_vehicle_node'] + (['recorder_node'] if 'recorder_node' in procs else [])
-        deadline = time.monotonic() + timeout_s
-        while any(procs[n].poll() is None for n in waited):
-            plant_code = procs['full_vehicle_node'].poll()
-            if plant_code == 2:
-                break
-            for key, proc in procs.items():
-                code = proc.poll()
-                if code is not None and (code != 0 or key not in waited):
-                    raise RuntimeError(f'{key} exited with status {code}:\n{_tail(logs[key])}')
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'timed out after {timeout_s:g} s; plant log:\n'
-                                   f'{_tail(logs["full_vehicle_node"])}')
-            time.sleep(0.05)
-        plant_code = procs['full_vehicle_node'].returncode
-        if plant_code == 2:
-            lines = [line for line in _tail(logs['full_vehicle_node'], 5).splitlines()
+            procs.start(f'{namespace}/{name}' if namespace else name, cmd)
+        plant = procs.procs['full_vehicle_node']
+        waited = ['full_vehicle_node', 'recorder_node']
+        procs.wait(waited, timeout_s, until=lambda: plant.poll() == 2)
+        if plant.returncode == 2:
+            lines = [line for line in procs.tail('full_vehicle_node', 5).splitlines()
                      if 'error:' in line]
-            for proc in procs.values():
-                _stop(proc, 10.0)
+            procs.stop()
             _discard(cfg.record)
             message = lines[-1].split('error:', 1)[1].strip() if lines else 'exit status 2'
             raise FullVehicleGraphError(message)
-        for key, proc in procs.items():
-            if key not in waited:
-                _stop(proc, 10.0)
-        bad = {k: p.returncode for k, p in procs.items() if k in waited and p.returncode != 0}
-        if bad:
-            raise RuntimeError('processes failed: ' + ', '.join(
-                f'{k} (status {code}):\n{_tail(logs[k])}' for k, code in bad.items()))
+        procs.stop([key for key in procs.procs if key not in waited])
+        procs.check({k: procs.procs[k].returncode for k in waited if k in procs.procs})
         return json.loads(stats.read_text())
-    finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                _stop(proc, 5.0)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -39,7 +39,6 @@ import os
 from pathlib import Path
 import shutil
 import signal
-import subprocess
 import sys
 import time
 from typing import Any
@@ -51,6 +50,7 @@ from . import full_vehicle_run
 from .gains import tuned_defaults
 from .graph import GraphConfig, node_parameters, run_in_process
 from .laws import ALIASES, get_law, NODE_LAWS, RECOMMENDED
+from .processes import NodeProcesses
 
 __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGES']
 
@@ -113,43 +113,12 @@ def _on_stop_signal(signum: int, _frame: Any) -> None:
     raise Stopped(signum)
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
-    """Ask Linux to send SIGTERM to this child when run_graph dies, even by SIGKILL."""
-    import ctypes
-    try:
-        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except OSError:
-        pass  # not Linux: the children then only stop on run_graph's own signals
-
-
 def graph_env(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env
-
-
-def _stop(proc: subprocess.Popen, timeout_s: float) -> int:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            proc.terminate()
-            try:
-                proc.wait(5.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-    return proc.returncode
-
-
-def _tail(path: Path, lines: int = 15) -> str:
-    try:
-        return '\n'.join(path.read_text(errors='replace').splitlines()[-lines:])
-    except OSError:
-        return ''
 
 
 def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: float = 300.0,
@@ -164,46 +133,16 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
     messages under a CPU load instead of aborting).
     """
     params = node_parameters(cfg)
-    env = graph_env(domain_id)
-    log_dir.mkdir(parents=True, exist_ok=True)
-    procs: dict[str, subprocess.Popen] = {}
-    logs: dict[str, Path] = {}
-    try:
+    with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:
         for node in _START_ORDER:
-            if node not in params:
-                continue
-            logs[node] = log_dir / f'{cfg.law}_{node}.log'
-            with open(logs[node], 'w') as out:
-                procs[node] = subprocess.Popen(node_command(node, params[node]), env=env,
-                                               stdout=out, stderr=subprocess.STDOUT,
-                                               preexec_fn=_die_with_parent)
-        deadline = time.monotonic() + timeout_s
-        waited = ['plant_node'] + (['recorder_node'] if 'recorder_node' in procs else [])
-        while any(procs[n].poll() is None for n in waited):
-            for node, proc in procs.items():
-                code = proc.poll()
-                if (code is not None and node not in tolerate
-                        and (code != 0 or node not in waited)):
-                    raise RuntimeError(f'{node} exited with status {code}:\n{_tail(logs[node])}')
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'timed out after {timeout_s:g} s; plant log:\n'
-                                   f'{_tail(logs["plant_node"])}')
-            time.sleep(0.05)
-        codes = {}
-        for node in ('controller_node', 'inverse_node'):
-            if node in procs:
-                codes[node] = _stop(procs[node], 10.0)
-        for node in waited:
-            codes[node] = procs[node].returncode
-        bad = {n: code for n, code in codes.items() if code != 0 and n not in tolerate}
-        if bad:
-            raise RuntimeError('processes failed: ' + ', '.join(
-                f'{n} (status {code}):\n{_tail(logs[n])}' for n, code in bad.items()))
+            if node in params:
+                procs.start(node, node_command(node, params[node]))
+        waited = ['plant_node', 'recorder_node']
+        procs.wait(waited, timeout_s, tolerate)
+        codes = procs.stop(('controller_node', 'inverse_node'))
+        codes.update({n: procs.procs[n].returncode for n in waited if n in procs.procs})
+        procs.check(codes, tolerate)
         return codes
-    finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                _stop(proc, 5.0)
 
 
 def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:

@@ -89,7 +89,17 @@ def _graph(args, out_dir):
                '--gains-profile', args.profile, '--seed', '0', '--sensor-seed', '1000',
                '--out', str(folder), '--force', *extra]  # refreshes its own results
         print(' '.join(cmd[1:]), flush=True)
-        subprocess.run(cmd, check=True)
+        done = subprocess.run(cmd, stderr=subprocess.PIPE, text=True)
+        sys.stderr.write(done.stderr)
+        if done.returncode != 0 and case == 'lockstep':
+            raise SystemExit(f'bench_bridge: the lockstep graph failed:\n{done.stderr[-2000:]}')
+        if done.returncode != 0:
+            # Realtime with SCHED_FIFO on a loaded machine can starve the recorder (normal
+            # priority, off the loop's path) until it loses messages; run_graph then fails
+            # the run. Kept as a figure of this machine, not an abort.
+            lines = [line for line in done.stderr.splitlines() if line.strip()]
+            results[case] = {'failed': lines[-1] if lines else f'exit {done.returncode}'}
+            continue
         results[case] = json.loads((folder / 'summary.json').read_text())
     return results
 
@@ -194,8 +204,9 @@ def main(argv=None):
             'lockstep': {law: {'true': lock[law]['true'], 'bridge': lock[law]['bridge'],
                                'estimator_rms_error': lock[law]['estimator_rms_error']}
                          for law in LAWS},
-            **{key: {law: {'loop': e['loop'], 'true': e.get('true'), 'bridge': e['bridge']}
-                     for law, e in graph[case]['laws'].items()}
+            **{key: ({law: {'loop': e['loop'], 'true': e.get('true'), 'bridge': e['bridge']}
+                      for law, e in graph[case]['laws'].items()} if 'laws' in graph[case]
+                     else graph[case])
                for key, case in (('realtime_1khz', 'realtime'),
                                  ('realtime_1khz_rt', 'realtime_rt'))}}
     args.out.mkdir(parents=True, exist_ok=True)

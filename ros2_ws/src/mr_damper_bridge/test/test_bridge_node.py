@@ -214,3 +214,28 @@ def test_bridge_killed_the_ecu_falls_back_within_its_watchdog(tmp_path):
         node.destroy_node()
         executor.shutdown()
         rclpy.try_shutdown(context=context)
+
+
+def test_virtual_ecu_checks_its_realtime_options(tmp_path):
+    import subprocess
+    bad = subprocess.run([sys.executable, '-m', 'mr_damper_bridge.virtual_ecu',
+                          '--realtime-priority', '99', '--link', str(tmp_path / 'ecu')],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2
+    lines = bad.stderr.strip().splitlines()
+    assert len(lines) == 1 and "option 'realtime_priority'" in lines[0] and '98' in lines[0]
+    assert not (tmp_path / 'ecu').exists()
+    # Allowed values: applied, or one warning each where the OS refuses; the ECU runs on.
+    link = tmp_path / 'ecu_rt'
+    proc = subprocess.Popen([sys.executable, '-m', 'mr_damper_bridge.virtual_ecu',
+                             '--duration', '1', '--realtime-priority', '10', '--lock-memory',
+                             '--link', str(link)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        wait_for(link)
+        assert proc.poll() is None
+    finally:
+        kill(proc, signal.SIGTERM)
+    err = proc.stderr.read()
+    assert all('warning' in line for line in err.splitlines() if 'realtime' in line
+               or 'lock_memory' in line), err

@@ -101,7 +101,13 @@ def test_separate_processes_lockstep_and_realtime(tmp_path, ros_env, procs):  # 
     while 'realtime at' not in (tmp_path / 'plant_rt.log').read_text():
         assert plant.poll() is None and time.monotonic() < deadline
         time.sleep(0.1)
-    time.sleep(2.0)  # the loop runs and the recorders get a few chunks
+    # The loop runs and the recorders get a few chunks. Under load a recorder can match the
+    # plant's writers seconds after the plant saw it, so wait for data rather than a fixed time.
+    deadline = time.monotonic() + 60
+    while not (kill.is_file() and kill.stat().st_size > 32 * 1024):
+        assert plant.poll() is None and time.monotonic() < deadline, 'no chunk in 60 s'
+        time.sleep(0.1)
+    time.sleep(1.0)
     rec_kill.send_signal(signal.SIGKILL)
     rec_kill.wait(10)
     plant.send_signal(signal.SIGINT)

@@ -402,8 +402,9 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
               'A-E and its closed-loop loss against an exact inverse are measured by '
               '`train_inverse` (`mr_inverse_model/weights/report.json`, `train_inverse --out '
               'DIR --evaluate-only` on a copy of the shipped weights), not here. The Pareto '
-              'front of the tunable laws and a law of the project that reaches the causal '
-              'reference (issue 14, item 2) are not part of this run.', '']
+              "front of the project's law over its sky and groundhook gains comes from "
+              '`python -m mr_suspension_control.pareto` (`pareto.json`), not from this run.',
+              '']
     lines += ['## Figures', '', '![GWO convergence](figures/gwo_convergence.png)', '',
               '![fuzzy surfaces](figures/fuzzy_surface.png)', '',
               '![reductions](figures/reductions.png)', '']
@@ -418,6 +419,11 @@ def _account(study: dict[str, Any]) -> list[str]:
     if printed is None or calibrated is None:
         return []
     red = _red
+
+    def share(entry: dict[str, Any], road: str) -> float:
+        """Our law's acceleration reduction as a percentage of the causal MPC's."""
+        return 100.0 * red(entry, road, 'ours') / red(entry, road, 'causal_mpc')
+
     diag = calibrated['fuzzy_diagnostics']
     best_causal = max(red(calibrated, 'iso8608_C', c)
                       for c in ('causal_mpc', 'ours', 'clipped_optimal'))
@@ -454,13 +460,16 @@ def _account(study: dict[str, Any]) -> list[str]:
              f'{red(calibrated, "iso8608_C", "fuzzy_gwo"):+.1f} %; repaired and tuned, '
              f'{red(calibrated, "iso8608_C", "fuzzy_gwo_full_range"):+.1f} %.',
              '',
-             "4. **Ours.** A continuous sky/groundhook force request held inside the damper's "
-             'quasi-static band, through the same inverse, tuned by the same GWO with '
-             'deflection and tyre load held at passive or better: '
+             '4. **Ours.** A continuous sky/groundhook force request less a negative '
+             'stiffness on the stroke, (c_sky V_s - c_gnd V_w) / r - k_neg x, held inside '
+             "the damper's quasi-static band, through the same inverse, tuned by the same GWO "
+             'with deflection and tyre load held at passive or better: '
              f'{red(calibrated, "iso8608_C", "ours"):+.1f} % (calibrated, class C; causal MPC '
-             f'{red(calibrated, "iso8608_C", "causal_mpc"):+.1f} %), '
+             f'{red(calibrated, "iso8608_C", "causal_mpc"):+.1f} %, so '
+             f'{share(calibrated, "iso8608_C"):.1f} % of its reduction), '
              f'{red(calibrated, "pothole", "ours"):+.1f} % (fitted pothole; causal MPC '
-             f'{red(calibrated, "pothole", "causal_mpc"):+.1f} %); deflection '
+             f'{red(calibrated, "pothole", "causal_mpc"):+.1f} %, '
+             f'{share(calibrated, "pothole"):.1f} %); deflection '
              f'{red(calibrated, "iso8608_C", "ours", "rms_deflection"):+.1f} % and tyre load '
              f'{red(calibrated, "iso8608_C", "ours", "rms_tire_load"):+.1f} % against passive.',
              '',

@@ -20,9 +20,20 @@ def test_quick_study_writes_the_front_and_a_comfort_setting(tmp_path):
     study = json.loads((tmp_path / 'pareto.json').read_text())
     assert (tmp_path / 'figures' / 'pareto.png').read_bytes()[:4] == b'\x89PNG'
     settings = study['settings']
-    assert len(settings) == 4 and study['front_size'] == sum(s['on_front'] for s in settings)
-    # c_sky = c_gnd = 0 asks for no force: the law is passive (0 A), reductions all 0.
-    zero = next(s for s in settings if not any(s['gains'].values()))
+    assert len(settings) == 5 and study['front_size'] == sum(s['on_front'] for s in settings)
+    assert [s['law'] for s in settings].count('fuzzy') == 1
+    assert set(study['laws']) == {'band_skyhook', 'fuzzy'}
+    for law, entry in study['laws'].items():  # each law's own front lies within its grid
+        mine = [s for s in settings if s['law'] == law]
+        assert entry['front_size'] == sum(s['on_law_front'] for s in mine) >= 1
+    # Every point on the front over all laws is on its own law's front.
+    assert all(s['on_law_front'] for s in settings if s['on_front'])
+    # A fuzzy setting the grid leaves a gain out of takes the profile's value.
+    fuzzy = next(s for s in settings if s['law'] == 'fuzzy')
+    assert set(fuzzy['gains']) == {'k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m'}
+    # c_sky = c_gnd = k_neg = 0 asks for no force: the law is passive (0 A), reductions 0.
+    zero = next(s for s in settings if s['law'] == 'band_skyhook' and not any(
+        s['gains'].values()))
     assert all(abs(v) < 1e-9 for v in zero['reduction_pct'].values()), zero
     comfort = study['comfort_tuned']
     if comfort is not None:  # it respects its own rule: deflection, tyre load no worse

@@ -17,22 +17,40 @@ One definition for every ``run_graph`` form that runs one process per node
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 import signal
 import subprocess
 import time
-from typing import Callable, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 __all__ = ['NodeProcesses', 'stop_process', 'log_tail', 'die_with_parent']
 
 
-def die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
-    """Ask Linux to send SIGTERM to this child when its parent dies, even by SIGKILL."""
+def _load_libc() -> Any:
     import ctypes
     try:
-        ctypes.CDLL('libc.so.6', use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        return ctypes.CDLL('libc.so.6', use_errno=True)
     except OSError:
-        pass  # not Linux: the children then only stop on the runner's own signals
+        return None  # not Linux: the children then only stop on the runner's own signals
+
+
+#: Loaded here, in the parent: a dlopen in the child between fork and exec can deadlock on
+#: the loader's lock when another thread of the parent held it at the fork.
+_LIBC = _load_libc()
+
+
+def die_with_parent(parent_pid: int | None = None) -> None:  # pragma: no cover - in the child
+    """
+    Ask Linux to send SIGTERM to this child when its parent dies, even by SIGKILL.
+
+    Runs between fork and exec. With ``parent_pid``, a parent that died before the request
+    took effect is caught too: the child then ends itself.
+    """
+    if _LIBC is not None:
+        _LIBC.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        if parent_pid is not None and os.getppid() != parent_pid:
+            os.kill(os.getpid(), signal.SIGTERM)
 
 
 def stop_process(proc: subprocess.Popen, timeout_s: float) -> int:
@@ -91,10 +109,11 @@ class NodeProcesses:
     def start(self, key: str, cmd: list[str]) -> subprocess.Popen:
         """Start ``cmd`` as process ``key``, its output in its log file."""
         self.logs[key] = self.log_dir / f'{self.prefix}_{key.replace("/", "_")}.log'
+        parent = os.getpid()
         with open(self.logs[key], 'w') as out:
             self.procs[key] = subprocess.Popen(cmd, env=self.env, stdout=out,
                                                stderr=subprocess.STDOUT,
-                                               preexec_fn=die_with_parent)
+                                               preexec_fn=lambda: die_with_parent(parent))
         return self.procs[key]
 
     def tail(self, key: str, lines: int = 15) -> str:

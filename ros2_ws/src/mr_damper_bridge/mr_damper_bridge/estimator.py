@@ -184,6 +184,7 @@ class CornerEstimator:
         self._p0 = p0
         self._coeffs: dict[float, tuple[float, ...]] = {}
         self._table = kernels.damper_table(damper.params)
+        self._y = np.zeros(self.h.shape[0])  # the compiled step's measurement vector
         self._current_max = float(damper.current_max_A)
         self._lag = (0.0 if cfg.coil_time_constant_s <= 0.0
                      else math.exp(-dt / cfg.coil_time_constant_s))
@@ -211,15 +212,54 @@ class CornerEstimator:
     def reset(self) -> None:
         """At rest at static equilibrium, z = 0, no bias known."""
         self.x = np.zeros(self.N_STATES)
-        self.z = 0.0
-        self.stroke = 0.0
-        self.rate = 0.0
-        self.force = 0.0
+        self._mem = np.zeros(4)  # z, stroke (m), rate (m/s), force (N): the kernel's memory
         self.current = 0.0
         self.started = False
         self.p = self._p0.copy()
-        self._mem = np.zeros(4)
-        self._out = np.zeros(2)
+
+    # The latest estimate's Bouc-Wen state, kept in the compiled step's memory array.
+    @property
+    def z(self) -> float:
+        """Hysteretic variable of the Bouc-Wen model in the latest estimate."""
+        return float(self._mem[0])
+
+    @z.setter
+    def z(self, value: float) -> None:
+        self._mem[0] = value
+
+    @property
+    def stroke(self) -> float:
+        """Latest estimate of the damper travel (m)."""
+        return float(self._mem[1])
+
+    @stroke.setter
+    def stroke(self, value: float) -> None:
+        self._mem[1] = value
+
+    @property
+    def rate(self) -> float:
+        """Latest estimate of the damper's travel speed (m/s)."""
+        return float(self._mem[2])
+
+    @rate.setter
+    def rate(self, value: float) -> None:
+        self._mem[2] = value
+
+    @property
+    def force(self) -> float:
+        """Latest modelled Bouc-Wen damper output (N), without the correction dF."""
+        return float(self._mem[3])
+
+    @force.setter
+    def force(self, value: float) -> None:
+        self._mem[3] = value
+
+    def _advance_current(self, current_A: float) -> None:
+        """Set the coil current over this step: the applied one through the coil's lag."""
+        if self._lag and self.started:
+            self.current = current_A + (self.current - current_A) * self._lag
+        else:
+            self.current = current_A
 
     def _coefficients(self, current: float) -> tuple[float, ...]:
         """(c0, k0, alpha, A, beta, gamma, n) at ``current`` as floats, cached per current."""
@@ -247,20 +287,14 @@ class CornerEstimator:
         The same arguments, arithmetic and result as :meth:`update_reference`,
         to rounding; the bridge calls this one on every sensor frame.
         """
-        if self._lag and self.started:
-            self.current = current_A + (self.current - current_A) * self._lag
-        else:
-            self.current = current_A
-        y = ((body_accel, wheel_accel, stroke) if self.h.shape[0] == 3
-             else (body_accel, wheel_accel, stroke, 0.0))
-        x, mem, out = self.x, self._mem, self._out
-        mem[0], mem[1], mem[2] = self.z, self.stroke, self.rate
+        self._advance_current(current_A)
+        y = self._y  # the anchor's pseudo-measurement, if any, stays 0
+        y[0], y[1], y[2] = body_accel, wheel_accel, stroke
+        x = self.x
         current = self.current if self.current >= 0.0 else 0.0  # NaN -> 0 A, as clamp does
-        update_step(x, self.p, mem, self.started, self._table,
+        update_step(x, self.p, self._mem, self.started, self._table,
                     min(current, self._current_max), self.phi, self.qd, self.gamma, self.h,
-                    self.d, self.rm, self.r, np.array(y), out)
-        self.z, self.stroke, self.rate, self.force = (float(mem[0]), float(mem[1]),
-                                                      float(mem[2]), float(mem[3]))
+                    self.d, self.rm, self.r, y)
         self.started = True
         a_b = body_accel - float(x[5])
         a_w = wheel_accel - float(x[6])
@@ -286,10 +320,7 @@ class CornerEstimator:
         Estimate
 
         """
-        if self._lag and self.started:
-            self.current = current_A + (self.current - current_A) * self._lag
-        else:
-            self.current = current_A
+        self._advance_current(current_A)
         coeffs = self._coefficients(self.current)
         r = self.r
         if self.started:

@@ -10,7 +10,8 @@ innovation covariance inverted by Cholesky (it is symmetric positive
 definite); ``test_estimator.py`` holds the two equal to rounding.
 
 Memory (``mem``, float64, length 4): z (Bouc-Wen hysteretic variable, 1),
-stroke (m), stroke rate (m/s) and damper force (N) of the previous estimate.
+stroke (m), stroke rate (m/s) and damper force (N) of the latest estimate; the
+estimator keeps its own z, stroke, rate and force there.
 """
 from __future__ import annotations
 
@@ -53,8 +54,40 @@ def _cholesky_inverse(s, out):
             out[i, j] = acc
 
 
+@njit(cache=True, inline='always')
+def _mul(a, b, out):
+    """Write a b into ``out``, each element summed over k in order."""
+    for i in range(a.shape[0]):
+        for j in range(b.shape[1]):
+            acc = 0.0
+            for k in range(a.shape[1]):
+                acc += a[i, k] * b[k, j]
+            out[i, j] = acc
+
+
+@njit(cache=True, inline='always')
+def _mul_t(a, b, out):
+    """Write a b^T into ``out``."""
+    for i in range(a.shape[0]):
+        for j in range(b.shape[0]):
+            acc = 0.0
+            for k in range(a.shape[1]):
+                acc += a[i, k] * b[j, k]
+            out[i, j] = acc
+
+
+@njit(cache=True, inline='always')
+def _mul_vec(a, v, out):
+    """Write the product a v into ``out``."""
+    for i in range(a.shape[0]):
+        acc = 0.0
+        for k in range(a.shape[1]):
+            acc += a[i, k] * v[k]
+        out[i] = acc
+
+
 @njit(cache=True)
-def update_step(x, p, mem, started, table, current, phi, qd, gamma, h, d, rm, r, y, out):
+def update_step(x, p, mem, started, table, current, phi, qd, gamma, h, d, rm, r, y):
     """
     One Kalman update of the corner filter plus its Bouc-Wen force (in place).
 
@@ -86,8 +119,6 @@ def update_step(x, p, mem, started, table, current, phi, qd, gamma, h, d, rm, r,
         Installation ratio.
     y : ndarray, shape (m,)
         Measurements: body and wheel acceleration (m/s^2), stroke (m)[, 0 anchor].
-    out : ndarray, shape (2,)
-        Receives the new stroke (m) and stroke rate (m/s) of the estimate.
 
     """
     n = x.shape[0]
@@ -98,11 +129,9 @@ def update_step(x, p, mem, started, table, current, phi, qd, gamma, h, d, rm, r,
     prior = np.empty(n)
     if started:
         force_in = c0 * rate + k0 * stroke + alpha * z
+        _mul_vec(phi, x, prior)
         for i in range(n):
-            acc = 0.0
-            for j in range(n):
-                acc += phi[i, j] * x[j]
-            prior[i] = acc + gamma[i] * force_in
+            prior[i] += gamma[i] * force_in
     else:
         for i in range(n):
             prior[i] = x[i]
@@ -113,76 +142,47 @@ def update_step(x, p, mem, started, table, current, phi, qd, gamma, h, d, rm, r,
                  coeffs[3], coeffs[6])
     force_p = c0 * rate_p + k0 * stroke_p + alpha * z_p
     innovation = np.empty(m)
+    _mul_vec(h, prior, innovation)
     for i in range(m):
-        acc = 0.0
-        for j in range(n):
-            acc += h[i, j] * prior[j]
-        innovation[i] = y[i] - (acc + d[i] * force_p)
+        innovation[i] = y[i] - (innovation[i] + d[i] * force_p)
     pp = np.empty((n, n))
-    if started:
-        tmp = np.empty((n, n))
+    tmp = np.empty((n, n))
+    if started:  # pp = phi p phi^T + qd
+        _mul(phi, p, tmp)
+        _mul_t(tmp, phi, pp)
         for i in range(n):
             for j in range(n):
-                acc = 0.0
-                for k in range(n):
-                    acc += phi[i, k] * p[k, j]
-                tmp[i, j] = acc
-        for i in range(n):
-            for j in range(n):
-                acc = 0.0
-                for k in range(n):
-                    acc += tmp[i, k] * phi[j, k]
-                pp[i, j] = acc + qd[i, j]
+                pp[i, j] += qd[i, j]
     else:
         for i in range(n):
             for j in range(n):
                 pp[i, j] = p[i, j]
     pht = np.empty((n, m))
-    for i in range(n):
-        for j in range(m):
-            acc = 0.0
-            for k in range(n):
-                acc += pp[i, k] * h[j, k]
-            pht[i, j] = acc
-    s = np.empty((m, m))
+    _mul_t(pp, h, pht)
+    s = np.empty((m, m))  # innovation covariance h pp h^T + rm
+    _mul(h, pht, s)
     for i in range(m):
         for j in range(m):
-            acc = 0.0
-            for k in range(n):
-                acc += h[i, k] * pht[k, j]
-            s[i, j] = acc + rm[i, j]
+            s[i, j] += rm[i, j]
     s_inv = np.empty((m, m))
     _cholesky_inverse(s, s_inv)
     gain = np.empty((n, m))
-    for i in range(n):
-        for j in range(m):
-            acc = 0.0
-            for k in range(m):
-                acc += pht[i, k] * s_inv[k, j]
-            gain[i, j] = acc
+    _mul(pht, s_inv, gain)
     hp = np.empty((m, n))
-    for i in range(m):
-        for j in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += h[i, k] * pp[k, j]
-            hp[i, j] = acc
+    _mul(h, pp, hp)
+    _mul(gain, hp, tmp)
     for i in range(n):  # p = pp - gain h pp, then symmetrised
         for j in range(n):
-            acc = 0.0
-            for k in range(m):
-                acc += gain[i, k] * hp[k, j]
-            p[i, j] = pp[i, j] - acc
+            p[i, j] = pp[i, j] - tmp[i, j]
     for i in range(n):
         for j in range(i + 1, n):
             v = 0.5 * (p[i, j] + p[j, i])
             p[i, j] = v
             p[j, i] = v
+    correction = np.empty(n)
+    _mul_vec(gain, innovation, correction)
     for i in range(n):
-        acc = 0.0
-        for k in range(m):
-            acc += gain[i, k] * innovation[k]
-        x[i] = prior[i] + acc
+        x[i] = prior[i] + correction[i]
     new_stroke = r * x[0]
     new_rate = r * (x[2] - x[3])
     mem[0] = z_step(z, new_stroke - (stroke if started else new_stroke), coeffs[5], coeffs[4],
@@ -190,5 +190,3 @@ def update_step(x, p, mem, started, table, current, phi, qd, gamma, h, d, rm, r,
     mem[1] = new_stroke
     mem[2] = new_rate
     mem[3] = c0 * new_rate + k0 * new_stroke + alpha * mem[0]
-    out[0] = new_stroke
-    out[1] = new_rate

@@ -117,10 +117,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
                                + procs.tail('bridge_node'))
         waited = ['bridge_node', 'recorder_node']
         procs.wait(waited, timeout_s)
-        codes = procs.stop(('controller_node', 'inverse_node', 'virtual_ecu'))
-        codes.update({n: procs.procs[n].returncode for n in waited if n in procs.procs})
-        procs.check(codes)
-        return {'codes': codes, 'truth': truth, 'logs': procs.logs}
+        return {'codes': procs.finish(waited), 'truth': truth, 'logs': procs.logs}
 
 
 def _rms(x: np.ndarray) -> float:

@@ -319,8 +319,8 @@ def run_full_vehicle_separate(cfg: FullVehicleConfig, domain_id: int, log_dir: P
             _discard(cfg.record)
             message = lines[-1].split('error:', 1)[1].strip() if lines else 'exit status 2'
             raise FullVehicleGraphError(message)
-        procs.stop([key for key in procs.procs if key not in waited])
-        procs.check({k: procs.procs[k].returncode for k in waited if k in procs.procs})
+        # The corner nodes' own statuses on being stopped are not the run's outcome.
+        procs.finish(waited, tolerate=[key for key in procs.procs if key not in waited])
         return json.loads(stats.read_text())
 
 

@@ -12,8 +12,9 @@ One definition for every ``run_graph`` form that runs one process per node
 * :meth:`NodeProcesses.wait` returns once the awaited processes (the plant,
   the recorder) have ended; any other process that ends meanwhile, or an awaited
   one that fails, raises RuntimeError with the tail of its log;
-* :meth:`NodeProcesses.stop` ends the others with SIGINT (then SIGTERM, then
-  SIGKILL), and leaving the ``with`` block stops whatever still runs.
+* :meth:`NodeProcesses.finish` ends the others with SIGINT (then SIGTERM, then
+  SIGKILL) and checks every exit status; leaving the ``with`` block stops whatever
+  still runs.
 """
 from __future__ import annotations
 
@@ -158,6 +159,19 @@ class NodeProcesses:
         if bad:
             raise RuntimeError('processes failed: ' + ', '.join(
                 f'{k} (status {code}):\n{self.tail(k)}' for k, code in bad.items()))
+
+    def finish(self, waited: Iterable[str], tolerate: Iterable[str] = ()) -> dict[str, int]:
+        """
+        End a run whose ``waited`` processes have ended: stop the others, check every status.
+
+        Returns every process's exit status; raises RuntimeError (see :meth:`check`) for one
+        that failed and is not in ``tolerate``.
+        """
+        waited = list(waited)
+        codes = self.stop([key for key in self.procs if key not in waited])
+        codes.update({key: self.procs[key].returncode for key in waited if key in self.procs})
+        self.check(codes, tolerate)
+        return codes
 
     def close(self) -> None:
         """Stop whatever still runs (5 s each for SIGINT)."""

@@ -139,10 +139,7 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
                 procs.start(node, node_command(node, params[node]))
         waited = ['plant_node', 'recorder_node']
         procs.wait(waited, timeout_s, tolerate)
-        codes = procs.stop(('controller_node', 'inverse_node'))
-        codes.update({n: procs.procs[n].returncode for n in waited if n in procs.procs})
-        procs.check(codes, tolerate)
-        return codes
+        return procs.finish(waited, tolerate)
 
 
 def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:

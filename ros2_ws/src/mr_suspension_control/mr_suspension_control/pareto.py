@@ -30,7 +30,7 @@ import json
 from pathlib import Path
 import sys
 import time
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -103,13 +103,14 @@ def _figures(result: Any, settle_s: float) -> dict[str, np.ndarray]:
     return {key: np.asarray(getattr(m, key), dtype=float) for key in OBJECTIVES}
 
 
-def evaluate_settings(settings: Sequence[dict[str, float]], cfg: ParetoConfig,
-                      law: str | None = None) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+def evaluate_settings(settings_by_law: Mapping[str, Sequence[dict[str, float]]],
+                      cfg: ParetoConfig) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """
-    Run ``law`` with each gain setting; return per-setting results and passive's figures.
+    Run each law with each of its gain settings; return per-setting results and the context.
 
-    Each result holds the gains, the mean figures over the seeds and the mean paired
-    reduction against passive (%) of each of :data:`OBJECTIVES`.
+    Gains a setting leaves out take the gains profile's values. Each result holds the law,
+    its gains, the mean figures over the seeds and the mean paired reduction against
+    passive (%, run once on the same roads) of each of :data:`OBJECTIVES`.
     """
     from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_damper, load_quarter_car
@@ -117,9 +118,8 @@ def evaluate_settings(settings: Sequence[dict[str, float]], cfg: ParetoConfig,
     from mr_inverse_model.runtime import load_inverse
 
     from .gains import tuned_defaults
-    from .laws import get_law, make_controller, RECOMMENDED
+    from .laws import get_law, make_controller
     from .simulate import simulate_closed_loop
-    law = law or RECOMMENDED
     profile = tuned_defaults(None, cfg.profile)
     car = replace(load_quarter_car(), installation_ratio=profile.installation_ratio)
     damper = BoucWenDamper(load_damper())
@@ -133,16 +133,18 @@ def evaluate_settings(settings: Sequence[dict[str, float]], cfg: ParetoConfig,
                                              cfg.dt_s), cfg.settle_s)
 
     passive = run('passive', {})
-    base = {g.name: profile.gain(law, g.name) for g in get_law(law).gains}
     out = []
-    for gains in settings:
-        gains = {**base, **gains}
-        figures = run(law, gains)
-        out.append({'law': law, 'gains': dict(gains),
-                    'figures': {k: float(v.mean()) for k, v in figures.items()},
-                    'reduction_pct': {k: float(np.mean(100.0 * (1.0 - figures[k] / passive[k])))
-                                      for k in OBJECTIVES}})
-    context = {'law': law, 'profile': cfg.profile, 'speed_m_per_s': profile.speed_m_per_s,
+    for law, settings in settings_by_law.items():
+        base = {g.name: profile.gain(law, g.name) for g in get_law(law).gains}
+        for gains in settings:
+            gains = {**base, **gains}
+            figures = run(law, gains)
+            out.append({'law': law, 'gains': dict(gains),
+                        'figures': {k: float(v.mean()) for k, v in figures.items()},
+                        'reduction_pct': {
+                            k: float(np.mean(100.0 * (1.0 - figures[k] / passive[k])))
+                            for k in OBJECTIVES}})
+    context = {'profile': cfg.profile, 'speed_m_per_s': profile.speed_m_per_s,
                'installation_ratio': profile.installation_ratio,
                'passive': {k: float(v.mean()) for k, v in passive.items()}}
     return out, context
@@ -153,11 +155,19 @@ def _safe(result: dict[str, Any]) -> bool:
             and result['reduction_pct']['rms_tire_load'] >= 0.0)
 
 
-def _picks(results: list[dict[str, Any]]) -> dict[str, Any]:
-    """Front size, comfort-tuned and best-RMS settings of ``results``."""
+def _mark_front(results: list[dict[str, Any]], key: str) -> dict[str, Any]:
+    """
+    Set ``result[key]`` (on the front of ``results``); return the front's size and picks.
+
+    The picks: the comfort-tuned setting (largest Wk reduction with deflection and tyre
+    load no worse than passive) and the largest RMS reduction.
+    """
+    front = nondominated(np.array([[r['reduction_pct'][k] for k in OBJECTIVES]
+                                   for r in results]))
+    for result, on_front in zip(results, front):
+        result[key] = bool(on_front)
     safe = [r for r in results if _safe(r)]
-    return {'front_size': int(nondominated(
-                np.array([[r['reduction_pct'][k] for k in OBJECTIVES] for r in results])).sum()),
+    return {'front_size': int(front.sum()),
             'comfort_tuned': (max(safe, key=lambda r: r['reduction_pct']['wk_rms_accel'])
                               if safe else None),
             'best_rms_body_accel': max(results,
@@ -169,27 +179,17 @@ def pareto_study(cfg: ParetoConfig | None = None) -> dict[str, Any]:
     from .laws import RECOMMENDED
     cfg = cfg or ParetoConfig()
     t0 = time.monotonic()
-    results: list[dict[str, Any]] = []
-    per_law: dict[str, Any] = {}
-    context: dict[str, Any] = {}
-    for law, grid in cfg.grids.items():
-        found, context = evaluate_settings(grid_settings(grid), cfg, law)
-        own = nondominated(np.array([[r['reduction_pct'][k] for k in OBJECTIVES]
-                                     for r in found]))
-        for result, on_front in zip(found, own):
-            result['on_law_front'] = bool(on_front)
-        per_law[law] = {'grid': {k: list(v) for k, v in grid.items()}, **_picks(found)}
-        results += found
-    front = nondominated(np.array([[r['reduction_pct'][k] for k in OBJECTIVES]
-                                   for r in results]))
-    for result, on_front in zip(results, front):
-        result['on_front'] = bool(on_front)
-    context = {**context, 'law': RECOMMENDED if RECOMMENDED in cfg.grids else next(iter(
-        cfg.grids))}
-    return {**context, 'road': cfg.road, 'seeds': list(cfg.seeds),
+    results, context = evaluate_settings(
+        {law: grid_settings(grid) for law, grid in cfg.grids.items()}, cfg)
+    per_law = {law: {'grid': {k: list(v) for k, v in grid.items()},
+                     **_mark_front([r for r in results if r['law'] == law], 'on_law_front')}
+               for law, grid in cfg.grids.items()}
+    overall = _mark_front(results, 'on_front')
+    law = RECOMMENDED if RECOMMENDED in cfg.grids else next(iter(cfg.grids))
+    return {**context, 'law': law, 'road': cfg.road, 'seeds': list(cfg.seeds),
             'duration_s': cfg.duration_s, 'settle_s': cfg.settle_s,
             'settings': results, 'objectives': list(OBJECTIVES), 'laws': per_law,
-            **_picks(results), 'wall_s': round(time.monotonic() - t0, 1)}
+            **overall, 'wall_s': round(time.monotonic() - t0, 1)}
 
 
 def _label(entry: dict[str, Any]) -> str:

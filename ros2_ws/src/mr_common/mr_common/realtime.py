@@ -63,17 +63,22 @@ class RealtimeOptions:
         return (self.realtime_priority > 0 or self.lock_memory or bool(self.cpu_affinity)
                 or self.cpu_dma_latency_us >= 0)
 
-    def check(self) -> None:
-        """Raise ValueError (one line naming the option) for a value out of range."""
+    def check(self, kind: str = 'parameter') -> None:
+        """
+        Raise ValueError (one line naming the option) for a value out of range.
+
+        ``kind`` names what the value was given as: a node's ``parameter``, or a
+        command-line ``option``.
+        """
         lo, hi = PRIORITY_RANGE
         if not (self.realtime_priority == 0 or lo <= self.realtime_priority <= hi):
-            raise ValueError(f"parameter 'realtime_priority' = {self.realtime_priority!r} is "
+            raise ValueError(f"{kind} 'realtime_priority' = {self.realtime_priority!r} is "
                              f'not allowed: 0 (off) or in [{lo}, {hi}]')
         if any(c < 0 for c in self.cpu_affinity):
-            raise ValueError(f"parameter 'cpu_affinity' = {list(self.cpu_affinity)!r} is not "
+            raise ValueError(f"{kind} 'cpu_affinity' = {list(self.cpu_affinity)!r} is not "
                              'allowed: core ids >= 0')
         if self.cpu_dma_latency_us < -1:
-            raise ValueError(f"parameter 'cpu_dma_latency_us' = {self.cpu_dma_latency_us!r} "
+            raise ValueError(f"{kind} 'cpu_dma_latency_us' = {self.cpu_dma_latency_us!r} "
                              'is not allowed: -1 (off) or >= 0')
 
 

@@ -159,9 +159,9 @@ def main(argv: list[str] | None = None) -> int:
                                        lock_memory=args.lock_memory,
                                        cpu_dma_latency_us=args.cpu_dma_latency_us)
     try:
-        options.check()
+        options.check('option')
     except ValueError as exc:
-        return _fail(' '.join(str(exc).split()).replace("parameter '", "option '"))
+        return _fail(' '.join(str(exc).split()))
     if not 0.1 <= args.watchdog_ms <= 60000.0:
         return _fail(f'--watchdog-ms {args.watchdog_ms:g} is not allowed: in [0.1, 60000]')
     dt_s = 1.0 / args.rate

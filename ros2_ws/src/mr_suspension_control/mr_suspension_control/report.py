@@ -402,7 +402,7 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
               'A-E and its closed-loop loss against an exact inverse are measured by '
               '`train_inverse` (`mr_inverse_model/weights/report.json`, `train_inverse --out '
               'DIR --evaluate-only` on a copy of the shipped weights), not here. The Pareto '
-              "front of the project's law over its sky and groundhook gains comes from "
+              'front of the tunable laws over grids of their gains comes from '
               '`python -m mr_suspension_control.pareto` (`pareto.json`), not from this run.',
               '']
     lines += ['## Figures', '', '![GWO convergence](figures/gwo_convergence.png)', '',

@@ -212,6 +212,7 @@ class FullVehicleLoop:
         corner runs it, with the gains ``gains[b]`` in registry order). ``details``:
         return (figures, final states (batch, 22), histories (batch, 4, n)) instead.
         """
+        from .fast_loop import gain_rows
         from .fuzzy import default_surface
         from .laws import FUSED_LAWS, get_law
         if law not in FUSED_LAWS and law != 'modal_skyhook':
@@ -221,9 +222,7 @@ class FullVehicleLoop:
         roads = np.ascontiguousarray(roads, dtype=float)
         if roads.ndim == 2:
             roads = roads[None]
-        gains = np.ascontiguousarray(np.atleast_2d(gains), dtype=float)
-        if gains.shape[1] == 0:
-            gains = np.zeros((roads.shape[0], 1))
+        gains = gain_rows(entry, gains, roads.shape[0])
         if gains.shape[0] != roads.shape[0]:
             raise ValueError(f'gains has {gains.shape[0]} rows for {roads.shape[0]} roads')
         if entry.name == 'modal_skyhook':

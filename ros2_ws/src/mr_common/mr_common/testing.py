@@ -14,9 +14,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 import subprocess
+import sys
 
 __all__ = ['configure', 'register_markers', 'clean_shared_memory', 'SESSION_DOMAINS',
-           'LICENSE_HEADER', 'files_without_license_header']
+           'LICENSE_HEADER', 'files_without_license_header', 'flake8_in_fresh_interpreter']
 
 #: The first two lines of every Python file of mrsus (what ament_copyright would check; it is
 #: not on PyPI, so :func:`files_without_license_header` stands in for it).
@@ -67,3 +68,22 @@ def files_without_license_header(package_dir: str | Path) -> list[str]:
         if tuple(line.rstrip() for line in lines[:2]) != LICENSE_HEADER:
             missing.append(str(rel))
     return missing
+
+
+#: ament_flake8 over the current folder, in an interpreter of its own (see below).
+_FLAKE8 = ('from ament_flake8.main import main_with_errors\n'
+           'rc, errors = main_with_errors(argv=[])\n'
+           'raise SystemExit(rc)\n')
+
+
+def flake8_in_fresh_interpreter(package_dir: str | Path) -> tuple[int, str]:
+    """
+    Run the ament flake8 linter over ``package_dir``; return its status and output.
+
+    flake8 forks a pool of checkers. Forked from a test process whose earlier tests left
+    threads (rclpy, bus readers), a checker can deadlock on a lock some thread held at the
+    fork (seen once in CI: the suite hung), so the linter runs in a fresh interpreter.
+    """
+    done = subprocess.run([sys.executable, '-c', _FLAKE8], cwd=Path(package_dir),
+                          capture_output=True, text=True, timeout=600)
+    return done.returncode, done.stdout + done.stderr

@@ -4,7 +4,8 @@
 
 Cases (each prints a row; all go to the JSON file ``--out``), every node in one process on
 one EventsExecutor (:func:`mr_suspension_control.full_vehicle_graph.run_full_vehicle_in_process`),
-no recorder, the class C two-track road:
+the nodes talking over the intra-process bus (``mr_common.intra_process``), no recorder
+unless named, the class C two-track road:
 
 * ``realtime_passive_1khz``: the full-vehicle plant at 1 kHz and one controller node per
   corner (law passive) - the issue's ``realtime_full_vehicle_composed_1khz``;
@@ -15,7 +16,11 @@ no recorder, the class C two-track road:
   busy by two CPU-bound processes at normal priority (``bench_graph.CpuLoad``), realtime
   options off, then on (``bench_graph.RT_OPTIONS``: SCHED_FIFO 50 applied before
   ``rclpy.init``, mlockall, ``/dev/cpu_dma_latency`` 0); ``realtime_modal_1khz_loaded_rt``
-  the modal law so; ``lockstep_passive_rt``: lockstep with the options on (no burners).
+  the modal law so; ``lockstep_passive_rt``: lockstep with the options on (no burners);
+* ``..._dds``: the same case with the bus off (every message through the middleware, as
+  before the bus), so what the bus contributes shows;
+* ``realtime_modal_1khz_recorded``: the modal law with the recorder in the process,
+  recording every topic (``run_graph --vehicle full`` records everything).
 
 Figures per case: ``achieved_rate_hz`` (steps per wall second), ``stale_fraction`` (the
 worst corner's), ``fallback`` (fail-safe steps, all corners), ``rtt_p99_ms`` (the worst
@@ -32,6 +37,7 @@ import os
 from pathlib import Path
 import platform
 import sys
+import tempfile
 import threading
 import time
 
@@ -39,8 +45,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))  # bench_graph's CPU load and realtime options
 CASES = {'realtime_passive_1khz': ('passive', 'realtime'),
          'realtime_modal_1khz': ('modal_skyhook', 'realtime'),
+         'realtime_modal_1khz_dds': ('modal_skyhook', 'realtime'),
+         'realtime_modal_1khz_recorded': ('modal_skyhook', 'realtime'),
          'lockstep_passive': ('passive', 'lockstep'),
+         'lockstep_passive_dds': ('passive', 'lockstep'),
          'lockstep_modal': ('modal_skyhook', 'lockstep'),
+         'lockstep_modal_dds': ('modal_skyhook', 'lockstep'),
          # both cores kept busy by two CPU-bound processes at normal priority; the realtime
          # options (SCHED_FIFO from before rclpy.init) last: they stay with this process
          'realtime_passive_1khz_loaded': ('passive', 'realtime'),
@@ -53,7 +63,8 @@ def _load() -> list[float]:
     return [round(x, 2) for x in os.getloadavg()]
 
 
-def run_case(law: str, mode: str, seconds: float, realtime: dict | None = None) -> dict:
+def run_case(law: str, mode: str, seconds: float, realtime: dict | None = None,
+             intra_process: bool = True, record: str | None = None) -> dict:
     """One composed run; the plant's figures and this process's CPU while the loop ran."""
     from mr_damper_plant.full_vehicle import CORNERS
     from mr_suspension_control.full_vehicle_graph import (FullVehicleConfig,
@@ -80,7 +91,8 @@ def run_case(law: str, mode: str, seconds: float, realtime: dict | None = None) 
         sampler.start()
     cfg = FullVehicleConfig(law=law, mode=mode, duration_s=seconds, seed=0,
                             speed_m_per_s=20.0, command_timeout_ms=20.0, settle_s=0.2,
-                            realtime=dict(realtime or {}))
+                            realtime=dict(realtime or {}), intra_process=intra_process,
+                            record=record)
     report = run_full_vehicle_in_process(cfg, timeout_s=600, nodes_out=nodes)
     stop.set()
     if mode == 'realtime':
@@ -90,7 +102,10 @@ def run_case(law: str, mode: str, seconds: float, realtime: dict | None = None) 
             'fallback': report['fallback'],
             'rtt_p50_ms': max(report[f'{c}.rtt_p50_ms'] for c in CORNERS),
             'rtt_p99_ms': max(report[f'{c}.rtt_p99_ms'] for c in CORNERS),
-            'cpu_cores': cores[0] if cores else None, 'wall_s': report['wall_s']}
+            'cpu_cores': cores[0] if cores else None, 'wall_s': report['wall_s'],
+            'intra_process': intra_process,
+            'recorder': None if record is None else {
+                k: report['recorder'][k] for k in ('received', 'written', 'missing')}}
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -130,15 +145,20 @@ def main(argv: list[str] | None = None) -> dict:
                 figures['cases'][name] = run_case(law, mode, seconds, options)
             figures['cases'][name]['loop_load'] = load.describe()
             figures['cases'][name]['realtime_options'] = options or {}
+        elif name.endswith('_recorded'):
+            with tempfile.TemporaryDirectory() as tmp:
+                figures['cases'][name] = run_case(law, mode, seconds,
+                                                  record=str(Path(tmp) / 'run' / 'run.mcap'))
         else:
-            figures['cases'][name] = run_case(law, mode, seconds)
+            figures['cases'][name] = run_case(law, mode, seconds,
+                                              intra_process=not name.endswith('_dds'))
     figures['machine']['load_end'] = _load()
     print()
-    print(f"{'case':24s} {'rate (Hz | steps/s)':>20s} {'stale %':>8s} {'fallback':>9s} "
+    print(f"{'case':30s} {'rate (Hz | steps/s)':>20s} {'stale %':>8s} {'fallback':>9s} "
           f"{'RTT p99':>8s} {'CPU cores':>9s}")
     for name, f in figures['cases'].items():
         cores = f['cpu_cores']
-        print(f"{name:24s} {f['achieved_rate_hz']:20.0f} {100 * f['stale_fraction']:8.2f} "
+        print(f"{name:30s} {f['achieved_rate_hz']:20.0f} {100 * f['stale_fraction']:8.2f} "
               f"{f['fallback']:9d} {f['rtt_p99_ms']:8.3f} "
               f"{'-' if cores is None else f'{cores:.2f}':>9s}")
     print(f"load average: start {figures['machine']['load_start']}, end "
@@ -151,6 +171,15 @@ def main(argv: list[str] | None = None) -> dict:
     if 'lockstep_passive' in cases:
         goals['lockstep_full_vehicle_composed >= 3000 steps/s'] = (
             cases['lockstep_passive']['achieved_rate_hz'] >= 3000.0)
+    if 'lockstep_modal' in cases:
+        goals['lockstep_full_vehicle_composed modal >= 3000 steps/s'] = (
+            cases['lockstep_modal']['achieved_rate_hz'] >= 3000.0)
+    for name in ('realtime_modal_1khz', 'realtime_modal_1khz_recorded'):
+        if name in cases:
+            goals[f'{name} stale <= 1 %'] = cases[name]['stale_fraction'] <= 0.01
+    if 'realtime_modal_1khz_recorded' in cases:
+        goals['realtime_modal_1khz_recorded nothing missing'] = (
+            cases['realtime_modal_1khz_recorded']['recorder']['missing'] == 0)
     if 'realtime_passive_1khz_loaded_rt' in cases:
         goals['realtime_full_vehicle_composed_1khz_loaded_rt stale <= 1 %'] = (
             cases['realtime_passive_1khz_loaded_rt']['stale_fraction'] <= 0.01)

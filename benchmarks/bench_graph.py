@@ -172,6 +172,7 @@ def in_process(cfg) -> dict:
     window.stop.set()
     out = dict(result.plant)
     out['wall_s'] = result.wall_s
+    out['intra_process'] = result.intra_process is not None
     if cfg.mode == 'realtime':
         window.join(2)
         out['cpu_cores'] = window.cores
@@ -380,6 +381,9 @@ def main(argv=None) -> dict:
         cases['realtime_1proc_1000Hz'] = in_process(replace(rt, loop_rate_hz=1000.0))
         print('lockstep, 1 process ...', flush=True)
         cases['lockstep_1proc'] = in_process(ls)
+        print('lockstep, 1 process, the intra-process bus off (all through DDS) ...',
+              flush=True)
+        cases['lockstep_1proc_dds'] = in_process(replace(ls, intra_process=False))
         print('lockstep, 1 process, with the recorder ...', flush=True)
         cases['lockstep_1proc_recorded'] = in_process(replace(ls, record=str(work / 'ls' / 'ls.mcap')))
         print('lockstep, 1 process, passive law (no inverse; messaging cost only) ...',

@@ -42,7 +42,8 @@ key                              figure
   ``.cpu_cores``                 CPU seconds of the graph's processes per wall second
                                  while the loop ran (1.0 = one core busy)
   ``.fallback``                  fail-safe steps (count)
-``lockstep_inproc_steps_per_s``  lockstep, one process (steps/s)
+``lockstep_inproc_steps_per_s``  lockstep, one process, the nodes on the intra-process bus
+                                 (``mr_common.intra_process``; steps/s)
 ``lockstep_3proc_steps_per_s``   lockstep, three processes (steps/s)
 ``realtime_full_vehicle_composed_1khz``  the full vehicle (7 DOF, four corners) in one
                                  process: plant + a controller node per corner (passive),
@@ -76,7 +77,13 @@ key                              figure
                                  and on: ``realtime_full_vehicle_composed_1khz_loaded``,
                                  ``..._loaded_rt``, ``..._modal_loaded_rt``; lockstep
                                  with the options on:
-                                 ``lockstep_full_vehicle_composed_rt_steps_per_s``
+                                 ``lockstep_full_vehicle_composed_rt_steps_per_s``; the
+                                 intra-process bus off (every message through DDS):
+                                 ``lockstep_inproc_dds_steps_per_s``,
+                                 ``lockstep_full_vehicle_composed{,_modal}_dds_steps_per_s``,
+                                 ``realtime_full_vehicle_composed_1khz_modal_dds``; the modal
+                                 law with the recorder in the process:
+                                 ``realtime_full_vehicle_composed_1khz_modal_recorded``
 ``goals``                        the issue's goals, met or not on the medians
 ===============================  ===========================================================
 
@@ -346,6 +353,9 @@ def main(argv: list[str] | None = None) -> int:
             'lockstep_inproc_passive_steps_per_s': stat(
                 [g['cases']['lockstep_1proc_passive']['achieved_rate_hz'] for g in graph_runs],
                 'steps/s'),
+            'lockstep_inproc_dds_steps_per_s': stat(
+                [g['cases']['lockstep_1proc_dds']['achieved_rate_hz'] for g in graph_runs],
+                'steps/s'),
             'graph_inverse_weights': graph_runs[0].get('inverse'),
         }
     if full_runs:
@@ -376,6 +386,26 @@ def main(argv: list[str] | None = None) -> int:
         figures.setdefault('extra', {})['lockstep_full_vehicle_composed_modal_steps_per_s'] = (
             stat([g['cases']['lockstep_modal']['achieved_rate_hz'] for g in full_runs],
                  'steps/s'))
+        for key, case in (('lockstep_full_vehicle_composed_dds_steps_per_s',
+                           'lockstep_passive_dds'),
+                          ('lockstep_full_vehicle_composed_modal_dds_steps_per_s',
+                           'lockstep_modal_dds')):
+            if all(case in g['cases'] for g in full_runs):
+                figures['extra'][key] = stat(
+                    [g['cases'][case]['achieved_rate_hz'] for g in full_runs], 'steps/s')
+        for key, case in (('realtime_full_vehicle_composed_1khz_modal_dds',
+                           'realtime_modal_1khz_dds'),
+                          ('realtime_full_vehicle_composed_1khz_modal_recorded',
+                           'realtime_modal_1khz_recorded')):
+            if all(case in g['cases'] for g in full_runs):
+                figures['extra'][key] = {
+                    k: stat([g['cases'][case].get(k) for g in full_runs], UNITS[k])
+                    for k in FULL_VEHICLE_KEYS}
+        if all('realtime_modal_1khz_recorded' in g['cases'] for g in full_runs):
+            figures['extra']['realtime_full_vehicle_composed_1khz_modal_recorded'][
+                'recorder_missing'] = stat(
+                    [g['cases']['realtime_modal_1khz_recorded']['recorder']['missing']
+                     for g in full_runs], 'messages')
     if live_runs:
         figures['live_view_1khz_rt'] = {
             variant: {k: stat([g['cases'][case].get(k) for g in live_runs], UNITS[k])
@@ -474,6 +504,15 @@ def _goals(figures: dict) -> dict[str, bool | None]:
         'lockstep_full_vehicle_composed >= 3000 steps/s': check(
             _median(figures, 'lockstep_full_vehicle_composed_steps_per_s'),
             lambda v: v >= 3e3),
+        'lockstep_full_vehicle_composed modal >= 3000 steps/s': check(
+            _median(figures, 'extra', 'lockstep_full_vehicle_composed_modal_steps_per_s'),
+            lambda v: v >= 3e3),
+        'realtime_full_vehicle_composed_1khz modal stale <= 1 %': check(
+            _median(figures, 'extra', 'realtime_full_vehicle_composed_1khz_modal',
+                    'stale_fraction'), lambda v: v <= 0.01),
+        'realtime_full_vehicle_composed_1khz modal, recorded, stale <= 1 %': check(
+            _median(figures, 'extra', 'realtime_full_vehicle_composed_1khz_modal_recorded',
+                    'stale_fraction'), lambda v: v <= 0.01),
         'inverse single call < 20 us': check(
             _median(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
         "recommended law's call + the Elman <= 20 us": check(

@@ -7,26 +7,52 @@ from typing import Any, Callable
 
 from rclpy.qos import QoSProfile
 
+from . import intra_process
 from .topics import publisher_qos
 
 __all__ = ['CountingPublisher']
 
 
 class CountingPublisher:
-    """A publisher that counts what it published (the recorder's 'none lost' check)."""
+    """
+    A publisher that counts what it published (the recorder's 'none lost' check).
 
-    __slots__ = ('publisher', 'count', 'topic_name', '_publish')
+    In a context with an :mod:`~mr_common.intra_process` bus (nodes composed in one
+    process), it joins the bus unless ``intra_process=False``: while no subscriber outside
+    the bus is matched, its messages go straight to the subscriptions on the bus.
+    """
 
-    def __init__(self, node: Any, msg_type: type, topic: str, qos: QoSProfile | None = None
-                 ) -> None:
-        self.publisher = node.create_publisher(msg_type, topic,
-                                               publisher_qos() if qos is None else qos)
+    __slots__ = ('publisher', 'count', 'topic_name', '_publish', 'route')
+
+    def __init__(self, node: Any, msg_type: type, topic: str, qos: QoSProfile | None = None,
+                 intra_process: bool = True) -> None:
+        qos = publisher_qos() if qos is None else qos
+        bus = intra_process_bus_for(node) if intra_process else None
+        if bus is None:
+            self.publisher = node.create_publisher(msg_type, topic, qos)
+            self.route = None
+        else:
+            from rclpy.event_handler import PublisherEventCallbacks
+            holder: list = []
+            self.publisher = node.create_publisher(
+                msg_type, topic, qos,
+                event_callbacks=PublisherEventCallbacks(
+                    matched=lambda status: holder[0].on_matched(status)))
+            self.route = bus.route(node, self.publisher.topic_name, qos)
+            holder.append(self.route)
         self.count = 0
         self.topic_name = self.publisher.topic_name
         self._publish = self.publisher.publish
 
     def publish(self, msg: Any) -> None:
-        self._publish(msg)
+        route = self.route
+        if route is None:
+            self._publish(msg)
+        elif route.external:
+            route.sent_middleware += 1
+            self._publish(msg)
+        else:
+            route.deliver(msg if isinstance(msg, bytes) else _serialize(msg))
         self.count += 1
 
     def raw_sender(self) -> Callable[[bytes], None]:
@@ -40,12 +66,32 @@ class CountingPublisher:
         ``destroy_node``).
         """
         raw = self.publisher.handle.publish_raw
+        route = self.route
+        if route is None:
+            def send(data: bytes) -> None:
+                raw(data)
+                self.count += 1
+            return send
 
-        def send(data: bytes) -> None:
-            raw(data)
+        def send_routed(data: bytes) -> None:
+            if route.external:
+                route.sent_middleware += 1
+                raw(data)
+            else:
+                route.deliver(data)
             self.count += 1
-        return send
+        return send_routed
 
     def wait_for_all_acked(self, timeout_s: float) -> bool:
         from rclpy.duration import Duration
         return self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
+
+
+def intra_process_bus_for(node: Any) -> intra_process.IntraProcessBus | None:
+    """Return the intra-process bus of ``node``'s context, or None."""
+    return intra_process.bus_for(node.context)
+
+
+def _serialize(msg: Any) -> bytes:
+    from rclpy.serialization import serialize_message
+    return serialize_message(msg)

@@ -113,7 +113,10 @@ that joins a moment late still gets the start of a run; the loop's own
 subscriptions are VOLATILE, depth :data:`CONTROL_DEPTH` (they only want the
 newest); the recorder subscribes TRANSIENT_LOCAL, depth
 :data:`RECORD_DEPTH`. ``/clock`` follows the same profile; a best-effort
-``/clock`` subscriber (``use_sim_time``) is compatible with it.
+``/clock`` subscriber (``use_sim_time``) is compatible with it. Nodes composed in
+one process talk over :mod:`mr_common.intra_process` while nobody outside listens:
+a subscriber from another process that joins in the middle of such a run gets
+the samples from the moment it matched, not the history before it.
 """
 from __future__ import annotations
 

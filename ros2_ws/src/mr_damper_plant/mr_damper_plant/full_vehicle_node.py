@@ -39,6 +39,7 @@ from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped
 from mr_common import diagnostics as diag
+from mr_common import intra_process
 from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
@@ -164,10 +165,10 @@ class FullVehicleNode(Node):
         self._send_clock = sender(self._pub_clock) if self.lockstep else None
         self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
         self.malformed = 0
-        self._subs = [self.create_subscription(
-            Vector3Stamped, f'{c}/{t.CURRENT_COMMAND}',
+        self._subs = [intra_process.create_subscription(
+            self, Vector3Stamped, f'{c}/{t.CURRENT_COMMAND}',
             wire.guarded(lambda data, i=i: self._on_command(i, data), self._malformed),
-            t.control_qos(), raw=True)
+            t.control_qos())
             for i, c in enumerate(CORNERS)]
         self._refusals = diag.Refusals(self.get_logger())
         steady = Clock(clock_type=ClockType.STEADY_TIME)

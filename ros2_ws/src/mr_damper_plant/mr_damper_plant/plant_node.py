@@ -45,6 +45,7 @@ Loop statistics go to ``diagnostics`` (see the contract) every
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 import sys
 import time
@@ -52,6 +53,7 @@ from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped
 from mr_common import diagnostics as diag
+from mr_common import intra_process
 from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
@@ -59,7 +61,6 @@ from mr_common import wire
 from mr_common.publisher_guard import PublisherGuard
 from mr_common.publishing import CountingPublisher
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
-import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -202,13 +203,19 @@ class PlantNode(Node):
         self._pub_acc = self._pubs[t.BODY_ACCELERATION]
         self._pub_load = self._pubs[t.WHEEL_LOAD]
         self.raw_codec = wire.raw_codec_ok()
+        # The loop publishes through raw senders (half the cost of publish(); bytes only).
+        self._send_vel, self._send_state, self._send_acc, self._send_load = (
+            (pub.raw_sender() if self.raw_codec else pub.publish)
+            for pub in (self._pub_vel, self._pub_state, self._pub_acc, self._pub_load))
+        self._measured: Any = None  # the measurement of the state the last step reached
         self._m_vel: Any = None    # the last sample's body/velocity and damper/state, as sent
         self._m_state: Any = None
         self.malformed = 0
-        self._sub = self.create_subscription(
-            Vector3Stamped, t.CURRENT_COMMAND, wire.guarded(self._on_command, self._malformed),
-            t.control_qos(), raw=True)
-        self.guard = PublisherGuard(self, {self._sub.topic_name: p['max_command_publishers']})
+        self._sub = intra_process.create_subscription(
+            self, Vector3Stamped, t.CURRENT_COMMAND,
+            wire.guarded(self._on_command, self._malformed), t.control_qos())
+        self._command_topic = self._sub.topic_name  # a property that takes the handle's lock
+        self.guard = PublisherGuard(self, {self._command_topic: p['max_command_publishers']})
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._phase = _WAITING
         self._created_ns = time.monotonic_ns()
@@ -289,15 +296,18 @@ class PlantNode(Node):
 
     # -- the loop --------------------------------------------------------------------------
     def _publish_sample(self, stamp: int) -> None:
-        m = self.car.measure_one()
+        m = self._measured
+        if m is None:
+            m = self.car.measure_one()
+        self._measured = None
         self._m_vel = wire.encode_twist_linear_z(stamp, m.body_velocity)
         self._m_state = wire.encode_vector3_stamped(stamp, m.stroke, m.stroke_rate,
                                                     m.damper_force)
         self._last_stamp = stamp
-        self._pub_vel.publish(self._m_vel)
-        self._pub_state.publish(self._m_state)
-        self._pub_acc.publish(wire.encode_accel_linear_z(stamp, m.body_acceleration))
-        self._pub_load.publish(wire.encode_wrench_force_z(stamp, m.tire_load))
+        self._send_vel(self._m_vel)
+        self._send_state(self._m_state)
+        self._send_acc(wire.encode_accel_linear_z(stamp, m.body_acceleration))
+        self._send_load(wire.encode_wrench_force_z(stamp, m.tire_load))
 
     def _publish_clock(self, stamp: int) -> None:
         if self._pub_clock is not None:
@@ -308,7 +318,11 @@ class PlantNode(Node):
         self.car.step_one(current, self._road[k], self._road[k + 1])
         self._k = k + 1
         self.stats.stepped(time.monotonic_ns())
-        if not np.isfinite(self.car.state).all():
+        # The sample the step's publication sends; every state entry enters one of its
+        # fields (deflection x_b - x_w, tyre load k_t (x_w - x_r)), so a non-finite state
+        # shows in their sum. Cheaper than np.isfinite(state).all() per step.
+        m = self._measured = self.car.measure_one()
+        if not math.isfinite(sum(m)):
             self._diverged(k + 1)
 
     def _diverged(self, step: int) -> None:
@@ -333,7 +347,7 @@ class PlantNode(Node):
             return
         current = min(current, self.current_max_A)
         now = time.monotonic_ns()
-        if self.guard.refuses(self._sub.topic_name):
+        if self.guard.refuses(self._command_topic):
             # Hijacked: no command is applied. Lockstep steps on with the fail-safe current
             # (counted a fallback), realtime holds it (RealtimeHold.blocked).
             if self.lockstep and self._phase == _RUNNING and self.gate.offer(stamp, now):

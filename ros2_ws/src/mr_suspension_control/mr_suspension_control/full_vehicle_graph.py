@@ -69,6 +69,8 @@ class FullVehicleConfig:
     realtime: dict[str, Any] = field(default_factory=dict)
     plant_extra: dict[str, Any] = field(default_factory=dict)
     run_metadata: dict[str, Any] = field(default_factory=dict)
+    #: composed form: nodes of the process talk over mr_common.intra_process (False: DDS only)
+    intra_process: bool = True
 
 
 def full_vehicle_nodes(cfg: FullVehicleConfig) -> list[tuple[str, str, dict[str, Any]]]:
@@ -174,6 +176,7 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
     (default: the inverse node loads its weights). With a recorder the report has
     ``recorder`` (its counts). ``nodes_out`` receives the node objects.
     """
+    from mr_common import intra_process
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -203,6 +206,7 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
     nodes: list[Any] = []
     executor = None
     recorder = plant = None
+    bus = intra_process.enable(context) if cfg.intra_process else None
     t0 = time.monotonic()
     try:
         for name, namespace, params in specs:
@@ -235,6 +239,7 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
         plant.finish()
         report = plant.report()
         report['wall_s'] = time.monotonic() - t0
+        report['intra_process'] = None if bus is None else bus.stats()
         report['state'] = plant.car.state[:, 0].tolist()
         if recorder is not None:
             recorder.finish()
@@ -248,6 +253,8 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
                 _discard(cfg.record)
         raise
     finally:
+        if bus is not None:
+            bus.close()
         for node in nodes:
             node.destroy_node()
         if executor is not None:

@@ -148,6 +148,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             full_vehicle_yaml=args.full_vehicle_yaml, corners=corners,
             gains_profile=args.gains_profile, weights=args.weights, record=str(path),
             start_timeout_s=args.start_timeout, realtime=realtime, overwrite=args.force,
+            intra_process=args.intra_process,
             run_metadata={'gains': defaults.source, 'road': args.road})
         t0 = time.monotonic()
         try:
@@ -167,6 +168,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     meta = {'vehicle': 'full', 'mode': args.mode, 'loop_rate_hz': args.rate,
             'duration_s': args.duration, 'road': args.road, 'seed': args.seed,
             'speed_m_per_s': speed, 'processes': 'composed' if args.composed else 'separate',
+            'intra_process': bool(args.composed and args.intra_process),
             'full_vehicle_yaml': args.full_vehicle_yaml or 'shipped full_vehicle.yaml',
             'corners': list(CORNERS), 'gains': defaults.source, 'ros_domain_id': domain,
             'realtime_options': realtime}

@@ -57,6 +57,8 @@ class GraphConfig:
     #: realtime options (mr_common.runner.REALTIME_PARAMS) of the loop nodes, not the recorder
     realtime: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)  #: node -> params
+    #: composed form: nodes of the process talk over mr_common.intra_process (False: DDS only)
+    intra_process: bool = True
 
     @property
     def force_law(self) -> bool:
@@ -173,6 +175,8 @@ class GraphResult:
     published: dict[str, int]       #: messages published per resolved topic, all nodes
     wall_s: float
     record: str | None = None
+    #: messages delivered on the intra-process bus / sent through DDS per topic (None: off)
+    intra_process: dict[str, Any] | None = None
 
 
 def _overrides(params: dict[str, Any]) -> list[Any]:
@@ -189,6 +193,7 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
     shipped weights. ``nodes_out``, if given, receives the node objects
     (destroyed on return; their counters stay readable).
     """
+    from mr_common import intra_process
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -209,6 +214,7 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
     rclpy.init(context=context, **kwargs)
     nodes: dict[str, Any] = {}
     executor = None
+    bus = intra_process.enable(context) if cfg.intra_process else None
     t0 = time.monotonic()
     try:
         def make(name: str, cls: type, **extra: Any) -> Any:
@@ -247,8 +253,11 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
         return GraphResult(config=cfg, plant=plant.report(), controller=controller.report(),
                            inverse=None if inv is None else inv.report(), recorder=rec_counts,
                            published=published, wall_s=time.monotonic() - t0,
-                           record=cfg.record)
+                           record=cfg.record,
+                           intra_process=None if bus is None else bus.stats())
     finally:
+        if bus is not None:
+            bus.close()
         for node in nodes.values():
             finish = getattr(node, 'finish', None)
             if isinstance(node, RecorderNode) and finish is not None:

@@ -21,6 +21,7 @@ from typing import Any
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from mr_common import diagnostics as diag
+from mr_common import intra_process
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
@@ -85,14 +86,14 @@ class ModalControllerNode(Node):
                                            t.DIAGNOSTICS)
         self._subs = []
         for i, c in enumerate(CORNERS):
-            self._subs.append(self.create_subscription(
-                TwistStamped, f'{c}/{t.BODY_VELOCITY}',
+            self._subs.append(intra_process.create_subscription(
+                self, TwistStamped, f'{c}/{t.BODY_VELOCITY}',
                 wire.guarded(lambda d, i=i: self._on_velocity(i, d), self._malformed),
-                t.control_qos(), raw=True))
-            self._subs.append(self.create_subscription(
-                Vector3Stamped, f'{c}/{t.DAMPER_STATE}',
+                t.control_qos()))
+            self._subs.append(intra_process.create_subscription(
+                self, Vector3Stamped, f'{c}/{t.DAMPER_STATE}',
                 wire.guarded(lambda d, i=i: self._on_state(i, d), self._malformed),
-                t.control_qos(), raw=True))
+                t.control_qos()))
         self.done = Future()  # never set: the node runs until stopped
         self._diag_timer = self.create_timer(p['diagnostics_period_s'], self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))

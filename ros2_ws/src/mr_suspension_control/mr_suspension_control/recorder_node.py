@@ -60,6 +60,7 @@ import time
 from typing import Any, Callable
 
 from mr_common import diagnostics as diag
+from mr_common import intra_process
 from mr_common import outputs
 from mr_common import params as cp
 from mr_common import runner
@@ -218,8 +219,8 @@ class RecorderNode(Node):
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
                 self._deferred.append((topic.msg_type, name, callback, qos))
             else:
-                self._subs.append(self.create_subscription(topic.msg_type, name, callback, qos,
-                                                           raw=True))
+                self._subs.append(intra_process.create_subscription(
+                    self, topic.msg_type, name, callback, qos))
         self._await_timer = None
         if self._deferred:
             self._await_deadline = time.monotonic() + p['complete_timeout_s']
@@ -246,7 +247,8 @@ class RecorderNode(Node):
                 f"{self.params['complete_timeout_s']:g} s; recording without waiting longer")
         self._await_timer.cancel()
         for msg_type, name, callback, qos in self._deferred:
-            self._subs.append(self.create_subscription(msg_type, name, callback, qos, raw=True))
+            self._subs.append(intra_process.create_subscription(
+                self, msg_type, name, callback, qos))
         self._deferred = []
 
     def _channel(self, topic: str, type_name: str) -> int:

@@ -345,6 +345,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
     parser.add_argument('--composed', action='store_true',
                         help='run all nodes in this process instead of one process each')
+    parser.add_argument('--no-intra-process', dest='intra_process', action='store_false',
+                        help='with --composed: send every message through DDS instead of '
+                        "the process's intra-process bus (for comparison)")
     parser.add_argument('--domain-id', type=int, default=None)
     parser.add_argument('--live', type=int, nargs='?', const=8765, default=None, metavar='PORT',
                         help='also serve the topics to Foxglove on ws://127.0.0.1:PORT '
@@ -436,7 +439,8 @@ def main(argv: list[str] | None = None) -> int:
                        installation_ratio=ratio, weights=args.weights,
                        gains_profile=args.gains_profile, with_inverse=False,
                        realtime={k: v for k, v in options.items()
-                                 if v not in (0, False, '', -1)})
+                                 if v not in (0, False, '', -1)},
+                       intra_process=args.intra_process)
     records: dict[str, Path] = {}
     t_all = time.monotonic()
     if args.live is not None:
@@ -498,6 +502,7 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
     meta = {'mode': args.mode, 'loop_rate_hz': rate, 'duration_s': args.duration,
             'road': args.road, 'seed': args.seed, 'speed_m_per_s': speed,
             'installation_ratio': ratio, 'processes': 'composed' if args.composed else 'separate',
+            'intra_process': bool(args.composed and args.intra_process),
             'gains': defaults.source, 'ros_domain_id': domain, 'plant': args.plant,
             'realtime_options': {k: v for k, v in options.items() if v not in (0, False, '', -1)}}
     if args.plant == 'bridge':

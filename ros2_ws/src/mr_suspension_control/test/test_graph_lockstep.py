@@ -4,9 +4,12 @@
 Lockstep graph in one process == the offline closed loop, figure for figure.
 
 The plant, controller, inverse and recorder nodes run in one rclpy context on
-one EventsExecutor; the RMS figures are computed from the MCAP the recorder
-wrote and compared with simulate_closed_loop on the same road and seed.
+one EventsExecutor, talking over the intra-process bus (and, once, through DDS
+only); the RMS figures are computed from the MCAP the recorder wrote and
+compared with simulate_closed_loop on the same road and seed.
 """
+import time
+
 from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
@@ -24,13 +27,21 @@ RATIO = 0.63
 SEED = 3
 
 
-@pytest.mark.parametrize('law', ['passive', 'skyhook', 'fuzzy'])
-def test_lockstep_graph_equals_offline_simulation(law, tmp_path, ros_env, weights):  # noqa: F811
+@pytest.mark.parametrize('law,intra_process', [('passive', True), ('skyhook', True),
+                                               ('fuzzy', True), ('fuzzy', False)])
+def test_lockstep_graph_equals_offline_simulation(law, intra_process, tmp_path,
+                                                  ros_env, weights):  # noqa: F811
     path = tmp_path / f'{law}.mcap'
     cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,
                       installation_ratio=RATIO, seed=SEED, record=str(path), settle_s=0.0,
-                      weights=weights or None)
+                      weights=weights or None, intra_process=intra_process)
     result = run_in_process(cfg, timeout_s=90)  # the inverse node loads the weights itself
+    if intra_process:  # every loop message went on the bus: nothing listened from outside
+        topics = result.intra_process['topics']
+        assert topics['/damper/current_command']['local'] == result.plant['commands']
+        assert all(v['middleware'] == 0 for v in topics.values()), topics
+    else:
+        assert result.intra_process is None
 
     n_samples = int(round(DURATION_S * 1000)) + 1
     assert result.plant['steps'] == n_samples - 1
@@ -129,3 +140,60 @@ def test_restarted_plant_resets_controller_and_inverse(ros_env, weights):  # noq
             node.destroy_node()
         executor.shutdown()
         rclpy.try_shutdown(context=ctx)
+
+
+def test_a_listener_outside_the_composed_graph_hears_every_sample(ros_env, weights):  # noqa: F811
+    """
+    A subscriber in another context (another participant: a second process, ros2 topic echo).
+
+    Its topic goes through DDS from the moment it matched, the others stay on the bus; it
+    hears every sample, once, and the loop's figures are those of a run without it.
+    """
+    import threading
+
+    import rclpy
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.context import Context
+    from rclpy.experimental import EventsExecutor
+
+    from mr_common import topics as t
+    from mr_common import wire
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_env)
+    executor = EventsExecutor(context=ctx)
+    node = rclpy.create_node('outside', context=ctx)
+    executor.add_node(node)
+    heard = []
+    node.create_subscription(AccelStamped, t.BODY_ACCELERATION, heard.append, t.record_qos(),
+                             raw=True)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    try:
+        cfg = GraphConfig(law='skyhook', mode='lockstep', duration_s=0.5, speed_m_per_s=SPEED,
+                          installation_ratio=RATIO, seed=SEED, settle_s=0.5)
+        result = run_in_process(cfg, timeout_s=90)
+        deadline = time.monotonic() + 10.0
+        while len(heard) < 501 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.2)  # a duplicate would land now
+    finally:
+        stop.set()
+        spinner.join(5)
+        node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=ctx)
+    stamps = [wire.decode_accel(data)[0] for data in heard]
+    assert stamps == [k * 1_000_000 for k in range(501)]
+    topics = result.intra_process['topics']
+    assert topics['/body/acceleration'] == {'local': 0, 'middleware': 501}
+    assert topics['/damper/state']['middleware'] == 0
+    assert topics['/damper/state']['local'] == 501
+    alone = run_in_process(cfg, timeout_s=90).plant
+    assert result.plant['steps'] == alone['steps'] == 500
+    assert result.plant['fallback'] == alone['fallback'] == 0

@@ -1,0 +1,260 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Intra-process delivery between nodes composed in one process (rclcpp's intra-process comms).
+
+rclpy has no intra-process path: between two nodes of one process, each message still
+goes through the middleware, about 6.5 us to publish and 14 us to deliver a raw message
+on this machine (``docs/architecture.md`` section 5). The composed graph sends 7 (quarter
+car) to 27 (full vehicle) of them per sample. rclcpp solves this with
+``use_intra_process_comms``; this module does the same for the project's nodes:
+
+* :func:`enable` makes an :class:`IntraProcessBus` for an rclpy context, before the nodes
+  are built (the composed runners do it; a node process never does).
+* A :class:`~mr_common.publishing.CountingPublisher` of a loop topic joins the bus
+  (:meth:`IntraProcessBus.route`); :func:`create_subscription` subscribes a node both
+  through the middleware (as before: the node stays visible in the ROS graph and hears
+  publishers outside the bus) and on the bus.
+* Per message, a publisher on the bus goes through the middleware only while a
+  subscriber outside the bus is matched (another process, ``ros2 topic echo``, a
+  ``use_sim_time`` clock subscription, a subscription not made here): then every
+  subscriber, those on the bus included, gets it from the middleware, exactly as without
+  the bus. Otherwise the bytes go straight to the compatible subscriptions on the bus (QoS
+  compatibility as the middleware checks it) and nothing is sent. So no subscriber ever
+  gets a message twice, nor misses one it would have had.
+* Each subscription on the bus has its own queue of its QoS depth (KEEP_LAST: the oldest
+  goes when it is full, counted in :meth:`IntraProcessBus.stats`), as the middleware's
+  reader history.
+* Delivery is never nested in ``publish``: messages wait in one FIFO order that a
+  zero-period timer of the bus drains from the executor, at most :data:`DRAIN_BATCH` a
+  time, so timers, services and the middleware's own events keep running between
+  batches. A chain of answers (plant -> controller -> inverse -> plant) therefore runs
+  in one executor callback instead of one per message.
+* A transient-local publisher keeps its last ``depth`` messages, and a transient-local
+  subscription that joins the bus later gets them first, as the middleware would give a
+  late joiner its history. A subscriber outside the process that matches in the middle of
+  a run gets the messages from then on, not the history before it (the bus did not send
+  those through the middleware).
+
+With no bus (a node in its own process), :func:`create_subscription` is
+``node.create_subscription(..., raw=True)`` and a publisher publishes as before.
+"""
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Callable
+
+__all__ = ['IntraProcessBus', 'enable', 'bus_for', 'create_subscription', 'DRAIN_BATCH']
+
+#: Messages delivered per executor callback before the executor runs anything else.
+DRAIN_BATCH = 512
+
+_BUSES: dict[int, 'IntraProcessBus'] = {}
+
+
+class _LocalSubscription:
+    """
+    A subscription on the bus.
+
+    Its queue keeps the last ``depth`` messages, as the middleware's reader history does
+    (KEEP_LAST; KEEP_ALL keeps all).
+    """
+
+    __slots__ = ('node', 'topic', 'callback', 'qos', 'queue', 'dropped')
+
+    def __init__(self, node: Any, topic: str, callback: Callable[[bytes], None],
+                 qos: Any) -> None:
+        from rclpy.qos import HistoryPolicy
+        self.node = node
+        self.topic = topic
+        self.callback = callback
+        self.qos = qos
+        keep_all = qos.history == HistoryPolicy.KEEP_ALL
+        self.queue: deque = deque(maxlen=None if keep_all else max(1, qos.depth))
+        self.dropped = 0  #: messages pushed out of a full queue before they were taken
+
+
+class Route:
+    """One publisher on the bus: its compatible local subscriptions and its matched count."""
+
+    __slots__ = ('bus', 'topic', 'qos', 'subscribers', 'matched', 'external', 'history',
+                 'sent_local', 'sent_middleware')
+
+    def __init__(self, bus: 'IntraProcessBus', topic: str, qos: Any) -> None:
+        from rclpy.qos import DurabilityPolicy
+        self.bus = bus
+        self.topic = topic
+        self.qos = qos
+        self.subscribers: list[_LocalSubscription] = []
+        self.matched = 0        #: subscriptions the middleware matched to this publisher
+        self.external = False   #: True: some of them are not on the bus
+        self.history: deque | None = (
+            deque(maxlen=max(1, qos.depth))
+            if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else None)
+        self.sent_local = 0
+        self.sent_middleware = 0
+
+    def on_matched(self, status: Any) -> None:
+        """Take the publisher's ``matched`` event: the count of matched subscriptions."""
+        self.matched = int(status.current_count)
+        self._update()
+
+    def _update(self) -> None:
+        self.external = self.matched > len(self.subscribers)
+
+    def deliver(self, data: bytes) -> None:
+        """Queue ``data`` for every compatible subscription on the bus (the bus is in use)."""
+        if self.history is not None:
+            self.history.append(data)
+        self.sent_local += 1
+        subscribers = self.subscribers
+        if subscribers:
+            bus = self.bus
+            pending = bus.pending
+            for sub in subscribers:
+                sub.queue.append(data)  # full (KEEP_LAST): the oldest goes
+                pending.append(sub)
+            if not bus.scheduled:
+                bus.schedule()
+
+
+class IntraProcessBus:
+    """The intra-process routes of one rclpy context (see the module docstring)."""
+
+    def __init__(self, context: Any) -> None:
+        self.context = context
+        self.pending: deque = deque()
+        self.scheduled = False
+        self.delivered = 0
+        self._timer: Any = None
+        self._subs: dict[str, list[_LocalSubscription]] = {}
+        self._routes: dict[str, list[Route]] = {}
+        self.closed = False
+
+    # -- registration ----------------------------------------------------------------------
+    def route(self, node: Any, topic: str, qos: Any) -> Route:
+        """Register a publisher of ``node`` on resolved ``topic`` with ``qos``."""
+        self._attach(node)
+        route = Route(self, topic, qos)
+        for sub in self._subs.get(topic, ()):
+            if _compatible(qos, sub.qos):
+                route.subscribers.append(sub)
+        route._update()
+        self._routes.setdefault(topic, []).append(route)
+        return route
+
+    def subscribe(self, node: Any, topic: str, callback: Callable[[bytes], None],
+                  qos: Any) -> None:
+        """Register ``callback`` (raw bytes) of ``node`` on resolved ``topic``."""
+        from rclpy.qos import DurabilityPolicy
+        self._attach(node)
+        sub = _LocalSubscription(node, topic, callback, qos)
+        self._subs.setdefault(topic, []).append(sub)
+        late = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        for route in self._routes.get(topic, ()):
+            if not _compatible(route.qos, qos):
+                continue
+            route.subscribers.append(sub)
+            route._update()
+            if late and route.history:
+                for data in route.history:
+                    sub.queue.append(data)
+                    self.pending.append(sub)
+        if self.pending and not self.scheduled:
+            self.schedule()
+
+    def _attach(self, node: Any) -> None:
+        if self.closed:
+            raise RuntimeError('the intra-process bus of this context is closed')
+        if self._timer is None:
+            from rclpy.clock import Clock, ClockType
+            self._timer = node.create_timer(0.0, self._drain,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._timer.cancel()
+
+    # -- delivery --------------------------------------------------------------------------
+    def schedule(self) -> None:
+        """Have the executor drain the queue (the next time it runs a callback)."""
+        self.scheduled = True
+        self._timer.reset()
+
+    def _drain(self) -> None:
+        self._timer.cancel()
+        pending = self.pending
+        take = pending.popleft
+        n = 0
+        try:
+            while pending and n < DRAIN_BATCH:
+                sub = take()
+                queue = sub.queue
+                if queue:
+                    n += 1
+                    sub.callback(queue.popleft())
+                else:  # one entry too many: a message pushed out of the full queue
+                    sub.dropped += 1
+        finally:
+            self.delivered += n
+            if pending and not self.closed:
+                self._timer.reset()  # the rest after what else is ready
+            else:
+                self.scheduled = False
+
+    def stats(self) -> dict[str, Any]:
+        """Messages delivered on the bus and sent through the middleware, per topic."""
+        out: dict[str, Any] = {'delivered': self.delivered, 'topics': {}}
+        for topic, routes in self._routes.items():
+            out['topics'][topic] = {'local': sum(r.sent_local for r in routes),
+                                    'middleware': sum(r.sent_middleware for r in routes)}
+        dropped = {topic: sum(sub.dropped for sub in subs)
+                   for topic, subs in self._subs.items()}
+        out['dropped'] = {topic: n for topic, n in dropped.items() if n}
+        return out
+
+    def close(self) -> None:
+        """Stop delivering (before the nodes are destroyed); what is queued is dropped."""
+        self.closed = True
+        self.pending.clear()
+        for subs in self._subs.values():
+            for sub in subs:
+                sub.queue.clear()
+        for routes in self._routes.values():
+            for route in routes:
+                route.subscribers = []
+                route.external = True  # a late publish goes through the middleware
+        self._subs.clear()
+        if self._timer is not None:
+            self._timer.cancel()
+        _BUSES.pop(id(self.context), None)
+
+
+def _compatible(pub_qos: Any, sub_qos: Any) -> bool:
+    from rclpy.qos import QoSCompatibility, qos_check_compatible
+    return qos_check_compatible(pub_qos, sub_qos)[0] != QoSCompatibility.ERROR
+
+
+def enable(context: Any) -> IntraProcessBus:
+    """Make (or return) the bus of ``context``; call before the nodes are built."""
+    bus = _BUSES.get(id(context))
+    if bus is None:
+        bus = _BUSES[id(context)] = IntraProcessBus(context)
+    return bus
+
+
+def bus_for(context: Any) -> IntraProcessBus | None:
+    """Return the bus of ``context``, or None (no intra-process delivery there)."""
+    return _BUSES.get(id(context)) if _BUSES else None
+
+
+def create_subscription(node: Any, msg_type: type, topic: str,
+                        callback: Callable[[bytes], None], qos: Any) -> Any:
+    """
+    Subscribe ``callback`` to raw messages of ``topic``, through the middleware and the bus.
+
+    Returns the rclpy subscription (the middleware side). The callback gets the CDR bytes
+    from either path, never the same message from both.
+    """
+    sub = node.create_subscription(msg_type, topic, callback, qos, raw=True)
+    bus = bus_for(node.context)
+    if bus is not None:
+        bus.subscribe(node, sub.topic_name, callback, qos)
+    return sub

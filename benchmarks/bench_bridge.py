@@ -80,9 +80,14 @@ def _graph(args, out_dir):
     import sys
     results = {}
     rt = ['--realtime-priority', '50', '--lock-memory', '--cpu-dma-latency-us', '0']
+    # The last case puts controller and inverse in one mrsus_container process: one DDS hop
+    # less a sample (bridge -> container -> bridge), the two talking over its bus.
+    composed = ['--compose', 'controller_node,inverse_node']
     for case, mode, extra in (('lockstep', 'lockstep', []),
                               ('realtime', 'realtime', ['--rate', '1000']),
-                              ('realtime_rt', 'realtime', ['--rate', '1000', *rt])):
+                              ('realtime_rt', 'realtime', ['--rate', '1000', *rt]),
+                              ('realtime_rt_composed', 'realtime',
+                               ['--rate', '1000', *rt, *composed])):
         folder = out_dir / f'graph_{case}'
         cmd = [sys.executable, '-m', 'mr_suspension_control.run_graph', '--plant', 'bridge',
                '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
@@ -114,7 +119,8 @@ def main(argv=None):
     parser.add_argument('--graph', action='store_true',
                         help='also run_graph --plant bridge, lockstep and realtime at 1 kHz '
                         '(realtime options off, then SCHED_FIFO 50 + mlockall + '
-                        'cpu_dma_latency 0), seed 0 (sensor seed 1000), and compare lockstep '
+                        'cpu_dma_latency 0, then so with controller and inverse in one '
+                        'mrsus_container), seed 0 (sensor seed 1000), and compare lockstep '
                         'with the offline loop')
     args = parser.parse_args(argv)
     from mr_damper_bridge.codec import CanCodec
@@ -208,7 +214,9 @@ def main(argv=None):
                       for law, e in graph[case]['laws'].items()} if 'laws' in graph[case]
                      else graph[case])
                for key, case in (('realtime_1khz', 'realtime'),
-                                 ('realtime_1khz_rt', 'realtime_rt'))}}
+                                 ('realtime_1khz_rt', 'realtime_rt'),
+                                 ('realtime_1khz_rt_composed_control',
+                                  'realtime_rt_composed'))}}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / 'sensing.json').write_text(json.dumps(out, indent=1) + '\n')
     print(f"{'law':14s} {'true dRMS a_b %':>16s} {'est. dRMS a_b %':>16s} {'kept':>6s}")

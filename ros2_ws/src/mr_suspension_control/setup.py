@@ -34,6 +34,7 @@ setup(
             'tune_gwo = mr_suspension_control.gwo_cli:main',
             'recover_mcap = mr_suspension_control.recording:recover_main',
             'live_view = mr_suspension_control.live_view:main',
+            'mrsus_container = mr_suspension_control.container:main',
         ],
     },
 )

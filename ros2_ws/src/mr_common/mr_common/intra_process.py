@@ -22,6 +22,8 @@ car) to 27 (full vehicle) of them per sample. rclcpp solves this with
   the bus. Otherwise the bytes go straight to the compatible subscriptions on the bus (QoS
   compatibility as the middleware checks it) and nothing is sent. So no subscriber ever
   gets a message twice, nor misses one it would have had.
+* A recorder subscribes as an *observer*: in each drain it is served after the loop's
+  subscriptions, so its work (an MCAP write a message) never delays an answer.
 * Each subscription on the bus has its own queue of its QoS depth (KEEP_LAST: the oldest
   goes when it is full, counted in :meth:`IntraProcessBus.stats`), as the middleware's
   reader history.
@@ -60,15 +62,16 @@ class _LocalSubscription:
     (KEEP_LAST; KEEP_ALL keeps all).
     """
 
-    __slots__ = ('node', 'topic', 'callback', 'qos', 'queue', 'dropped')
+    __slots__ = ('node', 'topic', 'callback', 'qos', 'queue', 'dropped', 'line')
 
     def __init__(self, node: Any, topic: str, callback: Callable[[bytes], None],
-                 qos: Any) -> None:
+                 qos: Any, line: deque) -> None:
         from rclpy.qos import HistoryPolicy
         self.node = node
         self.topic = topic
         self.callback = callback
         self.qos = qos
+        self.line = line  #: the bus's order it waits in (the loop's or the observers')
         keep_all = qos.history == HistoryPolicy.KEEP_ALL
         self.queue: deque = deque(maxlen=None if keep_all else max(1, qos.depth))
         self.dropped = 0  #: messages pushed out of a full queue before they were taken
@@ -109,11 +112,10 @@ class Route:
         self.sent_local += 1
         subscribers = self.subscribers
         if subscribers:
-            bus = self.bus
-            pending = bus.pending
             for sub in subscribers:
                 sub.queue.append(data)  # full (KEEP_LAST): the oldest goes
-                pending.append(sub)
+                sub.line.append(sub)
+            bus = self.bus
             if not bus.scheduled:
                 bus.schedule()
 
@@ -123,7 +125,8 @@ class IntraProcessBus:
 
     def __init__(self, context: Any) -> None:
         self.context = context
-        self.pending: deque = deque()
+        self.pending: deque = deque()     #: the loop's subscriptions waiting, in order
+        self.background: deque = deque()  #: the observers' (a recorder), served after
         self.scheduled = False
         self.delivered = 0
         self._timer: Any = None
@@ -144,11 +147,17 @@ class IntraProcessBus:
         return route
 
     def subscribe(self, node: Any, topic: str, callback: Callable[[bytes], None],
-                  qos: Any) -> None:
-        """Register ``callback`` (raw bytes) of ``node`` on resolved ``topic``."""
+                  qos: Any, observer: bool = False) -> None:
+        """
+        Register ``callback`` (raw bytes) of ``node`` on resolved ``topic``.
+
+        An ``observer`` (a recorder: off the loop's path) is served after the loop's
+        subscriptions in each drain, so its work never delays an answer the loop waits for.
+        """
         from rclpy.qos import DurabilityPolicy
         self._attach(node)
-        sub = _LocalSubscription(node, topic, callback, qos)
+        sub = _LocalSubscription(node, topic, callback, qos,
+                                 self.background if observer else self.pending)
         self._subs.setdefault(topic, []).append(sub)
         late = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         for route in self._routes.get(topic, ()):
@@ -159,8 +168,8 @@ class IntraProcessBus:
             if late and route.history:
                 for data in route.history:
                     sub.queue.append(data)
-                    self.pending.append(sub)
-        if self.pending and not self.scheduled:
+                    sub.line.append(sub)
+        if (self.pending or self.background) and not self.scheduled:
             self.schedule()
 
     def _attach(self, node: Any) -> None:
@@ -180,21 +189,15 @@ class IntraProcessBus:
 
     def _drain(self) -> None:
         self._timer.cancel()
-        pending = self.pending
-        take = pending.popleft
         n = 0
         try:
-            while pending and n < DRAIN_BATCH:
-                sub = take()
-                queue = sub.queue
-                if queue:
-                    n += 1
-                    sub.callback(queue.popleft())
-                else:  # one entry too many: a message pushed out of the full queue
-                    sub.dropped += 1
+            n = _serve(self.pending, DRAIN_BATCH)
+            # The observers: what waited when the loop's turn ended (bounded, so a lockstep
+            # chain that never lets the loop's line empty still leaves them their share).
+            n += _serve(self.background, len(self.background))
         finally:
             self.delivered += n
-            if pending and not self.closed:
+            if (self.pending or self.background) and not self.closed:
                 self._timer.reset()  # the rest after what else is ready
             else:
                 self.scheduled = False
@@ -214,6 +217,7 @@ class IntraProcessBus:
         """Stop delivering (before the nodes are destroyed); what is queued is dropped."""
         self.closed = True
         self.pending.clear()
+        self.background.clear()
         for subs in self._subs.values():
             for sub in subs:
                 sub.queue.clear()
@@ -225,6 +229,21 @@ class IntraProcessBus:
         if self._timer is not None:
             self._timer.cancel()
         _BUSES.pop(id(self.context), None)
+
+
+def _serve(line: deque, limit: int) -> int:
+    """Deliver up to ``limit`` messages of ``line``; return how many were delivered."""
+    take = line.popleft
+    n = 0
+    while line and n < limit:
+        sub = take()
+        queue = sub.queue
+        if queue:
+            n += 1
+            sub.callback(queue.popleft())
+        else:  # one entry too many: a message pushed out of the full queue
+            sub.dropped += 1
+    return n
 
 
 def _compatible(pub_qos: Any, sub_qos: Any) -> bool:
@@ -246,15 +265,17 @@ def bus_for(context: Any) -> IntraProcessBus | None:
 
 
 def create_subscription(node: Any, msg_type: type, topic: str,
-                        callback: Callable[[bytes], None], qos: Any) -> Any:
+                        callback: Callable[[bytes], None], qos: Any,
+                        observer: bool = False) -> Any:
     """
     Subscribe ``callback`` to raw messages of ``topic``, through the middleware and the bus.
 
     Returns the rclpy subscription (the middleware side). The callback gets the CDR bytes
-    from either path, never the same message from both.
+    from either path, never the same message from both. ``observer``: see
+    :meth:`IntraProcessBus.subscribe`.
     """
     sub = node.create_subscription(msg_type, topic, callback, qos, raw=True)
     bus = bus_for(node.context)
     if bus is not None:
-        bus.subscribe(node, sub.topic_name, callback, qos)
+        bus.subscribe(node, sub.topic_name, callback, qos, observer=observer)
     return sub

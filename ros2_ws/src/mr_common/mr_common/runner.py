@@ -10,7 +10,25 @@ from typing import Any, Callable, Sequence
 from . import realtime
 from .params import NodeParameterError, Param
 
-__all__ = ['spin_until_done', 'run_node', 'usage', 'REALTIME_PARAMS', 'realtime_report']
+__all__ = ['spin_until_done', 'run_node', 'usage', 'REALTIME_PARAMS', 'realtime_report',
+           'freeze_heap', 'unfreeze_heap']
+
+
+def freeze_heap() -> None:
+    """
+    Collect, then move every object made so far out of the garbage collector's scans.
+
+    Called once the nodes are built, before the loop spins: a full collection of a heap
+    with torch, numba and rclpy loaded took 41 ms here (a realtime loop's watchdog is
+    20 ms); after the freeze it scans only what the loop itself allocates.
+    """
+    gc.collect()
+    gc.freeze()
+
+
+def unfreeze_heap() -> None:
+    """Undo :func:`freeze_heap` (a process that runs several graphs frees the old ones)."""
+    gc.unfreeze()
 
 
 def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
@@ -78,9 +96,18 @@ def _asks_for_help(argv: Sequence[str]) -> bool:
 def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None,
              realtime_options: bool = False,
              help_params: Callable[[], Sequence[Param]] | None = None,
-             description: str = '') -> int:
+             description: str = '',
+             options_reader: Callable[[Sequence[str], str], realtime.RealtimeOptions]
+             | None = None,
+             intra_process_bus: bool = False) -> int:
     """
     Run the ``main`` of a node process (ros2/examples style): init, build, spin, clean up.
+
+    ``build`` may return a list of nodes (a container): they spin on one executor, over
+    the context's :mod:`~mr_common.intra_process` bus when ``intra_process_bus``; the
+    process ends when any of them is done, its status the largest of theirs, and each
+    one's ``finish()`` is called. ``options_reader(argv, prog)`` replaces
+    :func:`realtime.from_ros_args` (a container merges its nodes' options).
 
     ``-h``/``--help`` (outside ``--ros-args``) prints :func:`usage` of
     ``help_params()`` and returns 0 without starting ROS.
@@ -89,7 +116,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     its command line, are applied first, before rclpy creates any thread
     (each refusal by the OS is one warning on stderr; the node runs on). After
     the node is built, the objects made so far are frozen out of the garbage
-    collector's scans (``gc.freeze``), so a collection in the loop is short.
+    collector's scans (:func:`freeze_heap`), so a collection in the loop is short.
 
     ``build(context)`` returns the node, which must have a ``done`` future and
     may have ``finish()`` (called on every way out, e.g. to close a file) and
@@ -111,7 +138,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
         return 0
     if realtime_options:
         try:
-            options = realtime.from_ros_args(argv, prog)
+            options = (options_reader or realtime.from_ros_args)(argv, prog)
         except ValueError as exc:
             print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr, flush=True)
             return 2
@@ -133,9 +160,10 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
 
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     context = Context()
-    node = None
+    nodes: list[Any] = []
     executor = None
     code = 0
+    bus = None
     try:
         try:
             rclpy.init(args=argv, context=context)
@@ -146,22 +174,29 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
             print(f'{prog}: error: cannot read the ROS arguments: {text}', file=sys.stderr,
                   flush=True)
             return 2
+        if intra_process_bus:
+            from . import intra_process
+            bus = intra_process.enable(context)
         try:
-            node = build(context)
+            built = build(context)
+            nodes.extend(built if isinstance(built, (list, tuple)) else [built])
         except (NodeParameterError, ValueError, OSError) as exc:
             print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr, flush=True)
             return 2
         executor = EventsExecutor(context=context)
-        executor.add_node(node)
-        gc.collect()
-        gc.freeze()
-        spin_until_done(executor, node.done, context, stop=stop)
-        code = int(getattr(node, 'exit_code', 0))
+        for node in nodes:
+            executor.add_node(node)
+        done = nodes[0].done if len(nodes) == 1 else _first_done(n.done for n in nodes)
+        freeze_heap()
+        spin_until_done(executor, done, context, stop=stop)
+        code = _exit_code(nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = int(getattr(node, 'exit_code', 0)) if node is not None else 0
+        code = _exit_code(nodes)
     finally:
         try:
-            if node is not None:
+            if bus is not None:
+                bus.close()
+            for node in nodes:
                 finish = getattr(node, 'finish', None)
                 if finish is not None:
                     try:
@@ -181,6 +216,19 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
     return code
+
+
+def _exit_code(nodes: Sequence[Any]) -> int:
+    return max((int(getattr(node, 'exit_code', 0)) for node in nodes), default=0)
+
+
+def _first_done(futures: Any) -> Any:
+    """Return a future that completes when the first of ``futures`` does."""
+    from rclpy.task import Future
+    first = Future()
+    for future in futures:
+        future.add_done_callback(lambda f: first.done() or first.set_result(f.result()))
+    return first
 
 
 def _one_line(exc: BaseException) -> str:

@@ -192,3 +192,45 @@ def test_after_close_nothing_is_delivered_and_publishing_still_works():
         assert intra_process.bus_for(bus.context) is None
         _spin([executor], lambda: len(got) >= 1, timeout_s=1.0)
         assert 0 not in _stamps(got)  # what was queued at close is dropped, not run late
+
+
+def test_an_observer_waits_behind_the_loop_and_still_keeps_pace_with_an_endless_chain():
+    from mr_common.topics import record_qos
+    with _context() as (bus, executor, node):
+        a, b, rec = node('a'), node('b'), node('recorder')
+        ping = CountingPublisher(a, _vector3(), 'ping')
+        pong = CountingPublisher(b, _vector3(), 'pong')
+        send_ping, send_pong = ping.raw_sender(), pong.raw_sender()
+        events = []
+        running = [True]
+
+        def on_ping(data):
+            events.append(('loop', data))
+            send_pong(data)
+
+        def on_pong(data):
+            events.append(('answer', data))
+            k = wire.decode_vector3_stamped(data)[0] // 1000
+            if running[0]:
+                send_ping(_msg(k + 1))
+
+        intra_process.create_subscription(b, _vector3(), 'ping', on_ping, control_qos())
+        intra_process.create_subscription(a, _vector3(), 'pong', on_pong, control_qos())
+        intra_process.create_subscription(rec, _vector3(), 'ping',
+                                          lambda d: events.append(('observer', d)),
+                                          record_qos(), observer=True)
+        running[0] = False  # one sample first, as a realtime tick sends it
+        send_ping(_msg(0))
+        _spin([executor], lambda: len(events) >= 3, timeout_s=5)
+        # the loop's whole answer ran before the observer saw the sample
+        assert [kind for kind, _ in events] == ['loop', 'answer', 'observer']
+        running[0] = True
+        events.clear()
+        send_ping(_msg(1))
+        _spin([executor], lambda: ping.count > 20 * intra_process.DRAIN_BATCH, timeout_s=10)
+        running[0] = False
+        _spin([executor], lambda: not bus.pending and not bus.background, timeout_s=5)
+        seen = [_stamps([d])[0] for kind, d in events if kind == 'observer']
+        # every one, in order: none pushed out of its queue by the chain that never paused
+        assert seen == list(range(1, ping.count))
+        assert bus.stats()['dropped'] == {}

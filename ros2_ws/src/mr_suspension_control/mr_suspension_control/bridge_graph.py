@@ -86,7 +86,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     from mr_common import topics as t
 
     from .processes import NodeProcesses
-    from .run_graph import graph_env, node_command
+    from .run_graph import graph_env, node_command, start_nodes
     params = node_parameters(cfg)
     params.pop('plant_node')
     if 'recorder_node' in params:
@@ -98,9 +98,8 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
         for stale in (link, truth):
             if stale.is_symlink() or stale.exists():
                 stale.unlink()
-        for node in ('recorder_node', 'controller_node', 'inverse_node'):
-            if node in params:
-                procs.start(node, node_command(node, params[node]))
+        start_nodes(procs, params, ('recorder_node', 'controller_node', 'inverse_node'),
+                    cfg.compose, log_dir / f'{cfg.law}_container.yaml')
         ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed))
         deadline = time.monotonic() + 30.0
         while not link.is_symlink():

@@ -176,8 +176,10 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
     (default: the inverse node loads its weights). With a recorder the report has
     ``recorder`` (its counts). ``nodes_out`` receives the node objects.
     """
-    from mr_common import intra_process
+    from mr_common import intra_process, runner
     import rclpy
+
+    from .graph import composed_recorder
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
 
@@ -215,6 +217,8 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
                 extra['inverse'] = inverse_factory()
             if namespace:
                 extra['namespace'] = namespace
+            if name == 'recorder_node':
+                params = composed_recorder(params)
             node = classes[name](context=context, parameter_overrides=_params(params), **extra)
             nodes.append(node)
             if name == 'recorder_node':
@@ -226,6 +230,7 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
         executor = EventsExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
+        runner.freeze_heap()  # no full collection of a heap of imports in the loop
         _spin(executor, plant.done, t0 + timeout_s, 'the full-vehicle plant to finish')
         if plant.exit_code:  # its one line is ours to print
             raise FullVehicleGraphError(plant.error)
@@ -260,6 +265,7 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown(context=context)
+        runner.unfreeze_heap()
 
 
 def _apply_realtime(options: dict[str, Any]) -> None:

@@ -28,6 +28,18 @@ from .laws import get_law
 
 #: Realtime runs republish sample 0 until the loop first answers, at most this long (s).
 FIRST_ANSWER_TIMEOUT_S = 2.0
+#: Chunk size (KiB) of a recorder composed with the loop. It finishes each chunk (message
+#: indexes in Python, compression) in the loop's thread: a 768 KiB chunk of the full
+#: vehicle's 26 topics stalled it 9-15 ms, twice a second (962-974 Hz achieved); 64 KiB
+#: chunks stall it 1-2 ms. A recorder in its own process keeps its 768 KiB default (fewer
+#: chunk-index entries held in memory over a long run).
+COMPOSED_RECORDER_CHUNK_KIB = 64
+
+
+def composed_recorder(params: dict[str, Any]) -> dict[str, Any]:
+    """Return a recorder's parameters for a run composed with the loop (its chunk size)."""
+    return {'chunk_size_kib': COMPOSED_RECORDER_CHUNK_KIB, **params}
+
 
 __all__ = ['GraphConfig', 'GraphResult', 'node_parameters', 'run_in_process']
 
@@ -59,6 +71,8 @@ class GraphConfig:
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)  #: node -> params
     #: composed form: nodes of the process talk over mr_common.intra_process (False: DDS only)
     intra_process: bool = True
+    #: one process per node, but these together in one mrsus_container process
+    compose: tuple[str, ...] = ()
 
     @property
     def force_law(self) -> bool:
@@ -193,7 +207,7 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
     shipped weights. ``nodes_out``, if given, receives the node objects
     (destroyed on return; their counters stay readable).
     """
-    from mr_common import intra_process
+    from mr_common import intra_process, runner
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -217,6 +231,9 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
     bus = intra_process.enable(context) if cfg.intra_process else None
     t0 = time.monotonic()
     try:
+        if 'recorder_node' in params:
+            params['recorder_node'] = composed_recorder(params['recorder_node'])
+
         def make(name: str, cls: type, **extra: Any) -> Any:
             node = cls(context=context, parameter_overrides=_overrides(params[name]), **extra)
             nodes[name] = node
@@ -232,6 +249,7 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
         executor = EventsExecutor(context=context)
         for node in nodes.values():
             executor.add_node(node)
+        runner.freeze_heap()  # no full collection of a heap of imports in the loop
         _spin(executor, plant.done, context, t0 + timeout_s, 'the plant to finish')
         for node in (controller, inv):
             if node is not None:
@@ -267,6 +285,7 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
         if executor is not None:
             executor.shutdown()
         rclpy.try_shutdown(context=context)
+        runner.unfreeze_heap()
 
 
 def _spin(executor: Any, future: Any, context: Any, deadline: float, what: str) -> None:

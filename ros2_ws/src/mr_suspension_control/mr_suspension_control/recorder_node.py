@@ -216,11 +216,12 @@ class RecorderNode(Node):
             self.written[resolved] = 0
             callback = self._make_callback(resolved, topic.type_name, name == t.DIAGNOSTICS,
                                            name == t.CLOCK)
+            self.writer.add_schema(topic.type_name)  # now, not at its first message
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
                 self._deferred.append((topic.msg_type, name, callback, qos))
             else:
                 self._subs.append(intra_process.create_subscription(
-                    self, topic.msg_type, name, callback, qos))
+                    self, topic.msg_type, name, callback, qos, observer=True))
         self._await_timer = None
         if self._deferred:
             self._await_deadline = time.monotonic() + p['complete_timeout_s']
@@ -248,7 +249,7 @@ class RecorderNode(Node):
         self._await_timer.cancel()
         for msg_type, name, callback, qos in self._deferred:
             self._subs.append(intra_process.create_subscription(
-                self, msg_type, name, callback, qos))
+                self, msg_type, name, callback, qos, observer=True))
         self._deferred = []
 
     def _channel(self, topic: str, type_name: str) -> int:

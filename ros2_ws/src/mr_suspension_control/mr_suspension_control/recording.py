@@ -195,6 +195,21 @@ class McapWriter:
         self.last_ns: int | None = None   #: and of the last
         self.closed = False
 
+    def add_schema(self, type_name: str) -> int:
+        """
+        Register the schema of ``pkg/msg/Type`` (idempotent); returns its id.
+
+        A recorder does it when it subscribes: the schema text takes about 2 ms a type to
+        build, which would otherwise fall on the topic's first message.
+        """
+        schema = self._schemas.get(type_name)
+        if schema is None:
+            schema = self._writer.register_schema(
+                name=type_name, encoding='ros2msg',
+                data=message_definition(type_name).encode())
+            self._schemas[type_name] = schema
+        return schema
+
     def add_channel(self, topic: str, type_name: str,
                     metadata: Mapping[str, str] | None = None) -> int:
         """
@@ -205,12 +220,7 @@ class McapWriter:
         """
         if topic in self._channels:
             return self._channels[topic]
-        schema = self._schemas.get(type_name)
-        if schema is None:
-            schema = self._writer.register_schema(
-                name=type_name, encoding='ros2msg',
-                data=message_definition(type_name).encode())
-            self._schemas[type_name] = schema
+        schema = self.add_schema(type_name)
         channel = self._writer.register_channel(topic=topic, message_encoding='cdr',
                                                 schema_id=schema,
                                                 metadata=dict(metadata or {}))

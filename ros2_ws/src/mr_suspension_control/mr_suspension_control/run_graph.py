@@ -41,7 +41,7 @@ import shutil
 import signal
 import sys
 import time
-from typing import Any
+from typing import Any, Sequence
 
 from mr_common.outputs import check_output_dir, OutputExists
 from mr_damper_plant.params import ParameterError
@@ -61,7 +61,8 @@ NODE_PACKAGES = {'plant_node': 'mr_damper_plant', 'inverse_node': 'mr_inverse_mo
                  'live_view': 'mr_suspension_control', 'bridge_node': 'mr_damper_bridge',
                  'virtual_ecu': 'mr_damper_bridge', 'lifecycle_drive': 'mr_damper_bridge',
                  'full_vehicle_node': 'mr_damper_plant',
-                 'modal_controller_node': 'mr_suspension_control'}
+                 'modal_controller_node': 'mr_suspension_control',
+                 'mrsus_container': 'mr_suspension_control'}
 _START_ORDER = ('recorder_node', 'controller_node', 'inverse_node', 'plant_node')
 
 
@@ -101,6 +102,47 @@ def node_command(node: str, params: dict[str, Any]) -> list[str]:
     return cmd
 
 
+#: The process key of the mrsus_container of a run (``GraphConfig.compose``).
+CONTAINER = 'container'
+#: The loop's nodes ``run_graph --compose`` may put in one process (the recorder stays
+#: apart: a container ends with its first node done, the recorder ends after the plant).
+COMPOSABLE = ('plant_node', 'controller_node', 'inverse_node')
+
+
+def container_command(nodes: Sequence[str], params: dict[str, dict[str, Any]],
+                      params_file: Path) -> list[str]:
+    """
+    Return the ``mrsus_container`` command for ``nodes``, their parameters in ``params_file``.
+
+    A ``-p`` would reach every node of the process; the file is keyed by node name.
+    """
+    import yaml
+    params_file.parent.mkdir(parents=True, exist_ok=True)
+    params_file.write_text(yaml.safe_dump(
+        {node: {'ros__parameters': dict(params[node])} for node in nodes}, sort_keys=False))
+    return [find_executable('mrsus_container'), *nodes, '--ros-args', '--params-file',
+            str(params_file)]
+
+
+def start_nodes(procs: Any, params: dict[str, dict[str, Any]], order: Sequence[str],
+                compose: Sequence[str], params_file: Path) -> None:
+    """
+    Start each node of ``order`` that ``params`` has, in its own process, but ``compose``.
+
+    The nodes named in ``compose`` run together in one ``mrsus_container`` process (key
+    :data:`CONTAINER`), started where the first of them would have been.
+    """
+    composed = [node for node in order if node in params and node in compose]
+    for node in order:
+        if node not in params:
+            continue
+        if node in composed:
+            if node == composed[0]:
+                procs.start(CONTAINER, container_command(composed, params, params_file))
+            continue
+        procs.start(node, node_command(node, params[node]))
+
+
 class Stopped(BaseException):
     """SIGTERM or SIGHUP reached run_graph: stop every child, finish the recordings."""
 
@@ -134,10 +176,9 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
     """
     params = node_parameters(cfg)
     with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:
-        for node in _START_ORDER:
-            if node in params:
-                procs.start(node, node_command(node, params[node]))
-        waited = ['plant_node', 'recorder_node']
+        start_nodes(procs, params, _START_ORDER, cfg.compose,
+                    log_dir / f'{cfg.law}_container.yaml')
+        waited = [CONTAINER if 'plant_node' in cfg.compose else 'plant_node', 'recorder_node']
         procs.wait(waited, timeout_s, tolerate)
         return procs.finish(waited, tolerate)
 
@@ -345,6 +386,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
     parser.add_argument('--composed', action='store_true',
                         help='run all nodes in this process instead of one process each')
+    parser.add_argument('--compose', default='', metavar='NODES',
+                        help='one process per node, but these (comma-separated, of '
+                        f'{",".join(COMPOSABLE)}) together in one mrsus_container process, '
+                        'talking over its intra-process bus (e.g. controller_node,inverse_node)')
     parser.add_argument('--no-intra-process', dest='intra_process', action='store_false',
                         help='with --composed: send every message through DDS instead of '
                         "the process's intra-process bus (for comparison)")
@@ -375,6 +420,11 @@ def main(argv: list[str] | None = None) -> int:
         return _stoppable(lambda: full_vehicle_run.run(args, parser), args.out)
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
+    compose = tuple(n.strip() for n in args.compose.split(',') if n.strip())
+    allowed = COMPOSABLE[1:] if args.plant == 'bridge' else COMPOSABLE
+    if compose and (args.composed or set(compose) - set(allowed) or len(compose) < 2):
+        parser.error(f'--compose takes two or more of {",".join(allowed)} (the recorder and '
+                     f'the bridge run apart), without --composed; got {args.compose!r}')
 
     laws = [ALIASES.get(law.strip(), law.strip())
             for law in (args.laws or 'passive,skyhook,fuzzy').split(',') if law.strip()]
@@ -421,7 +471,9 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except (OutputExists, OSError, ValueError) as exc:
         parser.error(' '.join(str(exc).split()))
-    how = 'composed in one process' if args.composed else 'one process per node'
+    how = ('composed in one process' if args.composed else
+           f'one process per node, {"+".join(compose)} in one' if compose
+           else 'one process per node')
     print(f'run_graph: mode {args.mode} at {rate:g} Hz ({how}), {args.duration:g} s of '
           f'{args.road} per law, seed {args.seed}; laws {", ".join(laws)}; ROS domain {domain}')
     speed_text = f'{speed:g} m/s' if speed is not None else "the plant's default speed"
@@ -440,7 +492,7 @@ def main(argv: list[str] | None = None) -> int:
                        gains_profile=args.gains_profile, with_inverse=False,
                        realtime={k: v for k, v in options.items()
                                  if v not in (0, False, '', -1)},
-                       intra_process=args.intra_process)
+                       intra_process=args.intra_process, compose=compose)
     records: dict[str, Path] = {}
     t_all = time.monotonic()
     if args.live is not None:
@@ -503,6 +555,7 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
             'road': args.road, 'seed': args.seed, 'speed_m_per_s': speed,
             'installation_ratio': ratio, 'processes': 'composed' if args.composed else 'separate',
             'intra_process': bool(args.composed and args.intra_process),
+            'compose': list(base.compose),
             'gains': defaults.source, 'ros_domain_id': domain, 'plant': args.plant,
             'realtime_options': {k: v for k, v in options.items() if v not in (0, False, '', -1)}}
     if args.plant == 'bridge':

@@ -44,19 +44,22 @@ def _policy(law, damper, weights):  # noqa: F811 - the fixture's value
     return policy
 
 
-@pytest.mark.parametrize('law', ['skyhook', 'fuzzy'])
+@pytest.mark.parametrize('law,compose', [
+    ('skyhook', ()), ('fuzzy', ()),
+    ('fuzzy', ('controller_node', 'inverse_node'))])  # the two in one mrsus_container
 def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
-        law, tmp_path, ros_env, weights):  # noqa: F811
+        law, compose, tmp_path, ros_env, weights):  # noqa: F811
     from mr_damper_bridge.offline import run_sensing_loop
     path = tmp_path / f'{law}.mcap'
     cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,
                       installation_ratio=RATIO, seed=SEED, record=str(path), settle_s=0.0,
-                      weights=weights or None)
+                      weights=weights or None, compose=compose)
     try:
         out = run_separate_bridge(cfg, ros_env, tmp_path / 'logs', timeout_s=90,
                                   sensor_seed=SENSOR_SEED)
     finally:
         shm_clean()
+    assert ('container' in out['codes']) == bool(compose), out['codes']
     run = load_run(path)
     n = int(round(DURATION_S * 1000)) + 1
     assert run.stamp_ns.size == n and np.all(np.diff(run.stamp_ns) == 1_000_000)

@@ -80,14 +80,18 @@ def _graph(args, out_dir):
     import sys
     results = {}
     rt = ['--realtime-priority', '50', '--lock-memory', '--cpu-dma-latency-us', '0']
-    # The last case puts controller and inverse in one mrsus_container process: one DDS hop
-    # less a sample (bridge -> container -> bridge), the two talking over its bus.
+    # The composed cases put controller and inverse in one mrsus_container process (one DDS
+    # hop less a sample), then the bridge with them too (no DDS hop on the loop's path: the
+    # ECU's pseudo-terminal is the only link between processes).
     composed = ['--compose', 'controller_node,inverse_node']
     for case, mode, extra in (('lockstep', 'lockstep', []),
                               ('realtime', 'realtime', ['--rate', '1000']),
                               ('realtime_rt', 'realtime', ['--rate', '1000', *rt]),
                               ('realtime_rt_composed', 'realtime',
-                               ['--rate', '1000', *rt, *composed])):
+                               ['--rate', '1000', *rt, *composed]),
+                              ('realtime_rt_composed_bridge', 'realtime',
+                               ['--rate', '1000', *rt, '--compose',
+                                'bridge_node,controller_node,inverse_node'])):
         folder = out_dir / f'graph_{case}'
         cmd = [sys.executable, '-m', 'mr_suspension_control.run_graph', '--plant', 'bridge',
                '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
@@ -120,7 +124,7 @@ def main(argv=None):
                         help='also run_graph --plant bridge, lockstep and realtime at 1 kHz '
                         '(realtime options off, then SCHED_FIFO 50 + mlockall + '
                         'cpu_dma_latency 0, then so with controller and inverse in one '
-                        'mrsus_container), seed 0 (sensor seed 1000), and compare lockstep '
+                        'mrsus_container, then with the bridge in it too), seed 0 (sensor seed 1000), and compare lockstep '
                         'with the offline loop')
     args = parser.parse_args(argv)
     from mr_damper_bridge.codec import CanCodec
@@ -216,7 +220,9 @@ def main(argv=None):
                for key, case in (('realtime_1khz', 'realtime'),
                                  ('realtime_1khz_rt', 'realtime_rt'),
                                  ('realtime_1khz_rt_composed_control',
-                                  'realtime_rt_composed'))}}
+                                  'realtime_rt_composed'),
+                                 ('realtime_1khz_rt_composed_bridge',
+                                  'realtime_rt_composed_bridge'))}}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / 'sensing.json').write_text(json.dumps(out, indent=1) + '\n')
     print(f"{'law':14s} {'true dRMS a_b %':>16s} {'est. dRMS a_b %':>16s} {'kept':>6s}")

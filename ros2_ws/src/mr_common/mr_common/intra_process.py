@@ -44,6 +44,7 @@ With no bus (a node in its own process), :func:`create_subscription` is
 from __future__ import annotations
 
 from collections import deque
+import threading
 from typing import Any, Callable
 
 __all__ = ['IntraProcessBus', 'enable', 'bus_for', 'create_subscription', 'DRAIN_BATCH']
@@ -115,9 +116,7 @@ class Route:
             for sub in subscribers:
                 sub.queue.append(data)  # full (KEEP_LAST): the oldest goes
                 sub.line.append(sub)
-            bus = self.bus
-            if not bus.scheduled:
-                bus.schedule()
+            self.bus.wake()
 
 
 class IntraProcessBus:
@@ -128,6 +127,7 @@ class IntraProcessBus:
         self.pending: deque = deque()     #: the loop's subscriptions waiting, in order
         self.background: deque = deque()  #: the observers' (a recorder), served after
         self.scheduled = False
+        self._wake_lock = threading.Lock()
         self.delivered = 0
         self._timer: Any = None
         self._subs: dict[str, list[_LocalSubscription]] = {}
@@ -169,8 +169,8 @@ class IntraProcessBus:
                 for data in route.history:
                     sub.queue.append(data)
                     sub.line.append(sub)
-        if (self.pending or self.background) and not self.scheduled:
-            self.schedule()
+        if self.pending or self.background:
+            self.wake()
 
     def _attach(self, node: Any) -> None:
         if self.closed:
@@ -182,10 +182,19 @@ class IntraProcessBus:
             self._timer.cancel()
 
     # -- delivery --------------------------------------------------------------------------
-    def schedule(self) -> None:
-        """Have the executor drain the queue (the next time it runs a callback)."""
-        self.scheduled = True
-        self._timer.reset()
+    def wake(self) -> None:
+        """
+        Have the executor drain the queue (the next time it runs a callback).
+
+        Thread-safe: a node may publish from a thread of its own (the bridge's bus reader).
+        The flag is read and written under the lock, after the message is queued, so a
+        drain that found the queue empty and a publisher that queued just then never both
+        leave the message waiting.
+        """
+        with self._wake_lock:
+            if not self.scheduled:
+                self.scheduled = True
+                self._timer.reset()
 
     def _drain(self) -> None:
         self._timer.cancel()
@@ -197,10 +206,11 @@ class IntraProcessBus:
             n += _serve(self.background, len(self.background))
         finally:
             self.delivered += n
-            if (self.pending or self.background) and not self.closed:
-                self._timer.reset()  # the rest after what else is ready
-            else:
-                self.scheduled = False
+            with self._wake_lock:
+                if (self.pending or self.background) and not self.closed:
+                    self._timer.reset()  # the rest after what else is ready
+                else:
+                    self.scheduled = False
 
     def stats(self) -> dict[str, Any]:
         """Messages delivered on the bus and sent through the middleware, per topic."""

@@ -49,6 +49,7 @@ from typing import Any
 
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from mr_common import diagnostics as diag
+from mr_common import intra_process
 from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
@@ -200,8 +201,8 @@ class BridgeNode(LifecycleNode):
         self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
                                            t.DIAGNOSTICS)
         self.raw_codec = wire.raw_codec_ok()
-        self._sub = self.create_subscription(Vector3Stamped, t.CURRENT_COMMAND,
-                                             self._on_command, t.control_qos(), raw=True)
+        self._sub = intra_process.create_subscription(self, Vector3Stamped, t.CURRENT_COMMAND,
+                                                      self._on_command, t.control_qos())
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
         self._diag_timer = self.create_timer(p['diagnostics_period_s'],

@@ -86,7 +86,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     from mr_common import topics as t
 
     from .processes import NodeProcesses
-    from .run_graph import graph_env, node_command, start_nodes
+    from .run_graph import CONTAINER, graph_env, node_command, start_nodes
     params = node_parameters(cfg)
     params.pop('plant_node')
     if 'recorder_node' in params:
@@ -98,8 +98,12 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
         for stale in (link, truth):
             if stale.is_symlink() or stale.exists():
                 stale.unlink()
-        start_nodes(procs, params, ('recorder_node', 'controller_node', 'inverse_node'),
-                    cfg.compose, log_dir / f'{cfg.law}_container.yaml')
+        # A container that holds the bridge starts once the ECU's device exists.
+        with_bridge = 'bridge_node' in cfg.compose
+        container_file = log_dir / f'{cfg.law}_container.yaml'
+        early = [n for n in ('recorder_node', 'controller_node', 'inverse_node')
+                 if not (with_bridge and n in cfg.compose)]
+        start_nodes(procs, params, early, () if with_bridge else cfg.compose, container_file)
         ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed))
         deadline = time.monotonic() + 30.0
         while not link.is_symlink():
@@ -107,14 +111,19 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
                 raise RuntimeError('virtual_ecu did not announce its device:\n'
                                    + procs.tail('virtual_ecu'))
             time.sleep(0.05)
-        procs.start('bridge_node', node_command('bridge_node', bridge_parameters(cfg, link)))
+        params['bridge_node'] = bridge_parameters(cfg, link)
+        if with_bridge:
+            start_nodes(procs, params, ('controller_node', 'inverse_node', 'bridge_node'),
+                        cfg.compose, container_file)
+        else:
+            procs.start('bridge_node', node_command('bridge_node', params['bridge_node']))
         drive = subprocess.run(node_command('lifecycle_drive', {})[:1]
                                + ['/bridge_node', 'configure', 'activate', '--timeout', '90'],
                                env=procs.env, capture_output=True, text=True, timeout=200)
         if drive.returncode != 0:
             raise RuntimeError(f'lifecycle_drive: {drive.stderr.strip()}\n'
                                + procs.tail('bridge_node'))
-        waited = ['bridge_node', 'recorder_node']
+        waited = [CONTAINER if with_bridge else 'bridge_node', 'recorder_node']
         procs.wait(waited, timeout_s)
         return {'codes': procs.finish(waited), 'truth': truth, 'logs': procs.logs}
 

@@ -61,11 +61,17 @@ def _full_vehicle(context: Any) -> Any:
     return FullVehicleNode(context=context)
 
 
+def _bridge(context: Any) -> Any:
+    from mr_damper_bridge.bridge_node import BridgeNode, SWITCH_INTERVAL_S
+    sys.setswitchinterval(SWITCH_INTERVAL_S)  # its bus reader thread, as in its own process
+    return BridgeNode(context=context)
+
+
 #: The nodes a container can hold: name -> factory(context).
 NODES: dict[str, Callable[[Any], Any]] = {
     'plant_node': _plant, 'controller_node': _controller, 'inverse_node': _inverse,
     'recorder_node': _recorder, 'modal_controller_node': _modal,
-    'full_vehicle_node': _full_vehicle}
+    'full_vehicle_node': _full_vehicle, 'bridge_node': _bridge}
 
 
 def _split(argv: Sequence[str]) -> tuple[list[str], list[str]]:

@@ -107,6 +107,8 @@ CONTAINER = 'container'
 #: The loop's nodes ``run_graph --compose`` may put in one process (the recorder stays
 #: apart: a container ends with its first node done, the recorder ends after the plant).
 COMPOSABLE = ('plant_node', 'controller_node', 'inverse_node')
+#: The same with ``--plant bridge`` (the bridge in place of the plant).
+COMPOSABLE_BRIDGE = ('bridge_node', 'controller_node', 'inverse_node')
 
 
 def container_command(nodes: Sequence[str], params: dict[str, dict[str, Any]],
@@ -389,7 +391,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--compose', default='', metavar='NODES',
                         help='one process per node, but these (comma-separated, of '
                         f'{",".join(COMPOSABLE)}) together in one mrsus_container process, '
-                        'talking over its intra-process bus (e.g. controller_node,inverse_node)')
+                        'talking over its intra-process bus (e.g. controller_node,inverse_node; '
+                        'with --plant bridge also bridge_node)')
     parser.add_argument('--no-intra-process', dest='intra_process', action='store_false',
                         help='with --composed: send every message through DDS instead of '
                         "the process's intra-process bus (for comparison)")
@@ -421,7 +424,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
     compose = tuple(n.strip() for n in args.compose.split(',') if n.strip())
-    allowed = COMPOSABLE[1:] if args.plant == 'bridge' else COMPOSABLE
+    allowed = COMPOSABLE_BRIDGE if args.plant == 'bridge' else COMPOSABLE
     if compose and (args.composed or set(compose) - set(allowed) or len(compose) < 2):
         parser.error(f'--compose takes two or more of {",".join(allowed)} (the recorder and '
                      f'the bridge run apart), without --composed; got {args.compose!r}')

@@ -18,7 +18,7 @@ SCRIPTS = {
     'mr_damper_bridge': ('bridge_node', 'virtual_ecu', 'lifecycle_drive'),
     'mr_suspension_control': ('controller_node', 'modal_controller_node', 'recorder_node',
                               'run_graph', 'run_study', 'tune_gwo', 'recover_mcap',
-                              'live_view'),
+                              'live_view', 'mrsus_container'),
 }
 
 #: A wrong argument for each, and a piece of the one-line message it must give.
@@ -41,6 +41,7 @@ MISTAKES = {
     'tune_gwo': (['--law', 'fuzzy', '--population', '0'], '--population'),
     'recover_mcap': (['{tmp}/none.mcap', '{tmp}/out.mcap'], 'no such file'),
     'live_view': (['--ros-args', '-p', 'port:=70000'], "'port'"),
+    'mrsus_container': (['controller_node', 'talker'], "unknown node(s) ['talker']"),
 }
 
 

@@ -58,7 +58,10 @@ def test_dropped_commands_realtime_watchdog_counts(ros_env, weights):  # noqa: F
     plant, inv = result.plant, result.inverse
     n = int(rate * duration)
     assert plant['complete'] is True and plant['steps'] == n  # the loop ran every step
-    assert inv['answered'] == n + 1 and inv['fault_dropped'] > 0.15 * (n + 1)
+    # Sample 0 goes out again, newly stamped, while no answer has come (a first tick that
+    # ran late puts the next one close behind it): each of those is answered too.
+    assert inv['answered'] == n + 1 + plant['warmup_samples']
+    assert inv['fault_dropped'] > 0.15 * (n + 1)
     sent = result.published['/damper/current_command']
     assert sent == inv['answered'] - inv['fault_dropped']
     assert plant['commands'] == sent and plant['dropped'] == 0

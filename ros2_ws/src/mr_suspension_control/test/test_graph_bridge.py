@@ -46,7 +46,8 @@ def _policy(law, damper, weights):  # noqa: F811 - the fixture's value
 
 @pytest.mark.parametrize('law,compose', [
     ('skyhook', ()), ('fuzzy', ()),
-    ('fuzzy', ('controller_node', 'inverse_node'))])  # the two in one mrsus_container
+    ('fuzzy', ('controller_node', 'inverse_node')),  # the two in one mrsus_container
+    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node'))])  # and the bridge
 def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
         law, compose, tmp_path, ros_env, weights):  # noqa: F811
     from mr_damper_bridge.offline import run_sensing_loop

@@ -104,7 +104,8 @@ class Route:
         self._update()
 
     def _update(self) -> None:
-        self.external = self.matched > len(self.subscribers)
+        # closed: everything through the middleware (a node's last report after the loop)
+        self.external = self.bus.closed or self.matched > len(self.subscribers)
 
     def deliver(self, data: bytes) -> None:
         """Queue ``data`` for every compatible subscription on the bus (the bus is in use)."""

@@ -188,6 +188,8 @@ def test_after_close_nothing_is_delivered_and_publishing_still_works():
                                           control_qos())
         pub.publish(_msg(0))
         bus.close()
+        pub.route.on_matched(type('Status', (), {'current_count': 0})())
+        assert pub.route.external  # a matched event after close does not bring the bus back
         pub.publish(_msg(1))  # through the middleware now
         assert intra_process.bus_for(bus.context) is None
         _spin([executor], lambda: len(got) >= 1, timeout_s=1.0)

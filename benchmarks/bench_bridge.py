@@ -84,14 +84,14 @@ def _graph(args, out_dir):
     # hop less a sample), then the bridge with them too (no DDS hop on the loop's path: the
     # ECU's pseudo-terminal is the only link between processes).
     composed = ['--compose', 'controller_node,inverse_node']
+    composed_bridge = ['--compose', 'bridge_node,controller_node,inverse_node']
     for case, mode, extra in (('lockstep', 'lockstep', []),
                               ('realtime', 'realtime', ['--rate', '1000']),
                               ('realtime_rt', 'realtime', ['--rate', '1000', *rt]),
                               ('realtime_rt_composed', 'realtime',
                                ['--rate', '1000', *rt, *composed]),
                               ('realtime_rt_composed_bridge', 'realtime',
-                               ['--rate', '1000', *rt, '--compose',
-                                'bridge_node,controller_node,inverse_node'])):
+                               ['--rate', '1000', *rt, *composed_bridge])):
         folder = out_dir / f'graph_{case}'
         cmd = [sys.executable, '-m', 'mr_suspension_control.run_graph', '--plant', 'bridge',
                '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
@@ -124,8 +124,8 @@ def main(argv=None):
                         help='also run_graph --plant bridge, lockstep and realtime at 1 kHz '
                         '(realtime options off, then SCHED_FIFO 50 + mlockall + '
                         'cpu_dma_latency 0, then so with controller and inverse in one '
-                        'mrsus_container, then with the bridge in it too), seed 0 (sensor seed 1000), and compare lockstep '
-                        'with the offline loop')
+                        'mrsus_container, then with the bridge in it too), seed 0 (sensor '
+                        'seed 1000), and compare lockstep with the offline loop')
     args = parser.parse_args(argv)
     from mr_damper_bridge.codec import CanCodec
     from mr_damper_bridge.offline import run_sensing_loop

@@ -63,13 +63,10 @@ class _LocalSubscription:
     (KEEP_LAST; KEEP_ALL keeps all).
     """
 
-    __slots__ = ('node', 'topic', 'callback', 'qos', 'queue', 'dropped', 'line')
+    __slots__ = ('callback', 'qos', 'queue', 'dropped', 'line')
 
-    def __init__(self, node: Any, topic: str, callback: Callable[[bytes], None],
-                 qos: Any, line: deque) -> None:
+    def __init__(self, callback: Callable[[bytes], None], qos: Any, line: deque) -> None:
         from rclpy.qos import HistoryPolicy
-        self.node = node
-        self.topic = topic
         self.callback = callback
         self.qos = qos
         self.line = line  #: the bus's order it waits in (the loop's or the observers')
@@ -157,8 +154,7 @@ class IntraProcessBus:
         """
         from rclpy.qos import DurabilityPolicy
         self._attach(node)
-        sub = _LocalSubscription(node, topic, callback, qos,
-                                 self.background if observer else self.pending)
+        sub = _LocalSubscription(callback, qos, self.background if observer else self.pending)
         self._subs.setdefault(topic, []).append(sub)
         late = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         for route in self._routes.get(topic, ()):
@@ -235,7 +231,7 @@ class IntraProcessBus:
         for routes in self._routes.values():
             for route in routes:
                 route.subscribers = []
-                route.external = True  # a late publish goes through the middleware
+                route._update()  # closed: a late publish goes through the middleware
         self._subs.clear()
         if self._timer is not None:
             self._timer.cancel()

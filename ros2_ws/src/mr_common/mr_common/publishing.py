@@ -7,7 +7,7 @@ from typing import Any, Callable
 
 from rclpy.qos import QoSProfile
 
-from . import intra_process
+from .intra_process import bus_for
 from .topics import publisher_qos
 
 __all__ = ['CountingPublisher']
@@ -27,19 +27,16 @@ class CountingPublisher:
     def __init__(self, node: Any, msg_type: type, topic: str, qos: QoSProfile | None = None,
                  intra_process: bool = True) -> None:
         qos = publisher_qos() if qos is None else qos
-        bus = intra_process_bus_for(node) if intra_process else None
+        bus = bus_for(node.context) if intra_process else None
         if bus is None:
-            self.publisher = node.create_publisher(msg_type, topic, qos)
             self.route = None
+            self.publisher = node.create_publisher(msg_type, topic, qos)
         else:
             from rclpy.event_handler import PublisherEventCallbacks
-            holder: list = []
+            self.route = bus.route(node, node.resolve_topic_name(topic), qos)
             self.publisher = node.create_publisher(
                 msg_type, topic, qos,
-                event_callbacks=PublisherEventCallbacks(
-                    matched=lambda status: holder[0].on_matched(status)))
-            self.route = bus.route(node, self.publisher.topic_name, qos)
-            holder.append(self.route)
+                event_callbacks=PublisherEventCallbacks(matched=self.route.on_matched))
         self.count = 0
         self.topic_name = self.publisher.topic_name
         self._publish = self.publisher.publish
@@ -85,11 +82,6 @@ class CountingPublisher:
     def wait_for_all_acked(self, timeout_s: float) -> bool:
         from rclpy.duration import Duration
         return self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
-
-
-def intra_process_bus_for(node: Any) -> intra_process.IntraProcessBus | None:
-    """Return the intra-process bus of ``node``'s context, or None."""
-    return intra_process.bus_for(node.context)
 
 
 def _serialize(msg: Any) -> bytes:

@@ -672,8 +672,13 @@ class BridgeNode(LifecycleNode):
             f"{b['bus_errors']}, ECU faults {b['ecu_faults']}")
 
 
-def main(args: list[str] | None = None) -> int:
+def configure_process() -> None:
+    """Set what the bridge needs of its process (a container holding it calls this too)."""
     sys.setswitchinterval(SWITCH_INTERVAL_S)
+
+
+def main(args: list[str] | None = None) -> int:
+    configure_process()
     return run_node('bridge_node', lambda context: BridgeNode(context=context), args,
                     realtime_options=True)
 

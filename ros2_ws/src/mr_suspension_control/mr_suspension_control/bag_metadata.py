@@ -11,6 +11,7 @@ publishers offered, as rosbag2 serialises them) so a player can republish with t
 from __future__ import annotations
 
 import functools
+import json
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -54,21 +55,16 @@ def qos_dict(qos: Any) -> dict[str, Any]:
 
 def qos_profiles_yaml(profiles: Iterable[Any]) -> str:
     """Return the ``offered_qos_profiles`` string of an MCAP channel (a YAML list)."""
-    items = tuple(tuple((k, tuple(v.items()) if isinstance(v, dict) else v)
-                        for k, v in qos_dict(p).items()) for p in profiles)
-    return _profiles_yaml(items) if items else ''
+    items = [qos_dict(p) for p in profiles]
+    return _profiles_yaml(json.dumps(items)) if items else ''
 
 
 @functools.lru_cache(maxsize=64)
-def _profiles_yaml(items: tuple) -> str:
+def _profiles_yaml(items_json: str) -> str:
     # A recorder registers its channels at their first messages, in the loop's thread when
     # composed: yaml.safe_dump took 2 ms a channel (50 ms for the full vehicle's 26), and
-    # the profiles repeat (every contract publisher offers the same).
-    return yaml.safe_dump([_plain(dict(item)) for item in items], sort_keys=False)
-
-
-def _plain(d: dict[str, Any]) -> dict[str, Any]:
-    return {k: dict(v) if isinstance(v, tuple) else v for k, v in d.items()}
+    # the profiles repeat (every contract publisher offers the same). JSON keeps the order.
+    return yaml.safe_dump(json.loads(items_json), sort_keys=False)
 
 
 def write_metadata_yaml(mcap_path: str | Path, topics: Mapping[str, Mapping[str, Any]],

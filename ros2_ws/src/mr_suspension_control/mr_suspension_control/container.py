@@ -23,55 +23,35 @@ The process ends when one of its nodes is done (a plant's run) or on SIGINT/SIGT
 """
 from __future__ import annotations
 
+import importlib
 import sys
 from typing import Any, Callable, Sequence
 
 from mr_common import realtime, runner
 
-__all__ = ['NODES', 'main', 'merged_options']
+__all__ = ['NODES', 'build', 'main', 'merged_options']
 
 
-def _plant(context: Any) -> Any:
-    from mr_damper_plant.plant_node import PlantNode
-    return PlantNode(context=context)
+#: The nodes a container can hold: name -> ``module:Class`` (imported when held). A module
+#: with a ``configure_process()`` (the bridge's switch interval) has it called first.
+NODES: dict[str, str] = {
+    'plant_node': 'mr_damper_plant.plant_node:PlantNode',
+    'controller_node': 'mr_suspension_control.controller_node:ControllerNode',
+    'inverse_node': 'mr_inverse_model.inverse_node:InverseNode',
+    'recorder_node': 'mr_suspension_control.recorder_node:RecorderNode',
+    'modal_controller_node': 'mr_suspension_control.modal_controller_node:ModalControllerNode',
+    'full_vehicle_node': 'mr_damper_plant.full_vehicle_node:FullVehicleNode',
+    'bridge_node': 'mr_damper_bridge.bridge_node:BridgeNode'}
 
 
-def _controller(context: Any) -> Any:
-    from .controller_node import ControllerNode
-    return ControllerNode(context=context)
-
-
-def _inverse(context: Any) -> Any:
-    from mr_inverse_model.inverse_node import InverseNode
-    return InverseNode(context=context)
-
-
-def _recorder(context: Any) -> Any:
-    from .recorder_node import RecorderNode
-    return RecorderNode(context=context)
-
-
-def _modal(context: Any) -> Any:
-    from .modal_controller_node import ModalControllerNode
-    return ModalControllerNode(context=context)
-
-
-def _full_vehicle(context: Any) -> Any:
-    from mr_damper_plant.full_vehicle_node import FullVehicleNode
-    return FullVehicleNode(context=context)
-
-
-def _bridge(context: Any) -> Any:
-    from mr_damper_bridge.bridge_node import BridgeNode, SWITCH_INTERVAL_S
-    sys.setswitchinterval(SWITCH_INTERVAL_S)  # its bus reader thread, as in its own process
-    return BridgeNode(context=context)
-
-
-#: The nodes a container can hold: name -> factory(context).
-NODES: dict[str, Callable[[Any], Any]] = {
-    'plant_node': _plant, 'controller_node': _controller, 'inverse_node': _inverse,
-    'recorder_node': _recorder, 'modal_controller_node': _modal,
-    'full_vehicle_node': _full_vehicle, 'bridge_node': _bridge}
+def build(name: str, context: Any) -> Any:
+    """Import and build the node ``name`` of :data:`NODES` in ``context``."""
+    module_name, _, class_name = NODES[name].partition(':')
+    module = importlib.import_module(module_name)
+    configure = getattr(module, 'configure_process', None)
+    if configure is not None:
+        configure()
+    return getattr(module, class_name)(context=context)
 
 
 def _split(argv: Sequence[str]) -> tuple[list[str], list[str]]:
@@ -118,7 +98,7 @@ def main(args: list[str] | None = None) -> int:
         print(f'{prog}: error: {why}; give one or more of {", ".join(NODES)}',
               file=sys.stderr)
         return 2
-    return runner.run_node(prog, lambda context: [NODES[n](context) for n in names],
+    return runner.run_node(prog, lambda context: [build(n, context) for n in names],
                            ros_argv, realtime_options=True,
                            options_reader=merged_options(names), intra_process_bus=True,
                            description=__doc__.strip().splitlines()[0])

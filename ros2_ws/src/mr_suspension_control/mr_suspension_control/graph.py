@@ -136,6 +136,7 @@ def run_metadata(cfg: GraphConfig, params: dict[str, dict[str, Any]]) -> dict[st
 
 def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
     """ROS parameters of each node of ``cfg`` (names as the nodes declare them)."""
+    from mr_common import topics as t
     plant: dict[str, Any] = {'mode': cfg.mode, 'loop_rate_hz': float(cfg.loop_rate_hz),
                              'duration_s': float(cfg.duration_s), 'road': cfg.road,
                              'seed': int(cfg.seed), 'min_subscribers': cfg.min_subscribers()}
@@ -170,7 +171,11 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
                          'overwrite': bool(cfg.overwrite),
                          # lockstep: log time = simulated time, as rosbag2 with sim time
                          'time_source': 'clock' if cfg.mode == 'lockstep' else 'wall',
-                         'run_metadata': json.dumps(run_metadata(cfg, out), sort_keys=True)})
+                         'run_metadata': json.dumps(run_metadata(cfg, out), sort_keys=True),
+                         # The recorder ends once it has every plant message; without this
+                         # it could end before it matched the command's publisher (seen
+                         # once in CI: a lockstep recording with no command in it).
+                         'wait_for_publishers': [t.CURRENT_COMMAND]})
         out['recorder_node'] = recorder
     for node, params in cfg.extra.items():
         out.setdefault(node, {}).update(params)

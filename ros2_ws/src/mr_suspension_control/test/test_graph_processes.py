@@ -67,7 +67,10 @@ def test_separate_processes_lockstep_and_realtime(tmp_path, ros_env, procs):  # 
         'plant', 'controller', 'recorder', 'plant_rt', 'controller_rt', 'rec_term', 'rec_kill')}
     # -- lockstep: runs to completion by itself --
     lock = tmp_path / 'lockstep' / 'lockstep.mcap'  # one recording (bag) per folder
-    recorder = _start('recorder_node', {'output': str(lock), 'stop_on_complete': True},
+    recorder = _start('recorder_node', {'output': str(lock), 'stop_on_complete': True,
+                                        # as run_graph has it: the commands' publisher known
+                                        # before the recording can be complete
+                                        'wait_for_publishers': ['damper/current_command']},
                       logs['recorder'])
     controller = _start('controller_node', {'law': 'skyhook'}, logs['controller'])
     plant = _start('plant_node', {'mode': 'lockstep', 'duration_s': 0.5, 'min_subscribers': 2,

@@ -21,7 +21,10 @@ car) to 27 (full vehicle) of them per sample. rclcpp solves this with
   subscriber, those on the bus included, gets it from the middleware, exactly as without
   the bus. Otherwise the bytes go straight to the compatible subscriptions on the bus (QoS
   compatibility as the middleware checks it) and nothing is sent. So no subscriber ever
-  gets a message twice, nor misses one it would have had.
+  gets a message twice, nor misses one it would have had. Until the executor has taken
+  the publisher's first ``matched`` event, each publish asks the middleware for the count
+  instead (:meth:`Route.unsettled_external`): a subscriber in another process may be
+  matched already while that event still waits.
 * A recorder subscribes as an *observer*: in each drain it is served after the loop's
   subscriptions, so its work (an MCAP write a message) never delays an answer.
 * Each subscription on the bus has its own queue of its QoS depth (KEEP_LAST: the oldest
@@ -79,7 +82,7 @@ class Route:
     """One publisher on the bus: its compatible local subscriptions and its matched count."""
 
     __slots__ = ('bus', 'topic', 'qos', 'subscribers', 'matched', 'external', 'history',
-                 'sent_local', 'sent_middleware')
+                 'sent_local', 'sent_middleware', 'settled', 'count_matched')
 
     def __init__(self, bus: 'IntraProcessBus', topic: str, qos: Any) -> None:
         from rclpy.qos import DurabilityPolicy
@@ -94,11 +97,30 @@ class Route:
             if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else None)
         self.sent_local = 0
         self.sent_middleware = 0
+        #: False until the executor has taken the publisher's first ``matched`` event
+        self.settled = False
+        #: the publisher's ``get_subscription_count`` (set once the publisher exists)
+        self.count_matched: Callable[[], int] | None = None
 
     def on_matched(self, status: Any) -> None:
         """Take the publisher's ``matched`` event: the count of matched subscriptions."""
+        self.settled = True
         self.matched = int(status.current_count)
         self._update()
+
+    def unsettled_external(self) -> bool:
+        """
+        Before the first ``matched`` event is taken: ask the middleware (about 2 us).
+
+        The middleware matches a subscriber in another process as soon as discovery
+        ends, but the event that says so waits for the executor; a message published in
+        between would reach that subscriber through the middleware, so it must not stay
+        on the bus. Later matches are subscribers joining mid-run (module docstring).
+        """
+        if self.count_matched is not None:
+            self.matched = int(self.count_matched())
+            self._update()
+        return self.external
 
     def _update(self) -> None:
         # closed: everything through the middleware (a node's last report after the loop)

@@ -37,6 +37,7 @@ class CountingPublisher:
             self.publisher = node.create_publisher(
                 msg_type, topic, qos,
                 event_callbacks=PublisherEventCallbacks(matched=self.route.on_matched))
+            self.route.count_matched = self.publisher.get_subscription_count
         self.count = 0
         self.topic_name = self.publisher.topic_name
         self._publish = self.publisher.publish
@@ -45,7 +46,7 @@ class CountingPublisher:
         route = self.route
         if route is None:
             self._publish(msg)
-        elif route.external:
+        elif route.external or (not route.settled and route.unsettled_external()):
             route.sent_middleware += 1
             self._publish(msg)
         else:
@@ -71,7 +72,7 @@ class CountingPublisher:
             return send
 
         def send_routed(data: bytes) -> None:
-            if route.external:
+            if route.external or (not route.settled and route.unsettled_external()):
                 route.sent_middleware += 1
                 raw(data)
             else:

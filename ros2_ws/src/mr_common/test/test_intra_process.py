@@ -103,6 +103,31 @@ def test_an_outside_subscriber_gets_everything_and_nobody_gets_a_message_twice()
         assert bus.stats()['topics']['/x'] == {'local': 0, 'middleware': 20}
 
 
+def test_an_outside_subscriber_matched_before_the_event_is_taken_misses_nothing():
+    # A container's first report goes out before its executor has taken the publisher's
+    # matched event: the middleware already matched the recorder in another process.
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    with _context() as (bus, executor, node), _context(bus=False) as (_, outside_exec, onode):
+        pub = CountingPublisher(node('a'), _vector3(), 'x')
+        inside, outside = [], []
+        intra_process.create_subscription(node('b'), _vector3(), 'x', inside.append, deep)
+        onode('outside').create_subscription(_vector3(), 'x', outside.append, deep, raw=True)
+        # only the outside executor spins: the inside one has taken no event yet
+        assert _spin([outside_exec], lambda: pub.publisher.get_subscription_count() >= 2)
+        assert not pub.route.settled
+        send = pub.raw_sender()
+        for k in range(5):
+            send(_msg(k))
+        pub.publish(_msg(5))
+        assert _spin([executor, outside_exec], lambda: len(inside) >= 6 and len(outside) >= 6)
+        _spin([executor, outside_exec], lambda: False, timeout_s=0.2)  # any duplicate lands
+        assert pub.route.settled
+        assert _stamps(outside) == list(range(6))
+        assert _stamps(inside) == list(range(6))
+        assert bus.stats()['topics']['/x'] == {'local': 0, 'middleware': 6}
+
+
 def test_a_full_queue_drops_its_oldest_as_a_keep_last_reader_does():
     with _context() as (bus, executor, node):
         pub = CountingPublisher(node('a'), _vector3(), 'x')

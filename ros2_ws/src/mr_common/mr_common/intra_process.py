@@ -24,7 +24,7 @@ car) to 27 (full vehicle) of them per sample. rclcpp solves this with
   gets a message twice, nor misses one it would have had. Until the executor has taken
   the publisher's first ``matched`` event, each publish asks the middleware for the count
   instead (:meth:`Route.unsettled_external`): a subscriber in another process may be
-  matched already while that event still waits.
+  matched already while that event still waits. A count of zero settles it at once.
 * A recorder subscribes as an *observer*: in each drain it is served after the loop's
   subscriptions, so its work (an MCAP write a message) never delays an answer.
 * Each subscription on the bus has its own queue of its QoS depth (KEEP_LAST: the oldest
@@ -116,9 +116,15 @@ class Route:
         ends, but the event that says so waits for the executor; a message published in
         between would reach that subscriber through the middleware, so it must not stay
         on the bus. Later matches are subscribers joining mid-run (module docstring).
+
+        A count of zero settles the route: no event is on its way then, and a topic nobody
+        subscribes to (``body/acceleration`` without a recorder) would otherwise pay the
+        query on every message of the run.
         """
         if self.count_matched is not None:
             self.matched = int(self.count_matched())
+            if self.matched == 0:
+                self.settled = True
             self._update()
         return self.external
 

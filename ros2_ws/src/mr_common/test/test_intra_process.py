@@ -128,6 +128,31 @@ def test_an_outside_subscriber_matched_before_the_event_is_taken_misses_nothing(
         assert bus.stats()['topics']['/x'] == {'local': 0, 'middleware': 6}
 
 
+def test_a_topic_nobody_subscribes_to_asks_the_middleware_once_then_settles():
+    # No subscriber, so no matched event will ever come: the route must not query the
+    # middleware on every message of the run (3 queries a step in lockstep, before).
+    with _context() as (bus, executor, node):
+        pub = CountingPublisher(node('a'), _vector3(), 'nobody')
+        asked = []
+        count = pub.route.count_matched
+        pub.route.count_matched = lambda: asked.append(1) or count()
+        send = pub.raw_sender()
+        for k in range(10):
+            send(_msg(k))
+        assert pub.route.settled and len(asked) == 1
+        assert bus.stats()['topics']['/nobody'] == {'local': 10, 'middleware': 0}
+        # one who subscribes later is matched by the middleware's event, as mid-run
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        got = []
+        volatile = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        intra_process.create_subscription(node('b'), _vector3(), 'nobody', got.append,
+                                          volatile)
+        assert _spin([executor], lambda: pub.route.matched >= 1)
+        send(_msg(10))
+        assert _spin([executor], lambda: len(got) >= 1)
+        assert _stamps(got) == [10] and len(asked) == 1
+
+
 def test_a_full_queue_drops_its_oldest_as_a_keep_last_reader_does():
     with _context() as (bus, executor, node):
         pub = CountingPublisher(node('a'), _vector3(), 'x')

@@ -45,6 +45,11 @@ key                              figure
 ``lockstep_inproc_steps_per_s``  lockstep, one process, the nodes on the intra-process bus
                                  (``mr_common.intra_process``; steps/s)
 ``lockstep_3proc_steps_per_s``   lockstep, three processes (steps/s)
+``dds_hop_us``                   one bare DDS hop between two processes: half the round
+                                 trip of a raw ping-pong with the loop's message, QoS and
+                                 executor and no node code (``bench_dds_hop.py``; us)
+``lockstep_3proc_three_bare_hops_steps_per_s``  1 / (3 x the median hop): what three
+                                 such hops a step allow with no computation (steps/s)
 ``realtime_full_vehicle_composed_1khz``  the full vehicle (7 DOF, four corners) in one
                                  process: plant + a controller node per corner (passive),
                                  1 kHz; ``stale_fraction`` of the worst corner,
@@ -268,6 +273,7 @@ def main(argv: list[str] | None = None) -> int:
 
         graph_runs: list[dict] = []
         live_runs: list[dict] = []
+        hop_runs: list[dict] = []
         gwo_runs: list[dict] = []
         inverse_runs: list[dict] = []
         full_runs: list[dict] = []
@@ -300,6 +306,13 @@ def main(argv: list[str] | None = None) -> int:
                       str(path), '--realtime-s', str(args.realtime_s), '--domain-id', str(d)],
                      d, raw / f'live_{r}.log', 900)
                 live_runs.append(json.loads(path.read_text()))
+                print(f'[{r + 1}/{args.repeats}] graph: one bare DDS hop between two '
+                      f'processes ...', flush=True)
+                path = raw / f'dds_hop_{r}.json'
+                d = next(domain)
+                _run([sys.executable, str(HERE / 'bench_dds_hop.py'), '--repeats', '1',
+                      '--out', str(path)], d, raw / f'dds_hop_{r}.log', 300)
+                hop_runs.append(json.loads(path.read_text()))
             if 'inverse' not in skip:
                 print(f'[{r + 1}/{args.repeats}] inverse-model run time ...', flush=True)
                 path = raw / f'inverse_{r}.json'
@@ -358,6 +371,12 @@ def main(argv: list[str] | None = None) -> int:
                 'steps/s'),
             'graph_inverse_weights': graph_runs[0].get('inverse'),
         }
+    if hop_runs:
+        figures['dds_hop_us'] = stat([h['hop_us']['median'] for h in hop_runs], 'us')
+        figures['lockstep_3proc_three_bare_hops_steps_per_s'] = stat(
+            [1e6 / (3 * h['hop_us']['median']) for h in hop_runs], 'steps/s')
+        figures.setdefault('extra', {})['pipe_hop_us'] = stat(
+            [h['pipe_hop_us']['median'] for h in hop_runs], 'us')
     if full_runs:
         for key, case in (('realtime_full_vehicle_composed_1khz', 'realtime_passive_1khz'),
                           ('realtime_full_vehicle_composed_1khz_modal', 'realtime_modal_1khz')):
@@ -558,7 +577,8 @@ def _table(figures: dict) -> str:
         for sub in FULL_VEHICLE_KEYS:
             rows.append((f'realtime_full_vehicle_composed_1khz.{sub}',
                          figures['realtime_full_vehicle_composed_1khz'][sub]))
-    for key in ('lockstep_inproc_steps_per_s', 'lockstep_3proc_steps_per_s',
+    for key in ('lockstep_inproc_steps_per_s', 'lockstep_3proc_steps_per_s', 'dds_hop_us',
+                'lockstep_3proc_three_bare_hops_steps_per_s',
                 'lockstep_full_vehicle_composed_steps_per_s',
                 'gwo_full_tuning_s', 'gwo_speedup_vs_skfuzzy', 'inverse_single_call_us',
                 'inverse_batch300_us_per_sample', 'recommended_law_plus_inverse_us',

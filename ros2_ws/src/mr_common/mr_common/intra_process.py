@@ -48,6 +48,7 @@ from __future__ import annotations
 
 from collections import deque
 import threading
+from threading import get_ident
 from typing import Any, Callable
 
 __all__ = ['IntraProcessBus', 'enable', 'bus_for', 'create_subscription', 'DRAIN_BATCH']
@@ -154,6 +155,7 @@ class IntraProcessBus:
         self.background: deque = deque()  #: the observers' (a recorder), served after
         self.scheduled = False
         self._wake_lock = threading.Lock()
+        self._draining: int | None = None  #: the thread running :meth:`_drain`, if one is
         self.delivered = 0
         self._timer: Any = None
         self._subs: dict[str, list[_LocalSubscription]] = {}
@@ -216,6 +218,8 @@ class IntraProcessBus:
         drain that found the queue empty and a publisher that queued just then never both
         leave the message waiting.
         """
+        if self._draining == get_ident():
+            return  # a publish inside the drain, on its thread: the drain's end sees it
         with self._wake_lock:
             if not self.scheduled:
                 self.scheduled = True
@@ -223,6 +227,7 @@ class IntraProcessBus:
 
     def _drain(self) -> None:
         self._timer.cancel()
+        self._draining = get_ident()
         n = 0
         try:
             n = _serve(self.pending, DRAIN_BATCH)
@@ -230,6 +235,7 @@ class IntraProcessBus:
             # chain that never lets the loop's line empty still leaves them their share).
             n += _serve(self.background, len(self.background))
         finally:
+            self._draining = None
             self.delivered += n
             with self._wake_lock:
                 if (self.pending or self.background) and not self.closed:

@@ -43,6 +43,7 @@ never below the true value and at most 0.1 % above it (the maximum is exact).
 """
 from __future__ import annotations
 
+from array import array
 from collections import deque
 import math
 from typing import Any
@@ -81,8 +82,10 @@ class LoopStats:
 
     def __init__(self, capacity: int = RTT_KEPT) -> None:
         self.rtt_ns = np.zeros(min(max(int(capacity), 1), RTT_KEPT), dtype=np.int64)
+        self._rtt_kept = self.rtt_ns.size
         self.n_rtt = 0  #: round trips measured
-        self._rtt_hist = np.zeros(_RTT_BINS, dtype=np.int64)
+        # array('q'), not NumPy: one increment a sample costs a third of a NumPy item update
+        self._rtt_hist = array('q', bytes(8 * _RTT_BINS))
         self._rtt_max_ns = 0
         self.steps = 0
         self.stale = 0
@@ -96,9 +99,10 @@ class LoopStats:
         self.last_tick_ns: int | None = None
 
     def add_rtt(self, ns: int) -> None:
-        if self.n_rtt < self.rtt_ns.size:
-            self.rtt_ns[self.n_rtt] = ns
-        self.n_rtt += 1
+        n = self.n_rtt
+        if n < self._rtt_kept:
+            self.rtt_ns[n] = ns
+        self.n_rtt = n + 1
         if ns > _RTT_MIN_NS:
             self._rtt_hist[min(int(math.log(ns / _RTT_MIN_NS) * _RTT_INV_LOG) + 1,
                                _RTT_BINS - 1)] += 1

@@ -105,8 +105,17 @@ def _decode(data: bytes, msg_type: type, count: int, fields: Callable[[Any], tup
     return sec * NS_PER_S + nanosec, _FLOATS[count].unpack_from(data, offset)
 
 
+# What the encoders above write (an empty frame_id): one unpack reads all of it. Any other
+# layout (a frame_id, other encapsulation options) takes the general path of _decode.
+_SIZE3, _SIZE6 = _PACK3.size, _PACK6.size
+
+
 def decode_vector3_stamped(data: bytes) -> tuple[int, float, float, float]:
     """(stamp ns, x, y, z) of a serialised Vector3Stamped (damper/state, current_command)."""
+    if len(data) == _SIZE3 and data[0] == 0 and data[1] == 1:
+        _, sec, nanosec, length, _, x, y, z = _PACK3.unpack(data)
+        if length == 1:
+            return sec * NS_PER_S + nanosec, x, y, z
     stamp, (x, y, z) = _decode(data, Vector3Stamped, 3,
                                lambda m: (m.vector.x, m.vector.y, m.vector.z))
     return stamp, x, y, z
@@ -114,6 +123,10 @@ def decode_vector3_stamped(data: bytes) -> tuple[int, float, float, float]:
 
 def decode_twist_linear_z(data: bytes) -> tuple[int, float]:
     """(stamp ns, twist.linear.z) of a serialised TwistStamped (body/velocity)."""
+    if len(data) == _SIZE6 and data[0] == 0 and data[1] == 1:
+        _, sec, nanosec, length, _, _, _, vz, _, _, _ = _PACK6.unpack(data)
+        if length == 1:
+            return sec * NS_PER_S + nanosec, vz
     stamp, values = _decode(data, TwistStamped, 6,
                             lambda m: (0.0, 0.0, m.twist.linear.z, 0.0, 0.0, 0.0))
     return stamp, values[2]
@@ -121,6 +134,10 @@ def decode_twist_linear_z(data: bytes) -> tuple[int, float]:
 
 def decode_wrench_force_z(data: bytes) -> tuple[int, float]:
     """(stamp ns, wrench.force.z) of a serialised WrenchStamped (force_request, tyre load)."""
+    if len(data) == _SIZE6 and data[0] == 0 and data[1] == 1:
+        _, sec, nanosec, length, _, _, _, fz, _, _, _ = _PACK6.unpack(data)
+        if length == 1:
+            return sec * NS_PER_S + nanosec, fz
     stamp, values = _decode(data, WrenchStamped, 6,
                             lambda m: (0.0, 0.0, m.wrench.force.z, 0.0, 0.0, 0.0))
     return stamp, values[2]

@@ -36,7 +36,8 @@ def test_wire_format_matches_rclpy():
     assert deserialize_message(wire.encode_wrench_force_z(stamp, -3.5),
                                WrenchStamped).wrench.force.z == -3.5
     # Decoders read what rclpy writes, whatever the frame_id.
-    for frame in ('', 'a', 'abcd', 'front_left_damper'):
+    # 'abc' has the size of an empty frame_id's message: the fast path must not take it
+    for frame in ('', 'a', 'abc', 'abcd', 'front_left_damper'):
         m = TwistStamped()
         m.header.frame_id = frame
         m.header.stamp.sec, m.header.stamp.nanosec = 3, 4

@@ -94,7 +94,7 @@ def test_rtt_percentiles_in_fixed_memory_match_numpy():
     rtt = np.concatenate([rng.lognormal(np.log(3e5), 0.4, 1_000_000).astype(np.int64),
                           [500, 2_000_000_000]])  # below the first bin, a 2 s outlier
     stats = lt.LoopStats(10 ** 7)
-    size = stats.rtt_ns.nbytes + stats._rtt_hist.nbytes
+    size = stats.rtt_ns.nbytes + memoryview(stats._rtt_hist).nbytes
     for ns in rtt:
         stats.add_rtt(int(ns))
     assert stats.rtt_ns.size == lt.RTT_KEPT and size < 200_000  # not 8 bytes per sample

@@ -213,6 +213,21 @@ def measure_one(state, b, road, car, table):
 
 
 @njit(cache=True)
+def sample_one(state, b, road, car, table):
+    """Return the rows of :data:`MEASURE_ROWS` (and z) of plant ``b`` as one tuple of floats."""
+    stroke, rate, force, body_acceleration, tire_load = measure_one(state, b, road, car, table)
+    return (state[1, b], state[3, b], stroke, rate, force, body_acceleration,
+            state[0, b] - state[2, b], tire_load, state[5, b], state[4, b])
+
+
+@njit(cache=True)
+def step_sample_one(state, b, command, road0, road1, car, table, current_max, dt):
+    """:func:`step_one` then :func:`sample_one` at ``road1``: one call a node sample."""
+    step_one(state, b, command, road0, road1, car, table, current_max, dt)
+    return sample_one(state, b, road1, car, table)
+
+
+@njit(cache=True)
 def qc_measure(state, road, car, table, out):
     """Fill ``out`` (10, batch) with the rows of :data:`MEASURE_ROWS` at the present sample."""
     for b in range(state.shape[1]):

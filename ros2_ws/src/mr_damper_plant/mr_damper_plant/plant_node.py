@@ -185,7 +185,7 @@ class PlantNode(Node):
         # Load/compile the kernels now, not in the first tick (that took ~0.6 s).
         scratch = QuarterCar(car_params, damper, batch=1, dt_s=self.dt_s, backend='numba')
         scratch.measure_one()
-        scratch.step_one(0.0, road[0], road[1])
+        scratch.step_measure_one(0.0, road[0], road[1])
 
         # -- entities (all created before spinning) --
         self._pubs = {name: CountingPublisher(self, t.TOPIC_BY_NAME[name].msg_type, name)
@@ -315,13 +315,13 @@ class PlantNode(Node):
 
     def _step(self, current: float) -> None:
         k = self._k
-        self.car.step_one(current, self._road[k], self._road[k + 1])
-        self._k = k + 1
-        self.stats.stepped(time.monotonic_ns())
         # The sample the step's publication sends; every state entry enters one of its
         # fields (deflection x_b - x_w, tyre load k_t (x_w - x_r)), so a non-finite state
         # shows in their sum. Cheaper than np.isfinite(state).all() per step.
-        m = self._measured = self.car.measure_one()
+        m = self._measured = self.car.step_measure_one(current, self._road[k],
+                                                       self._road[k + 1])
+        self._k = k + 1
+        self.stats.stepped(time.monotonic_ns())
         if not math.isfinite(sum(m)):
             self._diverged(k + 1)
 

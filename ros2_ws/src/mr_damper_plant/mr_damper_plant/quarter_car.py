@@ -227,12 +227,21 @@ class QuarterCar:
             raise ValueError(f'measure_one measures a batch of one; this car has {self.batch}')
         if self.backend != 'numba':
             return Sample(*(float(getattr(self.measure(), f)[0]) for f in Sample._fields))
-        state = self.state
-        stroke, rate, force, acc, load = self._kernels.measure_one(state, 0, float(self._road[0]),
-                                                                   self._car, self._table)
-        return Sample(float(state[1, 0]), float(state[3, 0]), stroke, rate, force, acc,
-                      float(state[0, 0] - state[2, 0]), load, float(state[5, 0]),
-                      float(state[4, 0]))
+        return Sample._make(self._kernels.sample_one(self.state, 0, float(self._road[0]),
+                                                     self._car, self._table))
+
+    def step_measure_one(self, current_command_A: float, road_now_m: float,
+                         road_next_m: float) -> Sample:
+        """:meth:`step_one` then :meth:`measure_one`, in one compiled call (the plant node's)."""
+        if self.batch != 1 or self.backend != 'numba':
+            self.step_one(current_command_A, road_now_m, road_next_m)
+            return self.measure_one()
+        sample = self._kernels.step_sample_one(
+            self.state, 0, float(current_command_A), float(road_now_m), float(road_next_m),
+            self._car, self._table, self.damper.current_max_A, self.dt_s)
+        self._road[0] = road_next_m
+        self._coeffs = None
+        return Sample._make(sample)
 
     def measure(self) -> Measurement:
         """Return the outputs at the present sample, with the current now in effect."""

@@ -289,3 +289,23 @@ def test_one_sample_path_equals_the_batch_step():
         ref.step(current, road[k], road[k + 1])
         one.step_one(current, road[k], road[k + 1])
     np.testing.assert_array_equal(one.state, ref.state)
+
+
+def test_the_fused_step_and_sample_equals_step_then_measure():
+    """QuarterCar.step_measure_one (one compiled call) against step_one then measure_one."""
+    from mr_damper_plant.roads import make_road
+    road = make_road('iso8608_C', 20.0, 0.5, 1e-3, 4)
+    fused, ref = QuarterCar(batch=1), QuarterCar(batch=1)
+    fused.reset(road[0])
+    ref.reset(road[0])
+    rng = np.random.default_rng(3)
+    for k in range(road.size - 1):
+        current = float(rng.uniform(-0.2, 1.2))  # out of range too: both clip alike
+        ref.step_one(current, road[k], road[k + 1])
+        assert tuple(fused.step_measure_one(current, road[k], road[k + 1])) == tuple(
+            ref.measure_one()), k
+    np.testing.assert_array_equal(fused.state, ref.state)
+    python = QuarterCar(batch=1, backend='numpy')
+    python.reset(road[0])
+    sample = python.step_measure_one(0.5, road[0], road[1])
+    assert sample == python.measure_one()

@@ -30,8 +30,8 @@ from typing import NamedTuple
 from numba import njit
 import numpy as np
 
-__all__ = ['NetworkArrays', 'band_decision', 'network_current', 'BAND_NETWORK', 'BAND_ZERO',
-           'BAND_MAX', 'NOT_FINITE', 'BAND_EDGE_TOLERANCE_N']
+__all__ = ['NetworkArrays', 'band_decision', 'network_current', 'pack', 'network_current_packed',
+           'BAND_NETWORK', 'BAND_ZERO', 'BAND_MAX', 'NOT_FINITE', 'BAND_EDGE_TOLERANCE_N']
 
 #: :func:`band_decision` results (and :func:`network_current`'s decision codes).
 BAND_NETWORK, BAND_ZERO, BAND_MAX = 0, 1, 2
@@ -128,3 +128,47 @@ def network_current(a, h, h_new, stroke, rate, request):
         elif decision == BAND_MAX:
             current = a.current_max
     return current, raw, decision
+
+
+def pack(a: NetworkArrays) -> np.ndarray:
+    """
+    Lay ``a`` out in one float64 vector, for :func:`network_current_packed`.
+
+    Layout: H, then w_in (H x 3, row-major), w_ctx (H x H), b_h, w_out, b_out, in_offset,
+    in_scale, in_low, in_high, out_offset, out_scale, current_max, gate (1.0 or 0.0), band
+    (7). Why: numba checks the type of each argument at every call, and for a tuple of
+    nine arrays that check costs about 3 us; for one vector it costs a tenth of that.
+    """
+    hidden = a.w_in.shape[0]
+    parts = [[float(hidden)], a.w_in.ravel(), a.w_ctx.ravel(), a.b_h, a.w_out, [a.b_out],
+             a.in_offset, a.in_scale, a.in_low, a.in_high,
+             [a.out_offset, a.out_scale, a.current_max, 1.0 if a.gate else 0.0], a.band]
+    return np.ascontiguousarray(np.concatenate([np.asarray(x, dtype=np.float64).ravel()
+                                                for x in parts]))
+
+
+@njit(cache=True)
+def _unpack(p):
+    hidden = int(p[0])
+    o = 1
+    w_in = p[o:o + 3 * hidden].reshape((hidden, 3))
+    o += 3 * hidden
+    w_ctx = p[o:o + hidden * hidden].reshape((hidden, hidden))
+    o += hidden * hidden
+    b_h = p[o:o + hidden]
+    o += hidden
+    w_out = p[o:o + hidden]
+    o += hidden
+    b_out = p[o]
+    o += 1
+    in_offset, in_scale = p[o:o + 3], p[o + 3:o + 6]
+    in_low, in_high = p[o + 6:o + 9], p[o + 9:o + 12]
+    o += 12
+    return NetworkArrays(w_in, w_ctx, b_h, w_out, b_out, in_offset, in_scale, in_low, in_high,
+                         p[o], p[o + 1], p[o + 2], p[o + 3] != 0.0, p[o + 4:o + 11])
+
+
+@njit(cache=True)
+def network_current_packed(p, h, h_new, stroke, rate, request):
+    """:func:`network_current` on the vector of :func:`pack` (the same arithmetic)."""
+    return network_current(_unpack(p), h, h_new, stroke, rate, request)

@@ -283,9 +283,11 @@ class NetworkInverse:
             out_offset=float(weights.output_mean), out_scale=float(weights.output_std),
             current_max=self.current_max_A, gate=self.enforce_force_band,
             band=np.ascontiguousarray(band))
+        self._packed = kernels.pack(self.arrays)  # what predict_one passes (one argument)
         self._allocate(1 if batch is None else int(batch))
         # Compile (or load from the cache) the one-sample kernel now, not in the first sample.
-        kernels.network_current(self.arrays, np.zeros(hidden), np.zeros(hidden), 0.0, 0.0, 0.0)
+        kernels.network_current_packed(self._packed, np.zeros(hidden), np.zeros(hidden), 0.0,
+                                       0.0, 0.0)
 
     def _allocate(self, batch: int) -> None:
         """State buffers for ``batch`` rows, context reset."""
@@ -408,9 +410,9 @@ class NetworkInverse:
         """One sample on floats (batch 1; what the ROS node calls), by the compiled kernel."""
         if self.batch != 1:
             raise ValueError(f'predict_one serves a batch of one; this model has {self.batch}')
-        current, raw, code = kernels.network_current(self.arrays, self._h_one, self._h_new,
-                                                     stroke_m, stroke_rate_m_per_s,
-                                                     force_request_N)
+        current, raw, code = kernels.network_current_packed(self._packed, self._h_one,
+                                                            self._h_new, stroke_m,
+                                                            stroke_rate_m_per_s, force_request_N)
         self._last_raw[0] = raw
         self._last_decision[0] = _DECISIONS[code] if code != kernels.BAND_NETWORK or \
             current == raw else DECISION_CLAMPED

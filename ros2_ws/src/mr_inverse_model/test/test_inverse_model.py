@@ -353,6 +353,28 @@ def test_compiled_one_sample_step_equals_the_numpy_reference(tiny_models, name):
             assert code == (1 if zero[0] else 2 if full[0] else 0)
 
 
+@pytest.mark.parametrize('name', ['elman', 'bp'])
+def test_the_packed_kernel_equals_the_tuple_kernel_bit_for_bit(tiny_models, name):
+    """kernels.network_current_packed (what predict_one calls) against network_current."""
+    from mr_inverse_model import kernels
+    cls = ElmanInverse if name == 'elman' else BPInverse
+    model = cls(tiny_models[f'{name}_weights'], batch=1)
+    packed = kernels.pack(model.arrays)
+    assert packed.dtype == np.float64 and packed.flags.c_contiguous
+    h_a, h_b = np.zeros(10), np.zeros(10)
+    rng = np.random.default_rng(12)
+    inputs = rng.normal(size=(500, 3)) * [0.01, 0.2, 900.0]
+    inputs[::61] = [0.0, np.inf, 10.0]
+    for gate in (True, False):
+        arrays = model.arrays._replace(gate=gate)
+        packed = kernels.pack(arrays)
+        for k, (x, v, f) in enumerate(inputs):
+            a = kernels.network_current(arrays, h_a, np.zeros(10), x, v, f)
+            b = kernels.network_current_packed(packed, h_b, np.zeros(10), x, v, f)
+            assert a == b, (gate, k)
+        assert np.array_equal(h_a, h_b)
+
+
 # -- weight files ------------------------------------------------------------------------------
 def test_weights_round_trip(tiny_models, tmp_path):
     for name in ('elman', 'bp'):

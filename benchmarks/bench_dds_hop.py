@@ -15,8 +15,15 @@ steps a second the three processes could run with no computation at all on this 
 and this middleware. For scale, the same ping-pong over an OS pipe (the wake-up of a
 blocked process, no middleware) is reported too.
 
-Prints one line per figure and writes JSON: ``hop_us`` and ``pipe_hop_us`` (median, min,
-max over the repeats) and ``three_hop_steps_per_s`` (from the median hop).
+The same ping-pong is run once more with the realtime options at their best for two
+processes on this machine: SCHED_FIFO 50 from each process's start (the DDS threads
+inherit it), each process on a core of its own, ``/dev/cpu_dma_latency`` held at 0 (where
+the OS refuses, a warning, and the figure is that of the options it allowed). Three node
+processes on a two-core machine cannot each have a core, so this is a bound from below.
+
+Prints one line and writes JSON: ``hop_us``, ``rt_hop_us`` and ``pipe_hop_us`` (median,
+min, max over the repeats), ``three_hop_steps_per_s`` and ``three_rt_hop_steps_per_s``
+(from the median hops).
 """
 from __future__ import annotations
 
@@ -33,8 +40,20 @@ import time
 WARMUP = 200
 
 
-def _echo(seconds: float) -> int:
+def _realtime(core: int) -> list[str]:
+    """SCHED_FIFO 50 on ``core`` with /dev/cpu_dma_latency held at 0, before rclpy starts."""
+    from mr_common import realtime
+    applied = realtime.apply(realtime.RealtimeOptions(
+        realtime_priority=50, cpu_affinity=(core % (os.cpu_count() or 1),),
+        cpu_dma_latency_us=0))
+    return list(applied.warnings)
+
+
+def _echo(seconds: float, core: int | None) -> int:
     """The far end: publish every ``ping`` back on ``pong`` until ``seconds`` have passed."""
+    if core is not None:
+        for warning in _realtime(core):
+            print(f'bench_dds_hop: warning: {warning}', file=sys.stderr, flush=True)
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -61,8 +80,19 @@ def _echo(seconds: float) -> int:
     return 0
 
 
-def dds_round_trips(n: int, timeout_s: float = 60.0) -> float:
-    """Return the mean round trip (s) of ``n`` ping-pongs with an echo process (after warm-up)."""
+def dds_round_trips(n: int, timeout_s: float = 60.0, rt: bool = False) -> float:
+    """
+    Return the mean round trip (s) of ``n`` ping-pongs with an echo process (after warm-up).
+
+    ``rt``: both processes SCHED_FIFO 50 from their start, each on a core of its own, idle
+    cores held awake (``/dev/cpu_dma_latency`` 0): the realtime options at their best.
+    Run it in a child process (it changes this process's scheduling for good).
+    """
+    echo_cmd = [sys.executable, __file__, '--echo', str(timeout_s)]
+    if rt:
+        echo_cmd += ['--echo-core', '1']
+        for warning in _realtime(0):
+            print(f'bench_dds_hop: warning: {warning}', file=sys.stderr, flush=True)
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -70,7 +100,7 @@ def dds_round_trips(n: int, timeout_s: float = 60.0) -> float:
     from geometry_msgs.msg import Vector3Stamped
     from mr_common import wire
     from mr_common.topics import control_qos
-    echo = subprocess.Popen([sys.executable, __file__, '--echo', str(timeout_s)])
+    echo = subprocess.Popen(echo_cmd)
     context = Context()
     rclpy.init(context=context)
     node = Node('hop_ping', context=context)
@@ -112,6 +142,16 @@ def dds_round_trips(n: int, timeout_s: float = 60.0) -> float:
         rclpy.try_shutdown(context=context)
         echo.terminate()
         echo.wait(10)
+
+
+def _rt_round_trip(n: int) -> float:
+    """:func:`dds_round_trips` with ``rt`` in a child process (this one stays as it is)."""
+    done = subprocess.run([sys.executable, __file__, '--rt-child', '--round-trips', str(n)],
+                          capture_output=True, text=True, timeout=120)
+    sys.stderr.write(done.stderr)
+    if done.returncode != 0:
+        raise RuntimeError(f'bench_dds_hop: the realtime ping-pong failed: {done.stderr[-500:]}')
+    return float(done.stdout.strip().splitlines()[-1])
 
 
 def _matched(node) -> bool:
@@ -156,21 +196,31 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--out', type=Path, default=None)
     parser.add_argument('--echo', type=float, default=None, help=argparse.SUPPRESS)
+    parser.add_argument('--echo-core', type=int, default=None, help=argparse.SUPPRESS)
+    parser.add_argument('--rt-child', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.echo is not None:
-        raise SystemExit(_echo(args.echo))
+        raise SystemExit(_echo(args.echo, args.echo_core))
+    if args.rt_child:
+        print(json.dumps(dds_round_trips(args.round_trips, rt=True)))
+        raise SystemExit(0)
     if args.round_trips < 1 or args.repeats < 1:
         parser.error('--round-trips and --repeats must be at least 1')
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     hops = [dds_round_trips(args.round_trips) / 2 * 1e6 for _ in range(args.repeats)]
+    rt_hops = [_rt_round_trip(args.round_trips) / 2 * 1e6 for _ in range(args.repeats)]
     pipes = [pipe_round_trips(args.round_trips * 5) / 2 * 1e6 for _ in range(args.repeats)]
-    out = {'hop_us': _stat(hops), 'pipe_hop_us': _stat(pipes),
+    out = {'hop_us': _stat(hops), 'rt_hop_us': _stat(rt_hops), 'pipe_hop_us': _stat(pipes),
            'three_hop_steps_per_s': 1e6 / (3 * statistics.median(hops)),
+           'three_rt_hop_steps_per_s': 1e6 / (3 * statistics.median(rt_hops)),
            'message': 'geometry_msgs/Vector3Stamped, control_qos (reliable, volatile)',
            'round_trips': args.round_trips}
     print(f"DDS hop between two processes: {out['hop_us']['median']:.1f} us median "
-          f"({min(hops):.1f}-{max(hops):.1f}); OS pipe hop {out['pipe_hop_us']['median']:.1f} us; "
-          f"three bare hops a step allow {out['three_hop_steps_per_s']:.0f} steps/s")
+          f"({min(hops):.1f}-{max(hops):.1f}); with SCHED_FIFO, a core each and "
+          f"cpu_dma_latency 0 {out['rt_hop_us']['median']:.1f} us; OS pipe hop "
+          f"{out['pipe_hop_us']['median']:.1f} us; three bare hops a step allow "
+          f"{out['three_hop_steps_per_s']:.0f} steps/s "
+          f"({out['three_rt_hop_steps_per_s']:.0f} with the options)")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(out, indent=2) + '\n')

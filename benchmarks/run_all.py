@@ -49,7 +49,10 @@ key                              figure
                                  trip of a raw ping-pong with the loop's message, QoS and
                                  executor and no node code (``bench_dds_hop.py``; us)
 ``lockstep_3proc_three_bare_hops_steps_per_s``  1 / (3 x the median hop): what three
-                                 such hops a step allow with no computation (steps/s)
+                                 such hops a step allow with no computation (steps/s);
+                                 ``extra.dds_hop_rt_us`` and ``extra.lockstep_3proc_three_
+                                 bare_rt_hops_steps_per_s``: the same with SCHED_FIFO, a core
+                                 per process and cpu_dma_latency 0
 ``realtime_full_vehicle_composed_1khz``  the full vehicle (7 DOF, four corners) in one
                                  process: plant + a controller node per corner (passive),
                                  1 kHz; ``stale_fraction`` of the worst corner,
@@ -377,6 +380,10 @@ def main(argv: list[str] | None = None) -> int:
             [1e6 / (3 * h['hop_us']['median']) for h in hop_runs], 'steps/s')
         figures.setdefault('extra', {})['pipe_hop_us'] = stat(
             [h['pipe_hop_us']['median'] for h in hop_runs], 'us')
+        figures['extra']['dds_hop_rt_us'] = stat(
+            [h['rt_hop_us']['median'] for h in hop_runs], 'us')
+        figures['extra']['lockstep_3proc_three_bare_rt_hops_steps_per_s'] = stat(
+            [1e6 / (3 * h['rt_hop_us']['median']) for h in hop_runs], 'steps/s')
     if full_runs:
         for key, case in (('realtime_full_vehicle_composed_1khz', 'realtime_passive_1khz'),
                           ('realtime_full_vehicle_composed_1khz_modal', 'realtime_modal_1khz')):

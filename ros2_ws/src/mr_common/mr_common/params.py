@@ -81,7 +81,8 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
     Declare ``params`` on ``node`` with descriptors; return {name: value}.
 
     An integer given for a double parameter (``-p rate:=500``) is taken as a
-    double. Anything else that does not fit raises :class:`NodeParameterError`
+    double, and for a string parameter (``-p cpu_affinity:=1``, which YAML reads as
+    a number) as its text. Anything else that does not fit raises :class:`NodeParameterError`
     with one line: ``parameter 'NAME' = VALUE is not allowed: ALLOWED``.
     """
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -94,6 +95,10 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
         if (given is not None and isinstance(p.default, float)
                 and given.type_ == Parameter.Type.INTEGER):
             overrides[p.name] = Parameter(p.name, Parameter.Type.DOUBLE, float(given.value))
+            given = overrides[p.name]
+        elif (given is not None and isinstance(p.default, str)
+                and given.type_ == Parameter.Type.INTEGER):
+            overrides[p.name] = Parameter(p.name, Parameter.Type.STRING, str(given.value))
             given = overrides[p.name]
         try:
             value = node.declare_parameter(p.name, p.default, p.descriptor()).value

@@ -111,6 +111,8 @@ def _normalise(name: str, value: Any) -> Any:
         elif isinstance(value, (list, tuple)) and all(
                 isinstance(v, int) and not isinstance(v, bool) for v in value):
             return tuple(value)
+        elif isinstance(value, int) and not isinstance(value, bool):
+            return (value,)  # `-p cpu_affinity:=1`: YAML reads one core id as an integer
     elif isinstance(value, int) and not isinstance(value, bool):
         return value
     expected = {'lock_memory': 'true or false',

@@ -151,3 +151,39 @@ def test_declare_parameters_one_line_errors_and_int_to_double():
             assert '\n' not in text and all(w in text for w in words), text
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def test_one_core_id_is_a_cpu_affinity_on_the_command_line_and_on_the_node():
+    # YAML reads `-p cpu_affinity:=1` as the integer 1: once refused at process start and
+    # by the node's string parameter alike, so `run_graph --cpu-affinity 0` failed.
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from mr_common import realtime
+    assert realtime.from_ros_args(['--ros-args', '-p', 'cpu_affinity:=1'], 'n').cpu_affinity \
+        == (1,)
+    assert realtime.from_ros_args(['--ros-args', '-p', 'cpu_affinity:=0,1'],
+                                  'n').cpu_affinity == (0, 1)
+    for bad in ('true', 'x,y'):
+        with pytest.raises(ValueError, match='cpu_affinity'):
+            realtime.from_ros_args(['--ros-args', '-p', f'cpu_affinity:={bad}'], 'n')
+    params = (cp.Param('cpu_affinity', '', 'cores'), cp.Param('mode', 'a', 'mode',
+                                                              choices=('a', 'b')))
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        def make(**over):
+            node = Node('q', context=ctx, parameter_overrides=[
+                Parameter(k, value=v) for k, v in over.items()])
+            try:
+                return cp.declare_parameters(node, params)
+            finally:
+                node.destroy_node()
+        assert make(cpu_affinity=1)['cpu_affinity'] == '1'
+        with pytest.raises(cp.NodeParameterError, match=r"'mode' = '3'.*\[a, b\]"):
+            make(mode=3)  # taken as text, then refused by the choices, in one line
+        with pytest.raises(cp.NodeParameterError, match="'cpu_affinity'"):
+            make(cpu_affinity=1.5)
+    finally:
+        rclpy.try_shutdown(context=ctx)

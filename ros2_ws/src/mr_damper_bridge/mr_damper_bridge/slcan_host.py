@@ -14,6 +14,8 @@ so it talks to any slcan adapter the original talks to.
 """
 from __future__ import annotations
 
+import select
+import socket
 from typing import Optional
 
 from can.interfaces.slcan import slcanBus
@@ -51,9 +53,35 @@ class BulkSlcanBus(slcanBus):
                 if line is not None:
                     return line.decode()  # a non-ASCII byte raises, as python-can's does
                 port = self.serialPortOrig
-                chunk = port.read(max(1, port.in_waiting))  # waits the port's timeout for 1
+                chunk = _read_chunk(port)
                 if chunk:
                     self._buffer.extend(chunk)
                     continue
                 if deadline.expired():
                     return None
+
+
+def _read_chunk(port) -> bytes:
+    """
+    Read what the port holds, at least one byte or nothing after the port's timeout.
+
+    On a serial port ``read(in_waiting)``. On pyserial's ``socket://`` port ``in_waiting``
+    is 0 or 1 (a ``select``), so that would read one byte per three system calls; there the
+    socket (non-blocking, pyserial's own) is asked for all it has once it is readable.
+    """
+    sock = getattr(port, '_socket', None)
+    if not isinstance(sock, socket.socket):
+        return port.read(max(1, port.in_waiting))  # waits the port's timeout for 1
+    timeout = port.timeout
+    ready, _, _ = select.select([sock], [], [], timeout)
+    if not ready:
+        return b''
+    try:
+        chunk = sock.recv(4096)
+    except BlockingIOError:
+        return b''
+    except OSError as exc:
+        raise serial.SerialException(f'read failed: {exc}') from None
+    if not chunk:  # the peer closed the connection (pyserial says the same)
+        raise serial.SerialException('socket disconnected')
+    return chunk

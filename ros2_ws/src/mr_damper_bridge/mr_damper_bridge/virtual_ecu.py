@@ -113,6 +113,8 @@ class _Port:
             if self.fd >= 0:
                 os.close(self.fd)
             conn.setblocking(False)
+            # each frame line goes out at once, as on a serial line (no Nagle batching)
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self.fd = conn.detach()
             return b''
         if self.fd < 0 or self.fd not in ready:

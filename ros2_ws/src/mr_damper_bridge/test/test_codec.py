@@ -132,3 +132,41 @@ def test_bulk_slcan_reader_returns_one_line_at_a_time_like_python_can():
         bus.serialPortOrig.close()
         os.close(host)
         os.close(device)
+
+
+def test_bulk_slcan_reader_takes_whole_chunks_from_a_socket_url_and_sends_at_once():
+    """socket:// (virtual_ecu --tcp): chunks, not bytes; Nagle off; a closed peer is an error."""
+    import socket
+    import time
+
+    from mr_damper_bridge import bridge_node
+    from mr_damper_bridge.slcan_host import _read_chunk, BulkSlcanBus
+    import serial
+
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.bind(('127.0.0.1', 0))
+    server.listen(1)
+    url = f'socket://127.0.0.1:{server.getsockname()[1]}'
+    bus = BulkSlcanBus.__new__(BulkSlcanBus)  # the reader only: no adapter to open
+    bus.serialPortOrig = serial.serial_for_url(url, timeout=0.01)
+    bus._buffer = bytearray()
+    peer, _ = server.accept()
+    try:
+        bridge_node._no_delay(bus)
+        sock = bus.serialPortOrig._socket
+        assert sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
+        peer.sendall(b't1232AABB\rt4561CC\rt78')
+        time.sleep(0.05)
+        chunk = _read_chunk(bus.serialPortOrig)  # in_waiting says 1 here; all 23 come
+        assert chunk == b't1232AABB\rt4561CC\rt78'
+        assert _read_chunk(bus.serialPortOrig) == b''  # nothing after the timeout
+        bus._buffer += chunk
+        peer.sendall(b'91DD\r')
+        assert [bus._read(0.5) for _ in range(3)] == ['t1232AABB\r', 't4561CC\r', 't7891DD\r']
+        peer.close()
+        with pytest.raises(serial.SerialException, match='disconnected'):
+            for _ in range(50):  # the close arrives at once on the loopback
+                _read_chunk(bus.serialPortOrig)
+    finally:
+        bus.serialPortOrig.close()
+        server.close()

@@ -16,7 +16,9 @@ the estimator's RMS errors against the truth.
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
+import socket
 import subprocess
 import time
 from typing import Any
@@ -35,13 +37,33 @@ BRIDGE_KEYS = ('frames_rx', 'frames_tx', 'crc_errors', 'counter_errors', 'droppe
                'ecu_faults', 'estimator', 'garbage', 'bus_errors', 'reconnects', 'out_of_range')
 
 
-def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int) -> list[str]:
-    """Build the ``virtual_ecu`` command line for ``cfg`` (what the plant node would run)."""
+#: The serial lines ``virtual_ecu`` can serve slcan on: a pseudo-terminal (what a USB
+#: adapter's ``/dev/ttyACM0`` is to the host) or a TCP port on the loopback (pyserial URL
+#: ``socket://127.0.0.1:PORT``, the bytes never pass through the kernel's tty layer).
+ECU_LINES = ('pty', 'tcp')
+
+
+def free_tcp_port() -> int:
+    """Return a TCP port of the loopback that is free now (the kernel's choice)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.bind(('127.0.0.1', 0))
+        return int(probe.getsockname()[1])
+
+
+def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int,
+                tcp_port: int = 0) -> list[str]:
+    """
+    Build the ``virtual_ecu`` command line for ``cfg`` (what the plant node would run).
+
+    ``tcp_port`` > 0: slcan on that loopback port, ``link`` then points at its URL.
+    """
     from .run_graph import find_executable
     plant = node_parameters(cfg)['plant_node']
     cmd = [find_executable('virtual_ecu'), '--mode', cfg.mode, '--rate', repr(cfg.loop_rate_hz),
            '--duration', repr(cfg.duration_s), '--road', cfg.road, '--seed', str(cfg.seed),
            '--sensor-seed', str(sensor_seed), '--link', str(link), '--truth', str(truth)]
+    if tcp_port:
+        cmd += ['--tcp', str(int(tcp_port))]
     if 'speed_m_per_s' in plant:
         cmd += ['--speed', repr(plant['speed_m_per_s'])]
     if 'installation_ratio' in plant:
@@ -63,8 +85,12 @@ def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int) -> 
     return cmd
 
 
-def bridge_parameters(cfg: GraphConfig, link: Path) -> dict[str, Any]:
-    """Build the bridge node's parameters: the plant node's that apply, plus the bus."""
+def bridge_parameters(cfg: GraphConfig, link: Path | str) -> dict[str, Any]:
+    """
+    Build the bridge node's parameters: the plant node's that apply, plus the bus.
+
+    ``link``: the device path of the ECU's line, or a pyserial URL.
+    """
     plant = node_parameters(cfg)['plant_node']
     out: dict[str, Any] = {'interface': 'slcan', 'channel': str(link)}
     from mr_common.realtime import OPTION_NAMES
@@ -77,12 +103,15 @@ def bridge_parameters(cfg: GraphConfig, link: Path) -> dict[str, Any]:
 
 
 def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
-                        timeout_s: float = 300.0, sensor_seed: int = 0) -> dict[str, Any]:
+                        timeout_s: float = 300.0, sensor_seed: int = 0,
+                        ecu_line: str = 'pty') -> dict[str, Any]:
     """
     Run ``cfg`` with the ECU and the bridge as the plant; returns exit codes and paths.
 
-    Raises RuntimeError if a process fails.
+    ``ecu_line``: one of :data:`ECU_LINES`. Raises RuntimeError if a process fails.
     """
+    if ecu_line not in ECU_LINES:
+        raise ValueError(f'ecu_line must be one of {ECU_LINES}, got {ecu_line!r}')
     from mr_common import topics as t
 
     from .processes import NodeProcesses
@@ -104,14 +133,16 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
         early = [n for n in ('recorder_node', 'controller_node', 'inverse_node')
                  if not (with_bridge and n in cfg.compose)]
         start_nodes(procs, params, early, () if with_bridge else cfg.compose, container_file)
-        ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed))
+        tcp_port = free_tcp_port() if ecu_line == 'tcp' else 0
+        ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed, tcp_port))
         deadline = time.monotonic() + 30.0
         while not link.is_symlink():
             if ecu.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError('virtual_ecu did not announce its device:\n'
                                    + procs.tail('virtual_ecu'))
             time.sleep(0.05)
-        params['bridge_node'] = bridge_parameters(cfg, link)
+        # tcp: the link names the URL the ECU listens on (it exists once the ECU listens)
+        params['bridge_node'] = bridge_parameters(cfg, os.readlink(link) if tcp_port else link)
         if with_bridge:
             start_nodes(procs, params, ('controller_node', 'inverse_node', 'bridge_node'),
                         cfg.compose, container_file)

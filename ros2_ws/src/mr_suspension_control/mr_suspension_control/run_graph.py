@@ -417,12 +417,18 @@ def main(argv: list[str] | None = None) -> int:
                         'on slcan, states estimated from the virtual sensors')
     parser.add_argument('--sensor-seed', type=int, default=0,
                         help='--plant bridge: seed of the sensor noise and bias')
+    parser.add_argument('--ecu-line', choices=('pty', 'tcp'), default='pty',
+                        help='--plant bridge: the serial line the virtual ECU serves slcan on: '
+                        'a pseudo-terminal (as a USB adapter) or a loopback TCP port (pyserial '
+                        'URL socket://127.0.0.1:PORT)')
     full_vehicle_run.add_arguments(parser)
     args = parser.parse_args(argv)
     if args.vehicle == 'full':
         return _stoppable(lambda: full_vehicle_run.run(args, parser), args.out)
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
+    if args.ecu_line != 'pty' and args.plant != 'bridge':
+        parser.error("--ecu-line is the virtual ECU's line: it needs --plant bridge")
     compose = tuple(n.strip() for n in args.compose.split(',') if n.strip())
     allowed = COMPOSABLE_BRIDGE if args.plant == 'bridge' else COMPOSABLE
     if compose and (args.composed or set(compose) - set(allowed) or len(compose) < 2):
@@ -543,7 +549,7 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
             if args.plant == 'bridge':
                 from .bridge_graph import run_separate_bridge
                 truths[law] = run_separate_bridge(cfg, domain, out / 'logs', args.timeout,
-                                                  args.sensor_seed)['truth']
+                                                  args.sensor_seed, args.ecu_line)['truth']
             elif args.composed:
                 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
                 run_in_process(cfg, domain_id=domain, timeout_s=args.timeout)
@@ -563,6 +569,7 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
             'realtime_options': {k: v for k, v in options.items() if v not in (0, False, '', -1)}}
     if args.plant == 'bridge':
         meta['sensor_seed'] = args.sensor_seed
+        meta['ecu_line'] = args.ecu_line
     summary = summarise(records, meta)
     if args.plant == 'bridge':
         from .bridge_graph import bridge_entry

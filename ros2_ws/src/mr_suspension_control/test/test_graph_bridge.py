@@ -44,12 +44,13 @@ def _policy(law, damper, weights):  # noqa: F811 - the fixture's value
     return policy
 
 
-@pytest.mark.parametrize('law,compose', [
-    ('skyhook', ()), ('fuzzy', ()),
-    ('fuzzy', ('controller_node', 'inverse_node')),  # the two in one mrsus_container
-    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node'))])  # and the bridge
+@pytest.mark.parametrize('law,compose,ecu_line', [
+    ('skyhook', (), 'pty'), ('fuzzy', (), 'pty'),
+    ('skyhook', (), 'tcp'),  # slcan on a loopback TCP port (pyserial URL socket://)
+    ('fuzzy', ('controller_node', 'inverse_node'), 'pty'),  # the two in one mrsus_container
+    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node'), 'pty')])  # and the bridge
 def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
-        law, compose, tmp_path, ros_env, weights):  # noqa: F811
+        law, compose, ecu_line, tmp_path, ros_env, weights):  # noqa: F811
     from mr_damper_bridge.offline import run_sensing_loop
     path = tmp_path / f'{law}.mcap'
     cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,
@@ -57,7 +58,7 @@ def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
                       weights=weights or None, compose=compose)
     try:
         out = run_separate_bridge(cfg, ros_env, tmp_path / 'logs', timeout_s=90,
-                                  sensor_seed=SENSOR_SEED)
+                                  sensor_seed=SENSOR_SEED, ecu_line=ecu_line)
     finally:
         shm_clean()
     assert ('container' in out['codes']) == bool(compose), out['codes']

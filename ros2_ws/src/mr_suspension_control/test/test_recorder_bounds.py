@@ -110,3 +110,45 @@ def test_wait_for_publishers_must_name_recorded_topics(tmp_path, ros_env):  # no
                 Parameter('wait_for_publishers', value=['front_left/damper/state'])])
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+def test_best_effort_recorder_subscribes_best_effort_but_keeps_diagnostics_reliable(
+        tmp_path, ros_env):  # noqa: F811
+    # A realtime loop's recorder must not have the loop's writers resend what it missed;
+    # the plant's final report (diagnostics) must still arrive.
+    import rclpy
+    from mr_common import topics as t
+    from mr_common.params import NodeParameterError
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    from mr_suspension_control.recorder_node import RecorderNode
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        node = RecorderNode(context=ctx, parameter_overrides=[
+            Parameter('output', value=str(tmp_path / 'r' / 'r.mcap')),
+            Parameter('sample_reliability', value='best_effort')])
+        try:
+            got = {}
+            for name in (t.DAMPER_STATE, t.CURRENT_COMMAND, t.DIAGNOSTICS):
+                info = node.get_subscriptions_info_by_topic(node.resolve_topic_name(name))
+                assert len(info) == 1, name
+                got[name] = info[0].qos_profile
+            assert got[t.DAMPER_STATE].reliability == ReliabilityPolicy.BEST_EFFORT
+            assert got[t.CURRENT_COMMAND].reliability == ReliabilityPolicy.BEST_EFFORT
+            assert got[t.DIAGNOSTICS].reliability == ReliabilityPolicy.RELIABLE
+            assert got[t.DIAGNOSTICS].durability == DurabilityPolicy.TRANSIENT_LOCAL
+            node.finish()
+        finally:
+            node.destroy_node()
+        meta = read_summary(tmp_path / 'r' / 'r.mcap')['metadata']['mrsus_recorder']
+        assert meta['sample_reliability'] == 'best_effort'
+        with pytest.raises(NodeParameterError, match="'sample_reliability'.*best_effort"):
+            RecorderNode(context=ctx, parameter_overrides=[
+                Parameter('output', value=str(tmp_path / 's' / 's.mcap')),
+                Parameter('sample_reliability', value='sometimes')])
+    finally:
+        rclpy.try_shutdown(context=ctx)

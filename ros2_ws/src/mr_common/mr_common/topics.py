@@ -131,8 +131,7 @@ from rosgraph_msgs.msg import Clock
 __all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND',
            'BODY_ACCELERATION', 'WHEEL_LOAD', 'CLOCK', 'DIAGNOSTICS', 'type_name', 'Topic',
            'TOPICS', 'TOPIC_BY_NAME', 'PLANT_TOPICS', 'PUBLISH_DEPTH', 'CONTROL_DEPTH',
-           'RECORD_DEPTH', 'RECORD_RELIABILITY', 'publisher_qos', 'control_qos', 'record_qos',
-           'LIMITS',
+           'RECORD_DEPTH', 'publisher_qos', 'control_qos', 'record_qos', 'LIMITS',
            'CURRENT_TOLERANCE_A', 'within', 'ROLE_PLANT', 'ROLE_CONTROLLER', 'ROLE_INVERSE',
            'ROLE_RECORDER', 'ROLES', 'SENSOR_BODY_ACCELERATION', 'SENSOR_WHEEL_ACCELERATION',
            'SENSOR_STROKE', 'SENSOR_TOPICS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
@@ -267,28 +266,17 @@ def control_qos() -> QoSProfile:
                       durability=DurabilityPolicy.VOLATILE)
 
 
-def record_qos(transient_local: bool = True, reliable: bool = True) -> QoSProfile:
+def record_qos(transient_local: bool = True) -> QoSProfile:
     """
     Return the recorder's subscription QoS.
 
     Reliable, last :data:`RECORD_DEPTH`, transient local (volatile to record a source
-    that offers only volatile). ``reliable=False``: best effort, for the per-sample topics
-    of a realtime loop on a busy machine (:data:`RECORD_RELIABILITY`): a reliable reader
-    that falls behind asks the loop's writers to resend what it missed, and that repair
-    work runs in the loop's processes (measured through the bridge with two CPU burners:
-    1.5-49 % stale commands with the recorder reliable, 0.5-1.6 % best effort). The price:
-    a best-effort reader gets no history, so it loses what was sent before it matched the
-    writer (about 15 samples a topic at the start here) and whatever it falls behind on.
+    that offers only volatile).
     """
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=RECORD_DEPTH,
-                      reliability=(ReliabilityPolicy.RELIABLE if reliable
-                                   else ReliabilityPolicy.BEST_EFFORT),
+                      reliability=ReliabilityPolicy.RELIABLE,
                       durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient_local
                                   else DurabilityPolicy.VOLATILE))
-
-
-#: The recorder's choices for the per-sample topics (``diagnostics`` is always reliable).
-RECORD_RELIABILITY = ('reliable', 'best_effort')
 
 
 #: Largest magnitude a receiver accepts per quantity; beyond it (or NaN/inf) a message is dropped.

@@ -88,11 +88,6 @@ RECORDER_PARAMS = (
              'at most one chunk or flush_period_s of data', range=(1, 65536)),
     cp.Param('flush_period_s', 0.5, 'write the open chunk and flush the file at least this '
              'often (s); 0 = only when a chunk is full', range=(0.0, 3600.0)),
-    cp.Param('sample_reliability', 'reliable', 'QoS reliability of the per-sample topics '
-             "(every one but diagnostics, which stays reliable): 'best_effort' on a busy "
-             'realtime machine, so a recorder that falls behind loses (and counts) messages '
-             "instead of having the loop's writers resend them (mr_common.topics.record_qos)",
-             choices=t.RECORD_RELIABILITY),
     cp.Param('transient_local', True, 'subscribe TRANSIENT_LOCAL (gets the start of a run if it '
              'joins late); false to record a source that offers only VOLATILE'),
     cp.Param('stop_on_complete', False, 'end by itself after the plant reports complete and '
@@ -204,9 +199,7 @@ class RecorderNode(Node):
             self.create_timer(1.0 / p['live_max_rate_hz'], self.live.forward,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
             self.get_logger().info(f"live view: ws://{p['live_host']}:{self.live.port}")
-        diagnostics_qos = t.record_qos(p['transient_local'])  # the final report must arrive
-        sample_qos = t.record_qos(p['transient_local'],
-                                  reliable=p['sample_reliability'] == 'reliable')
+        qos = t.record_qos(p['transient_local'])
         self._subs = []
         awaited = [name for name in p['wait_for_publishers'] if name]
         strange = [name for name in awaited if name not in p['topics']]
@@ -223,7 +216,6 @@ class RecorderNode(Node):
             self.written[resolved] = 0
             callback = self._make_callback(resolved, topic.type_name, name == t.DIAGNOSTICS,
                                            name == t.CLOCK)
-            qos = diagnostics_qos if name == t.DIAGNOSTICS else sample_qos
             self.writer.add_schema(topic.type_name)  # now, not at its first message
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
                 self._deferred.append((topic.msg_type, name, callback, qos))
@@ -443,7 +435,6 @@ class RecorderNode(Node):
         counts = self.counts()
         # Without the plant's final report nothing says what was published: no count.
         counts['missing'] = self.missing_count()
-        counts['sample_reliability'] = self.params['sample_reliability']
         if self.io_failed:
             counts['io_failed'] = 'true'
         self.writer.add_metadata(RECORDER_METADATA, counts)

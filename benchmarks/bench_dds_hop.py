@@ -28,6 +28,7 @@ min, max over the repeats), ``three_hop_steps_per_s`` and ``three_rt_hop_steps_p
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 from pathlib import Path
@@ -49,34 +50,41 @@ def _realtime(core: int) -> list[str]:
     return list(applied.warnings)
 
 
+@contextlib.contextmanager
+def _spinning_node(name: str):
+    """A node of its own context on an EventsExecutor, as a node process has; torn down after."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    context = Context()
+    rclpy.init(context=context)
+    node = Node(name, context=context)
+    executor = EventsExecutor(context=context)
+    executor.add_node(node)
+    try:
+        yield context, node, executor
+    finally:
+        node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown(context=context)
+
+
 def _echo(seconds: float, core: int | None) -> int:
     """The far end: publish every ``ping`` back on ``pong`` until ``seconds`` have passed."""
     if core is not None:
         for warning in _realtime(core):
             print(f'bench_dds_hop: warning: {warning}', file=sys.stderr, flush=True)
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.experimental import EventsExecutor
-    from rclpy.node import Node
     from geometry_msgs.msg import Vector3Stamped
     from mr_common.topics import control_qos
-    context = Context()
-    rclpy.init(context=context)
-    node = Node('hop_echo', context=context)
-    executor = EventsExecutor(context=context)
-    executor.add_node(node)
-    publisher = node.create_publisher(Vector3Stamped, 'hop/pong', control_qos())
-    send = publisher.handle.publish_raw
-    node.create_subscription(Vector3Stamped, 'hop/ping', lambda raw: send(raw), control_qos(),
-                             raw=True)  # rclpy inspects the callback's signature
-    deadline = time.monotonic() + seconds
-    try:
+    with _spinning_node('hop_echo') as (context, node, executor):
+        publisher = node.create_publisher(Vector3Stamped, 'hop/pong', control_qos())
+        send = publisher.handle.publish_raw
+        node.create_subscription(Vector3Stamped, 'hop/ping', lambda raw: send(raw),
+                                 control_qos(), raw=True)  # rclpy inspects the signature
+        deadline = time.monotonic() + seconds
         while time.monotonic() < deadline and context.ok():
             executor.spin_once(timeout_sec=0.2)
-    finally:
-        node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
     return 0
 
 
@@ -93,55 +101,49 @@ def dds_round_trips(n: int, timeout_s: float = 60.0, rt: bool = False) -> float:
         echo_cmd += ['--echo-core', '1']
         for warning in _realtime(0):
             print(f'bench_dds_hop: warning: {warning}', file=sys.stderr, flush=True)
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.experimental import EventsExecutor
-    from rclpy.node import Node
+    echo = subprocess.Popen(echo_cmd)
+    try:
+        with _spinning_node('hop_ping') as (_, node, executor):
+            return _ping(node, executor, n, timeout_s)
+    finally:
+        echo.terminate()
+        echo.wait(10)
+
+
+def _ping(node, executor, n: int, timeout_s: float) -> float:
+    """Play ``n`` timed round trips from ``node`` (after :data:`WARMUP`); the mean (s)."""
     from geometry_msgs.msg import Vector3Stamped
     from mr_common import wire
     from mr_common.topics import control_qos
-    echo = subprocess.Popen(echo_cmd)
-    context = Context()
-    rclpy.init(context=context)
-    node = Node('hop_ping', context=context)
-    executor = EventsExecutor(context=context)
-    executor.add_node(node)
-    try:
-        publisher = node.create_publisher(Vector3Stamped, 'hop/ping', control_qos())
-        send = publisher.handle.publish_raw
-        data = wire.encode_vector3_stamped(0, 0.01, 0.1, 100.0)
-        times: dict[str, float] = {}
-        count = [0]
+    publisher = node.create_publisher(Vector3Stamped, 'hop/ping', control_qos())
+    send = publisher.handle.publish_raw
+    data = wire.encode_vector3_stamped(0, 0.01, 0.1, 100.0)
+    times: dict[str, float] = {}
+    count = [0]
 
-        def on_pong(raw: bytes) -> None:
-            count[0] += 1
-            if count[0] == WARMUP:
-                times['t0'] = time.perf_counter()
-            if count[0] < WARMUP + n:
-                send(raw)
-            else:
-                times['t1'] = time.perf_counter()
+    def on_pong(raw: bytes) -> None:
+        count[0] += 1
+        if count[0] == WARMUP:
+            times['t0'] = time.perf_counter()
+        if count[0] < WARMUP + n:
+            send(raw)
+        else:
+            times['t1'] = time.perf_counter()
 
-        node.create_subscription(Vector3Stamped, 'hop/pong', on_pong, control_qos(), raw=True)
-        deadline = time.monotonic() + timeout_s
-        while (publisher.get_subscription_count() < 1 or node.count_publishers('hop/pong') < 1
-               or not _matched(node)):
-            if time.monotonic() > deadline:
-                raise RuntimeError('bench_dds_hop: the echo process never matched')
-            executor.spin_once(timeout_sec=0.05)
-        send(data)
-        while 't1' not in times:
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'bench_dds_hop: {count[0]} of {WARMUP + n} round trips '
-                                   f'in {timeout_s:g} s')
-            executor.spin_once(timeout_sec=0.5)
-        return (times['t1'] - times['t0']) / n
-    finally:
-        node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown(context=context)
-        echo.terminate()
-        echo.wait(10)
+    node.create_subscription(Vector3Stamped, 'hop/pong', on_pong, control_qos(), raw=True)
+    deadline = time.monotonic() + timeout_s
+    while (publisher.get_subscription_count() < 1 or node.count_publishers('hop/pong') < 1
+           or not _matched(node)):
+        if time.monotonic() > deadline:
+            raise RuntimeError('bench_dds_hop: the echo process never matched')
+        executor.spin_once(timeout_sec=0.05)
+    send(data)
+    while 't1' not in times:
+        if time.monotonic() > deadline:
+            raise RuntimeError(f'bench_dds_hop: {count[0]} of {WARMUP + n} round trips '
+                               f'in {timeout_s:g} s')
+        executor.spin_once(timeout_sec=0.5)
+    return (times['t1'] - times['t0']) / n
 
 
 def _rt_round_trip(n: int) -> float:

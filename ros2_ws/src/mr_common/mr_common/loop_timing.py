@@ -82,7 +82,6 @@ class LoopStats:
 
     def __init__(self, capacity: int = RTT_KEPT) -> None:
         self.rtt_ns = np.zeros(min(max(int(capacity), 1), RTT_KEPT), dtype=np.int64)
-        self._rtt_kept = self.rtt_ns.size
         self.n_rtt = 0  #: round trips measured
         # array('q'), not NumPy: one increment a sample costs a third of a NumPy item update
         self._rtt_hist = array('q', bytes(8 * _RTT_BINS))
@@ -100,7 +99,7 @@ class LoopStats:
 
     def add_rtt(self, ns: int) -> None:
         n = self.n_rtt
-        if n < self._rtt_kept:
+        if n < self.rtt_ns.size:
             self.rtt_ns[n] = ns
         self.n_rtt = n + 1
         if ns > _RTT_MIN_NS:

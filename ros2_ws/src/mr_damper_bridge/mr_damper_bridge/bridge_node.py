@@ -145,7 +145,6 @@ def open_bus(interface: str, channel: str, bitrate: int = 0, sleep_after_open_s:
         raise ValueError(f'cannot open {interface} channel {channel!r}: {_one_line(exc)}'
                          ) from None
     if interface == 'slcan':
-        _no_delay(bus)
         try:
             version = bus.get_version(handshake_s)
         except Exception as exc:  # noqa: BLE001 - the line is not an adapter
@@ -160,20 +159,6 @@ def open_bus(interface: str, channel: str, bitrate: int = 0, sleep_after_open_s:
                 pass
             raise ValueError(f'{channel!r} is not an slcan CAN adapter: {why}')
     return bus
-
-
-def _no_delay(bus: Any) -> None:
-    """
-    Send each slcan line at once on a ``socket://`` channel (pyserial leaves Nagle on).
-
-    With Nagle's algorithm a 6-byte command line waits for the ACK of the previous one
-    (up to the peer's delayed-ACK time, 40 ms on Linux): measured here, 72 % of the commands
-    missed their sample at 1 kHz. A serial port has no such thing; nothing to do there.
-    """
-    import socket
-    sock = getattr(getattr(bus, 'serialPortOrig', None), '_socket', None)
-    if isinstance(sock, socket.socket) and sock.family in (socket.AF_INET, socket.AF_INET6):
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
 
 class BridgeNode(LifecycleNode):

@@ -139,8 +139,7 @@ def test_bulk_slcan_reader_takes_whole_chunks_from_a_socket_url_and_sends_at_onc
     import socket
     import time
 
-    from mr_damper_bridge import bridge_node
-    from mr_damper_bridge.slcan_host import _read_chunk, BulkSlcanBus
+    from mr_damper_bridge.slcan_host import _read_chunk, BulkSlcanBus, no_delay
     import serial
 
     server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -152,7 +151,7 @@ def test_bulk_slcan_reader_takes_whole_chunks_from_a_socket_url_and_sends_at_onc
     bus._buffer = bytearray()
     peer, _ = server.accept()
     try:
-        bridge_node._no_delay(bus)
+        no_delay(bus.serialPortOrig)  # what BulkSlcanBus.__init__ does
         sock = bus.serialPortOrig._socket
         assert sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
         peer.sendall(b't1232AABB\rt4561CC\rt78')

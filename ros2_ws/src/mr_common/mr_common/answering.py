@@ -80,8 +80,7 @@ class AnsweringNode(Node):
         self._seen = (0, 0, 0)  # refused, unmatched, answered at the last report
         self.malformed = 0
         self._level = self._worst = loop_timing.OK
-        self._pub_diag = publishing.CountingPublisher(
-            self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
+        self._pub_diag = publishing.diagnostics_publisher(self)
         self._diag_timer = self.create_timer(params['diagnostics_period_s'],
                                              self.publish_diagnostics,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -121,6 +121,7 @@ the samples from the moment it matched, not the history before it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Iterable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import (AccelStamped, PointStamped, TwistStamped, Vector3Stamped,
@@ -135,7 +136,8 @@ __all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND',
            'CURRENT_TOLERANCE_A', 'within', 'ROLE_PLANT', 'ROLE_CONTROLLER', 'ROLE_INVERSE',
            'ROLE_RECORDER', 'ROLES', 'SENSOR_BODY_ACCELERATION', 'SENSOR_WHEEL_ACCELERATION',
            'SENSOR_STROKE', 'SENSOR_TOPICS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
-           'MODAL_TOPICS', 'CORNER_TOPICS', 'full_vehicle_topics', 'full_vehicle_topic']
+           'MODAL_TOPICS', 'CORNER_TOPICS', 'full_vehicle_topics', 'full_vehicle_topic',
+           'plant_published']
 
 BODY_VELOCITY = 'body/velocity'
 DAMPER_STATE = 'damper/state'
@@ -237,6 +239,20 @@ def full_vehicle_topics(corners: tuple[str, ...]) -> dict[str, Topic]:
     out.update({topic.name: topic for topic in MODAL_TOPICS})
     out.update({name: TOPIC_BY_NAME[name] for name in (CLOCK, DIAGNOSTICS)})
     return out
+
+
+def plant_published(names: Iterable[str], known: Mapping[str, Topic],
+                    lockstep: bool) -> list[str]:
+    """
+    Return the names of ``names`` that the node in the plant's role publishes.
+
+    What a plant (or bridge) waits for a recorder of ``names`` on before sample 0 (its
+    ``wait_for_subscribers``); ``/clock`` only in lockstep, the one mode that publishes it.
+    ``known`` maps each name to its :class:`Topic` (:data:`TOPIC_BY_NAME`, or
+    :func:`full_vehicle_topics`).
+    """
+    return [name for name in names if known[name].source.startswith(ROLE_PLANT)
+            and (lockstep or name != CLOCK)]
 
 
 def full_vehicle_topic(name: str, corners: tuple[str, ...]) -> Topic | None:

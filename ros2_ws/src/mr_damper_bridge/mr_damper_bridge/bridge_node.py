@@ -54,7 +54,9 @@ from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
-from mr_common.publishing import CountingPublisher
+from mr_common.publishing import (awaited_publishers, CountingPublisher,
+                                  diagnostics_publisher, lacking_subscribers,
+                                  WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
@@ -97,6 +99,7 @@ BRIDGE_PARAMS = (
     cp.Param('quarter_car_yaml', '', "vehicle of the estimator ('' = the shipped one)"),
     cp.Param('installation_ratio', 0.0, '0 = the value of quarter_car_yaml', range=(0.0, 5.0)),
     cp.Param('min_subscribers', 1, 'subscribers of damper/state to wait for', range=(0, 1000)),
+    WAIT_FOR_SUBSCRIBERS,
     cp.Param('start_timeout_s', 30.0, 'how long to wait for them (s)', range=(0.0, 3600.0)),
     cp.Param('settle_s', 0.2, 'extra wait after the peers are matched (s)', range=(0.0, 60.0)),
     cp.Param('diagnostics_period_s', 1.0, 'period of the diagnostics report (s)',
@@ -198,8 +201,10 @@ class BridgeNode(LifecycleNode):
                              for name in (t.SENSOR_BODY_ACCELERATION,
                                           t.SENSOR_WHEEL_ACCELERATION, t.SENSOR_STROKE)}
         self._pub_clock = CountingPublisher(self, ClockMsg, t.CLOCK)
-        self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
-                                           t.DIAGNOSTICS)
+        self._pub_diag = diagnostics_publisher(self)
+        self._awaited = awaited_publishers(
+            self, (*self._pubs.values(), *self._pub_sensors.values(), self._pub_clock),
+            p['wait_for_subscribers'])
         self.raw_codec = wire.raw_codec_ok()
         self._sub = intra_process.create_subscription(self, Vector3Stamped, t.CURRENT_COMMAND,
                                                       self._on_command, t.control_qos())
@@ -525,7 +530,8 @@ class BridgeNode(LifecycleNode):
                 ready = (self._pubs[t.DAMPER_STATE].publisher.get_subscription_count()
                          >= p['min_subscribers']
                          and (p['min_subscribers'] == 0
-                              or self.count_publishers(self._sub.topic_name) >= 1))
+                              or self.count_publishers(self._sub.topic_name) >= 1)
+                         and not lacking_subscribers(self._awaited))
                 if ready:
                     if self._matched_ns is None:
                         self._matched_ns = now

@@ -44,7 +44,9 @@ from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
-from mr_common.publishing import CountingPublisher
+from mr_common.publishing import (awaited_publishers, CountingPublisher,
+                                  diagnostics_publisher, lacking_subscribers,
+                                  WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -78,6 +80,7 @@ FULL_VEHICLE_PARAMS = (
     cp.Param('full_vehicle_yaml', '', "full-vehicle file ('' = the shipped full_vehicle.yaml)"),
     cp.Param('min_subscribers', 1, "subscribers of each corner's damper/state to wait for",
              range=(0, 1000)),
+    WAIT_FOR_SUBSCRIBERS,
     cp.Param('start_timeout_s', 30.0, 'how long to wait for every corner (s)',
              range=(0.0, 3600.0)),
     cp.Param('settle_s', 0.2, 'extra wait after all peers matched (s)', range=(0.0, 60.0)),
@@ -152,7 +155,11 @@ class FullVehicleNode(Node):
         self._pub_mvel = pub(modal[MODAL_VELOCITY].msg_type, MODAL_VELOCITY)
         self._pub_macc = pub(modal[MODAL_ACCELERATION].msg_type, MODAL_ACCELERATION)
         self._pub_clock = pub(ClockMsg, t.CLOCK) if self.lockstep else None
-        self._pub_diag = pub(t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS)
+        self._pub_diag = diagnostics_publisher(self)
+        self._awaited = awaited_publishers(
+            self, (*(q for pubs in self._corner_pubs for q in pubs.values()), self._pub_mvel,
+                   self._pub_macc, *filter(None, (self._pub_clock,))),
+            p['wait_for_subscribers'])
         # The loop publishes through raw senders (half the cost of publish(); bytes only).
         raw = wire.raw_codec_ok()
 
@@ -201,10 +208,14 @@ class FullVehicleNode(Node):
                 out.append(c)
         return out
 
+    def _lacking_note(self) -> str:
+        lacking = lacking_subscribers(self._awaited)
+        return f"; no reader yet on {', '.join(lacking)}" if lacking else ''
+
     def _supervise(self) -> None:
         now = time.monotonic_ns()
         if self._phase == _WAITING:
-            if not self.missing_corners():
+            if not self.missing_corners() and not lacking_subscribers(self._awaited):
                 if self._matched_ns is None:
                     self._matched_ns = now
                 if now - self._matched_ns >= self.params['settle_s'] * 1e9:
@@ -215,7 +226,7 @@ class FullVehicleNode(Node):
                 self.error = (f'no controller for corner(s) {self.missing_corners()} after '
                               f"{self.params['start_timeout_s']:g} s (each needs a node on "
                               f'<corner>/damper/state publishing <corner>/damper/current_command'
-                              ')')
+                              ')' + self._lacking_note())
                 self.exit_code = 2
                 self._complete()
         elif self._phase == _RUNNING and self.lockstep:

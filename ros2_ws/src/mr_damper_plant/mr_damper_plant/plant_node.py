@@ -59,7 +59,9 @@ from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
 from mr_common.publisher_guard import PublisherGuard
-from mr_common.publishing import CountingPublisher
+from mr_common.publishing import (awaited_publishers, CountingPublisher,
+                                  diagnostics_publisher, lacking_subscribers,
+                                  WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -97,6 +99,7 @@ PLANT_PARAMS = (
              'quarter_car_yaml', range=(0.0, 5.0)),
     cp.Param('min_subscribers', 1, 'subscribers of damper/state to wait for before sample 0',
              range=(0, 1000)),
+    WAIT_FOR_SUBSCRIBERS,
     cp.Param('start_timeout_s', 30.0, 'how long to wait for them (s); lockstep gives up with an '
              'error, realtime starts anyway', range=(0.0, 3600.0)),
     cp.Param('first_answer_timeout_s', 0.0, 'realtime: republish sample 0 each tick, without '
@@ -196,12 +199,14 @@ class PlantNode(Node):
                                 (p['publish_clock'] == 'auto' and self.get_namespace() == '/'))
         self._pub_clock = (CountingPublisher(self, ClockMsg, t.CLOCK) if self.publishes_clock
                            else None)
-        self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
-                                           t.DIAGNOSTICS)
+        self._pub_diag = diagnostics_publisher(self)
         self._pub_vel = self._pubs[t.BODY_VELOCITY]
         self._pub_state = self._pubs[t.DAMPER_STATE]
         self._pub_acc = self._pubs[t.BODY_ACCELERATION]
         self._pub_load = self._pubs[t.WHEEL_LOAD]
+        self._awaited = awaited_publishers(
+            self, (*self._pubs.values(), *filter(None, (self._pub_clock,))),
+            p['wait_for_subscribers'])
         self.raw_codec = wire.raw_codec_ok()
         # The loop publishes through raw senders (half the cost of publish(); bytes only).
         self._send_vel, self._send_state, self._send_acc, self._send_load = (
@@ -244,7 +249,8 @@ class PlantNode(Node):
     def _peers_ready(self) -> bool:
         wanted = self.params['min_subscribers']
         return (self._pub_state.publisher.get_subscription_count() >= wanted
-                and (wanted == 0 or self._sub_publishers() >= 1))
+                and (wanted == 0 or self._sub_publishers() >= 1)
+                and not lacking_subscribers(self._awaited))
 
     def _sub_publishers(self) -> int:
         return self.count_publishers(self._sub.topic_name)
@@ -266,7 +272,8 @@ class PlantNode(Node):
                         f"no peers after {self.params['start_timeout_s']:g} s "
                         f'(damper/state has {self._pub_state.publisher.get_subscription_count()} '
                         f'subscriber(s), damper/current_command {self._sub_publishers()} '
-                        'publisher(s)); giving up')
+                        f'publisher(s), no subscriber yet: {lacking_subscribers(self._awaited)})'
+                        '; giving up')
                     self.exit_code = 1
                     self._complete()
                 else:

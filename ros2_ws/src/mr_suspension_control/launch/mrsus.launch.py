@@ -21,6 +21,7 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
+from mr_common.topics import PLANT_TOPICS
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -50,7 +51,10 @@ def generate_launch_description() -> LaunchDescription:
     common = {'namespace': namespace, 'output': 'screen', 'emulate_tty': True}
     plant = Node(package='mr_damper_plant', executable='plant_node', name='plant_node',
                  parameters=[params_file, {'mode': mode, 'duration_s': duration,
-                                           'min_subscribers': 3}], **common)
+                                           'min_subscribers': 3,
+                                           # the recorder on each, not only on damper/state
+                                           'wait_for_subscribers': list(PLANT_TOPICS)}],
+                 **common)
     controller = Node(package='mr_suspension_control', executable='controller_node',
                       name='controller_node', parameters=[params_file, {'law': law}], **common)
     inverse = Node(package='mr_inverse_model', executable='inverse_node', name='inverse_node',

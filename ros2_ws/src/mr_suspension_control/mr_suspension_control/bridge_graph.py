@@ -28,7 +28,14 @@ import numpy as np
 from .graph import GraphConfig, node_parameters
 
 __all__ = ['run_separate_bridge', 'bridge_entry', 'ecu_command', 'bridge_parameters',
-           'BRIDGE_KEYS', 'bridge_table']
+           'BRIDGE_KEYS', 'bridge_table', 'recorded_topics']
+
+
+def recorded_topics() -> list[str]:
+    """List what the recorder of a bridge graph records: the contract's and sensors' topics."""
+    from mr_common import topics as t
+    return [topic.name for topic in (*t.TOPICS, *t.SENSOR_TOPICS)]
+
 
 #: SCHED_FIFO levels the virtual ECU runs above the loop's nodes (with --realtime-priority).
 ECU_PRIORITY_ABOVE = 10
@@ -91,6 +98,7 @@ def bridge_parameters(cfg: GraphConfig, link: Path | str) -> dict[str, Any]:
 
     ``link``: the device path of the ECU's line, or a pyserial URL.
     """
+    from mr_common import topics as t
     plant = node_parameters(cfg)['plant_node']
     out: dict[str, Any] = {'interface': 'slcan', 'channel': str(link)}
     from mr_common.realtime import OPTION_NAMES
@@ -99,6 +107,9 @@ def bridge_parameters(cfg: GraphConfig, link: Path | str) -> dict[str, Any]:
                 'settle_s', 'command_timeout_ms', *OPTION_NAMES):
         if key in plant:
             out[key] = plant[key]
+    if cfg.record is not None:
+        out['wait_for_subscribers'] = t.plant_published(recorded_topics(), t.TOPIC_BY_NAME,
+                                                        cfg.mode == 'lockstep')
     return out
 
 
@@ -112,15 +123,12 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     """
     if ecu_line not in ECU_LINES:
         raise ValueError(f'ecu_line must be one of {ECU_LINES}, got {ecu_line!r}')
-    from mr_common import topics as t
-
     from .processes import NodeProcesses
     from .run_graph import CONTAINER, graph_env, node_command, start_nodes
     params = node_parameters(cfg)
     params.pop('plant_node')
     if 'recorder_node' in params:
-        params['recorder_node']['topics'] = ([topic.name for topic in t.TOPICS]
-                                             + [topic.name for topic in t.SENSOR_TOPICS])
+        params['recorder_node']['topics'] = recorded_topics()
     link = log_dir / f'{cfg.law}_ecu_slcan'
     truth = log_dir / f'{cfg.law}_truth.npz'
     with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:

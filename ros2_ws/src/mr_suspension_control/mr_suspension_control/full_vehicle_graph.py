@@ -136,6 +136,8 @@ def full_vehicle_nodes(cfg: FullVehicleConfig) -> list[tuple[str, str, dict[str,
                     'time_source': 'clock' if cfg.mode == 'lockstep' else 'wall',
                     'run_metadata': json.dumps(meta, sort_keys=True, default=str)}
         nodes.insert(0, ('recorder_node', '', recorder))
+        plant.setdefault('wait_for_subscribers', t.plant_published(
+            recorder['topics'], t.full_vehicle_topics(CORNERS), cfg.mode == 'lockstep'))
     return nodes
 
 

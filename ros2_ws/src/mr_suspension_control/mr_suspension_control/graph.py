@@ -177,6 +177,9 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
                          # once in CI: a lockstep recording with no command in it).
                          'wait_for_publishers': [t.CURRENT_COMMAND]})
         out['recorder_node'] = recorder
+        plant['wait_for_subscribers'] = t.plant_published(
+            recorder.get('topics', [topic.name for topic in t.TOPICS]), t.TOPIC_BY_NAME,
+            cfg.mode == 'lockstep')
     for node, params in cfg.extra.items():
         out.setdefault(node, {}).update(params)
     return out

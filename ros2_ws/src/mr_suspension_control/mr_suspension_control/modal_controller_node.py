@@ -25,7 +25,7 @@ from mr_common import intra_process
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
-from mr_common.publishing import CountingPublisher
+from mr_common.publishing import CountingPublisher, diagnostics_publisher
 from mr_common.runner import REALTIME_PARAMS, run_node
 from mr_damper_plant.full_vehicle import CORNERS, load_corner_dampers, load_full_vehicle
 from mr_damper_plant.params import ParameterError
@@ -82,8 +82,7 @@ class ModalControllerNode(Node):
                       for c in CORNERS]
         self._send = [pub.raw_sender() if wire.raw_codec_ok() else pub.publish
                       for pub in self._pubs]  # the raw sender: half the cost of publish()
-        self._pub_diag = CountingPublisher(self, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type,
-                                           t.DIAGNOSTICS)
+        self._pub_diag = diagnostics_publisher(self)
         self._subs = []
         for i, c in enumerate(CORNERS):
             self._subs.append(intra_process.create_subscription(

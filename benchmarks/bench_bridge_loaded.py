@@ -1,22 +1,26 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Benchmark: the bridge's realtime loop on a busy machine, and what the recorder has to do with it.
+Benchmark: the bridge's realtime loop on a busy machine: the serial line, the recorder, the layout.
 
-``python benchmarks/bench_bridge_loaded.py [--repeats 2] [--duration 5] [--out results/bridge]``
+``python benchmarks/bench_bridge_loaded.py [--repeats 3] [--duration 5] [--out results/bridge]``
 
 The layout of ``run_graph --plant bridge --mode realtime --realtime-priority 50 --lock-memory
 --cpu-dma-latency-us 0`` (virtual ECU, bridge, controller and inverse in their own
-processes, fuzzy law, 1 kHz) with both cores kept busy by two CPU-bound processes at normal
-priority (``bench_graph.CpuLoad``, started and stopped here), in three variants, interleaved:
+processes, fuzzy law, 1 kHz; the recorder in its own process at ``nice`` -10, run_graph's
+default with those options) with both cores kept busy by two CPU-bound processes at normal
+priority (``bench_graph.CpuLoad``, started and stopped here), in these variants, interleaved
+(the host's speed drifts):
 
-``recorder``      as run_graph runs it, the recorder in its own process (normal priority)
-``no_recorder``   no recorder at all
-``recorder_tcp``  as the first, slcan on a loopback TCP port instead of the pseudo-terminal
+``recorder``             as run_graph runs it: slcan on the ECU's pseudo-terminal
+``recorder_tcp``         slcan on a loopback TCP port instead (``--ecu-line tcp``)
+``recorder_tcp_nice0``   the same with the recorder at nice 0 (as before ``--recorder-nice``)
+``composed_tcp``         TCP, bridge + controller + inverse in one ``mrsus_container``
+``no_recorder_tcp``      TCP, no recorder at all
 
 Per run: the bridge's steps, stale commands and fail-safe fallbacks (its final log line), and
 for the recorded variants the recorder's received and missing counts and the round trip p99
-from the recording. Writes ``OUT/loaded.json``; prints one line per run.
+from the recording. Writes ``OUT/loaded.json``; prints one line per run and a summary.
 """
 from __future__ import annotations
 
@@ -34,7 +38,14 @@ sys.path.insert(0, str(HERE))
 
 from bench_graph import CpuLoad, RT_OPTIONS  # noqa: E402
 
-VARIANTS = ('recorder', 'no_recorder', 'recorder_tcp')
+#: variant -> (recorder, ECU line, recorder niceness, processes composed)
+VARIANTS = {
+    'recorder': (True, 'pty', None, ()),
+    'recorder_tcp': (True, 'tcp', None, ()),
+    'recorder_tcp_nice0': (True, 'tcp', 0, ()),
+    'composed_tcp': (True, 'tcp', None, ('bridge_node', 'controller_node', 'inverse_node')),
+    'no_recorder_tcp': (False, 'tcp', None, ()),
+}
 _FINAL = re.compile(r'realtime: (\d+) steps, stale (\d+), fallback (\d+)')
 
 
@@ -43,22 +54,26 @@ def run_case(variant: str, duration_s: float, domain: int, work: Path) -> dict:
     from mr_suspension_control.bridge_graph import run_separate_bridge
     from mr_suspension_control.graph import GraphConfig
     from mr_suspension_control.recording import load_run, read_summary, RECORDER_METADATA
-    record = None if variant == 'no_recorder' else work / variant / f'{variant}.mcap'
+    from mr_suspension_control.run_graph import RECORDER_NICE
+    recorded, line, nice, compose = VARIANTS[variant]
+    nice = RECORDER_NICE if nice is None else nice
+    record = work / variant / f'{variant}.mcap' if recorded else None
     cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=duration_s, loop_rate_hz=1000.0,
                       record=None if record is None else str(record), overwrite=True,
-                      command_timeout_ms=20.0, realtime=dict(RT_OPTIONS))
+                      command_timeout_ms=20.0, realtime=dict(RT_OPTIONS), compose=compose,
+                      recorder_realtime={'nice': nice} if nice else {})
     logs = work / 'logs' / variant
-    out: dict = {'variant': variant}
+    out: dict = {'variant': variant, 'ecu_line': line, 'compose': list(compose),
+                 'recorder_nice': nice if recorded else None}
     with CpuLoad(2, duration_s + 40.0) as load:
         try:
-            run_separate_bridge(cfg, domain, logs, timeout_s=120.0,
-                                ecu_line='tcp' if variant.endswith('_tcp') else 'pty')
+            run_separate_bridge(cfg, domain, logs, timeout_s=120.0, ecu_line=line)
             out['graph'] = 'ok'
         except (RuntimeError, TimeoutError) as exc:  # a recorder that lost messages fails
             out['graph'] = ' '.join(str(exc).split())[:300]
     out['loop_load'] = load.describe()
-    log = logs / 'fuzzy_bridge_node.log'
-    found = _FINAL.findall(log.read_text(errors='replace')) if log.is_file() else []
+    text = ''.join(log.read_text(errors='replace') for log in sorted(logs.glob('*.log')))
+    found = _FINAL.findall(text)  # the bridge's final line (its own log, or the container's)
     if found:
         steps, stale, fallback = (int(x) for x in found[-1])
         out.update(steps=steps, stale=stale, fallback=fallback,
@@ -76,13 +91,19 @@ def run_case(variant: str, duration_s: float, domain: int, work: Path) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog='bench_bridge_loaded',
                                      description=__doc__.split('\n')[1])
-    parser.add_argument('--repeats', type=int, default=2)
+    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--variants', default=','.join(VARIANTS),
+                        help=f'comma-separated, of {", ".join(VARIANTS)}')
     parser.add_argument('--duration', type=float, default=5.0, help='s per run')
     parser.add_argument('--out', type=Path, default=Path('results/bridge'))
     parser.add_argument('--domain-id', type=int, default=None)
     args = parser.parse_args(argv)
     if args.repeats < 1 or not args.duration > 0:
         parser.error('--repeats must be >= 1 and --duration > 0')
+    variants = [v.strip() for v in args.variants.split(',') if v.strip()]
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown or not variants:
+        parser.error(f'unknown variant(s) {unknown}; choose from {", ".join(VARIANTS)}')
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     domain = args.domain_id if args.domain_id is not None else int(
         os.environ.get('ROS_DOMAIN_ID', '42'))
@@ -90,20 +111,30 @@ def main(argv: list[str] | None = None) -> dict:
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory(prefix='mrsus_bridge_loaded_') as tmp:
         for r in range(args.repeats):
-            for variant in VARIANTS:  # interleaved: the host's speed drifts
+            for variant in variants:  # interleaved: the host's speed drifts
                 run = run_case(variant, args.duration, domain, Path(tmp) / str(r))
                 run['repeat'] = r
                 runs.append(run)
                 print(json.dumps(run), flush=True)
+    summary = {}
+    for variant in variants:
+        got = [r for r in runs if r['variant'] == variant and r.get('stale_fraction') is not None]
+        stale = sorted(100 * r['stale_fraction'] for r in got)
+        summary[variant] = {
+            'stale_percent': [round(x, 2) for x in stale],
+            'stale_percent_median': round(stale[len(stale) // 2], 2) if stale else None,
+            'recordings_complete': sum(1 for r in got if (r.get('recorder') or {}).get('missing')
+                                       == '0'),
+            'runs_ok': sum(1 for r in runs if r['variant'] == variant and r['graph'] == 'ok'),
+            'runs': sum(1 for r in runs if r['variant'] == variant)}
     out = {'law': 'fuzzy', 'rate_hz': 1000.0, 'duration_s': args.duration,
            'realtime_options': RT_OPTIONS, 'load': 'two CPU-bound processes, normal priority',
-           'runs': runs, 'wall_s': time.monotonic() - t0}
+           'summary': summary, 'runs': runs, 'wall_s': time.monotonic() - t0}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / 'loaded.json').write_text(json.dumps(out, indent=1) + '\n')
-    for variant in VARIANTS:
-        got = [f"{100 * r['stale_fraction']:.2f} %" for r in runs
-               if r['variant'] == variant and r.get('stale_fraction') is not None]
-        print(f'{variant:24s} stale {", ".join(got)}')
+    for variant, row in summary.items():
+        print(f"{variant:20s} stale {', '.join(f'{x:.2f} %' for x in row['stale_percent'])}; "
+              f"runs ok {row['runs_ok']}/{row['runs']}")
     return out
 
 

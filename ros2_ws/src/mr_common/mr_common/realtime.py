@@ -16,7 +16,16 @@ parameter               default   effect                                        
 ``cpu_dma_latency_us``  -1        hold ``/dev/cpu_dma_latency`` open at this value     us
                                   while the process runs, so idle cores do not sleep
                                   deeply (as cyclictest does); -1: off
+``nice``                0         -20..19: the niceness of every thread (normal,       --
+                                  not realtime, scheduling); 0: left as it is
 ======================  ========  ==================================================  ======
+
+``nice`` is for a process that must keep up but must not compete with the loop, such as
+the recorder: SCHED_FIFO for it made the loop worse here (its threads queue with the
+loop's, and the kernel throttles realtime threads that use more than 95 % of a core),
+while at nice 0 it shares the cores left over by the loop equally with any background
+job and fell behind with two CPU burners running (it lost 30-43 % of the messages of a
+1 kHz bridge run). At nice -10 it weighs about nine times a nice-0 job.
 
 They must take effect **before** rclpy creates its DDS threads, which inherit
 the scheduling policy, affinity and memory locking of the thread that creates
@@ -40,11 +49,14 @@ import struct
 from typing import Any, Sequence
 
 __all__ = ['RealtimeOptions', 'OPTION_NAMES', 'from_ros_args', 'apply', 'Applied',
-           'PRIORITY_RANGE']
+           'PRIORITY_RANGE', 'NICE_RANGE']
 
 #: SCHED_FIFO priorities a node may ask for (99 is left to the kernel's own threads).
 PRIORITY_RANGE = (1, 98)
-OPTION_NAMES = ('realtime_priority', 'lock_memory', 'cpu_affinity', 'cpu_dma_latency_us')
+OPTION_NAMES = ('realtime_priority', 'lock_memory', 'cpu_affinity', 'cpu_dma_latency_us',
+                'nice')
+#: Niceness a process may ask for (``nice``).
+NICE_RANGE = (-20, 19)
 _MCL_CURRENT, _MCL_FUTURE = 1, 2
 _DMA_LATENCY_DEVICE = '/dev/cpu_dma_latency'
 
@@ -57,11 +69,12 @@ class RealtimeOptions:
     lock_memory: bool = False
     cpu_affinity: tuple[int, ...] = ()
     cpu_dma_latency_us: int = -1
+    nice: int = 0
 
     @property
     def active(self) -> bool:
         return (self.realtime_priority > 0 or self.lock_memory or bool(self.cpu_affinity)
-                or self.cpu_dma_latency_us >= 0)
+                or self.cpu_dma_latency_us >= 0 or self.nice != 0)
 
     def check(self, kind: str = 'parameter') -> None:
         """
@@ -80,6 +93,9 @@ class RealtimeOptions:
         if self.cpu_dma_latency_us < -1:
             raise ValueError(f"{kind} 'cpu_dma_latency_us' = {self.cpu_dma_latency_us!r} "
                              'is not allowed: -1 (off) or >= 0')
+        if not NICE_RANGE[0] <= self.nice <= NICE_RANGE[1]:
+            raise ValueError(f"{kind} 'nice' = {self.nice!r} is not allowed: in "
+                             f'[{NICE_RANGE[0]}, {NICE_RANGE[1]}] (0 = as it is)')
 
 
 @dataclass
@@ -180,7 +196,8 @@ def from_ros_args(argv: Sequence[str], node_name: str) -> RealtimeOptions:
         realtime_priority=int(values.get('realtime_priority', 0)),
         lock_memory=bool(values.get('lock_memory', False)),
         cpu_affinity=tuple(values.get('cpu_affinity', ())),
-        cpu_dma_latency_us=int(values.get('cpu_dma_latency_us', -1)))
+        cpu_dma_latency_us=int(values.get('cpu_dma_latency_us', -1)),
+        nice=int(values.get('nice', 0)))
     options.check()
     return options
 
@@ -228,4 +245,35 @@ def apply(options: RealtimeOptions) -> Applied:
             done.warnings.append(f'cpu_dma_latency_us {options.cpu_dma_latency_us} refused '
                                  f'({exc}); idle cores may sleep deeply: needs write access '
                                  f'to {_DMA_LATENCY_DEVICE}')
+    if options.nice != 0:
+        refused = _set_nice(options.nice)
+        if refused is None:
+            done.in_effect['nice'] = options.nice
+        else:
+            done.warnings.append(
+                f'nice {options.nice} refused ({refused}); running at the niceness it had: '
+                'allow it with `ulimit -e 40`, a line '
+                "'@realtime - nice -20' in /etc/security/limits.conf, or CAP_SYS_NICE")
     return done
+
+
+def _set_nice(nice: int) -> str | None:
+    """
+    Set the niceness of every thread of this process; return why not, or None.
+
+    Linux keeps a niceness per thread (``PRIO_PROCESS`` of a thread id) and a new thread
+    takes its creator's, so the threads made later follow the calling one; those made
+    already (by an import) are set here too.
+    """
+    try:
+        tids = [int(tid) for tid in os.listdir('/proc/self/task')]
+    except OSError:
+        tids = [0]
+    for tid in tids:
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, nice)
+        except ProcessLookupError:
+            continue  # the thread ended meanwhile
+        except (OSError, AttributeError) as exc:
+            return str(exc)
+    return None

@@ -55,6 +55,8 @@ REALTIME_PARAMS = (
     Param('cpu_affinity', '', "cores this process runs on, comma-separated ('' = any)"),
     Param('cpu_dma_latency_us', -1, 'hold /dev/cpu_dma_latency at this value (us) while the '
           'process runs, so idle cores do not sleep deeply (-1 = off)', range=(-1, 100000)),
+    Param('nice', 0, 'niceness of every thread of this process from its start (-20-19; 0 = '
+          'as it is), for normal (not realtime) scheduling', range=realtime.NICE_RANGE),
 )
 #: What :func:`run_node` applied in this process (None: not a realtime-capable node).
 _APPLIED: list[realtime.Applied | None] = [None]

@@ -54,6 +54,7 @@ from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
+from mr_common.clocks import now_ns_reader
 from mr_common.publishing import (awaited_publishers, CountingPublisher,
                                   diagnostics_publisher, lacking_subscribers,
                                   WAIT_FOR_SUBSCRIBERS)
@@ -190,6 +191,7 @@ class BridgeNode(LifecycleNode):
         self.stats = loop_timing.LoopStats(max(self.n_steps, 0) + 1 if self.n_steps > 0
                                            else 100000)
         failsafe = p['failsafe_current_A']
+        self._clock_ns = now_ns_reader(self.get_clock())  # the stamps' clock
         self.hold = loop_timing.RealtimeHold(self.stats, int(p['command_timeout_ms'] * 1e6),
                                              failsafe)
         self.gate = loop_timing.LockstepGate(self.stats, int(p['lockstep_timeout_ms'] * 1e6),
@@ -206,6 +208,11 @@ class BridgeNode(LifecycleNode):
             self, (*self._pubs.values(), *self._pub_sensors.values(), self._pub_clock),
             p['wait_for_subscribers'])
         self.raw_codec = wire.raw_codec_ok()
+        # Seven messages a sample: raw senders (half the cost of publish(); bytes only). The
+        # reader thread sends; destroy_node stops it before the publishers go.
+        send = (lambda pub: pub.raw_sender()) if self.raw_codec else (lambda pub: pub.publish)
+        self._send_plant = tuple(send(self._pubs[name]) for name in t.PLANT_TOPICS)
+        self._send_sensors = tuple(send(pub) for pub in self._pub_sensors.values())
         self._sub = intra_process.create_subscription(self, Vector3Stamped, t.CURRENT_COMMAND,
                                                       self._on_command, t.control_qos())
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -324,6 +331,10 @@ class BridgeNode(LifecycleNode):
         self._close_bus()
         self.lifecycle_state = 'finalized'
         return TransitionCallbackReturn.SUCCESS
+
+    def destroy_node(self) -> None:
+        self._close_bus()  # the reader thread publishes: it ends before the publishers
+        super().destroy_node()
 
     def _close_bus(self) -> None:
         self._reader_stop.set()
@@ -468,7 +479,7 @@ class BridgeNode(LifecycleNode):
             self.stats.stepped(now)
         else:
             self.stats.first_tick_ns = now
-        stamp = self.hold.next_stamp(self.get_clock().now().nanoseconds)
+        stamp = self.hold.next_stamp(self._clock_ns())
         self.hold.sample_sent(stamp, time.monotonic_ns())
         self._publish(stamp, e, a_b, a_w, stroke)
 
@@ -477,17 +488,17 @@ class BridgeNode(LifecycleNode):
         self._m_vel = wire.encode_twist_linear_z(stamp, e.body_velocity)
         self._m_state = wire.encode_vector3_stamped(stamp, e.stroke, e.stroke_rate,
                                                     e.damper_force)
-        pubs = self._pubs
-        pubs[t.BODY_VELOCITY].publish(self._m_vel)
-        pubs[t.DAMPER_STATE].publish(self._m_state)
-        pubs[t.BODY_ACCELERATION].publish(wire.encode_accel_linear_z(stamp, e.body_acceleration))
-        pubs[t.WHEEL_LOAD].publish(wire.encode_wrench_force_z(stamp, e.tire_load))
-        s = self._pub_sensors
-        s[t.SENSOR_BODY_ACCELERATION].publish(wire.encode_accel_linear_z(stamp, a_b))
-        s[t.SENSOR_WHEEL_ACCELERATION].publish(wire.encode_accel_linear_z(stamp, a_w))
+        vel, state, acc, load = self._send_plant  # t.PLANT_TOPICS
+        vel(self._m_vel)
+        state(self._m_state)
+        acc(wire.encode_accel_linear_z(stamp, e.body_acceleration))
+        load(wire.encode_wrench_force_z(stamp, e.tire_load))
+        body, wheel, stroke_sensor = self._send_sensors
+        body(wire.encode_accel_linear_z(stamp, a_b))
+        wheel(wire.encode_accel_linear_z(stamp, a_w))
         # PointStamped has Vector3Stamped's CDR layout (a header, three float64).
-        s[t.SENSOR_STROKE].publish(wire.encode_vector3_stamped(stamp, 0.0, 0.0, stroke)
-                                   if self.raw_codec else self._point(stamp, stroke))
+        stroke_sensor(wire.encode_vector3_stamped(stamp, 0.0, 0.0, stroke)
+                      if self.raw_codec else self._point(stamp, stroke))
 
     @staticmethod
     def _point(stamp: int, stroke: float) -> PointStamped:

@@ -58,6 +58,7 @@ from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
+from mr_common.clocks import now_ns_reader
 from mr_common.publisher_guard import PublisherGuard
 from mr_common.publishing import (awaited_publishers, CountingPublisher,
                                   diagnostics_publisher, lacking_subscribers,
@@ -181,6 +182,7 @@ class PlantNode(Node):
         # fail-safe fallback: a loop that misses its deadline says so.
         self.health = loop_timing.LoopHealth()
         failsafe, timeout_ms = p['failsafe_current_A'], p['command_timeout_ms']
+        self._clock_ns = now_ns_reader(self.get_clock())  # the stamps' clock
         self.hold = loop_timing.RealtimeHold(self.stats, int(timeout_ms * 1e6), failsafe,
                                              memory=_RTT_MEMORY)
         self.gate = loop_timing.LockstepGate(self.stats, int(p['lockstep_timeout_ms'] * 1e6),
@@ -416,7 +418,7 @@ class PlantNode(Node):
             self.stats.first_tick_ns = now
         if self._k == 0 and self.stats.steps == 0:
             self.stats.first_tick_ns = now  # the rate counts from the loop's first step
-        stamp = self.hold.next_stamp(self.get_clock().now().nanoseconds)
+        stamp = self.hold.next_stamp(self._clock_ns())
         self._publish_sample(stamp)
         self.hold.sample_sent(stamp, time.monotonic_ns())
 

@@ -75,7 +75,8 @@ def merged_options(names: Sequence[str]) -> OptionsReader:
             realtime_priority=max(o.realtime_priority for o in each),
             lock_memory=any(o.lock_memory for o in each),
             cpu_affinity=next((o.cpu_affinity for o in each if o.cpu_affinity), ()),
-            cpu_dma_latency_us=min(latencies) if latencies else -1)
+            cpu_dma_latency_us=min(latencies) if latencies else -1,
+            nice=min(o.nice for o in each))
         options.check()
         return options
     return read

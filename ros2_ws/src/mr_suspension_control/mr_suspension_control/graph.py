@@ -68,6 +68,8 @@ class GraphConfig:
     overwrite: bool = False              #: the recorder may replace an existing ``record``
     #: realtime options (mr_common.runner.REALTIME_PARAMS) of the loop nodes, not the recorder
     realtime: dict[str, Any] = field(default_factory=dict)
+    #: realtime options of the recorder's process (``nice``; see mr_common.realtime)
+    recorder_realtime: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, dict[str, Any]] = field(default_factory=dict)  #: node -> params
     #: composed form: nodes of the process talk over mr_common.intra_process (False: DDS only)
     intra_process: bool = True
@@ -176,6 +178,7 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
                          # it could end before it matched the command's publisher (seen
                          # once in CI: a lockstep recording with no command in it).
                          'wait_for_publishers': [t.CURRENT_COMMAND]})
+        recorder.update(cfg.recorder_realtime)
         out['recorder_node'] = recorder
         plant['wait_for_subscribers'] = t.plant_published(
             recorder.get('topics', [topic.name for topic in t.TOPICS]), t.TOPIC_BY_NAME,

@@ -115,7 +115,9 @@ RECORDER_PARAMS = (
     cp.Param('io_give_up_s', 5.0, 'end the node (exit 1) when writing has failed this long '
              'without a success (s)', range=(0.1, 3600.0)),
     cp.OVERWRITE,
-)
+    # A recorder beside a realtime loop on a busy machine: `nice` (run_graph gives -10 with
+    # --realtime-priority); its own SCHED_FIFO would compete with the loop's threads.
+) + runner.REALTIME_PARAMS
 #: How often the graph is looked at for the plant while waiting for its final report (s).
 _PLANT_WATCH_PERIOD_S = 0.25
 
@@ -466,7 +468,7 @@ class RecorderNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     return runner.run_node('recorder_node', lambda context: RecorderNode(context=context), args,
-                           help_params=lambda: RECORDER_PARAMS,
+                           realtime_options=True, help_params=lambda: RECORDER_PARAMS,
                            description=__doc__.strip().splitlines()[0])
 
 

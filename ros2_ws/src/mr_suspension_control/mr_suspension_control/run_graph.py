@@ -102,6 +102,11 @@ def node_command(node: str, params: dict[str, Any]) -> list[str]:
     return cmd
 
 
+#: Niceness of the recorder beside a realtime loop (``--recorder-nice``'s default with
+#: ``--realtime-priority``). With two CPU burners running, a nice-0 recorder of the bridge's
+#: 1 kHz loop fell behind and lost messages (and its reliable writers resent them, making
+#: the loop late); at -10 it kept every one (benchmarks/bench_bridge_loaded.py).
+RECORDER_NICE = -10
 #: The process key of the mrsus_container of a run (``GraphConfig.compose``).
 CONTAINER = 'container'
 #: The loop's nodes ``run_graph --compose`` may put in one process (the recorder stays
@@ -411,6 +416,10 @@ def main(argv: list[str] | None = None) -> int:
                     help='cores of the loop processes, comma-separated (default: any)')
     rt.add_argument('--cpu-dma-latency-us', type=int, default=-1, metavar='US',
                     help='hold /dev/cpu_dma_latency at this value while running (-1 = off)')
+    rt.add_argument('--recorder-nice', type=int, default=None, metavar='N',
+                    help='niceness of the recorder process, -20-19 (default: -10 with '
+                    '--realtime-priority, so a background job does not starve it; else as it '
+                    'is)')
     parser.add_argument('--timeout', type=float, default=300.0, help='per law, seconds')
     parser.add_argument('--plant', choices=('sim', 'bridge'), default='sim',
                         help='sim: plant_node; bridge: virtual_ecu + bridge_node (lifecycle) '
@@ -449,6 +458,13 @@ def main(argv: list[str] | None = None) -> int:
                                         for a in ('-p', f'{k}:={_ros_value(v)}')], 'run_graph')
     except ValueError as exc:
         parser.error(' '.join(str(exc).split()))
+    recorder_nice = (args.recorder_nice if args.recorder_nice is not None
+                     else RECORDER_NICE if args.realtime_priority > 0 else 0)
+    try:
+        from mr_common.realtime import RealtimeOptions
+        RealtimeOptions(nice=recorder_nice).check('option')
+    except ValueError as exc:
+        parser.error(' '.join(str(exc).split()).replace("'nice'", '--recorder-nice'))
     if not (10.0 <= rate <= 5000.0):
         parser.error(f'--rate must lie in [10, 5000] Hz, got {rate:g}')
     try:
@@ -501,7 +517,8 @@ def main(argv: list[str] | None = None) -> int:
                        gains_profile=args.gains_profile, with_inverse=False,
                        realtime={k: v for k, v in options.items()
                                  if v not in (0, False, '', -1)},
-                       intra_process=args.intra_process, compose=compose)
+                       intra_process=args.intra_process, compose=compose,
+                       recorder_realtime={'nice': recorder_nice} if recorder_nice else {})
     records: dict[str, Path] = {}
     t_all = time.monotonic()
     if args.live is not None:

@@ -98,6 +98,14 @@ def test_run_graph_refuses_a_domain_id_out_of_range_before_starting(tmp_path):
     assert not (tmp_path / 'g').exists()
 
 
+def test_run_graph_refuses_a_recorder_niceness_out_of_range_before_starting(tmp_path):
+    out = _run('run_graph', ['--recorder-nice', '-30', '--out', str(tmp_path / 'g')],
+               timeout=30)
+    assert out.returncode == 2 and '--recorder-nice = -30' in out.stderr
+    assert len(out.stderr.strip().splitlines()[-1]) < 300
+    assert not (tmp_path / 'g').exists()
+
+
 def test_parameter_reference_is_up_to_date():
     doc = Path(__file__).resolve().parents[4] / 'docs' / 'parameters.md'
     assert doc.is_file(), f'{doc} missing: run python -m mr_suspension_control.parameter_reference'

@@ -34,14 +34,15 @@ def test_the_strongest_realtime_options_of_its_nodes_apply(tmp_path):
         'controller_node': {'ros__parameters': {'realtime_priority': 40,
                                                 'cpu_dma_latency_us': 50}},
         'inverse_node': {'ros__parameters': {'realtime_priority': 30, 'lock_memory': True,
-                                             'cpu_dma_latency_us': 0}}}))
+                                             'cpu_dma_latency_us': 0, 'nice': -5}}}))
     read = container.merged_options(['controller_node', 'inverse_node'])
     options = read(['mrsus_container', '--ros-args', '--params-file', str(path)], 'x')
     assert options.realtime_priority == 40 and options.lock_memory
     assert options.cpu_dma_latency_us == 0 and options.cpu_affinity == ()
+    assert options.nice == -5
     alone = container.merged_options(['controller_node'])(
         ['mrsus_container', '--ros-args', '--params-file', str(path)], 'x')
-    assert alone.realtime_priority == 40 and not alone.lock_memory
+    assert alone.realtime_priority == 40 and not alone.lock_memory and alone.nice == 0
 
 
 def test_controller_and_inverse_in_one_container_answer_as_two_processes_do(

@@ -188,7 +188,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
         executor = EventsExecutor(context=context)
         for node in nodes:
             executor.add_node(node)
-        done = nodes[0].done if len(nodes) == 1 else _first_done(n.done for n in nodes)
+        done = _process_done(nodes)
         freeze_heap()
         spin_until_done(executor, done, context, stop=stop)
         code = _exit_code(nodes)
@@ -222,6 +222,35 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
 
 def _exit_code(nodes: Sequence[Any]) -> int:
     return max((int(getattr(node, 'exit_code', 0)) for node in nodes), default=0)
+
+
+def _process_done(nodes: Sequence[Any]) -> Any:
+    """
+    Return the future that ends the process: its node's, or in a container the first one's.
+
+    A node with ``ends_its_process = True`` (the recorder: it finishes after the plant's
+    final report, which a plant composed beside it publishes when it is done) ends the
+    process instead; with several such nodes, when they all are.
+    """
+    last = [node for node in nodes if getattr(node, 'ends_its_process', False)]
+    if len(nodes) == 1:
+        return nodes[0].done
+    if not last:
+        return _first_done(n.done for n in nodes)
+    return _all_done([node.done for node in last])
+
+
+def _all_done(futures: Sequence[Any]) -> Any:
+    """Return a future that completes when every one of ``futures`` has."""
+    from rclpy.task import Future
+    every = Future()
+
+    def check(_future: Any) -> None:
+        if not every.done() and all(f.done() for f in futures):
+            every.set_result(max(int(f.result() or 0) for f in futures))
+    for future in futures:
+        future.add_done_callback(check)
+    return every
 
 
 def _first_done(futures: Any) -> Any:

@@ -202,10 +202,12 @@ class BridgeNode(LifecycleNode):
         self._pub_sensors = {name: CountingPublisher(self, t.TOPIC_BY_NAME[name].msg_type, name)
                              for name in (t.SENSOR_BODY_ACCELERATION,
                                           t.SENSOR_WHEEL_ACCELERATION, t.SENSOR_STROKE)}
-        self._pub_clock = CountingPublisher(self, ClockMsg, t.CLOCK)
+        # Lockstep only: a /clock publisher that never publishes would keep a recorder
+        # composed beside the bridge waiting for its first message.
+        self._pub_clock = CountingPublisher(self, ClockMsg, t.CLOCK) if self.lockstep else None
         self._pub_diag = diagnostics_publisher(self)
         self._awaited = awaited_publishers(
-            self, (*self._pubs.values(), *self._pub_sensors.values(), self._pub_clock),
+            self, (*self._pubs.values(), *self._pub_sensors.values(), *self._clock_pubs()),
             p['wait_for_subscribers'])
         self.raw_codec = wire.raw_codec_ok()
         # Seven messages a sample: raw senders (half the cost of publish(); bytes only). The
@@ -621,7 +623,7 @@ class BridgeNode(LifecycleNode):
                     'configure_error': self.configure_error or 'none',
                     **{f'bridge.{k}': v for k, v in self.bridge_report().items()},
                     **realtime_report()})
-        for pub in (*self._pubs.values(), *self._pub_sensors.values(), self._pub_clock):
+        for pub in (*self._pubs.values(), *self._pub_sensors.values(), *self._clock_pubs()):
             out[diag.PUBLISHED_PREFIX + pub.topic_name] = pub.count
         out[diag.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
         return out
@@ -656,8 +658,11 @@ class BridgeNode(LifecycleNode):
         if not self.done.done():
             self.done.set_result(self.exit_code)
 
+    def _clock_pubs(self) -> tuple[CountingPublisher, ...]:
+        return () if self._pub_clock is None else (self._pub_clock,)
+
     def published(self) -> dict[str, int]:
-        pubs = (*self._pubs.values(), *self._pub_sensors.values(), self._pub_clock,
+        pubs = (*self._pubs.values(), *self._pub_sensors.values(), *self._clock_pubs(),
                 self._pub_diag)
         return {pub.topic_name: pub.count for pub in pubs}
 

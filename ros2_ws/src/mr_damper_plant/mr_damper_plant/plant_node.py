@@ -197,8 +197,11 @@ class PlantNode(Node):
                       for name in t.PLANT_TOPICS}
         # Two namespaced lockstep plants both publishing /clock interleaved two simulated
         # times (673 backward jumps in a recording): one owner only.
-        self.publishes_clock = (p['publish_clock'] == 'true' or
-                                (p['publish_clock'] == 'auto' and self.get_namespace() == '/'))
+        # (and lockstep only: realtime never publishes it, and a recorder composed beside the
+        # plant would wait for the first message of a publisher that has one)
+        self.publishes_clock = self.lockstep and (
+            p['publish_clock'] == 'true'
+            or (p['publish_clock'] == 'auto' and self.get_namespace() == '/'))
         self._pub_clock = (CountingPublisher(self, ClockMsg, t.CLOCK) if self.publishes_clock
                            else None)
         self._pub_diag = diagnostics_publisher(self)

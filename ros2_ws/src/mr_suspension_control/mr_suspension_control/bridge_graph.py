@@ -37,6 +37,8 @@ def recorded_topics() -> list[str]:
     return [topic.name for topic in (*t.TOPICS, *t.SENSOR_TOPICS)]
 
 
+#: The graph's own nodes, in the order they start (before the ECU and the bridge).
+_START_ORDER = ('recorder_node', 'controller_node', 'inverse_node')
 #: SCHED_FIFO levels the virtual ECU runs above the loop's nodes (with --realtime-priority).
 ECU_PRIORITY_ABOVE = 10
 #: The bridge counters summary.json carries per law.
@@ -124,7 +126,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     if ecu_line not in ECU_LINES:
         raise ValueError(f'ecu_line must be one of {ECU_LINES}, got {ecu_line!r}')
     from .processes import NodeProcesses
-    from .run_graph import CONTAINER, graph_env, node_command, start_nodes
+    from .run_graph import graph_env, node_command, start_nodes, waited_processes
     params = node_parameters(cfg)
     params.pop('plant_node')
     if 'recorder_node' in params:
@@ -138,8 +140,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
         # A container that holds the bridge starts once the ECU's device exists.
         with_bridge = 'bridge_node' in cfg.compose
         container_file = log_dir / f'{cfg.law}_container.yaml'
-        early = [n for n in ('recorder_node', 'controller_node', 'inverse_node')
-                 if not (with_bridge and n in cfg.compose)]
+        early = [n for n in _START_ORDER if not (with_bridge and n in cfg.compose)]
         start_nodes(procs, params, early, () if with_bridge else cfg.compose, container_file)
         tcp_port = free_tcp_port() if ecu_line == 'tcp' else 0
         ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed, tcp_port))
@@ -152,8 +153,9 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
         # tcp: the link names the URL the ECU listens on (it exists once the ECU listens)
         params['bridge_node'] = bridge_parameters(cfg, os.readlink(link) if tcp_port else link)
         if with_bridge:
-            start_nodes(procs, params, ('controller_node', 'inverse_node', 'bridge_node'),
-                        cfg.compose, container_file)
+            # the container only (the nodes outside it started above)
+            start_nodes(procs, params, [n for n in (*_START_ORDER, 'bridge_node')
+                                        if n in cfg.compose], cfg.compose, container_file)
         else:
             procs.start('bridge_node', node_command('bridge_node', params['bridge_node']))
         drive = subprocess.run(node_command('lifecycle_drive', {})[:1]
@@ -162,7 +164,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
         if drive.returncode != 0:
             raise RuntimeError(f'lifecycle_drive: {drive.stderr.strip()}\n'
                                + procs.tail('bridge_node'))
-        waited = [CONTAINER if with_bridge else 'bridge_node', 'recorder_node']
+        waited = waited_processes('bridge_node', cfg.compose, 'recorder_node' in params)
         procs.wait(waited, timeout_s)
         return {'codes': procs.finish(waited), 'truth': truth, 'logs': procs.logs}
 

@@ -19,7 +19,8 @@ ros__parameters: {law: fuzzy}``): a ``-p name:=value`` would reach every node of
 process, and each refuses parameters it does not have. The realtime options
 (``realtime_priority``, ``lock_memory``, ``cpu_affinity``, ``cpu_dma_latency_us``) act on
 the whole process: the strongest any node asks for is applied, before ``rclpy.init``.
-The process ends when one of its nodes is done (a plant's run) or on SIGINT/SIGTERM.
+The process ends when one of its nodes is done (a plant's run) or on SIGINT/SIGTERM; with
+the recorder among them, when the recording is complete (after the plant's final report).
 """
 from __future__ import annotations
 

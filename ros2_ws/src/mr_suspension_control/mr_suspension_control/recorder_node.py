@@ -125,6 +125,10 @@ _PLANT_WATCH_PERIOD_S = 0.25
 class RecorderNode(Node):
     """The recorder as a node. Extra kwargs go to ``Node``."""
 
+    #: In a container with the plant, the process ends when the recording is complete, not
+    #: when the plant's run is (:func:`mr_common.runner.run_node`).
+    ends_its_process = True
+
     def __init__(self, node_name: str = 'recorder_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         p = cp.declare_parameters(self, RECORDER_PARAMS)

@@ -48,7 +48,7 @@ from mr_damper_plant.params import ParameterError
 
 from . import full_vehicle_run
 from .gains import tuned_defaults
-from .graph import GraphConfig, node_parameters, run_in_process
+from .graph import composed_recorder, GraphConfig, node_parameters, run_in_process
 from .laws import ALIASES, get_law, NODE_LAWS, RECOMMENDED
 from .processes import NodeProcesses
 
@@ -109,11 +109,11 @@ def node_command(node: str, params: dict[str, Any]) -> list[str]:
 RECORDER_NICE = -10
 #: The process key of the mrsus_container of a run (``GraphConfig.compose``).
 CONTAINER = 'container'
-#: The loop's nodes ``run_graph --compose`` may put in one process (the recorder stays
-#: apart: a container ends with its first node done, the recorder ends after the plant).
-COMPOSABLE = ('plant_node', 'controller_node', 'inverse_node')
+#: The nodes ``run_graph --compose`` may put in one process (a container with the recorder
+#: ends when the recording is complete, after the plant's final report).
+COMPOSABLE = ('plant_node', 'controller_node', 'inverse_node', 'recorder_node')
 #: The same with ``--plant bridge`` (the bridge in place of the plant).
-COMPOSABLE_BRIDGE = ('bridge_node', 'controller_node', 'inverse_node')
+COMPOSABLE_BRIDGE = ('bridge_node', 'controller_node', 'inverse_node', 'recorder_node')
 
 
 def container_command(nodes: Sequence[str], params: dict[str, dict[str, Any]],
@@ -131,6 +131,14 @@ def container_command(nodes: Sequence[str], params: dict[str, dict[str, Any]],
             str(params_file)]
 
 
+def waited_processes(plant: str, compose: Sequence[str], recorded: bool) -> list[str]:
+    """Return the processes a run waits for: the plant's (or its container), the recorder's."""
+    out = [CONTAINER if plant in compose else plant]
+    if recorded:
+        out.append(CONTAINER if 'recorder_node' in compose else 'recorder_node')
+    return list(dict.fromkeys(out))
+
+
 def start_nodes(procs: Any, params: dict[str, dict[str, Any]], order: Sequence[str],
                 compose: Sequence[str], params_file: Path) -> None:
     """
@@ -140,6 +148,8 @@ def start_nodes(procs: Any, params: dict[str, dict[str, Any]], order: Sequence[s
     :data:`CONTAINER`), started where the first of them would have been.
     """
     composed = [node for node in order if node in params and node in compose]
+    if 'recorder_node' in composed:  # beside the loop: its smaller chunks (graph.py)
+        params['recorder_node'] = composed_recorder(params['recorder_node'])
     for node in order:
         if node not in params:
             continue
@@ -185,7 +195,7 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
     with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:
         start_nodes(procs, params, _START_ORDER, cfg.compose,
                     log_dir / f'{cfg.law}_container.yaml')
-        waited = [CONTAINER if 'plant_node' in cfg.compose else 'plant_node', 'recorder_node']
+        waited = waited_processes('plant_node', cfg.compose, 'recorder_node' in params)
         procs.wait(waited, timeout_s, tolerate)
         return procs.finish(waited, tolerate)
 
@@ -397,7 +407,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='one process per node, but these (comma-separated, of '
                         f'{",".join(COMPOSABLE)}) together in one mrsus_container process, '
                         'talking over its intra-process bus (e.g. controller_node,inverse_node; '
-                        'with --plant bridge also bridge_node)')
+                        'with --plant bridge bridge_node in place of plant_node)')
     parser.add_argument('--no-intra-process', dest='intra_process', action='store_false',
                         help='with --composed: send every message through DDS instead of '
                         "the process's intra-process bus (for comparison)")
@@ -441,8 +451,8 @@ def main(argv: list[str] | None = None) -> int:
     compose = tuple(n.strip() for n in args.compose.split(',') if n.strip())
     allowed = COMPOSABLE_BRIDGE if args.plant == 'bridge' else COMPOSABLE
     if compose and (args.composed or set(compose) - set(allowed) or len(compose) < 2):
-        parser.error(f'--compose takes two or more of {",".join(allowed)} (the recorder and '
-                     f'the bridge run apart), without --composed; got {args.compose!r}')
+        parser.error(f'--compose takes two or more of {",".join(allowed)}, without '
+                     f'--composed; got {args.compose!r}')
 
     laws = [ALIASES.get(law.strip(), law.strip())
             for law in (args.laws or 'passive,skyhook,fuzzy').split(',') if law.strip()]

@@ -50,6 +50,9 @@ def test_controller_and_inverse_in_one_container_answer_as_two_processes_do(
     """Lockstep: plant and recorder alone, controller + inverse in one container process."""
     runs = {}
     for name, compose in (('container', ('controller_node', 'inverse_node')),
+                          # all four: the container ends when the recording is complete
+                          ('all', ('plant_node', 'controller_node', 'inverse_node',
+                                   'recorder_node')),
                           ('composed', None)):
         cfg = GraphConfig(law='fuzzy', mode='lockstep', duration_s=0.3, seed=5, settle_s=0.2,
                           record=str(tmp_path / name / f'{name}.mcap'),
@@ -57,12 +60,14 @@ def test_controller_and_inverse_in_one_container_answer_as_two_processes_do(
         if compose:
             codes = run_separate(cfg, ros_env, tmp_path / 'logs', timeout_s=90,
                                  log=lambda *a: None)
-            assert codes.get('container') == 0 and 'controller_node' not in codes, codes
+            assert codes.get('container') == 0 and set(codes).isdisjoint(compose), codes
         else:
             run_in_process(cfg, timeout_s=90)
         runs[name] = load_run(cfg.record)
     a, b = runs['container'], runs['composed']
-    assert a.stamp_ns.size == b.stamp_ns.size == 301
-    np.testing.assert_array_equal(a.current, b.current)
-    np.testing.assert_array_equal(a.body_acceleration, b.body_acceleration)
+    assert a.stamp_ns.size == b.stamp_ns.size == runs['all'].stamp_ns.size == 301
+    for run in (a, runs['all']):
+        np.testing.assert_array_equal(run.current, b.current)
+        np.testing.assert_array_equal(run.body_acceleration, b.body_acceleration)
+    assert runs['all'].recorder['missing'] in (0, '0')
     assert len(set(a.current.tolist())) > 10  # the currents vary: the check has teeth

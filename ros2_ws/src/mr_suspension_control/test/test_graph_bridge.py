@@ -48,7 +48,9 @@ def _policy(law, damper, weights):  # noqa: F811 - the fixture's value
     ('skyhook', (), 'pty'), ('fuzzy', (), 'pty'),
     ('skyhook', (), 'tcp'),  # slcan on a loopback TCP port (pyserial URL socket://)
     ('fuzzy', ('controller_node', 'inverse_node'), 'pty'),  # the two in one mrsus_container
-    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node'), 'pty')])  # and the bridge
+    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node'), 'pty'),  # and the bridge
+    # and the recorder: the container ends when the recording is complete
+    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node', 'recorder_node'), 'tcp')])
 def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
         law, compose, ecu_line, tmp_path, ros_env, weights):  # noqa: F811
     from mr_damper_bridge.offline import run_sensing_loop
@@ -62,6 +64,7 @@ def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
     finally:
         shm_clean()
     assert ('container' in out['codes']) == bool(compose), out['codes']
+    assert set(out['codes']).isdisjoint(compose), out['codes']  # no node ran twice
     run = load_run(path)
     n = int(round(DURATION_S * 1000)) + 1
     assert run.stamp_ns.size == n and np.all(np.diff(run.stamp_ns) == 1_000_000)

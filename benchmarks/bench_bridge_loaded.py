@@ -16,6 +16,7 @@ priority (``bench_graph.CpuLoad``, started and stopped here), in these variants,
 ``recorder_tcp``         slcan on a loopback TCP port instead (``--ecu-line tcp``)
 ``recorder_tcp_nice0``   the same with the recorder at nice 0 (as before ``--recorder-nice``)
 ``composed_tcp``         TCP, bridge + controller + inverse in one ``mrsus_container``
+``composed_all_tcp``     TCP, the recorder in that container too (no DDS on the loop at all)
 ``no_recorder_tcp``      TCP, no recorder at all
 
 Per run: the bridge's steps, stale commands and fail-safe fallbacks (its final log line), and
@@ -44,6 +45,8 @@ VARIANTS = {
     'recorder_tcp': (True, 'tcp', None, ()),
     'recorder_tcp_nice0': (True, 'tcp', 0, ()),
     'composed_tcp': (True, 'tcp', None, ('bridge_node', 'controller_node', 'inverse_node')),
+    'composed_all_tcp': (True, 'tcp', None, ('bridge_node', 'controller_node', 'inverse_node',
+                                             'recorder_node')),
     'no_recorder_tcp': (False, 'tcp', None, ()),
 }
 _FINAL = re.compile(r'realtime: (\d+) steps, stale (\d+), fallback (\d+)')

@@ -13,7 +13,7 @@ from .params import NodeParameterError, Param
 from .topics import publisher_qos
 
 __all__ = ['CountingPublisher', 'WAIT_FOR_SUBSCRIBERS', 'awaited_publishers',
-           'lacking_subscribers', 'diagnostics_publisher']
+           'lacking_subscribers', 'lacking_note', 'diagnostics_publisher']
 
 #: The start-up wait of a node in the plant's role (plant, full vehicle, bridge) for the
 #: readers of every topic it publishes that they record. ``min_subscribers`` counts the
@@ -72,9 +72,9 @@ class CountingPublisher:
 
         It calls the publisher's ``publish_raw`` directly, without rclpy's per-call type
         test and handle guard (about half the cost of :meth:`publish`). Only for bytes
-        (``wire.encode_*`` with :func:`~mr_common.wire.raw_codec_ok` true), and only from the
-        callbacks and timers of a node whose publisher is alive (not after
-        ``destroy_node``).
+        (``wire.encode_*`` with :func:`~mr_common.wire.raw_codec_ok` true), and only while
+        the publisher is alive: from the node's callbacks and timers, or from a thread of
+        its own that the node joins before ``destroy_node`` (the bridge's bus reader).
         """
         raw = self.publisher.handle.publish_raw
         route = self.route
@@ -135,6 +135,12 @@ def lacking_subscribers(publishers: Iterable[CountingPublisher]) -> list[str]:
     """Topic names of ``publishers`` that have no matched subscriber yet."""
     return [pub.topic_name for pub in publishers
             if pub.publisher.get_subscription_count() < 1]
+
+
+def lacking_note(publishers: Iterable[CountingPublisher]) -> str:
+    """'; no reader yet on a, b' for a start-up timeout message, or '' when none lacks."""
+    lacking = lacking_subscribers(publishers)
+    return f"; no reader yet on {', '.join(lacking)}" if lacking else ''
 
 
 def _serialize(msg: Any) -> bytes:

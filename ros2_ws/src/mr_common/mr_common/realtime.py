@@ -24,8 +24,9 @@ parameter               default   effect                                        
 the recorder: SCHED_FIFO for it made the loop worse here (its threads queue with the
 loop's, and the kernel throttles realtime threads that use more than 95 % of a core),
 while at nice 0 it shares the cores left over by the loop equally with any background
-job and fell behind with two CPU burners running (it lost 30-43 % of the messages of a
-1 kHz bridge run). At nice -10 it weighs about nine times a nice-0 job.
+job and fell behind with two CPU burners running (2 of 3 recordings of a 1 kHz bridge run
+incomplete, one 22 % short; 8 of 9 complete at -10). At nice -10 it weighs about nine
+times a nice-0 job.
 
 They must take effect **before** rclpy creates its DDS threads, which inherit
 the scheduling policy, affinity and memory locking of the thread that creates

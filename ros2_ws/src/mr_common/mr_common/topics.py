@@ -137,7 +137,7 @@ __all__ = ['BODY_VELOCITY', 'DAMPER_STATE', 'FORCE_REQUEST', 'CURRENT_COMMAND',
            'ROLE_RECORDER', 'ROLES', 'SENSOR_BODY_ACCELERATION', 'SENSOR_WHEEL_ACCELERATION',
            'SENSOR_STROKE', 'SENSOR_TOPICS', 'MODAL_VELOCITY', 'MODAL_ACCELERATION',
            'MODAL_TOPICS', 'CORNER_TOPICS', 'full_vehicle_topics', 'full_vehicle_topic',
-           'plant_published']
+           'plant_published', 'CONTRACT_TOPIC_NAMES']
 
 BODY_VELOCITY = 'body/velocity'
 DAMPER_STATE = 'damper/state'
@@ -193,6 +193,8 @@ TOPICS: tuple[Topic, ...] = (
           'status[]: one per node; values: loop statistics and drop counters'),
 )
 TOPIC_BY_NAME: dict[str, Topic] = {t.name: t for t in TOPICS}
+#: What a quarter car's recorder records unless told otherwise (its ``topics`` default).
+CONTRACT_TOPIC_NAMES: tuple[str, ...] = tuple(t.name for t in TOPICS)
 #: Raw sensor values a hardware bridge publishes besides the contract topics, so a recording
 #: keeps what was measured (recorded when named in the recorder's ``topics``; not in
 #: :data:`TOPICS`, which the simulated plant fills). ``accel.linear.z`` (m/s^2) of the body

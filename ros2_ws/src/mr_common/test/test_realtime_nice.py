@@ -29,12 +29,13 @@ from mr_common import realtime
 stop = threading.Event()
 before = threading.Thread(target=stop.wait, daemon=True)
 before.start()  # made before the option is applied (as an import's pool thread)
-done = realtime.apply(realtime.RealtimeOptions(nice=7))
+level = min(os.getpriority(os.PRIO_PROCESS, 0) + 1, 19)  # a rise: allowed unprivileged
+done = realtime.apply(realtime.RealtimeOptions(nice=level))
 after = threading.Thread(target=stop.wait, daemon=True)
 after.start()
 time.sleep(0.05)
 tids = [int(t) for t in os.listdir('/proc/self/task')]
-print(len(tids), sorted({os.getpriority(os.PRIO_PROCESS, t) for t in tids}),
+print(len(tids), level, sorted({os.getpriority(os.PRIO_PROCESS, t) for t in tids}),
       done.in_effect.get('nice'), done.warnings)
 """
 
@@ -44,10 +45,10 @@ def test_nice_applies_to_every_thread_of_the_process():
     out = subprocess.run([sys.executable, '-c', _CHILD], capture_output=True, text=True,
                          timeout=60, env=dict(os.environ))
     assert out.returncode == 0, out.stderr
-    count, levels, in_effect, warnings = out.stdout.split(' ', 3)
+    count, level, levels, in_effect, warnings = out.stdout.split(' ', 4)
     assert int(count) >= 3
-    assert levels == '[7]'   # main, the thread from before and the one from after
-    assert in_effect == '7' and warnings.strip() == '[]'
+    assert levels == f'[{level}]'  # main, the thread from before and the one from after
+    assert in_effect == level and warnings.strip() == '[]'
 
 
 def test_a_refused_nice_is_one_warning_and_the_process_runs_on(monkeypatch):

@@ -56,7 +56,7 @@ from mr_common import topics as t
 from mr_common import wire
 from mr_common.clocks import now_ns_reader
 from mr_common.publishing import (awaited_publishers, CountingPublisher,
-                                  diagnostics_publisher, lacking_subscribers,
+                                  diagnostics_publisher, lacking_note, lacking_subscribers,
                                   WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
 from rclpy.clock import Clock, ClockType
@@ -342,6 +342,8 @@ class BridgeNode(LifecycleNode):
         self._reader_stop.set()
         if self._reader is not None and self._reader is not threading.current_thread():
             self._reader.join(2.0)
+            if self._reader.is_alive():  # it publishes: say so before the publishers go
+                self.get_logger().error('the bus reader did not stop within 2 s')
         self._reader = None
         with self._lock:
             bus, self.bus = self.bus, None
@@ -555,7 +557,8 @@ class BridgeNode(LifecycleNode):
                     if now - self._created_ns > p['start_timeout_s'] * 1e9:
                         if self.lockstep:
                             self.get_logger().error(
-                                f"no peers after {p['start_timeout_s']:g} s; giving up")
+                                f"no peers after {p['start_timeout_s']:g} s"
+                                f'{lacking_note(self._awaited)}; giving up')
                             self.exit_code = 1
                             self._complete()
                         else:

@@ -45,7 +45,7 @@ from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
 from mr_common.publishing import (awaited_publishers, CountingPublisher,
-                                  diagnostics_publisher, lacking_subscribers,
+                                  diagnostics_publisher, lacking_note, lacking_subscribers,
                                   WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, run_node
 from rclpy.clock import Clock, ClockType
@@ -208,10 +208,6 @@ class FullVehicleNode(Node):
                 out.append(c)
         return out
 
-    def _lacking_note(self) -> str:
-        lacking = lacking_subscribers(self._awaited)
-        return f"; no reader yet on {', '.join(lacking)}" if lacking else ''
-
     def _supervise(self) -> None:
         now = time.monotonic_ns()
         if self._phase == _WAITING:
@@ -223,10 +219,17 @@ class FullVehicleNode(Node):
                 return
             self._matched_ns = None
             if now - self._created_ns > self.params['start_timeout_s'] * 1e9:
-                self.error = (f'no controller for corner(s) {self.missing_corners()} after '
-                              f"{self.params['start_timeout_s']:g} s (each needs a node on "
-                              f'<corner>/damper/state publishing <corner>/damper/current_command'
-                              ')' + self._lacking_note())
+                missing = self.missing_corners()
+                waited = f"{self.params['start_timeout_s']:g} s"
+                if missing:
+                    self.error = (f'no controller for corner(s) {missing} after {waited} (each '
+                                  'needs a node on <corner>/damper/state publishing '
+                                  '<corner>/damper/current_command)'
+                                  + lacking_note(self._awaited))
+                else:
+                    self.error = (f'no reader after {waited} on '
+                                  f"{', '.join(lacking_subscribers(self._awaited))} (the "
+                                  "topics of 'wait_for_subscribers', e.g. a recorder's)")
                 self.exit_code = 2
                 self._complete()
         elif self._phase == _RUNNING and self.lockstep:

@@ -61,7 +61,7 @@ from mr_common import wire
 from mr_common.clocks import now_ns_reader
 from mr_common.publisher_guard import PublisherGuard
 from mr_common.publishing import (awaited_publishers, CountingPublisher,
-                                  diagnostics_publisher, lacking_subscribers,
+                                  diagnostics_publisher, lacking_note, lacking_subscribers,
                                   WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
 from rclpy.clock import Clock, ClockType
@@ -277,8 +277,7 @@ class PlantNode(Node):
                         f"no peers after {self.params['start_timeout_s']:g} s "
                         f'(damper/state has {self._pub_state.publisher.get_subscription_count()} '
                         f'subscriber(s), damper/current_command {self._sub_publishers()} '
-                        f'publisher(s), no subscriber yet: {lacking_subscribers(self._awaited)})'
-                        '; giving up')
+                        f'publisher(s){lacking_note(self._awaited)}); giving up')
                     self.exit_code = 1
                     self._complete()
                 else:

@@ -53,6 +53,7 @@ def generate_launch_description() -> LaunchDescription:
                  parameters=[params_file, {'mode': mode, 'duration_s': duration,
                                            'min_subscribers': 3,
                                            # the recorder on each, not only on damper/state
+                                           # (/clock not: the mode is chosen at launch)
                                            'wait_for_subscribers': list(PLANT_TOPICS)}],
                  **common)
     controller = Node(package='mr_suspension_control', executable='controller_node',

@@ -17,8 +17,9 @@ Usage::
 Parameters come from a ROS parameters file keyed by node name (``controller_node:
 ros__parameters: {law: fuzzy}``): a ``-p name:=value`` would reach every node of the
 process, and each refuses parameters it does not have. The realtime options
-(``realtime_priority``, ``lock_memory``, ``cpu_affinity``, ``cpu_dma_latency_us``) act on
-the whole process: the strongest any node asks for is applied, before ``rclpy.init``.
+(``realtime_priority``, ``lock_memory``, ``cpu_affinity``, ``cpu_dma_latency_us``, ``nice``)
+act on the whole process: the strongest any node asks for is applied, before ``rclpy.init``
+(a recorder's ``nice`` then applies to the loop's threads too, where they are not SCHED_FIFO).
 The process ends when one of its nodes is done (a plant's run) or on SIGINT/SIGTERM; with
 the recorder among them, when the recording is complete (after the plant's final report).
 """
@@ -77,7 +78,8 @@ def merged_options(names: Sequence[str]) -> OptionsReader:
             lock_memory=any(o.lock_memory for o in each),
             cpu_affinity=next((o.cpu_affinity for o in each if o.cpu_affinity), ()),
             cpu_dma_latency_us=min(latencies) if latencies else -1,
-            nice=min(o.nice for o in each))
+            # 0 is 'as it is', no request; the lowest asked for acts on the whole process
+            nice=min((o.nice for o in each if o.nice), default=0))
         options.check()
         return options
     return read

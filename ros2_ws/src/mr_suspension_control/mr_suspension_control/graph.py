@@ -180,11 +180,12 @@ def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
                          'wait_for_publishers': [t.CURRENT_COMMAND]})
         recorder.update(cfg.recorder_realtime)
         out['recorder_node'] = recorder
-        plant['wait_for_subscribers'] = t.plant_published(
-            recorder.get('topics', [topic.name for topic in t.TOPICS]), t.TOPIC_BY_NAME,
-            cfg.mode == 'lockstep')
     for node, params in cfg.extra.items():
         out.setdefault(node, {}).update(params)
+    if cfg.record is not None:  # after extra: what the recorder is finally told to record
+        plant.setdefault('wait_for_subscribers', t.plant_published(
+            out['recorder_node'].get('topics', t.CONTRACT_TOPIC_NAMES), t.TOPIC_BY_NAME,
+            cfg.mode == 'lockstep'))
     return out
 
 

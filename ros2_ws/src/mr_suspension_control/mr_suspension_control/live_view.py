@@ -45,7 +45,7 @@ LIVE_VIEW_PARAMS = (
     cp.Param('port', 8765, 'WebSocket port (0 = any free port, logged)', range=(0, 65535)),
     cp.Param('max_rate_hz', 100.0, 'most messages forwarded per second and topic (the newest '
              'is kept; 1 kHz is more than a browser plot needs)', range=(0.1, 5000.0)),
-    cp.Param('topics', [topic.name for topic in t.TOPICS], 'contract topics to serve'),
+    cp.Param('topics', list(t.CONTRACT_TOPIC_NAMES), 'contract topics to serve'),
 )
 
 

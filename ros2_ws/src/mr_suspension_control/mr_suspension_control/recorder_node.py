@@ -78,7 +78,7 @@ __all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
 
 RECORDER_PARAMS = (
     cp.Param('output', '', "MCAP file to write ('' = mrsus_<date>_<time>.mcap here)"),
-    cp.Param('topics', [topic.name for topic in t.TOPICS],
+    cp.Param('topics', list(t.CONTRACT_TOPIC_NAMES),
              'contract topics to record (relative names resolve in the node namespace)'),
     cp.Param('compression', 'zstd', 'chunk compression', choices=('zstd', 'lz4', 'none')),
     # 768 KiB: at the graph's ~0.7 MB/s the 0.5 s flush closes a chunk before it fills, so

@@ -105,7 +105,8 @@ def node_command(node: str, params: dict[str, Any]) -> list[str]:
 #: Niceness of the recorder beside a realtime loop (``--recorder-nice``'s default with
 #: ``--realtime-priority``). With two CPU burners running, a nice-0 recorder of the bridge's
 #: 1 kHz loop fell behind and lost messages (and its reliable writers resent them, making
-#: the loop late); at -10 it kept every one (benchmarks/bench_bridge_loaded.py).
+#: the loop late): 1 of 3 recordings complete, 8 of 9 at -10
+#: (benchmarks/bench_bridge_loaded.py, results/bridge/loaded.json).
 RECORDER_NICE = -10
 #: The process key of the mrsus_container of a run (``GraphConfig.compose``).
 CONTAINER = 'container'
@@ -196,6 +197,8 @@ def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: flo
         start_nodes(procs, params, _START_ORDER, cfg.compose,
                     log_dir / f'{cfg.law}_container.yaml')
         waited = waited_processes('plant_node', cfg.compose, 'recorder_node' in params)
+        if 'recorder_node' in cfg.compose:  # a tolerated recorder is in the container
+            tolerate = tuple(CONTAINER if n == 'recorder_node' else n for n in tolerate)
         procs.wait(waited, timeout_s, tolerate)
         return procs.finish(waited, tolerate)
 
@@ -442,6 +445,9 @@ def main(argv: list[str] | None = None) -> int:
                         'URL socket://127.0.0.1:PORT)')
     full_vehicle_run.add_arguments(parser)
     args = parser.parse_args(argv)
+    if args.recorder_nice is not None and (args.vehicle == 'full' or args.composed):
+        parser.error('--recorder-nice sets the niceness of the recorder in its own process: '
+                     'drop it with --vehicle full or --composed (the recorder shares a process)')
     if args.vehicle == 'full':
         return _stoppable(lambda: full_vehicle_run.run(args, parser), args.out)
     if args.plant == 'bridge' and args.composed:
@@ -528,7 +534,8 @@ def main(argv: list[str] | None = None) -> int:
                        realtime={k: v for k, v in options.items()
                                  if v not in (0, False, '', -1)},
                        intra_process=args.intra_process, compose=compose,
-                       recorder_realtime={'nice': recorder_nice} if recorder_nice else {})
+                       recorder_realtime=({'nice': recorder_nice}
+                                          if recorder_nice and not args.composed else {}))
     records: dict[str, Path] = {}
     t_all = time.monotonic()
     if args.live is not None:

@@ -104,6 +104,11 @@ def test_run_graph_refuses_a_recorder_niceness_out_of_range_before_starting(tmp_
     assert out.returncode == 2 and '--recorder-nice = -30' in out.stderr
     assert len(out.stderr.strip().splitlines()[-1]) < 300
     assert not (tmp_path / 'g').exists()
+    # composed, the recorder shares run_graph's process: no niceness of its own to set
+    out = _run('run_graph', ['--composed', '--recorder-nice', '-5', '--out', str(tmp_path / 'g')],
+               timeout=30)
+    assert out.returncode == 2 and '--recorder-nice' in out.stderr and '--composed' in out.stderr
+    assert not (tmp_path / 'g').exists()
 
 
 def test_parameter_reference_is_up_to_date():

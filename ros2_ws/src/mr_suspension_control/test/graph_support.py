@@ -6,6 +6,8 @@ Shared helpers of the graph tests (imported by test_graph_*.py and test_recordin
 * ``ros_env`` fixture: localhost-only discovery and a ROS domain id of its
   own per test (from a range, by process id and a counter), so parallel test
   runs on this machine do not hear each other.
+* ``InProcessGraph``: a fresh rclpy context for nodes built in the test's process, one
+  EventsExecutor to spin them, and their clean-up in the right order.
 * ``weights`` fixture: '' (the shipped Elman weights) if they are there,
   else a random Elman file of the same format, so the force path runs the
   real run time and the inverse node loads it itself; ``make_inverse``
@@ -35,6 +37,43 @@ def ros_env(monkeypatch):
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     yield domain
+
+
+class InProcessGraph:
+    """
+    A context manager: a fresh rclpy context and, once :meth:`spin` is called, an executor.
+
+    On exit, whatever happened: every node in :attr:`nodes` is destroyed, then the
+    executor shut down, then the context.
+    """
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.context import Context
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.nodes: list = []   #: destroyed on exit (append as they are built)
+        self.executor = None
+
+    def spin(self, *nodes):
+        """Add ``nodes`` to :attr:`nodes`, put all on a new EventsExecutor; return it."""
+        from rclpy.experimental import EventsExecutor
+        self.nodes.extend(nodes)
+        self.executor = EventsExecutor(context=self.context)
+        for node in self.nodes:
+            self.executor.add_node(node)
+        return self.executor
+
+    def __enter__(self) -> 'InProcessGraph':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        import rclpy
+        for node in self.nodes:
+            node.destroy_node()
+        if self.executor is not None:
+            self.executor.shutdown()
+        rclpy.try_shutdown(context=self.context)
 
 
 def shm_clean() -> None:

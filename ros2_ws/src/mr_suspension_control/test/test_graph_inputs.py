@@ -10,7 +10,7 @@ damper/force_request and damper/current_command while the plant runs.
 import math
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
-from graph_support import ros_env, weights  # noqa: F401 - fixtures
+from graph_support import InProcessGraph, ros_env, weights  # noqa: F401 - fixtures
 from mr_common import topics as t
 from mr_damper_plant.plant_node import PlantNode
 from mr_inverse_model.inverse_node import InverseNode
@@ -18,7 +18,6 @@ from mr_suspension_control.controller_node import ControllerNode
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -93,11 +92,8 @@ class Spy(Node):
 
 
 def test_bad_values_are_dropped_and_counted(ros_env, weights):  # noqa: F811
-    ctx = Context()
-    rclpy.init(context=ctx)
-    nodes = []
-    executor = None
-    try:
+    with InProcessGraph() as graph:
+        ctx = graph.context
         controller = ControllerNode(context=ctx, parameter_overrides=[
             Parameter('law', value='fuzzy')])
         inverse = InverseNode(context=ctx, parameter_overrides=[
@@ -108,10 +104,7 @@ def test_bad_values_are_dropped_and_counted(ros_env, weights):  # noqa: F811
             Parameter('mode', value='realtime'), Parameter('duration_s', value=1.0),
             Parameter('min_subscribers', value=2), Parameter('settle_s', value=0.0),
             Parameter('command_timeout_ms', value=50.0)])
-        nodes = [controller, inverse, saboteur, spy, plant]
-        executor = EventsExecutor(context=ctx)
-        for node in nodes:
-            executor.add_node(node)
+        executor = graph.spin(controller, inverse, saboteur, spy, plant)
         while not plant.done.done():
             executor.spin_until_future_complete(plant.done, timeout_sec=0.2)
         # Let the last messages in flight arrive.
@@ -139,12 +132,6 @@ def test_bad_values_are_dropped_and_counted(ros_env, weights):  # noqa: F811
         assert plant.report()['dropped'] == sent['i']
         assert controller.report()['dropped'] == controller.dropped
         assert inverse.report()['dropped'] == inverse.dropped
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
-        rclpy.try_shutdown(context=ctx)
 
 
 def _garbage(seed):
@@ -186,11 +173,8 @@ class RawSaboteur(Node):
 
 
 def test_malformed_bytes_never_kill_a_node_and_are_counted(ros_env, weights):  # noqa: F811
-    ctx = Context()
-    rclpy.init(context=ctx)
-    nodes = []
-    executor = None
-    try:
+    with InProcessGraph() as graph:
+        ctx = graph.context
         controller = ControllerNode(context=ctx, parameter_overrides=[
             Parameter('law', value='fuzzy')])
         inverse = InverseNode(context=ctx, parameter_overrides=[
@@ -200,10 +184,7 @@ def test_malformed_bytes_never_kill_a_node_and_are_counted(ros_env, weights):  #
             Parameter('mode', value='realtime'), Parameter('duration_s', value=1.0),
             Parameter('min_subscribers', value=2), Parameter('settle_s', value=0.0),
             Parameter('command_timeout_ms', value=50.0)])
-        nodes = [controller, inverse, saboteur, plant]
-        executor = EventsExecutor(context=ctx)
-        for node in nodes:
-            executor.add_node(node)
+        executor = graph.spin(controller, inverse, saboteur, plant)
         while not plant.done.done():
             executor.spin_until_future_complete(plant.done, timeout_sec=0.2)
         for _ in range(3):
@@ -221,12 +202,6 @@ def test_malformed_bytes_never_kill_a_node_and_are_counted(ros_env, weights):  #
         assert inverse.malformed >= 2 * (n - 3)
         assert plant.report()['malformed'] == plant.malformed
         assert controller.report()['malformed'] == controller.malformed
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
-        rclpy.try_shutdown(context=ctx)
 
 
 class Hijacker(Node):
@@ -249,72 +224,62 @@ class Hijacker(Node):
 def test_a_second_command_publisher_never_drives_the_damper(ros_env):  # noqa: F811
     """While a hijacker publishes, every step takes the fail-safe current; then normal again."""
     from rclpy.executors import SingleThreadedExecutor
-    ctx = Context()
-    rclpy.init(context=ctx)
-    other = Context()  # the hijacker is another participant, as another process would be
-    rclpy.init(context=other)
-    nodes = []
-    executor = None
-    hijacker = None
-    try:
-        controller = ControllerNode(context=ctx, parameter_overrides=[
-            Parameter('law', value='skyhook')])
-        hijacker = Hijacker(other)
-        side = SingleThreadedExecutor(context=other)
-        side.add_node(hijacker)
-        import threading
-        stop = threading.Event()
+    with InProcessGraph() as graph:
+        ctx = graph.context
+        other = Context()  # the hijacker is another participant, as another process would be
+        rclpy.init(context=other)
+        hijacker = None
+        try:
+            controller = ControllerNode(context=ctx, parameter_overrides=[
+                Parameter('law', value='skyhook')])
+            hijacker = Hijacker(other)
+            side = SingleThreadedExecutor(context=other)
+            side.add_node(hijacker)
+            import threading
+            stop = threading.Event()
 
-        def spin_side():
-            while not stop.is_set() and other.ok():
-                side.spin_once(timeout_sec=0.01)
-        thread = threading.Thread(target=spin_side, daemon=True)
-        thread.start()
-        plant = PlantNode(context=ctx, parameter_overrides=[
-            Parameter('mode', value='realtime'), Parameter('duration_s', value=3.0),
-            Parameter('min_subscribers', value=1), Parameter('settle_s', value=0.5),
-            Parameter('command_timeout_ms', value=50.0)])
-        nodes = [controller, plant]
-        executor = EventsExecutor(context=ctx)
-        for node in nodes:
-            executor.add_node(node)
-        at_leave, cleared = {}, {}
-        while not plant.done.done():
-            executor.spin_until_future_complete(plant.done, timeout_sec=0.002)
-            if hijacker is not None and plant.stats.steps >= 500:
-                at_leave = {'steps': plant.stats.steps, 'fallback': plant.stats.fallback,
-                            'level': plant.health.worst, 'extra': dict(plant.guard.extra),
-                            'sent': hijacker.sent}
+            def spin_side():
+                while not stop.is_set() and other.ok():
+                    side.spin_once(timeout_sec=0.01)
+            thread = threading.Thread(target=spin_side, daemon=True)
+            thread.start()
+            plant = PlantNode(context=ctx, parameter_overrides=[
+                Parameter('mode', value='realtime'), Parameter('duration_s', value=3.0),
+                Parameter('min_subscribers', value=1), Parameter('settle_s', value=0.5),
+                Parameter('command_timeout_ms', value=50.0)])
+            executor = graph.spin(controller, plant)
+            at_leave, cleared = {}, {}
+            while not plant.done.done():
+                executor.spin_until_future_complete(plant.done, timeout_sec=0.002)
+                if hijacker is not None and plant.stats.steps >= 500:
+                    at_leave = {'steps': plant.stats.steps, 'fallback': plant.stats.fallback,
+                                'level': plant.health.worst, 'extra': dict(plant.guard.extra),
+                                'sent': hijacker.sent}
+                    stop.set()
+                    thread.join(5)
+                    hijacker.destroy_node()
+                    side.shutdown()
+                    rclpy.try_shutdown(context=other)
+                    hijacker = None
+                elif at_leave and not cleared and not plant.guard.hijacked:
+                    cleared = {'steps': plant.stats.steps, 'fallback': plant.stats.fallback}
+            s = plant.stats
+            # While it was there: detected, named, ERROR, and not one step took its 1.0 A.
+            assert at_leave['sent'] > 100
+            assert at_leave['extra'] and any('hijacker' in n
+                                             for n in next(iter(at_leave['extra'].values())))
+            assert at_leave['level'] == 2  # ERROR
+            assert at_leave['fallback'] == at_leave['steps']
+            assert plant.guard.refused > 0 and plant.guard.detections == 1
+            # Once the graph no longer shows it: the legitimate answers drive the damper again.
+            assert cleared, 'the extra publisher never left the graph'
+            assert s.steps == plant.n_steps and cleared['steps'] < plant.n_steps - 100, (
+                s.steps, plant.n_steps)
+            assert s.fallback - cleared['fallback'] <= 5
+            assert not plant.guard.hijacked
+            assert plant.report()['hijack_detections'] == 1
+        finally:
+            if hijacker is not None:
                 stop.set()
-                thread.join(5)
                 hijacker.destroy_node()
-                side.shutdown()
-                rclpy.try_shutdown(context=other)
-                hijacker = None
-            elif at_leave and not cleared and not plant.guard.hijacked:
-                cleared = {'steps': plant.stats.steps, 'fallback': plant.stats.fallback}
-        s = plant.stats
-        # While it was there: detected, named, ERROR, and not one step took its 1.0 A.
-        assert at_leave['sent'] > 100
-        assert at_leave['extra'] and any('hijacker' in n
-                                         for n in next(iter(at_leave['extra'].values())))
-        assert at_leave['level'] == 2  # ERROR
-        assert at_leave['fallback'] == at_leave['steps']
-        assert plant.guard.refused > 0 and plant.guard.detections == 1
-        # Once the graph no longer shows it: the legitimate answers drive the damper again.
-        assert cleared, 'the extra publisher never left the graph'
-        assert s.steps == plant.n_steps and cleared['steps'] < plant.n_steps - 100, (
-            s.steps, plant.n_steps)
-        assert s.fallback - cleared['fallback'] <= 5
-        assert not plant.guard.hijacked
-        assert plant.report()['hijack_detections'] == 1
-    finally:
-        if hijacker is not None:
-            stop.set()
-            hijacker.destroy_node()
-        rclpy.try_shutdown(context=other)
-        for node in nodes:
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
-        rclpy.try_shutdown(context=ctx)
+            rclpy.try_shutdown(context=other)

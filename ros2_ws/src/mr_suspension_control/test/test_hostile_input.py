@@ -27,7 +27,8 @@ import subprocess
 import time
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
-from graph_support import make_inverse, ros_env, weights, write_test_weights  # noqa: F401
+from graph_support import (InProcessGraph, make_inverse, ros_env, weights,  # noqa: F401
+                           write_test_weights)
 from mr_common import topics as t
 from mr_common import wire
 from mr_damper_plant.damper import BoucWenDamper
@@ -39,9 +40,6 @@ from mr_suspension_control.run_graph import find_executable
 from mr_suspension_control.simulate import simulate_closed_loop
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -137,26 +135,22 @@ def test_hostile_messages_on_every_input_topic_lockstep(tmp_path, ros_env, weigh
     # checks are under test, so the plant's hijack guard (test_graph_inputs) is off.
     params['plant_node']['max_command_publishers'] = 0
     n = int(round(duration * 1000))
-    ctx = Context()
-    rclpy.init(context=ctx)
-    nodes = []
-    executor = None
-    try:
+    with InProcessGraph() as graph:
+        ctx = graph.context
+
         def make(name, cls):
             node = cls(context=ctx, parameter_overrides=[
                 Parameter(k, value=v) for k, v in params[name].items()])
-            nodes.append(node)
+            graph.nodes.append(node)
             return node
 
         recorder = make('recorder_node', RecorderNode)
         controller = make('controller_node', ControllerNode)
         inverse = make('inverse_node', InverseNode)
         saboteur = Saboteur(ctx, every=12, first_k=24, last_k=n - 30)
-        nodes.append(saboteur)
+        graph.nodes.append(saboteur)
         plant = make('plant_node', PlantNode)
-        executor = EventsExecutor(context=ctx)
-        for node in nodes:
-            executor.add_node(node)
+        executor = graph.spin()
         _spin(executor, plant.done, 120)
         for node in (controller, inverse):
             node.stop_reporting()
@@ -169,12 +163,6 @@ def test_hostile_messages_on_every_input_topic_lockstep(tmp_path, ros_env, weigh
         for node in (plant, controller, inverse):
             for topic, count in node.published().items():
                 published[topic] = published.get(topic, 0) + count
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
-        rclpy.try_shutdown(context=ctx)
 
     rounds = saboteur.round
     assert rounds == len(range(24, n - 30 + 1, 12))

@@ -13,16 +13,13 @@ from __future__ import annotations
 import time
 
 from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
-from graph_support import ros_env  # noqa: F401 - fixture
+from graph_support import InProcessGraph, ros_env  # noqa: F401 - fixture
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_damper_plant.plant_node import PlantNode
 from mr_suspension_control.bridge_graph import bridge_parameters, recorded_topics
 from mr_suspension_control.graph import GraphConfig, node_parameters
 import pytest
-import rclpy
-from rclpy.context import Context
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -37,11 +34,8 @@ def _spin(executor, seconds):
 
 
 def test_plant_waits_for_a_reader_on_each_awaited_topic(ros_env):  # noqa: F811
-    ctx = Context()
-    rclpy.init(context=ctx)
-    nodes = []
-    executor = None
-    try:
+    with InProcessGraph() as graph:
+        ctx = graph.context
         plant = PlantNode(context=ctx, parameter_overrides=[
             Parameter('mode', value='lockstep'), Parameter('duration_s', value=0.01),
             Parameter('min_subscribers', value=1), Parameter('settle_s', value=0.0),
@@ -60,10 +54,7 @@ def test_plant_waits_for_a_reader_on_each_awaited_topic(ros_env):  # noqa: F811
         spy.create_subscription(Vector3Stamped, t.DAMPER_STATE, keep(t.DAMPER_STATE), qos)
         # A command publisher, so min_subscribers' other half (a publisher) is there too.
         spy.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, t.control_qos())
-        nodes = [plant, spy]
-        executor = EventsExecutor(context=ctx)
-        for node in nodes:
-            executor.add_node(node)
+        executor = graph.spin(plant, spy)
         _spin(executor, 1.0)
         # damper/state has its subscriber and the command its publisher: without the
         # awaited readers the plant has not started.
@@ -82,18 +73,11 @@ def test_plant_waits_for_a_reader_on_each_awaited_topic(ros_env):  # noqa: F811
         assert got[t.DAMPER_STATE][0] == 0
         for name in AWAITED:
             assert got[name] and got[name][0] == 0, name
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        if executor is not None:
-            executor.shutdown()
-        rclpy.try_shutdown(context=ctx)
 
 
 def test_plant_refuses_a_topic_it_does_not_publish(ros_env):  # noqa: F811
-    ctx = Context()
-    rclpy.init(context=ctx)
-    try:
+    with InProcessGraph() as graph:
+        ctx = graph.context
         with pytest.raises(cp.NodeParameterError, match="'wait_for_subscribers'.*force_request"):
             PlantNode(context=ctx, parameter_overrides=[
                 Parameter('wait_for_subscribers', value=[t.FORCE_REQUEST])])
@@ -102,8 +86,6 @@ def test_plant_refuses_a_topic_it_does_not_publish(ros_env):  # noqa: F811
             PlantNode(context=ctx, namespace='front_left', parameter_overrides=[
                 Parameter('mode', value='lockstep'),
                 Parameter('wait_for_subscribers', value=[t.CLOCK])])
-    finally:
-        rclpy.try_shutdown(context=ctx)
 
 
 @pytest.mark.parametrize('mode', ['lockstep', 'realtime'])

@@ -39,7 +39,7 @@ def _rms(x):
 
 
 def _policy(law, damper, defaults, inverse, ratio):
-    from mr_suspension_control.laws import get_law, make_controller
+    from mr_suspension_control.laws.registry import get_law, make_controller
     entry = get_law(law)
     gains = {g.name: defaults.gain(law, g.name) for g in entry.gains}
     controller = make_controller(law, damper, installation_ratio=ratio, **gains)
@@ -93,7 +93,7 @@ def _graph(args, out_dir):
                               ('realtime_rt_composed_bridge', 'realtime',
                                ['--rate', '1000', *rt, *composed_bridge])):
         folder = out_dir / f'graph_{case}'
-        cmd = [sys.executable, '-m', 'mr_suspension_control.run_graph', '--plant', 'bridge',
+        cmd = [sys.executable, '-m', 'mr_suspension_control.graph.run_graph', '--plant', 'bridge',
                '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
                '--gains-profile', args.profile, '--seed', '0', '--sensor-seed', '1000',
                '--out', str(folder), '--force', *extra]  # refreshes its own results
@@ -133,7 +133,7 @@ def main(argv=None):
     from mr_damper_plant.params import load_quarter_car
     from mr_damper_plant.roads import make_road
     from mr_inverse_model.runtime import load_inverse
-    from mr_suspension_control.gains import tuned_defaults
+    from mr_suspension_control.laws.gains import tuned_defaults
 
     defaults = tuned_defaults(None, args.profile)
     speed, ratio = defaults.speed_m_per_s, defaults.installation_ratio

@@ -3,7 +3,7 @@
 """Benchmark: the composed (one-process) full-vehicle graph, realtime at 1 kHz and lockstep.
 
 Cases (each prints a row; all go to the JSON file ``--out``), every node in one process on
-one EventsExecutor (:func:`mr_suspension_control.full_vehicle_graph.run_full_vehicle_in_process`),
+one EventsExecutor (:func:`mr_suspension_control.graph.full_vehicle.run_full_vehicle_in_process`),
 the nodes talking over the intra-process bus (``mr_common.intra_process``), no recorder
 unless named, the class C two-track road:
 
@@ -67,7 +67,7 @@ def run_case(law: str, mode: str, seconds: float, realtime: dict | None = None,
              intra_process: bool = True, record: str | None = None) -> dict:
     """One composed run; the plant's figures and this process's CPU while the loop ran."""
     from mr_damper_plant.full_vehicle import CORNERS
-    from mr_suspension_control.full_vehicle_graph import (FullVehicleConfig,
+    from mr_suspension_control.graph.full_vehicle import (FullVehicleConfig,
                                                           run_full_vehicle_in_process)
     nodes: list = []
     cores: list[float] = []

@@ -25,15 +25,15 @@ end is recorded with the figures.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 import os
+from pathlib import Path
 import platform
 import sys
 import tempfile
 import threading
 import time
-from dataclasses import replace
-from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
@@ -156,7 +156,7 @@ class CpuWindow(threading.Thread):
 
 
 def in_process(cfg) -> dict:
-    from mr_suspension_control.graph import run_in_process
+    from mr_suspension_control.graph.in_process import run_in_process
     nodes: list = []
     plant = [None]
 
@@ -184,7 +184,7 @@ def in_process(cfg) -> dict:
 
 def separate(cfg, domain: int, work: Path, tag: str | None = None,
              tolerate: tuple[str, ...] = (), timeout_s: float = 600.0) -> dict:
-    from mr_suspension_control.run_graph import run_separate
+    from mr_suspension_control.graph.run_graph import run_separate
     tag = tag or f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
     stats = work / f'{tag}.json'
     extra = {node: dict(p) for node, p in cfg.extra.items()}
@@ -210,7 +210,7 @@ def separate(cfg, domain: int, work: Path, tag: str | None = None,
         window.stop.set()
     out = json.loads(stats.read_text())
     if cfg.record:
-        from mr_suspension_control.recording import read_summary, RECORDER_METADATA
+        from mr_suspension_control.recording.mcap_run import read_summary, RECORDER_METADATA
         rec = read_summary(cfg.record)['metadata'].get(RECORDER_METADATA, {})
         out['recorder'] = {k: rec.get(k) for k in ('received', 'written', 'missing')}
         out['recorder']['exit_status'] = codes.get('recorder_node')
@@ -272,8 +272,8 @@ def live_view_cost(args, domain: int) -> dict:
     """The 1 kHz 3-process loop (options on) without and with a live view and a client."""
     import subprocess
 
-    from mr_suspension_control.graph import GraphConfig
-    from mr_suspension_control.run_graph import graph_env, node_command
+    from mr_suspension_control.graph.in_process import GraphConfig
+    from mr_suspension_control.graph.run_graph import graph_env, node_command
     port = 8799
     cases: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -328,7 +328,7 @@ def mcap_rate(n: int = 200_000) -> dict:
     from geometry_msgs.msg import Vector3Stamped
     from rclpy.serialization import serialize_message
 
-    from mr_suspension_control.recording import McapWriter
+    from mr_suspension_control.recording.mcap_run import McapWriter
     msg = Vector3Stamped()
     msg.vector.x, msg.vector.y, msg.vector.z = 0.001, -0.02, 150.0
     data = serialize_message(msg)
@@ -362,7 +362,7 @@ def main(argv=None) -> dict:
     domain = args.domain_id if args.domain_id is not None else int(
         os.environ.get('ROS_DOMAIN_ID', '42'))
     os.environ['ROS_DOMAIN_ID'] = str(domain)
-    from mr_suspension_control.graph import GraphConfig
+    from mr_suspension_control.graph.in_process import GraphConfig
 
     if args.live_view:
         return live_view_cost(args, domain)

@@ -10,22 +10,22 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from pathlib import Path
 import platform
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
+from mr_damper_plant.quarter_car import QuarterCar
 from mr_damper_plant.roads import iso8608_road
 from mr_inverse_model.runtime import load_inverse
-from mr_suspension_control.controllers import DEFAULT_SKYHOOK_DAMPING, passive_force_estimate
-from mr_suspension_control.fast_loop import LoopModel, evaluate
-from mr_suspension_control.fuzzy import build_skfuzzy_system
-from mr_suspension_control.gwo import grey_wolf_optimize
-from mr_damper_plant.quarter_car import QuarterCar
+from mr_suspension_control.laws.controllers import DEFAULT_SKYHOOK_DAMPING, passive_force_estimate
+from mr_suspension_control.laws.fuzzy import build_skfuzzy_system
+from mr_suspension_control.sim.fast_loop import LoopModel, evaluate
+from mr_suspension_control.tuning.gwo import grey_wolf_optimize
 
 
 def skfuzzy_seconds_per_plant_step(steps: int) -> float:

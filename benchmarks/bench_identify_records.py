@@ -2,7 +2,7 @@
 
     python benchmarks/bench_identify_records.py [--out results/identify_records] [--cases ...]
 
-Each case draws a synthetic record (:func:`mr_damper_plant.bench_records.synthetic_record`:
+Each case draws a synthetic record (:func:`mr_damper_plant.identification.bench_records.synthetic_record`:
 broadband displacement, a randomly switching 0-2.25 V command through a first-order
 driver lag, 3 kHz, 1 % force noise, a random initial z), writes it as a CSV, runs the
 command line ``identify_damper --model both --holdout tail:0.3`` on it (timed), and
@@ -17,10 +17,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from pathlib import Path
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -35,10 +35,12 @@ CASES = {
 
 
 def run_case(name: str, out_dir: Path) -> dict:
-    from mr_damper_plant.bench_records import (paper_damper_in_volts, spencer_1997_params,
-                                               synthetic_record)
-    from mr_damper_plant.identify import main
-    from mr_damper_plant.identify_records import clip_command, score, write_record_csv
+    from mr_damper_plant.identification.bench_records import (paper_damper_in_volts,
+                                                              spencer_1997_params,
+                                                              synthetic_record)
+    from mr_damper_plant.identification.identify import main
+    from mr_damper_plant.identification.identify_records import (clip_command, score,
+                                                                 write_record_csv)
     family, duration, amplitude, lag, hold, z0_fraction, seed = CASES[name]
     truth = (spencer_1997_params(lag) if family == 'spencer'
              else paper_damper_in_volts(lag_rate_per_s=lag))
@@ -90,9 +92,9 @@ def run_case(name: str, out_dir: Path) -> dict:
 
 def run_paper(out_dir: Path) -> dict:
     """Today's check: the paper's 30 conditions, 1 kHz, 2 % noise, held out by amplitude."""
-    from mr_damper_plant.bench import bench_conditions, run_bench, write_bench
     from mr_damper_plant.damper import BoucWenDamper
-    from mr_damper_plant.identify import main
+    from mr_damper_plant.identification.bench import bench_conditions, run_bench, write_bench
+    from mr_damper_plant.identification.identify import main
     from mr_damper_plant.params import load_damper
     truth = load_damper()
     peak = run_bench(BoucWenDamper(truth), bench_conditions([1.0], [5.0], [1.0]))[0]

@@ -17,9 +17,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from pathlib import Path
 import platform
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -66,7 +66,7 @@ def time_calls(model, stroke: np.ndarray, rate: np.ndarray, request: np.ndarray,
 def time_laws(calls: int, repeats: int) -> dict:
     """Microseconds per one-sample law call (and law + Elman for force laws), median."""
     from mr_damper_plant.damper import BoucWenDamper
-    from mr_suspension_control.laws import LAWS, NODE_LAWS, RECOMMENDED
+    from mr_suspension_control.laws.registry import LAWS, NODE_LAWS, RECOMMENDED
     damper = BoucWenDamper()
     inverse = load_inverse(default_weights_path('elman'), batch=1)
     x, v, f = _inputs(1, calls)

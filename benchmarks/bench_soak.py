@@ -106,7 +106,7 @@ def summarise_rss(samples: list[tuple[float, float]], warmup_s: float) -> dict:
 
 
 def soak(duration_s: float, domain: int, warmup_s: float, sample_s: float) -> dict:
-    from mr_suspension_control.graph import GraphConfig
+    from mr_suspension_control.graph.in_process import GraphConfig
     with tempfile.TemporaryDirectory(prefix='mrsus_soak_') as tmp:
         work = Path(tmp)
         cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=duration_s,

@@ -108,13 +108,13 @@ import argparse
 import itertools
 import json
 import os
+from pathlib import Path
 import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 from typing import Any
 
 HERE = Path(__file__).resolve().parent

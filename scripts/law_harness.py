@@ -8,9 +8,9 @@ For a study profile (``paper_calibrated``, ``paper_calibrated_c0``, ...) it
 rebuilds the study's plant and fitted pothole from ``results/study.json``,
 makes the study's roads (class C and the fitted pothole, evaluation seeds
 100-111, 11 s, 1 s settle) and runs a registry law with given gains through
-the study's compiled loop (:class:`~mr_suspension_control.fast_loop.LoopModel`
+the study's compiled loop (:class:`~mr_suspension_control.sim.fast_loop.LoopModel`
 with the shipped Elman inverse, or the exact-inverse
-:class:`~mr_suspension_control.references.ExactLoopModel` for the c0-scaled
+:class:`~mr_suspension_control.sim.references.ExactLoopModel` for the c0-scaled
 damper, as ``study._loop_model`` picks). The causal MPC (study's tuned
 settings) is run once per (profile, road) and cached under ``.cache/law_harness``.
 
@@ -35,9 +35,9 @@ from typing import Sequence
 
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, load_quarter_car
-from mr_suspension_control import study
-from mr_suspension_control.laws import get_law
-from mr_suspension_control.references import MpcSettings, run_mpc, with_c0_scale
+from mr_suspension_control.laws.registry import get_law
+from mr_suspension_control.sim.references import MpcSettings, run_mpc, with_c0_scale
+from mr_suspension_control.study import pipeline as study
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -53,7 +53,7 @@ def study_json(path: Path = ROOT / 'results' / 'study.json') -> dict:
 
 
 def plant_of(entry: dict) -> study.Plant:
-    """Rebuild a profile's :class:`~mr_suspension_control.study.Plant` from its study entry."""
+    """Rebuild a profile's :class:`~mr_suspension_control.study.pipeline.Plant` from its study entry."""
     car = replace(load_quarter_car(), installation_ratio=float(entry['installation_ratio']))
     damper = BoucWenDamper(load_damper())
     scale = float(entry.get('c0_scale', 1.0))
@@ -145,7 +145,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.gains is not None:
         candidates = {args.law: (args.law, np.array([float(v) for v in args.gains.split(',')]))}
     else:
-        from mr_suspension_control.gains import load_gains_file
+        from mr_suspension_control.laws.gains import load_gains_file
         law = get_law('band_skyhook')
         candidates = {'band_skyhook (study.json)': (law.name, study_gains(h.entry))}
         shipped = load_gains_file()['profiles'].get(args.profile)

@@ -25,11 +25,11 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'damper_bench = mr_damper_plant.bench:main',
-            'damper_bench_records = mr_damper_plant.bench_records:main',
-            'identify_damper = mr_damper_plant.identify:main',
-            'plant_node = mr_damper_plant.plant_node:main',
-            'full_vehicle_node = mr_damper_plant.full_vehicle_node:main',
+            'damper_bench = mr_damper_plant.identification.bench:main',
+            'damper_bench_records = mr_damper_plant.identification.bench_records:main',
+            'identify_damper = mr_damper_plant.identification.identify:main',
+            'plant_node = mr_damper_plant.nodes.plant_node:main',
+            'full_vehicle_node = mr_damper_plant.nodes.full_vehicle_node:main',
         ],
     },
 )

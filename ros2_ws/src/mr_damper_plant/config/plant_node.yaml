@@ -1,4 +1,4 @@
-# ROS parameters of the plant node (mr_damper_plant/plant_node.py):
+# ROS parameters of the plant node (mr_damper_plant/nodes/plant_node.py):
 #   ros2 run mr_damper_plant plant_node --ros-args --params-file plant_node.yaml
 # Every value here is the node's default; ranges and meanings: the node's
 # parameter descriptors (ros2 param describe /plant_node <name>).

@@ -340,7 +340,8 @@ def simulate_record_force(params: DamperParams, time_s: ArrayLike, stroke_m: Arr
         w = np.empty_like(x_mm)
         spencer_run(x_mm, dt, starts, *full, float(z0), float(w0_mm), z, w)
         return damper.force(x_mm * M_PER_MM, rate * M_PER_MM, z, w, c, include_preload=True)
-    from .identify_records import bouc_wen_z  # the compiled z loop with a per-sample A(u)
+    # the compiled z loop with a per-sample A(u)
+    from .identification.identify_records import bouc_wen_z
     c = damper.coefficients(u)
     full = [np.ascontiguousarray(np.broadcast_to(getattr(c, f), u.shape), dtype=float)
             for f in ('A_per_mm', 'beta_per_mm', 'gamma_per_mm', 'n')]

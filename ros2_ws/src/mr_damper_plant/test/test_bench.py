@@ -7,10 +7,11 @@ import json
 from pathlib import Path
 import re
 
-from mr_damper_plant.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError, FIG4_PNG,
-                                   last_cycle, main, MANIFEST_JSON, read_bench_csv, run_bench,
-                                   run_condition, write_bench)
 from mr_damper_plant.damper import BoucWenDamper, M_PER_MM
+from mr_damper_plant.identification.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError,
+                                                  FIG4_PNG, last_cycle, main, MANIFEST_JSON,
+                                                  read_bench_csv, run_bench, run_condition,
+                                                  write_bench)
 from mr_damper_plant.params import load_damper
 import numpy as np
 import pytest

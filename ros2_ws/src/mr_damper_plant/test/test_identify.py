@@ -12,10 +12,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from mr_damper_plant.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError, run_bench,
-                                   write_bench)
 from mr_damper_plant.damper import BoucWenDamper
-from mr_damper_plant.identify import (
+from mr_damper_plant.identification.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError,
+                                                  run_bench, write_bench)
+from mr_damper_plant.identification.identify import (
     evaluate, hysteretic_force_N, identify, load_bench_dir, main, rescale_gauge,
     run_identification, simulate_force)
 from mr_damper_plant.params import DamperParams, load_damper

@@ -5,7 +5,7 @@ Compiled one-sample twin of the inverse run time: the Elman step and the band de
 
 This is the one place where the inverse's per-sample arithmetic is written
 as scalar code. The ROS inverse node (through :class:`~.runtime.NetworkInverse`)
-and the fused closed loop of ``mr_suspension_control.fast_loop`` both call
+and the fused closed loop of ``mr_suspension_control.sim.fast_loop`` both call
 :func:`network_current`; the vectorised NumPy reference is
 :func:`~.runtime.elman_step` with :meth:`~.runtime.QuasiStaticForceBand.decide`,
 and a test holds the two equal.

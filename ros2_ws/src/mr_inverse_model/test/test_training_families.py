@@ -3,7 +3,7 @@
 """Inverse training data from either damper family (Bouc-Wen, Spencer) with the driver lag."""
 from __future__ import annotations
 
-from mr_damper_plant.bench_records import paper_damper_in_volts, spencer_1997_params
+from mr_damper_plant.identification.bench_records import paper_damper_in_volts, spencer_1997_params
 from mr_damper_plant.spencer import simulate_record_force
 import numpy as np
 

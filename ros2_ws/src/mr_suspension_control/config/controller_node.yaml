@@ -1,4 +1,4 @@
-# ROS parameters of the controller node (mr_suspension_control/controller_node.py):
+# ROS parameters of the controller node (mr_suspension_control/nodes/controller_node.py):
 #   ros2 run mr_suspension_control controller_node --ros-args --params-file controller_node.yaml
 # Gains left out take the shipped grey-wolf-tuned values (config/tuned_gains.yaml,
 # profile gains_profile); values given here or with -p win.

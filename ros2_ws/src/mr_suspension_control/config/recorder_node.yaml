@@ -1,4 +1,4 @@
-# ROS parameters of the recorder node (mr_suspension_control/recorder_node.py):
+# ROS parameters of the recorder node (mr_suspension_control/nodes/recorder_node.py):
 #   ros2 run mr_suspension_control recorder_node --ros-args --params-file recorder_node.yaml
 /**/recorder_node:
   ros__parameters:

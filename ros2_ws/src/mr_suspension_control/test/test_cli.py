@@ -7,7 +7,7 @@ import re
 import subprocess
 
 from graph_support import ros_env  # noqa: F401 - fixture
-from mr_suspension_control.parameter_reference import render
+from mr_suspension_control.nodes.parameter_reference import render
 import pytest
 
 #: Every console script of the workspace (setup.py entry points), by package.
@@ -113,7 +113,8 @@ def test_run_graph_refuses_a_recorder_niceness_out_of_range_before_starting(tmp_
 
 def test_parameter_reference_is_up_to_date():
     doc = Path(__file__).resolve().parents[4] / 'docs' / 'parameters.md'
-    assert doc.is_file(), f'{doc} missing: run python -m mr_suspension_control.parameter_reference'
+    assert doc.is_file(), \
+        f'{doc} missing: run python -m mr_suspension_control.nodes.parameter_reference'
     assert doc.read_text() == render(), (
         'docs/parameters.md is out of date: run python -m '
-        'mr_suspension_control.parameter_reference --write docs/parameters.md')
+        'mr_suspension_control.nodes.parameter_reference --write docs/parameters.md')

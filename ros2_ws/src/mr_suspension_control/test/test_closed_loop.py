@@ -5,9 +5,9 @@ from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.roads import iso8608_road
 from mr_inverse_model.runtime import load_inverse
-from mr_suspension_control.fast_loop import evaluate, LoopModel
-from mr_suspension_control.laws import make_controller
-from mr_suspension_control.simulate import NumericalInverse, simulate_closed_loop
+from mr_suspension_control.laws.registry import make_controller
+from mr_suspension_control.sim.closed_loop import NumericalInverse, simulate_closed_loop
+from mr_suspension_control.sim.fast_loop import evaluate, LoopModel
 import numpy as np
 import pytest
 

@@ -2,10 +2,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """mrsus_container: its command line, its merged realtime options, a run with it."""
 from graph_support import ros_env, weights  # noqa: F401 - fixtures
-from mr_suspension_control import container
-from mr_suspension_control.graph import GraphConfig, run_in_process
-from mr_suspension_control.recording import load_run
-from mr_suspension_control.run_graph import run_separate
+from mr_suspension_control.graph import container
+from mr_suspension_control.graph.in_process import GraphConfig, run_in_process
+from mr_suspension_control.graph.run_graph import run_separate
+from mr_suspension_control.recording.mcap_run import load_run
 import numpy as np
 import pytest
 import yaml

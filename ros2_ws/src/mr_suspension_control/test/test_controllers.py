@@ -4,12 +4,12 @@
 import math
 
 from mr_damper_plant.damper import BoucWenDamper
-from mr_suspension_control.controllers import (BandSkyhookController, FuzzySkyhookController,
-                                               passive_force_estimate, PassiveController,
-                                               SkyhookController)
-from mr_suspension_control.fuzzy import default_surface, RULE_TABLE, skfuzzy_output
-from mr_suspension_control.law_kernels import band_request, band_vector
-from mr_suspension_control.laws import make_controller
+from mr_suspension_control.laws.controllers import (BandSkyhookController, FuzzySkyhookController,
+                                                    passive_force_estimate, PassiveController,
+                                                    SkyhookController)
+from mr_suspension_control.laws.fuzzy import default_surface, RULE_TABLE, skfuzzy_output
+from mr_suspension_control.laws.kernels import band_request, band_vector
+from mr_suspension_control.laws.registry import make_controller
 import numpy as np
 import pytest
 

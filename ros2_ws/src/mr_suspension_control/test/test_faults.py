@@ -39,10 +39,10 @@ from graph_support import (make_inverse, procs, ros_env, use_short_lease,  # noq
 from mr_common import diagnostics as diag
 from mr_common import topics as t
 from mr_common import wire
-from mr_suspension_control.graph import GraphConfig, run_in_process
-from mr_suspension_control.recording import (iter_messages, read_summary, RecordingError,
-                                             recover_main)
-from mr_suspension_control.run_graph import node_command
+from mr_suspension_control.graph.in_process import GraphConfig, run_in_process
+from mr_suspension_control.graph.run_graph import node_command
+from mr_suspension_control.recording.mcap_run import (iter_messages, read_summary, RecordingError,
+                                                      recover_main)
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
@@ -111,8 +111,8 @@ def test_dropped_answers_lockstep_resend_then_failsafe(ros_env):  # noqa: F811
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from mr_damper_plant.plant_node import PlantNode
-    from mr_suspension_control.controller_node import ControllerNode
+    from mr_damper_plant.nodes.plant_node import PlantNode
+    from mr_suspension_control.nodes.controller_node import ControllerNode
 
     ctx = Context()
     rclpy.init(context=ctx)
@@ -174,9 +174,9 @@ class Monitor:
     """
 
     def __init__(self):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Vector3Stamped
+        import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.serialization import deserialize_message
@@ -404,9 +404,9 @@ def _assert_matches_offline(path, stamps, weights_stem):
     from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_quarter_car
     from mr_damper_plant.roads import make_road
-    from mr_suspension_control.laws import make_controller
-    from mr_suspension_control.gains import tuned_defaults
-    from mr_suspension_control.simulate import simulate_closed_loop
+    from mr_suspension_control.laws.gains import tuned_defaults
+    from mr_suspension_control.laws.registry import make_controller
+    from mr_suspension_control.sim.closed_loop import simulate_closed_loop
 
     acc = {}
     for _topic, _type, _t, msg in iter_messages(path, ['/body/acceleration']):

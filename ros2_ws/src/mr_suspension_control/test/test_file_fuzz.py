@@ -117,19 +117,19 @@ def _node(prog, *params):
 
 #: Per script: its main, and for each file input a function (path, out folder) -> argv.
 FILE_INPUTS = {
-    'plant_node': ('mr_damper_plant.plant_node:main', {
+    'plant_node': ('mr_damper_plant.nodes.plant_node:main', {
         'damper': lambda f, o: _node('plant_node', f'damper_yaml:={f}'),
         'car': lambda f, o: _node('plant_node', f'quarter_car_yaml:={f}'),
         'params': lambda f, o: ['plant_node', '--ros-args', '--params-file', f],
     }),
-    'full_vehicle_node': ('mr_damper_plant.full_vehicle_node:main', {
+    'full_vehicle_node': ('mr_damper_plant.nodes.full_vehicle_node:main', {
         'vehicle': lambda f, o: _node('full_vehicle_node', f'full_vehicle_yaml:={f}'),
     }),
-    'controller_node': ('mr_suspension_control.controller_node:main', {
+    'controller_node': ('mr_suspension_control.nodes.controller_node:main', {
         'damper': lambda f, o: _node('controller_node', f'damper_yaml:={f}'),
         'gains': lambda f, o: _node('controller_node', f'gains_yaml:={f}'),
     }),
-    'modal_controller_node': ('mr_suspension_control.modal_controller_node:main', {
+    'modal_controller_node': ('mr_suspension_control.nodes.modal_controller_node:main', {
         'vehicle': lambda f, o: _node('modal_controller_node', f'full_vehicle_yaml:={f}'),
     }),
     'inverse_node': ('mr_inverse_model.inverse_node:main', {
@@ -139,13 +139,13 @@ FILE_INPUTS = {
         'damper': lambda f, o: ['--damper-yaml', f, '--link', str(o / 'ecu_link')],
         'car': lambda f, o: ['--quarter-car-yaml', f, '--link', str(o / 'ecu_link')],
     }),
-    'damper_bench': ('mr_damper_plant.bench:main', {
+    'damper_bench': ('mr_damper_plant.identification.bench:main', {
         'damper': lambda f, o: ['--damper', f, '--out', str(o / 'bench')],
     }),
-    'damper_bench_records': ('mr_damper_plant.bench_records:main', {
+    'damper_bench_records': ('mr_damper_plant.identification.bench_records:main', {
         'damper': lambda f, o: ['--damper', f, '--out', str(o / 'records')],
     }),
-    'run_graph': ('mr_suspension_control.run_graph:main', {
+    'run_graph': ('mr_suspension_control.graph.run_graph:main', {
         'weights': lambda f, o: ['--weights', f, '--laws', 'fuzzy', '--out', str(o / 'graph')],
     }),
 }

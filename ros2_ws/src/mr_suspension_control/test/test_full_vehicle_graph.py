@@ -10,7 +10,7 @@ import subprocess
 from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
 from mr_damper_plant.full_vehicle import FullVehicle, load_full_vehicle
 from mr_damper_plant.two_track import make_two_track_road
-from mr_suspension_control.full_vehicle_graph import run_full_vehicle_in_process
+from mr_suspension_control.graph.full_vehicle import run_full_vehicle_in_process
 import numpy as np
 import yaml
 

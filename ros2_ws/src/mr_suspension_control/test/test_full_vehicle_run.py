@@ -9,8 +9,8 @@ from graph_support import ros_env, weights  # noqa: F401 - fixtures
 from mr_damper_plant.full_vehicle import CORNERS, FullVehicle, load_full_vehicle
 from mr_damper_plant.metrics import rms
 from mr_damper_plant.two_track import make_two_track_road
-from mr_suspension_control import run_graph
-from mr_suspension_control.full_vehicle_recording import load_full_vehicle_run
+from mr_suspension_control.graph import run_graph
+from mr_suspension_control.recording.full_vehicle import load_full_vehicle_run
 import numpy as np
 import pytest
 import yaml
@@ -126,7 +126,7 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(
 def test_recorder_accepts_corner_and_modal_topics_only(ros_env, tmp_path):  # noqa: F811
     import rclpy
     from mr_common.params import NodeParameterError
-    from mr_suspension_control.recorder_node import RecorderNode
+    from mr_suspension_control.nodes.recorder_node import RecorderNode
     from rclpy.context import Context
     from rclpy.parameter import Parameter
     context = Context()

@@ -4,11 +4,12 @@
 from __future__ import annotations
 
 from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixtures
-from mr_suspension_control.full_vehicle_graph import (FullVehicleConfig,
+from mr_suspension_control.graph.full_vehicle import (FullVehicleConfig,
                                                       run_full_vehicle_in_process)
-from mr_suspension_control.full_vehicle_sim import (FULL_FIGURES, full_vehicle_roads,
-                                                    FullVehicleLoop, modal_fitness, tune_modal)
-from mr_suspension_control.laws import VEHICLE_LAWS
+from mr_suspension_control.laws.registry import VEHICLE_LAWS
+from mr_suspension_control.sim.full_vehicle_loop import (FULL_FIGURES, full_vehicle_roads,
+                                                         FullVehicleLoop, modal_fitness,
+                                                         tune_modal)
 import numpy as np
 import pytest
 
@@ -17,8 +18,8 @@ LAW = VEHICLE_LAWS['modal_skyhook']
 
 @pytest.mark.parametrize('law', ['passive', 'skyhook', 'band_skyhook', 'modal_skyhook'])
 def test_fused_loop_equals_the_lockstep_graph_bit_for_bit(ros_env, weights, law):  # noqa: F811
-    from mr_suspension_control.gains import tuned_defaults
-    from mr_suspension_control.laws import get_law
+    from mr_suspension_control.laws.gains import tuned_defaults
+    from mr_suspension_control.laws.registry import get_law
     entry = get_law(law)
     if law == 'modal_skyhook':
         gains = {g.name: v for g, v in zip(LAW.gains, (20000.0, 5000.0, 9000.0))}

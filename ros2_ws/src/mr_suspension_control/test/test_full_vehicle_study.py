@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from graph_support import make_inverse, weights  # noqa: F401 - fixture
 from mr_damper_plant.metrics import rms
-from mr_suspension_control.full_vehicle_sim import full_vehicle_roads, FullVehicleLoop
-from mr_suspension_control.full_vehicle_study import (FIGURE_KEYS, FULL_VEHICLE_LAWS,
+from mr_suspension_control.sim.full_vehicle_loop import full_vehicle_roads, FullVehicleLoop
+from mr_suspension_control.study.full_vehicle import (FIGURE_KEYS, FULL_VEHICLE_LAWS,
                                                       FULL_VEHICLE_ROADS, full_vehicle_section,
                                                       FullVehicleStudyConfig,
                                                       plot_modal_responses)

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from mr_common import topics as t
 from mr_damper_plant.damper import BoucWenDamper
 from mr_inverse_model.runtime import load_inverse
-from mr_suspension_control.laws import LAWS, make_controller
+from mr_suspension_control.laws.registry import LAWS, make_controller
 import numpy as np
 import pytest
 

@@ -1,8 +1,8 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """The full-range fuzzy variant: same rules, an output whose ZE means no added force."""
-from mr_suspension_control import fuzzy
-from mr_suspension_control.fuzzy import default_surface, full_range_surface, skfuzzy_output
+from mr_suspension_control.laws import fuzzy
+from mr_suspension_control.laws.fuzzy import default_surface, full_range_surface, skfuzzy_output
 import numpy as np
 import pytest
 

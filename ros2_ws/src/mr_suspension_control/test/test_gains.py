@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The tuned-gains file: round trip, the shipped file, and clear errors."""
 from mr_damper_plant.params import ParameterError
-from mr_suspension_control.gains import (default_gains_path, load_gains_file, load_tuned_gains,
-                                         write_gains_file)
+from mr_suspension_control.laws.gains import (default_gains_path, load_gains_file,
+                                              load_tuned_gains, write_gains_file)
 import pytest
 
 PROFILE = {'speed_m_per_s': 16.0, 'installation_ratio': 0.6, 'laws': {

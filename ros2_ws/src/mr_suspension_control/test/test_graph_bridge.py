@@ -15,9 +15,9 @@ from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F40
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
-from mr_suspension_control.bridge_graph import bridge_entry, run_separate_bridge
-from mr_suspension_control.graph import GraphConfig
-from mr_suspension_control.recording import load_run
+from mr_suspension_control.graph.bridge import bridge_entry, run_separate_bridge
+from mr_suspension_control.graph.in_process import GraphConfig
+from mr_suspension_control.recording.mcap_run import load_run
 import numpy as np
 import pytest
 
@@ -121,10 +121,10 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
     import time
 
     from mr_common import topics as t
-    from mr_suspension_control.bridge_graph import bridge_parameters, ecu_command
-    from mr_suspension_control.graph import node_parameters
-    from mr_suspension_control.recording import iter_messages
-    from mr_suspension_control.run_graph import graph_env, node_command
+    from mr_suspension_control.graph.bridge import bridge_parameters, ecu_command
+    from mr_suspension_control.graph.in_process import node_parameters
+    from mr_suspension_control.recording.mcap_run import iter_messages
+    from mr_suspension_control.graph.run_graph import graph_env, node_command
     path = tmp_path / 'fuzzy.mcap'
     cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=3.0, loop_rate_hz=500.0,
                       speed_m_per_s=SPEED, installation_ratio=RATIO, seed=SEED,

@@ -12,9 +12,9 @@ import math
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from graph_support import InProcessGraph, ros_env, weights  # noqa: F401 - fixtures
 from mr_common import topics as t
-from mr_damper_plant.plant_node import PlantNode
+from mr_damper_plant.nodes.plant_node import PlantNode
 from mr_inverse_model.inverse_node import InverseNode
-from mr_suspension_control.controller_node import ControllerNode
+from mr_suspension_control.nodes.controller_node import ControllerNode
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context

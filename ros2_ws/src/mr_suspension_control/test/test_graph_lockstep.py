@@ -14,10 +14,10 @@ from graph_support import make_inverse, ros_env, weights  # noqa: F401 - fixture
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
-from mr_suspension_control.graph import GraphConfig, run_in_process
-from mr_suspension_control.laws import make_controller
-from mr_suspension_control.recording import load_run
-from mr_suspension_control.simulate import simulate_closed_loop
+from mr_suspension_control.graph.in_process import GraphConfig, run_in_process
+from mr_suspension_control.laws.registry import make_controller
+from mr_suspension_control.recording.mcap_run import load_run
+from mr_suspension_control.sim.closed_loop import simulate_closed_loop
 import numpy as np
 import pytest
 
@@ -76,7 +76,7 @@ def test_lockstep_graph_equals_offline_simulation(law, intra_process, tmp_path,
 
 def _same_controller(law, damper):
     """Return the law with the gains the controller node reports it used (tuned file or paper)."""
-    from mr_suspension_control.gains import tuned_defaults
+    from mr_suspension_control.laws.gains import tuned_defaults
     d = tuned_defaults()
     if law == 'skyhook':
         return make_controller('skyhook', damper, on_current_A=d.gain('skyhook', 'on_current_A'))
@@ -99,9 +99,9 @@ def test_restarted_plant_resets_controller_and_inverse(ros_env, weights):  # noq
     from rclpy.parameter import Parameter
 
     from mr_common import topics as t
-    from mr_damper_plant.plant_node import PlantNode
+    from mr_damper_plant.nodes.plant_node import PlantNode
     from mr_inverse_model.inverse_node import InverseNode
-    from mr_suspension_control.controller_node import ControllerNode
+    from mr_suspension_control.nodes.controller_node import ControllerNode
 
     ctx = Context()
     rclpy.init(context=ctx)

@@ -19,8 +19,8 @@ import subprocess
 import time
 
 from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
-from mr_suspension_control.recording import load_run, read_summary, RecordingError
-from mr_suspension_control.run_graph import find_executable, node_command
+from mr_suspension_control.graph.run_graph import find_executable, node_command
+from mr_suspension_control.recording.mcap_run import load_run, read_summary, RecordingError
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
@@ -195,11 +195,11 @@ def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env, weights):  #
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from mr_damper_plant.plant_node import PlantNode
-    from mr_inverse_model.inverse_node import InverseNode
-    from mr_suspension_control.controller_node import ControllerNode
-    from mr_suspension_control.recorder_node import RecorderNode
     from graph_support import make_inverse
+    from mr_damper_plant.nodes.plant_node import PlantNode
+    from mr_inverse_model.inverse_node import InverseNode
+    from mr_suspension_control.nodes.controller_node import ControllerNode
+    from mr_suspension_control.nodes.recorder_node import RecorderNode
 
     classes = {'plant_node': PlantNode, 'controller_node': ControllerNode,
                'inverse_node': InverseNode, 'recorder_node': RecorderNode}

@@ -7,7 +7,7 @@ No timing thresholds (the machine is shared); only that every step happened,
 commands answered the samples and every count matches another.
 """
 from graph_support import ros_env, weights  # noqa: F401 - fixtures
-from mr_suspension_control.graph import GraphConfig, run_in_process
+from mr_suspension_control.graph.in_process import GraphConfig, run_in_process
 
 
 def test_realtime_loop_at_1khz_counts_add_up(tmp_path, ros_env, weights):  # noqa: F811
@@ -63,7 +63,7 @@ def test_watchdog_falls_back_to_the_failsafe_current(ros_env):  # noqa: F811
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from mr_damper_plant.plant_node import PlantNode
+    from mr_damper_plant.nodes.plant_node import PlantNode
 
     for mode, extra in (('realtime', [Parameter('duration_s', value=0.2)]),
                         ('lockstep', [Parameter('duration_s', value=0.01),

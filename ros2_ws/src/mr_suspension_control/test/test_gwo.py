@@ -1,7 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """The grey wolf optimiser against test functions with known optima."""
-from mr_suspension_control.gwo import grey_wolf_optimize, rastrigin, rosenbrock, sphere
+from mr_suspension_control.tuning.gwo import grey_wolf_optimize, rastrigin, rosenbrock, sphere
 import numpy as np
 import pytest
 

@@ -34,10 +34,10 @@ from mr_common import wire
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
-from mr_suspension_control.graph import GraphConfig, node_parameters
-from mr_suspension_control.recording import load_run, read_summary
-from mr_suspension_control.run_graph import find_executable
-from mr_suspension_control.simulate import simulate_closed_loop
+from mr_suspension_control.graph.in_process import GraphConfig, node_parameters
+from mr_suspension_control.graph.run_graph import find_executable
+from mr_suspension_control.recording.mcap_run import load_run, read_summary
+from mr_suspension_control.sim.closed_loop import simulate_closed_loop
 import numpy as np
 import pytest
 from rclpy.node import Node
@@ -120,10 +120,10 @@ def _spin(executor, future, timeout_s):
 
 def test_hostile_messages_on_every_input_topic_lockstep(tmp_path, ros_env, weights,  # noqa: F811
                                                         capfd):
+    from mr_damper_plant.nodes.plant_node import PlantNode
     from mr_inverse_model.inverse_node import InverseNode
-    from mr_suspension_control.controller_node import ControllerNode
-    from mr_suspension_control.recorder_node import RecorderNode
-    from mr_damper_plant.plant_node import PlantNode
+    from mr_suspension_control.nodes.controller_node import ControllerNode
+    from mr_suspension_control.nodes.recorder_node import RecorderNode
 
     duration, speed, ratio, seed = 0.6, 16.0, 0.63, 5
     record = tmp_path / 'hostile.mcap'
@@ -183,9 +183,9 @@ def test_hostile_messages_on_every_input_topic_lockstep(tmp_path, ros_env, weigh
     # The run is the offline closed loop, figure for figure: nothing hostile got in.
     run = load_run(record)
     damper = BoucWenDamper()
-    from mr_suspension_control.gains import tuned_defaults
+    from mr_suspension_control.laws.gains import tuned_defaults
     d = tuned_defaults()
-    from mr_suspension_control.laws import make_controller
+    from mr_suspension_control.laws.registry import make_controller
     law = make_controller('fuzzy', damper, **{k: d.gain('fuzzy', k) for k in (
         'k_a', 'k_v', 'k_u', 'skyhook_damping_N_s_per_m')})
     offline = simulate_closed_loop(law, make_road('iso8608_C', speed, duration, 1e-3, seed),
@@ -216,13 +216,13 @@ def test_hostile_messages_on_every_input_topic_lockstep(tmp_path, ros_env, weigh
 def _main(node, args, capsys):
     """Run the node's main() in this process; (exit status, the lines it wrote on stderr)."""
     if node == 'plant_node':
-        from mr_damper_plant.plant_node import main
+        from mr_damper_plant.nodes.plant_node import main
     elif node == 'inverse_node':
         from mr_inverse_model.inverse_node import main
     elif node == 'controller_node':
-        from mr_suspension_control.controller_node import main
+        from mr_suspension_control.nodes.controller_node import main
     else:
-        from mr_suspension_control.recorder_node import main
+        from mr_suspension_control.nodes.recorder_node import main
     capsys.readouterr()
     code = main([node, '--ros-args', *args])
     lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]

@@ -2,9 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """The law registry: one declaration per law, and everything else derived from it."""
 from mr_damper_plant.damper import BoucWenDamper
-from mr_suspension_control import laws
-from mr_suspension_control.controller_node import gain_parameters
-from mr_suspension_control.gains import tuned_defaults
+from mr_suspension_control.laws import registry as laws
+from mr_suspension_control.laws.gains import tuned_defaults
+from mr_suspension_control.nodes.controller_node import gain_parameters
 import numpy as np
 import pytest
 
@@ -62,7 +62,7 @@ def test_gains_change_on_a_running_controller_at_a_sample_boundary():
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from mr_suspension_control.controller_node import ControllerNode
+    from mr_suspension_control.nodes.controller_node import ControllerNode
 
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(__import__('os').environ['ROS_DOMAIN_ID']))
@@ -100,7 +100,7 @@ def test_node_runs_band_skyhook_with_its_negative_stiffness():
     from rclpy.parameter import Parameter
 
     from mr_common import wire
-    from mr_suspension_control.controller_node import ControllerNode
+    from mr_suspension_control.nodes.controller_node import ControllerNode
 
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(__import__('os').environ['ROS_DOMAIN_ID']))

@@ -54,8 +54,8 @@ def test_live_view_serves_the_contract_topics_throttled(server, ros_env, tmp_pat
     from rclpy.parameter import Parameter
     from rclpy.serialization import deserialize_message
 
-    from mr_suspension_control.live_view import LiveViewNode
-    from mr_suspension_control.recorder_node import RecorderNode
+    from mr_suspension_control.recording.live_view import LiveViewNode
+    from mr_suspension_control.nodes.recorder_node import RecorderNode
 
     ctx = Context()
     rclpy.init(context=ctx)
@@ -120,7 +120,7 @@ def test_live_view_refuses_a_taken_port(ros_env):  # noqa: F811
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from mr_suspension_control.live_view import LiveViewNode
+    from mr_suspension_control.recording.live_view import LiveViewNode
 
     with socket.socket() as taken:
         taken.bind(('127.0.0.1', 0))
@@ -144,11 +144,11 @@ def test_shipped_foxglove_layout_plots_contract_fields(name):
     from mr_common import topics as t
     from mr_damper_plant.full_vehicle import CORNERS
 
-    from mr_suspension_control.foxglove_layout import render
+    from mr_suspension_control.recording.foxglove_layout import render
 
     path = Path(__file__).resolve().parents[1] / 'config' / name
     assert path.read_text(encoding='utf-8') == render(name), \
-        'out of date: python -m mr_suspension_control.foxglove_layout --write config'
+        'out of date: python -m mr_suspension_control.recording.foxglove_layout --write config'
     layout = json.loads(path.read_text())
     known = t.TOPIC_BY_NAME if name == 'foxglove_layout.json' else t.full_vehicle_topics(CORNERS)
     paths = [p['value'] for panel in layout['configById'].values() for p in panel.get('paths', [])]

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from mr_damper_plant import BoucWenDamper
 from mr_damper_plant.full_vehicle import FullVehicleParams
-from mr_suspension_control import law_kernels as lk
-from mr_suspension_control.laws import get_law
-from mr_suspension_control.modal import modal_forces, modal_forces_kernel, modal_matrices
+from mr_suspension_control.laws import kernels as lk
+from mr_suspension_control.laws.modal import modal_forces, modal_forces_kernel, modal_matrices
+from mr_suspension_control.laws.registry import get_law
 import numpy as np
 import pytest
 

@@ -9,7 +9,7 @@ import subprocess
 
 from graph_support import ros_env  # noqa: F401 - fixture
 from mr_common.params import node_key_matches
-from mr_suspension_control.run_graph import find_executable
+from mr_suspension_control.graph.run_graph import find_executable
 import pytest
 
 RUN = ['-p', 'duration_s:=0.02', '-p', 'min_subscribers:=0', '-p', 'settle_s:=0.0']
@@ -59,7 +59,7 @@ def test_only_the_root_plant_publishes_clock(ros_env):  # noqa: F811
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from mr_damper_plant.plant_node import PlantNode
+    from mr_damper_plant.nodes.plant_node import PlantNode
 
     ctx = Context()
     rclpy.init(args=[], context=ctx)

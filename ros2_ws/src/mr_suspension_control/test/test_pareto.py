@@ -3,7 +3,7 @@
 """The trade-off study: the front of a grid, the comfort-tuned pick, and the command."""
 import json
 
-from mr_suspension_control.pareto import main, nondominated
+from mr_suspension_control.study.pareto import main, nondominated
 import numpy as np
 import pytest
 

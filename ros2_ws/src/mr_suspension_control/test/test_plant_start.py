@@ -16,9 +16,9 @@ from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
 from graph_support import InProcessGraph, ros_env  # noqa: F401 - fixture
 from mr_common import params as cp
 from mr_common import topics as t
-from mr_damper_plant.plant_node import PlantNode
-from mr_suspension_control.bridge_graph import bridge_parameters, recorded_topics
-from mr_suspension_control.graph import GraphConfig, node_parameters
+from mr_damper_plant.nodes.plant_node import PlantNode
+from mr_suspension_control.graph.bridge import bridge_parameters, recorded_topics
+from mr_suspension_control.graph.in_process import GraphConfig, node_parameters
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter

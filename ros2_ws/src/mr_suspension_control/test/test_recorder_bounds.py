@@ -11,8 +11,8 @@ import subprocess
 import time
 
 from graph_support import procs, ros_env, use_short_lease  # noqa: F401 - fixtures
-from mr_suspension_control.recording import read_summary
-from mr_suspension_control.run_graph import node_command
+from mr_suspension_control.graph.run_graph import node_command
+from mr_suspension_control.recording.mcap_run import read_summary
 import pytest
 
 
@@ -94,12 +94,12 @@ def test_recorder_never_overwrites_unasked(tmp_path, ros_env, procs):  # noqa: F
 
 
 def test_wait_for_publishers_must_name_recorded_topics(tmp_path, ros_env):  # noqa: F811
-    import rclpy
     from mr_common.params import NodeParameterError
+    import rclpy
     from rclpy.context import Context
     from rclpy.parameter import Parameter
 
-    from mr_suspension_control.recorder_node import RecorderNode
+    from mr_suspension_control.nodes.recorder_node import RecorderNode
 
     ctx = Context()
     rclpy.init(context=ctx)

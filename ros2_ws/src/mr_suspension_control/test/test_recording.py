@@ -12,9 +12,10 @@ from graph_support import ros_env, weights  # noqa: F401 - fixtures
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from mr_common import topics as contract_topics
-from mr_suspension_control.graph import GraphConfig, run_in_process
-from mr_suspension_control.recording import (iter_messages, McapWriter, message_definition,
-                                             read_summary, RecordingError, recover, recover_main)
+from mr_suspension_control.graph.in_process import GraphConfig, run_in_process
+from mr_suspension_control.recording.mcap_run import (iter_messages, McapWriter,
+                                                      message_definition, read_summary,
+                                                      RecordingError, recover, recover_main)
 import pytest
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock

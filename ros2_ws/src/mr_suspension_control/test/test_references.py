@@ -12,12 +12,12 @@ from dataclasses import replace
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, load_quarter_car
 from mr_damper_plant.roads import make_road
-from mr_suspension_control.fast_loop import evaluate, LoopModel
-from mr_suspension_control.laws import make_controller
-from mr_suspension_control.references import (_casadi_step, clairvoyant_currents, ExactLoopModel,
-                                              MpcSettings, root_current, run_currents, run_mpc,
-                                              with_c0_scale)
-from mr_suspension_control.simulate import NumericalInverse, simulate_closed_loop
+from mr_suspension_control.laws.registry import make_controller
+from mr_suspension_control.sim.closed_loop import NumericalInverse, simulate_closed_loop
+from mr_suspension_control.sim.fast_loop import evaluate, LoopModel
+from mr_suspension_control.sim.references import (_casadi_step, clairvoyant_currents,
+                                                  ExactLoopModel, MpcSettings, root_current,
+                                                  run_currents, run_mpc, with_c0_scale)
 import numpy as np
 import pytest
 

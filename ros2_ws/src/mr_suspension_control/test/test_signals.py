@@ -8,7 +8,7 @@ import subprocess
 import time
 
 from graph_support import ros_env  # noqa: F401 - fixture
-from mr_suspension_control.recording import read_summary
+from mr_suspension_control.recording.mcap_run import read_summary
 import pytest
 
 

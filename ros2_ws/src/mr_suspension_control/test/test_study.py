@@ -3,9 +3,9 @@
 """The study end to end in its --quick form: files, keys, and the figures it must hold."""
 import json
 
-from mr_suspension_control.laws import RECOMMENDED
-from mr_suspension_control.study import (CONTROLLERS, HEADLINE_LAW, main, METRICS, REFERENCE_ROADS,
-                                         REFERENCES, ROADS)
+from mr_suspension_control.laws.registry import RECOMMENDED
+from mr_suspension_control.study.pipeline import (CONTROLLERS, HEADLINE_LAW, main, METRICS,
+                                                  REFERENCE_ROADS, REFERENCES, ROADS)
 import pytest
 
 

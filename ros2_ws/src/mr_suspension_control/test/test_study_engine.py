@@ -10,8 +10,8 @@ truthfully.
 import json
 
 from mr_damper_plant.metrics import ride_metrics  # noqa: F401  (the plant package imports)
-from mr_suspension_control import study as S
-from mr_suspension_control.laws import RECOMMENDED
+from mr_suspension_control.laws.registry import RECOMMENDED
+from mr_suspension_control.study import pipeline as S
 import numpy as np
 import pytest
 
@@ -78,8 +78,8 @@ def test_pothole_fit_reports_its_residual(distributed_study):
     fitted = S.fit_profile_cell('paper_calibrated', cfg)
     spec = entry['pothole_fit']
     roads = S._roads('pothole', fitted['plant'].speed_m_per_s, cfg.tune_seeds, cfg, spec)
-    from mr_suspension_control.laws import make_controller
-    from mr_suspension_control.simulate import simulate_closed_loop
+    from mr_suspension_control.laws.registry import make_controller
+    from mr_suspension_control.sim.closed_loop import simulate_closed_loop
     plant = fitted['plant']
     m = simulate_closed_loop(make_controller('passive'), roads, plant.car, plant.damper,
                              dt_s=cfg.dt_s).metrics(cfg.settle_s)

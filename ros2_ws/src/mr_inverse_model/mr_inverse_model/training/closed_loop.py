@@ -4,16 +4,16 @@
 What an inverse model costs in closed loop: its law's reduction against an exact inverse's.
 
 :func:`closed_loop_loss` runs the project's recommended law
-(``mr_suspension_control.laws.RECOMMENDED``, a force law) with its tuned gains
+(``mr_suspension_control.laws.registry.RECOMMENDED``, a force law) with its tuned gains
 on the calibrated vehicle (``paper_calibrated`` profile of
 ``config/tuned_gains.yaml``: speed and installation ratio fitted to the
 paper's Table 4) over ISO 8608 class C roads, the study's evaluation seeds
 and duration, twice through the compiled closed loop:
 
-* with the inverse under test (``mr_suspension_control.fast_loop.LoopModel``,
+* with the inverse under test (``mr_suspension_control.sim.fast_loop.LoopModel``,
   the network's compiled one-sample step, force band on as in the node), and
 * with the exact inverse of the damper model
-  (``mr_suspension_control.references.ExactLoopModel``: the current whose
+  (``mr_suspension_control.sim.references.ExactLoopModel``: the current whose
   one-step-ahead force equals the request, from the true hysteretic state).
 
 Both reductions of RMS body acceleration are against passive (0 A) on the
@@ -93,10 +93,10 @@ def closed_loop_loss(inverse, settings: ClosedLoopSettings = ClosedLoopSettings(
         ``per_seed_loss_points``, the law, its gains and the set-up.
 
     """
-    from mr_suspension_control.fast_loop import LoopModel
-    from mr_suspension_control.gains import tuned_defaults
-    from mr_suspension_control.laws import get_law, RECOMMENDED
-    from mr_suspension_control.references import ExactLoopModel
+    from mr_suspension_control.sim.fast_loop import LoopModel
+    from mr_suspension_control.laws.gains import tuned_defaults
+    from mr_suspension_control.laws.registry import get_law, RECOMMENDED
+    from mr_suspension_control.sim.references import ExactLoopModel
 
     tuned = tuned_defaults(profile=settings.profile)
     law = get_law(RECOMMENDED)

@@ -47,7 +47,7 @@ Law-driven runs
 Random held levels do not contain the requests a control law issues: a
 law asks for the least damping (0 A) much of the time and moves its request
 every sample. A :class:`Scenario` with ``law`` set runs that force law of
-``mr_suspension_control.laws`` in closed loop (gains drawn in the law's search
+``mr_suspension_control.laws.registry`` in closed loop (gains drawn in the law's search
 ranges by :func:`law_gains`) and turns each request into current with the
 exact inverse of the forward model, so the data also hold the (stroke,
 stroke rate, force) the laws produce and the current that gives them.
@@ -87,7 +87,8 @@ ROAD_CLASSES = 'ABCDE'
 CLASS_SPEEDS_M_PER_S = (10.0, 20.0, 30.0)
 #: Installation ratios of the data: the paper's 1.0 and the calibrated ~0.63.
 INSTALLATION_RATIOS = (1.0, 0.63)
-#: Force laws of the law-driven runs (``mr_suspension_control.laws``), the recommended first.
+#: Force laws of the law-driven runs (``mr_suspension_control.laws.registry``), the recommended
+#: first.
 LAW_RUNS = ('band_skyhook', 'fuzzy', 'fuzzy_full_range')
 #: First road seed of the per-class evaluation runs (no recipe uses seeds from 5000 on).
 CLASS_EVALUATION_SEED = 5000
@@ -110,7 +111,7 @@ class Scenario:
         Road seed; the current signal uses a seed derived from it.
     law : str
         '' (default): random current levels (:func:`held_random_current`); a
-        force law of ``mr_suspension_control.laws``: that law in closed loop,
+        force law of ``mr_suspension_control.laws.registry``: that law in closed loop,
         its requests turned into current by the exact inverse (gains from
         :func:`law_gains`), so the data hold the requests the laws issue.
 
@@ -448,9 +449,9 @@ def law_gains(law: str, seed: int) -> dict[str, float]:
     Gains of a law-driven run: each searchable gain drawn uniformly in its search range.
 
     Gains without a search range keep their defaults (the registry's,
-    ``mr_suspension_control.laws``); the draw is seeded by the run's seed.
+    ``mr_suspension_control.laws.registry``); the draw is seeded by the run's seed.
     """
-    from mr_suspension_control.laws import get_law
+    from mr_suspension_control.laws.registry import get_law
     rng = np.random.default_rng([seed, 8610])
     return {g.name: float(rng.uniform(*g.search)) if g.search else float(g.default)
             for g in get_law(law).gains}
@@ -461,11 +462,11 @@ def _law_command(scenario: Scenario, damper, dt_s: float
     """
     Commands of a law-driven run: the law's force request through the exact inverse.
 
-    The law is built from the registry (``mr_suspension_control.laws``, read
+    The law is built from the registry (``mr_suspension_control.laws.registry``, read
     only) with :func:`law_gains`; the exact inverse is the forward model's
     (:meth:`~mr_damper_plant.damper.BoucWenDamper.invert`, true hysteretic state).
     """
-    from mr_suspension_control.laws import get_law, make_controller
+    from mr_suspension_control.laws.registry import get_law, make_controller
     if not hasattr(damper, 'invert') or not get_law(scenario.law).force:
         raise ValueError(f'law-driven runs need a force law and a Bouc-Wen damper, got '
                          f'{scenario.law!r} on {type(damper).__name__}')

@@ -1,0 +1,168 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``live_view``: the graph's topics served to Foxglove over its WebSocket protocol, throttled.
+
+``ros2 run mr_suspension_control live_view --ros-args -p port:=8765``
+(or ``run_graph --live``), then in Foxglove: *Open connection* → *Foxglove WebSocket* →
+``ws://127.0.0.1:8765``, and *Import layout* ``config/foxglove_layout.json``.
+
+The node subscribes to every contract topic (relative names, so it follows a namespace)
+**best effort, volatile**: it sends no acknowledgements and asks the publishers to keep
+nothing for it, so a slow browser can never hold the loop back. It keeps the newest
+message per topic and forwards, at most ``max_rate_hz`` times a second per topic, the raw
+CDR bytes with their ros2msg schema (the same schemas the recorder writes), so Foxglove
+decodes them as it decodes a recording. The server listens on ``host`` (default
+``127.0.0.1``: nothing leaves this machine unless asked) and is the ``foxglove-sdk``
+package's (the C++ foxglove_bridge is not installable here).
+
+The forwarding itself is :class:`LiveForwarder` (no ROS in it), which the recorder also
+runs (``recorder_node`` ``live_port``, what ``run_graph --live`` uses): there it is fed
+from the subscriptions the recorder has anyway, so the loop's publishers gain no reader
+and the live view costs the loop nothing on the wire.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+from mr_common import params as cp
+from mr_common import runner
+from mr_common import topics as t
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+
+from .mcap_run import message_definition
+
+__all__ = ['LiveViewNode', 'LiveForwarder', 'LIVE_VIEW_PARAMS', 'main', 'live_qos']
+
+LIVE_VIEW_PARAMS = (
+    cp.Param('host', '127.0.0.1', 'address the WebSocket server listens on (127.0.0.1: this '
+             'machine only)'),
+    cp.Param('port', 8765, 'WebSocket port (0 = any free port, logged)', range=(0, 65535)),
+    cp.Param('max_rate_hz', 100.0, 'most messages forwarded per second and topic (the newest '
+             'is kept; 1 kHz is more than a browser plot needs)', range=(0.1, 5000.0)),
+    cp.Param('topics', list(t.CONTRACT_TOPIC_NAMES), 'contract topics to serve'),
+)
+
+
+def live_qos() -> QoSProfile:
+    """
+    Return the live view's QoS: best effort, volatile, depth 1.
+
+    It is compatible with the reliable publishers and costs them nothing (no
+    acknowledgements, no history kept for this reader).
+    """
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+class LiveForwarder:
+    """
+    The newest CDR message per topic, sent to a Foxglove WebSocket server when asked.
+
+    Parameters
+    ----------
+    topics : dict
+        Resolved topic name -> ``pkg/msg/Type`` of every topic to serve.
+    host, port : str, int
+        Where the server listens (port 0: any free port, then :attr:`port`).
+
+    Raises
+    ------
+    ValueError
+        The server cannot listen there (one line).
+
+    """
+
+    def __init__(self, topics: dict[str, str], host: str, port: int) -> None:
+        import foxglove
+        try:
+            self.server = foxglove.start_server(name='mrsus', host=host, port=port)
+        except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
+            raise ValueError(f"cannot serve on {host}:{port} ({' '.join(str(exc).split())}); "
+                             'pick a free port') from None
+        self.host, self.port = host, self.server.port
+        self.channels = {
+            topic: foxglove.Channel(topic, schema=foxglove.Schema(
+                name=type_name, encoding='ros2msg',
+                data=message_definition(type_name).encode()), message_encoding='cdr')
+            for topic, type_name in topics.items()}
+        #: topic -> (CDR bytes, wall time ns) of the newest message not yet sent; a
+        #: subscription callback only stores into it (a dict assignment, nothing more).
+        self.latest: dict[str, tuple[bytes, int]] = {}
+        self.forwarded = dict.fromkeys(topics, 0)
+
+    def forward(self) -> None:
+        """Send the newest message of each topic that has a new one."""
+        latest = self.latest  # the callbacks hold this dict: empty it, do not replace it
+        for topic, (data, stamp) in list(latest.items()):
+            self.channels[topic].log(data, log_time=stamp)
+            self.forwarded[topic] += 1
+        latest.clear()
+
+    def stop(self) -> None:
+        self.server.stop()
+
+
+class LiveViewNode(Node):
+    """Contract topics -> Foxglove WebSocket, throttled per topic (see the module)."""
+
+    def __init__(self, node_name: str = 'live_view', **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        p = cp.declare_parameters(self, LIVE_VIEW_PARAMS)
+        cp.check_unknown_parameters(self)
+        self.params = p
+        unknown = [name for name in p['topics'] if name not in t.TOPIC_BY_NAME]
+        if unknown:
+            raise cp.NodeParameterError(
+                f"parameter 'topics' = {unknown!r} is not allowed: each one of "
+                f"[{', '.join(topic.name for topic in t.TOPICS)}]")
+        resolved = {self.resolve_topic_name(name): t.TOPIC_BY_NAME[name] for name in p['topics']}
+        try:
+            self.live = LiveForwarder({name: topic.type_name for name, topic in resolved.items()},
+                                      p['host'], p['port'])
+        except ValueError as exc:
+            raise cp.NodeParameterError(
+                f"parameter 'port' = {p['port']!r} is not allowed: {exc}") from None
+        self.port = self.live.port
+        self.received = dict.fromkeys(resolved, 0)
+        self.forwarded = self.live.forwarded
+        self._subs = [self.create_subscription(topic.msg_type, name, self._make_callback(name),
+                                               live_qos(), raw=True)
+                      for name, topic in resolved.items()]
+        self._timer = self.create_timer(1.0 / p['max_rate_hz'], self.live.forward,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.done = Future()  # runs until stopped
+        self.get_logger().info(f'serving {len(resolved)} topics to Foxglove on '
+                               f"ws://{p['host']}:{self.port} at most {p['max_rate_hz']:g} "
+                               'messages/s per topic')
+
+    def _make_callback(self, topic: str):
+        latest = self.live.latest
+        received = self.received
+
+        def on_message(data: bytes) -> None:
+            latest[topic] = (data, time.time_ns())
+            received[topic] += 1
+        return on_message
+
+    def finish(self) -> None:
+        self._timer.cancel()
+        self.live.stop()
+        self.get_logger().info(f'received {sum(self.received.values())}, forwarded '
+                               f'{sum(self.forwarded.values())} messages')
+
+
+def main(args: list[str] | None = None) -> int:
+    return runner.run_node('live_view', lambda context: LiveViewNode(context=context), args,
+                           help_params=lambda: LIVE_VIEW_PARAMS,
+                           description=__doc__.strip().splitlines()[0])
+
+
+if __name__ == '__main__':
+    sys.exit(main())

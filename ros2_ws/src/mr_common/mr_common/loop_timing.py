@@ -50,11 +50,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ['LoopStats', 'RealtimeHold', 'LockstepGate', 'LoopHealth', 'RESEND', 'FALLBACK',
-           'OK', 'WARN', 'ERROR', 'LEVEL_NAMES']
+__all__ = ['LoopStats', 'RealtimeHold', 'LockstepGate', 'LoopHealth', 'StartupGate', 'RESEND',
+           'FALLBACK', 'START', 'GIVE_UP', 'OK', 'WARN', 'ERROR', 'LEVEL_NAMES']
 
 #: :meth:`LockstepGate.poll` results.
 RESEND, FALLBACK = 'resend', 'fallback'
+#: :meth:`StartupGate.poll` results.
+START, GIVE_UP = 'start', 'give_up'
 #: Levels of ``diagnostic_msgs/DiagnosticStatus`` (OK, WARN, ERROR) and their names.
 OK, WARN, ERROR = 0, 1, 2
 LEVEL_NAMES = ('OK', 'WARN', 'ERROR')
@@ -126,6 +128,20 @@ class LoopStats:
         """Count one plant step taken at ``now_ns``."""
         self.steps += 1
         self.last_tick_ns = now_ns
+
+    def started(self, now_ns: int) -> None:
+        """Time the loop's first step from ``now_ns`` (the achieved rate counts from it)."""
+        self.first_tick_ns = now_ns
+
+    def failsafe_step(self) -> None:
+        """Count a step taken with the fail-safe current, not an answer: a fallback, stale."""
+        self.fallback += 1
+        self.stale += 1
+
+    def refused(self) -> None:
+        """Count a command that came but cannot be applied (NaN, out of range)."""
+        self.commands += 1
+        self.dropped += 1
 
     def as_dict(self) -> dict[str, Any]:
         """Counters, achieved rate (Hz) and round-trip percentiles (ms)."""
@@ -334,3 +350,41 @@ class LoopHealth:
         self.level = level
         self.worst = max(self.worst, level)
         return level
+
+
+class StartupGate:
+    """
+    The wait before sample 0: peers matched for ``settle_ns`` -> :data:`START`.
+
+    No match within ``timeout_ns`` of the (re)start -> :data:`GIVE_UP` (the caller decides
+    whether that ends the run or starts it anyway). A match that breaks restarts the
+    settle time. Free of ROS: the caller passes whether its peers are there and the
+    steady time.
+
+    Parameters
+    ----------
+    settle_ns, timeout_ns : int
+        Settle time after the match and the longest wait, ns.
+    now_ns : int
+        When the wait begins.
+
+    """
+
+    def __init__(self, settle_ns: int, timeout_ns: int, now_ns: int) -> None:
+        self.settle_ns = int(settle_ns)
+        self.timeout_ns = int(timeout_ns)
+        self.restart(now_ns)
+
+    def restart(self, now_ns: int) -> None:
+        """Begin waiting again (a lifecycle node activated anew)."""
+        self.since_ns = int(now_ns)
+        self.matched_ns: int | None = None
+
+    def poll(self, ready: bool, now_ns: int) -> str | None:
+        """Return :data:`START`, :data:`GIVE_UP` or None (keep waiting)."""
+        if ready:
+            if self.matched_ns is None:
+                self.matched_ns = now_ns
+            return START if now_ns - self.matched_ns >= self.settle_ns else None
+        self.matched_ns = None
+        return GIVE_UP if now_ns - self.since_ns > self.timeout_ns else None

@@ -27,31 +27,23 @@ realtime
 
 Before sample 0 it waits (``start_timeout_s``) until every corner's ``damper/state`` has
 ``min_subscribers`` subscribers and its ``damper/current_command`` a publisher; if one
-corner has none it says which (``no controller for corner(s) [...]``), one line, exit 2.
+corner has none it says which (``no controller for corner(s) [...]``): in lockstep one
+line and exit 2 (:mod:`mr_common.plant_role`), in realtime a warning and the run starts.
 """
 from __future__ import annotations
 
-import json
-from pathlib import Path
 import sys
 import time
 from typing import Any
 
-from geometry_msgs.msg import Vector3Stamped
-from mr_common import diagnostics as diag
-from mr_common import intra_process
-from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
-from mr_common.publishing import (awaited_publishers, CountingPublisher,
-                                  diagnostics_publisher, lacking_note, lacking_subscribers,
-                                  WAIT_FOR_SUBSCRIBERS)
+from mr_common.plant_role import Corner, MAX_COMMAND_PUBLISHERS, Phase, PlantRole
+from mr_common.publishing import CountingPublisher, WAIT_FOR_SUBSCRIBERS
 from mr_common.runner import REALTIME_PARAMS, run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.task import Future
-from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..full_vehicle import CORNERS, FullVehicle, load_corner_dampers, load_full_vehicle
 from ..params import ParameterError
@@ -90,14 +82,14 @@ FULL_VEHICLE_PARAMS = (
     cp.Param('diagnostics_period_s', 1.0, 'diagnostics period (s)', range=(0.05, 3600.0)),
     cp.Param('stats_file', '', "also write the final report as JSON here ('' = no)"),
     cp.OVERWRITE,
+    MAX_COMMAND_PUBLISHERS,
 ) + REALTIME_PARAMS
 
-_WAITING, _RUNNING, _DONE = 0, 1, 2
-_SUPERVISOR_PERIOD_S = 0.02
 
-
-class FullVehicleNode(Node):
+class FullVehicleNode(PlantRole, Node):
     """The full vehicle as a node; parameters :data:`FULL_VEHICLE_PARAMS`."""
+
+    hardware_id = 'mr_damper_plant'
 
     def __init__(self, node_name: str = 'full_vehicle_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
@@ -105,7 +97,6 @@ class FullVehicleNode(Node):
         cp.check_unknown_parameters(self)
         if p['stats_file']:  # refused before any work, not after the run
             cp.output_file('stats_file', p['stats_file'], p['overwrite'])
-        self.params = p
         try:
             vp = load_full_vehicle(cp.existing_file('full_vehicle_yaml', p['full_vehicle_yaml']))
             dampers = load_corner_dampers(vp)
@@ -116,19 +107,16 @@ class FullVehicleNode(Node):
             raise cp.NodeParameterError(
                 f"parameter 'failsafe_current_A' = {p['failsafe_current_A']!r} is not allowed: "
                 f'in [0.0, {min(self.current_max)}] (I_max of the dampers)')
-        self.lockstep = p['mode'] == 'lockstep'
-        self.dt_s = 1.0 / p['loop_rate_hz']
-        self.dt_ns = int(round(1e9 / p['loop_rate_hz']))
+        dt_s = 1.0 / p['loop_rate_hz']
         try:
             road = make_two_track_road(p['road'], p['speed_m_per_s'], p['duration_s'],
-                                       self.dt_s, p['seed'], 0.5 * (vp.track_front_m
-                                                                    + vp.track_rear_m),
+                                       dt_s, p['seed'], 0.5 * (vp.track_front_m
+                                                               + vp.track_rear_m),
                                        vp.wheelbase_m)
         except ValueError as exc:
             raise cp.NodeParameterError(f"parameter 'duration_s': {exc}") from None
-        self.n_steps = road.shape[1] - 1
         self._road = road.T.tolist()  # per sample, four floats
-        self.car = FullVehicle(vp, dampers, batch=1, dt_s=self.dt_s)
+        self.car = FullVehicle(vp, dampers, batch=1, dt_s=dt_s)
         self.vehicle = vp
         self.car.step_one((0.0,) * 4, self._road[0], self._road[1])  # compile now
         self.car.measure_one()
@@ -136,142 +124,47 @@ class FullVehicleNode(Node):
         self._k = 0
         self.warmup_samples = 0  # realtime: republications of sample 0 before every answer
         self._first_answer_ns = int(p['first_answer_timeout_s'] * 1e9)
-        self._running_ns = 0
-        failsafe = p['failsafe_current_A']
-        self.stats = [loop_timing.LoopStats(self.n_steps + 1) for _ in CORNERS]
-        self.health = [loop_timing.LoopHealth() for _ in CORNERS]
-        self.holds = [loop_timing.RealtimeHold(s, int(p['command_timeout_ms'] * 1e6), failsafe)
-                      for s in self.stats]
-        self.gates = [loop_timing.LockstepGate(s, int(p['lockstep_timeout_ms'] * 1e6),
-                                               failsafe) for s in self.stats]
-        self._currents = [failsafe] * 4
-
-        def pub(msg_type: type, name: str) -> CountingPublisher:
-            return CountingPublisher(self, msg_type, name)
-
-        self._corner_pubs = [{name: pub(t.TOPIC_BY_NAME[name].msg_type, f'{c}/{name}')
-                              for name in t.PLANT_TOPICS} for c in CORNERS]
         modal = {topic.name: topic for topic in t.MODAL_TOPICS}
-        self._pub_mvel = pub(modal[MODAL_VELOCITY].msg_type, MODAL_VELOCITY)
-        self._pub_macc = pub(modal[MODAL_ACCELERATION].msg_type, MODAL_ACCELERATION)
-        self._pub_clock = pub(ClockMsg, t.CLOCK) if self.lockstep else None
-        self._pub_diag = diagnostics_publisher(self)
-        self._awaited = awaited_publishers(
-            self, (*(q for pubs in self._corner_pubs for q in pubs.values()), self._pub_mvel,
-                   self._pub_macc, *filter(None, (self._pub_clock,))),
-            p['wait_for_subscribers'])
-        # The loop publishes through raw senders (half the cost of publish(); bytes only).
-        raw = wire.raw_codec_ok()
-
-        def sender(publisher: CountingPublisher) -> Any:
-            return publisher.raw_sender() if raw else publisher.publish
-
-        self._send_corner = [tuple(sender(pubs[name]) for name in t.PLANT_TOPICS)
-                             for pubs in self._corner_pubs]
-        self._send_mvel, self._send_macc = sender(self._pub_mvel), sender(self._pub_macc)
-        self._send_clock = sender(self._pub_clock) if self.lockstep else None
-        self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
-        self.malformed = 0
-        self._subs = [intra_process.create_subscription(
-            self, Vector3Stamped, f'{c}/{t.CURRENT_COMMAND}',
-            wire.guarded(lambda data, i=i: self._on_command(i, data), self._malformed),
-            t.control_qos())
-            for i, c in enumerate(CORNERS)]
-        self._refusals = diag.Refusals(self.get_logger())
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._phase = _WAITING
-        self._created_ns = time.monotonic_ns()
-        self._matched_ns: int | None = None
-        self.done = Future()
-        self.exit_code = 0
-        self.error: str | None = None
-        self._finished = False
-        self._last_stamp = -1
-        self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
+        self._pub_mvel = CountingPublisher(self, modal[MODAL_VELOCITY].msg_type, MODAL_VELOCITY)
+        self._pub_macc = CountingPublisher(self, modal[MODAL_ACCELERATION].msg_type,
+                                           MODAL_ACCELERATION)
+        self._start_plant_role(p, n_steps=road.shape[1] - 1, dt_s=dt_s,
+                               current_max_A=self.current_max, corners=CORNERS,
+                               clock_owner=True,
+                               extra_publishers=(self._pub_mvel, self._pub_macc))
+        raw = self.raw_codec
+        self._send_mvel, self._send_macc = (
+            (pub.raw_sender() if raw else pub.publish) for pub in (self._pub_mvel,
+                                                                   self._pub_macc))
+        self._currents = [p['failsafe_current_A']] * 4
         self._timer = (None if self.lockstep else
-                       self.create_timer(self.dt_s, self._tick, clock=steady))
-        self._diag_timer = self.create_timer(p['diagnostics_period_s'],
-                                             self._publish_diagnostics, clock=steady)
+                       self.create_timer(dt_s, self._tick,
+                                         clock=Clock(clock_type=ClockType.STEADY_TIME)))
         self.get_logger().info(
             f"{p['mode']} at {p['loop_rate_hz']:g} Hz, {self.n_steps} steps on {p['road']} at "
             f"{p['speed_m_per_s']:g} m/s, seed {p['seed']}; waiting for all four corners")
 
-    # -- start-up --------------------------------------------------------------------------
     def missing_corners(self) -> list[str]:
         """Corners whose damper/state lacks subscribers or whose command has no publisher."""
-        wanted = self.params['min_subscribers']
-        out = []
-        for i, c in enumerate(CORNERS):
-            state = self._corner_pubs[i][t.DAMPER_STATE].publisher
-            if wanted and (state.get_subscription_count() < wanted
-                           or self.count_publishers(self._subs[i].topic_name) < 1):
-                out.append(c)
-        return out
-
-    def _supervise(self) -> None:
-        now = time.monotonic_ns()
-        if self._phase == _WAITING:
-            if not self.missing_corners() and not lacking_subscribers(self._awaited):
-                if self._matched_ns is None:
-                    self._matched_ns = now
-                if now - self._matched_ns >= self.params['settle_s'] * 1e9:
-                    self._start()
-                return
-            self._matched_ns = None
-            if now - self._created_ns > self.params['start_timeout_s'] * 1e9:
-                missing = self.missing_corners()
-                waited = f"{self.params['start_timeout_s']:g} s"
-                if missing:
-                    self.error = (f'no controller for corner(s) {missing} after {waited} (each '
-                                  'needs a node on <corner>/damper/state publishing '
-                                  '<corner>/damper/current_command)'
-                                  + lacking_note(self._awaited))
-                else:
-                    self.error = (f'no reader after {waited} on '
-                                  f"{', '.join(lacking_subscribers(self._awaited))} (the "
-                                  "topics of 'wait_for_subscribers', e.g. a recorder's)")
-                self.exit_code = 2
-                self._complete()
-        elif self._phase == _RUNNING and self.lockstep:
-            for i, gate in enumerate(self.gates):
-                action = gate.poll(now)
-                if action == loop_timing.RESEND:
-                    vel, state = self._sent[i]
-                    self._corner_pubs[i][t.BODY_VELOCITY].publish(vel)
-                    self._corner_pubs[i][t.DAMPER_STATE].publish(state)
-                elif action == loop_timing.FALLBACK:
-                    self._currents[i] = gate.failsafe_current
-            self._maybe_advance()
-
-    def _start(self) -> None:
-        self._phase = _RUNNING
-        self._running_ns = time.monotonic_ns()
-        self.get_logger().info('all four corners matched; running')
-        if self.lockstep:
-            now = time.monotonic_ns()
-            for s in self.stats:
-                s.first_tick_ns = now
-            self._pub_clock.publish(wire.encode_clock(0))
-            self._publish_sample(0)
+        return [c.name for c in self._missing()]
 
     # -- the loop --------------------------------------------------------------------------
+    def _begin(self) -> None:
+        if self.lockstep:
+            self._publish_clock(0)
+            self._publish_sample(0)
+
     def _publish_sample(self, stamp: int) -> None:
         m = self.car.measure_one()
         self._last_stamp = stamp
         now = time.monotonic_ns()
-        sent = self._sent
-        schedulers = self.gates if self.lockstep else self.holds
         velocity, stroke, rate, force = m.body_velocity, m.stroke, m.stroke_rate, m.damper_force
         accel, load = m.body_acceleration, m.tire_load
-        for i, (send_vel, send_state, send_acc, send_load) in enumerate(self._send_corner):
-            vel = wire.encode_twist_linear_z(stamp, velocity[i])
-            state = wire.encode_vector3_stamped(stamp, stroke[i], rate[i], force[i])
-            sent[i] = (vel, state)
-            send_vel(vel)
-            send_state(state)
-            send_acc(wire.encode_accel_linear_z(stamp, accel[i]))
-            send_load(wire.encode_wrench_force_z(stamp, load[i]))
-            schedulers[i].sample_sent(stamp, now)
+        for c in self.corners:
+            i = c.index
+            self._publish_corner(c, stamp, velocity[i], stroke[i], rate[i], force[i],
+                                 accel[i], load[i])
+            (c.gate if self.lockstep else c.hold).sample_sent(stamp, now)
         heave, pitch, roll = m.modal_velocity
         self._send_mvel(wire.encode_twist(stamp, 0.0, 0.0, heave, roll, pitch, 0.0))
         heave, pitch, roll = m.modal_acceleration
@@ -282,51 +175,31 @@ class FullVehicleNode(Node):
         self.car.step_one(currents, self._road[k], self._road[k + 1])
         self._k = k + 1
         now = time.monotonic_ns()
-        for s in self.stats:
-            s.stepped(now)
+        for c in self.corners:
+            c.stats.stepped(now)
 
-    def _malformed(self, exc: wire.MalformedMessage) -> None:
-        self.malformed += 1
-        self._refusals.refuse(f'{t.CURRENT_COMMAND} (malformed)', f'dropped: {exc}')
+    def _run_over(self) -> bool:
+        return self._k >= self.n_steps
 
-    def _on_command(self, corner: int, data: bytes) -> None:
-        stats = self.stats[corner]
-        stats.commands += 1
-        stamp, current, _force, _ = wire.decode_vector3_stamped(data)
-        i_max = self.current_max[corner]
-        if not (0.0 <= current <= i_max + t.CURRENT_TOLERANCE_A):
-            stats.dropped += 1
-            self._refusals.refuse(f'{CORNERS[corner]}/{t.CURRENT_COMMAND}',
-                                  f'dropped a command with x = {current!r} A')
-            return
-        current = min(current, i_max)
-        now = time.monotonic_ns()
-        if self._phase != _RUNNING:
-            stats.late += 1
-        elif self.lockstep:
-            if self.gates[corner].offer(stamp, now):
-                self._currents[corner] = current
-                self._maybe_advance()
-        else:
-            self.holds[corner].offer(stamp, current, now)
-
-    def _maybe_advance(self) -> None:
-        if self._phase != _RUNNING or any(g.awaiting for g in self.gates):
+    def _answered(self, corner: Corner, current: float, failsafe: bool) -> None:
+        self._currents[corner.index] = current
+        if self.phase is not Phase.RUNNING or any(c.gate.awaiting for c in self.corners):
             return
         if self._k >= self.n_steps:
             self._complete()
             return
         self._step(self._currents)
         stamp = self._k * self.dt_ns
-        self._send_clock(wire.encode_clock(stamp))
+        self._publish_clock(stamp)
         self._publish_sample(stamp)
 
     def _tick(self) -> None:
-        if self._phase != _RUNNING:
+        if self.phase is not Phase.RUNNING:
             return
         now = time.monotonic_ns()
+        holds = [c.hold for c in self.corners]
         if (self._last_stamp >= 0 and self._k == 0
-                and any(h.command_rx_ns is None for h in self.holds)
+                and any(h.command_rx_ns is None for h in holds)
                 and now - self._running_ns < self._first_answer_ns):
             # A corner has not answered yet (discovery between the other nodes may still be
             # going on): sample 0 again, with a new stamp; the vehicle does not move.
@@ -335,105 +208,32 @@ class FullVehicleNode(Node):
             if self._k >= self.n_steps:
                 self._complete()
                 return
-            self._step([h.current_for_step(now) for h in self.holds])
-        if self._k == 0 and self.stats[0].steps == 0:
-            for s in self.stats:  # the rate counts from the loop's first step
-                s.first_tick_ns = now
-        self._publish_sample(self.holds[0].next_stamp(self.get_clock().now().nanoseconds))
+            self._step([h.current_for_step(now) for h in holds])
+        if self._k == 0 and self.corners[0].stats.steps == 0:
+            for c in self.corners:  # the rate counts from the loop's first step
+                c.stats.started(now)
+        self._publish_sample(holds[0].next_stamp(self._clock_ns()))
 
     # -- reporting and the end -------------------------------------------------------------
-    def report(self) -> dict[str, Any]:
-        """Diagnostics values: per-corner loop statistics (``<corner>.<counter>``) and totals."""
+    def _report_extra(self) -> dict[str, Any]:
         p = self.params
         vp = self.vehicle
-        out: dict[str, Any] = {diag.ROLE_KEY: t.ROLE_PLANT, 'vehicle': 'full',
-                               'mode': p['mode'], 'loop_rate_hz': p['loop_rate_hz'],
-                               'dt_s': self.dt_s, 'n_steps': self.n_steps, 'road': p['road'],
-                               'seed': p['seed'], 'speed_m_per_s': p['speed_m_per_s'],
-                               'malformed': self.malformed, 'seat_x_m': vp.seat_x_m,
-                               'warmup_samples': self.warmup_samples,
-                               'seat_y_m': vp.seat_y_m,
-                               diag.COMPLETE_KEY: self._phase == _DONE and not self.exit_code}
+        out: dict[str, Any] = {'vehicle': 'full', 'road': p['road'], 'seed': p['seed'],
+                               'speed_m_per_s': p['speed_m_per_s'], 'seat_x_m': vp.seat_x_m,
+                               'seat_y_m': vp.seat_y_m, 'warmup_samples': self.warmup_samples}
         for c, ratio in zip(CORNERS, vp.installation_ratio):
             out[f'{c}.installation_ratio'] = ratio
-        worst_stale = 0.0
-        for c, s in zip(CORNERS, self.stats):
-            d = s.as_dict()
-            worst_stale = max(worst_stale, d['stale_fraction'])
-            for key, value in d.items():
-                out[f'{c}.{key}'] = value
-        first = self.stats[0].as_dict()
-        out.update({'steps': first['steps'], 'achieved_rate_hz': first['achieved_rate_hz'],
-                    'stale_fraction_max_corner': worst_stale,
-                    'fallback': sum(s.fallback for s in self.stats),
-                    'level': loop_timing.LEVEL_NAMES[max(h.level for h in self.health)],
-                    'worst_level': loop_timing.LEVEL_NAMES[max(h.worst for h in self.health)]})
-        if self.error:
-            out['error'] = self.error
-        for topic, count in self.published().items():  # the recorder's 'none lost' check
-            out[diag.PUBLISHED_PREFIX + topic] = count
-        # The diagnostics topic counts the message being built.
-        out[diag.PUBLISHED_PREFIX + self._pub_diag.topic_name] = self._pub_diag.count + 1
         return out
 
-    def _publish_diagnostics(self) -> None:
-        if not self.context.ok():
-            return
-        level = (max(h.update(s) for h, s in zip(self.health, self.stats))
-                 if self._phase != _WAITING else loop_timing.OK)
-        if self.exit_code:
-            level = loop_timing.ERROR
-        status = diag.diagnostic_status(self.get_fully_qualified_name(), 'mr_damper_plant',
-                                        self.report(), message=('complete' if self._phase == _DONE
-                                                                else 'running'), level=level)
-        self._pub_diag.publish(diag.diagnostic_array(wire.ns_to_time(max(self._last_stamp, 0)),
-                                                     [status]))
+    def _on_complete(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
 
-    def _complete(self) -> None:
-        if self._phase == _DONE:
-            return
-        self._phase = _DONE
-        for timer in (self._timer, self._supervisor, self._diag_timer):
-            if timer is not None:
-                timer.cancel()
-        self._publish_diagnostics()
-        if not self.done.done():
-            self.done.set_result(self.exit_code)
-
-    def published(self) -> dict[str, int]:
-        """Messages published so far, per resolved topic."""
-        pubs = [p for corner in self._corner_pubs for p in corner.values()]
-        pubs += [self._pub_mvel, self._pub_macc, self._pub_diag]
-        if self._pub_clock is not None:
-            pubs.append(self._pub_clock)
-        return {pub.topic_name: pub.count for pub in pubs}
-
-    def finish(self) -> None:
-        """Log the statistics once; an unfinished run counts as interrupted."""
-        if self._finished:
-            return
-        self._finished = True
-        if self._phase != _DONE and self.context.ok():
-            self._complete()
-        if self.error:
-            print(f'full_vehicle_node: error: {self.error}', file=sys.stderr, flush=True)
-            return  # bad input: nothing written
-        if self.context.ok():  # let reliable readers (a recorder) take the last samples
-            deadline = time.monotonic() + 2.0  # in all, for readers that went away
-            pubs = [p for corner in self._corner_pubs for p in corner.values()]
-            for pub in (self._pub_diag, self._pub_mvel, self._pub_macc, *pubs,
-                        *([self._pub_clock] if self._pub_clock is not None else [])):
-                pub.wait_for_all_acked(max(0.0, deadline - time.monotonic()))
-        if self.params['stats_file']:
-            try:
-                Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
-            except OSError as exc:
-                self.get_logger().error(f'stats_file: {exc}')
+    def _summary(self) -> str:
         r = self.report()
-        self.get_logger().info(f"{self.params['mode']}: {r['steps']} steps at "
-                               f"{r['achieved_rate_hz']:.1f} Hz, worst corner stale "
-                               f"{100 * r['stale_fraction_max_corner']:.2f} %, fallback "
-                               f"{r['fallback']}")
+        return (f"{self.params['mode']}: {r['steps']} steps at {r['achieved_rate_hz']:.1f} Hz, "
+                f"worst corner stale {100 * r['stale_fraction_max_corner']:.2f} %, fallback "
+                f"{r['fallback']}")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -50,8 +50,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ['LoopStats', 'RealtimeHold', 'LockstepGate', 'LoopHealth', 'StartupGate', 'RESEND',
-           'FALLBACK', 'START', 'GIVE_UP', 'OK', 'WARN', 'ERROR', 'LEVEL_NAMES']
+__all__ = ['LoopStats', 'RealtimeHold', 'LockstepGate', 'LoopHealth', 'StartupGate',
+           'RateLimit', 'RESEND', 'FALLBACK', 'START', 'GIVE_UP', 'OK', 'WARN', 'ERROR',
+           'LEVEL_NAMES']
 
 #: :meth:`LockstepGate.poll` results.
 RESEND, FALLBACK = 'resend', 'fallback'
@@ -388,3 +389,40 @@ class StartupGate:
             return START if now_ns - self.matched_ns >= self.settle_ns else None
         self.matched_ns = None
         return GIVE_UP if now_ns - self.since_ns > self.timeout_ns else None
+
+
+class RateLimit:
+    """
+    A token bucket: at most ``burst`` events at once, refilled one per ``period_ns``.
+
+    What keeps a loop clocked by its input (the bridge: each sensor frame is a tick) at its
+    rate whatever the input delivers: :meth:`admit` says whether an event may step the loop;
+    those it refuses are extra (a flood, a sender running fast) and are counted by the caller.
+
+    Parameters
+    ----------
+    period_ns : int
+        The shortest mean period between admitted events, ns.
+    burst : int
+        Events admitted back to back after a pause (frames a serial line delivers at once).
+
+    """
+
+    def __init__(self, period_ns: int, burst: int = 8) -> None:
+        self.period_ns = max(int(period_ns), 1)
+        self.burst = float(burst)
+        self.tokens = float(burst)
+        self.last_ns: int | None = None
+        self.refused = 0
+
+    def admit(self, now_ns: int) -> bool:
+        """Return True if an event at ``now_ns`` may step the loop (and take its token)."""
+        if self.last_ns is not None:
+            self.tokens = min(self.burst,
+                              self.tokens + (now_ns - self.last_ns) / self.period_ns)
+        self.last_ns = now_ns
+        if self.tokens >= 1.0:
+            self.tokens -= 1.0
+            return True
+        self.refused += 1
+        return False

@@ -19,8 +19,9 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 
 from . import safe_yaml
 
-__all__ = ['NodeParameterError', 'Param', 'declare_parameters', 'check_unknown_parameters',
-           'existing_file', 'node_key_matches', 'check_params_file_keys', 'params_files',
+__all__ = ['NodeParameterError', 'Param', 'check_params_files', 'declare_parameters',
+           'check_unknown_parameters', 'existing_file', 'node_key_matches',
+           'check_params_file_keys', 'params_files',
            'OVERWRITE', 'output_file', 'freeze_use_sim_time', 'USE_SIM_TIME_FIXED']
 
 
@@ -212,6 +213,32 @@ def params_files(argv: Sequence[str]) -> list[str]:
         elif inside and arg == '--params-file' and i + 1 < len(args):
             out.append(args[i + 1])
     return out
+
+
+#: Largest ``--params-file`` a node reads (bytes); the repository's largest is 3 kB.
+MAX_PARAMS_FILE_BYTES = 1 << 20
+
+
+def check_params_files(argv: Sequence[str]) -> None:
+    """
+    Refuse each ``--params-file`` that is not a regular file or is over 1 MiB (ValueError).
+
+    rcl reads the file whole with no limit: ``/dev/zero`` grew the process by 2.7 GB in 4 s
+    and a FIFO blocked it for good. Checked before ``rclpy.init`` hands the arguments to rcl
+    (``os.stat`` neither opens nor reads: a FIFO does not block it).
+    """
+    import os
+    import stat
+    for path in params_files(argv):
+        try:
+            info = os.stat(path)
+        except OSError as exc:
+            raise ValueError(f'--params-file {path!r}: {exc.strerror}') from None
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f'--params-file {path!r} is not a regular file: pass a YAML file')
+        if info.st_size > MAX_PARAMS_FILE_BYTES:
+            raise ValueError(f'--params-file {path!r} has {info.st_size} bytes, more than the '
+                             f'{MAX_PARAMS_FILE_BYTES} allowed')
 
 
 def node_key_matches(key: str, fully_qualified_name: str) -> bool:

@@ -139,8 +139,7 @@ class PlantRole:
         self._refusals = diag.Refusals(self.get_logger())
         self._clock_ns = now_ns_reader(self.get_clock())  # the stamps' clock
         raw = self.raw_codec = wire.raw_codec_ok()
-        failsafe = p['failsafe_current_A']
-        capacity = n_steps + 1 if n_steps > 0 else loop_timing.RTT_KEPT
+        self._rtt_memory = rtt_memory
         self.corners: list[Corner] = []
         for i, (name, i_max) in enumerate(zip(corners, current_max_A)):
             c = Corner(i, name, i_max)
@@ -149,23 +148,13 @@ class PlantRole:
             # The loop publishes through raw senders (half the cost of publish(); bytes).
             c.send = tuple(pub.raw_sender() if raw else pub.publish
                            for pub in c.pubs.values())
-            c.stats = loop_timing.LoopStats(capacity)
-            # WARN above 1 % stale commands in a diagnostics period, ERROR above 10 % or
-            # on any fail-safe fallback: a loop that misses its deadline says so.
-            c.health = loop_timing.LoopHealth()
-            c.hold = loop_timing.RealtimeHold(c.stats, int(p['command_timeout_ms'] * 1e6),
-                                              failsafe, memory=rtt_memory)
-            c.gate = loop_timing.LockstepGate(c.stats, int(p['lockstep_timeout_ms'] * 1e6),
-                                              failsafe)
             c.sub = intra_process.create_subscription(
                 self, Vector3Stamped, c.label(t.CURRENT_COMMAND),
                 wire.guarded(lambda data, c=c: self._on_command(c, data),
                              lambda exc, c=c: self._on_malformed(c, exc)), t.control_qos())
             c.topic = c.sub.topic_name  # a property that takes the handle's lock
             self.corners.append(c)
-        if len(self.corners) == 1:
-            c = self.corners[0]
-            self.stats, self.hold, self.gate, self.health = c.stats, c.hold, c.gate, c.health
+        self._reset_loop()
         # /clock has one publisher, and only in lockstep (a silent one would keep a
         # composed recorder waiting for its first message).
         self._pub_clock = (CountingPublisher(self, ClockMsg, t.CLOCK)
@@ -183,6 +172,27 @@ class PlantRole:
         self._supervisor = self.create_timer(supervisor_period_s, self._supervise, clock=steady)
         self._diag_timer = self.create_timer(p['diagnostics_period_s'],
                                              self._publish_diagnostics, clock=steady)
+
+    def _reset_loop(self) -> None:
+        """Start the loop's counters and schedulers afresh (a lifecycle node's activation)."""
+        p = self.params
+        failsafe = p['failsafe_current_A']
+        capacity = self.n_steps + 1 if self.n_steps > 0 else loop_timing.RTT_KEPT
+        for c in self.corners:
+            c.stats = loop_timing.LoopStats(capacity)
+            # WARN above 1 % stale commands in a diagnostics period, ERROR above 10 % or
+            # on any fail-safe fallback: a loop that misses its deadline says so.
+            c.health = loop_timing.LoopHealth()
+            c.hold = loop_timing.RealtimeHold(c.stats, int(p['command_timeout_ms'] * 1e6),
+                                              failsafe, memory=self._rtt_memory)
+            c.gate = loop_timing.LockstepGate(c.stats, int(p['lockstep_timeout_ms'] * 1e6),
+                                              failsafe)
+            c.sent = (None, None)
+        if len(self.corners) == 1:
+            c = self.corners[0]
+            self.stats, self.hold, self.gate, self.health = c.stats, c.hold, c.gate, c.health
+        self._last_stamp = -1
+        self.interrupted = False
 
     # -- hooks -----------------------------------------------------------------------------
     def _begin(self) -> None:

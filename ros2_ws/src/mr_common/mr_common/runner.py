@@ -8,7 +8,7 @@ import sys
 from typing import Any, Callable, Sequence
 
 from . import realtime
-from .params import NodeParameterError, Param
+from .params import check_params_files, NodeParameterError, Param
 
 __all__ = ['spin_until_done', 'run_node', 'usage', 'REALTIME_PARAMS', 'realtime_report',
            'freeze_heap', 'unfreeze_heap']
@@ -138,6 +138,11 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     if _asks_for_help(argv):
         print(usage(prog, help_params() if help_params is not None else (), description))
         return 0
+    try:
+        check_params_files(argv)  # before rcl reads one (it reads a FIFO or /dev/zero forever)
+    except ValueError as exc:
+        print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr, flush=True)
+        return 2
     if realtime_options:
         try:
             options = (options_reader or realtime.from_ros_args)(argv, prog)

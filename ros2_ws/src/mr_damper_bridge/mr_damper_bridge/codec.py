@@ -26,12 +26,15 @@ force: the bridge estimates them (:mod:`.estimator`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
+import os
 from pathlib import Path
+import stat
 from typing import Any
 
 __all__ = ['crc8_j1850', 'CounterCheck', 'CanCodec', 'FrameCounts', 'default_dbc_path',
            'current_to_mA', 'COMMAND', 'STATUS', 'SENSORS', 'MODE_NORMAL', 'MODE_FAILSAFE',
-           'RAW_MIN', 'RAW_MAX', 'FAULT_BITS']
+           'RAW_MIN', 'RAW_MAX', 'FAULT_BITS', 'MAX_DBC_BYTES', 'SENSOR_LIMITS', 'read_dbc']
 
 COMMAND, STATUS, SENSORS = 'DamperCommand', 'DamperStatus', 'CornerSensors'
 MODE_NORMAL, MODE_FAILSAFE = 0, 1
@@ -40,6 +43,64 @@ RAW_MIN, RAW_MAX = 1, 4094
 #: Fault signals of DamperStatus.
 FAULT_BITS = ('FaultOpenCoil', 'FaultOverTemp', 'FaultCmdTimeout', 'FaultCmdInvalid')
 SENSOR_SIGNALS = ('BodyAccel', 'WheelAccel', 'Stroke')
+#: Largest CAN database read (bytes): a damper corner's is 2.5 kB; a vehicle's a few 100 kB.
+MAX_DBC_BYTES = 1 << 20
+#: Largest physical value (absolute) a sensor signal may decode to: the widest parts a
+#: damper corner uses (a +-20 g body and +-200 g wheel accelerometer, 0.5 m of stroke), so
+#: a scale slip (1e308, mm for m) is refused at configure, not met as inf in the loop.
+SENSOR_LIMITS = {'BodyAccel': 20 * 9.80665, 'WheelAccel': 200 * 9.80665, 'Stroke': 0.5}
+
+
+def read_dbc(path: Path, limit: int = MAX_DBC_BYTES) -> str:
+    """
+    Return the text of a CAN database, or raise ValueError saying why not (one line).
+
+    Opened without blocking and checked to be a regular file of at most ``limit`` bytes
+    before a byte is read: a FIFO, a device or a 50 MB file is refused at once instead of
+    hanging the configure transition.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, 'O_CLOEXEC', 0))
+    except OSError as exc:
+        raise ValueError(f'cannot open the CAN database {str(path)!r}: {exc.strerror}'
+                         ) from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f'the CAN database {str(path)!r} is not a regular file')
+        if info.st_size > limit:
+            raise ValueError(f'the CAN database {str(path)!r} has {info.st_size} bytes, more '
+                             f'than the {limit} allowed')
+        data = os.read(fd, limit + 1)
+    finally:
+        os.close(fd)
+    if len(data) > limit:  # grew while read
+        raise ValueError(f'the CAN database {str(path)!r} is over {limit} bytes')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError:
+        return data.decode('latin-1')  # DBC files from vendor tools are often cp1252
+
+
+def _check_signals(messages: dict[str, Any], path: Path) -> None:
+    """Refuse a database whose signals decode to non-finite or out-of-rating values."""
+    for message in messages.values():
+        for sig in message.signals:
+            scale, offset = float(sig.scale), float(sig.offset)
+            top = float(2 ** sig.length - 1)
+            ends = (offset, top * scale + offset)
+            if not all(math.isfinite(v) for v in (scale, offset, *ends)) or scale == 0.0:
+                raise ValueError(f'CAN database {str(path)!r}: signal {message.name}.'
+                                 f'{sig.name} has scale {scale!r}, offset {offset!r}: its '
+                                 'values are not finite (or it has no scale)')
+            limit = SENSOR_LIMITS.get(sig.name) if message.name == SENSORS else None
+            if limit is not None:
+                low, high = (RAW_MIN * scale + offset, RAW_MAX * scale + offset)
+                if max(abs(low), abs(high)) > limit:
+                    raise ValueError(f'CAN database {str(path)!r}: signal {sig.name} decodes '
+                                     f'to [{min(low, high):g}, {max(low, high):g}], beyond '
+                                     f'the rated +-{limit:g} of the sensor: check its scale '
+                                     'and offset (SI units)')
 
 
 def _table() -> tuple[int, ...]:
@@ -148,10 +209,11 @@ class CanCodec:
     """
 
     def __init__(self, dbc_path: str | Path | None = None) -> None:
-        import cantools
+        import cantools  # the DBC parser: loaded with the codec only
         path = Path(dbc_path) if dbc_path else default_dbc_path()
+        text = read_dbc(path)
         try:
-            self.db = cantools.database.load_file(str(path))
+            self.db = cantools.database.load_string(text, database_format='dbc')
         except Exception as exc:  # noqa: BLE001 - cantools raises many kinds on a bad file
             raise ValueError(f'cannot load the CAN database {str(path)!r}: '
                              f'{type(exc).__name__}: {" ".join(str(exc).split())[:200]}'
@@ -162,6 +224,7 @@ class CanCodec:
                              for name in (COMMAND, STATUS, SENSORS)}
         except KeyError as exc:
             raise ValueError(f'CAN database {str(path)!r} lacks frame {exc}') from None
+        _check_signals(self.messages, path)
         self.by_id = {m.frame_id: m for m in self.messages.values()}
         self.ids = {name: m.frame_id for name, m in self.messages.items()}
         self._data_id = {m.frame_id: m.frame_id.to_bytes(2, 'little')

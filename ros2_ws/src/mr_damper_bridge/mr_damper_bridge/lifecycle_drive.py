@@ -7,8 +7,11 @@
 ``/bridge_node/change_state`` once per transition (``configure``,
 ``activate``, ``deactivate``, ``cleanup``, ``shutdown``) and prints the state
 reached; what ``ros2 lifecycle set`` does on a full ROS install (the ros2 CLI
-is not on PyPI). Exit 0 when every transition succeeded, 1 when one was
-refused (the node stays where it was), 2 on bad arguments or no such node.
+is not on PyPI). Each verb is sent as the transition valid in the node's current
+state (``get_available_transitions``): ``shutdown`` has one id per state. A verb not
+valid there is refused here, naming the valid ones, without asking the node. Exit 0
+when every transition succeeded, 1 when one was refused (the node stays where it was),
+2 on bad arguments or no such node.
 """
 from __future__ import annotations
 
@@ -16,9 +19,12 @@ import argparse
 import sys
 import time
 
+from .lifecycle import transition_id, VERBS
+
 __all__ = ['main', 'TRANSITIONS', 'change_state']
 
-TRANSITIONS = {'configure': 1, 'cleanup': 2, 'activate': 3, 'deactivate': 4, 'shutdown': 5}
+#: The verbs this drives (``shutdown`` maps to the id of the current state's).
+TRANSITIONS = VERBS
 
 
 def change_state(node: object, target: str, transitions: list[str], timeout_s: float = 10.0,
@@ -29,10 +35,12 @@ def change_state(node: object, target: str, transitions: list[str], timeout_s: f
     ``executor`` spins ``node`` (it must have been added to it).
     """
     from lifecycle_msgs.msg import Transition
-    from lifecycle_msgs.srv import ChangeState, GetState
+    from lifecycle_msgs.srv import ChangeState, GetAvailableTransitions, GetState
     name = target if target.startswith('/') else '/' + target
     change = node.create_client(ChangeState, f'{name}/change_state')
     get = node.create_client(GetState, f'{name}/get_state')
+    options = node.create_client(GetAvailableTransitions,
+                                 f'{name}/get_available_transitions')
 
     def call(client, request):
         future = client.call_async(request)
@@ -48,8 +56,19 @@ def change_state(node: object, target: str, transitions: list[str], timeout_s: f
     state = '?'
     try:
         for tr in transitions:
+            listed = call(options, GetAvailableTransitions.Request())
+            if listed is None:
+                return False, f'{tr}: no answer from {name}/get_available_transitions'
+            available = [(d.transition.id, d.transition.label)
+                         for d in listed.available_transitions]
+            tid = transition_id(tr, available)
+            if tid is None:
+                got = call(get, GetState.Request())
+                state = got.current_state.label if got is not None else '?'
+                return False, (f'{tr} is not a transition of state {state} (valid there: '
+                               f"{', '.join(sorted({b for _, b in available})) or 'none'})")
             request = ChangeState.Request()
-            request.transition = Transition(id=TRANSITIONS[tr])
+            request.transition = Transition(id=tid)
             answer = call(change, request)
             got = call(get, GetState.Request())
             state = got.current_state.label if got is not None else '?'
@@ -57,15 +76,15 @@ def change_state(node: object, target: str, transitions: list[str], timeout_s: f
                 return False, f'{tr} refused; state {state}'
         return True, state
     finally:
-        node.destroy_client(change)
-        node.destroy_client(get)
+        for client in (change, get, options):
+            node.destroy_client(client)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='lifecycle_drive', description='Drive a lifecycle '
                                      "node's transitions through its services.")
     parser.add_argument('node', help='node name, e.g. /bridge_node')
-    parser.add_argument('transitions', nargs='+', choices=sorted(TRANSITIONS))
+    parser.add_argument('transitions', nargs='+', choices=TRANSITIONS)
     parser.add_argument('--timeout', type=float, default=10.0, help='per call (s)')
     args = parser.parse_args(argv)
     import rclpy

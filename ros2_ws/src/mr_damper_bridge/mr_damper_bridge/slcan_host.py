@@ -46,9 +46,40 @@ def take_line(buffer: bytearray) -> Optional[bytes]:
 class BulkSlcanBus(slcanBus):
     """python-can's slcan bus, reading the serial line in chunks (see the module)."""
 
-    def __init__(self, *args, **kwargs) -> None:
+    def __init__(self, *args, secret: bytes | None = None, **kwargs) -> None:
+        # Set before python-can's constructor: its first slcan command answers the nonce.
+        self._secret = secret
+        self._pending = b''
         super().__init__(*args, **kwargs)
+        self._buffer.extend(self._pending)
         no_delay(self.serialPortOrig)
+
+    def _write(self, string: str) -> None:
+        if self._secret is not None:
+            secret, self._secret = self._secret, None
+            self._authenticate(secret)
+        super()._write(string)
+
+    def _authenticate(self, secret: bytes) -> None:
+        """Answer the ECU's nonce (:mod:`.line_auth`) before the first slcan command."""
+        from .line_auth import answer_line, HANDSHAKE_S
+        port = self.serialPortOrig
+        deadline = serial.Timeout(HANDSHAKE_S)
+        data = b''
+        while b'\r' not in data:
+            chunk = _read_chunk(port)
+            data += chunk
+            if not chunk and deadline.expired():
+                raise serial.SerialException(
+                    f'no handshake nonce from the ECU within {HANDSHAKE_S:g} s (is it '
+                    'started with --secret-file?)')
+        line, _, rest = data.partition(b'\r')
+        if not (line.startswith(b'N') and len(line) == 33):
+            raise serial.SerialException('the ECU sent no handshake nonce (is it started '
+                                         'with --secret-file?)')
+        self._pending = rest  # frames after the nonce: read once the bus is built
+        port.write(answer_line(secret, line[1:]))
+        port.flush()
 
     def _read(self, timeout: Optional[float]) -> Optional[str]:
         from can.exceptions import error_check

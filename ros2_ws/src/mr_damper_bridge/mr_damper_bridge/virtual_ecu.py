@@ -11,6 +11,13 @@ device path on stdout (``virtual_ecu: slcan on /dev/pts/N``) and, with
 python-can interface ``slcan``, channel = the path. With ``--tcp PORT`` it
 serves slcan on a TCP port instead (pyserial URL ``socket://127.0.0.1:PORT``).
 
+The line as a vehicle would have it: the pseudo-terminal is its owner's only (mode
+0600); the TCP port listens on the loopback only and serves one client at a time (a
+second connection is refused and closed, the first keeps the line); with
+``--secret-file FILE`` a TCP client must first answer an HMAC-SHA256 challenge
+(:mod:`.line_auth`; the bridge's ``ecu_secret_file``). ``--link`` never removes a file it
+did not create: an existing path other than a link to a line is refused.
+
 Frames flow once the host opens the channel (``O``).
 
 realtime
@@ -65,6 +72,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--status-every', type=int, default=10, help='samples per status frame')
     p.add_argument('--link', default='', help='symbolic link to the device to create')
     p.add_argument('--tcp', type=int, default=0, help='serve slcan on this TCP port instead')
+    p.add_argument('--secret-file', default='', help='TCP: clients must answer a challenge '
+                   'with the secret in this file (mode 0600)')
     p.add_argument('--truth', default='', help='write the true states to this .npz')
     p.add_argument('--open-coil-at', type=float, default=-1.0,
                    help='inject an open coil at this time (s; -1 = never)')
@@ -84,22 +93,29 @@ def _fail(text: str) -> int:
 
 
 class _Port:
-    """The ECU's end of the serial line: a pty master or one TCP client."""
+    """The ECU's end of the serial line: a pty master or one TCP client at a time."""
 
-    def __init__(self, tcp_port: int) -> None:
+    def __init__(self, tcp_port: int, secret: bytes | None = None) -> None:
         self.server = None
         self.slave = -1
         self.fd = -1
+        self.secret = secret
+        self.refused = 0        # connections refused: another client has the line
+        self.failed_auth = 0    # connections that did not answer the challenge
+        self._nonce = b''       # the challenge of the client not yet authenticated
+        self._auth_until = 0.0
+        self._auth_buffer = b''
         if tcp_port:
             self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            self.server.bind(('127.0.0.1', tcp_port))
+            self.server.bind(('127.0.0.1', tcp_port))  # the loopback only
             self.server.listen(1)
             self.server.setblocking(False)
             self.path = f'socket://127.0.0.1:{tcp_port}'
         else:
             self.fd, self.slave = os.openpty()
             tty.setraw(self.slave)  # no echo even before the host configures the line
+            os.fchmod(self.slave, 0o600)  # its owner's only, as udev gives an adapter a group
             os.set_blocking(self.fd, False)
             self.path = os.ttyname(self.slave)
         self.tx_dropped = 0
@@ -107,15 +123,45 @@ class _Port:
     def fds(self) -> list[int]:
         return [f for f in (self.fd, self.server.fileno() if self.server else -1) if f >= 0]
 
+    @property
+    def authenticated(self) -> bool:
+        return self.fd >= 0 and not self._nonce
+
+    def _accept(self) -> None:
+        from .line_auth import HANDSHAKE_S, nonce_line
+        conn, _ = self.server.accept()
+        if self.fd >= 0:  # the line is taken: the first client keeps it
+            self.refused += 1
+            conn.close()
+            print('virtual_ecu: refused a second client (the line is in use)',
+                  file=sys.stderr, flush=True)
+            return
+        conn.setblocking(False)
+        # each frame line goes out at once, as on a serial line (no Nagle batching)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.fd = conn.detach()
+        if self.secret is not None:
+            self._nonce, line = nonce_line()
+            self._auth_until = time.monotonic() + HANDSHAKE_S
+            self._auth_buffer = b''
+            os.write(self.fd, line)
+
+    def _drop_client(self) -> None:
+        os.close(self.fd)
+        self.fd = -1
+        self._nonce = b''
+
+    def check_handshake(self) -> None:
+        """Close a client that has not answered the challenge in time."""
+        if self._nonce and time.monotonic() > self._auth_until:
+            self.failed_auth += 1
+            print('virtual_ecu: a client did not answer the challenge in time; closed',
+                  file=sys.stderr, flush=True)
+            self._drop_client()
+
     def read(self, ready: list[int]) -> bytes:
         if self.server is not None and self.server.fileno() in ready:
-            conn, _ = self.server.accept()
-            if self.fd >= 0:
-                os.close(self.fd)
-            conn.setblocking(False)
-            # each frame line goes out at once, as on a serial line (no Nagle batching)
-            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self.fd = conn.detach()
+            self._accept()
             return b''
         if self.fd < 0 or self.fd not in ready:
             return b''
@@ -126,12 +172,32 @@ class _Port:
         except OSError:
             data = b''
         if not data and self.server is not None:  # the client went away
-            os.close(self.fd)
-            self.fd = -1
+            self._drop_client()
+            return b''
+        if self._nonce:
+            return self._handshake(data)
         return data
 
+    def _handshake(self, data: bytes) -> bytes:
+        from .line_auth import check_answer
+        self._auth_buffer += data
+        if b'\r' not in self._auth_buffer:
+            if len(self._auth_buffer) > 256:
+                self._auth_buffer = b'x\r'  # no answer is that long: fails below
+            else:
+                return b''
+        line, _, rest = self._auth_buffer.partition(b'\r')
+        if not check_answer(self.secret, self._nonce, line):
+            self.failed_auth += 1
+            print('virtual_ecu: a client gave a wrong answer to the challenge; closed',
+                  file=sys.stderr, flush=True)
+            self._drop_client()
+            return b''
+        self._nonce = b''
+        return rest
+
     def write(self, data: bytes) -> None:
-        if self.fd < 0 or not data:
+        if self.fd < 0 or not data or self._nonce:
             return
         try:
             os.write(self.fd, data)
@@ -144,6 +210,46 @@ class _Port:
                 raise
 
 
+#: Longest road the ECU allocates (samples): 5.6 h at 1 kHz, some 2 GB with --truth.
+_MAX_SAMPLES = 2e7
+
+
+def _check_options(args: argparse.Namespace) -> str | None:
+    """Return what is wrong with the options (one line), or None."""
+    for name, value, low, high, unit in (
+            ('--rate', args.rate, 10.0, 5000.0, 'Hz'),
+            ('--duration', args.duration, 0.002, 86400.0, 's'),
+            ('--speed', args.speed, 0.1, 100.0, 'm/s'),
+            ('--watchdog-ms', args.watchdog_ms, 0.1, 60000.0, 'ms'),
+            ('--lockstep-timeout-ms', args.lockstep_timeout_ms, 1.0, 600000.0, 'ms'),
+            ('--installation-ratio', args.installation_ratio, 0.0, 5.0, '(0 = the file)'),
+            ('--status-every', args.status_every, 1, 100000, 'samples'),
+            ('--tcp', args.tcp, 0, 65535, '(0 = a pseudo-terminal)'),
+            ('--seed', args.seed, 0, 2 ** 31 - 1, ''),
+            ('--sensor-seed', args.sensor_seed, 0, 2 ** 31 - 1, '')):
+        if not (value == value and low <= value <= high):  # NaN fails both
+            return f'{name} {value!r} is not allowed: in [{low:g}, {high:g}] {unit}'.rstrip()
+    if args.duration * args.rate > _MAX_SAMPLES:  # refused before allocating the road
+        return (f'--duration {args.duration:g} s at {args.rate:g} Hz is '
+                f'{args.duration * args.rate:.3g} samples, more than {_MAX_SAMPLES:.0e}: run '
+                'shorter or slower')
+    if args.tcp and args.tcp < 1024 and os.geteuid() != 0:
+        return f'--tcp {args.tcp}: ports below 1024 need root; take one in 1024-65535'
+    if args.secret_file and not args.tcp:
+        return '--secret-file applies to --tcp only (a pseudo-terminal is mode 0600)'
+    if args.link:
+        link = Path(args.link)
+        if link.is_symlink():
+            target = os.readlink(link)
+            if not (target.startswith('/dev/pts/') or target.startswith('socket://')):
+                return (f'--link {args.link} is a link to {target!r}, not to a line: remove '
+                        'it yourself or choose another path')
+        elif link.exists():
+            return (f'--link {args.link} exists and is not a link: it is never removed; '
+                    'choose another path')
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     from mr_damper_plant.damper import BoucWenDamper
@@ -154,8 +260,16 @@ def main(argv: list[str] | None = None) -> int:
     from .offline import make_ecu
     from .slcan import frame_line, SlcanDevice
 
-    if not 10.0 <= args.rate <= 5000.0:
-        return _fail(f'--rate {args.rate:g} is not allowed: in [10, 5000] Hz')
+    problem = _check_options(args)
+    if problem:
+        return _fail(problem)
+    secret = None
+    if args.secret_file:
+        from .line_auth import read_secret
+        try:
+            secret = read_secret(args.secret_file)
+        except ValueError as exc:
+            return _fail(str(exc))
     from mr_common import realtime
     options = realtime.RealtimeOptions(realtime_priority=args.realtime_priority,
                                        lock_memory=args.lock_memory,
@@ -164,8 +278,6 @@ def main(argv: list[str] | None = None) -> int:
         options.check('option')
     except ValueError as exc:
         return _fail(' '.join(str(exc).split()))
-    if not 0.1 <= args.watchdog_ms <= 60000.0:
-        return _fail(f'--watchdog-ms {args.watchdog_ms:g} is not allowed: in [0.1, 60000]')
     dt_s = 1.0 / args.rate
     try:
         damper = BoucWenDamper(load_damper(args.damper_yaml or None))
@@ -196,17 +308,17 @@ def main(argv: list[str] | None = None) -> int:
     for warning in applied.warnings:
         print(f'virtual_ecu: warning: {warning}', file=sys.stderr, flush=True)
     try:
-        port = _Port(args.tcp)
+        port = _Port(args.tcp, secret)
     except OSError as exc:
         return _fail(f'cannot open the port: {exc}')
     link = Path(args.link) if args.link else None
     if link is not None:
         try:
-            if link.is_symlink() or link.exists():
+            if link.is_symlink():  # a stale link to a line (checked above): replaced
                 link.unlink()
             link.symlink_to(port.path)
         except OSError as exc:
-            return _fail(f'--link {args.link}: {exc}')
+            return _fail(f'--link {args.link}: {exc.strerror}')
     device = SlcanDevice()
     ids = codec.ids
     stop = []
@@ -278,7 +390,8 @@ def main(argv: list[str] | None = None) -> int:
                 if now - next_tick > 100 * dt_ns:  # far behind (suspended): start afresh
                     next_tick = now + dt_ns
                 continue
-        ready, _, _ = select.select(port.fds(), [], [], wait_ns * 1e-9)
+        port.check_handshake()
+        ready, _, _ = select.select(port.fds(), [], [], min(wait_ns * 1e-9, 0.1))
         if not ready:
             continue
         data = port.read(ready)
@@ -315,8 +428,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f'virtual_ecu: {ecu.k} steps; commands rx {counts["frames_rx"]}, accepted '
           f'{counts["accepted"]}, dropped {counts["dropped"]}; slcan garbage {device.garbage}; '
           f'fail-safe steps {ecu.fallback_steps}; tx dropped {port.tx_dropped}', flush=True)
-    if link is not None and link.is_symlink():
-        link.unlink()
+    if link is not None and link.is_symlink() and os.readlink(link) == port.path:
+        link.unlink()  # ours: a later ECU may have replaced it
+    if port.refused or port.failed_auth:
+        print(f'virtual_ecu: refused {port.refused} second client(s), {port.failed_auth} '
+              'failed handshake(s)', flush=True)
     return 0
 
 

@@ -84,7 +84,7 @@ def test_bad_frames_and_garbage_are_dropped_and_counted(ros):
         assert node.trigger_activate() == TransitionCallbackReturn.SUCCESS
         assert _state(node) == 'active'
         assert spin_for(executor, 2.0, lambda: node.phase == 'running')
-        published = node._pubs['body/velocity']
+        published = node.corners[0].pubs['body/velocity']
 
         def feed(line: bytes) -> None:
             fake.write(line)

@@ -179,9 +179,14 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
     loop = load_run(path).loop()  # the recorder's status 0: nothing the bridge sent is missing
     assert loop['complete'] is True and loop['bridge.reconnects'] >= 1
     assert loop['bridge.bus_errors'] >= 1
-    levels = [status.level[0] if isinstance(status.level, bytes) else status.level
-              for _topic, _type, _t, msg in iter_messages(path, {'/diagnostics'})
-              for status in msg.status if 'bridge_node' in status.name]
-    assert 2 in levels and levels[-1] == 0, levels
+    statuses = [status for _topic, _type, _t, msg in iter_messages(path, {'/diagnostics'})
+                for status in msg.status if 'bridge_node' in status.name]
+    levels = [s.level[0] if isinstance(s.level, bytes) else s.level for s in statuses]
+    # ERROR while the ECU was silent; at the end the ECU is back (the level then grades the
+    # loop's stale commands as the plant's does, which a loaded host may still make ERROR).
+    assert 2 in levels and any('ECU silent' in s.message for s in statuses), levels
+    from mr_common.diagnostics import status_values
+    assert 'ECU' not in statuses[-1].message, statuses[-1].message
+    assert status_values(statuses[-1])['bridge.ecu_silent'] == 'false'
     log = (tmp_path / 'bridge.log').read_text()
     assert 'ECU silent' in log and 'reopened' in log

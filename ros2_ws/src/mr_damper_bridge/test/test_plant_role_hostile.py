@@ -134,7 +134,7 @@ def spin(executor, seconds, until):
 
 
 def _commands_sent(fake):
-    """The DamperCommand frames the bridge sent, decoded."""
+    """Return the DamperCommand frames the bridge sent, decoded."""
     out = []
     for frame_id, data in list(fake.frames):
         checked = fake.codec.check(frame_id, data, c.FrameCounts(), {})

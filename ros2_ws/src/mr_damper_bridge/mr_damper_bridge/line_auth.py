@@ -3,13 +3,14 @@
 """
 The optional shared-secret handshake of the virtual ECU's TCP line (HMAC-SHA256).
 
-On connection the ECU sends ``N<32 hex digits>`` and a carriage return (a fresh random
-nonce); the host answers, before any slcan command, ``A<64 hex digits>`` and a return:
-HMAC-SHA256 of the nonce under the secret. A wrong or missing answer within
-:data:`HANDSHAKE_S` closes the connection. It proves the host knows the secret, so another local user cannot take the
-line; it does not encrypt the frames, and the frames' CRC stays integrity, not
-authenticity (a real CAN bus is protected by its gateway and SecOC-style MACs; see the
-package README). The secret lives in a file readable by its owner only.
+On connection the ECU sends ``N<32 hex digits>`` and a carriage return (a fresh
+random nonce); the host answers, before any slcan command, ``A<64 hex digits>`` and
+a return: HMAC-SHA256 of the nonce under the secret. A wrong or missing answer
+within :data:`HANDSHAKE_S` closes the connection. It proves the host knows the
+secret, so another local user cannot take the line; it does not encrypt the frames,
+and the frames' CRC stays integrity, not authenticity (a real CAN bus is protected by
+its gateway and SecOC-style MACs; see the package README). The secret lives in a file
+readable by its owner only.
 """
 from __future__ import annotations
 

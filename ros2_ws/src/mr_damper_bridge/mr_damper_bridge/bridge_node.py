@@ -172,7 +172,7 @@ class BridgeNode(PlantRole, LifecycleNode):
 
     @property
     def bus(self) -> Any:
-        """The open python-can bus, or None."""
+        """Return the open python-can bus, or None."""
         return None if self.reader is None else self.reader.bus
 
     def _reset_counters(self) -> None:

@@ -3,9 +3,10 @@
 """
 The optional shared-secret handshake of the virtual ECU's TCP line (HMAC-SHA256).
 
-On connection the ECU sends ``N<32 hex digits>`` and a carriage return (a fresh
-random nonce); the host answers, before any slcan command, ``A<64 hex digits>`` and
-a return: HMAC-SHA256 of the nonce under the secret. A wrong or missing answer
+The host's first line, before any slcan command, is ``H`` (hello: a serial port
+discards what came before it opened); the ECU answers ``N<32 hex digits>`` (a fresh
+random nonce), the host ``A<64 hex digits>``: HMAC-SHA256 of the nonce under the
+secret (every line ends in a carriage return). A wrong or missing answer
 within :data:`HANDSHAKE_S` closes the connection. It proves the host knows the
 secret, so another local user cannot take the line; it does not encrypt the frames,
 and the frames' CRC stays integrity, not authenticity (a real CAN bus is protected by
@@ -21,10 +22,13 @@ from pathlib import Path
 import secrets
 import stat
 
-__all__ = ['read_secret', 'nonce_line', 'answer_line', 'check_answer', 'HANDSHAKE_S']
+__all__ = ['read_secret', 'nonce_line', 'answer_line', 'check_answer', 'HANDSHAKE_S',
+           'HELLO']
 
-#: Time the host has to answer the nonce (s).
+#: Time the host has for the whole handshake (s).
 HANDSHAKE_S = 2.0
+#: The host's first line.
+HELLO = b'H'
 _MAX_SECRET_BYTES = 4096
 
 

@@ -62,8 +62,10 @@ class BulkSlcanBus(slcanBus):
 
     def _authenticate(self, secret: bytes) -> None:
         """Answer the ECU's nonce (:mod:`.line_auth`) before the first slcan command."""
-        from .line_auth import answer_line, HANDSHAKE_S
+        from .line_auth import answer_line, HANDSHAKE_S, HELLO
         port = self.serialPortOrig
+        port.write(HELLO + b'\r')
+        port.flush()
         deadline = serial.Timeout(HANDSHAKE_S)
         data = b''
         while b'\r' not in data:

@@ -103,6 +103,7 @@ class _Port:
         self.refused = 0        # connections refused: another client has the line
         self.failed_auth = 0    # connections that did not answer the challenge
         self._nonce = b''       # the challenge of the client not yet authenticated
+        self._awaiting = b''    # what that client must send next: b'H' (hello), b'A'
         self._auth_until = 0.0
         self._auth_buffer = b''
         if tcp_port:
@@ -125,10 +126,10 @@ class _Port:
 
     @property
     def authenticated(self) -> bool:
-        return self.fd >= 0 and not self._nonce
+        return self.fd >= 0 and not self._awaiting
 
     def _accept(self) -> None:
-        from .line_auth import HANDSHAKE_S, nonce_line
+        from .line_auth import HANDSHAKE_S
         conn, _ = self.server.accept()
         if self.fd >= 0:  # the line is taken: the first client keeps it
             self.refused += 1
@@ -141,19 +142,18 @@ class _Port:
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self.fd = conn.detach()
         if self.secret is not None:
-            self._nonce, line = nonce_line()
+            self._awaiting = b'H'
             self._auth_until = time.monotonic() + HANDSHAKE_S
             self._auth_buffer = b''
-            os.write(self.fd, line)
 
     def _drop_client(self) -> None:
         os.close(self.fd)
         self.fd = -1
-        self._nonce = b''
+        self._nonce = self._awaiting = b''
 
     def check_handshake(self) -> None:
         """Close a client that has not answered the challenge in time."""
-        if self._nonce and time.monotonic() > self._auth_until:
+        if self._awaiting and time.monotonic() > self._auth_until:
             self.failed_auth += 1
             print('virtual_ecu: a client did not answer the challenge in time; closed',
                   file=sys.stderr, flush=True)
@@ -174,30 +174,37 @@ class _Port:
         if not data and self.server is not None:  # the client went away
             self._drop_client()
             return b''
-        if self._nonce:
+        if self._awaiting:
             return self._handshake(data)
         return data
 
     def _handshake(self, data: bytes) -> bytes:
-        from .line_auth import check_answer
+        """Take the client's hello, send the nonce, check the answer (:mod:`.line_auth`)."""
+        from .line_auth import check_answer, HELLO, nonce_line
         self._auth_buffer += data
-        if b'\r' not in self._auth_buffer:
-            if len(self._auth_buffer) > 256:
-                self._auth_buffer = b'x\r'  # no answer is that long: fails below
+        while self._awaiting:
+            if b'\r' not in self._auth_buffer:
+                if len(self._auth_buffer) <= 256:
+                    return b''
+                self._auth_buffer = b'x\r'  # no handshake line is that long: fails below
+            line, _, self._auth_buffer = self._auth_buffer.partition(b'\r')
+            if self._awaiting == b'H' and line == HELLO:
+                self._nonce, challenge = nonce_line()
+                os.write(self.fd, challenge)
+                self._awaiting = b'A'
+            elif self._awaiting == b'A' and check_answer(self.secret, self._nonce, line):
+                self._awaiting = self._nonce = b''
             else:
+                self.failed_auth += 1
+                print('virtual_ecu: a client gave a wrong answer to the challenge; closed',
+                      file=sys.stderr, flush=True)
+                self._drop_client()
                 return b''
-        line, _, rest = self._auth_buffer.partition(b'\r')
-        if not check_answer(self.secret, self._nonce, line):
-            self.failed_auth += 1
-            print('virtual_ecu: a client gave a wrong answer to the challenge; closed',
-                  file=sys.stderr, flush=True)
-            self._drop_client()
-            return b''
-        self._nonce = b''
+        rest, self._auth_buffer = self._auth_buffer, b''
         return rest
 
     def write(self, data: bytes) -> None:
-        if self.fd < 0 or not data or self._nonce:
+        if self.fd < 0 or not data or self._awaiting:
             return
         try:
             os.write(self.fd, data)
@@ -252,6 +259,9 @@ def _check_options(args: argparse.Namespace) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    problem = _check_options(args)  # before the model loads: a bad option costs no seconds
+    if problem:
+        return _fail(problem)
     from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_damper, load_quarter_car, ParameterError
     from mr_damper_plant.roads import make_road
@@ -260,9 +270,6 @@ def main(argv: list[str] | None = None) -> int:
     from .offline import make_ecu
     from .slcan import frame_line, SlcanDevice
 
-    problem = _check_options(args)
-    if problem:
-        return _fail(problem)
     secret = None
     if args.secret_file:
         from .line_auth import read_secret

@@ -521,12 +521,21 @@ class BridgeNode(PlantRole, LifecycleNode):
                 **{f'bridge.{k}': v for k, v in self.bridge_report().items()}}
 
     def finish(self) -> None:
-        """Fail-safe command, stop the reader, final report (the base), close."""
-        if not self._finished and self.phase is not Phase.DONE and self.context.ok():
-            with self._lock:
+        """End once: fail-safe command, stop the bus reader, then the base's final report."""
+        if self._finished:
+            return
+        with self._lock:
+            if self.phase is not Phase.DONE and self.context.ok():
+                self.interrupted = self.phase is Phase.RUNNING  # stopped before duration_s
+                self._complete()  # the fail-safe command (_on_complete), the final report
+            else:
                 self._send_command(self.params['failsafe_current_A'], failsafe=True)
-        super().finish()
+        # The reader thread publishes and takes the lock: it ends before the final wait for
+        # the readers and before the container destroys anything (a reader left running
+        # into the process's shutdown was the suspect of a composed bridge that never
+        # exited on a slow host).
         self._close_bus()
+        super().finish()
 
     def _summary(self) -> str:
         s = self.stats.as_dict()

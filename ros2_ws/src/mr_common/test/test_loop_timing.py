@@ -130,3 +130,29 @@ def test_health_levels_per_period():
     stats.fallback += 1                # a watchdog fallback after the start
     stats.stepped(0)
     assert health.update(stats) == lt.ERROR
+
+
+def test_startup_gate_settles_restarts_and_gives_up():
+    gate = lt.StartupGate(settle_ns=10 * MS, timeout_ns=100 * MS, now_ns=0)
+    assert gate.poll(False, 50 * MS) is None
+    assert gate.poll(True, 60 * MS) is None            # matched: the settle time begins
+    assert gate.poll(False, 65 * MS) is None           # a match that breaks restarts it
+    assert gate.poll(True, 66 * MS) is None
+    assert gate.poll(True, 76 * MS) == lt.START
+    assert gate.poll(False, 101 * MS) == lt.GIVE_UP
+    gate.restart(200 * MS)                             # a lifecycle node activated anew
+    assert gate.poll(False, 250 * MS) is None and gate.poll(False, 301 * MS) == lt.GIVE_UP
+
+
+def test_rate_limit_holds_the_mean_rate_whatever_comes():
+    limit = lt.RateLimit(period_ns=MS, burst=8)
+    admitted = sum(limit.admit(0) for _ in range(100))  # a flood at one instant
+    assert admitted == 8 and limit.refused == 92
+    # 10 000 events 0.1 ms apart (ten times the rate) over 1 s: about 1000 pass
+    admitted = sum(limit.admit(MS + i * MS // 10) for i in range(10_000))
+    assert 995 <= admitted <= 1009
+    # events at the rate itself, with jitter: none refused
+    limit = lt.RateLimit(period_ns=int(0.95 * MS), burst=8)
+    rng = np.random.default_rng(0)
+    times = np.cumsum(rng.uniform(0.5, 1.5, 5000) * MS).astype(np.int64)
+    assert all(limit.admit(int(t)) for t in times)

@@ -284,6 +284,16 @@ class LockstepGate:
         self.awaiting = False
         return True
 
+    def stepped_unanswered(self) -> None:
+        """
+        Count a step taken without the awaited answer (an ECU on its own timeout).
+
+        A fallback and stale, if an answer was awaited; the gate stops waiting.
+        """
+        if self.awaiting:
+            self.awaiting = False
+            self.stats.failsafe_step()
+
     def poll(self, now_ns: int) -> str | None:
         """
         Tell what the waiting loop must do now: :data:`RESEND` once, then :data:`FALLBACK`.

@@ -392,9 +392,7 @@ class BridgeNode(PlantRole, LifecycleNode):
     def _lockstep_frame(self, now: int) -> None:
         gate = self.gate
         if self._last_stamp >= 0:
-            if gate.awaiting:  # the ECU stepped on its own (its timeout)
-                gate.awaiting = False
-                self.stats.failsafe_step()
+            gate.stepped_unanswered()  # if the ECU stepped on its own (its timeout)
             self.k += 1
             self.stats.stepped(now)
         stamp = self.k * self.dt_ns

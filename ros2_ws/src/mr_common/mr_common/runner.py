@@ -141,7 +141,8 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     try:
         check_params_files(argv)  # before rcl reads one (it reads a FIFO or /dev/zero forever)
     except ValueError as exc:
-        print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr, flush=True)
+        print(f'{prog}: error: cannot read the ROS arguments: {_one_line(exc)}',
+              file=sys.stderr, flush=True)
         return 2
     if realtime_options:
         try:

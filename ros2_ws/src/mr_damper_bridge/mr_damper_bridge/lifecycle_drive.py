@@ -42,35 +42,46 @@ def change_state(node: object, target: str, transitions: list[str], timeout_s: f
     options = node.create_client(GetAvailableTransitions,
                                  f'{name}/get_available_transitions')
 
-    def call(client, request):
-        future = client.call_async(request)
+    def call(client, request, again_s=None):
+        """Return the answer or None; a query (``again_s``) is asked again that often."""
         deadline = time.monotonic() + timeout_s
-        while not future.done() and time.monotonic() < deadline:
-            executor.spin_until_future_complete(future, timeout_sec=0.1)
-        return future.result() if future.done() else None
+        while True:
+            future = client.call_async(request)
+            until = min(deadline, time.monotonic() + (again_s or timeout_s))
+            while not future.done() and time.monotonic() < until:
+                executor.spin_until_future_complete(future, timeout_sec=0.1)
+            if future.done():
+                return future.result()
+            # A service just discovered may not yet have matched our reply reader.
+            client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                return None
 
     deadline = time.monotonic() + timeout_s
-    while not change.wait_for_service(timeout_sec=0.1):
-        if time.monotonic() > deadline:
-            return False, f'no lifecycle service {name}/change_state'
+    # Every client matched first: a request sent before its service is discovered is lost.
+    for client, service in ((change, 'change_state'), (get, 'get_state'),
+                            (options, 'get_available_transitions')):
+        while not client.wait_for_service(timeout_sec=0.1):
+            if time.monotonic() > deadline:
+                return False, f'no lifecycle service {name}/{service}'
     state = '?'
     try:
         for tr in transitions:
-            listed = call(options, GetAvailableTransitions.Request())
+            listed = call(options, GetAvailableTransitions.Request(), again_s=2.0)
             if listed is None:
                 return False, f'{tr}: no answer from {name}/get_available_transitions'
             available = [(d.transition.id, d.transition.label)
                          for d in listed.available_transitions]
             tid = transition_id(tr, available)
             if tid is None:
-                got = call(get, GetState.Request())
+                got = call(get, GetState.Request(), again_s=2.0)
                 state = got.current_state.label if got is not None else '?'
                 return False, (f'{tr} is not a transition of state {state} (valid there: '
                                f"{', '.join(sorted({b for _, b in available})) or 'none'})")
             request = ChangeState.Request()
             request.transition = Transition(id=tid)
             answer = call(change, request)
-            got = call(get, GetState.Request())
+            got = call(get, GetState.Request(), again_s=2.0)
             state = got.current_state.label if got is not None else '?'
             if answer is None or not answer.success:
                 return False, f'{tr} refused; state {state}'

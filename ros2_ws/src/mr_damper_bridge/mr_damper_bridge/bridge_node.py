@@ -122,10 +122,11 @@ _SUPERVISOR_PERIOD_S = 0.01
 #: one wait up to 5 ms for the other (a sensor frame or a command that late is stale).
 SWITCH_INTERVAL_S = 2e-4
 #: Realtime: sensor frames step the loop at most at this fraction of the period on average
-#: (an ECU's clock a little fast is no flood), with this many back to back (a serial line
-#: delivers what queued during a pause at once).
+#: (an ECU's clock a little fast is no flood), with a backlog of this long back to back
+#: (what queued on the line while the host stalled comes at once and is no flood: a limit
+#: of 8 frames dropped real samples after each stall and cut a loaded run to 878 Hz).
 _RATE_MARGIN = 0.95
-_RATE_BURST = 8
+_RATE_BACKLOG_S = 0.2
 #: A diagnostics period whose steps fall short of its time by more than this fraction has
 #: lost samples (WARN).
 _LOSS_FRACTION = 0.01
@@ -194,7 +195,8 @@ class BridgeNode(PlantRole, LifecycleNode):
         self.k = 0
         self.applied_A = self.params['failsafe_current_A']
         self._since_ns = time.monotonic_ns()
-        self.limit = loop_timing.RateLimit(int(self.dt_ns * _RATE_MARGIN), _RATE_BURST)
+        self.limit = loop_timing.RateLimit(int(self.dt_ns * _RATE_MARGIN),
+                                           max(8, int(_RATE_BACKLOG_S / self.dt_s)))
         self._period_seen = (0, 0, 0, time.monotonic_ns())  # dropped, overrun, steps, when
 
     # -- lifecycle -------------------------------------------------------------------------

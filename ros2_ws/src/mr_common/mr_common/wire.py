@@ -26,7 +26,8 @@ __all__ = ['NS_PER_S', 'stamp_ns', 'set_stamp', 'ns_to_time', 'decode_vector3_st
            'decode_twist_linear_z', 'decode_wrench_force_z', 'encode_vector3_stamped',
            'encode_twist_linear_z', 'encode_accel_linear_z', 'encode_wrench_force_z',
            'encode_clock', 'decode_clock', 'raw_codec_ok', 'MalformedMessage', 'guarded',
-           'deserialize', 'encode_twist', 'encode_accel', 'decode_twist', 'decode_accel']
+           'deserialize', 'encode_twist', 'encode_accel', 'decode_twist', 'decode_accel',
+           'decode_header_stamp']
 
 NS_PER_S = 1_000_000_000
 
@@ -232,6 +233,23 @@ def encode_clock(stamp: int) -> Any:
 
 
 _PACK_CLOCK = struct.Struct('<4siI')
+_STAMP = {1: struct.Struct('<iI'), 0: struct.Struct('>iI')}  # CDR little / big endian
+
+
+def decode_header_stamp(data: bytes) -> int:
+    """
+    Return ``header.stamp`` (ns) of any serialised message that begins with a Header.
+
+    Every stamped contract message does (and ``DiagnosticArray``); :class:`MalformedMessage`
+    when the bytes are too short, not plain CDR or the stamp is not a time.
+    """
+    layout = _STAMP.get(data[1]) if len(data) >= 12 and data[0] == 0 else None
+    if layout is None:
+        raise MalformedMessage(f'{len(data)} bytes do not begin with a CDR header stamp')
+    sec, nanosec = layout.unpack_from(data, 4)
+    if sec < 0 or nanosec >= NS_PER_S:
+        raise MalformedMessage(f'header stamp {sec} s {nanosec} ns is not a time')
+    return sec * NS_PER_S + nanosec
 
 
 def decode_clock(data: bytes) -> int:

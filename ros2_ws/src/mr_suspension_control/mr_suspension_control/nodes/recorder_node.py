@@ -21,14 +21,23 @@ flushed to the OS), so a recorder killed with SIGKILL loses at most the last
 The recording describes itself. Each channel carries ``offered_qos_profiles``
 (what its publishers offered, as rosbag2 writes it; the channel is registered
 at the topic's first message, when they are known). With ``time_source``
-``clock`` (``run_graph`` sets it in lockstep) ``log_time`` is the simulated
-time of the latest ``/clock`` (as rosbag2 records with simulated time) and
-``publish_time`` the wall time; else both are the wall time at reception.
-``run_metadata`` (JSON, from ``run_graph``: parameters, gains, damper file and
+``clock`` (``run_graph`` sets it in lockstep) ``log_time`` is simulated time, as
+rosbag2 records with ``use_sim_time``, but exact: a stamped message's own
+``header.stamp`` (the simulated time of the sample it carries or answers; the latest
+``/clock`` lags it by a step on about a quarter of the messages), ``/clock``'s own
+value, and the latest ``/clock`` for the diagnostics (stamped by some nodes in wall
+time); ``publish_time`` is the wall time. Else both are the wall time at reception.
+``run_metadata`` (JSON, from ``run_graph``: the parameters it set, gains, damper file and
 weights with their SHA-256, source revision) goes into a metadata record
-``mrsus_run``. When the file is finished a ``metadata.yaml`` is written beside
-it (``bag_metadata``), so the folder is a rosbag2 bag that ``ros2 bag info``
-and ``ros2 bag play`` take: keep one recording per folder.
+``mrsus_run``; the nodes it names are asked for every parameter they hold (their
+parameter services, as ``ros2 param dump`` does) and those go into ``mrsus_parameters``.
+When the file is finished a ``metadata.yaml`` is written beside it (``bag_metadata``),
+so the folder is a rosbag2 bag that ``ros2 bag info`` and ``ros2 bag play`` take: its
+``starting_time`` and ``duration`` are the earliest and latest log time written, and
+its ``custom_data`` says which time that is (``mrsus.time``) and how to replay
+``/clock`` (``mrsus.replay``). Keep one recording per folder. A recorder that ends
+with a failure (exit status 1) before any sample of the plant was recorded removes its
+file: no empty bag is left to refuse the retry.
 
 With ``stop_on_complete`` the node ends by itself once the plant's final
 diagnostics have arrived and every message the plant says it published has
@@ -71,8 +80,14 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 
-from ..recording.bag_metadata import qos_profiles_yaml, write_metadata_yaml
-from ..recording.mcap_run import McapWriter, RECORDER_METADATA, RecordingError, RUN_METADATA
+from ..recording.bag_metadata import (clock_replay_note, qos_profiles_yaml, time_note,
+                                      write_metadata_yaml)
+from ..recording.node_parameters import own_parameters, ParameterSnapshot
+from ..recording.schema import RecordingError
+from ..recording.writer import McapWriter, RECORDER_METADATA, RUN_METADATA
+
+#: Metadata record of every node's full parameter set (name -> JSON object).
+PARAMETERS_METADATA = 'mrsus_parameters'
 
 __all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
 
@@ -189,6 +204,15 @@ class RecorderNode(Node):
                 'object') from None
         self._sim_ns = 0      # the latest /clock (time_source 'clock')
         self._use_clock = p['time_source'] == 'clock'
+        self.plant_samples = 0  #: messages written on the plant's topics
+        # Every parameter of the run's other nodes (run_metadata names them).
+        others = [name for name in self.run_metadata.get('parameters', {}) or {}
+                  if isinstance(name, str) and name.strip('/') != self.get_name()]
+        self._snapshot = ParameterSnapshot(self, others) if others else None
+        self._snapshot_timer = None
+        if self._snapshot is not None:
+            self._snapshot_timer = self.create_timer(
+                0.1, self._ask_parameters, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.qos_offered: dict[str, list] = {}
         self.live = None
         if p['live_port'] >= 0:
@@ -221,7 +245,8 @@ class RecorderNode(Node):
             self.received[resolved] = 0
             self.written[resolved] = 0
             callback = self._make_callback(resolved, topic.type_name, name == t.DIAGNOSTICS,
-                                           name == t.CLOCK)
+                                           name == t.CLOCK,
+                                           topic.source.startswith(t.ROLE_PLANT))
             self.writer.add_schema(topic.type_name)  # now, not at its first message
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
                 self._deferred.append((topic.msg_type, name, callback, qos))
@@ -268,34 +293,52 @@ class RecorderNode(Node):
         return self.writer.add_channel(
             topic, type_name, {'offered_qos_profiles': qos_profiles_yaml(offered)})
 
-    def _make_callback(self, topic: str, type_name: str, diagnostics: bool, clock_topic: bool
-                       ) -> Callable[[bytes], None]:
+    def _ask_parameters(self) -> None:
+        self._snapshot.poll()
+        if self._snapshot.done:
+            self._snapshot_timer.cancel()
+
+    def _make_callback(self, topic: str, type_name: str, diagnostics: bool, clock_topic: bool,
+                       from_plant: bool = False) -> Callable[[bytes], None]:
         received = self.received
         written = self.written
         write = self.writer.write
         wall = time.time_ns
         channel = [None]
         live = None if self.live is None else self.live.latest
+        # Lockstep: a sample's log time is its own stamp (exact); the diagnostics (some
+        # nodes stamp them in wall time) and unreadable stamps take the latest /clock.
+        own_stamp = self._use_clock and not (diagnostics or clock_topic)
 
         def on_message(data: bytes) -> None:
             received[topic] += 1
             self._last_rx_ns = time.monotonic_ns()
             now = wall()
-            if clock_topic and self._use_clock:
+            log_ns = now
+            if self._use_clock:
+                log_ns = self._sim_ns
                 try:
-                    self._sim_ns = max(self._sim_ns, wire.decode_clock(data))
+                    if clock_topic:
+                        log_ns = wire.decode_clock(data)
+                        self._sim_ns = max(self._sim_ns, log_ns)
+                    elif own_stamp:
+                        log_ns = wire.decode_header_stamp(data)
                 except wire.MalformedMessage:
-                    self.malformed += 1  # moves no clock; the bytes are still recorded
+                    log_ns = self._sim_ns  # moves no clock; the bytes are still recorded
+                    if clock_topic:
+                        self.malformed += 1
             try:
                 if channel[0] is None:
                     channel[0] = self._channel(topic, type_name)
-                write(channel[0], data, self._sim_ns if self._use_clock else now, now)
+                write(channel[0], data, log_ns, now)
             except Exception as exc:  # noqa: BLE001 - count it, keep recording the rest
                 self.failed += 1
                 self._io_failure(f'{topic}: write failed', exc)
                 return
             self._io.ok()
             written[topic] += 1
+            if from_plant:
+                self.plant_samples += 1
             if live is not None:
                 live[topic] = (data, now)
             if diagnostics:
@@ -420,6 +463,18 @@ class RecorderNode(Node):
                     return []
         return unheard
 
+    def _discard(self) -> None:
+        """Remove the file of a failed run with no plant sample, so a retry is not refused."""
+        self.writer.close()
+        try:
+            self.writer.path.unlink(missing_ok=True)
+        except OSError as exc:
+            self.get_logger().error(f'{self.output}: not removed ({exc})')
+            return
+        self.get_logger().error(
+            f'{self.output}: removed, the run failed before any sample of the plant was '
+            f'recorded ({sum(self.written.values())} other messages); nothing to keep')
+
     def counts(self) -> dict[str, Any]:
         out: dict[str, Any] = {'received': sum(self.received.values()),
                                'written': sum(self.written.values()), 'failed': self.failed,
@@ -438,6 +493,12 @@ class RecorderNode(Node):
             self._flush_timer.cancel()
         if self.live is not None:
             self.live.stop()
+        if self._snapshot_timer is not None:
+            self._snapshot_timer.cancel()
+        if (self.exit_code != 0 and self.plant_samples == 0 and self.writer.path is not None
+                and self.writer.path.is_file()):  # a regular file: never a device (/dev/full)
+            self._discard()
+            return
         counts = self.counts()
         # Without the plant's final report nothing says what was published: no count.
         counts['missing'] = self.missing_count()
@@ -448,6 +509,13 @@ class RecorderNode(Node):
                for k, v in self.run_metadata.items()}
         if run:
             self.writer.add_metadata(RUN_METADATA, run)
+        parameters = {self.get_name(): own_parameters(self)}
+        if self._snapshot is not None:
+            parameters.update(self._snapshot.result())
+            self._snapshot.destroy()
+        parameters = {name: json.dumps(values, sort_keys=True, default=str)
+                      for name, values in parameters.items()}
+        self.writer.add_metadata(PARAMETERS_METADATA, parameters)
         self.writer.close()
         beside = (self.writer.path.parent / 'metadata.yaml'
                   if self.params['bag_metadata'] and self.writer.path is not None else None)
@@ -460,9 +528,12 @@ class RecorderNode(Node):
                               'qos': self.qos_offered.get(topic, [])}
                       for topic, n in self.writer.per_topic.items()}
             try:
-                write_metadata_yaml(self.writer.path, topics, self.writer.first_ns or 0,
-                                    self.writer.last_ns or 0,
-                                    {f'{RUN_METADATA}.{k}': v for k, v in run.items()})
+                custom = {'mrsus.time': time_note(self._use_clock),
+                          'mrsus.replay': clock_replay_note(t.CLOCK in topics),
+                          **{f'{RUN_METADATA}.{k}': v for k, v in run.items()},
+                          **{f'{PARAMETERS_METADATA}.{k}': v for k, v in parameters.items()}}
+                write_metadata_yaml(self.writer.path, topics, self.writer.start_ns or 0,
+                                    self.writer.end_ns or 0, custom)
             except OSError as exc:
                 self.get_logger().error(f'metadata.yaml beside {self.output}: {exc}')
         self.get_logger().info(

@@ -7,6 +7,14 @@ A recording the recorder finishes is a rosbag2 bag directory: the ``.mcap`` file
 ``metadata.yaml`` beside it, so ``ros2 bag info DIR`` and ``ros2 bag play DIR`` on a full
 ROS 2 install take it. Each MCAP channel carries ``offered_qos_profiles`` (the QoS its
 publishers offered, as rosbag2 serialises them) so a player can republish with them.
+
+``starting_time`` and ``duration`` span the earliest to the latest log time written. In
+lockstep that is simulated time from 0 (``ros2 bag info`` prints a date in 1970, as for
+any bag recorded with ``use_sim_time``); ``custom_data`` says which time it is
+(``mrsus.time``). rosbag2's metadata has no field that keeps a topic out of a replay, so
+``mrsus.replay`` says how to replay a bag that holds ``/clock``: ``ros2 bag play
+--clock`` publishes its own clock, and the recorded one played beside it would be a
+second ``/clock`` publisher.
 """
 from __future__ import annotations
 
@@ -18,7 +26,7 @@ from typing import Any, Iterable, Mapping
 import yaml
 
 __all__ = ['ROSBAG2_VERSION', 'qos_profiles_yaml', 'qos_dict', 'write_metadata_yaml',
-           'INFINITE_DURATION']
+           'INFINITE_DURATION', 'time_note', 'clock_replay_note']
 
 #: rosbag2's metadata version of ROS 2 Jazzy.
 ROSBAG2_VERSION = 9
@@ -65,6 +73,25 @@ def _profiles_yaml(items_json: str) -> str:
     # composed: yaml.safe_dump took 2 ms a channel (50 ms for the full vehicle's 26), and
     # the profiles repeat (every contract publisher offers the same). JSON keeps the order.
     return yaml.safe_dump(json.loads(items_json), sort_keys=False)
+
+
+def time_note(simulated: bool) -> str:
+    """Say which time the log times of a recording are (``custom_data['mrsus.time']``)."""
+    if simulated:
+        return ('simulated: log_time is the simulated time of each sample (its header '
+                'stamp; /clock and diagnostics: the latest /clock), 0 at the start of the '
+                'run, as rosbag2 records with use_sim_time; publish_time is the wall time')
+    return 'wall: log_time and publish_time are the wall time (UTC) at reception'
+
+
+def clock_replay_note(has_clock: bool) -> str:
+    """Say how to replay a bag with or without ``/clock`` (``custom_data['mrsus.replay']``)."""
+    if has_clock:
+        return ('/clock is recorded (the simulated time of the run): replay it as the clock '
+                'with `ros2 bag play DIR`, or with `ros2 bag play DIR --clock '
+                '--exclude-topics /clock` to let the player publish the clock; never '
+                'both, which would make two /clock publishers')
+    return 'no /clock recorded: `ros2 bag play DIR --clock` gives replayed nodes a clock'
 
 
 def write_metadata_yaml(mcap_path: str | Path, topics: Mapping[str, Mapping[str, Any]],

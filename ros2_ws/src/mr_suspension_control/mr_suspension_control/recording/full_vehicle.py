@@ -5,25 +5,26 @@ A recorded full-vehicle run read back: per-corner and modal time histories, its 
 
 :func:`load_full_vehicle_run` reads a recording of the full-vehicle graph (the topics of
 :func:`mr_common.topics.full_vehicle_topics`) into a :class:`FullVehicleRun`: one column
-per plant sample (deduplicated by stamp, as :func:`~.recording.load_run` does for the
-quarter car), per-corner arrays (4, n) in :data:`~mr_damper_plant.full_vehicle.CORNERS`
-order, modal arrays (3, n) (heave, pitch, roll), the seat-point acceleration (from the
-modal accelerations and the seat position the plant reports) and the last diagnostics of
+per plant sample (deduplicated by stamp: :func:`~.run_data.read_contract`, the decoding
+:func:`~.run_data.load_run` uses for the quarter car), per-corner arrays (4, n) in
+:data:`~mr_damper_plant.full_vehicle.CORNERS` order, modal arrays (3, n) (heave, pitch,
+roll), the seat-point acceleration (from the modal accelerations and the seat position
+the plant reports) and the last diagnostics of
 every node. :meth:`FullVehicleRun.metrics` gives the figures ``run_graph --vehicle full``
 writes to ``summary.json``.
 """
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass, field
 import math
 import os
 from typing import Any
 
+from mr_common import topics as t
+from mr_damper_plant.full_vehicle import CORNERS
 import numpy as np
 
-from .mcap_run import (header_ns, iter_messages, loop_values, read_summary, RECORDER_METADATA,
-                       RecordingError)
+from .run_data import loop_values, read_contract, recorder_counts
 
 __all__ = ['FullVehicleRun', 'load_full_vehicle_run']
 
@@ -52,7 +53,6 @@ class FullVehicleRun:
 
     @property
     def corners(self) -> tuple[str, ...]:
-        from mr_damper_plant.full_vehicle import CORNERS
         return CORNERS
 
     @property
@@ -107,50 +107,15 @@ class FullVehicleRun:
 
 def load_full_vehicle_run(path: str | os.PathLike) -> FullVehicleRun:
     """Read a recording of the full-vehicle graph (see the module)."""
-    from mr_common import diagnostics as diag
-    from mr_common import topics as t
-    from mr_damper_plant.full_vehicle import CORNERS
-    wanted: dict[str, tuple[int, str]] = {}
+    wanted: dict[str, tuple[tuple[int, str], str]] = {}
     for i, corner in enumerate(CORNERS):
         for name in (t.BODY_VELOCITY, t.DAMPER_STATE, t.BODY_ACCELERATION, t.WHEEL_LOAD,
                      t.CURRENT_COMMAND, t.FORCE_REQUEST, t.DIAGNOSTICS):
-            wanted[f'/{corner}/{name}'] = (i, name)
+            wanted[f'/{corner}/{name}'] = ((i, name), name)
     for name in (t.MODAL_VELOCITY, t.MODAL_ACCELERATION, t.DIAGNOSTICS):
-        wanted[f'/{name}'] = (-1, name)
-    series: dict[tuple[int, str], dict[int, Any]] = {key: {} for key in wanted.values()}
-    nodes: dict[str, dict[str, str]] = {}
-    plant: dict[str, str] = {}
-    skipped: Counter[str] = Counter()
-    for topic, _type, _t, msg in iter_messages(path, wanted, skipped):
-        key = wanted[topic]
-        name = key[1]
-        if name == t.DIAGNOSTICS:
-            for status in msg.status:
-                values = diag.status_values(status)
-                nodes[status.name] = values
-                if values.get(diag.ROLE_KEY) == t.ROLE_PLANT:
-                    plant = values
-            continue
-        store = series[key]
-        stamp = header_ns(msg)
-        if name == t.DAMPER_STATE:
-            store[stamp] = (msg.vector.x, msg.vector.y, msg.vector.z)
-        elif name == t.BODY_VELOCITY:
-            store[stamp] = msg.twist.linear.z
-        elif name == t.BODY_ACCELERATION:
-            store[stamp] = msg.accel.linear.z
-        elif name == t.WHEEL_LOAD:
-            store[stamp] = msg.wrench.force.z
-        elif name == t.CURRENT_COMMAND:
-            store.setdefault(stamp, msg.vector.x)
-        elif name == t.FORCE_REQUEST:
-            store.setdefault(stamp, msg.wrench.force.z)
-        elif name == t.MODAL_VELOCITY:
-            v = msg.twist
-            store[stamp] = (v.linear.z, v.angular.y, v.angular.x)
-        elif name == t.MODAL_ACCELERATION:
-            a = msg.accel
-            store[stamp] = (a.linear.z, a.angular.y, a.angular.x)
+        wanted[f'/{name}'] = ((-1, name), name)
+    read = read_contract(path, wanted)
+    series = read.series
     stamps = np.array(sorted(series[(-1, t.MODAL_ACCELERATION)]), dtype=np.int64)
 
     def rows(name: str) -> np.ndarray:
@@ -162,17 +127,12 @@ def load_full_vehicle_run(path: str | os.PathLike) -> FullVehicleRun:
                         dtype=float).reshape(-1, 3).T
 
     state = np.stack([triples((i, t.DAMPER_STATE)) for i in range(len(CORNERS))])
-    try:
-        summary = read_summary(path)
-        recorder = summary['metadata'].get(RECORDER_METADATA, {})
-        topics = summary['topics']
-    except RecordingError:
-        recorder, topics = {}, {}
+    recorder, topics = recorder_counts(path)
     return FullVehicleRun(
         path=str(path), stamp_ns=stamps, body_velocity=rows(t.BODY_VELOCITY),
         body_acceleration=rows(t.BODY_ACCELERATION), stroke=state[:, 0],
         stroke_rate=state[:, 1], damper_force=state[:, 2], tire_load=rows(t.WHEEL_LOAD),
         current=rows(t.CURRENT_COMMAND), force_request=rows(t.FORCE_REQUEST),
         modal_velocity=triples((-1, t.MODAL_VELOCITY)),
-        modal_acceleration=triples((-1, t.MODAL_ACCELERATION)), plant=plant, nodes=nodes,
-        recorder=recorder, topics=topics, undecodable=dict(skipped))
+        modal_acceleration=triples((-1, t.MODAL_ACCELERATION)), plant=read.plant,
+        nodes=read.nodes, recorder=recorder, topics=topics, undecodable=read.undecodable)

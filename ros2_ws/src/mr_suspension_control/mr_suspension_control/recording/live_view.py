@@ -35,7 +35,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
-from .mcap_run import message_definition
+from .schema import message_definition
 
 __all__ = ['LiveViewNode', 'LiveForwarder', 'LIVE_VIEW_PARAMS', 'main', 'live_qos']
 

@@ -297,7 +297,8 @@ class LoopHealth:
     fallback (but those of a realtime start, before the first command ever came,
     which are counted apart) or a stale fraction above ``error_stale``; WARN above
     ``warn_stale``; else OK. The start-up steps do not count as stale for the level
-    either: no loop has answered yet. :attr:`worst` keeps the worst level of the run so far.
+    either: no loop has answered yet, unless none ever does (a second period of steps
+    and no command at all: ERROR). :attr:`worst` keeps the worst level of the run so far.
 
     Parameters
     ----------
@@ -314,6 +315,7 @@ class LoopHealth:
         self._steps = 0
         self._stale = 0
         self._fallback = 0
+        self._silent_periods = 0
 
     def update(self, stats: LoopStats) -> int:
         """Return the level of the period that ends now, and start the next one."""
@@ -325,7 +327,11 @@ class LoopHealth:
         self._stale = stats.stale - startup
         self._fallback = stats.fallback - startup
         fraction = stale / steps if steps else 0.0
-        if fallback > 0 or fraction > self.error_stale:
+        # A second period of steps without one command ever: nothing answers at all (the
+        # start-up never ended); the first is the start-up the loop is allowed.
+        self._silent_periods = (self._silent_periods + 1 if steps > 0 and stats.commands == 0
+                                else 0)
+        if fallback > 0 or fraction > self.error_stale or self._silent_periods >= 2:
             level = ERROR
         elif fraction > self.warn_stale:
             level = WARN

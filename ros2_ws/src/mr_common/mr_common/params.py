@@ -121,7 +121,28 @@ def declare_parameters(node: Any, params: Sequence[Param]) -> dict[str, Any]:
                 f"parameter '{p.name}' = {value!r} is not allowed: {p.allowed()}")
         values[p.name] = value
     freeze_use_sim_time(node)
+    _take_integers_for_doubles(node, frozenset(p.name for p in params
+                                               if isinstance(p.default, float)))
     return values
+
+
+def _take_integers_for_doubles(node: Any, doubles: frozenset[str]) -> None:
+    """
+    Take an integer set on a running node for a double parameter as that double.
+
+    ``ros2 param set /controller_node fuzzy.k_u 3`` sends an integer; rclpy refuses a
+    type change before any callback could see it. A pre-set callback converts it first, as
+    :func:`declare_parameters` does for a value given at start.
+    """
+    from rclpy.parameter import Parameter
+
+    def convert(parameters: list) -> list:
+        return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+                if p.name in doubles and p.type_ == Parameter.Type.INTEGER else p
+                for p in parameters]
+
+    if doubles and hasattr(node, 'add_pre_set_parameters_callback'):
+        node.add_pre_set_parameters_callback(convert)
 
 
 #: Why ``use_sim_time`` cannot change on a running node (shown to ``ros2 param set``).

@@ -100,7 +100,7 @@ class CountingPublisher:
 
 def diagnostics_publisher(node: Any) -> CountingPublisher:
     """
-    Return a counting publisher of the node's ``diagnostics``, always through the middleware.
+    Return a counting publisher of ``/diagnostics``, always through the middleware.
 
     A node reports from its construction on, before the graph's other processes have
     matched. What the intra-process bus delivers while no subscriber outside the process is
@@ -109,7 +109,8 @@ def diagnostics_publisher(node: Any) -> CountingPublisher:
     bridge's recording one diagnostics message short). At one message a second the bus
     saves nothing here.
     """
-    return CountingPublisher(node, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, t.DIAGNOSTICS,
+    # Absolute: an aggregator on /diagnostics hears the corner nodes too (diagnostics.py).
+    return CountingPublisher(node, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type, '/' + t.DIAGNOSTICS,
                              intra_process=False)
 
 

@@ -95,6 +95,24 @@ def _asks_for_help(argv: Sequence[str]) -> bool:
     return False
 
 
+def stray_arguments(argv: Sequence[str]) -> list[str]:
+    """
+    Return the arguments a node would ignore: those outside ``--ros-args ... --``.
+
+    rclpy leaves them to the program, and a node reads only its ROS parameters, so
+    ``plant_node --rate 1000`` would run at the default rate without a word.
+    """
+    stray, inside = [], False
+    for arg in argv[1:]:
+        if arg == '--ros-args':
+            inside = True
+        elif arg == '--' and inside:
+            inside = False
+        elif not inside:
+            stray.append(arg)
+    return stray
+
+
 def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None = None,
              realtime_options: bool = False,
              help_params: Callable[[], Sequence[Param]] | None = None,
@@ -130,7 +148,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     :class:`NodeParameterError` (or another ``ValueError``/``OSError`` raised
     while building), and ROS arguments rcl cannot parse (a malformed
     ``--params-file``), print one line ``PROG: error: ...`` on stderr and
-    return 2.
+    return 2; so do arguments the node would ignore (:func:`stray_arguments`).
     """
     import signal
 
@@ -138,6 +156,12 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     if _asks_for_help(argv):
         print(usage(prog, help_params() if help_params is not None else (), description))
         return 0
+    stray = stray_arguments(argv)
+    if stray:
+        print(f"{prog}: error: unrecognised argument(s) {' '.join(stray)}: a node takes its "
+              f'parameters after --ros-args, as --ros-args -p NAME:=VALUE; {prog} --help '
+              'lists them', file=sys.stderr, flush=True)
+        return 2
     if realtime_options:
         try:
             options = (options_reader or realtime.from_ros_args)(argv, prog)

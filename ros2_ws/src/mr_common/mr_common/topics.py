@@ -224,9 +224,11 @@ MODAL_TOPICS: tuple[Topic, ...] = (
     Topic(MODAL_ACCELERATION, AccelStamped, 'plant (full vehicle)', ('recorder',),
           'accel.linear.z heave (m/s^2), angular.y pitch, angular.x roll (rad/s^2)'),
 )
-#: The contract topics that exist once per wheel corner, as ``<corner>/<name>`` (all but the
-#: absolute ``/clock``; ``<corner>/diagnostics`` carries that corner's controller and inverse).
-CORNER_TOPICS: tuple[Topic, ...] = tuple(topic for topic in TOPICS if topic.name != CLOCK)
+#: The contract topics that exist once per wheel corner, as ``<corner>/<name>`` (all but
+#: ``/clock`` and ``/diagnostics``, one for the graph: every node reports on the absolute
+#: topic, with its corner in the status name, as an aggregator expects).
+CORNER_TOPICS: tuple[Topic, ...] = tuple(topic for topic in TOPICS
+                                         if topic.name not in (CLOCK, DIAGNOSTICS))
 
 
 def full_vehicle_topics(corners: tuple[str, ...]) -> dict[str, Topic]:
@@ -234,7 +236,7 @@ def full_vehicle_topics(corners: tuple[str, ...]) -> dict[str, Topic]:
     Every topic of a full-vehicle graph with these corner namespaces, by (relative) name.
 
     ``<corner>/<name>`` for each of :data:`CORNER_TOPICS`, then :data:`MODAL_TOPICS`,
-    ``/clock`` and the plant's ``diagnostics``. ``corners`` comes from the full-vehicle
+    ``/clock`` and ``diagnostics`` (every node's). ``corners`` comes from the full-vehicle
     model (``mr_damper_plant.full_vehicle.CORNERS``), the one list of corner names.
     """
     out = {f'{corner}/{topic.name}': topic for corner in corners for topic in CORNER_TOPICS}

@@ -77,9 +77,10 @@ def test_full_vehicle_topics_are_corner_contract_topics_modal_and_one_clock():
     names = t.full_vehicle_topics(corners)
     assert '/clock' in names and 'front_left//clock' not in names
     assert names['rear_right/damper/state'] is t.TOPIC_BY_NAME['damper/state']
-    assert names['front_left/diagnostics'].msg_type is t.TOPIC_BY_NAME['diagnostics'].msg_type
+    # Every node reports on the one absolute /diagnostics, not <corner>/diagnostics.
+    assert 'front_left/diagnostics' not in names and 'diagnostics' in names
     assert names['body/modal_acceleration'].type_name == 'geometry_msgs/msg/AccelStamped'
-    assert len(names) == 2 * (len(t.TOPICS) - 1) + 2 + 2
+    assert len(names) == 2 * (len(t.TOPICS) - 2) + 2 + 2
     assert t.full_vehicle_topic('rear_left/body/velocity', corners) is None
     assert t.full_vehicle_topic('front_left/sensors/stroke', corners) is None
 

@@ -116,6 +116,7 @@ def test_health_levels_per_period():
     stats.stepped(0)
     assert stats.startup_fallback == 1 and stats.fallback == 1
     assert health.update(stats) == lt.OK   # the start does not make the loop unhealthy
+    stats.commands = 1                 # then the first command comes (none ever: ERROR)
     for _ in range(98):
         stats.stepped(0)
     stats.stale += 2                   # 2 % stale in this period

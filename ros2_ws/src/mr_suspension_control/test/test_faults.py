@@ -313,7 +313,7 @@ def test_processes_killed_and_restarted(tmp_path, ros_env, weights, procs,  # no
         # -- the plant restarts (a lockstep run) while controller and inverse run --
         time.sleep(0.3)  # (their diagnostics come every 0.1 s)
         resets_before = {name: int(monitor.diagnostics[name]['resets'])
-                         for name in ('/controller_node', '/inverse_node')}
+                         for name in ('mrsus/graph/controller', 'mrsus/graph/inverse')}
         start('plant2', 'plant_node', {'mode': 'lockstep', 'duration_s': 0.3,
                                        'min_subscribers': 4, 'settle_s': 0.3,
                                        'stats_file': str(stats2)})

@@ -132,12 +132,12 @@ def test_recorder_accepts_corner_and_modal_topics_only(ros_env, tmp_path):  # no
     context = Context()
     rclpy.init(context=context)
     try:
-        good = ['rear_left/damper/state', 'front_left/diagnostics', 'body/modal_velocity',
+        good = ['rear_left/damper/state', 'diagnostics', 'body/modal_velocity',
                 '/clock', 'damper/state']
         node = RecorderNode(context=context, parameter_overrides=[
             Parameter('topics', value=good), Parameter('output', value=str(tmp_path / 'a.mcap'))])
         assert sorted(node.received) == sorted(
-            ['/rear_left/damper/state', '/front_left/diagnostics', '/body/modal_velocity',
+            ['/rear_left/damper/state', '/diagnostics', '/body/modal_velocity',
              '/clock', '/damper/state'])
         node.finish()
         node.destroy_node()

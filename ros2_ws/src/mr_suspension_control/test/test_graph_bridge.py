@@ -12,6 +12,7 @@ and reports its stale figures.
 import math
 
 from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401 - fixtures
+from mr_common.diagnostics import status_values
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
@@ -181,7 +182,8 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
     assert loop['bridge.bus_errors'] >= 1
     levels = [status.level[0] if isinstance(status.level, bytes) else status.level
               for _topic, _type, _t, msg in iter_messages(path, {'/diagnostics'})
-              for status in msg.status if 'bridge_node' in status.name]
+              for status in msg.status
+              if status_values(status).get('node', '').endswith('bridge_node')]
     assert 2 in levels and levels[-1] == 0, levels
     log = (tmp_path / 'bridge.log').read_text()
     assert 'ECU silent' in log and 'reopened' in log

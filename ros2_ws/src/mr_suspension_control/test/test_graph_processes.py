@@ -206,7 +206,7 @@ def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env, weights):  #
     files = sorted(p for pkg in ('mr_damper_plant', 'mr_inverse_model', 'mr_suspension_control')
                    for p in (_share(pkg) / 'config').glob('*.yaml')
                    if not p.name.startswith(('paper_damper', 'quarter_car', 'tuned_gains',
-                                             'full_vehicle')))
+                                             'full_vehicle', 'diagnostic_aggregator')))
     assert len(files) >= 6
     import yaml
     for path in files:

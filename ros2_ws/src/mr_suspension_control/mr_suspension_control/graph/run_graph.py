@@ -45,11 +45,12 @@ from typing import Any, Sequence
 
 from mr_common.outputs import check_output_dir, OutputExists
 from mr_damper_plant.params import ParameterError
+from mr_damper_plant.roads import ROAD_NAMES
 
 from . import full_vehicle_run
 from .in_process import composed_recorder, GraphConfig, node_parameters, run_in_process
 from .processes import NodeProcesses
-from ..laws.gains import tuned_defaults
+from ..laws.gains import DEFAULT_PROFILE, tuned_defaults
 from ..laws.registry import ALIASES, get_law, NODE_LAWS, RECOMMENDED
 
 __all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGES']
@@ -221,6 +222,7 @@ def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:
                      'stale': loop.get('stale'), 'fallback': loop.get('fallback'),
                      'dropped': loop.get('dropped'), 'resent': loop.get('resent'),
                      'diagnostics_level': run.diagnostics_level(),
+                     'diagnostics_errors': run.errors,  # status -> its last ERROR message
                      'realtime': {k[3:]: v for k, v in loop.items() if k.startswith('rt_')}},
             'recorder': {'received': int(rec.get('received', -1)),
                          'written': int(rec.get('written', -1)),
@@ -396,13 +398,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep')
     parser.add_argument('--rate', type=float, default=1000.0, help='loop rate (Hz), default 1000')
     parser.add_argument('--duration', type=float, default=10.0, help='simulated seconds per law')
-    parser.add_argument('--road', default='iso8608_C')
+    parser.add_argument('--road', default='iso8608_C', choices=ROAD_NAMES)  # before any node
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--speed', type=float, default=None,
                         help="m/s (default: the tuned gains profile's speed)")
     parser.add_argument('--installation-ratio', type=float, default=None,
                         help="default: the tuned gains profile's ratio")
-    parser.add_argument('--gains-profile', default=None)
+    parser.add_argument('--gains-profile', default=None,
+                        help=f'default: {DEFAULT_PROFILE} (the quarter car; the full vehicle: the '
+                        "gains file's default_profile)")
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
     parser.add_argument('--composed', action='store_true',
                         help='run all nodes in this process instead of one process each')
@@ -450,6 +454,9 @@ def main(argv: list[str] | None = None) -> int:
                      'drop it with --vehicle full or --composed (the recorder shares a process)')
     if args.vehicle == 'full':
         return _stoppable(lambda: full_vehicle_run.run(args, parser), args.out)
+    # One default with make demo and the README: the calibrated vehicle (its speed and
+    # ratio go to every node below, so plant and controller agree).
+    args.gains_profile = args.gains_profile or DEFAULT_PROFILE
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
     if args.ecu_line != 'pty' and args.plant != 'bridge':
@@ -500,6 +507,11 @@ def main(argv: list[str] | None = None) -> int:
     speed = args.speed if args.speed is not None else defaults.speed_m_per_s
     ratio = (args.installation_ratio if args.installation_ratio is not None
              else defaults.installation_ratio)
+    # The nodes' own ranges, checked before any node starts (plant_node and controller_node)
+    if speed is not None and not 0.1 <= speed <= 100.0:
+        parser.error(f'--speed must lie in [0.1, 100] m/s, got {speed:g}')
+    if ratio is not None and not 1e-3 <= ratio <= 5.0:
+        parser.error(f'--installation-ratio must lie in [0.001, 5], got {ratio:g}')
     have_inverse, why = _inverse_available(args.weights)
     if not have_inverse and any(get_law(law).force for law in laws):
         print(f'run_graph: error: the force laws need the inverse model: {why}', file=sys.stderr)
@@ -622,7 +634,20 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
     print(f'run_graph: {len(laws)} runs in {time.monotonic() - t_all:.1f} s; wrote '
           f'{out / "summary.json"}, {out / "runs.png"}, {out / "spectra.png"} and the '
           'recordings (one rosbag2 folder per law)')
-    return 0
+    return _degraded_exit(summary)
+
+
+def _degraded_exit(summary: dict[str, Any]) -> int:
+    """Return 3 (and say why) when a run's worst diagnostics level was ERROR, else 0."""
+    degraded = {law: entry['loop'] for law, entry in summary['laws'].items()
+                if entry['loop'].get('diagnostics_level') == 'ERROR'}
+    for law, loop in degraded.items():
+        causes = '; '.join(f'{name}: {message}'
+                           for name, message in loop.get('diagnostics_errors', {}).items())
+        print(f'run_graph: error: {law}: worst diagnostics level ERROR '
+              f'({causes or "see /diagnostics in the recording"}); the results are written, '
+              'but this run was degraded', file=sys.stderr)
+    return 3 if degraded else 0
 
 
 if __name__ == '__main__':

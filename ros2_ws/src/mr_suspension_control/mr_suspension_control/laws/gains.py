@@ -23,8 +23,18 @@ import yaml
 
 from .registry import canonical_name, get_law, LAWS, UnknownLawError
 
-__all__ = ['default_gains_path', 'load_tuned_gains', 'load_gains_file', 'write_gains_file',
-           'TunedDefaults', 'tuned_defaults']
+__all__ = ['DEFAULT_PROFILE', 'NODE_DEFAULT_PROFILE', 'default_gains_path', 'load_tuned_gains',
+           'load_gains_file', 'write_gains_file', 'TunedDefaults', 'tuned_defaults']
+
+#: The profile the commands run unless told otherwise (``run_graph``, ``tune_gwo``): the
+#: calibrated vehicle of the README's headline figures and ``make demo``. They pass its
+#: speed and installation ratio to every node, so plant and controller agree.
+DEFAULT_PROFILE = 'paper_calibrated'
+#: The gains file's ``default_profile``: what a controller_node started by hand takes. It
+#: stays the vehicle as printed (ratio 1), which a plant_node started by hand simulates
+#: (the plant package cannot read this file); the calibrated one would give the two nodes
+#: different installation ratios.
+NODE_DEFAULT_PROFILE = 'as_printed'
 
 
 def default_gains_path() -> Path:

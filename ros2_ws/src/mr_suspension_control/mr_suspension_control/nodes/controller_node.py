@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from typing import Any
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
@@ -106,7 +107,13 @@ class ControllerNode(AnsweringNode):
         self.law.reset()
         self.gains = gains
         self.gain_updates = 0
+        self.gain_sets = 0       #: gain changes accepted (ros2 param set, Foxglove)
+        self.gain_sets_merged = 0  #: of those, superseded before they were applied
         self._pending: dict[str, float] = {}
+        # Live changes are applied at most once per diagnostics period: a law rebuilt at
+        # every sample (parameter sets at 1 kHz) took stale commands from 6.6 % to 63 %.
+        self._apply_period_ns = int(p['diagnostics_period_s'] * 1e9)
+        self._applied_ns: int | None = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.force_output = law.force
         if self.force_output:
@@ -161,10 +168,16 @@ class ControllerNode(AnsweringNode):
                     f'{self.current_max_A:g} A of the damper')
             if law_name == self._entry.name:
                 staged[gain] = value
+        self.gain_sets += len(staged)
+        self.gain_sets_merged += sum(1 for gain in staged if gain in self._pending)
         self._pending.update(staged)  # applied between two samples, in _answer
         return SetParametersResult(successful=True)
 
     def _apply_pending(self) -> None:
+        now = time.monotonic_ns()
+        if self._applied_ns is not None and now - self._applied_ns < self._apply_period_ns:
+            return  # the newest value of each gain waits for the next period
+        self._applied_ns = now
         gains = {**self.gains, **self._pending}
         self._pending = {}
         if gains == self.gains:
@@ -192,7 +205,9 @@ class ControllerNode(AnsweringNode):
 
     def _report_extra(self) -> dict[str, Any]:
         return {'law': self._entry.name, 'output': self.law.output,
-                'gain_updates': self.gain_updates,
+                'gain_updates': self.gain_updates, 'gain_sets': self.gain_sets,
+                'gain_sets_merged': self.gain_sets_merged,
+                'gains_pending': len(self._pending),
                 **{f'gain:{name}': value for name, value in self.gains.items()}}
 
 

@@ -72,6 +72,7 @@ from mr_common import diagnostics as diag
 from mr_common import intra_process
 from mr_common import outputs
 from mr_common import params as cp
+from mr_common import publishing
 from mr_common import runner
 from mr_common import topics as t
 from mr_common import wire
@@ -133,6 +134,10 @@ RECORDER_PARAMS = (
     # A recorder beside a realtime loop on a busy machine: `nice` (run_graph gives -10 with
     # --realtime-priority); its own SCHED_FIFO would compete with the loop's threads.
 ) + runner.REALTIME_PARAMS
+#: Roles of the nodes that only watch the graph: their own reports are not recorded.
+_OBSERVER_ROLES = frozenset((t.ROLE_RECORDER, 'live_view'))
+#: Period of the recorder's own status on /diagnostics (s).
+_STATUS_PERIOD_S = 1.0
 #: How often the graph is looked at for the plant while waiting for its final report (s).
 _PLANT_WATCH_PERIOD_S = 0.25
 
@@ -219,7 +224,8 @@ class RecorderNode(Node):
             from ..recording.live_view import LiveForwarder
             try:
                 self.live = LiveForwarder(
-                    {self.resolve_topic_name(n): known[n].type_name for n in p['topics']},
+                    {self.resolve_topic_name(self._source(n)): known[n].type_name
+                     for n in p['topics']},
                     p['live_host'], p['live_port'])
             except ValueError as exc:
                 self.writer.close()
@@ -241,7 +247,8 @@ class RecorderNode(Node):
         self._deferred = []  # the plant's topics, subscribed once the awaited are known
         for name in p['topics']:
             topic = known[name]
-            resolved = self.resolve_topic_name(name)
+            source = self._source(name)
+            resolved = self.resolve_topic_name(source)
             self.received[resolved] = 0
             self.written[resolved] = 0
             callback = self._make_callback(resolved, topic.type_name, name == t.DIAGNOSTICS,
@@ -249,10 +256,10 @@ class RecorderNode(Node):
                                            topic.source.startswith(t.ROLE_PLANT))
             self.writer.add_schema(topic.type_name)  # now, not at its first message
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
-                self._deferred.append((topic.msg_type, name, callback, qos))
+                self._deferred.append((topic.msg_type, source, callback, qos))
             else:
                 self._subs.append(intra_process.create_subscription(
-                    self, topic.msg_type, name, callback, qos, observer=True))
+                    self, topic.msg_type, source, callback, qos, observer=True))
         self._await_timer = None
         if self._deferred:
             self._await_deadline = time.monotonic() + p['complete_timeout_s']
@@ -262,11 +269,21 @@ class RecorderNode(Node):
         if p['flush_period_s'] > 0:
             self._flush_timer = self.create_timer(p['flush_period_s'], self._flush,
                                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # Its own status, as every node's (not recorded: see _statuses).
+        self._pub_diag = publishing.diagnostics_publisher(self)
+        self._status_before = (time.monotonic(), 0, 0)
+        self._status_timer = self.create_timer(_STATUS_PERIOD_S, self._publish_status,
+                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._timer = None
         if p['stop_on_complete']:
             self._timer = self.create_timer(0.05, self._check_complete,
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(self._subs)} topics to {output}')
+
+    @staticmethod
+    def _source(name: str) -> str:
+        """Return the name to subscribe to: ``diagnostics`` is the graph's absolute one."""
+        return diag.DIAGNOSTICS_TOPIC if name == t.DIAGNOSTICS else name
 
     def _subscribe_when_known(self) -> None:
         """Subscribe to the plant's topics once every awaited publisher is known."""
@@ -311,6 +328,9 @@ class RecorderNode(Node):
         own_stamp = self._use_clock and not (diagnostics or clock_topic)
 
         def on_message(data: bytes) -> None:
+            statuses = self._statuses(data) if diagnostics else None
+            if statuses is False:
+                return  # an observer's own status (a recorder's, a live view's): not the run
             received[topic] += 1
             self._last_rx_ns = time.monotonic_ns()
             now = wall()
@@ -341,25 +361,73 @@ class RecorderNode(Node):
                 self.plant_samples += 1
             if live is not None:
                 live[topic] = (data, now)
-            if diagnostics:
-                self._on_diagnostics(data)
+            if statuses:
+                self._on_diagnostics(statuses)
 
         return on_message
 
-    def _on_diagnostics(self, data: bytes) -> None:
+    def _statuses(self, data: bytes) -> list | bool | None:
+        """
+        Return the statuses of a diagnostics message; False for an observer's own report.
+
+        None when the bytes do not decode (recorded as they came, counted malformed).
+        """
         try:
             msg = wire.deserialize(data, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type)
         except wire.MalformedMessage:
-            self.malformed += 1  # the bytes are recorded as they came; only not read here
-            return
-        for status in msg.status:
+            self.malformed += 1
+            return None
+        roles = {diag.status_values(status).get(diag.ROLE_KEY) for status in msg.status}
+        if msg.status and roles <= _OBSERVER_ROLES:
+            return False
+        return list(msg.status)
+
+    def _on_diagnostics(self, statuses: list) -> None:
+        namespace = self.get_namespace().rstrip('/')
+        for status in statuses:
             values = diag.status_values(status)
+            node = values.get(diag.NODE_KEY)
+            if node is not None and node.rpartition('/')[0] != namespace:
+                continue  # a plant in another namespace: its counts are not this recording's
             if (values.get(diag.ROLE_KEY) == t.ROLE_PLANT
                     and values.get(diag.COMPLETE_KEY) == 'true'):
                 self._expected = {k[len(diag.PUBLISHED_PREFIX):]: int(v)
                                   for k, v in values.items()
                                   if k.startswith(diag.PUBLISHED_PREFIX)}
                 self._complete_ns = time.monotonic_ns()
+
+    def status(self) -> Any:
+        """Return the recorder's status for /diagnostics: what it wrote, and why not if not."""
+        now = time.monotonic()
+        written, failed = sum(self.written.values()), self.failed
+        before_s, before_written, before_failed = self._status_before
+        self._status_before = (now, written, failed)
+        period_s = now - before_s
+        values = {diag.ROLE_KEY: t.ROLE_RECORDER, 'output': self.output,
+                  **self.counts(), 'missing': self.missing_count(),
+                  'plant_samples': self.plant_samples,
+                  'live_view_port': self.live.port if self.live is not None else -1}
+        level, message = 0, (f'{written - before_written} messages written in the last '
+                             f'{period_s:.1f} s ({written} in all)')
+        if self.io_failed:
+            level, message = 2, f'gave up writing: {failed} writes failed'
+        elif failed > before_failed:
+            level = 2
+            message = f'{failed - before_failed} writes failed in the last {period_s:.1f} s'
+        elif self.malformed:
+            level = 1
+            message += f'; {self.malformed} unreadable diagnostics or clock messages'
+        return diag.diagnostic_status(diag.status_name(self.get_fully_qualified_name(),
+                                                       t.ROLE_RECORDER),
+                                      f'file:{self.output}',
+                                      {**values, diag.NODE_KEY: self.get_fully_qualified_name()},
+                                      message=message, level=level)
+
+    def _publish_status(self) -> None:
+        if self._finished or not self.context.ok():
+            return
+        self._pub_diag.publish(diag.diagnostic_array(self.get_clock().now().to_msg(),
+                                                     [self.status()]))
 
     def _flush(self) -> None:
         if self._finished:
@@ -491,6 +559,7 @@ class RecorderNode(Node):
         self._finished = True
         if self._flush_timer is not None:
             self._flush_timer.cancel()
+        self._status_timer.cancel()
         if self.live is not None:
             self.live.stop()
         if self._snapshot_timer is not None:

@@ -20,6 +20,7 @@ import math
 import os
 from typing import Any
 
+from mr_common import diagnostics as diag
 from mr_common import topics as t
 from mr_damper_plant.full_vehicle import CORNERS
 import numpy as np
@@ -57,12 +58,12 @@ class FullVehicleRun:
 
     @property
     def dt_s(self) -> float:
-        return float(self.plant.get('dt_s', 1e-3))
+        return diag.value_number(self.plant, 'dt_s', 1e-3)
 
     @property
     def installation_ratio(self) -> np.ndarray:
         """(4,) each corner's ratio, as the plant reported it."""
-        return np.array([float(self.plant.get(f'{c}.installation_ratio', 'nan'))
+        return np.array([diag.value_number(self.plant, f'{c}.installation_ratio')
                          for c in self.corners])
 
     @property
@@ -73,7 +74,7 @@ class FullVehicleRun:
     @property
     def seat_acceleration(self) -> np.ndarray:
         """(n,) vertical acceleration at the seat point: heave + x_s pitch + y_s roll."""
-        x, y = float(self.plant.get('seat_x_m', 'nan')), float(self.plant.get('seat_y_m', 'nan'))
+        x, y = diag.value_number(self.plant, 'seat_x_m'), diag.value_number(self.plant, 'seat_y_m')
         qdd = self.modal_acceleration
         return qdd[0] + x * qdd[1] + y * qdd[2]
 
@@ -109,6 +110,7 @@ def load_full_vehicle_run(path: str | os.PathLike) -> FullVehicleRun:
     """Read a recording of the full-vehicle graph (see the module)."""
     wanted: dict[str, tuple[tuple[int, str], str]] = {}
     for i, corner in enumerate(CORNERS):
+        # <corner>/diagnostics: a recording made before every node reported on /diagnostics
         for name in (t.BODY_VELOCITY, t.DAMPER_STATE, t.BODY_ACCELERATION, t.WHEEL_LOAD,
                      t.CURRENT_COMMAND, t.FORCE_REQUEST, t.DIAGNOSTICS):
             wanted[f'/{corner}/{name}'] = ((i, name), name)

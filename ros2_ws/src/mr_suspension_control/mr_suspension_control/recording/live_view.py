@@ -27,7 +27,9 @@ import sys
 import time
 from typing import Any
 
+from mr_common import diagnostics as diag
 from mr_common import params as cp
+from mr_common import publishing
 from mr_common import runner
 from mr_common import topics as t
 from rclpy.clock import Clock, ClockType
@@ -122,7 +124,9 @@ class LiveViewNode(Node):
             raise cp.NodeParameterError(
                 f"parameter 'topics' = {unknown!r} is not allowed: each one of "
                 f"[{', '.join(topic.name for topic in t.TOPICS)}]")
-        resolved = {self.resolve_topic_name(name): t.TOPIC_BY_NAME[name] for name in p['topics']}
+        resolved = {self.resolve_topic_name(diag.DIAGNOSTICS_TOPIC if name == t.DIAGNOSTICS
+                                            else name): t.TOPIC_BY_NAME[name]
+                    for name in p['topics']}
         try:
             self.live = LiveForwarder({name: topic.type_name for name, topic in resolved.items()},
                                       p['host'], p['port'])
@@ -137,6 +141,10 @@ class LiveViewNode(Node):
                       for name, topic in resolved.items()]
         self._timer = self.create_timer(1.0 / p['max_rate_hz'], self.live.forward,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._pub_diag = publishing.diagnostics_publisher(self)  # its own status, as every node
+        self._status_before = (time.monotonic(), 0)
+        self._status_timer = self.create_timer(1.0, self._publish_status,
+                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.done = Future()  # runs until stopped
         self.get_logger().info(f'serving {len(resolved)} topics to Foxglove on '
                                f"ws://{p['host']}:{self.port} at most {p['max_rate_hz']:g} "
@@ -151,7 +159,24 @@ class LiveViewNode(Node):
             received[topic] += 1
         return on_message
 
+    def _publish_status(self) -> None:
+        if not self.context.ok():
+            return
+        now, forwarded = time.monotonic(), sum(self.forwarded.values())
+        before_s, before = self._status_before
+        self._status_before = (now, forwarded)
+        values = {diag.ROLE_KEY: 'live_view', 'url': f"ws://{self.params['host']}:{self.port}",
+                  'received': sum(self.received.values()), 'forwarded': forwarded,
+                  diag.NODE_KEY: self.get_fully_qualified_name()}
+        message = (f'{forwarded - before} messages forwarded in the last {now - before_s:.1f} s '
+                   f"on {values['url']}")
+        status = diag.diagnostic_status(
+            diag.status_name(self.get_fully_qualified_name(), 'live_view'), diag.SIMULATION,
+            values, message=message)
+        self._pub_diag.publish(diag.diagnostic_array(self.get_clock().now().to_msg(), [status]))
+
     def finish(self) -> None:
+        self._status_timer.cancel()
         self._timer.cancel()
         self.live.stop()
         self.get_logger().info(f'received {sum(self.received.values())}, forwarded '

@@ -51,10 +51,12 @@ class ContractSeries:
     plant: dict[str, str]             #: the plant's last diagnostics values
     nodes: dict[str, dict[str, str]]  #: last diagnostics of every node, by status name
     undecodable: dict[str, int]       #: messages per topic that could not be decoded
+    #: status name -> the message of its last report at level ERROR (the cause)
+    errors: dict[str, str] = field(default_factory=dict)
 
 
-def read_contract(path: str | os.PathLike, wanted: Mapping[str, tuple[Hashable, str]]
-                  ) -> ContractSeries:
+def read_contract(path: str | os.PathLike, wanted: Mapping[str, tuple[Hashable, str]],
+                  namespace: str = '/') -> ContractSeries:
     """
     Read the contract topics of a recording, one value per sample stamp.
 
@@ -65,12 +67,17 @@ def read_contract(path: str | os.PathLike, wanted: Mapping[str, tuple[Hashable, 
     wanted : mapping
         Recorded topic -> (key of its series, its contract topic name); a contract name of
         :data:`mr_common.topics.DIAGNOSTICS` collects the statuses instead.
+    namespace : str
+        The plant is the status of role plant from a node in this namespace (any plant's
+        if the statuses do not name their node).
 
     """
+    home = '/' + namespace.strip('/')
     series: dict[Hashable, dict[int, Any]] = {key: {} for key, name in wanted.values()
                                               if name != t.DIAGNOSTICS}
     nodes: dict[str, dict[str, str]] = {}
     plant: dict[str, str] = {}
+    errors: dict[str, str] = {}
     skipped: Counter[str] = Counter()
     for topic, _type, _t, msg in iter_messages(path, wanted, skipped):
         key, name = wanted[topic]
@@ -78,7 +85,11 @@ def read_contract(path: str | os.PathLike, wanted: Mapping[str, tuple[Hashable, 
             for status in msg.status:
                 values = diag.status_values(status)
                 nodes[status.name] = values
-                if values.get(diag.ROLE_KEY) == t.ROLE_PLANT:
+                if diag.level_of(status) == 2:
+                    errors[status.name] = status.message
+                node = values.get(diag.NODE_KEY)
+                if (values.get(diag.ROLE_KEY) == t.ROLE_PLANT
+                        and (node is None or ('/' + node.rpartition('/')[0].strip('/')) == home)):
                     plant = values
             continue
         value = _FIELDS[name](msg)
@@ -86,7 +97,8 @@ def read_contract(path: str | os.PathLike, wanted: Mapping[str, tuple[Hashable, 
             series[key].setdefault(header_ns(msg), value)
         else:
             series[key][header_ns(msg)] = value
-    return ContractSeries(series=series, plant=plant, nodes=nodes, undecodable=dict(skipped))
+    return ContractSeries(series=series, plant=plant, nodes=nodes, undecodable=dict(skipped),
+                          errors=errors)
 
 
 def recorder_counts(path: str | os.PathLike) -> tuple[dict[str, str], dict[str, Any]]:
@@ -99,9 +111,12 @@ def recorder_counts(path: str | os.PathLike) -> tuple[dict[str, str], dict[str, 
 
 
 def loop_values(plant: Mapping[str, str]) -> dict[str, Any]:
-    """Return a plant's diagnostics values as numbers where they are numbers."""
+    """Return a plant's diagnostics values as numbers where they are numbers (n/a: NaN)."""
     out: dict[str, Any] = {}
     for key, value in plant.items():
+        if value == diag.NOT_AVAILABLE:
+            out[key] = math.nan
+            continue
         try:
             out[key] = int(value)
         except ValueError:
@@ -132,10 +147,12 @@ class RunData:
     topics: dict[str, dict[str, Any]] = field(default_factory=dict)
     #: messages per topic that could not be decoded (skipped, not fatal)
     undecodable: dict[str, int] = field(default_factory=dict)
+    #: status name -> message of its last ERROR report (what went wrong)
+    errors: dict[str, str] = field(default_factory=dict)
 
     @property
     def installation_ratio(self) -> float:
-        return float(self.plant.get('installation_ratio', 'nan'))
+        return diag.value_number(self.plant, 'installation_ratio')
 
     @property
     def time_s(self) -> np.ndarray:
@@ -183,9 +200,11 @@ def load_run(path: str | os.PathLike, namespace: str = '/') -> RunData:
         return name if name.startswith('/') else f'{prefix}/{name}'
 
     wanted = {full(n): (n, n) for n in (t.BODY_VELOCITY, t.DAMPER_STATE, t.BODY_ACCELERATION,
-                                        t.WHEEL_LOAD, t.CURRENT_COMMAND, t.FORCE_REQUEST,
-                                        t.DIAGNOSTICS)}
-    read = read_contract(path, wanted)
+                                        t.WHEEL_LOAD, t.CURRENT_COMMAND, t.FORCE_REQUEST)}
+    # Every node reports on the absolute topic; a recording made before that, under ns/.
+    statuses = (t.DIAGNOSTICS, t.DIAGNOSTICS)
+    wanted[diag.DIAGNOSTICS_TOPIC] = wanted[full(t.DIAGNOSTICS)] = statuses
+    read = read_contract(path, wanted, namespace)
     series = read.series
     stamps = np.array(sorted(series[t.BODY_ACCELERATION]), dtype=np.int64)
     state = series[t.DAMPER_STATE]
@@ -200,4 +219,4 @@ def load_run(path: str | os.PathLike, namespace: str = '/') -> RunData:
                    current=_series(series[t.CURRENT_COMMAND], stamps),
                    force_request=_series(series[t.FORCE_REQUEST], stamps),
                    plant=read.plant, nodes=read.nodes, recorder=recorder, topics=topics,
-                   undecodable=read.undecodable)
+                   undecodable=read.undecodable, errors=read.errors)

@@ -36,7 +36,9 @@ import sys
 import time
 from typing import Any, Sequence
 
+from mr_common import progress
 from mr_common.outputs import check_output_dir
+from mr_common.progress import Progress
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.metrics import ride_metrics
 from mr_damper_plant.params import DamperParams, load_damper, load_quarter_car, QuarterCarParams
@@ -46,7 +48,7 @@ from scipy import optimize
 
 from ..laws.controllers import DEFAULT_SKYHOOK_DAMPING, PAPER_GAINS, passive_force_estimate
 from ..laws.fuzzy import default_surface, full_range_surface
-from ..laws.gains import default_gains_path, write_gains_file
+from ..laws.gains import default_gains_path, NODE_DEFAULT_PROFILE, write_gains_file
 from ..laws.registry import get_law, make_controller, RECOMMENDED
 from ..sim.closed_loop import NumericalInverse, simulate_closed_loop
 from ..sim.fast_loop import evaluate, LoopModel
@@ -457,6 +459,7 @@ class _Engine:
     def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
         from dask.distributed import Client, LocalCluster
         self.cluster = None
+        self.progress: Progress | None = None  #: counts each cell submitted and done
         if scheduler:
             self.client = Client(scheduler)
             self.kind = f'existing scheduler {scheduler}'
@@ -472,7 +475,12 @@ class _Engine:
         return len(self.client.scheduler_info()['workers'])
 
     def submit(self, fn, *args, key: str | None = None):
-        return self.client.submit(fn, *args, pure=False, key=key)
+        future = self.client.submit(fn, *args, pure=False, key=key)
+        if self.progress is not None:
+            shown = self.progress
+            shown.add_total(1)
+            future.add_done_callback(lambda _f: shown.update(1, f'{fn.__name__} done'))
+        return future
 
     def close(self) -> None:
         self.client.close()
@@ -506,14 +514,19 @@ def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
     out = Path(out_dir)
     (out / 'figures').mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    shown = Progress('run_study', 'starting the Dask workers', 0, 'cells', enabled=progress)
     engine = _Engine(scheduler, workers)
+    engine.progress = shown
     try:
+        shown.stage(f'study cells on {engine.n_workers} Dask workers')
         study = _run(engine, cfg, log)
         study['engine'] = {'kind': engine.kind, 'workers': engine.n_workers}
     finally:
         engine.close()
     study['inverse'] = inverse_weights_record()
+    shown.stage('full-vehicle section')
     study['full_vehicle'] = full_vehicle_entry(out, cfg.quick, log)
+    shown.stage('figures and report')
     extras = study.pop('_extras')
     study['wall_s'] = time.perf_counter() - t0
     (out / 'study.json').write_text(json.dumps(study, indent=1))
@@ -525,6 +538,7 @@ def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
         write_report(out / 'report.md', study, {})
     if write_gains if write_gains is not None else not cfg.quick:
         write_tuned_gains(default_gains_path(), study)
+    shown.close()
     log(f'study written to {out}/ in {study["wall_s"]:.0f} s on '
         f'{study["engine"]["workers"]} Dask workers ({study["engine"]["kind"]})')
     return study
@@ -747,7 +761,7 @@ def write_tuned_gains(path: Path, study: dict[str, Any]) -> None:
                 'band_skyhook': {k: round(g['ours'][k], 2) for k in OURS_GAINS},
             },
         }
-    write_gains_file(path, profiles, 'as_printed',
+    write_gains_file(path, profiles, NODE_DEFAULT_PROFILE,
                      header='Gains tuned by `make study` (grey wolf optimiser, '
                             'RMS body acceleration on class C roads).\n'
                             "as_printed: the paper's damper and vehicle as printed; "
@@ -776,12 +790,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--full-vehicle-only', action='store_true',
                         help="recompute only OUT/study.json's full-vehicle section (about "
                              '30 s) and rewrite the report')
-    parser.add_argument('--no-progress', action='store_true', help='(kept for compatibility)')
+    progress.add_argument(parser)
     parser.add_argument('--no-write-gains', action='store_true',
                         help='do not update config/tuned_gains.yaml')
     args = parser.parse_args(argv)
     if args.report_only:
-        write_outputs(Path(args.out))
+        study_file = Path(args.out) / 'study.json'
+        if not study_file.is_file():
+            print(f'run_study: error: {study_file} not found: --report-only rewrites the report '
+                  f'of a finished study; run `run_study --out {args.out}` first',
+                  file=sys.stderr)
+            return 2
+        try:
+            write_outputs(Path(args.out))
+        except (ValueError, KeyError, TypeError) as exc:  # a study.json not of this version
+            print(f'run_study: error: {study_file} cannot be reported ({type(exc).__name__}: '
+                  f"{' '.join(str(exc).split())[:160]}); run the study again", file=sys.stderr)
+            return 2
         return 0
     if args.full_vehicle_only:
         if not (Path(args.out) / 'study.json').is_file():
@@ -797,7 +822,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         cfg = replace(cfg, gwo_iterations=args.gwo_iterations)
     if args.clairvoyant_seeds is not None:
         cfg = replace(cfg, clairvoyant_seeds=args.clairvoyant_seeds)
-    run_study(args.out, cfg, progress=False,
+    run_study(args.out, cfg, progress=not args.no_progress,
               write_gains=False if (args.no_write_gains or args.quick) else None,
               scheduler=args.scheduler, workers=args.workers)
     return 0

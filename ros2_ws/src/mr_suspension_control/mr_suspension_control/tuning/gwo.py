@@ -49,7 +49,8 @@ class GWOResult:
 
 def grey_wolf_optimize(objective: Objective, lower: ArrayLike, upper: ArrayLike,
                        population: int = 30, iterations: int = 200, seed: int = 0,
-                       progress: bool = False, description: str = 'GWO') -> GWOResult:
+                       progress: bool = False, description: str = 'GWO',
+                       on_iteration: Callable[[int, float], None] | None = None) -> GWOResult:
     """
     Minimise ``objective`` over the box [lower, upper].
 
@@ -68,6 +69,9 @@ def grey_wolf_optimize(objective: Objective, lower: ArrayLike, upper: ArrayLike,
         Show a tqdm progress bar with the best fitness.
     description : str
         Label of that progress bar.
+    on_iteration : callable, optional
+        Called after each iteration with (iterations done, alpha's fitness): a caller's
+        progress report (:class:`mr_common.progress.Progress`).
 
     """
     lower = np.asarray(lower, dtype=float)
@@ -118,6 +122,8 @@ def grey_wolf_optimize(objective: Objective, lower: ArrayLike, upper: ArrayLike,
         if bar is not None:
             bar.update(1)
             bar.set_postfix(best=f'{leader_fitness[0]:.5g}')
+        if on_iteration is not None:
+            on_iteration(t + 1, float(leader_fitness[0]))
     if bar is not None:
         bar.close()
     return GWOResult(best_position=leaders[0].copy(), best_fitness=float(leader_fitness[0]),

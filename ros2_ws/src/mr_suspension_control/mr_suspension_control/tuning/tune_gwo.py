@@ -20,15 +20,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 import sys
-from typing import Sequence
+from typing import Callable, Sequence
 
+from mr_common import progress
+from mr_common.progress import Progress
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, load_quarter_car, ParameterError
 from mr_damper_plant.roads import make_road
 import numpy as np
 
 from .gwo import grey_wolf_optimize
-from ..laws.gains import tuned_defaults, write_gains_file
+from ..laws.gains import DEFAULT_PROFILE, tuned_defaults, write_gains_file
 from ..laws.registry import FUSED_LAWS, get_law
 from ..sim.fast_loop import evaluate, LoopModel
 
@@ -56,8 +58,13 @@ def penalised(figures: np.ndarray, passive: np.ndarray | None) -> np.ndarray:
 
 def tune(law: str, model: LoopModel, roads: np.ndarray, base_gains: dict[str, float],
          settle_s: float, population: int, iterations: int, seed: int,
-         keep_passive: bool = False, progress: bool = False):
-    """GWO over the searchable gains of ``law``; returns (gains dict, GWO result)."""
+         keep_passive: bool = False, progress: bool = False,
+         on_iteration: Callable[[int, float], None] | None = None):
+    """
+    GWO over the searchable gains of ``law``; returns (gains dict, GWO result).
+
+    ``on_iteration(done, best fitness)`` is called after each iteration.
+    """
     entry = get_law(law)
     searched = [g for g in entry.gains if g.search is not None]
     if not searched:
@@ -77,7 +84,7 @@ def tune(law: str, model: LoopModel, roads: np.ndarray, base_gains: dict[str, fl
     upper = [g.search[1] for g in searched]
     result = grey_wolf_optimize(fitness, lower, upper, population=population,
                                 iterations=iterations, seed=seed, progress=progress,
-                                description=f'GWO {entry.name}')
+                                description=f'GWO {entry.name}', on_iteration=on_iteration)
     gains = dict(base_gains)
     gains.update({n: float(v) for n, v in zip(names, result.best_position)})
     return gains, result
@@ -112,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='law to tune (registry name)')
     parser.add_argument('--profile', default=None,
                         help='profile of the shipped gains file (vehicle speed, installation '
-                        'ratio, other gains); default: its default_profile')
+                        f'ratio, other gains); default: {DEFAULT_PROFILE}, as run_graph')
     parser.add_argument('--population', type=_positive(int), default=30)
     parser.add_argument('--iterations', type=_positive(int), default=200)
     parser.add_argument('--seed', type=int, default=0, help='seed of the optimiser')
@@ -126,13 +133,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='penalise deflection or tyre load above 99.5 %% of passive')
     parser.add_argument('--out', type=Path, default=None, help='write a gains file here')
     parser.add_argument('--force', action='store_true', help='overwrite --out if it exists')
+    progress.add_argument(parser)
     args = parser.parse_args(argv)
     if not 0 <= args.settle < args.duration:
         parser.error(f'--settle must lie in [0, --duration), got {args.settle}')
     if args.out is not None and args.out.exists() and not args.force:
         parser.error(f'{args.out} exists; pass --force to overwrite it')
     try:
-        defaults = tuned_defaults(None, args.profile)
+        defaults = tuned_defaults(None, args.profile or DEFAULT_PROFILE)
     except ParameterError as exc:
         parser.error(str(exc))
     law = get_law(args.law)
@@ -148,9 +156,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f'tune_gwo: {law.name} on class C at {speed:g} m/s, installation ratio {ratio:g} '
           f'({defaults.source}); {args.population} wolves x {args.iterations} iterations, '
           f'road seeds {args.tune_seeds}')
-    gains, result = tune(law.name, model, roads, defaults.laws[law.name], args.settle,
-                         args.population, args.iterations, args.seed, args.keep_passive,
-                         progress=sys.stderr.isatty())
+    with Progress('tune_gwo', f'GWO {law.name} ({args.population} wolves)', args.iterations,
+                  'iterations', enabled=not args.no_progress) as shown:
+        gains, result = tune(law.name, model, roads, defaults.laws[law.name], args.settle,
+                             args.population, args.iterations, args.seed, args.keep_passive,
+                             on_iteration=lambda _done, best: shown.update(
+                                 1, f'best {best:.5g} m/s^2'))
     print(f'  best fitness {result.best_fitness:.5f} m/s^2 after {result.iterations} '
           f'iterations ({result.wall_s:.1f} s)')
     for name, value in gains.items():

@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # The whole suite: pytest over each package's test/ folder, from the package directory (as
-# `colcon test` runs it, so the ament linters see that package), then one total line.
+# `colcon test` runs it, so the ament linters see that package), then the repository's tests/
+# (cross-package integration tests and the checks of the whole tree), then one total line.
 # Usage: scripts/run_tests.sh [PYTEST_ARGS...]
 set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 status=0
 summary=()
-for pkg in mr_common mr_damper_plant mr_inverse_model mr_suspension_control mr_damper_bridge; do
+for pkg in mr_common mr_damper_plant mr_inverse_model mr_suspension_control mr_damper_bridge tests; do
   echo "== $pkg"
-  out=$(cd "$root/ros2_ws/src/$pkg" && python -m pytest -q -p no:cacheprovider test "$@" 2>&1)
+  if [ "$pkg" = tests ]; then dir="$root" target=tests; else dir="$root/ros2_ws/src/$pkg" target=test; fi
+  out=$(cd "$dir" && python -m pytest -q -p no:cacheprovider "$target" "$@" 2>&1)
   rc=$?
   echo "$out" | tail -n 40
   [ "$rc" -eq 0 ] || status=1

@@ -26,7 +26,6 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'train_inverse = mr_inverse_model.training.train:main',
             'inverse_node = mr_inverse_model.inverse_node:main',
         ],
     },

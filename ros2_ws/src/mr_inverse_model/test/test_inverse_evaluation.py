@@ -1,52 +1,31 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The inverse's figures beyond the paper's: |dF/dI|, per road class, closed loop, widened data.
+The inverse's figures beyond the paper's: |dF/dI| and per road class.
 
 Small deterministic cases: a one-sample current perturbation checks the
-sensitivity against the forward model's force, an exact inverse gives no
-closed-loop loss and an inverse that always answers 0 A loses exactly the
-whole reduction, and training on the widened recipe repeats under a seed.
+sensitivity against the forward model's force, and the per-class figures. The
+closed-loop and law-driven cases need the control laws: they are in the
+repository's ``tests/test_inverse_training.py``.
 """
 from __future__ import annotations
 
 from dataclasses import replace
 
 from mr_damper_plant import BoucWenDamper, load_damper
-from mr_inverse_model.runtime import BPInverse
-from mr_inverse_model.training.closed_loop import closed_loop_loss, ClosedLoopSettings
-from mr_inverse_model.training.dataset import (generate_dataset, generate_split,
-                                               road_class_scenarios, ROAD_CLASSES, Scenario,
-                                               wide_recipe)
-from mr_inverse_model.training.evaluation import (current_sensitivity, error_by_sensitivity,
-                                                  evaluate_by_road_class, evaluate_weights,
-                                                  produced_force, weighted_rms)
-from mr_inverse_model.training.networks import Normalisation
-from mr_inverse_model.training.train import (network_weights, sample_weights, train_bp,
-                                             train_elman)
-from mr_inverse_model.weight_files import ForceBandCoefficients, InverseWeights
+from mr_inverse_model.training.dataset import (generate_split, road_class_scenarios,
+                                               ROAD_CLASSES, Scenario)
+from mr_inverse_model.training.evaluation import (constant_weights, current_sensitivity,
+                                                  error_by_sensitivity, evaluate_by_road_class,
+                                                  evaluate_weights, produced_force, weighted_rms)
 import numpy as np
 import pytest
-import torch
-
-#: Two short closed-loop roads: enough for a reduction, cheap to run twice.
-TINY_LOOP = ClosedLoopSettings(seeds=(100, 101), duration_s=3.0, settle_s=0.5)
 
 
 @pytest.fixture(scope='module')
 def split():
     """Two runs of 1.2 s on different classes and ratios."""
     return generate_split((Scenario('C', 20.0, 1.0, 41), Scenario('E', 30.0, 0.63, 42)), 1.2)
-
-
-def _constant_weights(current_A: float) -> InverseWeights:
-    """Return a 3-2-1 BP network whose raw output is ``current_A`` whatever the input."""
-    arrays = {'W1': np.zeros((2, 3)), 'b_h': np.zeros(2), 'W3': np.zeros((1, 2)),
-              'b_o': np.array([current_A]), 'input_mean': np.zeros(3),
-              'input_std': np.ones(3), 'output_mean': np.asarray(0.0),
-              'output_std': np.asarray(1.0)}
-    band = ForceBandCoefficients.from_band(BoucWenDamper(load_damper()).quasi_static_band())
-    return InverseWeights.from_arrays('bp', arrays, current_max_A=1.0, force_band=band)
 
 
 def test_sensitivity_is_the_forward_models_one_sample_derivative(split):
@@ -83,7 +62,7 @@ def test_weighted_error_and_bands_on_known_errors():
 
 def test_constant_current_model_has_the_errors_of_that_constant(split):
     """A model that always answers 0.5 A: its weighted error is the |dF/dI|-weighted RMS."""
-    figures = evaluate_weights(_constant_weights(0.5), split)
+    figures = evaluate_weights(constant_weights(0.5), split)
     error = 0.5 - split.current_A
     assert figures['rms_current_error_A'] == pytest.approx(np.sqrt(np.mean(error ** 2)))
     assert figures['sensitivity_weighted_current_error_A'] == pytest.approx(
@@ -94,7 +73,7 @@ def test_constant_current_model_has_the_errors_of_that_constant(split):
 
 
 def test_per_class_evaluation_keys_are_present_and_finite():
-    result = evaluate_by_road_class(_constant_weights(0.5), 0.4)
+    result = evaluate_by_road_class(constant_weights(0.5), 0.4)
     assert list(result['by_road_class']) == list(ROAD_CLASSES)
     force_rms = []
     for road_class, entry in result['by_road_class'].items():
@@ -110,62 +89,6 @@ def test_per_class_evaluation_keys_are_present_and_finite():
     assert np.all(np.diff(force_rms) > 0.0)  # rougher roads, larger forces
     seeds = [s.seed for c in ROAD_CLASSES for s in road_class_scenarios(c)]
     assert len(set(seeds)) == len(seeds)
-
-
-def test_closed_loop_loss_is_zero_for_the_exact_inverse_and_whole_for_zero_amps():
-    exact = closed_loop_loss(None, TINY_LOOP)
-    assert exact['loss_points'] == 0.0
-    assert exact['reduction_pct_exact'] > 1.0  # the law does reduce acceleration here
-    # An inverse that always answers 0 A (no band rules) turns the law into passive.
-    zero = closed_loop_loss(BPInverse(_constant_weights(-1.0), batch=1,
-                                      enforce_force_band=False), TINY_LOOP)
-    assert zero['reduction_pct'] == pytest.approx(0.0, abs=1e-9)
-    assert zero['loss_points'] == pytest.approx(exact['reduction_pct_exact'], abs=1e-9)
-    assert len(zero['per_seed_loss_points']) == 2
-    # Half the current everywhere loses part of it.
-    half = closed_loop_loss(_constant_weights(0.5), TINY_LOOP)
-    assert abs(half['loss_points']) > 0.1
-
-
-def test_widened_training_is_deterministic_by_seed():
-    torch.set_num_threads(1)
-    recipe = wide_recipe(0.4)
-    small = replace(recipe, train=recipe.train[::10], validation=recipe.validation[::5])
-    assert {s.road_class for s in recipe.train} == set(ROAD_CLASSES)
-    assert {s.speed_m_per_s for s in recipe.train} == {10.0, 15.0, 20.0, 25.0, 30.0}
-    splits = generate_dataset(small)
-    train, val = splits['train'], splits['validation']
-    norm = Normalisation.fit(train.inputs(), train.current_A)
-    weights = (sample_weights(train, 0.5), sample_weights(val, 0.5))
-    assert np.mean(weights[0]) == pytest.approx(1.0) and np.all(weights[0] >= 0.5)
-
-    def trained(seed):
-        bp, _ = train_bp(train, val, norm, epochs=1, seed=seed, progress=False,
-                         hidden_units=12, weights=weights)
-        elman, _ = train_elman(train, val, norm, epochs=1, seed=seed, start_from=bp,
-                               progress=False, hidden_units=12, weights=weights)
-        return network_weights(elman, 1.0, None).arrays()
-
-    first, second, other = trained(4), trained(4), trained(5)
-    assert first['W2'].shape == (12, 12)
-    for name in first:
-        np.testing.assert_array_equal(first[name], second[name])
-    assert not np.array_equal(first['W1'], other['W1'])
-
-
-def test_law_driven_runs_follow_the_law_and_repeat():
-    """A law-driven run: the recommended law's requests through the exact inverse."""
-    runs = (Scenario('C', 20.0, 0.63, 51, 'band_skyhook'), Scenario('C', 20.0, 0.63, 51))
-    data = generate_split(runs, 0.5)
-    assert data.data_hash == generate_split(runs, 0.5).data_hash
-    law, held = data.current_A
-    assert np.all((law >= 0.0) & (law <= 1.0)) and not np.array_equal(law, held)
-    # Part of the time the law asks for the least damping: exactly 0 A there, which random
-    # held levels never give.
-    assert 0.05 < np.mean(law == 0.0) < 0.95 and np.mean(held == 0.0) == 0.0
-    assert np.max(np.abs(produced_force(data, data.current_A) - data.force_N)) < 1e-6
-    with pytest.raises(ValueError, match='force law'):
-        generate_split((Scenario('C', 20.0, 1.0, 52, 'skyhook'),), 0.2)
 
 
 def test_requests_on_a_band_edge_to_rounding_get_the_edge_current():

@@ -10,7 +10,6 @@ shipped weights are checked against their report on freshly generated data.
 from __future__ import annotations
 
 import json
-import os
 import pickle
 import subprocess
 import sys
@@ -496,47 +495,3 @@ def test_shipped_weights_meet_their_report_on_fresh_data(shipped_report):
 
 
 # -- the command -------------------------------------------------------------------------------
-def test_train_inverse_command_writes_weights_figures_and_report(tmp_path):
-    out = tmp_path / 'run'
-    env = dict(os.environ, OMP_NUM_THREADS='1')
-    quick = ['--class-duration-s', '0.4', '--closed-loop-seeds', '1', '--quiet']
-    subprocess.run([sys.executable, '-m', 'mr_inverse_model.training.train', '--out', str(out),
-                    '--epochs', '1', '--duration-s', '1.2'] + quick,
-                   check=True, timeout=240, env=env, capture_output=True)
-    report = json.loads((out / 'report.json').read_text())
-    for net in ('elman', 'bp'):
-        for key in ('rms_current_error_A', 'force_tracking_rms_N', 'clamped_fraction',
-                    'sensitivity_weighted_current_error_A',
-                    'closed_loop_loss_vs_exact_inverse_points'):
-            assert np.isfinite(report[net][key]), (net, key)
-        for road_class in 'ABCDE':
-            assert np.isfinite(report[net]['by_road_class'][road_class]['force_tracking_rms_N'])
-            assert np.isfinite(report[net]['force_tracking_relative_by_class'][road_class])
-        assert load_weights(out / f'{net}_default').metadata['training']['epochs'] == 1
-    assert 0.0 <= report['clamped_fraction'] <= 1.0
-    assert report['closed_loop_loss_vs_exact_inverse_points'] == \
-        report['elman']['closed_loop_loss_vs_exact_inverse_points']
-    for key in ('train_samples', 'validation_samples', 'test_samples', 'data_hash'):
-        assert key in report['dataset']
-    assert report['dataset']['train_samples'] == len(default_recipe().train) * 1200
-    assert report['seed'] == 0 and report['epochs'] == 1 and report['wall_time_s']['total'] > 0
-    for figure in ('fig11_current_prediction.png', 'fig12_current_error.png'):
-        assert (out / figure).read_bytes()[:4] == b'\x89PNG'
-    # --evaluate-only re-evaluates the written weights and reproduces their figures.
-    subprocess.run([sys.executable, '-m', 'mr_inverse_model.training.train', '--out', str(out),
-                    '--evaluate-only', '--no-plots'] + quick,
-                   check=True, timeout=240, env=env, capture_output=True)
-    again = json.loads((out / 'report.json').read_text())
-    for net in ('elman', 'bp'):
-        for key in ('rms_current_error_A', 'sensitivity_weighted_current_error_A',
-                    'force_tracking_relative_by_class',
-                    'closed_loop_loss_vs_exact_inverse_points'):
-            assert again[net][key] == report[net][key], (net, key)
-    assert again['dataset'] == report['dataset'] and again['epochs'] == 1
-    # A second training into the same folder is refused before any work: nothing replaced.
-    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
-    refused = subprocess.run([sys.executable, '-m', 'mr_inverse_model.training.train', '--out',
-                              str(out), '--epochs', '1', '--duration-s', '1.2'] + quick,
-                             timeout=240, env=env, capture_output=True, text=True)
-    assert refused.returncode == 2 and 'pass --force' in refused.stderr, refused.stderr
-    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before

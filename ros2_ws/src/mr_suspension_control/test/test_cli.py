@@ -14,10 +14,11 @@ import pytest
 SCRIPTS = {
     'mr_damper_plant': ('damper_bench', 'damper_bench_records', 'identify_damper',
                         'plant_node', 'full_vehicle_node'),
-    'mr_inverse_model': ('inverse_node', 'train_inverse'),
+    'mr_inverse_model': ('inverse_node',),
     'mr_damper_bridge': ('bridge_node', 'virtual_ecu', 'lifecycle_drive'),
     'mr_suspension_control': ('controller_node', 'modal_controller_node', 'recorder_node',
-                              'run_graph', 'run_study', 'tune_gwo', 'recover_mcap',
+                              'run_graph', 'run_study', 'tune_gwo', 'train_inverse',
+                              'recover_mcap',
                               'live_view', 'mrsus_container'),
 }
 

@@ -46,11 +46,13 @@ Law-driven runs
 ---------------
 Random held levels do not contain the requests a control law issues: a
 law asks for the least damping (0 A) much of the time and moves its request
-every sample. A :class:`Scenario` with ``law`` set runs that force law of
-``mr_suspension_control.laws.registry`` in closed loop (gains drawn in the law's search
-ranges by :func:`law_gains`) and turns each request into current with the
-exact inverse of the forward model, so the data also hold the (stroke,
-stroke rate, force) the laws produce and the current that gives them.
+every sample. A :class:`Scenario` with ``law`` set runs that force law in closed loop and
+turns each request into current with the exact inverse of the forward model, so
+the data also hold the (stroke, stroke rate, force) the laws produce and the
+current that gives them. The laws are the control package's, which depends on
+this one: they come in as the ``law_command`` argument (a :data:`LawCommand`;
+``train_inverse`` passes :func:`mr_suspension_control.tuning.train_inverse.law_command`),
+never by import.
 
 Every split carries a SHA-256 hash of its arrays and its recipe
 (:attr:`InverseDataset.data_hash`), stored with the trained weights.
@@ -74,7 +76,7 @@ __all__ = [
     'default_recipe', 'class_c_recipe', 'wide_recipe', 'RECIPES', 'DEFAULT_RECIPE',
     'held_random_current', 'generate_split', 'generate_dataset',
     'check_disjoint', 'combined_hash', 'road_class_scenarios', 'ROAD_CLASSES',
-    'CLASS_SPEEDS_M_PER_S', 'INSTALLATION_RATIOS', 'LAW_RUNS', 'law_gains',
+    'CLASS_SPEEDS_M_PER_S', 'INSTALLATION_RATIOS', 'LAW_RUNS', 'LawCommand',
 ]
 
 #: Names (and units) of the three network inputs, in column order.
@@ -87,11 +89,14 @@ ROAD_CLASSES = 'ABCDE'
 CLASS_SPEEDS_M_PER_S = (10.0, 20.0, 30.0)
 #: Installation ratios of the data: the paper's 1.0 and the calibrated ~0.63.
 INSTALLATION_RATIOS = (1.0, 0.63)
-#: Force laws of the law-driven runs (``mr_suspension_control.laws.registry``), the recommended
-#: first.
+#: Force laws of the law-driven runs (names of the control package's law registry), the
+#: recommended first.
 LAW_RUNS = ('band_skyhook', 'fuzzy', 'fuzzy_full_range')
 #: First road seed of the per-class evaluation runs (no recipe uses seeds from 5000 on).
 CLASS_EVALUATION_SEED = 5000
+#: ``law_command(scenario, damper, dt_s)``: the current commands of a law-driven run, as a
+#: function ``command(k, measurement)`` of step k (A, one per plant of the batch).
+LawCommand = Callable[['Scenario', Any, float], Callable[[int, Any], NDArray[np.float64]]]
 
 
 @dataclass(frozen=True)
@@ -111,9 +116,9 @@ class Scenario:
         Road seed; the current signal uses a seed derived from it.
     law : str
         '' (default): random current levels (:func:`held_random_current`); a
-        force law of ``mr_suspension_control.laws.registry``: that law in closed loop,
-        its requests turned into current by the exact inverse (gains from
-        :func:`law_gains`), so the data hold the requests the laws issue.
+        force law's name: that law in closed loop, its requests turned into current by
+        the exact inverse (the ``law_command`` of :func:`generate_split`), so the data
+        hold the requests the laws issue.
 
     """
 
@@ -196,7 +201,7 @@ def wide_recipe(duration_s: float = 15.0) -> DatasetRecipe:
     Training: 50 runs of random held currents (5 classes x 5 speeds x 2
     ratios) and 30 law-driven runs (5 classes x 10, 20, 30 m/s x 2 ratios,
     the force laws of :data:`LAW_RUNS` in turn, gains drawn by
-    :func:`law_gains`). Validation: each class at 12 m/s, ratio 1.0, and at
+    the law command). Validation: each class at 12 m/s, ratio 1.0, and at
     28 m/s, ratio 0.63, with held currents, and each class at 18 m/s with the
     recommended law. The test runs are those of :func:`class_c_recipe`, so the
     paper's figure stays comparable.
@@ -367,7 +372,8 @@ class InverseDataset:
 
 def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float = 1e-3,
                    hold_range_s: tuple[float, float] = (0.010, 0.100),
-                   damper_params: DamperParams | None = None) -> InverseDataset:
+                   damper_params: DamperParams | None = None,
+                   law_command: LawCommand | None = None) -> InverseDataset:
     """
     Simulate the quarter car over every scenario and record the damper's samples.
 
@@ -386,6 +392,8 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
         Hold time range of the random current levels (s).
     damper_params : DamperParams, optional
         Damper of the plant; None: the paper's Table 2.
+    law_command : LawCommand, optional
+        The commands of the law-driven scenarios (needed only if one has ``law`` set).
 
     Returns
     -------
@@ -396,6 +404,10 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
     scenarios = tuple(scenarios)
     if not scenarios:
         raise ValueError('generate_split needs at least one scenario')
+    driven = sorted({s.law for s in scenarios if s.law})
+    if driven and law_command is None:
+        raise ValueError(f'law-driven runs ({", ".join(driven)}) need a law_command from the '
+                         'control package (mr_suspension_control.tuning.train_inverse)')
     # Either model family (the YAML's ``model``), with its driver lag as the coil lag.
     damper = damper_for(load_damper() if damper_params is None else damper_params)
     n_steps = int(round(duration_s / dt_s))
@@ -415,7 +427,7 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
             target[rows] = record[:, column].T
     for i in (i for i, s in enumerate(scenarios) if s.law):
         record = _record([scenarios[i]], damper, duration_s, dt_s,
-                         _law_command(scenarios[i], damper, dt_s))
+                         law_command(scenarios[i], damper, dt_s))
         for column, target in enumerate(columns):
             target[i] = record[:, column, 0]
     return InverseDataset(stroke, rate, force, current, z, scenarios, float(dt_s))
@@ -444,43 +456,6 @@ def _record(scenarios: Sequence[Scenario], damper, duration_s: float, dt_s: floa
     return record
 
 
-def law_gains(law: str, seed: int) -> dict[str, float]:
-    """
-    Gains of a law-driven run: each searchable gain drawn uniformly in its search range.
-
-    Gains without a search range keep their defaults (the registry's,
-    ``mr_suspension_control.laws.registry``); the draw is seeded by the run's seed.
-    """
-    from mr_suspension_control.laws.registry import get_law
-    rng = np.random.default_rng([seed, 8610])
-    return {g.name: float(rng.uniform(*g.search)) if g.search else float(g.default)
-            for g in get_law(law).gains}
-
-
-def _law_command(scenario: Scenario, damper, dt_s: float
-                 ) -> Callable[[int, Any], NDArray[np.float64]]:
-    """
-    Commands of a law-driven run: the law's force request through the exact inverse.
-
-    The law is built from the registry (``mr_suspension_control.laws.registry``, read
-    only) with :func:`law_gains`; the exact inverse is the forward model's
-    (:meth:`~mr_damper_plant.damper.BoucWenDamper.invert`, true hysteretic state).
-    """
-    from mr_suspension_control.laws.registry import get_law, make_controller
-    if not hasattr(damper, 'invert') or not get_law(scenario.law).force:
-        raise ValueError(f'law-driven runs need a force law and a Bouc-Wen damper, got '
-                         f'{scenario.law!r} on {type(damper).__name__}')
-    controller = make_controller(scenario.law, damper, scenario.installation_ratio, dt_s,
-                                 **law_gains(scenario.law, scenario.seed))
-    controller.reset()
-
-    def command(k: int, m: Any) -> NDArray[np.float64]:
-        request = controller.compute(m.body_velocity, m.stroke, m.stroke_rate, m.damper_force)
-        return damper.invert(request, m.stroke, m.stroke_rate, m.z, dt_s)
-
-    return command
-
-
 def check_disjoint(recipe: DatasetRecipe) -> None:
     """Raise ValueError if two splits share a road seed (the test set must stay unseen)."""
     seeds = {name: {s.seed for s in getattr(recipe, name)}
@@ -492,10 +467,12 @@ def check_disjoint(recipe: DatasetRecipe) -> None:
 
 
 def generate_dataset(recipe: DatasetRecipe | None = None,
-                     damper_params: DamperParams | None = None
-                     ) -> dict[str, InverseDataset]:
+                     damper_params: DamperParams | None = None,
+                     law_command: LawCommand | None = None) -> dict[str, InverseDataset]:
     """
     All three splits of ``recipe`` (default :func:`default_recipe`).
+
+    ``law_command`` as for :func:`generate_split` (a recipe with law-driven runs needs it).
 
     Returns
     -------
@@ -509,7 +486,7 @@ def generate_dataset(recipe: DatasetRecipe | None = None,
     splits = {}
     for name in ('train', 'validation', 'test'):
         split = generate_split(getattr(recipe, name), recipe.duration_s, recipe.dt_s,
-                               recipe.hold_range_s, damper_params)
+                               recipe.hold_range_s, damper_params, law_command)
         split.recipe = mapping
         splits[name] = split
     return splits

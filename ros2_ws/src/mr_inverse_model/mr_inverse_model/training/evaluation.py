@@ -42,12 +42,30 @@ from numpy.typing import NDArray
 from .dataset import generate_split, InverseDataset, road_class_scenarios
 from ..runtime import (BPInverse, DECISION_BAND_MAX, DECISION_BAND_ZERO, DECISION_CLAMPED,
                        ElmanInverse, NetworkInverse)
-from ..weight_files import InverseWeights
+from ..weight_files import ForceBandCoefficients, InverseWeights
 
 __all__ = ['predict_split', 'produced_force', 'rms', 'error_by_stroke_rate', 'evaluate_weights',
            'RATE_BANDS_M_PER_S', 'SENSITIVITY_BANDS_N_PER_A', 'current_sensitivity',
            'weighted_rms', 'error_by_sensitivity', 'evaluate_by_road_class', 'class_splits',
-           'CLASS_FIGURES']
+           'CLASS_FIGURES', 'constant_weights']
+
+
+def constant_weights(current_A: float, damper_params: DamperParams | None = None
+                     ) -> InverseWeights:
+    """
+    Return a 3-2-1 BP network whose raw output is ``current_A`` whatever the input.
+
+    A reference for evaluations (an inverse that always answers 0 A turns any force
+    law into passive); the force band is the damper's (default the paper's Table 2).
+    """
+    arrays = {'W1': np.zeros((2, 3)), 'b_h': np.zeros(2), 'W3': np.zeros((1, 2)),
+              'b_o': np.array([current_A]), 'input_mean': np.zeros(3),
+              'input_std': np.ones(3), 'output_mean': np.asarray(0.0),
+              'output_std': np.asarray(1.0)}
+    damper = BoucWenDamper(load_damper() if damper_params is None else damper_params)
+    band = ForceBandCoefficients.from_band(damper.quasi_static_band())
+    return InverseWeights.from_arrays('bp', arrays, current_max_A=damper.params.current_max_A,
+                                      force_band=band)
 
 
 def rms(x: NDArray[np.float64]) -> float:

@@ -4,26 +4,25 @@
 What an inverse model costs in closed loop: its law's reduction against an exact inverse's.
 
 :func:`closed_loop_loss` runs the project's recommended law
-(``mr_suspension_control.laws.registry.RECOMMENDED``, a force law) with its tuned gains
+(:data:`~mr_suspension_control.laws.registry.RECOMMENDED`, a force law) with its tuned gains
 on the calibrated vehicle (``paper_calibrated`` profile of
 ``config/tuned_gains.yaml``: speed and installation ratio fitted to the
 paper's Table 4) over ISO 8608 class C roads, the study's evaluation seeds
 and duration, twice through the compiled closed loop:
 
-* with the inverse under test (``mr_suspension_control.sim.fast_loop.LoopModel``,
+* with the inverse under test (:class:`~mr_suspension_control.sim.fast_loop.LoopModel`,
   the network's compiled one-sample step, force band on as in the node), and
 * with the exact inverse of the damper model
-  (``mr_suspension_control.sim.references.ExactLoopModel``: the current whose
+  (:class:`~mr_suspension_control.sim.references.ExactLoopModel`: the current whose
   one-step-ahead force equals the request, from the true hysteretic state).
 
 Both reductions of RMS body acceleration are against passive (0 A) on the
 same roads; the loss is their difference in percentage points (exact minus
 network), so a positive loss means the network gives away comfort.
 
-This is evaluation only: the loops, the law registry and the gains file are
-``mr_suspension_control``'s, used read-only and imported when called, so the
-inverse package's run time does not depend on the control package (which
-depends on it).
+It lives here, beside the loops it runs, and reaches the inverse's training
+(``train_inverse``, :mod:`mr_suspension_control.tuning.train_inverse`) as a function
+argument: the inverse package never imports the control package, which depends on it.
 """
 from __future__ import annotations
 
@@ -31,10 +30,14 @@ from dataclasses import dataclass
 
 from mr_damper_plant import BoucWenDamper, DamperParams, load_damper, load_quarter_car
 from mr_damper_plant.roads import iso8608_road
+from mr_inverse_model.runtime import BPInverse, ElmanInverse
+from mr_inverse_model.weight_files import InverseWeights
 import numpy as np
 
-from ..runtime import BPInverse, ElmanInverse
-from ..weight_files import InverseWeights
+from .fast_loop import LoopModel
+from .references import ExactLoopModel
+from ..laws.gains import tuned_defaults
+from ..laws.registry import get_law, RECOMMENDED
 
 __all__ = ['ClosedLoopSettings', 'closed_loop_loss', 'reduction_pct']
 
@@ -93,11 +96,6 @@ def closed_loop_loss(inverse, settings: ClosedLoopSettings = ClosedLoopSettings(
         ``per_seed_loss_points``, the law, its gains and the set-up.
 
     """
-    from mr_suspension_control.sim.fast_loop import LoopModel
-    from mr_suspension_control.laws.gains import tuned_defaults
-    from mr_suspension_control.laws.registry import get_law, RECOMMENDED
-    from mr_suspension_control.sim.references import ExactLoopModel
-
     tuned = tuned_defaults(profile=settings.profile)
     law = get_law(RECOMMENDED)
     gains = tuned.laws[law.name]

@@ -19,7 +19,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 
-from . import diagnostics as diag
+from . import diagnostics as diag, transport
 from . import faults
 from . import loop_timing
 from . import params as cp
@@ -68,7 +68,7 @@ class AnsweringNode(Node):
         self.resets = 0
         self.raw_codec = wire.raw_codec_ok()
         self._msg: Any = None  # the last answer, as sent (republished for a repeat)
-        self._pub = publishing.CountingPublisher(self, answer_type, answer_topic)
+        self._pub = transport.CountingPublisher(self, answer_type, answer_topic)
         self.faults = faults.FaultInjector(self, self._pub.publish, params['fault_drop_fraction'],
                                            params['fault_delay_ms'], params['fault_seed'])
         # Answers are wire.encode_* bytes when the raw codec works: the raw sender is half

@@ -11,10 +11,11 @@ car) to 27 (full vehicle) of them per sample. rclcpp solves this with
 
 * :func:`enable` makes an :class:`IntraProcessBus` for an rclpy context, before the nodes
   are built (the composed runners do it; a node process never does).
-* A :class:`~mr_common.publishing.CountingPublisher` of a loop topic joins the bus
-  (:meth:`IntraProcessBus.route`); :func:`create_subscription` subscribes a node both
-  through the middleware (as before: the node stays visible in the ROS graph and hears
-  publishers outside the bus) and on the bus.
+* Nodes reach it through one facade, :mod:`mr_common.transport`: its publisher of a loop
+  topic joins the bus (:meth:`IntraProcessBus.route`), and its subscription subscribes a
+  node both through the middleware (as before: the node stays visible in the ROS graph
+  and hears publishers outside the bus) and on the bus (:meth:`IntraProcessBus.subscribe`).
+  The routing decision is :meth:`Route.through_middleware`, in one place.
 * Per message, a publisher on the bus goes through the middleware only while a
   subscriber outside the bus is matched (another process, ``ros2 topic echo``, a
   ``use_sim_time`` clock subscription, a subscription not made here): then every
@@ -41,7 +42,7 @@ car) to 27 (full vehicle) of them per sample. rclcpp solves this with
   a run gets the messages from then on, not the history before it (the bus did not send
   those through the middleware).
 
-With no bus (a node in its own process), :func:`create_subscription` is
+With no bus (a node in its own process), the facade's subscription is
 ``node.create_subscription(..., raw=True)`` and a publisher publishes as before.
 """
 from __future__ import annotations
@@ -51,7 +52,7 @@ import threading
 from threading import get_ident
 from typing import Any, Callable
 
-__all__ = ['IntraProcessBus', 'enable', 'bus_for', 'create_subscription', 'DRAIN_BATCH']
+__all__ = ['IntraProcessBus', 'Route', 'enable', 'bus_for', 'DRAIN_BATCH']
 
 #: Messages delivered per executor callback before the executor runs anything else.
 DRAIN_BATCH = 512
@@ -102,6 +103,19 @@ class Route:
         self.settled = False
         #: the publisher's ``get_subscription_count`` (set once the publisher exists)
         self.count_matched: Callable[[], int] | None = None
+
+    def through_middleware(self) -> bool:
+        """
+        Decide where the next message goes: True through the middleware, False on the bus.
+
+        The one routing decision of the bus: through the middleware while a subscriber
+        outside the bus is matched (or may be, until the first ``matched`` event is taken),
+        on the bus otherwise. Counts what it sends through the middleware.
+        """
+        if self.external or (not self.settled and self.unsettled_external()):
+            self.sent_middleware += 1
+            return True
+        return False
 
     def on_matched(self, status: Any) -> None:
         """Take the publisher's ``matched`` event: the count of matched subscriptions."""
@@ -303,20 +317,3 @@ def enable(context: Any) -> IntraProcessBus:
 def bus_for(context: Any) -> IntraProcessBus | None:
     """Return the bus of ``context``, or None (no intra-process delivery there)."""
     return _BUSES.get(id(context)) if _BUSES else None
-
-
-def create_subscription(node: Any, msg_type: type, topic: str,
-                        callback: Callable[[bytes], None], qos: Any,
-                        observer: bool = False) -> Any:
-    """
-    Subscribe ``callback`` to raw messages of ``topic``, through the middleware and the bus.
-
-    Returns the rclpy subscription (the middleware side). The callback gets the CDR bytes
-    from either path, never the same message from both. ``observer``: see
-    :meth:`IntraProcessBus.subscribe`.
-    """
-    sub = node.create_subscription(msg_type, topic, callback, qos, raw=True)
-    bus = bus_for(node.context)
-    if bus is not None:
-        bus.subscribe(node, sub.topic_name, callback, qos, observer=observer)
-    return sub

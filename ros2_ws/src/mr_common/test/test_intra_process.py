@@ -5,9 +5,9 @@ import contextlib
 import os
 import time
 
-from mr_common import intra_process, wire
-from mr_common.publishing import CountingPublisher
+from mr_common import intra_process, transport, wire
 from mr_common.topics import control_qos, publisher_qos
+from mr_common.transport import CountingPublisher
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -67,7 +67,7 @@ def test_without_outside_listeners_messages_go_on_the_bus_in_order():
     with _context() as (bus, executor, node):
         pub = CountingPublisher(node('a'), _vector3(), 'x')
         got = []
-        intra_process.create_subscription(node('b'), _vector3(), 'x', got.append, deep)
+        transport.create_subscription(node('b'), _vector3(), 'x', got.append, deep)
         assert pub.route is not None
         _spin([executor], lambda: pub.route.matched >= 1)  # the middleware matched b
         send = pub.raw_sender()
@@ -88,7 +88,7 @@ def test_an_outside_subscriber_gets_everything_and_nobody_gets_a_message_twice()
         pub = CountingPublisher(node('a'), _vector3(), 'x')
         inside, outside = [], []
         deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        intra_process.create_subscription(node('b'), _vector3(), 'x', inside.append, deep)
+        transport.create_subscription(node('b'), _vector3(), 'x', inside.append, deep)
         onode('outside').create_subscription(_vector3(), 'x', outside.append, deep, raw=True)
         assert _spin([executor, outside_exec], lambda: pub.route.matched >= 2)
         assert pub.route.external
@@ -111,7 +111,7 @@ def test_an_outside_subscriber_matched_before_the_event_is_taken_misses_nothing(
     with _context() as (bus, executor, node), _context(bus=False) as (_, outside_exec, onode):
         pub = CountingPublisher(node('a'), _vector3(), 'x')
         inside, outside = [], []
-        intra_process.create_subscription(node('b'), _vector3(), 'x', inside.append, deep)
+        transport.create_subscription(node('b'), _vector3(), 'x', inside.append, deep)
         onode('outside').create_subscription(_vector3(), 'x', outside.append, deep, raw=True)
         # only the outside executor spins: the inside one has taken no event yet
         assert _spin([outside_exec], lambda: pub.publisher.get_subscription_count() >= 2)
@@ -145,8 +145,8 @@ def test_a_topic_nobody_subscribes_to_asks_the_middleware_once_then_settles():
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         got = []
         volatile = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        intra_process.create_subscription(node('b'), _vector3(), 'nobody', got.append,
-                                          volatile)
+        transport.create_subscription(node('b'), _vector3(), 'nobody', got.append,
+                                      volatile)
         assert _spin([executor], lambda: pub.route.matched >= 1)
         send(_msg(10))
         assert _spin([executor], lambda: len(got) >= 1)
@@ -157,8 +157,8 @@ def test_a_full_queue_drops_its_oldest_as_a_keep_last_reader_does():
     with _context() as (bus, executor, node):
         pub = CountingPublisher(node('a'), _vector3(), 'x')
         got = []
-        intra_process.create_subscription(node('b'), _vector3(), 'x', got.append,
-                                          control_qos())  # KEEP_LAST 10
+        transport.create_subscription(node('b'), _vector3(), 'x', got.append,
+                                      control_qos())  # KEEP_LAST 10
         for k in range(25):
             pub.publish(_msg(k))  # faster than the subscriber takes them
         assert _spin([executor], lambda: len(got) >= 10)
@@ -173,9 +173,9 @@ def test_a_pair_the_middleware_would_not_match_is_not_delivered():
     with _context() as (bus, executor, node):
         pub = CountingPublisher(node('a'), _vector3(), 'x', qos=best_effort)
         reliable, any_ = [], []
-        intra_process.create_subscription(node('b'), _vector3(), 'x', reliable.append,
-                                          control_qos())  # reliable: incompatible
-        intra_process.create_subscription(node('c'), _vector3(), 'x', any_.append, best_effort)
+        transport.create_subscription(node('b'), _vector3(), 'x', reliable.append,
+                                      control_qos())  # reliable: incompatible
+        transport.create_subscription(node('c'), _vector3(), 'x', any_.append, best_effort)
         pub.publish(_msg(1))
         assert _spin([executor], lambda: len(any_) == 1)
         _spin([executor], lambda: False, timeout_s=0.1)
@@ -191,9 +191,9 @@ def test_a_late_transient_local_subscriber_gets_the_history_a_volatile_one_does_
         for k in range(5):
             pub.publish(_msg(k))
         late, volatile = [], []
-        intra_process.create_subscription(node('late'), _vector3(), 'x', late.append, late_qos)
-        intra_process.create_subscription(node('vol'), _vector3(), 'x', volatile.append,
-                                          control_qos())
+        transport.create_subscription(node('late'), _vector3(), 'x', late.append, late_qos)
+        transport.create_subscription(node('vol'), _vector3(), 'x', volatile.append,
+                                      control_qos())
         pub.publish(_msg(5))
         assert _spin([executor], lambda: len(late) >= 6 and len(volatile) >= 1)
         assert _stamps(late) == [0, 1, 2, 3, 4, 5]
@@ -219,8 +219,8 @@ def test_an_endless_chain_runs_in_batches_and_lets_the_executor_run_timers():
             depth.append(in_publish[0])
             send_ping(data)  # a lockstep loop: every answer asks again
 
-        intra_process.create_subscription(b, _vector3(), 'ping', on_ping, control_qos())
-        intra_process.create_subscription(a, _vector3(), 'pong', on_pong, control_qos())
+        transport.create_subscription(b, _vector3(), 'ping', on_ping, control_qos())
+        transport.create_subscription(a, _vector3(), 'pong', on_pong, control_qos())
         ticks = []
         a.create_timer(0.005, lambda: ticks.append(1))
         send_ping(_msg(0))
@@ -234,8 +234,8 @@ def test_after_close_nothing_is_delivered_and_publishing_still_works():
     with _context() as (bus, executor, node):
         pub = CountingPublisher(node('a'), _vector3(), 'x')
         got = []
-        intra_process.create_subscription(node('b'), _vector3(), 'x', got.append,
-                                          control_qos())
+        transport.create_subscription(node('b'), _vector3(), 'x', got.append,
+                                      control_qos())
         pub.publish(_msg(0))
         bus.close()
         pub.route.on_matched(type('Status', (), {'current_count': 0})())
@@ -266,11 +266,11 @@ def test_an_observer_waits_behind_the_loop_and_still_keeps_pace_with_an_endless_
             if running[0]:
                 send_ping(_msg(k + 1))
 
-        intra_process.create_subscription(b, _vector3(), 'ping', on_ping, control_qos())
-        intra_process.create_subscription(a, _vector3(), 'pong', on_pong, control_qos())
-        intra_process.create_subscription(rec, _vector3(), 'ping',
-                                          lambda d: events.append(('observer', d)),
-                                          record_qos(), observer=True)
+        transport.create_subscription(b, _vector3(), 'ping', on_ping, control_qos())
+        transport.create_subscription(a, _vector3(), 'pong', on_pong, control_qos())
+        transport.create_subscription(rec, _vector3(), 'ping',
+                                      lambda d: events.append(('observer', d)),
+                                      record_qos(), observer=True)
         running[0] = False  # one sample first, as a realtime tick sends it
         send_ping(_msg(0))
         _spin([executor], lambda: len(events) >= 3, timeout_s=5)

@@ -49,16 +49,16 @@ from typing import Any
 
 from geometry_msgs.msg import PointStamped, Vector3Stamped
 from mr_common import diagnostics as diag
-from mr_common import intra_process
 from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
 from mr_common.clocks import now_ns_reader
-from mr_common.publishing import (awaited_publishers, CountingPublisher,
-                                  diagnostics_publisher, lacking_note, lacking_subscribers,
-                                  WAIT_FOR_SUBSCRIBERS)
+from mr_common.publishing import (awaited_publishers, diagnostics_publisher, lacking_note,
+                                  lacking_subscribers, WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
+from mr_common.transport import CountingPublisher
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.task import Future
@@ -215,8 +215,8 @@ class BridgeNode(LifecycleNode):
         send = (lambda pub: pub.raw_sender()) if self.raw_codec else (lambda pub: pub.publish)
         self._send_plant = tuple(send(self._pubs[name]) for name in t.PLANT_TOPICS)
         self._send_sensors = tuple(send(pub) for pub in self._pub_sensors.values())
-        self._sub = intra_process.create_subscription(self, Vector3Stamped, t.CURRENT_COMMAND,
-                                                      self._on_command, t.control_qos())
+        self._sub = transport.create_subscription(self, Vector3Stamped, t.CURRENT_COMMAND,
+                                                  self._on_command, t.control_qos())
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._supervisor = self.create_timer(_SUPERVISOR_PERIOD_S, self._supervise, clock=steady)
         self._diag_timer = self.create_timer(p['diagnostics_period_s'],

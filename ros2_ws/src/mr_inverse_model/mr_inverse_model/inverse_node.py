@@ -29,10 +29,10 @@ import sys
 from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from mr_common import intra_process
 from mr_common import params as cp
 from mr_common import runner
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
 from mr_common.answering import ANSWERING_PARAMS, AnsweringNode
 
@@ -84,10 +84,10 @@ class InverseNode(AnsweringNode):
                 'give it (A) in (0, 100]')
         self.current_max_A = i_max
         self._start_answering(('s', 'f'), Vector3Stamped, t.CURRENT_COMMAND, p)
-        self._sub_s = intra_process.create_subscription(
+        self._sub_s = transport.create_subscription(
             self, Vector3Stamped, t.DAMPER_STATE, self._guard(t.DAMPER_STATE, self._on_state),
             t.control_qos())
-        self._sub_f = intra_process.create_subscription(
+        self._sub_f = transport.create_subscription(
             self, WrenchStamped, t.FORCE_REQUEST, self._guard(t.FORCE_REQUEST, self._on_request),
             t.control_qos())
         self.get_logger().info(f'inverse model: {source}; I_max {i_max:g} A')

@@ -39,15 +39,15 @@ from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped
 from mr_common import diagnostics as diag
-from mr_common import intra_process
 from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
-from mr_common.publishing import (awaited_publishers, CountingPublisher,
-                                  diagnostics_publisher, lacking_note, lacking_subscribers,
-                                  WAIT_FOR_SUBSCRIBERS)
+from mr_common.publishing import (awaited_publishers, diagnostics_publisher, lacking_note,
+                                  lacking_subscribers, WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, run_node
+from mr_common.transport import CountingPublisher
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -172,7 +172,7 @@ class FullVehicleNode(Node):
         self._send_clock = sender(self._pub_clock) if self.lockstep else None
         self._sent: list[tuple[Any, Any]] = [(None, None)] * 4
         self.malformed = 0
-        self._subs = [intra_process.create_subscription(
+        self._subs = [transport.create_subscription(
             self, Vector3Stamped, f'{c}/{t.CURRENT_COMMAND}',
             wire.guarded(lambda data, i=i: self._on_command(i, data), self._malformed),
             t.control_qos())

@@ -53,17 +53,17 @@ from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped
 from mr_common import diagnostics as diag
-from mr_common import intra_process
 from mr_common import loop_timing
 from mr_common import params as cp
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
 from mr_common.clocks import now_ns_reader
 from mr_common.publisher_guard import PublisherGuard
-from mr_common.publishing import (awaited_publishers, CountingPublisher,
-                                  diagnostics_publisher, lacking_note, lacking_subscribers,
-                                  WAIT_FOR_SUBSCRIBERS)
+from mr_common.publishing import (awaited_publishers, diagnostics_publisher, lacking_note,
+                                  lacking_subscribers, WAIT_FOR_SUBSCRIBERS)
 from mr_common.runner import REALTIME_PARAMS, realtime_report, run_node
+from mr_common.transport import CountingPublisher
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
@@ -221,7 +221,7 @@ class PlantNode(Node):
         self._m_vel: Any = None    # the last sample's body/velocity and damper/state, as sent
         self._m_state: Any = None
         self.malformed = 0
-        self._sub = intra_process.create_subscription(
+        self._sub = transport.create_subscription(
             self, Vector3Stamped, t.CURRENT_COMMAND,
             wire.guarded(self._on_command, self._malformed), t.control_qos())
         self._command_topic = self._sub.topic_name  # a property that takes the handle's lock

@@ -30,10 +30,10 @@ import sys
 from typing import Any
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
-from mr_common import intra_process
 from mr_common import params as cp
 from mr_common import runner
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
 from mr_common.answering import ANSWERING_PARAMS, AnsweringNode
 from mr_damper_plant.damper import BoucWenDamper
@@ -113,10 +113,10 @@ class ControllerNode(AnsweringNode):
             self._start_answering(('v', 's'), WrenchStamped, t.FORCE_REQUEST, p)
         else:
             self._start_answering(('v', 's'), Vector3Stamped, t.CURRENT_COMMAND, p)
-        self._sub_v = intra_process.create_subscription(
+        self._sub_v = transport.create_subscription(
             self, TwistStamped, t.BODY_VELOCITY, self._guard(t.BODY_VELOCITY, self._on_velocity),
             t.control_qos())
-        self._sub_s = intra_process.create_subscription(
+        self._sub_s = transport.create_subscription(
             self, Vector3Stamped, t.DAMPER_STATE, self._guard(t.DAMPER_STATE, self._on_state),
             t.control_qos())
         self.get_logger().info(f'law {law.name} ({law.output} output) gains {gains}; defaults '

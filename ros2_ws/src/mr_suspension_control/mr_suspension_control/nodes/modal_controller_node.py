@@ -21,12 +21,13 @@ from typing import Any
 
 from geometry_msgs.msg import TwistStamped, Vector3Stamped, WrenchStamped
 from mr_common import diagnostics as diag
-from mr_common import intra_process
 from mr_common import params as cp
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
-from mr_common.publishing import CountingPublisher, diagnostics_publisher
+from mr_common.publishing import diagnostics_publisher
 from mr_common.runner import REALTIME_PARAMS, run_node
+from mr_common.transport import CountingPublisher
 from mr_damper_plant.full_vehicle import CORNERS, load_corner_dampers, load_full_vehicle
 from mr_damper_plant.params import ParameterError
 import numpy as np
@@ -85,11 +86,11 @@ class ModalControllerNode(Node):
         self._pub_diag = diagnostics_publisher(self)
         self._subs = []
         for i, c in enumerate(CORNERS):
-            self._subs.append(intra_process.create_subscription(
+            self._subs.append(transport.create_subscription(
                 self, TwistStamped, f'{c}/{t.BODY_VELOCITY}',
                 wire.guarded(lambda d, i=i: self._on_velocity(i, d), self._malformed),
                 t.control_qos()))
-            self._subs.append(intra_process.create_subscription(
+            self._subs.append(transport.create_subscription(
                 self, Vector3Stamped, f'{c}/{t.DAMPER_STATE}',
                 wire.guarded(lambda d, i=i: self._on_state(i, d), self._malformed),
                 t.control_qos()))

@@ -60,11 +60,11 @@ import time
 from typing import Any, Callable
 
 from mr_common import diagnostics as diag
-from mr_common import intra_process
 from mr_common import outputs
 from mr_common import params as cp
 from mr_common import runner
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
 from mr_damper_plant.full_vehicle import CORNERS
 from rclpy.clock import Clock, ClockType
@@ -226,7 +226,7 @@ class RecorderNode(Node):
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
                 self._deferred.append((topic.msg_type, name, callback, qos))
             else:
-                self._subs.append(intra_process.create_subscription(
+                self._subs.append(transport.create_subscription(
                     self, topic.msg_type, name, callback, qos, observer=True))
         self._await_timer = None
         if self._deferred:
@@ -254,7 +254,7 @@ class RecorderNode(Node):
                 f"{self.params['complete_timeout_s']:g} s; recording without waiting longer")
         self._await_timer.cancel()
         for msg_type, name, callback, qos in self._deferred:
-            self._subs.append(intra_process.create_subscription(
+            self._subs.append(transport.create_subscription(
                 self, msg_type, name, callback, qos, observer=True))
         self._deferred = []
 

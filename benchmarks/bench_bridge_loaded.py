@@ -57,7 +57,7 @@ def run_case(variant: str, duration_s: float, domain: int, work: Path) -> dict:
     from mr_suspension_control.graph.bridge import run_separate_bridge
     from mr_suspension_control.graph.in_process import GraphConfig
     from mr_suspension_control.recording.mcap_run import load_run, read_summary, RECORDER_METADATA
-    from mr_suspension_control.graph.run_graph import RECORDER_NICE
+    from mr_suspension_control.graph.separate import RECORDER_NICE
     recorded, line, nice, compose = VARIANTS[variant]
     nice = RECORDER_NICE if nice is None else nice
     record = work / variant / f'{variant}.mcap' if recorded else None

@@ -184,7 +184,7 @@ def in_process(cfg) -> dict:
 
 def separate(cfg, domain: int, work: Path, tag: str | None = None,
              tolerate: tuple[str, ...] = (), timeout_s: float = 600.0) -> dict:
-    from mr_suspension_control.graph.run_graph import run_separate
+    from mr_suspension_control.graph.separate import run_separate
     tag = tag or f'{cfg.mode}_{int(cfg.loop_rate_hz)}'
     stats = work / f'{tag}.json'
     extra = {node: dict(p) for node, p in cfg.extra.items()}
@@ -273,7 +273,7 @@ def live_view_cost(args, domain: int) -> dict:
     import subprocess
 
     from mr_suspension_control.graph.in_process import GraphConfig
-    from mr_suspension_control.graph.run_graph import graph_env, node_command
+    from mr_suspension_control.graph.separate import graph_env, node_command
     port = 8799
     cases: dict = {}
     with tempfile.TemporaryDirectory() as tmp:

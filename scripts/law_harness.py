@@ -11,7 +11,7 @@ makes the study's roads (class C and the fitted pothole, evaluation seeds
 the study's compiled loop (:class:`~mr_suspension_control.sim.fast_loop.LoopModel`
 with the shipped Elman inverse, or the exact-inverse
 :class:`~mr_suspension_control.sim.references.ExactLoopModel` for the c0-scaled
-damper, as ``study._loop_model`` picks). The causal MPC (study's tuned
+damper, as ``cells.loop_model`` picks). The causal MPC (study's tuned
 settings) is run once per (profile, road) and cached under ``.cache/law_harness``.
 
 Figures are the study's: paired mean over seeds of 100 (1 - law / passive) in %
@@ -37,7 +37,7 @@ from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, load_quarter_car
 from mr_suspension_control.laws.registry import get_law
 from mr_suspension_control.sim.references import MpcSettings, run_mpc, with_c0_scale
-from mr_suspension_control.study import pipeline as study
+from mr_suspension_control.study import cells, config
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,29 +52,30 @@ def study_json(path: Path = ROOT / 'results' / 'study.json') -> dict:
     return json.loads(Path(path).read_text())
 
 
-def plant_of(entry: dict) -> study.Plant:
-    """Rebuild a profile's :class:`~mr_suspension_control.study.pipeline.Plant` from its study entry."""
+def plant_of(entry: dict) -> config.Plant:
+    """Rebuild a profile's plant (:class:`~mr_suspension_control.study.config.Plant`)."""
     car = replace(load_quarter_car(), installation_ratio=float(entry['installation_ratio']))
     damper = BoucWenDamper(load_damper())
     scale = float(entry.get('c0_scale', 1.0))
     if scale != 1.0:
         damper = with_c0_scale(damper, scale)
-    return study.Plant(float(entry['speed_m_per_s']), car, damper.params, scale)
+    return config.Plant(float(entry['speed_m_per_s']), car, damper.params, scale)
 
 
 class Harness:
     """One profile: its plant, roads, loop model, passive and MPC figures per seed."""
 
     def __init__(self, profile: str, seeds: Sequence[int] | None = None,
-                 cfg: study.StudyConfig | None = None, data: dict | None = None) -> None:
-        self.cfg = cfg or study.StudyConfig()
+                 cfg: config.StudyConfig | None = None, data: dict | None = None) -> None:
+        self.cfg = cfg or config.StudyConfig()
         self.seeds = tuple(self.cfg.eval_seeds if seeds is None else seeds)
         self.profile = profile
         self.entry = (data or study_json())['profiles'][profile]
         self.plant = plant_of(self.entry)
-        self.model = study._loop_model(self.plant, self.cfg)
-        self.roads = {road: study._roads(road, self.plant.speed_m_per_s, self.seeds, self.cfg,
-                                         self.entry['pothole_fit']) for road in ROADS}
+        self.model = cells.loop_model(self.plant, self.cfg)
+        self.roads = {road: cells.study_roads(road, self.plant.speed_m_per_s, self.seeds,
+                                              self.cfg, self.entry['pothole_fit'])
+                      for road in ROADS}
         self.passive = {road: self.per_seed('passive', np.zeros(0), road) for road in ROADS}
 
     def per_seed(self, law: str, gains: np.ndarray, road: str) -> np.ndarray:
@@ -104,7 +105,7 @@ class Harness:
             else:
                 run = run_mpc(self.roads[road], self.plant.car, self.plant.damper, settings,
                               self.cfg.dt_s)
-                m = study._metrics(run, self.cfg)
+                m = cells.run_metrics(run, self.cfg)
                 figures = np.column_stack([m['rms_body_accel'], m['rms_deflection'],
                                            m['rms_tire_load']])
                 CACHE.mkdir(parents=True, exist_ok=True)

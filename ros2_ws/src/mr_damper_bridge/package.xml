@@ -17,6 +17,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <!-- PyPI (requirements.txt): python-can 4.6.1, cantools 45.1.0, pyserial 3.5 -->
   <exec_depend>python3-can</exec_depend>
   <exec_depend>python3-cantools</exec_depend>

@@ -4,7 +4,7 @@
 from graph_support import ros_env, weights  # noqa: F401 - fixtures
 from mr_suspension_control.graph import container
 from mr_suspension_control.graph.in_process import GraphConfig, run_in_process
-from mr_suspension_control.graph.run_graph import run_separate
+from mr_suspension_control.graph.separate import run_separate
 from mr_suspension_control.recording.mcap_run import load_run
 import numpy as np
 import pytest

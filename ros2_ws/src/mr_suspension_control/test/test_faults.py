@@ -40,7 +40,7 @@ from mr_common import diagnostics as diag
 from mr_common import topics as t
 from mr_common import wire
 from mr_suspension_control.graph.in_process import GraphConfig, run_in_process
-from mr_suspension_control.graph.run_graph import node_command
+from mr_suspension_control.graph.separate import node_command
 from mr_suspension_control.recording.mcap_run import (iter_messages, read_summary, RecordingError,
                                                       recover_main)
 import numpy as np

@@ -8,8 +8,8 @@ from mr_suspension_control.graph.full_vehicle import (FullVehicleConfig,
                                                       run_full_vehicle_in_process)
 from mr_suspension_control.laws.registry import VEHICLE_LAWS
 from mr_suspension_control.sim.full_vehicle_loop import (FULL_FIGURES, full_vehicle_roads,
-                                                         FullVehicleLoop, modal_fitness,
-                                                         tune_modal)
+                                                         FullVehicleLoop)
+from mr_suspension_control.tuning.tune_modal import modal_fitness, tune_modal
 import numpy as np
 import pytest
 

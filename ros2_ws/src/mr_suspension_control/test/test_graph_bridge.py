@@ -124,7 +124,7 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
     from mr_suspension_control.graph.bridge import bridge_parameters, ecu_command
     from mr_suspension_control.graph.in_process import node_parameters
     from mr_suspension_control.recording.mcap_run import iter_messages
-    from mr_suspension_control.graph.run_graph import graph_env, node_command
+    from mr_suspension_control.graph.separate import graph_env, node_command
     path = tmp_path / 'fuzzy.mcap'
     cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=3.0, loop_rate_hz=500.0,
                       speed_m_per_s=SPEED, installation_ratio=RATIO, seed=SEED,

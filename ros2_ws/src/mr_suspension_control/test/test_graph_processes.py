@@ -19,7 +19,7 @@ import subprocess
 import time
 
 from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
-from mr_suspension_control.graph.run_graph import find_executable, node_command
+from mr_suspension_control.graph.separate import find_executable, node_command
 from mr_suspension_control.recording.mcap_run import load_run, read_summary, RecordingError
 import numpy as np
 import pytest

@@ -35,7 +35,7 @@ from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
 from mr_suspension_control.graph.in_process import GraphConfig, node_parameters
-from mr_suspension_control.graph.run_graph import find_executable
+from mr_suspension_control.graph.separate import find_executable
 from mr_suspension_control.recording.mcap_run import load_run, read_summary
 from mr_suspension_control.sim.closed_loop import simulate_closed_loop
 import numpy as np

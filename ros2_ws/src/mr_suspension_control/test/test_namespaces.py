@@ -9,7 +9,7 @@ import subprocess
 
 from graph_support import ros_env  # noqa: F401 - fixture
 from mr_common.params import node_key_matches
-from mr_suspension_control.graph.run_graph import find_executable
+from mr_suspension_control.graph.separate import find_executable
 import pytest
 
 RUN = ['-p', 'duration_s:=0.02', '-p', 'min_subscribers:=0', '-p', 'settle_s:=0.0']

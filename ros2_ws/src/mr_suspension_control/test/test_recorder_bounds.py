@@ -11,7 +11,7 @@ import subprocess
 import time
 
 from graph_support import procs, ros_env, use_short_lease  # noqa: F401 - fixtures
-from mr_suspension_control.graph.run_graph import node_command
+from mr_suspension_control.graph.separate import node_command
 from mr_suspension_control.recording.mcap_run import read_summary
 import pytest
 

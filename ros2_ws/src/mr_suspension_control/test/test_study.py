@@ -4,8 +4,9 @@
 import json
 
 from mr_suspension_control.laws.registry import RECOMMENDED
-from mr_suspension_control.study.pipeline import (CONTROLLERS, HEADLINE_LAW, main, METRICS,
-                                                  REFERENCE_ROADS, REFERENCES, ROADS)
+from mr_suspension_control.study.config import (CONTROLLERS, HEADLINE_LAW, METRICS,
+                                                REFERENCE_ROADS, REFERENCES, ROADS)
+from mr_suspension_control.study.pipeline import main
 import pytest
 
 

@@ -9,9 +9,10 @@ truthfully.
 """
 import json
 
+from mr_damper_plant import BoucWenDamper, load_damper
 from mr_damper_plant.metrics import ride_metrics  # noqa: F401  (the plant package imports)
 from mr_suspension_control.laws.registry import RECOMMENDED
-from mr_suspension_control.study import pipeline as S
+from mr_suspension_control.study import cells, config, pipeline
 import numpy as np
 import pytest
 
@@ -25,8 +26,9 @@ def distributed_study(tmp_path_factory):
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                            dashboard_address=None)
     try:
-        study = S.run_study(out, S.StudyConfig.tiny_config(), progress=False, write_gains=False,
-                            log=lambda *_: None, scheduler=cluster.scheduler_address)
+        study = pipeline.run_study(out, config.StudyConfig.tiny_config(), progress=False,
+                                   write_gains=False, log=lambda *_: None,
+                                   scheduler=cluster.scheduler_address)
     finally:
         cluster.close()
     return out, study
@@ -41,7 +43,7 @@ def test_keys_the_checks_read(distributed_study):
         cells = entry['roads'][road]
         # 'headline' names the project's law by its registry name; its old key stays too.
         assert cells['headline'] == RECOMMENDED and cells['headline'] in cells
-        assert cells[RECOMMENDED] == cells[S.HEADLINE_LAW]
+        assert cells[RECOMMENDED] == cells[config.HEADLINE_LAW]
         for law in ('passive', 'clairvoyant', 'causal_mpc', 'fuzzy_gwo_full_range', 'ours',
                     RECOMMENDED):
             for key in ('rms_body_accel', 'rms_deflection', 'rms_tire_load', 'wk_rms_accel',
@@ -55,36 +57,36 @@ def test_keys_the_checks_read(distributed_study):
 
 def test_distributed_equals_in_process(distributed_study):
     _, study = distributed_study
-    cfg = S.StudyConfig.tiny_config()
+    cfg = config.StudyConfig.tiny_config()
     entry = study['profiles']['paper_calibrated']
-    fitted = S.fit_profile_cell('paper_calibrated', cfg)
+    fitted = cells.fit_profile_cell('paper_calibrated', cfg)
     assert fitted['plant'].speed_m_per_s == entry['speed_m_per_s']
     assert fitted['plant'].car.installation_ratio == entry['installation_ratio']
-    pothole = S.fit_pothole_cell(fitted, cfg)
+    pothole = cells.fit_pothole_cell(fitted, cfg)
     assert pothole == entry['pothole_fit']
     for law in ('skyhook', 'ours'):
-        cell = S.eval_cell(fitted, pothole, 'pothole', law, entry['gains'], cfg)
+        cell = cells.eval_cell(fitted, pothole, 'pothole', law, entry['gains'], cfg)
         assert cell['per_seed']['rms_body_accel'].tolist() == \
             entry['roads']['pothole'][law]['per_seed']['rms_body_accel']
-    mpc = S.mpc_eval_cell(fitted, pothole, 'iso8608_C', entry['causal_mpc_tuning'], cfg)
+    mpc = cells.mpc_eval_cell(fitted, pothole, 'iso8608_C', entry['causal_mpc_tuning'], cfg)
     assert mpc['per_seed']['vdv'].tolist() == \
         entry['roads']['iso8608_C']['causal_mpc']['per_seed']['vdv']
 
 
 def test_pothole_fit_reports_its_residual(distributed_study):
     _, study = distributed_study
-    cfg = S.StudyConfig.tiny_config()
+    cfg = config.StudyConfig.tiny_config()
     entry = study['profiles']['paper_calibrated']
-    fitted = S.fit_profile_cell('paper_calibrated', cfg)
+    fitted = cells.fit_profile_cell('paper_calibrated', cfg)
     spec = entry['pothole_fit']
-    roads = S._roads('pothole', fitted['plant'].speed_m_per_s, cfg.tune_seeds, cfg, spec)
+    roads = cells.study_roads('pothole', fitted['plant'].speed_m_per_s, cfg.tune_seeds, cfg, spec)
     from mr_suspension_control.laws.registry import make_controller
     from mr_suspension_control.sim.closed_loop import simulate_closed_loop
     plant = fitted['plant']
     m = simulate_closed_loop(make_controller('passive'), roads, plant.car, plant.damper,
                              dt_s=cfg.dt_s).metrics(cfg.settle_s)
     figures = [np.mean(m.rms_body_accel), np.mean(m.rms_deflection), np.mean(m.rms_tire_load)]
-    paper = S.PAPER_TABLES['pothole']['passive']
+    paper = config.PAPER_TABLES['pothole']['passive']
     for value, target, key in zip(figures, paper, ('rms_body_accel', 'rms_deflection',
                                                    'rms_tire_load')):
         assert value / target - 1 == pytest.approx(spec['relative_error_vs_paper_passive'][key],
@@ -92,13 +94,13 @@ def test_pothole_fit_reports_its_residual(distributed_study):
 
 
 def test_c0_calibration_scales_only_c0():
-    cfg = S.StudyConfig.tiny_config()
-    fitted = S.fit_profile_cell('paper_calibrated_c0', cfg)
+    cfg = config.StudyConfig.tiny_config()
+    fitted = cells.fit_profile_cell('paper_calibrated_c0', cfg)
     plant = fitted['plant']
     assert plant.car.installation_ratio == 1.0 and plant.exact_inverse
     lo, hi = cfg.fit_c0_scale_bounds
     assert lo <= plant.c0_scale <= hi and plant.c0_scale != 1.0
-    base = S.BoucWenDamper(S.load_damper())
+    base = BoucWenDamper(load_damper())
     for current in (0.0, 0.5, 1.0):
         a, b = plant.damper.coefficients(current), base.coefficients(current)
         assert a.c0_N_s_per_m == pytest.approx(plant.c0_scale * b.c0_N_s_per_m)

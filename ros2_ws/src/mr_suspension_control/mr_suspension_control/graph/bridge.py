@@ -3,7 +3,7 @@
 """
 ``run_graph --plant bridge``: the virtual ECU and the bridge in place of the plant node.
 
-Per law it starts recorder, controller and inverse as :func:`run_graph.run_separate`
+Per law it starts recorder, controller and inverse as :func:`.separate.run_separate`
 does, then ``virtual_ecu`` (the damper ECU and sensors on an slcan
 pseudo-terminal, announced as a link in the log folder), then
 ``bridge_node`` (a lifecycle node, channel = that link), and drives the
@@ -66,7 +66,7 @@ def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int,
 
     ``tcp_port`` > 0: slcan on that loopback port, ``link`` then points at its URL.
     """
-    from .run_graph import find_executable
+    from .separate import find_executable
     plant = node_parameters(cfg)['plant_node']
     cmd = [find_executable('virtual_ecu'), '--mode', cfg.mode, '--rate', repr(cfg.loop_rate_hz),
            '--duration', repr(cfg.duration_s), '--road', cfg.road, '--seed', str(cfg.seed),
@@ -126,7 +126,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     if ecu_line not in ECU_LINES:
         raise ValueError(f'ecu_line must be one of {ECU_LINES}, got {ecu_line!r}')
     from .processes import NodeProcesses
-    from .run_graph import graph_env, node_command, start_nodes, waited_processes
+    from .separate import graph_env, node_command, start_nodes, waited_processes
     params = node_parameters(cfg)
     params.pop('plant_node')
     if 'recorder_node' in params:

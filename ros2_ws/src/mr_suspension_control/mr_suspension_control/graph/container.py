@@ -31,20 +31,15 @@ from typing import Any, Callable, Sequence
 
 from mr_common import realtime, runner
 
+from ..nodes.catalogue import CONTAINER_NODES, spec
+
 __all__ = ['NODES', 'build', 'main', 'merged_options']
 
 
-#: The nodes a container can hold: name -> ``module:Class`` (imported when held). A module
-#: with a ``configure_process()`` (the bridge's switch interval) has it called first.
-NODES: dict[str, str] = {
-    'plant_node': 'mr_damper_plant.nodes.plant_node:PlantNode',
-    'controller_node': 'mr_suspension_control.nodes.controller_node:ControllerNode',
-    'inverse_node': 'mr_inverse_model.inverse_node:InverseNode',
-    'recorder_node': 'mr_suspension_control.nodes.recorder_node:RecorderNode',
-    'modal_controller_node':
-        'mr_suspension_control.nodes.modal_controller_node:ModalControllerNode',
-    'full_vehicle_node': 'mr_damper_plant.nodes.full_vehicle_node:FullVehicleNode',
-    'bridge_node': 'mr_damper_bridge.bridge_node:BridgeNode'}
+#: The nodes a container can hold: name -> ``module:Class`` (the catalogue's composable
+#: nodes, imported when held). A module with a ``configure_process()`` (the bridge's switch
+#: interval) has it called first.
+NODES: dict[str, str] = {name: spec(name).target for name in CONTAINER_NODES}
 
 
 def build(name: str, context: Any) -> Any:

@@ -185,20 +185,12 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
 
-    from mr_damper_plant.nodes.full_vehicle_node import FullVehicleNode
-    from mr_inverse_model.inverse_node import InverseNode
-
-    from ..nodes.controller_node import ControllerNode
-    from ..nodes.modal_controller_node import ModalControllerNode
-    from ..nodes.recorder_node import RecorderNode
+    from ..nodes.catalogue import node_class
 
     cfg = law if isinstance(law, FullVehicleConfig) else FullVehicleConfig(
         law=law, mode=mode, duration_s=duration_s, road=road, seed=seed,
         speed_m_per_s=speed_m_per_s, loop_rate_hz=rate_hz, gains=gains,
         plant_extra=dict(plant_extra or {}))
-    classes = {'controller_node': ControllerNode, 'inverse_node': InverseNode,
-               'modal_controller_node': ModalControllerNode,
-               'full_vehicle_node': FullVehicleNode, 'recorder_node': RecorderNode}
     specs = full_vehicle_nodes(cfg)
     if cfg.realtime:
         _apply_realtime(cfg.realtime)
@@ -221,7 +213,8 @@ def run_full_vehicle_in_process(law: str | FullVehicleConfig = 'passive',
                 extra['namespace'] = namespace
             if name == 'recorder_node':
                 params = composed_recorder(params)
-            node = classes[name](context=context, parameter_overrides=_params(params), **extra)
+            node = node_class(name)(context=context, parameter_overrides=_params(params),
+                                    **extra)
             nodes.append(node)
             if name == 'recorder_node':
                 recorder = node
@@ -279,9 +272,9 @@ def _apply_realtime(options: dict[str, Any]) -> None:
     """
     from mr_common import realtime, runner
 
-    from .run_graph import _ros_value
+    from .separate import ros_value
     args = ['--ros-args'] + [a for k, v in options.items()
-                             for a in ('-p', f'{k}:={_ros_value(v)}')]
+                             for a in ('-p', f'{k}:={ros_value(v)}')]
     applied = runner._APPLIED[0] = realtime.apply(
         realtime.from_ros_args(args, 'full_vehicle_graph'))
     for warning in applied.warnings:
@@ -306,7 +299,7 @@ def run_full_vehicle_separate(cfg: FullVehicleConfig, domain_id: int, log_dir: P
     failure raises RuntimeError with the log's tail.
     """
     from .processes import NodeProcesses
-    from .run_graph import graph_env, node_command
+    from .separate import graph_env, node_command
     stats = log_dir / f'{cfg.law}_plant_stats.json'
     from dataclasses import replace
     # The recorder starts after the corner nodes, just before the plant, and the plant

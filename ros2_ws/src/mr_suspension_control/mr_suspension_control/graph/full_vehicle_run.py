@@ -69,7 +69,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from mr_damper_plant.params import ParameterError
     from mr_damper_plant.two_track import TWO_TRACK_ROAD_NAMES
 
-    from .run_graph import _inverse_available
+    from .separate import inverse_available
     from ..laws.gains import tuned_defaults
     from ..laws.registry import ALIASES, get_law, NODE_LAWS, VEHICLE_LAWS
 
@@ -113,7 +113,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     except (ParameterError, OSError) as exc:
         return _fail(exc)
     if any(get_law(law).force for law in laws):
-        ok, why = _inverse_available(args.weights)
+        ok, why = inverse_available(args.weights)
         if not ok:
             return _fail(f'the force laws need the inverse model: {why}')
     speed = args.speed if args.speed is not None else (defaults.speed_m_per_s or 20.0)

@@ -16,15 +16,15 @@ counters.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-import hashlib
 import json
 import os
-from pathlib import Path
-import subprocess
 import time
 from typing import Any
 
+from mr_common.provenance import file_sha256, source_revision
+
 from ..laws.registry import get_law
+from ..nodes.catalogue import node_class
 
 #: Realtime runs republish sample 0 until the loop first answers, at most this long (s).
 FIRST_ANSWER_TIMEOUT_S = 2.0
@@ -89,26 +89,6 @@ class GraphConfig:
         return 1 + int(self.with_inverse or self.force_law) + int(self.record is not None)
 
 
-def _sha256(path: str | None) -> str:
-    if not path:
-        return ''
-    try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-    except OSError:
-        return ''
-
-
-def _revision() -> str:
-    """Return the source revision (git describe of the checkout), or 'unknown'."""
-    try:
-        out = subprocess.run(['git', 'describe', '--always', '--dirty', '--tags'],
-                             cwd=Path(__file__).resolve().parent, capture_output=True,
-                             text=True, timeout=5)
-        return out.stdout.strip() or 'unknown'
-    except (OSError, subprocess.SubprocessError):
-        return 'unknown'
-
-
 def run_metadata(cfg: GraphConfig, params: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """
     Return what a recording of ``cfg`` says about itself.
@@ -130,10 +110,10 @@ def run_metadata(cfg: GraphConfig, params: dict[str, dict[str, Any]]) -> dict[st
         law_gains = {}
     return {'law': get_law(cfg.law).name, 'mode': cfg.mode,
             'parameters': {node: dict(p) for node, p in params.items()},
-            'gains': law_gains, 'gains_file': gains, 'gains_file_sha256': _sha256(gains),
-            'damper_file': damper, 'damper_file_sha256': _sha256(damper),
-            'weights_file': str(npz), 'weights_sha256': _sha256(str(npz)),
-            'source_revision': _revision()}
+            'gains': law_gains, 'gains_file': gains, 'gains_file_sha256': file_sha256(gains),
+            'damper_file': damper, 'damper_file_sha256': file_sha256(damper),
+            'weights_file': str(npz), 'weights_sha256': file_sha256(str(npz)),
+            'source_revision': source_revision()}
 
 
 def node_parameters(cfg: GraphConfig) -> dict[str, dict[str, Any]]:
@@ -224,12 +204,6 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
 
-    from mr_damper_plant.nodes.plant_node import PlantNode
-    from mr_inverse_model.inverse_node import InverseNode
-
-    from ..nodes.controller_node import ControllerNode
-    from ..nodes.recorder_node import RecorderNode
-
     params = node_parameters(cfg)
     context = Context()
     kwargs: dict[str, Any] = {}
@@ -246,16 +220,16 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
         if 'recorder_node' in params:
             params['recorder_node'] = composed_recorder(params['recorder_node'])
 
-        def make(name: str, cls: type, **extra: Any) -> Any:
-            node = cls(context=context, parameter_overrides=_overrides(params[name]), **extra)
+        def make(name: str, **extra: Any) -> Any:
+            node = node_class(name)(context=context,
+                                    parameter_overrides=_overrides(params[name]), **extra)
             nodes[name] = node
             return node
 
-        recorder = make('recorder_node', RecorderNode) if 'recorder_node' in params else None
-        controller = make('controller_node', ControllerNode)
-        inv = (make('inverse_node', InverseNode, inverse=inverse)
-               if 'inverse_node' in params else None)
-        plant = make('plant_node', PlantNode)
+        recorder = make('recorder_node') if 'recorder_node' in params else None
+        controller = make('controller_node')
+        inv = make('inverse_node', inverse=inverse) if 'inverse_node' in params else None
+        plant = make('plant_node')
         if nodes_out is not None:
             nodes_out.extend(nodes.values())
         executor = EventsExecutor(context=context)
@@ -288,10 +262,9 @@ def run_in_process(cfg: GraphConfig, inverse: Any = None, domain_id: int | None 
     finally:
         if bus is not None:
             bus.close()
-        for node in nodes.values():
-            finish = getattr(node, 'finish', None)
-            if isinstance(node, RecorderNode) and finish is not None:
-                finish()  # close the file even when the run failed
+        recorder_node = nodes.get('recorder_node')
+        if recorder_node is not None:
+            recorder_node.finish()  # close the file even when the run failed
         for node in nodes.values():
             node.destroy_node()
         if executor is not None:

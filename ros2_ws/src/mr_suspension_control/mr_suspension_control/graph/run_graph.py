@@ -34,131 +34,25 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 import json
-import math
 import os
 from pathlib import Path
-import shutil
 import signal
 import sys
 import time
-from typing import Any, Sequence
+from typing import Any
 
 from mr_common.outputs import check_output_dir, OutputExists
 from mr_damper_plant.params import ParameterError
 
 from . import full_vehicle_run
-from .in_process import composed_recorder, GraphConfig, node_parameters, run_in_process
-from .processes import NodeProcesses
+from .in_process import GraphConfig, run_in_process
+from .separate import (COMPOSABLE, COMPOSABLE_BRIDGE, inverse_available, RECORDER_NICE,
+                       ros_value, run_separate)
+from .summary import plot_runs, plot_spectra, summarise, table
 from ..laws.gains import tuned_defaults
-from ..laws.registry import ALIASES, get_law, NODE_LAWS, RECOMMENDED
+from ..laws.registry import ALIASES, get_law, NODE_LAWS
 
-__all__ = ['main', 'run_separate', 'summarise', 'find_executable', 'NODE_PACKAGES']
-
-#: Node (console script) -> package.
-NODE_PACKAGES = {'plant_node': 'mr_damper_plant', 'inverse_node': 'mr_inverse_model',
-                 'controller_node': 'mr_suspension_control',
-                 'recorder_node': 'mr_suspension_control',
-                 'live_view': 'mr_suspension_control', 'bridge_node': 'mr_damper_bridge',
-                 'virtual_ecu': 'mr_damper_bridge', 'lifecycle_drive': 'mr_damper_bridge',
-                 'full_vehicle_node': 'mr_damper_plant',
-                 'modal_controller_node': 'mr_suspension_control',
-                 'mrsus_container': 'mr_suspension_control'}
-_START_ORDER = ('recorder_node', 'controller_node', 'inverse_node', 'plant_node')
-
-
-def find_executable(node: str) -> str:
-    """Where ``ros2 run PKG NODE`` would find the node: PREFIX/lib/PKG/NODE on the ament path."""
-    package = NODE_PACKAGES[node]
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            candidate = Path(prefix) / 'lib' / package / node
-            if candidate.is_file() and os.access(candidate, os.X_OK):
-                return str(candidate)
-    found = shutil.which(node)
-    if found:
-        return found
-    raise FileNotFoundError(f'{node}: not found under lib/{package} of AMENT_PREFIX_PATH nor on '
-                            f'PATH; run `make setup` and `. scripts/env.sh`')
-
-
-def _ros_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, (list, tuple)):
-        return '[' + ', '.join(_ros_value(v) for v in value) + ']'
-    if isinstance(value, str):
-        return json.dumps(value) if value == '' or any(ch in value for ch in ' :[],#') \
-            else value
-    return str(value)
-
-
-def node_command(node: str, params: dict[str, Any]) -> list[str]:
-    """Return the command line ``ros2 run`` would build, with ``-p name:=value`` per parameter."""
-    cmd = [find_executable(node), '--ros-args']
-    for name, value in params.items():
-        cmd += ['-p', f'{name}:={_ros_value(value)}']
-    return cmd
-
-
-#: Niceness of the recorder beside a realtime loop (``--recorder-nice``'s default with
-#: ``--realtime-priority``). With two CPU burners running, a nice-0 recorder of the bridge's
-#: 1 kHz loop fell behind and lost messages (and its reliable writers resent them, making
-#: the loop late): 1 of 3 recordings complete, 8 of 9 at -10
-#: (benchmarks/bench_bridge_loaded.py, results/bridge/loaded.json).
-RECORDER_NICE = -10
-#: The process key of the mrsus_container of a run (``GraphConfig.compose``).
-CONTAINER = 'container'
-#: The nodes ``run_graph --compose`` may put in one process (a container with the recorder
-#: ends when the recording is complete, after the plant's final report).
-COMPOSABLE = ('plant_node', 'controller_node', 'inverse_node', 'recorder_node')
-#: The same with ``--plant bridge`` (the bridge in place of the plant).
-COMPOSABLE_BRIDGE = ('bridge_node', 'controller_node', 'inverse_node', 'recorder_node')
-
-
-def container_command(nodes: Sequence[str], params: dict[str, dict[str, Any]],
-                      params_file: Path) -> list[str]:
-    """
-    Return the ``mrsus_container`` command for ``nodes``, their parameters in ``params_file``.
-
-    A ``-p`` would reach every node of the process; the file is keyed by node name.
-    """
-    import yaml
-    params_file.parent.mkdir(parents=True, exist_ok=True)
-    params_file.write_text(yaml.safe_dump(
-        {node: {'ros__parameters': dict(params[node])} for node in nodes}, sort_keys=False))
-    return [find_executable('mrsus_container'), *nodes, '--ros-args', '--params-file',
-            str(params_file)]
-
-
-def waited_processes(plant: str, compose: Sequence[str], recorded: bool) -> list[str]:
-    """Return the processes a run waits for: the plant's (or its container), the recorder's."""
-    out = [CONTAINER if plant in compose else plant]
-    if recorded:
-        out.append(CONTAINER if 'recorder_node' in compose else 'recorder_node')
-    return list(dict.fromkeys(out))
-
-
-def start_nodes(procs: Any, params: dict[str, dict[str, Any]], order: Sequence[str],
-                compose: Sequence[str], params_file: Path) -> None:
-    """
-    Start each node of ``order`` that ``params`` has, in its own process, but ``compose``.
-
-    The nodes named in ``compose`` run together in one ``mrsus_container`` process (key
-    :data:`CONTAINER`), started where the first of them would have been.
-    """
-    composed = [node for node in order if node in params and node in compose]
-    if 'recorder_node' in composed:  # beside the loop: its smaller chunks (graph.py)
-        params['recorder_node'] = composed_recorder(params['recorder_node'])
-    for node in order:
-        if node not in params:
-            continue
-        if node in composed:
-            if node == composed[0]:
-                procs.start(CONTAINER, container_command(composed, params, params_file))
-            continue
-        procs.start(node, node_command(node, params[node]))
+__all__ = ['main', 'Stopped']
 
 
 class Stopped(BaseException):
@@ -171,215 +65,6 @@ class Stopped(BaseException):
 
 def _on_stop_signal(signum: int, _frame: Any) -> None:
     raise Stopped(signum)
-
-
-def graph_env(domain_id: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env.setdefault('PYTHONUNBUFFERED', '1')
-    return env
-
-
-def run_separate(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: float = 300.0,
-                 log: Any = print, tolerate: tuple[str, ...] = ()) -> dict[str, int]:
-    """
-    Run ``cfg`` with one process per node; returns every process's exit status.
-
-    Waits for the plant to finish and the recorder to end by itself (it has
-    every message), then stops the controller and inverse with SIGINT.
-    Raises RuntimeError if a process fails, but for the nodes named in
-    ``tolerate`` once they have ended (a benchmark records a recorder that lost
-    messages under a CPU load instead of aborting).
-    """
-    params = node_parameters(cfg)
-    with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:
-        start_nodes(procs, params, _START_ORDER, cfg.compose,
-                    log_dir / f'{cfg.law}_container.yaml')
-        waited = waited_processes('plant_node', cfg.compose, 'recorder_node' in params)
-        if 'recorder_node' in cfg.compose:  # a tolerated recorder is in the container
-            tolerate = tuple(CONTAINER if n == 'recorder_node' else n for n in tolerate)
-        procs.wait(waited, timeout_s, tolerate)
-        return procs.finish(waited, tolerate)
-
-
-def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:
-    """Figures of each recording (computed from the MCAP files) and the loop statistics."""
-    from ..recording.mcap_run import load_run
-    laws: dict[str, Any] = {}
-    for law, path in records.items():
-        run = load_run(path)
-        loop = run.loop()
-        rec = run.recorder
-        laws[law] = {
-            **run.metrics(),
-            'samples': int(run.stamp_ns.size),
-            'loop': {'achieved_rate_hz': loop.get('achieved_rate_hz'),
-                     'stale_fraction': loop.get('stale_fraction'),
-                     'rtt_p50_ms': loop.get('rtt_p50_ms'), 'rtt_p99_ms': loop.get('rtt_p99_ms'),
-                     'rtt_max_ms': loop.get('rtt_max_ms'), 'steps': loop.get('steps'),
-                     'stale': loop.get('stale'), 'fallback': loop.get('fallback'),
-                     'dropped': loop.get('dropped'), 'resent': loop.get('resent'),
-                     'diagnostics_level': run.diagnostics_level(),
-                     'realtime': {k[3:]: v for k, v in loop.items() if k.startswith('rt_')}},
-            'recorder': {'received': int(rec.get('received', -1)),
-                         'written': int(rec.get('written', -1)),
-                         # 'unknown' when the plant's final report never came
-                         'missing': (int(rec['missing']) if str(rec.get('missing', '')).isdigit()
-                                     else rec.get('missing', 'unknown'))},
-            'recording': str(path),
-        }
-    passive = laws.get('passive')
-    if passive:
-        for law, entry in laws.items():
-            # One sign convention everywhere (README, report, this table): a reduction
-            # against passive, positive = better than passive.
-            entry['reduction_vs_passive_percent'] = {
-                k: 100.0 * (1.0 - entry[k] / passive[k])
-                for k in ('rms_body_accel', 'rms_deflection', 'rms_tire_load')}
-    out = {**meta, 'recommended_law': RECOMMENDED, 'laws': laws}
-    aliases = {alias: name for alias, name in ALIASES.items() if name in laws}
-    if aliases:  # existing consumers read the recommended law under its old key
-        out['law_aliases'] = aliases
-        out['laws_by_alias'] = {alias: laws[name] for alias, name in aliases.items()}
-    return out
-
-
-def _table(summary: dict[str, Any]) -> str:
-    laws = summary['laws']
-    names = list(laws)
-    rows = [('RMS body acceleration (m/s^2)', 'rms_body_accel', '{:.4f}'),
-            ('RMS suspension deflection (mm)', 'rms_deflection', '{:.3f}'),
-            ('RMS dynamic tyre load (N)', 'rms_tire_load', '{:.1f}')]
-    width = max(12, *(len(n) + 2 for n in names))
-    lines = ['quantity'.ljust(34) + ''.join(n.rjust(width) for n in names)]
-    for label, key, fmt in rows:
-        scale = 1e3 if key == 'rms_deflection' else 1.0
-        lines.append(label.ljust(34) + ''.join(fmt.format(laws[n][key] * scale).rjust(width)
-                                               for n in names))
-        if 'passive' in laws:
-            lines.append('  reduction vs passive (%, + better)'.ljust(34) + ''.join(
-                f"{laws[n]['reduction_vs_passive_percent'][key]:+.2f}".rjust(width)
-                for n in names))
-    loop_rows = [('loop rate achieved (Hz)' if summary['mode'] == 'realtime'
-                  else 'lockstep throughput (steps/s)', 'achieved_rate_hz', '{:.0f}'),
-                 ('round trip p50 (ms)', 'rtt_p50_ms', '{:.3f}'),
-                 ('round trip p99 (ms)', 'rtt_p99_ms', '{:.3f}'),
-                 ('stale commands (%)', 'stale_fraction', '{:.2f}'),
-                 ('fail-safe fallbacks', 'fallback', '{:d}'),
-                 ('worst diagnostics level', 'diagnostics_level', '{}')]
-    for label, key, fmt in loop_rows:
-        cells = []
-        for n in names:
-            value = laws[n]['loop'].get(key)
-            if value is None or (isinstance(value, float) and math.isnan(value)):
-                cells.append('-'.rjust(width))
-                continue
-            value = 100.0 * value if key == 'stale_fraction' else value
-            cells.append(fmt.format(value).rjust(width))
-        lines.append(label.ljust(34) + ''.join(cells))
-    lines.append('recorder received / written'.ljust(34) + ''.join(
-        f"{laws[n]['recorder']['received']}/{laws[n]['recorder']['written']}".rjust(width)
-        for n in names))
-    return '\n'.join(lines)
-
-
-def _plot(records: dict[str, Path], path: Path) -> None:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    from ..recording.mcap_run import load_run
-    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
-    for law, rec in records.items():
-        run = load_run(rec)
-        t = run.time_s
-        axes[0].plot(t, run.body_acceleration, lw=0.7, label=law)
-        axes[1].plot(t, run.deflection * 1e3, lw=0.7, label=law)
-        axes[2].plot(t, run.tire_load, lw=0.7, label=law)
-    axes[0].set_ylabel('body acceleration (m/s$^2$)')
-    axes[1].set_ylabel('suspension deflection (mm)')
-    axes[2].set_ylabel('dynamic tyre load (N)')
-    axes[2].set_xlabel('time (s)')
-    axes[0].legend(loc='upper right', ncol=len(records))
-    axes[0].set_title('mrsus graph, recorded runs (from the MCAP files)')
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _plot_spectra(records: dict[str, Path], path: Path) -> None:
-    """
-    PSD of body acceleration per law with the ISO 2631-1 Wk band, and transmissibility.
-
-    The PSD is Welch's (4 s Hann segments); the Wk weighting is drawn on a second axis and
-    the band where it is within 3 dB of its peak is shaded (the band the human body is most
-    sensitive to). The transmissibility is |H1| = |P_road,acc| / P_road,road from the road
-    each run was driven on (regenerated from the plant's reported road, speed and seed).
-    """
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    import numpy as np
-    from scipy import signal
-
-    from mr_damper_plant.metrics import wk_weighting_magnitude
-    from mr_damper_plant.roads import make_road
-
-    from ..recording.mcap_run import load_run
-    fig, (ax_psd, ax_tr) = plt.subplots(1, 2, figsize=(12, 4.5))
-    freq_wk = np.logspace(-1, 2, 400)
-    wk = wk_weighting_magnitude(freq_wk)
-    band = freq_wk[wk >= wk.max() / np.sqrt(2.0)]
-    for ax in (ax_psd, ax_tr):
-        ax.axvspan(band.min(), band.max(), color='0.85', zorder=0,
-                   label=f'Wk within 3 dB of its peak ({band.min():.1f}-{band.max():.1f} Hz)')
-    for law, rec in records.items():
-        run = load_run(rec)
-        dt = float(run.plant.get('dt_s', 1e-3))
-        fs = 1.0 / dt
-        acc = np.nan_to_num(run.body_acceleration)
-        nper = min(acc.size, int(4 * fs))
-        f, p_acc = signal.welch(acc, fs=fs, nperseg=nper)
-        ax_psd.loglog(f[1:], p_acc[1:], lw=0.9, label=law)
-        try:
-            road = make_road(run.plant['road'], float(run.plant['speed_m_per_s']),
-                             (acc.size - 1) * dt, dt, int(run.plant['seed']))
-        except (KeyError, ValueError):
-            continue
-        n = min(road.size, acc.size)
-        f, p_rr = signal.welch(road[:n], fs=fs, nperseg=nper)
-        _, p_ra = signal.csd(road[:n], acc[:n], fs=fs, nperseg=nper)
-        keep = (f > 0.3) & (f < 30.0) & (p_rr > 0)
-        ax_tr.loglog(f[keep], np.abs(p_ra[keep]) / p_rr[keep], lw=0.9, label=law)
-    ax_w = ax_psd.twinx()
-    ax_w.semilogx(freq_wk, wk, 'k--', lw=0.8)
-    ax_w.set_ylabel('ISO 2631-1 Wk weighting (dashed)')
-    ax_psd.set_xlim(0.3, 50)
-    ax_psd.set_xlabel('frequency (Hz)')
-    ax_psd.set_ylabel('PSD of body acceleration ((m/s$^2$)$^2$/Hz)')
-    ax_psd.legend(loc='lower left', fontsize=8)
-    ax_tr.set_xlim(0.3, 30)
-    ax_tr.set_xlabel('frequency (Hz)')
-    ax_tr.set_ylabel('|body acceleration / road height| ((m/s$^2$)/m)')
-    ax_tr.set_title('transmissibility (H1 estimate)')
-    ax_tr.legend(loc='lower left', fontsize=8)
-    for ax in (ax_psd, ax_tr):
-        ax.grid(alpha=0.3, which='both')
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _inverse_available(weights: str | None) -> tuple[bool, str]:
-    try:
-        from mr_inverse_model.runtime import load_inverse
-        load_inverse(weights or None)
-        return True, ''
-    except Exception as exc:  # noqa: BLE001 - reported to the user
-        return False, ' '.join(str(exc).split())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -471,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from mr_common.realtime import from_ros_args
         from_ros_args(['--ros-args'] + [a for k, v in options.items()
-                                        for a in ('-p', f'{k}:={_ros_value(v)}')], 'run_graph')
+                                        for a in ('-p', f'{k}:={ros_value(v)}')], 'run_graph')
     except ValueError as exc:
         parser.error(' '.join(str(exc).split()))
     recorder_nice = (args.recorder_nice if args.recorder_nice is not None
@@ -500,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     speed = args.speed if args.speed is not None else defaults.speed_m_per_s
     ratio = (args.installation_ratio if args.installation_ratio is not None
              else defaults.installation_ratio)
-    have_inverse, why = _inverse_available(args.weights)
+    have_inverse, why = inverse_available(args.weights)
     if not have_inverse and any(get_law(law).force for law in laws):
         print(f'run_graph: error: the force laws need the inverse model: {why}', file=sys.stderr)
         return 2
@@ -610,10 +295,10 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
         for law, path in records.items():
             summary['laws'][law].update(bridge_entry(path, truths[law], args.mode))
     (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=float) + '\n')
-    _plot(records, out / 'runs.png')
-    _plot_spectra(records, out / 'spectra.png')
+    plot_runs(records, out / 'runs.png')
+    plot_spectra(records, out / 'spectra.png')
     print()
-    print(_table(summary))
+    print(table(summary))
     if args.plant == 'bridge':
         from .bridge import bridge_table
         print()

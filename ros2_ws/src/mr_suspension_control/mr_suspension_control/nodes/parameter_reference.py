@@ -5,75 +5,19 @@ The parameter reference (``docs/parameters.md``), generated from the nodes' decl
 
 ``python -m mr_suspension_control.nodes.parameter_reference --write docs/parameters.md`` rewrites
 it; ``--check docs/parameters.md`` exits 1 when the file is out of date (a test runs the
-same comparison). Every row comes from the ``Param`` tuples the nodes declare, so the
-reference cannot drift from the code.
+same comparison). Every row comes from the ``Param`` tuples the nodes declare (found through
+:mod:`.catalogue`), so the reference cannot drift from the code.
 """
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 import sys
-from typing import Callable, Sequence
+from typing import Sequence
 
-__all__ = ['NODES', 'render', 'main']
+from .catalogue import NODES, parameter_table
 
-
-def _plant():
-    from mr_damper_plant.nodes.plant_node import PLANT_PARAMS
-    return PLANT_PARAMS
-
-
-def _inverse():
-    from mr_inverse_model.inverse_node import INVERSE_PARAMS
-    return INVERSE_PARAMS
-
-
-def _controller():
-    from .controller_node import parameters
-    return parameters()
-
-
-def _recorder():
-    from .recorder_node import RECORDER_PARAMS
-    return RECORDER_PARAMS
-
-
-def _full_vehicle():
-    from mr_damper_plant.nodes.full_vehicle_node import FULL_VEHICLE_PARAMS
-    return FULL_VEHICLE_PARAMS
-
-
-def _modal():
-    from .modal_controller_node import MODAL_PARAMS
-    return MODAL_PARAMS
-
-
-def _bridge():
-    from mr_damper_bridge.bridge_node import BRIDGE_PARAMS
-    return BRIDGE_PARAMS
-
-
-def _live_view():
-    from ..recording.live_view import LIVE_VIEW_PARAMS
-    return LIVE_VIEW_PARAMS
-
-
-#: (package, executable, what it is, its declared parameters).
-NODES: tuple[tuple[str, str, str, Callable[[], Sequence]], ...] = (
-    ('mr_damper_plant', 'plant_node', 'the quarter car with its MR damper on a road', _plant),
-    ('mr_suspension_control', 'controller_node', 'one control law of the registry',
-     _controller),
-    ('mr_inverse_model', 'inverse_node', 'force request -> coil current', _inverse),
-    ('mr_suspension_control', 'recorder_node', 'every contract topic to MCAP', _recorder),
-    ('mr_suspension_control', 'live_view', 'the topics to Foxglove over WebSocket',
-     _live_view),
-    ('mr_damper_plant', 'full_vehicle_node', 'the 7-DOF full vehicle, four namespaced corners',
-     _full_vehicle),
-    ('mr_suspension_control', 'modal_controller_node', 'the central heave/pitch/roll law',
-     _modal),
-    ('mr_damper_bridge', 'bridge_node', 'the lifecycle bridge to a damper ECU on CAN',
-     _bridge),
-)
+__all__ = ['render', 'main']
 
 
 def _cell(text: object) -> str:
@@ -90,11 +34,11 @@ def render() -> str:
            'are fixed for the life of the node (they shape its topics, its model or its '
            "process); the controller's gains (`<law>.<gain>`) can be changed while it "
            'runs.', '']
-    for package, node, what, params in NODES:
-        out += [f'## `{node}` ({package}): {what}', '',
+    for node in NODES:
+        out += [f'## `{node.name}` ({node.package}): {node.summary}', '',
                 '| parameter | default | allowed | read-only | description |',
                 '|---|---|---|---|---|']
-        for p in params():
+        for p in parameter_table(node.name):
             out.append(f'| `{p.name}` | `{p.default!r}` | {_cell(p.allowed())} | '
                        f"{'yes' if p.read_only else 'no'} | {_cell(p.description)} |")
         out.append('')

@@ -100,7 +100,8 @@ def full_vehicle_section(cfg: FullVehicleStudyConfig | None = None, inverse: Any
     ``inverse``: the run-time inverse of every corner (default the shipped weights).
     ``histories``, if given, receives ``{road: {law: (seeds, 4, n)}}``.
     """
-    from ..sim.full_vehicle_loop import full_vehicle_roads, FullVehicleLoop, tune_modal
+    from ..sim.full_vehicle_loop import full_vehicle_roads, FullVehicleLoop
+    from ..tuning.tune_modal import tune_modal
     from ..laws.gains import tuned_defaults
     from ..laws.registry import get_law
     cfg = cfg or FullVehicleStudyConfig()

@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+from typing import Sequence
 
 __all__ = ['configure', 'register_markers', 'clean_shared_memory', 'SESSION_DOMAINS',
            'LICENSE_HEADER', 'files_without_license_header', 'flake8_in_fresh_interpreter']
@@ -71,19 +72,23 @@ def files_without_license_header(package_dir: str | Path) -> list[str]:
 
 
 #: ament_flake8 over the current folder, in an interpreter of its own (see below).
-_FLAKE8 = ('from ament_flake8.main import main_with_errors\n'
-           'rc, errors = main_with_errors(argv=[])\n'
+_FLAKE8 = ('import sys\n'
+           'from ament_flake8.main import main_with_errors\n'
+           'rc, errors = main_with_errors(argv=sys.argv[1:])\n'
            'raise SystemExit(rc)\n')
 
 
-def flake8_in_fresh_interpreter(package_dir: str | Path) -> tuple[int, str]:
+def flake8_in_fresh_interpreter(package_dir: str | Path,
+                                 paths: Sequence[str] = ()) -> tuple[int, str]:
     """
-    Run the ament flake8 linter over ``package_dir``; return its status and output.
+    Run the ament flake8 linter in ``package_dir``; return its status and output.
+
+    ``paths`` (relative to it) narrows the check; by default the whole folder.
 
     flake8 forks a pool of checkers. Forked from a test process whose earlier tests left
     threads (rclpy, bus readers), a checker can deadlock on a lock some thread held at the
     fork (seen once in CI: the suite hung), so the linter runs in a fresh interpreter.
     """
-    done = subprocess.run([sys.executable, '-c', _FLAKE8], cwd=Path(package_dir),
+    done = subprocess.run([sys.executable, '-c', _FLAKE8, *paths], cwd=Path(package_dir),
                           capture_output=True, text=True, timeout=600)
     return done.returncode, done.stdout + done.stderr

@@ -61,7 +61,7 @@ class NodeSpec:
 
     @property
     def module(self) -> str:
-        """The module of the node class and of its ``main``."""
+        """Return the module of the node class and of its ``main``."""
         return self.target.partition(':')[0]
 
 

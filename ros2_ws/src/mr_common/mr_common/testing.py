@@ -79,7 +79,7 @@ _FLAKE8 = ('import sys\n'
 
 
 def flake8_in_fresh_interpreter(package_dir: str | Path,
-                                 paths: Sequence[str] = ()) -> tuple[int, str]:
+                                paths: Sequence[str] = ()) -> tuple[int, str]:
     """
     Run the ament flake8 linter in ``package_dir``; return its status and output.
 

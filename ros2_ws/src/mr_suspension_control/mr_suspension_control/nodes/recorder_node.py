@@ -21,23 +21,16 @@ flushed to the OS), so a recorder killed with SIGKILL loses at most the last
 The recording describes itself. Each channel carries ``offered_qos_profiles``
 (what its publishers offered, as rosbag2 writes it; the channel is registered
 at the topic's first message, when they are known). With ``time_source``
-``clock`` (``run_graph`` sets it in lockstep) ``log_time`` is simulated time, as
-rosbag2 records with ``use_sim_time``, but exact: a stamped message's own
-``header.stamp`` (the simulated time of the sample it carries or answers; the latest
-``/clock`` lags it by a step on about a quarter of the messages), ``/clock``'s own
-value, and the latest ``/clock`` for the diagnostics (stamped by some nodes in wall
-time); ``publish_time`` is the wall time. Else both are the wall time at reception.
-``run_metadata`` (JSON, from ``run_graph``: the parameters it set, gains, damper file and
-weights with their SHA-256, source revision) goes into a metadata record
-``mrsus_run``; the nodes it names are asked for every parameter they hold (their
-parameter services, as ``ros2 param dump`` does) and those go into ``mrsus_parameters``.
-When the file is finished a ``metadata.yaml`` is written beside it (``bag_metadata``),
-so the folder is a rosbag2 bag that ``ros2 bag info`` and ``ros2 bag play`` take: its
-``starting_time`` and ``duration`` are the earliest and latest log time written, and
-its ``custom_data`` says which time that is (``mrsus.time``) and how to replay
-``/clock`` (``mrsus.replay``). Keep one recording per folder. A recorder that ends
-with a failure (exit status 1) before any sample of the plant was recorded removes its
-file: no empty bag is left to refuse the retry.
+``clock`` (``run_graph`` sets it in lockstep) ``log_time`` is simulated time, as rosbag2
+records with ``use_sim_time``, but exact: a sample's own ``header.stamp`` (the latest
+``/clock`` lags it by a step on a quarter of them), ``/clock``'s value, the latest
+``/clock`` for diagnostics; ``publish_time`` is the wall time. Else both are the wall
+time at reception. ``run_metadata`` (JSON from ``run_graph``) goes into the record
+``mrsus_run``; every parameter of the nodes it names (asked over their parameter
+services) into ``mrsus_parameters``. The finished file gets a ``metadata.yaml`` beside
+it (``bag_metadata``: a rosbag2 bag, see :mod:`..recording.bag_metadata`); keep one
+recording per folder. A recorder failing (status 1) before any plant sample removes its
+file, so no empty bag refuses the retry.
 
 With ``stop_on_complete`` the node ends by itself once the plant's final
 diagnostics have arrived and every message the plant says it published has
@@ -69,12 +62,12 @@ import time
 from typing import Any, Callable
 
 from mr_common import diagnostics as diag
-from mr_common import intra_process
 from mr_common import outputs
 from mr_common import params as cp
 from mr_common import publishing
 from mr_common import runner
 from mr_common import topics as t
+from mr_common import transport
 from mr_common import wire
 from mr_damper_plant.full_vehicle import CORNERS
 from rclpy.clock import Clock, ClockType
@@ -84,6 +77,7 @@ from rclpy.task import Future
 from ..recording.bag_metadata import (clock_replay_note, qos_profiles_yaml, time_note,
                                       write_metadata_yaml)
 from ..recording.node_parameters import own_parameters, ParameterSnapshot
+from ..recording.recorder_status import RecorderStatus
 from ..recording.schema import RecordingError
 from ..recording.writer import McapWriter, RECORDER_METADATA, RUN_METADATA
 
@@ -258,7 +252,7 @@ class RecorderNode(Node):
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
                 self._deferred.append((topic.msg_type, source, callback, qos))
             else:
-                self._subs.append(intra_process.create_subscription(
+                self._subs.append(transport.create_subscription(
                     self, topic.msg_type, source, callback, qos, observer=True))
         self._await_timer = None
         if self._deferred:
@@ -271,7 +265,7 @@ class RecorderNode(Node):
                                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
         # Its own status, as every node's (not recorded: see _statuses).
         self._pub_diag = publishing.diagnostics_publisher(self)
-        self._status_before = (time.monotonic(), 0, 0)
+        self._status = RecorderStatus()
         self._status_timer = self.create_timer(_STATUS_PERIOD_S, self._publish_status,
                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._timer = None
@@ -296,7 +290,7 @@ class RecorderNode(Node):
                 f"{self.params['complete_timeout_s']:g} s; recording without waiting longer")
         self._await_timer.cancel()
         for msg_type, name, callback, qos in self._deferred:
-            self._subs.append(intra_process.create_subscription(
+            self._subs.append(transport.create_subscription(
                 self, msg_type, name, callback, qos, observer=True))
         self._deferred = []
 
@@ -398,30 +392,15 @@ class RecorderNode(Node):
 
     def status(self) -> Any:
         """Return the recorder's status for /diagnostics: what it wrote, and why not if not."""
-        now = time.monotonic()
-        written, failed = sum(self.written.values()), self.failed
-        before_s, before_written, before_failed = self._status_before
-        self._status_before = (now, written, failed)
-        period_s = now - before_s
-        values = {diag.ROLE_KEY: t.ROLE_RECORDER, 'output': self.output,
-                  **self.counts(), 'missing': self.missing_count(),
-                  'plant_samples': self.plant_samples,
-                  'live_view_port': self.live.port if self.live is not None else -1}
-        level, message = 0, (f'{written - before_written} messages written in the last '
-                             f'{period_s:.1f} s ({written} in all)')
-        if self.io_failed:
-            level, message = 2, f'gave up writing: {failed} writes failed'
-        elif failed > before_failed:
-            level = 2
-            message = f'{failed - before_failed} writes failed in the last {period_s:.1f} s'
-        elif self.malformed:
-            level = 1
-            message += f'; {self.malformed} unreadable diagnostics or clock messages'
-        return diag.diagnostic_status(diag.status_name(self.get_fully_qualified_name(),
-                                                       t.ROLE_RECORDER),
-                                      f'file:{self.output}',
-                                      {**values, diag.NODE_KEY: self.get_fully_qualified_name()},
-                                      message=message, level=level)
+        level, message = self._status.level_and_message(
+            sum(self.written.values()), self.failed, self.malformed, self.io_failed)
+        node = self.get_fully_qualified_name()
+        values = {diag.ROLE_KEY: t.ROLE_RECORDER, 'output': self.output, **self.counts(),
+                  'missing': self.missing_count(), 'plant_samples': self.plant_samples,
+                  'live_view_port': self.live.port if self.live is not None else -1,
+                  diag.NODE_KEY: node}
+        return diag.diagnostic_status(diag.status_name(node, t.ROLE_RECORDER),
+                                      f'file:{self.output}', values, message, level)
 
     def _publish_status(self) -> None:
         if self._finished or not self.context.ok():

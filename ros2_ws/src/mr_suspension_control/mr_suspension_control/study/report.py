@@ -42,19 +42,26 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
 
     directory.mkdir(parents=True, exist_ok=True)
     files: dict[str, str] = {}
-    shown = ('passive', 'skyhook', 'fuzzy_gwo', 'ours', 'causal_mpc', 'clairvoyant')
+    # Four traces, not six (they hid each other): passive, the paper's law tuned, ours, and
+    # the clairvoyant bound dashed; skyhook and the causal MPC are in the tables.
+    shown = {'passive': {'color': '0.45', 'lw': 1.1}, 'fuzzy_gwo': {'color': 'C0', 'lw': 0.8},
+             'ours': {'color': 'C3', 'lw': 0.8},
+             'clairvoyant': {'color': 'k', 'lw': 0.7, 'ls': '--'}}
     for profile, extra in extras.items():
         for road, runs in extra['traces'].items():
             fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
-            for name in shown:
+            for name, style in shown.items():
                 if name not in runs:
                     continue
                 trace = runs[name]
                 t = np.arange(np.size(trace['body_acceleration'])) * extra['dt_s']
-                for ax, series in zip(axes, (trace['body_acceleration'], trace['deflection'],
+                # deflection in mm, as run_graph's and the demo's figures
+                for ax, series in zip(axes, (trace['body_acceleration'],
+                                             np.asarray(trace['deflection']) * 1e3,
                                              trace['tire_load'])):
-                    ax.plot(t, series, lw=0.8, label=_LABELS[name])
-            for ax, label in zip(axes, ('body acceleration (m/s²)', 'deflection (m)',
+                    ax.plot(t, series, label=_LABELS[name], **style)
+            for ax, label in zip(axes, ('body acceleration (m/s²)',
+                                        'suspension deflection (mm)',
                                         'dynamic tyre load (N)')):
                 ax.set_ylabel(label)
                 ax.grid(alpha=0.3)
@@ -112,9 +119,13 @@ def write_figures(directory: Path, study: dict[str, Any], extras: dict[str, Any]
         ax.set_xticklabels([_LABELS[c] for c in names], rotation=30, ha='right', fontsize=8)
         ax.set_title(profile)
         ax.grid(alpha=0.3, axis='y')
-    axes[0].set_ylabel('RMS body acceleration reduction vs passive (%)')
+    axes[0].set_ylabel('RMS body acceleration\nreduction vs passive (%)')
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
+    seeds = len(study['config']['eval_seeds'])
+    fig.text(0.01, 0.01, f'Bars: mean over {seeds} road seeds of the paired reduction against '
+             'passive on the same seed; error bars: ± one standard deviation over those seeds.',
+             fontsize=8, ha='left', va='bottom')
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(directory / 'reductions.png', dpi=110)
     plt.close(fig)
     files['reductions'] = 'reductions.png'
@@ -407,7 +418,12 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
               '']
     lines += ['## Figures', '', '![GWO convergence](figures/gwo_convergence.png)', '',
               '![fuzzy surfaces](figures/fuzzy_surface.png)', '',
-              '![reductions](figures/reductions.png)', '']
+              '![reductions](figures/reductions.png)', '',
+              f'Reductions of RMS body acceleration against passive: bars are the mean over '
+              f'the {len(cfg["eval_seeds"])} road seeds of the paired reduction, error bars ± '
+              'one standard deviation over those seeds. The time histories above show '
+              'passive, the fuzzy law with GWO gains, ours and the clairvoyant bound '
+              '(dashed) on the first road seed, deflection in mm.', '']
     path.write_text('\n'.join(lines))
 
 

@@ -150,6 +150,9 @@ def test_shipped_foxglove_layout_plots_contract_fields(name):
     assert path.read_text(encoding='utf-8') == render(name), \
         'out of date: python -m mr_suspension_control.recording.foxglove_layout --write config'
     layout = json.loads(path.read_text())
+    from mr_suspension_control.recording.foxglove_layout import FOXGLOVE_PANEL_TYPES
+    types = {panel.split('!')[0] for panel in layout['configById']}
+    assert types <= FOXGLOVE_PANEL_TYPES and 'DiagnosticSummary' in types, types
     known = t.TOPIC_BY_NAME if name == 'foxglove_layout.json' else t.full_vehicle_topics(CORNERS)
     paths = [p['value'] for panel in layout['configById'].values() for p in panel.get('paths', [])]
     assert len(paths) >= 6

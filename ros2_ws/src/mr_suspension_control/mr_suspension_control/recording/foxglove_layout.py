@@ -23,7 +23,15 @@ from typing import Any, Sequence
 
 from mr_common import topics as t
 
-__all__ = ['quarter_car_layout', 'full_vehicle_layout', 'LAYOUT_FILES', 'main']
+__all__ = ['quarter_car_layout', 'full_vehicle_layout', 'LAYOUT_FILES', 'main',
+           'FOXGLOVE_PANEL_TYPES']
+
+#: Panel types Foxglove registers that these layouts may use (its built-in panel list:
+#: ``type`` of each entry; a panel id is ``<type>!<suffix>``). An id of another type
+#: opens as "unknown panel".
+FOXGLOVE_PANEL_TYPES = frozenset(('Plot', 'DiagnosticSummary', 'DiagnosticStatusPanel',
+                                  'RawMessages', 'Parameters', 'StateTransitions', 'Table'))
+_DIAGNOSTICS_PANEL = 'DiagnosticSummary!summary'  # was 'Diagnostic!summary': no such panel
 
 #: (title, [(relative topic, field path, label), ...]) of each quantity plotted per corner.
 QUANTITIES = (
@@ -64,11 +72,11 @@ def _split(ids: Sequence[Any], direction: str) -> Any:
 
 
 def _layout(config: dict, tree: Any) -> dict:
-    config['Diagnostic!summary'] = {'minLevel': 0, 'pinnedIds': [], 'hardwareIdFilter': '',
-                                    'topicToRender': f'/{t.DIAGNOSTICS}', 'sortByLevel': True}
+    config[_DIAGNOSTICS_PANEL] = {'minLevel': 0, 'pinnedIds': [], 'hardwareIdFilter': '',
+                                  'topicToRender': f'/{t.DIAGNOSTICS}', 'sortByLevel': True}
     return {'configById': config, 'globalVariables': {}, 'userNodes': {},
             'playbackConfig': {'speed': 1},
-            'layout': {'first': tree, 'second': 'Diagnostic!summary', 'direction': 'column',
+            'layout': {'first': tree, 'second': _DIAGNOSTICS_PANEL, 'direction': 'column',
                        'splitPercentage': 82}}
 
 

@@ -46,6 +46,12 @@ def test_lockstep_bag_times_counts_and_parameters(tmp_path, ros_env, weights):  
     assert {t['topic_metadata']['name']: t['message_count']
             for t in meta['topics_with_message_count']} == counts
     assert counts['/damper/state'] == counts['/damper/current_command'] == 301
+    # The QoS the loop's publishers offer (reliable, transient local: mr_common.topics), so
+    # a player republishes as the loop did.
+    qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
+           for t in meta['topics_with_message_count']}
+    assert [(q['reliability'], q['durability']) for q in qos['/damper/state']] == [
+        ('reliable', 'transient_local')]
     # Exact in lockstep: every sample logged at its own stamp (the latest /clock lagged).
     assert off_stamp and set(off_stamp.values()) == {0}, off_stamp
     custom = meta['custom_data']

@@ -215,12 +215,11 @@ class RecorderNode(Node):
         self.qos_offered: dict[str, list] = {}
         self.live = None
         if p['live_port'] >= 0:
-            from ..recording.live_view import LiveForwarder
+            from ..recording.live_view import recorder_forwarder  # foxglove: optional, heavy
             try:
-                self.live = LiveForwarder(
-                    {self.resolve_topic_name(self._source(n)): known[n].type_name
-                     for n in p['topics']},
-                    p['live_host'], p['live_port'])
+                self.live = recorder_forwarder(
+                    self, {self.resolve_topic_name(self._source(n)): known[n].type_name
+                           for n in p['topics']}, others, self._use_clock)
             except ValueError as exc:
                 self.writer.close()
                 Path(output).unlink(missing_ok=True)  # made a moment ago; it holds nothing

@@ -32,6 +32,7 @@ from mr_common import params as cp
 from mr_common import publishing
 from mr_common import runner
 from mr_common import topics as t
+from mr_common import wire
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -73,6 +74,12 @@ class LiveForwarder:
         Resolved topic name -> ``pkg/msg/Type`` of every topic to serve.
     host, port : str, int
         Where the server listens (port 0: any free port, then :attr:`port`).
+    listener : foxglove.websocket.ServerListener, optional
+        Answers the parameters capability (:class:`~.foxglove_parameters.ParameterBridge`);
+        the server advertises ``parameters`` with it.
+    clock_topic : str, optional
+        A topic of ``rosgraph_msgs/Clock`` whose value the server broadcasts as its time
+        (capability ``time``: a lockstep run scrubs in simulated time).
 
     Raises
     ------
@@ -81,10 +88,17 @@ class LiveForwarder:
 
     """
 
-    def __init__(self, topics: dict[str, str], host: str, port: int) -> None:
+    def __init__(self, topics: dict[str, str], host: str, port: int, listener: Any = None,
+                 clock_topic: str | None = None) -> None:
         import foxglove
+        from foxglove.websocket import Capability
+        capabilities = ([Capability.Parameters] if listener is not None else []) + (
+            [Capability.Time] if clock_topic else [])
+        self.clock_topic = clock_topic
         try:
-            self.server = foxglove.start_server(name='mrsus', host=host, port=port)
+            self.server = foxglove.start_server(name='mrsus', host=host, port=port,
+                                                capabilities=capabilities,
+                                                server_listener=listener)
         except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
             raise ValueError(f"cannot serve on {host}:{port} ({' '.join(str(exc).split())}); "
                              'pick a free port') from None
@@ -105,10 +119,34 @@ class LiveForwarder:
         for topic, (data, stamp) in list(latest.items()):
             self.channels[topic].log(data, log_time=stamp)
             self.forwarded[topic] += 1
+            if topic == self.clock_topic:
+                try:
+                    self.server.broadcast_time(wire.decode_clock(data))
+                except wire.MalformedMessage:
+                    pass  # forwarded as it came; only the time is not moved
         latest.clear()
 
     def stop(self) -> None:
         self.server.stop()
+
+
+def recorder_forwarder(node: Any, topics: dict[str, str], others: list[str],
+                       simulated: bool) -> LiveForwarder:
+    """
+    Return the recorder's live view: its topics, controllers' parameters, simulated time.
+
+    The run's controllers' parameters are tuned from Foxglove's Parameters panel; with
+    ``simulated`` time the server broadcasts the latest ``/clock``.
+
+    ``node`` is the recorder (its ``live_host``/``live_port`` parameters); ``others`` the
+    run's other nodes. Raises ValueError when the server cannot listen.
+    """
+    from .foxglove_parameters import ParameterBridge
+    controllers = [name for name in others if name.endswith('controller_node')]
+    bridge = ParameterBridge(node, controllers) if controllers else None
+    clock = t.CLOCK if simulated and t.CLOCK in topics else None
+    return LiveForwarder(topics, node.params['live_host'], node.params['live_port'],
+                         listener=bridge, clock_topic=clock)
 
 
 class LiveViewNode(Node):

@@ -70,7 +70,9 @@ key                              figure
                                  at the end, ``growth_MB`` (goal <= 5), ``slope_MB_per_min``;
                                  ``loop`` stale fraction, p99, fallback; ``recorder`` received,
                                  written, missing (goal received = written)
-``machine``                      cpu_model, cpu_cores, python, platform, load averages
+``machine``                      cpu_model, cpu_cores, python, platform, load averages,
+                                 ``host_speed`` (:func:`host_speed`: two fixed workloads
+                                 timed, so runs on different hosts compare)
 ``settings``                     repeats, durations, weights used, wall time of the bench
 ``extra``                        further cases of bench_graph (lockstep with the recorder,
                                  the passive law), same statistics; the full vehicle with
@@ -94,9 +96,12 @@ key                              figure
 from __future__ import annotations
 
 import statistics
+import time
 from typing import Any
 
-__all__ = ['stat', 'goals', 'soak_goals', 'table', 'REALTIME_KEYS', 'UNITS', 'FULL_VEHICLE_KEYS',
+import numpy as np
+
+__all__ = ['stat', 'goals', 'soak_goals', 'table', 'host_speed', 'REALTIME_KEYS', 'UNITS', 'FULL_VEHICLE_KEYS',
            'GRAPH_CASES']
 
 REALTIME_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms',
@@ -112,6 +117,38 @@ GRAPH_CASES = {'realtime_inproc_1khz': 'realtime_1proc_1000Hz',
                'realtime_3proc_1khz_rt': 'realtime_3proc_1khz_rt',
                'realtime_3proc_1khz_loaded': 'realtime_3proc_1khz_loaded',
                'realtime_3proc_1khz_loaded_rt': 'realtime_3proc_1khz_loaded_rt'}
+
+
+def host_speed(repeats: int = 3) -> dict[str, Any]:
+    """
+    Time two fixed workloads, so benches on different hosts can be compared (best of repeats).
+
+    ``python_loop_1e7_s``: a pure-Python loop of 10**7 additions (what the nodes' per-sample
+    Python costs scale with); ``numpy_matmul_256_x20_s``: 20 products of two 256 x 256
+    float64 matrices (what the batch loops scale with; single-threaded BLAS or not, as the
+    host has it). Seeded, so every host times the same arithmetic.
+    """
+    def python_loop() -> None:
+        total = 0
+        for i in range(10_000_000):
+            total += i
+
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((256, 256)), rng.standard_normal((256, 256))
+
+    def matmul() -> None:
+        for _ in range(20):
+            a @ b
+
+    out = {}
+    for name, work in (('python_loop_1e7_s', python_loop), ('numpy_matmul_256_x20_s', matmul)):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            work()
+            times.append(time.perf_counter() - t0)
+        out[name] = round(min(times), 4)
+    return out
 
 
 def stat(values: list[Any], unit: str) -> dict[str, Any]:

@@ -32,8 +32,8 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from bench_figures import (FULL_VEHICLE_KEYS, GRAPH_CASES, goals, REALTIME_KEYS,  # noqa: E402
-                           stat, table, UNITS)
+from bench_figures import (FULL_VEHICLE_KEYS, GRAPH_CASES, goals, host_speed,  # noqa: E402
+                           REALTIME_KEYS, stat, table, UNITS)
 #: ROS domain ids of the benchmark runs, one per run in turn: 20-41, clear of env.sh's 42 (a
 #: demo), the tests' 60-101, and below 102 (higher ids reach Linux's ephemeral ports).
 DEFAULT_DOMAINS = range(20, 42)
@@ -77,7 +77,8 @@ def machine() -> dict[str, Any]:
         affinity = os.cpu_count()
     return {'cpu_model': model, 'cpu_cores': os.cpu_count(), 'cpu_cores_usable': affinity,
             'python': platform.python_version(), 'platform': platform.platform(),
-            'load_average_start': [round(x, 2) for x in os.getloadavg()]}
+            'load_average_start': [round(x, 2) for x in os.getloadavg()],
+            'host_speed': host_speed()}
 
 
 def _env(domain: int) -> dict[str, str]:

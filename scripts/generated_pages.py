@@ -104,7 +104,7 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
            f"Python {machine.get('python', '?')}. Repeats: {settings.get('repeats', '?')}, "
            f"realtime runs {settings.get('realtime_s', '?')} s, lockstep runs "
            f"{settings.get('lockstep_s', '?')} s; skipped: "
-           f"{', '.join(settings.get('skipped', [])) or 'none'}.", '']
+           f"{', '.join(settings.get('skipped', [])) or 'none'}." + _host_speed(machine), '']
     refreshed = settings.get('refreshed')
     if refreshed:
         out += [f"Partly refreshed on {refreshed.get('date')} with `{refreshed.get('command')}`"
@@ -169,6 +169,14 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
                        f"**{_number(max(runs)) if runs else '-'}** | "
                        f"{entry.get('recordings_complete', '-')} of {entry.get('runs', '-')} |")
     return '\n'.join(out) + '\n'
+
+
+def _host_speed(machine: dict) -> str:
+    speed = machine.get('host_speed')
+    if not speed:
+        return ''
+    return ' Host speed (two fixed workloads, `bench_figures.host_speed`): ' + ', '.join(
+        f'{name} {value:.3g}' for name, value in speed.items()) + '.'
 
 
 def headline_block(study: dict) -> str:

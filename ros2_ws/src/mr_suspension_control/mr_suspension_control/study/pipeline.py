@@ -1,7 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The study: the paper's Tables 4 and 5 reproduced, explained and bounded (``run_study``).
+The study: the paper's Tables 4 and 5 reproduced, explained and compared (``run_study``).
 
 Profiles (how the unknown installation is calibrated): ``as_printed`` (the
 paper's damper at installation ratio 1, speed fitted), ``paper_calibrated``
@@ -15,9 +15,10 @@ kept as a documented alternative).
 Laws: passive, on-off skyhook, the fuzzy skyhook at the paper's gains and
 GWO-tuned (the faithful output sets, and the full-range variant whose ZE
 means no added force), the clipped skyhook heuristic, our band skyhook, and
-two references of :mod:`.references`: a causal MPC without preview (the
-strongest causal law made here) and a clairvoyant current trajectory
-optimised with the whole road known (the best found, a local optimum).
+two references of :mod:`..sim.references`: a causal MPC without preview (a
+causal reference, not a proven causal optimum) and a clairvoyant current
+trajectory optimised with the whole road known (the best found, a local optimum,
+not a bound).
 
 The settings are :mod:`.config`'s; the cells (:mod:`.cells`: profile fits, pothole
 fits, GWO runs, evaluation cells, MPC and clairvoyant runs) are independent, and each

@@ -198,15 +198,13 @@ class QuasiStaticForceBand:
                force_request_N: NDArray[np.float64]
                ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """Rows the band sets to 0 A and rows it sets to I_max (disjoint), shape (batch,)."""
-        v = stroke_rate_m_per_s
-        s = np.sign(v)
-        # In the frame where the rate is positive the force grows with the current.
+        force_0A, force_max = self.bounds(stroke_m, stroke_rate_m_per_s)
+        # In the frame where the rate is positive the force grows with the current; a sign
+        # flip is exact, so these are the edges :func:`.kernels.band_decision` computes.
+        s = np.sign(stroke_rate_m_per_s)
         work = s * force_request_N
-        speed = np.abs(v)
-        spring = s * stroke_m
-        shape = self._hysteresis_shape(speed)
-        low = self._c_lo * speed + self._k_lo * spring + self._f_lo * shape
-        high = self._c_hi * speed + self._k_hi * spring + self._f_hi * shape
+        low = s * force_0A
+        high = s * force_max
         # Within BAND_EDGE_TOLERANCE_N of an edge counts as on it: a law that clips its request
         # to the band computes the edge with its own rounding, and a 1e-13 N miss must not
         # hand a request the law meant as "0 A" to the network.

@@ -108,3 +108,25 @@ def test_requests_on_a_band_edge_to_rounding_get_the_edge_current():
                      kernels.band_decision(band.vector(), x[i], v[i], below_high[i]))
             assert codes == ((kernels.BAND_ZERO, kernels.BAND_MAX) if on_edge
                              else (kernels.BAND_NETWORK, kernels.BAND_NETWORK))
+
+
+@pytest.mark.parametrize('rate_scale', [0.0, 0.005])
+def test_band_decision_equals_its_compiled_twin_on_random_requests(rate_scale):
+    """decide() (from bounds()) and kernels.band_decision agree everywhere, edges included."""
+    from mr_inverse_model import kernels
+    from mr_inverse_model.runtime import QuasiStaticForceBand
+    band = QuasiStaticForceBand.from_band(BoucWenDamper(load_damper()).quasi_static_band(), 1.0,
+                                          rate_scale)
+    rng = np.random.default_rng(1)
+    n = 4000
+    x, v = rng.uniform(-0.03, 0.03, n), rng.uniform(-0.5, 0.5, n)
+    v[:20] = 0.0
+    low, high = band.bounds(x, v)
+    force = np.concatenate([rng.uniform(-3000.0, 3000.0, n - 400), low[:200], high[200:400]])
+    zero, full = band.decide(x, v, force)
+    expected = np.where(zero, kernels.BAND_ZERO, np.where(full, kernels.BAND_MAX,
+                                                          kernels.BAND_NETWORK))
+    vector = band.vector()
+    got = [kernels.band_decision(vector, x[i], v[i], force[i]) for i in range(n)]
+    np.testing.assert_array_equal(got, expected)
+    assert 0 < zero.sum() < n and 0 < full.sum() < n and not np.any(zero & full)

@@ -52,3 +52,20 @@ def test_worst_run_is_the_largest_stale_and_the_smallest_rate():
             'unit': 'Hz'}
     assert '| **0.9** |' in pages._row('case', 'stale_fraction', stale)
     assert '| **900.0** |' in pages._row('case', 'achieved_rate_hz', rate)
+
+
+def test_the_study_report_is_study_json_rendered():
+    """results/report.md is what report.py writes from results/study.json, word for word."""
+    import json
+    import tempfile
+
+    from mr_suspension_control.study.report import write_report
+    results = ROOT / 'results'
+    study = json.loads((results / 'study.json').read_text())
+    figures = {p.stem: p.name for p in sorted((results / 'figures').glob('*.png'))}
+    with tempfile.TemporaryDirectory() as tmp:
+        rendered = Path(tmp) / 'report.md'
+        write_report(rendered, study, figures)
+        assert rendered.read_text() == (results / 'report.md').read_text(), \
+            'results/report.md is out of step with study.json: ' \
+            'run_study --report-only --out results'

@@ -39,8 +39,8 @@ def run_case(name: str, out_dir: Path) -> dict:
                                                               spencer_1997_params,
                                                               synthetic_record)
     from mr_damper_plant.identification.identify import main
-    from mr_damper_plant.identification.identify_records import (clip_command, score,
-                                                                 write_record_csv)
+    from mr_damper_plant.identification.record_fit import score
+    from mr_damper_plant.identification.records import clip_command, write_record_csv
     family, duration, amplitude, lag, hold, z0_fraction, seed = CASES[name]
     truth = (spencer_1997_params(lag) if family == 'spencer'
              else paper_damper_in_volts(lag_rate_per_s=lag))

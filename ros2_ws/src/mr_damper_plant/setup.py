@@ -28,6 +28,7 @@ setup(
             'damper_bench = mr_damper_plant.identification.bench:main',
             'damper_bench_records = mr_damper_plant.identification.bench_records:main',
             'identify_damper = mr_damper_plant.identification.identify:main',
+            'validate_damper = mr_damper_plant.identification.validate:main',
             'plant_node = mr_damper_plant.nodes.plant_node:main',
             'full_vehicle_node = mr_damper_plant.nodes.full_vehicle_node:main',
         ],

@@ -40,11 +40,21 @@ _NON_NEGATIVE_FIELDS = ('c0_N_s_per_mm', 'A', 'alpha_N', 'k0_N_per_mm')
 #: Optional keys of the damper YAML and their defaults (the paper's damper when absent):
 #: the model family, the command the laws take (coil current or driver voltage), the rate
 #: constant of the first-order driver/coil lag (1/s, 0 = none) and the Spencer model's
-#: internal damper c1 (N s/mm) and accumulator stiffness k1 (N/mm), polynomials like the rest.
+#: internal damper c1 (N s/mm) and accumulator stiffness k1 (N/mm), polynomials like the rest;
+#: the driver's falling-command rate (1/s, 0 = the rising rate), the smooth viscoplastic element
+#: F_t(u) tanh(x' / v_t) (polynomial in N and v_t in m/s; 0 = none) and a constant force offset
+#: of the bench's load cell (N; in what a record reads, not in the force on a car).
 DAMPER_OPTIONAL_DEFAULTS: dict[str, Any] = {
     'model': 'bouc_wen', 'command': 'current_A', 'lag_rate_per_s': 0.0,
     'c1_N_s_per_mm': (0.0,), 'k1_N_per_mm': (0.0,),
+    'lag_fall_rate_per_s': 0.0, 'tanh_force_N': (0.0,), 'tanh_velocity_m_per_s': 0.0,
+    'force_offset_N': 0.0,
 }
+#: Optional keys that are one number (the rest of DAMPER_OPTIONAL_DEFAULTS but model and
+#: command are polynomials).
+_OPTIONAL_SCALARS = ('lag_rate_per_s', 'lag_fall_rate_per_s', 'tanh_velocity_m_per_s',
+                     'force_offset_N')
+_OPTIONAL_POLYNOMIALS = ('c1_N_s_per_mm', 'k1_N_per_mm', 'tanh_force_N')
 DAMPER_MODELS = ('bouc_wen', 'spencer')
 DAMPER_COMMANDS = ('current_A', 'voltage_V')
 #: Current grid on which the laws are checked, as a fraction of I_max.
@@ -127,7 +137,14 @@ class DamperParams:
     ``command`` ``'current_A'`` or ``'voltage_V'``: the unit of the command the
     laws are polynomials in (``current_max_A`` is then the command's maximum in
     that unit); ``lag_rate_per_s`` eta of the first-order driver/coil lag
-    u' = eta (command - u) between the command and the effective u (0 = none).
+    u' = eta (command - u) between the command and the effective u (0 = none),
+    ``lag_fall_rate_per_s`` its rate while u falls (0 = the same; a driver that
+    discharges the coil more slowly than it charges it); ``tanh_force_N`` F_t(u)
+    (N, polynomial) and ``tanh_velocity_m_per_s`` v_t of a smooth viscoplastic
+    element F_t(u) tanh(x' / v_t) in parallel (spencer model; v_t = 0: none);
+    ``force_offset_N`` a constant offset of the bench's load cell (N): in the
+    force a record reads (:func:`~mr_damper_plant.spencer.simulate_record_force`),
+    not in the force on a car.
     """
 
     c0_N_s_per_mm: tuple[float, ...]
@@ -144,6 +161,10 @@ class DamperParams:
     lag_rate_per_s: float = 0.0
     c1_N_s_per_mm: tuple[float, ...] = (0.0,)
     k1_N_per_mm: tuple[float, ...] = (0.0,)
+    lag_fall_rate_per_s: float = 0.0
+    tanh_force_N: tuple[float, ...] = (0.0,)
+    tanh_velocity_m_per_s: float = 0.0
+    force_offset_N: float = 0.0
 
     def __post_init__(self) -> None:
         self.validate('DamperParams')
@@ -171,9 +192,10 @@ class DamperParams:
                 raise ParameterError(f'{source}: {name} must be one of {", ".join(allowed)}; '
                                      f'got {value!r}')
             kwargs[name] = value
-        kwargs['lag_rate_per_s'] = _finite_float(data.get('lag_rate_per_s', 0.0),
-                                                 'lag_rate_per_s', source)
-        for name in ('c1_N_s_per_mm', 'k1_N_per_mm'):
+        for name in _OPTIONAL_SCALARS:
+            kwargs[name] = _finite_float(data.get(name, DAMPER_OPTIONAL_DEFAULTS[name]), name,
+                                         source)
+        for name in _OPTIONAL_POLYNOMIALS:
             kwargs[name] = _polynomial(data.get(name, DAMPER_OPTIONAL_DEFAULTS[name]), name,
                                        source)
         obj = cls.__new__(cls)
@@ -208,6 +230,19 @@ class DamperParams:
         if not (math.isfinite(self.lag_rate_per_s) and self.lag_rate_per_s >= 0):
             raise ParameterError(f'{source}: lag_rate_per_s must be >= 0 1/s (0 = no driver '
                                  f'lag), got {self.lag_rate_per_s}')
+        if not (math.isfinite(self.lag_fall_rate_per_s) and self.lag_fall_rate_per_s >= 0):
+            raise ParameterError(f'{source}: lag_fall_rate_per_s must be >= 0 1/s (0 = the '
+                                 f'rising rate), got {self.lag_fall_rate_per_s}')
+        if not (math.isfinite(self.tanh_velocity_m_per_s) and self.tanh_velocity_m_per_s >= 0):
+            raise ParameterError(f'{source}: tanh_velocity_m_per_s must be >= 0 m/s (0 = no '
+                                 f'tanh element), got {self.tanh_velocity_m_per_s}')
+        if not math.isfinite(self.force_offset_N):
+            raise ParameterError(f'{source}: force_offset_N must be finite, got '
+                                 f'{self.force_offset_N}')
+        tanh_force = np.polyval(self.tanh_force_N, grid)
+        if not all(math.isfinite(c) for c in self.tanh_force_N) or np.any(tanh_force < 0):
+            raise ParameterError(f'{source}: tanh_force_N must stay >= 0 on [0, current_max_A], '
+                                 f'got {self.tanh_force_N}')
         if self.model == 'spencer':
             for name in ('c1_N_s_per_mm', 'k1_N_per_mm'):
                 coeffs = getattr(self, name)
@@ -244,8 +279,11 @@ class DamperParams:
             if name in ('c1_N_s_per_mm', 'k1_N_per_mm'):
                 if self.model == 'spencer':
                     out[name] = [float(c) for c in value]
+            elif name == 'tanh_force_N':
+                if tuple(value) != tuple(default):
+                    out[name] = [float(c) for c in value]
             elif value != default:
-                out[name] = float(value) if name == 'lag_rate_per_s' else value
+                out[name] = float(value) if name in _OPTIONAL_SCALARS else value
         return out
 
     def to_yaml(self, path: str | Path, header: str = '') -> None:

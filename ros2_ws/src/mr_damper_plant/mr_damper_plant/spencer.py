@@ -51,7 +51,7 @@ from .params import DamperParams
 
 __all__ = ['SpencerCoefficients', 'SpencerDamper', 'spencer_update', 'spencer_step', 'spencer_run',
            'driver_lag', 'driver_lag_reference', 'damper_for', 'simulate_record_force',
-           'quasi_static_force', 'quasi_static_band']
+           'quasi_static_force', 'quasi_static_band', 'bouc_wen_z']
 
 
 @dataclass(frozen=True)
@@ -72,6 +72,8 @@ class SpencerCoefficients:
     beta_per_mm: NDArray[np.float64]
     gamma_per_mm: NDArray[np.float64]
     n: NDArray[np.float64]
+    tanh_force_N: NDArray[np.float64] | float = 0.0
+    tanh_velocity_m_per_s: float = 0.0
 
     @property
     def preload_N(self) -> NDArray[np.float64]:
@@ -115,7 +117,7 @@ class SpencerDamper:
         p = self.params
         return SpencerCoefficients(*(np.polyval(getattr(p, name), u) for name in (
             'c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm', 'k1_N_per_mm', 'x0_mm', 'alpha_N',
-            'A', 'beta', 'gamma', 'n')))
+            'A', 'beta', 'gamma', 'n', 'tanh_force_N')), p.tanh_velocity_m_per_s)
 
     def simulate(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, command: ArrayLike,
                  dt_s: float, z0: ArrayLike = 0.0, w0_mm: ArrayLike = 0.0,
@@ -144,7 +146,7 @@ class SpencerDamper:
         rate = np.broadcast_to(np.asarray(stroke_rate_m_per_s, dtype=float), x.shape) / M_PER_MM
         c = self.coefficients(np.broadcast_to(np.asarray(command, dtype=float), x.shape))
         c = SpencerCoefficients(*(np.broadcast_to(getattr(c, f), x.shape)
-                                  for f in c.__dataclass_fields__))
+                                  for f in _ARRAY_FIELDS), c.tanh_velocity_m_per_s)
         z = np.empty_like(x)
         w = np.empty_like(x)
         z_now = np.broadcast_to(np.asarray(z0, dtype=float), x.shape[:-1]).copy()
@@ -162,18 +164,32 @@ class SpencerDamper:
     def force(stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, z: ArrayLike,
               w_mm: ArrayLike, coeffs: SpencerCoefficients, include_preload: bool = False
               ) -> NDArray[np.float64]:
-        """F = c1 y' + k1 x (+ the preload -k1 x0), y' from the model's algebraic relation."""
+        """
+        F = c1 y' + k1 x + F_t tanh(x' / v_t) (+ the preload -k1 x0), y' algebraic.
+
+        The tanh element (``tanh_force_N``, ``tanh_velocity_m_per_s``) is absent when
+        v_t = 0. The bench's load-cell offset is not in it (see :func:`simulate_record_force`).
+        """
         x = np.asarray(stroke_m, dtype=float) / M_PER_MM
         rate = np.asarray(stroke_rate_m_per_s, dtype=float) / M_PER_MM
         c = coeffs
         y_rate = (c.alpha_N * np.asarray(z) + c.c0_N_s_per_mm * rate
                   + c.k0_N_per_mm * np.asarray(w_mm)) / (c.c0_N_s_per_mm + c.c1_N_s_per_mm)
         force = c.c1_N_s_per_mm * y_rate + c.k1_N_per_mm * x
+        if c.tanh_velocity_m_per_s > 0:
+            force = force + c.tanh_force_N * np.tanh(rate * M_PER_MM / c.tanh_velocity_m_per_s)
         return force + c.preload_N if include_preload else force
 
 
+#: Fields of SpencerCoefficients that are arrays over the command (the last one is a scalar).
+_ARRAY_FIELDS = ('c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm', 'k1_N_per_mm', 'x0_mm',
+                 'alpha_N', 'A_per_mm', 'beta_per_mm', 'gamma_per_mm', 'n', 'tanh_force_N')
+
+
 def _take(c: SpencerCoefficients, at) -> SpencerCoefficients:
-    return SpencerCoefficients(*(getattr(c, f)[at] for f in c.__dataclass_fields__))
+    return SpencerCoefficients(*(np.asarray(getattr(c, f))[at] if np.ndim(getattr(c, f))
+                                 else getattr(c, f) for f in _ARRAY_FIELDS),
+                               c.tanh_velocity_m_per_s)
 
 
 def spencer_update(z: ArrayLike, w_mm: ArrayLike, dx_mm: ArrayLike, dt_s: float,
@@ -232,22 +248,25 @@ def spencer_run(x_mm, dt, starts, c0, c1, k0, alpha, amplitude, beta, gamma, n, 
 
 
 @njit(cache=True)
-def _lag_loop(command, decay, out):  # pragma: no cover - numba
+def _lag_loop(command, decay, fall_decay, out):  # pragma: no cover - numba
     u = command[0]
     out[0] = u
     for k in range(1, command.size):
-        u = command[k] + (u - command[k]) * decay
+        u = command[k] + (u - command[k]) * (fall_decay if command[k] < u else decay)
         out[k] = u
 
 
-def driver_lag(command: ArrayLike, dt_s: float, rate_per_s: float) -> NDArray[np.float64]:
+def driver_lag(command: ArrayLike, dt_s: float, rate_per_s: float,
+               fall_rate_per_s: float = 0.0) -> NDArray[np.float64]:
     """
     Effective command through the first-order driver/coil lag, shape of ``command``.
 
     ``command`` has shape (..., n_samples), time last. u_k = v_k + (u_{k-1} - v_k)
     exp(-eta dt): the exact response to a command held over each sample, the
     plant's coil lag (``QuarterCar``). Each row is taken to start in steady state
-    (u_0 = v_0). ``rate_per_s`` = 0 or inf: no lag.
+    (u_0 = v_0). ``rate_per_s`` = 0 or inf: no lag. ``fall_rate_per_s`` > 0 is
+    the rate while the command is below u (a driver that lets the coil current
+    decay more slowly than it drives it up); 0: the same rate both ways.
     """
     command = np.asarray(command, dtype=float)
     if not rate_per_s > 0 or math.isinf(rate_per_s) or command.size == 0:
@@ -255,15 +274,16 @@ def driver_lag(command: ArrayLike, dt_s: float, rate_per_s: float) -> NDArray[np
     rows = np.ascontiguousarray(command.reshape(-1, command.shape[-1]))
     out = np.empty_like(rows)
     decay = math.exp(-rate_per_s * dt_s)
+    fall = math.exp(-fall_rate_per_s * dt_s) if fall_rate_per_s > 0 else decay
     for i in range(rows.shape[0]):  # the compiled loop takes 1-D arrays only
-        _lag_loop(rows[i], decay, out[i])
+        _lag_loop(rows[i], decay, fall, out[i])
     return out.reshape(command.shape)
 
 
 def driver_lag_reference(command: ArrayLike, dt_s: float, rate_per_s: float
                          ) -> NDArray[np.float64]:
-    """Vectorised twin of :func:`driver_lag` (a linear recursive filter)."""
-    from scipy.signal import lfilter
+    """Vectorised twin of :func:`driver_lag` with one rate (a linear recursive filter)."""
+    from scipy.signal import lfilter  # heavy optional import: only the reference needs it
     command = np.asarray(command, dtype=float)
     if not rate_per_s > 0:
         return command.copy()
@@ -318,16 +338,18 @@ def simulate_record_force(params: DamperParams, time_s: ArrayLike, stroke_m: Arr
     """
     Force (N, preload included) of either family along one record, compiled loops.
 
-    The command goes through the damper's driver lag (``lag_rate_per_s``) unless
-    ``apply_lag`` is False, then is clamped to [0, u_max]; the record is
-    sampled uniformly (the median step is used).
+    The command goes through the damper's driver lag (``lag_rate_per_s``,
+    ``lag_fall_rate_per_s``) unless ``apply_lag`` is False, then is clamped to
+    [0, u_max]; the record is sampled uniformly (the median step is used). The
+    force is what the bench's load cell reads: preload and ``force_offset_N`` in.
     """
     time_s = np.asarray(time_s, dtype=float)
     x_mm = np.ascontiguousarray(stroke_m, dtype=float) / M_PER_MM
     rate = np.asarray(stroke_rate_m_per_s, dtype=float) / M_PER_MM
     dt = float(np.median(np.diff(time_s)))
     u = np.asarray(command, dtype=float)
-    u = driver_lag(np.clip(u, 0.0, None), dt, params.lag_rate_per_s) if apply_lag else u
+    u = (driver_lag(np.clip(u, 0.0, None), dt, params.lag_rate_per_s,
+                    params.lag_fall_rate_per_s) if apply_lag else u)
     damper = damper_for(params)
     u = damper.clamp_current(u)
     starts = np.array([0, x_mm.size], dtype=np.int64)
@@ -339,11 +361,23 @@ def simulate_record_force(params: DamperParams, time_s: ArrayLike, stroke_m: Arr
                           'A_per_mm', 'beta_per_mm', 'gamma_per_mm', 'n')]
         w = np.empty_like(x_mm)
         spencer_run(x_mm, dt, starts, *full, float(z0), float(w0_mm), z, w)
-        return damper.force(x_mm * M_PER_MM, rate * M_PER_MM, z, w, c, include_preload=True)
+        force = damper.force(x_mm * M_PER_MM, rate * M_PER_MM, z, w, c, include_preload=True)
+        return force + params.force_offset_N
     # the compiled z loop with a per-sample A(u)
-    from .identification.identify_records import bouc_wen_z
     c = damper.coefficients(u)
     full = [np.ascontiguousarray(np.broadcast_to(getattr(c, f), u.shape), dtype=float)
             for f in ('A_per_mm', 'beta_per_mm', 'gamma_per_mm', 'n')]
     bouc_wen_z(x_mm * M_PER_MM, starts, *full, float(z0), z)
-    return damper.force(x_mm * M_PER_MM, rate * M_PER_MM, z, c, include_preload=True)
+    force = damper.force(x_mm * M_PER_MM, rate * M_PER_MM, z, c, include_preload=True)
+    return force + params.force_offset_N
+
+
+@njit(cache=False)
+def bouc_wen_z(disp_m, starts, amplitude, beta, gamma, n, z0, z_out):  # pragma: no cover
+    """Compute z of Eq. (1) along segments, per-sample coefficients (N,), each segment from z0."""
+    for seg in range(starts.size - 1):
+        z = z0
+        z_out[starts[seg]] = z
+        for k in range(starts[seg] + 1, starts[seg + 1]):
+            z = z_step(z, disp_m[k] - disp_m[k - 1], gamma[k], beta[k], amplitude[k], n[k])
+            z_out[k] = z

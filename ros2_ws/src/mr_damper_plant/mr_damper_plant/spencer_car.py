@@ -47,6 +47,11 @@ class SpencerQuarterCar(QuarterCar):
         rate = damper.params.lag_rate_per_s
         if self.params.coil_time_constant_s == 0.0 and rate > 0:
             self._lag = float(np.exp(-self.dt_s * rate))
+        fall = damper.params.lag_fall_rate_per_s
+        # The damper's own slower decay (driver_lag), where the vehicle takes the damper's lag.
+        self._fall_lag = (float(np.exp(-self.dt_s * fall))
+                          if fall > 0 and self._lag and self.params.coil_time_constant_s == 0.0
+                          else self._lag)
         self.reset()
 
     def reset(self, road_height_m: ArrayLike = 0.0) -> None:
@@ -76,7 +81,11 @@ class SpencerQuarterCar(QuarterCar):
         road0 = np.broadcast_to(np.asarray(road_now_m, dtype=float), (self.batch,))
         road1 = np.broadcast_to(np.asarray(road_next_m, dtype=float), (self.batch,))
         command = self.damper.clamp_current(np.broadcast_to(current_command_A, (self.batch,)))
-        self.current = command + (self.current - command) * self._lag if self._lag else command
+        if self._lag:
+            decay = np.where(command < self.current, self._fall_lag, self._lag)
+            self.current = command + (self.current - command) * decay
+        else:
+            self.current = command
         coeffs = self.damper.coefficients(self.current)
         road_mid = 0.5 * (road0 + road1)
         h = self.dt_s

@@ -15,9 +15,10 @@ from pathlib import Path
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.identification.bench import (BENCH_COLUMNS, bench_conditions, BenchDataError,
                                                   run_bench, write_bench)
-from mr_damper_plant.identification.identify import (
-    evaluate, hysteretic_force_N, identify, load_bench_dir, main, rescale_gauge,
-    run_identification, simulate_force)
+from mr_damper_plant.identification.condition_fit import (
+    evaluate, hysteretic_force_N, identify, load_bench_dir, rescale_gauge, simulate_force)
+from mr_damper_plant.identification.condition_report import run_identification
+from mr_damper_plant.identification.identify import main
 from mr_damper_plant.params import DamperParams, load_damper
 import numpy as np
 import pytest

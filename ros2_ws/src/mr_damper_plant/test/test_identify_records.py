@@ -15,8 +15,9 @@ from mr_damper_plant.identification.bench import bench_conditions, write_bench
 from mr_damper_plant.identification.bench_records import (paper_damper_in_volts,
                                                           spencer_1997_params, synthetic_record)
 from mr_damper_plant.identification.identify import main
-from mr_damper_plant.identification.identify_records import (
-    clip_command, load_records, parse_holdout, read_record_csv, score, write_record_csv)
+from mr_damper_plant.identification.record_fit import score
+from mr_damper_plant.identification.records import (
+    clip_command, load_records, parse_holdout, read_record_csv, write_record_csv)
 from mr_damper_plant.params import load_damper
 import numpy as np
 import pytest

@@ -147,7 +147,7 @@ def test_spencer_plant_force_is_the_bench_models_along_its_own_stroke() -> None:
 def test_condition_bench_and_record_bench_take_a_spencer_yaml(tmp_path) -> None:
     from mr_damper_plant.identification.bench import bench_conditions, read_bench_csv, write_bench
     from mr_damper_plant.identification.bench_records import main as records_main
-    from mr_damper_plant.identification.identify_records import read_record_csv
+    from mr_damper_plant.identification.records import read_record_csv
     params = spencer_1997_params()
     yaml_path = tmp_path / 'spencer.yaml'
     params.to_yaml(yaml_path)

@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 
 from ..damper import BoucWenDamper, M_PER_MM
 from ..params import DamperParams, load_damper, ParameterError
+from ..spencer import damper_for
 
 __all__ = [
     'BENCH_COLUMNS', 'BENCH_LIMITS', 'check_bench_ranges', 'read_columns', 'PAPER_CURRENTS_A',
@@ -542,7 +543,6 @@ def write_bench(out_dir: str | Path, damper: BoucWenDamper | DamperParams | None
     if damper is None:
         damper = BoucWenDamper()
     elif isinstance(damper, DamperParams):
-        from ..spencer import damper_for  # either family, by the YAML's model
         damper = damper_for(damper)
     conditions = bench_conditions() if conditions is None else list(conditions)
     names = [c.name for c in conditions]

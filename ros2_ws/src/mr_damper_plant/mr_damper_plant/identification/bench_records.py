@@ -29,6 +29,7 @@ hidden truths of the tests and the benchmark.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import json
 from pathlib import Path
 import sys
@@ -38,7 +39,7 @@ from mr_common.outputs import check_output_dir
 import numpy as np
 from numpy.typing import NDArray
 
-from .identify_records import Record, write_record_csv
+from .records import Record, write_record_csv
 from ..damper import M_PER_MM
 from ..params import DamperParams, load_damper, ParameterError
 from ..spencer import driver_lag, simulate_record_force
@@ -127,8 +128,8 @@ def synthetic_record(params: DamperParams, duration_s: float = 30.0, rate_hz: fl
     -------
     record : Record
         ``command`` is the recorded reading, negatives included, as a file holds it
-        (:func:`~mr_damper_plant.identification.identify_records.read_record_csv` and
-        :func:`~mr_damper_plant.identification.identify_records.clip_command` clip and count them).
+        (:func:`~mr_damper_plant.identification.records.read_record_csv` and
+        :func:`~mr_damper_plant.identification.records.clip_command` clip and count them).
     clean_force_N : ndarray, shape (n_samples,)
 
     """
@@ -173,7 +174,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             truth = spencer_1997_params() if args.truth == 'spencer' else paper_damper_in_volts()
         if args.lag_rate is not None:
-            from dataclasses import replace
             truth = replace(truth, lag_rate_per_s=args.lag_rate)
         for name in ('duration_s', 'rate_hz', 'amplitude_mm', 'v_max'):
             if not getattr(args, name) > 0:

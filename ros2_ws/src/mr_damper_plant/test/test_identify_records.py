@@ -100,7 +100,7 @@ def test_reader_clips_counts_and_refuses(tmp_path: Path) -> None:
                          np.column_stack([t, x, v, -np.ones(200), v]), 'is negative in'),
         'jitter.csv': ('time_s,displacement_m,velocity_m_per_s,current_A,force_N',
                        np.column_stack([t + np.r_[0, 0.0004, np.zeros(198)], x, v, command, v]),
-                       'not uniformly sampled'),
+                       'not a constant rate'),
         'huge.csv': ('time_s,displacement_m,velocity_m_per_s,current_A,force_N',
                      np.column_stack([t, x, v, command, np.r_[np.zeros(50), 1e308, v[51:]]]),
                      'force_N = 1e\\+308 at file line 52'),

@@ -138,7 +138,8 @@ def synthetic_record(params: DamperParams, duration_s: float = 30.0, rate_hz: fl
     time = np.arange(n) / rate_hz
     x, v = broadband_stroke(rng, n, rate_hz, amplitude_mm, v_max_m_per_s, band_hz)
     command = switching_command(rng, n, rate_hz, params.current_max_A, hold_s)
-    effective = driver_lag(command, 1.0 / rate_hz, params.lag_rate_per_s)
+    effective = driver_lag(command, 1.0 / rate_hz, params.lag_rate_per_s,
+                           params.lag_fall_rate_per_s)
     z0 = rng.uniform(-z0_fraction, z0_fraction)
     clean = simulate_record_force(params, time, x, v, effective, z0=z0, apply_lag=False)
     force = clean + rng.normal(0.0, noise_fraction * float(np.std(clean)), n)

@@ -17,7 +17,7 @@ of the paper's Figures 7 and 8.
 
 Records whose command varies (one long broadband record, a switching or
 random drive, a ``voltage_V`` column), ``--model spencer|both`` or
-``--holdout tail:F`` go to :mod:`~mr_damper_plant.identification.identify_records`
+``--holdout tail:F`` go to :mod:`~mr_damper_plant.identification.record_report`
 (driver lag, the modified Bouc-Wen family, held-out by time); this module
 keeps the paper's constant-current conditions.
 
@@ -96,19 +96,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from pathlib import Path
 import time as _time
 from typing import Any, Sequence
 
-from numba import njit
 import numpy as np
 from numpy.typing import NDArray
 
-from .bench import BenchDataError, BenchRecord, read_bench_csv
-from .numerics import bounded_gram_solve, bounded_least_squares, lagrange, quadratic_through
+from .bench import BenchDataError, BenchRecord
+from .condition_data import (check_levels, current_levels, hysteresis_z, load_bench_dir,
+                             MIN_CURRENT_LEVELS, project_linear, SIGNAL_ONE, SIGNAL_V, SIGNAL_X,
+                             SIGNAL_Z, stack_conditions, Stacked)
+from .numerics import bounded_least_squares, lagrange, quadratic_through
 from ..damper import BoucWenDamper, M_PER_MM
-from ..kernels import z_step
-from ..params import DamperParams
+from ..params import DamperParams, ParameterError
 
 __all__ = [
     'BenchDataError', 'MIN_CURRENT_LEVELS', 'IdentificationResult', 'load_bench_dir',
@@ -116,10 +116,6 @@ __all__ = [
     'rescale_gauge', 'hysteretic_force_N',
 ]
 
-#: A and alpha are quadratic in the current: three levels at least.
-MIN_CURRENT_LEVELS = 3
-#: Currents closer than this (A) are one level.
-_LEVEL_TOLERANCE_A = 1e-3
 #: Bounds of the shape parameters: gamma (1/mm), beta / gamma, n.
 _GAMMA_BOUNDS = (1e-2, 1e4)
 _RATIO_BOUNDS = (-0.9, 1.0)   # gamma >= |beta| and gamma + beta > 0 (DamperParams.validate)
@@ -132,221 +128,6 @@ _A_LAW_PRIOR_WEIGHT = 1e-3
 _COARSE_SAMPLES_PER_CYCLE = 200
 #: Samples per cycle fitted in quick mode (every sample otherwise).
 _QUICK_SAMPLES_PER_CYCLE = 250
-
-
-# --------------------------------------------------------------------------------------------
-# Data
-# --------------------------------------------------------------------------------------------
-
-def load_bench_dir(data_dir: str | Path) -> list[BenchRecord]:
-    """
-    Read and validate every ``*.csv`` in ``data_dir`` (sorted by name).
-
-    Raises
-    ------
-    BenchDataError
-        The directory is missing or holds no CSV file, or a file is invalid
-        (see :func:`~mr_damper_plant.identification.bench.read_bench_csv`).
-
-    """
-    data_dir = Path(data_dir)
-    if not data_dir.exists():
-        raise BenchDataError(f'{data_dir}: directory not found; pass the folder of bench CSVs')
-    if not data_dir.is_dir():
-        raise BenchDataError(f'{data_dir}: not a directory; pass the folder of bench CSVs')
-    paths = sorted(data_dir.glob('*.csv'))
-    if not paths:
-        raise BenchDataError(f'{data_dir}: empty, no *.csv bench files found')
-    return [read_bench_csv(p) for p in paths]
-
-
-def current_levels(records: Sequence[BenchRecord]) -> NDArray[np.float64]:
-    """Distinct current levels (A), sorted; currents within 1 mA are one level."""
-    currents = np.sort([r.current_level_A for r in records])
-    levels = [currents[0]]
-    for value in currents[1:]:
-        if value - levels[-1] > _LEVEL_TOLERANCE_A:
-            levels.append(value)
-    return np.asarray(levels)
-
-
-def _check_levels(records: Sequence[BenchRecord], what: str) -> NDArray[np.float64]:
-    levels = current_levels(records)
-    if levels.size < MIN_CURRENT_LEVELS:
-        raise BenchDataError(
-            f'{what}: {levels.size} current level(s) ({", ".join(f"{v:g} A" for v in levels)}); '
-            f'the quadratic current laws of A and alpha need at least {MIN_CURRENT_LEVELS} '
-            f'distinct current levels')
-    return levels
-
-
-#: Signals the force is linear in, per condition, in this order: x' (mm/s), z, x (mm), 1.
-_V, _Z, _X, _ONE = range(4)
-
-
-@dataclass
-class _Stacked:
-    """
-    All records end to end, in the paper's units, weighted, for the numba loop.
-
-    Every (N,) array is the records concatenated; ``w`` is the residual weight
-    1 / (range_c sqrt(N_c)) of each sample, and the ``w_*`` arrays are the
-    signals times it. ``fixed_gram`` (n_cond, 4, 4) and ``fixed_rhs``
-    (n_cond, 4) hold the per-condition sums of w^2 u_a u_b and w^2 u_a F
-    over the signals u = (x', z, x, 1) that do not involve z; the z entries
-    are filled for each trial by :func:`_hysteresis_stats`.
-    """
-
-    disp_m: NDArray[np.float64]
-    disp_mm: NDArray[np.float64]
-    vel_mm_s: NDArray[np.float64]
-    force_N: NDArray[np.float64]
-    w: NDArray[np.float64]
-    w_vel: NDArray[np.float64]
-    w_disp: NDArray[np.float64]
-    w_force: NDArray[np.float64]
-    offsets: NDArray[np.int64]         # (n_cond + 1,) start of each condition
-    counts: NDArray[np.int64]          # (n_cond,)
-    current_A: NDArray[np.float64]     # (n_cond,)
-    level_index: NDArray[np.int64]     # (n_cond,) index into levels_A
-    levels_A: NDArray[np.float64]      # (n_levels,)
-    fixed_gram: NDArray[np.float64]
-    fixed_rhs: NDArray[np.float64]
-
-    @property
-    def n_conditions(self) -> int:
-        return self.current_A.size
-
-
-def _stack(records: Sequence[BenchRecord], levels_A: NDArray[np.float64],
-           samples_per_cycle: int | None = None) -> _Stacked:
-    """Concatenate records, optionally decimated to about ``samples_per_cycle``."""
-    parts: list[tuple[NDArray[np.float64], ...]] = []
-    offsets = [0]
-    for record in records:
-        step = 1
-        if samples_per_cycle and record.frequency_hz > 0:  # NaN (not a sine): keep all
-            per_cycle = 1.0 / (record.frequency_hz * np.median(np.diff(record.time_s)))
-            step = max(1, int(per_cycle // samples_per_cycle))
-        index = np.arange(0, record.time_s.size, step)
-        span = max(float(np.ptp(record.force_N)), 1e-9)
-        parts.append((record.displacement_m[index], record.velocity_m_per_s[index],
-                      record.force_N[index], np.full(index.size, 1.0 / (span * math.sqrt(
-                          index.size)))))
-        offsets.append(offsets[-1] + index.size)
-    disp, vel, force, w = (np.concatenate(col) for col in zip(*parts))
-    currents = np.array([r.current_level_A for r in records])
-    level_index = np.array([int(np.argmin(np.abs(levels_A - c))) for c in currents])
-    offsets_arr = np.asarray(offsets, dtype=np.int64)
-    disp_mm, vel_mm_s = disp / M_PER_MM, vel / M_PER_MM
-    w_vel, w_disp, w_force = w * vel_mm_s, w * disp_mm, w * force
-    fixed = {_V: w_vel, _X: w_disp, _ONE: w}
-    starts = offsets_arr[:-1]
-    gram = np.zeros((len(records), 4, 4))
-    rhs = np.zeros((len(records), 4))
-    for a, ua in fixed.items():
-        rhs[:, a] = np.add.reduceat(ua * w_force, starts)
-        for b, ub in fixed.items():
-            gram[:, a, b] = np.add.reduceat(ua * ub, starts)
-    return _Stacked(disp_m=disp, disp_mm=disp_mm, vel_mm_s=vel_mm_s, force_N=force, w=w,
-                    w_vel=w_vel, w_disp=w_disp, w_force=w_force, offsets=offsets_arr,
-                    counts=np.diff(offsets_arr), current_A=currents, level_index=level_index,
-                    levels_A=levels_A, fixed_gram=gram, fixed_rhs=rhs)
-
-
-# No on-disk cache for these two: numba's cache would not notice a change of kernels.z_step
-# (another file) and would keep the old update; compiling takes under a second.
-@njit(cache=False)
-def _hysteresis(disp_m, offsets, amplitude, beta, gamma, n, z_out):  # pragma: no cover - numba
-    """Compute z along every condition from z = 0 (plant's update); coefficients per condition."""
-    for c in range(offsets.size - 1):
-        start = offsets[c]
-        z = 0.0
-        z_out[start] = 0.0
-        for k in range(start + 1, offsets[c + 1]):
-            z = z_step(z, disp_m[k] - disp_m[k - 1], gamma[c], beta[c], amplitude[c], n[c])
-            z_out[k] = z
-
-
-@njit(cache=False)
-def _hysteresis_stats(disp_m, w, w_vel, w_disp, w_force, offsets, amplitude, beta, gamma, n,
-                      wz_out, stats):  # pragma: no cover - numba
-    """Weighted z (w z) and, per condition, the sums of w z times (w z, w x', w x, w, w F)."""
-    for c in range(offsets.size - 1):
-        start = offsets[c]
-        z = 0.0
-        s_zz = 0.0
-        s_zv = 0.0
-        s_zx = 0.0
-        s_z1 = 0.0
-        s_zf = 0.0
-        for k in range(start, offsets[c + 1]):
-            if k > start:
-                z = z_step(z, disp_m[k] - disp_m[k - 1], gamma, beta, amplitude[c], n)
-            wz = w[k] * z
-            wz_out[k] = wz
-            s_zz += wz * wz
-            s_zv += wz * w_vel[k]
-            s_zx += wz * w_disp[k]
-            s_z1 += wz * w[k]
-            s_zf += wz * w_force[k]
-        stats[c, 0] = s_zz
-        stats[c, 1] = s_zv
-        stats[c, 2] = s_zx
-        stats[c, 3] = s_z1
-        stats[c, 4] = s_zf
-
-
-# --------------------------------------------------------------------------------------------
-# Linear part: bounded least squares on the small Gram system
-# --------------------------------------------------------------------------------------------
-
-def _project(data: _Stacked, amplitude: NDArray[np.float64], beta: float, gamma: float,
-             n: float, mapping: NDArray[np.float64], lower: NDArray[np.float64]
-             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """
-    Variable projection: simulate z, solve the linear parameters, return them and the residual.
-
-    Parameters
-    ----------
-    data : _Stacked
-        The records end to end, weighted (see :class:`_Stacked`).
-    amplitude : ndarray, shape (n_cond,)
-        A of each condition (1/mm).
-    beta, gamma, n : float
-        Bouc-Wen shape parameters and exponent, shared by all conditions (paper's units).
-    mapping : ndarray, shape (n_cond, 4, p)
-        Per-condition coefficients of (x', z, x, 1) as a linear map of the p
-        linear parameters.
-    lower : ndarray, shape (p,)
-        Lower bounds of the linear parameters (upper: none).
-
-    Returns
-    -------
-    theta : ndarray, shape (p,)
-    residual : ndarray, shape (N,)
-        Weighted residual (F_model - F_measured) / (range_c sqrt(N_c)).
-
-    """
-    count = data.n_conditions
-    wz = np.empty_like(data.w)
-    stats = np.empty((count, 5))
-    _hysteresis_stats(data.disp_m, data.w, data.w_vel, data.w_disp, data.w_force, data.offsets,
-                      np.ascontiguousarray(amplitude, dtype=float), float(beta), float(gamma),
-                      float(n), wz, stats)
-    gram = data.fixed_gram.copy()
-    rhs = data.fixed_rhs.copy()
-    gram[:, _Z, _Z] = stats[:, 0]
-    for column, index in ((_V, 1), (_X, 2), (_ONE, 3)):
-        gram[:, _Z, column] = gram[:, column, _Z] = stats[:, index]
-    rhs[:, _Z] = stats[:, 4]
-    total_gram = np.einsum('cap,cab,cbq->pq', mapping, gram, mapping)
-    total_rhs = np.einsum('cap,ca->p', mapping, rhs)
-    theta = bounded_gram_solve(total_gram, total_rhs, lower, np.full(lower.size, np.inf))
-    coef = np.repeat(np.einsum('cap,p->ca', mapping, theta), data.counts, axis=0)
-    residual = (coef[:, _V] * data.w_vel + coef[:, _Z] * wz + coef[:, _X] * data.w_disp
-                + coef[:, _ONE] * data.w - data.w_force)
-    return theta, residual
 
 
 def _shape(p: NDArray[np.float64]) -> tuple[float, float, float]:
@@ -363,31 +144,31 @@ _SHAPE_UPPER = [math.log(_GAMMA_BOUNDS[1]), _RATIO_BOUNDS[1], _N_BOUNDS[1]]
 # Stage 1: per current level, shared shape
 # --------------------------------------------------------------------------------------------
 
-def _stage1_mapping(data: _Stacked) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _stage1_mapping(data: Stacked) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Linear parameters (c0 of each level, alpha of each level, k0, preload) and their bounds."""
     n_levels = data.levels_A.size
     mapping = np.zeros((data.n_conditions, 4, 2 * n_levels + 2))
     rows = np.arange(data.n_conditions)
-    mapping[rows, _V, data.level_index] = 1.0
-    mapping[rows, _Z, n_levels + data.level_index] = 1.0
-    mapping[:, _X, -2] = 1.0
-    mapping[:, _ONE, -1] = 1.0
+    mapping[rows, SIGNAL_V, data.level_index] = 1.0
+    mapping[rows, SIGNAL_Z, n_levels + data.level_index] = 1.0
+    mapping[:, SIGNAL_X, -2] = 1.0
+    mapping[:, SIGNAL_ONE, -1] = 1.0
     lower = np.zeros(2 * n_levels + 2)
     lower[-1] = -np.inf  # the preload has either sign
     return mapping, lower
 
 
-def _stage1_solve(p: NDArray[np.float64], data: _Stacked
+def _stage1_solve(p: NDArray[np.float64], data: Stacked
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     gamma, beta, n = _shape(p)
     mapping, lower = _stage1_mapping(data)
     # Gauge: A = gamma + beta at every level, so z saturates at 1 (alpha = hysteretic force).
-    return _project(data, np.full(data.n_conditions, gamma + beta), beta, gamma, n, mapping,
-                    lower)
+    return project_linear(data, np.full(data.n_conditions, gamma + beta), beta, gamma, n, mapping,
+                          lower)
 
 
-def _stage1(full: _Stacked, coarse: _Stacked, n_starts: int) -> dict[str, Any]:
-    def residual(p: NDArray[np.float64], data: _Stacked) -> NDArray[np.float64]:
+def _stage1(full: Stacked, coarse: Stacked, n_starts: int) -> dict[str, Any]:
+    def residual(p: NDArray[np.float64], data: Stacked) -> NDArray[np.float64]:
         return _stage1_solve(p, data)[1]
 
     # Several starts: a coarse grid of cost on decimated data, least_squares from the best few.
@@ -395,10 +176,11 @@ def _stage1(full: _Stacked, coarse: _Stacked, n_starts: int) -> dict[str, Any]:
             for r in (0.0, 0.5, -0.5) for n in (1.0001, 1.5, 2.0)]
     grid_cost = [float(np.sum(residual(p, coarse) ** 2)) for p in grid]
     starts = [grid[i] for i in np.argsort(grid_cost)[:n_starts]]
-    fits = [bounded_least_squares(lambda p: residual(p, coarse), s, _SHAPE_LOWER, _SHAPE_UPPER, 60,
-                           1e-8) for s in starts]
+    fits = [bounded_least_squares(lambda p: residual(p, coarse), s, _SHAPE_LOWER, _SHAPE_UPPER,
+                                  60, 1e-8) for s in starts]
     best = min(fits, key=lambda f: f.cost)
-    fit = bounded_least_squares(lambda p: residual(p, full), best.x, _SHAPE_LOWER, _SHAPE_UPPER, 40)
+    fit = bounded_least_squares(lambda p: residual(p, full), best.x, _SHAPE_LOWER, _SHAPE_UPPER,
+                                40)
     coef, res = _stage1_solve(fit.x, full)
     gamma, beta, n = _shape(fit.x)
     n_levels = full.levels_A.size
@@ -470,22 +252,22 @@ class _JointModel:
         values = (gamma + beta) * np.array([1.0, math.exp(p[3]), math.exp(p[4])])
         return quadratic_through(self.alpha_nodes, values)
 
-    def mapping(self, data: _Stacked) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def mapping(self, data: Stacked) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         mapping = np.zeros((data.n_conditions, 4, 7))
-        mapping[:, _V, 0:2] = lagrange(self.c0_nodes, data.current_A)
-        mapping[:, _Z, 2:5] = lagrange(self.alpha_nodes, data.current_A)
-        mapping[:, _X, 5] = 1.0
-        mapping[:, _ONE, 6] = 1.0
+        mapping[:, SIGNAL_V, 0:2] = lagrange(self.c0_nodes, data.current_A)
+        mapping[:, SIGNAL_Z, 2:5] = lagrange(self.alpha_nodes, data.current_A)
+        mapping[:, SIGNAL_X, 5] = 1.0
+        mapping[:, SIGNAL_ONE, 6] = 1.0
         lower = np.zeros(7)
         lower[-1] = -np.inf
         return mapping, lower
 
-    def solve(self, p: NDArray[np.float64], data: _Stacked
+    def solve(self, p: NDArray[np.float64], data: Stacked
               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         gamma, beta, n = _shape(p)
         amplitude = np.polyval(self.a_law(p), data.current_A)
         mapping, lower = self.mapping(data)
-        return _project(data, amplitude, beta, gamma, n, mapping, lower)
+        return project_linear(data, amplitude, beta, gamma, n, mapping, lower)
 
     def params(self, p: NDArray[np.float64], theta: NDArray[np.float64]) -> DamperParams:
         gamma, beta, n = _shape(p)
@@ -500,7 +282,7 @@ class _JointModel:
             k0_N_per_mm=(k0,), x0_mm=(x0,), current_max_A=self.current_max)
 
 
-def _stage3(full: _Stacked, coarse: _Stacked, current_max: float, stage1: dict[str, Any],
+def _stage3(full: Stacked, coarse: Stacked, current_max: float, stage1: dict[str, Any],
             stage2: dict[str, Any], quick: bool) -> tuple[DamperParams, dict[str, Any]]:
     model = _JointModel(current_max)
     lower = _SHAPE_LOWER + [math.log(_G_BOUNDS[0])] * 2
@@ -510,14 +292,14 @@ def _stage3(full: _Stacked, coarse: _Stacked, current_max: float, stage1: dict[s
     if not quick:
         starts.append(np.array(shape0 + [0.0, 0.0]))  # A constant, alpha carries the current
 
-    def residual(p: NDArray[np.float64], data: _Stacked, anchor: NDArray[np.float64]
+    def residual(p: NDArray[np.float64], data: Stacked, anchor: NDArray[np.float64]
                  ) -> NDArray[np.float64]:
         # The prior only pins the A-law direction the force is blind to (n = 1).
         prior = _A_LAW_PRIOR_WEIGHT * (p[3:] - anchor)
         return np.concatenate([model.solve(p, data)[1], prior])
 
-    fits = [(bounded_least_squares(lambda p, s=s: residual(p, coarse, s[3:]), s, lower, upper, 60, 1e-8),
-             s) for s in starts]
+    fits = [(bounded_least_squares(lambda p, s=s: residual(p, coarse, s[3:]), s, lower, upper,
+                                   60, 1e-8), s) for s in starts]
     # With n near 1 both starts describe the same force; keep the balanced split (the first)
     # unless another start is clearly better, so noise does not flip the A/alpha split.
     best, anchor = fits[0]
@@ -525,7 +307,7 @@ def _stage3(full: _Stacked, coarse: _Stacked, current_max: float, stage1: dict[s
         if fit.cost < best.cost * (1.0 - 1e-3):
             best, anchor = fit, start
     fit = bounded_least_squares(lambda p: residual(p, full, anchor[3:]), best.x, lower, upper,
-                         20 if quick else 40)
+                                20 if quick else 40)
     theta, res = model.solve(fit.x, full)
     params = model.params(fit.x, theta)
     return params, {'cost': float(np.sum(res ** 2)), 'starts': len(starts),
@@ -596,13 +378,13 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
     if not records:
         raise BenchDataError('no bench records to identify from')
     started = _time.perf_counter()
-    levels = _check_levels(records, 'bench data')
+    levels = check_levels(records, 'bench data')
     current_max = float(levels[-1]) if levels[-1] > 0 else 1.0
     n_starts = (2 if quick else 3) if n_starts is None else n_starts
     # Quick mode fits decimated records: the z update is exact for any monotone increment,
     # so decimation only blurs the reversal points.
-    full = _stack(records, levels, _QUICK_SAMPLES_PER_CYCLE if quick else None)
-    coarse = _stack(records, levels, _COARSE_SAMPLES_PER_CYCLE)
+    full = stack_conditions(records, levels, _QUICK_SAMPLES_PER_CYCLE if quick else None)
+    coarse = stack_conditions(records, levels, _COARSE_SAMPLES_PER_CYCLE)
     stage1 = _stage1(full, coarse, n_starts)
     stage2 = _stage2(stage1, levels, current_max)
     try:
@@ -624,13 +406,13 @@ def simulate_force(params: DamperParams, records: Sequence[BenchRecord]
     """
     damper = BoucWenDamper(params)
     levels = current_levels(records)
-    data = _stack(records, levels)
+    data = stack_conditions(records, levels)
     coeffs = damper.coefficients(data.current_A)
     z = np.empty_like(data.disp_m)
-    _hysteresis(data.disp_m, data.offsets, np.atleast_1d(coeffs.A_per_mm).astype(float),
-                np.broadcast_to(coeffs.beta_per_mm, data.current_A.shape).astype(float),
-                np.broadcast_to(coeffs.gamma_per_mm, data.current_A.shape).astype(float),
-                np.broadcast_to(coeffs.n, data.current_A.shape).astype(float), z)
+    hysteresis_z(data.disp_m, data.offsets, np.atleast_1d(coeffs.A_per_mm).astype(float),
+                 np.broadcast_to(coeffs.beta_per_mm, data.current_A.shape).astype(float),
+                 np.broadcast_to(coeffs.gamma_per_mm, data.current_A.shape).astype(float),
+                 np.broadcast_to(coeffs.n, data.current_A.shape).astype(float), z)
     out = []
     for c in range(data.n_conditions):
         part = slice(data.offsets[c], data.offsets[c + 1])

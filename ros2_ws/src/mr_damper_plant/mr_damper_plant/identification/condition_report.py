@@ -18,7 +18,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .bench import BenchDataError, BenchRecord, plot_force_loops
+from .bench import BenchDataError, BenchRecord
+from .bench_plots import plot_force_loops
 from .condition_fit import (evaluate, holdout_split, hysteretic_force_N, identify,
                             load_bench_dir, rescale_gauge, simulate_force)
 from .numerics import to_jsonable

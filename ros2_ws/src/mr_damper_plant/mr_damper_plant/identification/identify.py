@@ -1,7 +1,7 @@
 # Copyright 2026 mrsus maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Bouc-Wen identification from bench records, as in the paper's section 2.3.
+``identify_damper``, the command line of both identifications.
 
 ``identify_damper --data DIR --out damper.yaml [--plot DIR]`` reads every
 bench CSV in DIR (:data:`~mr_damper_plant.identification.bench.BENCH_COLUMNS`; any current
@@ -43,8 +43,8 @@ def _parser() -> argparse.ArgumentParser:
         description='Identify the Bouc-Wen MR damper (paper Eq. 1 with the current laws of '
                     'Table 2), or the modified (Spencer) Bouc-Wen model, from a directory of '
                     'bench CSV files: constant-current conditions or records with any '
-                    'current_A or voltage_V history (see '
-                    'mr_damper_plant.identification.identify_records).')
+                    'current_A or voltage_V history, one record file or a folder (see '
+                    'mr_damper_plant.identification.record_report).')
     parser.add_argument('--data', required=True, type=Path,
                         help='directory of bench CSVs, or one record file (.csv or .csv.gz)')
     parser.add_argument('--out', required=True, type=Path, help='damper YAML to write')

@@ -129,11 +129,11 @@ def segments(records: Sequence[Record], parts: Sequence[tuple[int, int, int]], b
     cat = lambda name: np.concatenate([getattr(r, name) for r in records])[index_arr]  # noqa
     x_m = cat('displacement_m')
     return Segments(command_all=np.concatenate([r.command for r in records]),
-                     record_starts=record_starts, index=index_arr,
-                     starts=np.asarray(starts, dtype=np.int64), x_m=np.ascontiguousarray(x_m),
-                     x_mm=x_m / M_PER_MM, v_mm=cat('velocity_m_per_s') / M_PER_MM,
-                     force=cat('force_N'), w=np.concatenate(weights), dt=dt_record * step,
-                     dt_record=dt_record, u_max=u_max)
+                    record_starts=record_starts, index=index_arr,
+                    starts=np.asarray(starts, dtype=np.int64), x_m=np.ascontiguousarray(x_m),
+                    x_mm=x_m / M_PER_MM, v_mm=cat('velocity_m_per_s') / M_PER_MM,
+                    force=cat('force_N'), w=np.concatenate(weights), dt=dt_record * step,
+                    dt_record=dt_record, u_max=u_max)
 
 
 def _weighted_solve(columns: NDArray[np.float64], data: Segments, lower: NDArray[np.float64]

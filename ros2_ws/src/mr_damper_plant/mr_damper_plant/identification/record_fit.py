@@ -81,10 +81,10 @@ def fit_family(name: str, records: Sequence[Record], parts: Sequence[Part],
         costs.append(float(np.dot(r, r)) if np.all(np.isfinite(r)) else np.inf)
     best_idx = np.argsort(costs)[:n_refine]
     fits = [bounded_least_squares(lambda p: residual(p, coarse), candidates[i], family.lower,
-                           family.upper, 30 if quick else 80, 1e-8) for i in best_idx]
+                                  family.upper, 30 if quick else 80, 1e-8) for i in best_idx]
     best = min(fits, key=lambda f: f.cost)
-    final = bounded_least_squares(lambda p: residual(p, full), best.x, family.lower, family.upper,
-                           15 if quick else 40, 1e-10)
+    final = bounded_least_squares(lambda p: residual(p, full), best.x, family.lower,
+                                  family.upper, 15 if quick else 40, 1e-10)
     theta, res = family.solve(final.x, full)
     command = records[0].command_kind
     try:

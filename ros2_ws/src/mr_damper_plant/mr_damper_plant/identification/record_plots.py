@@ -46,8 +46,8 @@ def plot_heldout(path: Path, records: Sequence[Record], traces: Sequence[Any],
     if usable is not None:
         out = ~usable[r][sl]
         if out.any():
-            low, high = float(min(f_meas.min(), model.min())), float(max(f_meas.max(),
-                                                                       model.max()))
+            low = float(min(f_meas.min(), model.min()))
+            high = float(max(f_meas.max(), model.max()))
             axes[0, 1].fill_between(t, low, high, where=out, color='orange', alpha=0.3,
                                     label='screened out')
     axes[0, 1].set(xlabel='time (s)', ylabel='force (N)', title='whole held-out part')

@@ -106,7 +106,7 @@ def heldout_figures(params: DamperParams, records: Sequence[Record], parts: Sequ
     inside = [s for s in segments if any(
         records[r].name == s['record'] and records[r].time_s[a] <= s['stop_s']
         and s['start_s'] <= records[r].time_s[b - 1] for r, a, b in parts)]
-    out = {k: v for k, v in held.items()}
+    out = dict(held)
     out['with_screened'] = {k: v for k, v in everything.items() if not k.startswith('_')}
     out['screened'] = inside
     out['screened_samples'] = int(everything['samples'] - held['samples'])
@@ -316,7 +316,7 @@ def run_validation(damper: DamperParams, damper_path: str | Path, data: str | Pa
     records = [clip_command(r) for r in load_records(data, rate_hz)]
     kind = records[0].command_kind
     if kind != damper.command:
-        raise BenchDataError(f'{data}: the records\' drive is {kind} but {damper_path} takes '
+        raise BenchDataError(f"{data}: the records' drive is {kind} but {damper_path} takes "
                              f'{damper.command}; validate on records of the same drive')
     parts = [(i, 0, r.time_s.size) for i, r in enumerate(records)]
     _check_parts(records, parts, burn_in_s)

@@ -11,11 +11,12 @@ and the drive quantity stay explicit. The drive may vary in any way.
 
 Time as exported
 ----------------
-The time column is taken as printed (:func:`~mr_damper_plant.identification.sampling.estimate_rate`):
-a column consistent with one constant rate within its printed precision is
-that rate (one line says so), jitter up to a quarter step is accepted and
-reported, ``rate_hz`` (``--rate-hz``) states the rate, and only a really
-irregular column is refused, naming the file line. The record is then put on
+The time column is taken as printed
+(:func:`~mr_damper_plant.identification.sampling.estimate_rate`): a column
+consistent with one constant rate within its printed precision is that rate
+(one line says so), jitter up to a quarter step is accepted and reported,
+``rate_hz`` (``--rate-hz``) states the rate, and only a really irregular
+column is refused, naming the file line. The record is then put on
 the exact grid t_0 + k / rate; up to
 :data:`~mr_damper_plant.identification.sampling.MAX_GAP_SAMPLES` consecutive
 missing samples are filled by linear interpolation (counted in
@@ -204,11 +205,11 @@ def record_paths(data: str | Path) -> list[Path]:
     if data.is_file():
         return [data]
     if not data.is_dir():
-        raise BenchDataError(f'{data}: not found; pass a record file or the folder of bench '
-                             f'CSVs')
+        raise BenchDataError(f'{data}: directory not found; pass the folder of bench CSVs or '
+                             f'one record file')
     paths = sorted(list(data.glob('*.csv')) + list(data.glob('*.csv.gz')))
     if not paths:
-        raise BenchDataError(f'{data}: empty, no *.csv or *.csv.gz bench files found')
+        raise BenchDataError(f'{data}: empty, no *.csv bench files found (nor *.csv.gz)')
     return paths
 
 

@@ -65,6 +65,7 @@ def screen(records: Sequence[Record], fit_parts: Sequence[tuple[int, int, int]]
     Parameters
     ----------
     records : sequence of Record
+        The records, on their grids.
     fit_parts : sequence of (record, first, stop)
         The parts fitted on: their stroke and speed are the envelope.
 
@@ -85,12 +86,12 @@ def screen(records: Sequence[Record], fit_parts: Sequence[tuple[int, int, int]]
     usable, segments = [], []
     for index, rec in enumerate(records):
         reasons = {
-            f'stroke outside the fitting data\'s {1e3 * lo:.3g}..{1e3 * hi:.3g} mm widened by '
+            f"stroke outside the fitting data's {1e3 * lo:.3g}..{1e3 * hi:.3g} mm widened by "
             f'{100 * STROKE_MARGIN:g} %': ((rec.displacement_m < lo - margin)
                                            | (rec.displacement_m > hi + margin)),
-            f'speed above {SPEED_MARGIN:g} x the fitting data\'s {speed.max():.3g} m/s':
+            f"speed above {SPEED_MARGIN:g} x the fitting data's {speed.max():.3g} m/s":
                 np.abs(rec.velocity_m_per_s) > speed_max,
-            f'force at the load cell\'s rail ({RAIL_RUN}+ equal samples at the record\'s '
+            f"force at the load cell's rail ({RAIL_RUN}+ equal samples at the record's "
             f'extreme)': _rail(rec.force_N),
         }
         flags = np.zeros(rec.time_s.size, dtype=bool)

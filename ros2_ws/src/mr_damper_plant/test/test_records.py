@@ -192,3 +192,19 @@ def test_validate_damper_scores_a_file_on_a_record(tmp_path: Path, capsys) -> No
     assert 'takes current_A' in capsys.readouterr().err
     assert not (tmp_path / 'x.json').exists()
     assert load_damper(yaml_path) == truth
+
+
+def test_residual_outliers_mark_a_burst_of_error_only() -> None:
+    from mr_damper_plant.identification.screening import residual_outliers
+    n = 4000
+    time = np.arange(n) / 1000.0
+    force = 500 * np.sin(2 * np.pi * time)
+    model = force + np.random.default_rng(6).normal(0, 20, n)
+    model[3000:3100] += 2000.0  # an end-stop event the model does not know
+    rec = Record(time_s=time, displacement_m=0.001 * np.sin(time), velocity_m_per_s=np.ones(n),
+                 command=np.ones(n), force_N=force, name='r')
+    scored = np.ones(n, dtype=bool)
+    usable, segments = residual_outliers([rec], [(0, 0, n, model, scored)], [scored])
+    assert len(segments) == 1 and 'residual' in segments[0]['reasons'][0]
+    assert not usable[0][3000:3100].any()
+    assert usable[0][:2900].all() and usable[0][3250:].all()

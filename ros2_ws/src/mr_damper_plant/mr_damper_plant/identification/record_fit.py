@@ -135,12 +135,12 @@ def score(params: DamperParams, records: Sequence[Record], parts: Sequence[Part]
         errors.append(err)
         measured.append(meas)
         rows.append({'name': rec.name, 'samples': int(mask.sum()),
-                     'nrmse_rms': _ratio(err, np.std(meas)),
+                     'nrmse_rms': _ratio(err, np.std(meas) if meas.size else 0.0),
                      'nrmse_range': _ratio(err, np.ptp(meas) if meas.size else 0.0)})
         traces.append((r, first, stop, model, mask))
     err_all = np.concatenate(errors)
     meas_all = np.concatenate(measured)
-    return {'nrmse_rms': _ratio(err_all, np.std(meas_all)),
+    return {'nrmse_rms': _ratio(err_all, np.std(meas_all) if meas_all.size else 0.0),
             'nrmse_range': _ratio(err_all, np.ptp(meas_all) if meas_all.size else 0.0),
             'samples': int(err_all.size), 'per_record': rows, '_traces': traces}
 

@@ -37,9 +37,8 @@ from .record_fit import fit_family, holdout_parts, Part, score
 from .record_plots import plot_heldout
 from .records import clip_command, COMMAND_UNITS, is_condition_set, load_records, parse_holdout
 from .records import Record
-from .screening import screen
+from .screening import residual_outliers, screen
 from ..params import DamperParams
-from ..spencer import driver_lag
 
 __all__ = ['DEFAULT_BURN_IN_S', 'heldout_figures', 'run_record_identification',
            'run_validation', 'VELOCITY_BANDS_M_PER_S']
@@ -48,27 +47,28 @@ __all__ = ['DEFAULT_BURN_IN_S', 'heldout_figures', 'run_record_identification',
 DEFAULT_BURN_IN_S = 0.5
 #: Edges of the velocity bands of the per-segment errors (m/s).
 VELOCITY_BANDS_M_PER_S = (0.0, 0.01, 0.03, 0.1, 0.3, math.inf)
-#: Edges of the drive-level bands, as fractions of the largest drive (effective, after the lag).
+#: Edges of the drive-level bands, as fractions of the record's high drive level (the 99th
+#: percentile of the recorded drive, so that a switching spike does not set it).
 DRIVE_BANDS = (0.0, 0.1, 0.9, math.inf)
 
 NRMSE_DEFINITION = ('nrmse_rms = rms(F_model - F) / rms(F - mean(F)); nrmse_range = '
                     'rms(F_model - F) / (max F - min F); pooled over the scored samples; each '
                     'part simulated from z = 0 (w = 0), the first burn_in_s seconds unscored; '
-                    'screened segments unscored (with_screened: scored)')
+                    'screened segments (outside the fitting envelope, force at a rail, '
+                    'residual outliers) unscored; with_screened: every sample scored')
 
 
-def _bands(params: DamperParams, records: Sequence[Record], traces: Sequence[Any]
-           ) -> dict[str, list[dict[str, Any]]]:
+def _bands(records: Sequence[Record], traces: Sequence[Any]) -> dict[str, list[dict[str, Any]]]:
     errors, force, speed, drive = [], [], [], []
     for r, first, stop, model, mask in traces:
         rec = records[r]
-        u = driver_lag(rec.command, rec.dt_s, params.lag_rate_per_s,
-                       params.lag_fall_rate_per_s)[first:stop]
         errors.append((model - rec.force_N[first:stop])[mask])
         force.append(rec.force_N[first:stop][mask])
         speed.append(np.abs(rec.velocity_m_per_s[first:stop])[mask])
-        drive.append(u[mask] / params.current_max_A)
+        drive.append(rec.command[first:stop][mask])
     err, meas, spd, lvl = (np.concatenate(a) for a in (errors, force, speed, drive))
+    high = float(np.percentile(np.concatenate([r.command for r in records]), 99.0))
+    unit = records[0].command_kind.rsplit('_', 1)[-1]
     scale = max(float(np.std(meas)), 1e-12) if meas.size else 1.0
     total = max(float(np.sum(err ** 2)), 1e-300)
 
@@ -78,12 +78,13 @@ def _bands(params: DamperParams, records: Sequence[Record], traces: Sequence[Any
             sel = (values >= lo) & (values < hi)
             n = int(sel.sum())
             rms = float(np.sqrt(np.mean(err[sel] ** 2))) if n else float('nan')
-            out.append({'band': f'{lo * factor:g}..{hi * factor:g} {unit}', 'samples': n,
+            out.append({'band': f'{lo * factor:.3g}..{hi * factor:.3g} {unit}', 'samples': n,
                         'rms_error_N': rms, 'rms_error_over_rms_force': rms / scale,
                         'share_of_squared_error': float(np.sum(err[sel] ** 2)) / total})
         return out
     return {'by_velocity': rows(spd, VELOCITY_BANDS_M_PER_S, 'm/s', 1.0),
-            'by_drive_level': rows(lvl, DRIVE_BANDS, '% of the largest drive', 100.0)}
+            'by_drive_level': rows(lvl / max(high, 1e-12), DRIVE_BANDS,
+                                   f'{unit} (recorded drive)', high)}
 
 
 def heldout_figures(params: DamperParams, records: Sequence[Record], parts: Sequence[Part],
@@ -92,17 +93,24 @@ def heldout_figures(params: DamperParams, records: Sequence[Record], parts: Sequ
     """
     Held-out figures of ``params`` on ``parts``: screened, with screened in, per segment.
 
+    ``usable`` and ``segments`` come from :func:`~mr_damper_plant.identification.screening.screen`;
+    the residual outliers of the parts are screened here, after it.
+
     Returns
     -------
     dict
         ``nrmse_rms``, ``nrmse_range``, ``samples``, ``per_record`` (screened
         samples unscored), ``with_screened`` (the same with them scored),
-        ``screened`` (the segments in the parts and why), ``per_segment``, and
-        ``_traces`` (for the plots; not JSON).
+        ``screened`` (the segments in the parts and why), ``screened_samples``,
+        ``residual_outlier_samples``, ``per_segment``, and ``_traces`` and
+        ``_usable`` (for the plots; not JSON).
 
     """
-    held = score(params, records, parts, burn_in_s, usable)
+    first = score(params, records, parts, burn_in_s, usable)
+    usable, outliers = residual_outliers(records, first['_traces'], usable)
+    held = score(params, records, parts, burn_in_s, usable) if outliers else first
     everything = score(params, records, parts, burn_in_s)
+    segments = sorted(list(segments) + outliers, key=lambda s: (s['record'], s['start_s']))
     inside = [s for s in segments if any(
         records[r].name == s['record'] and records[r].time_s[a] <= s['stop_s']
         and s['start_s'] <= records[r].time_s[b - 1] for r, a, b in parts)]
@@ -110,15 +118,28 @@ def heldout_figures(params: DamperParams, records: Sequence[Record], parts: Sequ
     out['with_screened'] = {k: v for k, v in everything.items() if not k.startswith('_')}
     out['screened'] = inside
     out['screened_samples'] = int(everything['samples'] - held['samples'])
-    out['per_segment'] = _bands(params, records, held['_traces'])
+    out['residual_outlier_samples'] = int(first['samples'] - held['samples'])
+    out['_usable'] = usable
+    out['per_segment'] = _bands(records, held['_traces'])
     return out
 
 
-def _print_figures(name: str, held: dict[str, Any]) -> None:
+def _print_figures(name: str, held: dict[str, Any], bands: bool = False) -> None:
     print(f'{name:>9}: held-out NRMSE {100 * held["nrmse_rms"]:.2f} % of RMS force '
           f'({100 * held["nrmse_range"]:.2f} % of range) on {held["samples"]} samples; '
           f'with the {held["screened_samples"]} screened samples in: '
           f'{100 * held["with_screened"]["nrmse_rms"]:.2f} %')
+    for seg in held['screened']:
+        if seg['reasons'][0].startswith('model residual'):
+            print(f'{"":>11}scored without {seg["record"]} {seg["start_s"]:.4g}..'
+                  f'{seg["stop_s"]:.4g} s ({seg["samples"]} samples): {seg["reasons"][0]}')
+    if bands:
+        for key, title in (('by_drive_level', 'drive'), ('by_velocity', '|velocity|')):
+            cells = [f'{b["band"].split(" ")[0]}: {100 * b["rms_error_over_rms_force"]:.1f} % '
+                     f'({100 * b["share_of_squared_error"]:.0f} % of the error)'
+                     for b in held['per_segment'][key] if b['samples']]
+            unit = held['per_segment'][key][0]['band'].split(' ', 1)[1]
+            print(f'{"":>11}by {title} ({unit}): ' + ', '.join(cells))
 
 
 def _public(held: dict[str, Any]) -> dict[str, Any]:
@@ -220,7 +241,8 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
     if not u_max > 0:
         raise BenchDataError('the drive is 0 throughout; the laws in the drive need it to vary')
     if screening:
-        usable, segments = screen(records, fit_parts)
+        # A condition split holds out the larger amplitude on purpose: no envelope there.
+        usable, segments = screen(records, fit_parts, envelope=not condition_split)
     else:
         usable, segments = [np.ones(r.time_s.size, dtype=bool) for r in records], []
     if echo:
@@ -269,7 +291,8 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
         plot_dir.mkdir(parents=True, exist_ok=True)
         for name in names:
             plots.append(plot_heldout(
-                plot_dir / f'heldout_{name}.png', records, fitted[name][1]['_traces'], usable,
+                plot_dir / f'heldout_{name}.png', records, fitted[name][1]['_traces'],
+                fitted[name][1]['_usable'],
                 f'{name}: held-out, measured vs model (NRMSE '
                 f'{100 * fitted[name][1]["nrmse_rms"]:.2f} % of RMS force)'))
     report = {
@@ -292,7 +315,7 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
     report['report_json'] = str(report_path)
     if echo:
         for name in names:
-            _print_figures(name, fitted[name][1])
+            _print_figures(name, fitted[name][1], name == best)
         print(f'{clipped} negative drive sample(s) clipped to 0; wrote {best} to {out_yaml} '
               f'and {report_path} in {report["total_wall_time_s"]:.1f} s')
     return report
@@ -330,7 +353,7 @@ def run_validation(damper: DamperParams, damper_path: str | Path, data: str | Pa
         plot_dir = Path(plot_dir)
         plot_dir.mkdir(parents=True, exist_ok=True)
         plots.append(plot_heldout(plot_dir / f'heldout_{damper.model}.png', records,
-                                  held['_traces'], usable,
+                                  held['_traces'], held['_usable'],
                                   f'{Path(damper_path).name} on {Path(data).name}: NRMSE '
                                   f'{100 * held["nrmse_rms"]:.2f} % of RMS force'))
     report = {
@@ -348,6 +371,6 @@ def run_validation(damper: DamperParams, damper_path: str | Path, data: str | Pa
     if echo:
         for r in records:
             print(r.rate_message)
-        _print_figures(damper.model, held)
+        _print_figures(damper.model, held, True)
         print(f'wrote {out_json} in {report["total_wall_time_s"]:.1f} s')
     return report

@@ -56,7 +56,7 @@ def test_rounded_time_column_is_its_constant_rate() -> None:
     assert rate.missing.size == 0
     # The same column with the rate given: accepted, and one a step off is refused.
     assert estimate_rate(time, RATE_HZ).kind == 'given'
-    with pytest.raises(SamplingError, match='irregular'):
+    with pytest.raises(SamplingError, match='does not fit --rate-hz'):
         estimate_rate(time, 2000.0)
 
 
@@ -184,6 +184,15 @@ def test_validate_damper_scores_a_file_on_a_record(tmp_path: Path, capsys) -> No
     assert sum(b['samples'] for b in bands) == held['samples']
     assert sum(b['share_of_squared_error'] for b in bands) == pytest.approx(1.0)
     assert Path(report['plots'][0]).read_bytes()[:4] == b'\x89PNG'
+    # Another test of the same damper, its load cell zeroed 200 N off: its own zero is found
+    # and reported; the file's offset as it is scores worse.
+    shifted = write_record_csv(tmp_path / 's.csv', replace(record, force_N=record.force_N + 200))
+    assert validate_main(['--damper', str(yaml_path), '--data', str(shifted), '--out',
+                          str(tmp_path / 's.json')]) == 0
+    rezeroed = json.loads((tmp_path / 's.json').read_text())
+    assert rezeroed['record_force_zero_N']['s'] == pytest.approx(200.0, abs=10.0)
+    assert rezeroed['holdout']['nrmse_rms'] == pytest.approx(held['nrmse_rms'], rel=0.05)
+    assert rezeroed['with_file_offset']['nrmse_rms'] > 3 * held['nrmse_rms']
     # A file of another drive is refused in one line, nothing written.
     other = tmp_path / 'amps.yaml'
     replace(truth, command='current_A').to_yaml(other)

@@ -21,6 +21,7 @@ and the errors per drive level and per velocity band (``per_segment``).
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import json
 import math
 from pathlib import Path
@@ -321,17 +322,36 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
     return report
 
 
+def _rezeroed(records: Sequence[Record], traces: Sequence[Any]
+              ) -> tuple[list[Record], list[float]]:
+    """Each record with its load cell's own zero: the mean of measured - model where scored."""
+    out, zeros = list(records), [0.0] * len(records)
+    for r, first, stop, model, mask in traces:
+        rec = records[r]
+        zero = float(np.mean((rec.force_N[first:stop] - model)[mask])) if mask.any() else 0.0
+        zeros[r] = zero
+        out[r] = replace(rec, force_N=rec.force_N - zero)
+    return out, zeros
+
+
 def run_validation(damper: DamperParams, damper_path: str | Path, data: str | Path,
                    out_json: str | Path, plot_dir: str | Path | None = None,
                    burn_in_s: float = DEFAULT_BURN_IN_S, rate_hz: float | None = None,
-                   screening: bool = True, echo: bool = True) -> dict[str, Any]:
+                   screening: bool = True, echo: bool = True, own_zero: bool = True
+                   ) -> dict[str, Any]:
     """
     Score a damper file on every record of ``data`` (all of each record held out).
 
     The envelope of the screening is the records' own (a file fitted elsewhere
-    has no fitting parts here), so only force rails are screened unless the
-    record is its own envelope's outlier; the keys of ``holdout`` are those of
+    has no fitting parts here), so force rails and residual outliers are what
+    is screened; the keys of ``holdout`` are those of
     :func:`run_record_identification`'s report.
+
+    A load cell is zeroed for each test, so by default (``own_zero``) each
+    record's constant force offset is its own (the mean of measured - model
+    over the scored samples, one number per record, reported as
+    ``record_force_zero_N``) rather than the file's ``force_offset_N``; the
+    figures with the file's offset are reported beside (``with_file_offset``).
     """
     started = _time.perf_counter()
     if not (math.isfinite(burn_in_s) and burn_in_s >= 0):
@@ -348,6 +368,12 @@ def run_validation(damper: DamperParams, damper_path: str | Path, data: str | Pa
     else:
         usable, segments = [np.ones(r.time_s.size, dtype=bool) for r in records], []
     held = heldout_figures(damper, records, parts, burn_in_s, usable, segments)
+    file_offset = {'nrmse_rms': held['nrmse_rms'], 'nrmse_range': held['nrmse_range'],
+                   'with_screened': held['with_screened']['nrmse_rms']}
+    zeros = [0.0] * len(records)
+    if own_zero:
+        records, zeros = _rezeroed(records, held['_traces'])
+        held = heldout_figures(damper, records, parts, burn_in_s, usable, segments)
     plots = []
     if plot_dir is not None:
         plot_dir = Path(plot_dir)
@@ -363,6 +389,9 @@ def run_validation(damper: DamperParams, damper_path: str | Path, data: str | Pa
         'split': 'validation (every record scored whole, fitted elsewhere)',
         'screened_segments': segments, 'nrmse_definition': NRMSE_DEFINITION,
         'holdout': _public(held), 'parameters': damper.to_mapping(), 'plots': plots,
+        'own_zero': own_zero,
+        'record_force_zero_N': {r.name: z for r, z in zip(records, zeros)},
+        'with_file_offset': file_offset,
         'total_wall_time_s': _time.perf_counter() - started,
     }
     out_json = Path(out_json)
@@ -372,5 +401,10 @@ def run_validation(damper: DamperParams, damper_path: str | Path, data: str | Pa
         for r in records:
             print(r.rate_message)
         _print_figures(damper.model, held, True)
+        if own_zero:
+            print(f'{"":>11}each record\'s load-cell zero (N, added to the file\'s '
+                  f'{damper.force_offset_N:.4g} N): '
+                  + ', '.join(f'{r.name} {z:+.4g}' for r, z in zip(records, zeros))
+                  + f'; with the file\'s offset: {100 * file_offset["nrmse_rms"]:.2f} %')
         print(f'wrote {out_json} in {report["total_wall_time_s"]:.1f} s')
     return report

@@ -132,9 +132,11 @@ def estimate_rate(time_s: NDArray[np.float64], rate_hz: float | None = None,
         kind = ''
     if np.any(np.diff(index) <= 0):
         k = int(np.argmax(np.diff(index) <= 0))
+        what = ('does not fit --rate-hz' if kind == 'given'
+                else 'is irregular there; resample the record or split it there')
         raise SamplingError(f'{where}: samples at {time[k]:.6g} s and {time[k + 1]:.6g} s (file '
                             f'lines {k + 2}, {k + 3}) fall on one sample of a {1 / dt:.6g} Hz '
-                            f'grid; the time column is irregular there')
+                            f'grid; the time column {what}')
     deviation = time - (t0 + index * dt)
     worst = int(np.argmax(np.abs(deviation)))
     max_dev = float(np.abs(deviation[worst]))

@@ -42,7 +42,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--rate-hz', type=float, default=None, dest='rate_hz',
                         help='the bench sample rate (default: estimated from time_s)')
     parser.add_argument('--no-screening', action='store_false', dest='screening',
-                        help='score every sample (no force-rail screening)')
+                        help='score every sample (no force-rail or residual-outlier screening)')
+    parser.add_argument('--file-offset', action='store_false', dest='own_zero',
+                        help="use the file's force_offset_N as it is (default: each record's "
+                             'own load-cell zero, reported, the file-offset figure beside)')
     return parser
 
 
@@ -55,7 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_output_dir(args.plot, args.force, ('heldout_*.png',))
         damper = load_damper(args.damper)
         run_validation(damper, args.damper, args.data, args.out, args.plot, args.burn_in,
-                       args.rate_hz, args.screening)
+                       args.rate_hz, args.screening, own_zero=args.own_zero)
     except (BenchDataError, ParameterError, ValueError, OSError) as exc:
         print(f'validate_damper: {exc}', file=sys.stderr)
         return 2

@@ -10,7 +10,9 @@ advances (z, w) from the start of the step along the stage's stroke increment
 over the stage's time (:func:`~mr_damper_plant.spencer.spencer_update`), as the
 Bouc-Wen car does for z, and the end of the step advances them over the whole
 increment, so the plant's force equals the bench model's along the same stroke.
-NumPy only (no compiled twin yet); ``w`` lives beside the (6, batch) state.
+``backend='numba'`` steps with the compiled twin
+(:mod:`~mr_damper_plant.spencer_kernels`), equal to rounding; ``w`` lives
+beside the (6, batch) state.
 
 :func:`quarter_car_for` builds the plant a damper YAML describes (``model``).
 """
@@ -20,27 +22,32 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .damper import BoucWenDamper, M_PER_MM
+from .kernels import car_vector
 from .params import DamperParams, QuarterCarParams
 from .quarter_car import DEFAULT_DT_S, Measurement, QuarterCar
 from .spencer import damper_for, spencer_update, SpencerDamper
+from .spencer_kernels import spencer_qc_step, spencer_table
 
 __all__ = ['SpencerQuarterCar', 'quarter_car_for']
 
 
 class SpencerQuarterCar(QuarterCar):
     """
-    A batch of quarter cars with Spencer-model MR dampers (NumPy backend).
+    A batch of quarter cars with Spencer-model MR dampers.
 
-    Parameters as :class:`QuarterCar`; ``damper`` is a :class:`SpencerDamper`.
+    Parameters as :class:`QuarterCar`; ``damper`` is a :class:`SpencerDamper`;
+    ``backend`` ``'numpy'`` (the reference) or ``'numba'`` (the compiled twin).
     The element stretch ``w`` (mm, shape (batch,)) is not part of
     :meth:`state_vector`; :meth:`reset` and :meth:`set_state_vector` set it to 0.
     """
 
     def __init__(self, params: QuarterCarParams | None = None,
                  damper: SpencerDamper | None = None, batch: int = 1,
-                 dt_s: float = DEFAULT_DT_S) -> None:
+                 dt_s: float = DEFAULT_DT_S, backend: str = 'numpy') -> None:
         if not isinstance(damper, SpencerDamper):
             raise ValueError('SpencerQuarterCar needs a SpencerDamper')
+        if backend not in ('numba', 'numpy'):
+            raise ValueError(f"backend must be 'numba' or 'numpy', got {backend!r}")
         self.w = np.zeros(int(batch))
         super().__init__(params, BoucWenDamper(), batch, dt_s, backend='numpy')
         self.damper = damper  # set after the base class's Bouc-Wen placeholder
@@ -52,6 +59,12 @@ class SpencerQuarterCar(QuarterCar):
         self._fall_lag = (float(np.exp(-self.dt_s * fall))
                           if fall > 0 and self._lag and self.params.coil_time_constant_s == 0.0
                           else self._lag)
+        self.spencer_backend = backend
+        if backend == 'numba':
+            self._table = spencer_table(damper.params)
+            self._car = car_vector(self.params, self.dt_s)
+            self._command = np.zeros(self.batch)
+            self._measure_out = np.zeros((10, self.batch))
         self.reset()
 
     def reset(self, road_height_m: ArrayLike = 0.0) -> None:
@@ -80,6 +93,15 @@ class SpencerQuarterCar(QuarterCar):
         """Advance one step of ``dt_s`` holding the command (A or V, the damper's unit)."""
         road0 = np.broadcast_to(np.asarray(road_now_m, dtype=float), (self.batch,))
         road1 = np.broadcast_to(np.asarray(road_next_m, dtype=float), (self.batch,))
+        if self.spencer_backend == 'numba':
+            self._command[:] = current_command_A
+            spencer_qc_step(self.state, self.w, self._command, np.ascontiguousarray(road0),
+                            np.ascontiguousarray(road1), self._car, self._table,
+                            self.damper.params.tanh_velocity_m_per_s, self._lag, self._fall_lag,
+                            self.damper.current_max_A, self.dt_s)
+            self._road = road1.copy()
+            self._coeffs = None
+            return
         command = self.damper.clamp_current(np.broadcast_to(current_command_A, (self.batch,)))
         if self._lag:
             decay = np.where(command < self.current, self._fall_lag, self._lag)
@@ -131,9 +153,9 @@ class SpencerQuarterCar(QuarterCar):
 def quarter_car_for(params: QuarterCarParams | None, damper: BoucWenDamper | SpencerDamper
                     | DamperParams, batch: int = 1, dt_s: float = DEFAULT_DT_S,
                     backend: str = 'numba') -> QuarterCar:
-    """Return the quarter car of either family (Spencer: NumPy backend, ``backend`` ignored)."""
+    """Return the quarter car of either family, on ``backend`` (``'numba'`` or ``'numpy'``)."""
     if isinstance(damper, DamperParams):
         damper = damper_for(damper)
     if isinstance(damper, SpencerDamper):
-        return SpencerQuarterCar(params, damper, batch, dt_s)
+        return SpencerQuarterCar(params, damper, batch, dt_s, backend)
     return QuarterCar(params, damper, batch, dt_s, backend)

@@ -166,3 +166,30 @@ def test_condition_bench_and_record_bench_take_a_spencer_yaml(tmp_path) -> None:
     assert record.time_s.size == 2001 and np.max(np.abs(record.velocity_m_per_s)) <= 1.0 + 1e-9
     assert records_main(['--out', str(tmp_path / 'bad'), '--duration-s', '-1']) == 2
     assert not (tmp_path / 'bad').exists()
+
+
+@pytest.mark.parametrize('extras', [{}, {'lag_fall_rate_per_s': 30.0,
+                                         'tanh_force_N': (200.0, 80.0),
+                                         'tanh_velocity_m_per_s': 0.03}])
+def test_compiled_spencer_car_equals_the_numpy_reference(extras) -> None:
+    from dataclasses import replace
+    from mr_damper_plant.params import QuarterCarParams
+    from mr_damper_plant.spencer_car import SpencerQuarterCar
+    params = replace(spencer_1997_params(lag_rate_per_s=150.0), **extras)
+    cars = {b: SpencerQuarterCar(QuarterCarParams(), SpencerDamper(params), batch=3, dt_s=1e-3,
+                                 backend=b) for b in ('numpy', 'numba')}
+    rng = np.random.default_rng(8)
+    n = 800
+    road = np.cumsum(rng.normal(0, 5e-4, (n + 1, 3)), axis=0)
+    commands = np.repeat(rng.uniform(-0.2, 2.5, (n // 40, 3)), 40, axis=0)
+    commands[100, 1] = np.nan  # the fail-safe: 0
+    out = {b: [] for b in cars}
+    for k in range(n):
+        for b, car in cars.items():
+            car.step(commands[k], road[k], road[k + 1])
+            m = car.measure()
+            out[b].append(np.stack([m.stroke, m.stroke_rate, m.damper_force, m.current, m.z,
+                                    m.body_acceleration, car.w]))
+    ref, twin = (np.array(out[b]) for b in ('numpy', 'numba'))
+    assert np.ptp(ref[:, 2]) > 500  # the force does move
+    np.testing.assert_allclose(twin, ref, rtol=1e-9, atol=1e-9)

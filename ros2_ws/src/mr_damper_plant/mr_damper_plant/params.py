@@ -240,7 +240,9 @@ class DamperParams:
             raise ParameterError(f'{source}: force_offset_N must be finite, got '
                                  f'{self.force_offset_N}')
         tanh_force = np.polyval(self.tanh_force_N, grid)
-        if not all(math.isfinite(c) for c in self.tanh_force_N) or np.any(tanh_force < 0):
+        # A law through 0 at one end may read -1e-17 there by rounding: that is 0.
+        floor = -1e-9 * (1.0 + float(np.max(np.abs(tanh_force))))
+        if not all(math.isfinite(c) for c in self.tanh_force_N) or np.any(tanh_force < floor):
             raise ParameterError(f'{source}: tanh_force_N must stay >= 0 on [0, current_max_A], '
                                  f'got {self.tanh_force_N}')
         if self.model == 'spencer':

@@ -217,3 +217,24 @@ def test_residual_outliers_mark_a_burst_of_error_only() -> None:
     assert len(segments) == 1 and 'residual' in segments[0]['reasons'][0]
     assert not usable[0][3000:3100].any()
     assert usable[0][:2900].all() and usable[0][3250:].all()
+
+
+def test_a_family_without_a_valid_damper_leaves_the_other(tmp_path: Path, monkeypatch,
+                                                          capsys) -> None:
+    from mr_damper_plant.identification import record_report
+    truth = spencer_1997_params()
+    record, _ = synthetic_record(truth, duration_s=4.0, rate_hz=2000.0, seed=7, name='r')
+    data = write_record_csv(tmp_path / 'r.csv', record)
+    real_fit = record_report.fit_family
+
+    def fit(name, *args, **kwargs):
+        if name == 'bouc_wen':
+            raise BenchDataError('the identified bouc_wen laws are not physical (test)')
+        return real_fit(name, *args, **kwargs)
+
+    monkeypatch.setattr(record_report, 'fit_family', fit)
+    report = record_report.run_record_identification(data, tmp_path / 'd.yaml', quick=True)
+    assert report['model'] == 'spencer' and set(report['families']) == {'spencer'}
+    assert 'not physical' in report['failed_families']['bouc_wen']
+    assert 'bouc_wen: no valid damper' in capsys.readouterr().out
+    assert load_damper(tmp_path / 'd.yaml').model == 'spencer'

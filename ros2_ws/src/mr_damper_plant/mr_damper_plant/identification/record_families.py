@@ -274,7 +274,9 @@ class _SpencerFamily:
         laws = self.laws(p)
         scale, k1, offset, tanh0, tanh1 = (float(t) for t in theta)
         tup = lambda a: tuple(float(c) for c in scale * a)  # noqa: E731
-        tanh_law = np.polyfit([0.0, self.u_max], [tanh0, tanh1], 1)
+        # Bounded at 0 by the solve; a rounding below it must not make the law negative.
+        tanh0, tanh1 = max(tanh0, 0.0), max(tanh1, 0.0)
+        tanh_law = np.array([(tanh1 - tanh0) / self.u_max, tanh0])
         return DamperParams(
             c0_N_s_per_mm=tup(laws['c0']), A=(gamma + beta,), alpha_N=tup(laws['alpha']),
             beta=(beta,), gamma=(gamma,), n=(n,), k0_N_per_mm=tup(laws['k0']), x0_mm=(0.0,),

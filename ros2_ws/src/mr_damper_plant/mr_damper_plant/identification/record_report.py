@@ -255,9 +255,18 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
     names = FAMILIES if model == 'both' else (model,)
     families: dict[str, Any] = {}
     fitted: dict[str, tuple[DamperParams, dict[str, Any]]] = {}
+    failed: dict[str, str] = {}
     for name in names:
-        params, info = fit_family(name, records, fit_parts, burn_in_s, u_max, quick, seed,
-                                  usable)
+        try:
+            params, info = fit_family(name, records, fit_parts, burn_in_s, u_max, quick, seed,
+                                      usable)
+        except BenchDataError as exc:
+            if len(names) == 1:
+                raise
+            failed[name] = str(exc)  # the other family may still describe the data
+            if echo:
+                print(f'{name:>9}: no valid damper ({exc})')
+            continue
         held = heldout_figures(params, records, held_parts, burn_in_s, usable, segments)
         fit_score = score(params, records, fit_parts, burn_in_s, usable)
         fitted[name] = (params, held)
@@ -268,6 +277,9 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
             'fit': {'nrmse_rms': fit_score['nrmse_rms'],
                     'nrmse_range': fit_score['nrmse_range']},
             'parameters': params.to_mapping(), 'optimiser': info}
+    if not fitted:
+        raise BenchDataError('; '.join(f'{k}: {v}' for k, v in failed.items()))
+    names = tuple(n for n in names if n in fitted)
     best = min(names, key=lambda n: fitted[n][1]['nrmse_rms'])
     params, held = fitted[best]
     out_yaml = Path(out_yaml)
@@ -308,7 +320,8 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
         'records': _record_summary(records), 'burn_in_s': burn_in_s, 'split': split,
         'screened_segments': segments, 'nrmse_definition': NRMSE_DEFINITION,
         'holdout': families[best]['holdout'], 'parameters': params.to_mapping(),
-        'families': families, 'plots': plots, 'quick': quick, 'seed': seed,
+        'families': families, 'failed_families': failed, 'plots': plots, 'quick': quick,
+        'seed': seed,
         'total_wall_time_s': _time.perf_counter() - started,
     }
     report_path = out_yaml.with_name(out_yaml.stem + '_report.json')

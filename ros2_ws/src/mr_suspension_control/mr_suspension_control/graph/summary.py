@@ -37,6 +37,7 @@ def summarise(records: dict[str, Path], meta: dict[str, Any]) -> dict[str, Any]:
                      'stale': loop.get('stale'), 'fallback': loop.get('fallback'),
                      'dropped': loop.get('dropped'), 'resent': loop.get('resent'),
                      'diagnostics_level': run.diagnostics_level(),
+                     'diagnostics_errors': run.errors,  # status -> its last ERROR message
                      'realtime': {k[3:]: v for k, v in loop.items() if k.startswith('rt_')}},
             'recorder': {'received': int(rec.get('received', -1)),
                          'written': int(rec.get('written', -1)),

@@ -21,14 +21,16 @@ flushed to the OS), so a recorder killed with SIGKILL loses at most the last
 The recording describes itself. Each channel carries ``offered_qos_profiles``
 (what its publishers offered, as rosbag2 writes it; the channel is registered
 at the topic's first message, when they are known). With ``time_source``
-``clock`` (``run_graph`` sets it in lockstep) ``log_time`` is the simulated
-time of the latest ``/clock`` (as rosbag2 records with simulated time) and
-``publish_time`` the wall time; else both are the wall time at reception.
-``run_metadata`` (JSON, from ``run_graph``: parameters, gains, damper file and
-weights with their SHA-256, source revision) goes into a metadata record
-``mrsus_run``. When the file is finished a ``metadata.yaml`` is written beside
-it (``bag_metadata``), so the folder is a rosbag2 bag that ``ros2 bag info``
-and ``ros2 bag play`` take: keep one recording per folder.
+``clock`` (``run_graph`` sets it in lockstep) ``log_time`` is simulated time, as rosbag2
+records with ``use_sim_time``, but exact: a sample's own ``header.stamp`` (the latest
+``/clock`` lags it by a step on a quarter of them), ``/clock``'s value, the latest
+``/clock`` for diagnostics; ``publish_time`` is the wall time. Else both are the wall
+time at reception. ``run_metadata`` (JSON from ``run_graph``) goes into the record
+``mrsus_run``; every parameter of the nodes it names (asked over their parameter
+services) into ``mrsus_parameters``. The finished file gets a ``metadata.yaml`` beside
+it (``bag_metadata``: a rosbag2 bag, see :mod:`..recording.bag_metadata`); keep one
+recording per folder. A recorder failing (status 1) before any plant sample removes its
+file, so no empty bag refuses the retry.
 
 With ``stop_on_complete`` the node ends by itself once the plant's final
 diagnostics have arrived and every message the plant says it published has
@@ -62,6 +64,7 @@ from typing import Any, Callable
 from mr_common import diagnostics as diag
 from mr_common import outputs
 from mr_common import params as cp
+from mr_common import publishing
 from mr_common import runner
 from mr_common import topics as t
 from mr_common import transport
@@ -71,8 +74,15 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 
-from ..recording.bag_metadata import qos_profiles_yaml, write_metadata_yaml
-from ..recording.mcap_run import McapWriter, RECORDER_METADATA, RecordingError, RUN_METADATA
+from ..recording.bag_metadata import (clock_replay_note, qos_profiles_yaml, time_note,
+                                      write_metadata_yaml)
+from ..recording.node_parameters import own_parameters, ParameterSnapshot
+from ..recording.recorder_status import RecorderStatus
+from ..recording.schema import RecordingError
+from ..recording.writer import McapWriter, RECORDER_METADATA, RUN_METADATA
+
+#: Metadata record of every node's full parameter set (name -> JSON object).
+PARAMETERS_METADATA = 'mrsus_parameters'
 
 __all__ = ['RecorderNode', 'RECORDER_PARAMS', 'main']
 
@@ -118,6 +128,10 @@ RECORDER_PARAMS = (
     # A recorder beside a realtime loop on a busy machine: `nice` (run_graph gives -10 with
     # --realtime-priority); its own SCHED_FIFO would compete with the loop's threads.
 ) + runner.REALTIME_PARAMS
+#: Roles of the nodes that only watch the graph: their own reports are not recorded.
+_OBSERVER_ROLES = frozenset((t.ROLE_RECORDER, 'live_view'))
+#: Period of the recorder's own status on /diagnostics (s).
+_STATUS_PERIOD_S = 1.0
 #: How often the graph is looked at for the plant while waiting for its final report (s).
 _PLANT_WATCH_PERIOD_S = 0.25
 
@@ -189,13 +203,23 @@ class RecorderNode(Node):
                 'object') from None
         self._sim_ns = 0      # the latest /clock (time_source 'clock')
         self._use_clock = p['time_source'] == 'clock'
+        self.plant_samples = 0  #: messages written on the plant's topics
+        # Every parameter of the run's other nodes (run_metadata names them).
+        others = [name for name in self.run_metadata.get('parameters', {}) or {}
+                  if isinstance(name, str) and name.strip('/') != self.get_name()]
+        self._snapshot = ParameterSnapshot(self, others) if others else None
+        self._snapshot_timer = None
+        if self._snapshot is not None:
+            self._snapshot_timer = self.create_timer(
+                0.1, self._ask_parameters, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.qos_offered: dict[str, list] = {}
         self.live = None
         if p['live_port'] >= 0:
             from ..recording.live_view import LiveForwarder
             try:
                 self.live = LiveForwarder(
-                    {self.resolve_topic_name(n): known[n].type_name for n in p['topics']},
+                    {self.resolve_topic_name(self._source(n)): known[n].type_name
+                     for n in p['topics']},
                     p['live_host'], p['live_port'])
             except ValueError as exc:
                 self.writer.close()
@@ -217,17 +241,19 @@ class RecorderNode(Node):
         self._deferred = []  # the plant's topics, subscribed once the awaited are known
         for name in p['topics']:
             topic = known[name]
-            resolved = self.resolve_topic_name(name)
+            source = self._source(name)
+            resolved = self.resolve_topic_name(source)
             self.received[resolved] = 0
             self.written[resolved] = 0
             callback = self._make_callback(resolved, topic.type_name, name == t.DIAGNOSTICS,
-                                           name == t.CLOCK)
+                                           name == t.CLOCK,
+                                           topic.source.startswith(t.ROLE_PLANT))
             self.writer.add_schema(topic.type_name)  # now, not at its first message
             if self._awaited and topic.source.startswith(t.ROLE_PLANT):
-                self._deferred.append((topic.msg_type, name, callback, qos))
+                self._deferred.append((topic.msg_type, source, callback, qos))
             else:
                 self._subs.append(transport.create_subscription(
-                    self, topic.msg_type, name, callback, qos, observer=True))
+                    self, topic.msg_type, source, callback, qos, observer=True))
         self._await_timer = None
         if self._deferred:
             self._await_deadline = time.monotonic() + p['complete_timeout_s']
@@ -237,11 +263,21 @@ class RecorderNode(Node):
         if p['flush_period_s'] > 0:
             self._flush_timer = self.create_timer(p['flush_period_s'], self._flush,
                                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # Its own status, as every node's (not recorded: see _statuses).
+        self._pub_diag = publishing.diagnostics_publisher(self)
+        self._status = RecorderStatus()
+        self._status_timer = self.create_timer(_STATUS_PERIOD_S, self._publish_status,
+                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._timer = None
         if p['stop_on_complete']:
             self._timer = self.create_timer(0.05, self._check_complete,
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(self._subs)} topics to {output}')
+
+    @staticmethod
+    def _source(name: str) -> str:
+        """Return the name to subscribe to: ``diagnostics`` is the graph's absolute one."""
+        return diag.DIAGNOSTICS_TOPIC if name == t.DIAGNOSTICS else name
 
     def _subscribe_when_known(self) -> None:
         """Subscribe to the plant's topics once every awaited publisher is known."""
@@ -268,55 +304,109 @@ class RecorderNode(Node):
         return self.writer.add_channel(
             topic, type_name, {'offered_qos_profiles': qos_profiles_yaml(offered)})
 
-    def _make_callback(self, topic: str, type_name: str, diagnostics: bool, clock_topic: bool
-                       ) -> Callable[[bytes], None]:
+    def _ask_parameters(self) -> None:
+        self._snapshot.poll()
+        if self._snapshot.done:
+            self._snapshot_timer.cancel()
+
+    def _make_callback(self, topic: str, type_name: str, diagnostics: bool, clock_topic: bool,
+                       from_plant: bool = False) -> Callable[[bytes], None]:
         received = self.received
         written = self.written
         write = self.writer.write
         wall = time.time_ns
         channel = [None]
         live = None if self.live is None else self.live.latest
+        # Lockstep: a sample's log time is its own stamp (exact); the diagnostics (some
+        # nodes stamp them in wall time) and unreadable stamps take the latest /clock.
+        own_stamp = self._use_clock and not (diagnostics or clock_topic)
 
         def on_message(data: bytes) -> None:
+            statuses = self._statuses(data) if diagnostics else None
+            if statuses is False:
+                return  # an observer's own status (a recorder's, a live view's): not the run
             received[topic] += 1
             self._last_rx_ns = time.monotonic_ns()
             now = wall()
-            if clock_topic and self._use_clock:
+            log_ns = now
+            if self._use_clock:
+                log_ns = self._sim_ns
                 try:
-                    self._sim_ns = max(self._sim_ns, wire.decode_clock(data))
+                    if clock_topic:
+                        log_ns = wire.decode_clock(data)
+                        self._sim_ns = max(self._sim_ns, log_ns)
+                    elif own_stamp:
+                        log_ns = wire.decode_header_stamp(data)
                 except wire.MalformedMessage:
-                    self.malformed += 1  # moves no clock; the bytes are still recorded
+                    log_ns = self._sim_ns  # moves no clock; the bytes are still recorded
+                    if clock_topic:
+                        self.malformed += 1
             try:
                 if channel[0] is None:
                     channel[0] = self._channel(topic, type_name)
-                write(channel[0], data, self._sim_ns if self._use_clock else now, now)
+                write(channel[0], data, log_ns, now)
             except Exception as exc:  # noqa: BLE001 - count it, keep recording the rest
                 self.failed += 1
                 self._io_failure(f'{topic}: write failed', exc)
                 return
             self._io.ok()
             written[topic] += 1
+            if from_plant:
+                self.plant_samples += 1
             if live is not None:
                 live[topic] = (data, now)
-            if diagnostics:
-                self._on_diagnostics(data)
+            if statuses:
+                self._on_diagnostics(statuses)
 
         return on_message
 
-    def _on_diagnostics(self, data: bytes) -> None:
+    def _statuses(self, data: bytes) -> list | bool | None:
+        """
+        Return the statuses of a diagnostics message; False for an observer's own report.
+
+        None when the bytes do not decode (recorded as they came, counted malformed).
+        """
         try:
             msg = wire.deserialize(data, t.TOPIC_BY_NAME[t.DIAGNOSTICS].msg_type)
         except wire.MalformedMessage:
-            self.malformed += 1  # the bytes are recorded as they came; only not read here
-            return
-        for status in msg.status:
+            self.malformed += 1
+            return None
+        roles = {diag.status_values(status).get(diag.ROLE_KEY) for status in msg.status}
+        if msg.status and roles <= _OBSERVER_ROLES:
+            return False
+        return list(msg.status)
+
+    def _on_diagnostics(self, statuses: list) -> None:
+        namespace = self.get_namespace().rstrip('/')
+        for status in statuses:
             values = diag.status_values(status)
+            node = values.get(diag.NODE_KEY)
+            if node is not None and node.rpartition('/')[0] != namespace:
+                continue  # a plant in another namespace: its counts are not this recording's
             if (values.get(diag.ROLE_KEY) == t.ROLE_PLANT
                     and values.get(diag.COMPLETE_KEY) == 'true'):
                 self._expected = {k[len(diag.PUBLISHED_PREFIX):]: int(v)
                                   for k, v in values.items()
                                   if k.startswith(diag.PUBLISHED_PREFIX)}
                 self._complete_ns = time.monotonic_ns()
+
+    def status(self) -> Any:
+        """Return the recorder's status for /diagnostics: what it wrote, and why not if not."""
+        level, message = self._status.level_and_message(
+            sum(self.written.values()), self.failed, self.malformed, self.io_failed)
+        node = self.get_fully_qualified_name()
+        values = {diag.ROLE_KEY: t.ROLE_RECORDER, 'output': self.output, **self.counts(),
+                  'missing': self.missing_count(), 'plant_samples': self.plant_samples,
+                  'live_view_port': self.live.port if self.live is not None else -1,
+                  diag.NODE_KEY: node}
+        return diag.diagnostic_status(diag.status_name(node, t.ROLE_RECORDER),
+                                      f'file:{self.output}', values, message, level)
+
+    def _publish_status(self) -> None:
+        if self._finished or not self.context.ok():
+            return
+        self._pub_diag.publish(diag.diagnostic_array(self.get_clock().now().to_msg(),
+                                                     [self.status()]))
 
     def _flush(self) -> None:
         if self._finished:
@@ -420,6 +510,18 @@ class RecorderNode(Node):
                     return []
         return unheard
 
+    def _discard(self) -> None:
+        """Remove the file of a failed run with no plant sample, so a retry is not refused."""
+        self.writer.close()
+        try:
+            self.writer.path.unlink(missing_ok=True)
+        except OSError as exc:
+            self.get_logger().error(f'{self.output}: not removed ({exc})')
+            return
+        self.get_logger().error(
+            f'{self.output}: removed, the run failed before any sample of the plant was '
+            f'recorded ({sum(self.written.values())} other messages); nothing to keep')
+
     def counts(self) -> dict[str, Any]:
         out: dict[str, Any] = {'received': sum(self.received.values()),
                                'written': sum(self.written.values()), 'failed': self.failed,
@@ -436,8 +538,15 @@ class RecorderNode(Node):
         self._finished = True
         if self._flush_timer is not None:
             self._flush_timer.cancel()
+        self._status_timer.cancel()
         if self.live is not None:
             self.live.stop()
+        if self._snapshot_timer is not None:
+            self._snapshot_timer.cancel()
+        if (self.exit_code != 0 and self.plant_samples == 0 and self.writer.path is not None
+                and self.writer.path.is_file()):  # a regular file: never a device (/dev/full)
+            self._discard()
+            return
         counts = self.counts()
         # Without the plant's final report nothing says what was published: no count.
         counts['missing'] = self.missing_count()
@@ -448,6 +557,13 @@ class RecorderNode(Node):
                for k, v in self.run_metadata.items()}
         if run:
             self.writer.add_metadata(RUN_METADATA, run)
+        parameters = {self.get_name(): own_parameters(self)}
+        if self._snapshot is not None:
+            parameters.update(self._snapshot.result())
+            self._snapshot.destroy()
+        parameters = {name: json.dumps(values, sort_keys=True, default=str)
+                      for name, values in parameters.items()}
+        self.writer.add_metadata(PARAMETERS_METADATA, parameters)
         self.writer.close()
         beside = (self.writer.path.parent / 'metadata.yaml'
                   if self.params['bag_metadata'] and self.writer.path is not None else None)
@@ -460,9 +576,12 @@ class RecorderNode(Node):
                               'qos': self.qos_offered.get(topic, [])}
                       for topic, n in self.writer.per_topic.items()}
             try:
-                write_metadata_yaml(self.writer.path, topics, self.writer.first_ns or 0,
-                                    self.writer.last_ns or 0,
-                                    {f'{RUN_METADATA}.{k}': v for k, v in run.items()})
+                custom = {'mrsus.time': time_note(self._use_clock),
+                          'mrsus.replay': clock_replay_note(t.CLOCK in topics),
+                          **{f'{RUN_METADATA}.{k}': v for k, v in run.items()},
+                          **{f'{PARAMETERS_METADATA}.{k}': v for k, v in parameters.items()}}
+                write_metadata_yaml(self.writer.path, topics, self.writer.start_ns or 0,
+                                    self.writer.end_ns or 0, custom)
             except OSError as exc:
                 self.get_logger().error(f'metadata.yaml beside {self.output}: {exc}')
         self.get_logger().info(

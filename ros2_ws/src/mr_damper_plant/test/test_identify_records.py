@@ -15,8 +15,9 @@ from mr_damper_plant.identification.bench import bench_conditions, write_bench
 from mr_damper_plant.identification.bench_records import (paper_damper_in_volts,
                                                           spencer_1997_params, synthetic_record)
 from mr_damper_plant.identification.identify import main
-from mr_damper_plant.identification.identify_records import (
-    clip_command, load_records, parse_holdout, read_record_csv, score, write_record_csv)
+from mr_damper_plant.identification.record_fit import score
+from mr_damper_plant.identification.records import (
+    clip_command, load_records, parse_holdout, read_record_csv, write_record_csv)
 from mr_damper_plant.params import load_damper
 import numpy as np
 import pytest
@@ -99,7 +100,7 @@ def test_reader_clips_counts_and_refuses(tmp_path: Path) -> None:
                          np.column_stack([t, x, v, -np.ones(200), v]), 'is negative in'),
         'jitter.csv': ('time_s,displacement_m,velocity_m_per_s,current_A,force_N',
                        np.column_stack([t + np.r_[0, 0.0004, np.zeros(198)], x, v, command, v]),
-                       'not uniformly sampled'),
+                       'not a constant rate'),
         'huge.csv': ('time_s,displacement_m,velocity_m_per_s,current_A,force_N',
                      np.column_stack([t, x, v, command, np.r_[np.zeros(50), 1e308, v[51:]]]),
                      'force_N = 1e\\+308 at file line 52'),

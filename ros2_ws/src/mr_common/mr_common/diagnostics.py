@@ -177,6 +177,8 @@ def cause_message(node_name: str, values: Mapping[str, Any], message: str, level
     now_s = time.monotonic() if now_s is None else now_s
     before_s, before = _PREVIOUS.get(node_name, (None, {}))
     _PREVIOUS[node_name] = (now_s, dict(values))
+    if any(_int(values, key) < _int(before, key) for key in ('steps', 'answered')):
+        before_s, before = None, {}  # a new node of the same name: its counters restarted
     if message not in ('running', 'complete', 'waiting'):
         return message
     if message == 'waiting':

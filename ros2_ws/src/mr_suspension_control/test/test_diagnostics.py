@@ -57,6 +57,10 @@ def test_a_loop_message_states_the_cause():
                                     {**base, 'commands': 0, 'steps': 8000, 'stale': 8000,
                                      'startup_fallback': 8000}, level=2)
     assert silent.message == 'no command for 8.0 s'
+    # A new node of the same name (its counters restarted): no negative period.
+    again = diag.diagnostic_status(node, 'mr_damper_plant', {**base, 'steps': 500,
+                                                             'stale': 5}, level=0)
+    assert again.message == '1.0 % stale commands in the last 0.5 s'
 
 
 def test_no_command_at_all_is_an_error_not_a_start_up():

@@ -13,7 +13,7 @@ import pytest
 #: Every console script of the workspace (setup.py entry points), by package.
 SCRIPTS = {
     'mr_damper_plant': ('damper_bench', 'damper_bench_records', 'identify_damper',
-                        'plant_node', 'full_vehicle_node'),
+                        'validate_damper', 'plant_node', 'full_vehicle_node'),
     'mr_inverse_model': ('inverse_node',),
     'mr_damper_bridge': ('bridge_node', 'virtual_ecu', 'lifecycle_drive'),
     'mr_suspension_control': ('controller_node', 'modal_controller_node', 'recorder_node',
@@ -27,6 +27,8 @@ MISTAKES = {
     'damper_bench': (['--currents-A', '5', '--out', '{tmp}/bench'], 'outside [0, 1'),
     'damper_bench_records': (['--out', '{tmp}/rec', '--duration-s', '-1'], 'duration'),
     'identify_damper': (['--data', '{tmp}/missing', '--out', '{tmp}/d.yaml'], 'not found'),
+    'validate_damper': (['--damper', '{tmp}/missing.yaml', '--data', '{tmp}/missing',
+                         '--out', '{tmp}/v'], 'not found'),
     'plant_node': (['--ros-args', '-p', 'mode:=warp'], "'mode'"),
     'full_vehicle_node': (['--ros-args', '-p', 'mode:=warp'], "'mode'"),
     'modal_controller_node': (['--ros-args', '-p', 'no_such_gain:=1.0'], 'no_such_gain'),

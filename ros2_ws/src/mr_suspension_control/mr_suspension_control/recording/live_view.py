@@ -27,15 +27,18 @@ import sys
 import time
 from typing import Any
 
+from mr_common import diagnostics as diag
 from mr_common import params as cp
+from mr_common import publishing
 from mr_common import runner
 from mr_common import topics as t
+from mr_common import wire
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
-from .mcap_run import message_definition
+from .schema import message_definition
 
 __all__ = ['LiveViewNode', 'LiveForwarder', 'LIVE_VIEW_PARAMS', 'main', 'live_qos']
 
@@ -71,6 +74,12 @@ class LiveForwarder:
         Resolved topic name -> ``pkg/msg/Type`` of every topic to serve.
     host, port : str, int
         Where the server listens (port 0: any free port, then :attr:`port`).
+    listener : foxglove.websocket.ServerListener, optional
+        Answers the parameters capability (:class:`~.foxglove_parameters.ParameterBridge`);
+        the server advertises ``parameters`` with it.
+    clock_topic : str, optional
+        A topic of ``rosgraph_msgs/Clock`` whose value the server broadcasts as its time
+        (capability ``time``: a lockstep run scrubs in simulated time).
 
     Raises
     ------
@@ -79,10 +88,17 @@ class LiveForwarder:
 
     """
 
-    def __init__(self, topics: dict[str, str], host: str, port: int) -> None:
+    def __init__(self, topics: dict[str, str], host: str, port: int, listener: Any = None,
+                 clock_topic: str | None = None) -> None:
         import foxglove
+        from foxglove.websocket import Capability
+        capabilities = ([Capability.Parameters] if listener is not None else []) + (
+            [Capability.Time] if clock_topic else [])
+        self.clock_topic = clock_topic
         try:
-            self.server = foxglove.start_server(name='mrsus', host=host, port=port)
+            self.server = foxglove.start_server(name='mrsus', host=host, port=port,
+                                                capabilities=capabilities,
+                                                server_listener=listener)
         except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
             raise ValueError(f"cannot serve on {host}:{port} ({' '.join(str(exc).split())}); "
                              'pick a free port') from None
@@ -103,10 +119,34 @@ class LiveForwarder:
         for topic, (data, stamp) in list(latest.items()):
             self.channels[topic].log(data, log_time=stamp)
             self.forwarded[topic] += 1
+            if topic == self.clock_topic:
+                try:
+                    self.server.broadcast_time(wire.decode_clock(data))
+                except wire.MalformedMessage:
+                    pass  # forwarded as it came; only the time is not moved
         latest.clear()
 
     def stop(self) -> None:
         self.server.stop()
+
+
+def recorder_forwarder(node: Any, topics: dict[str, str], others: list[str],
+                       simulated: bool) -> LiveForwarder:
+    """
+    Return the recorder's live view: its topics, controllers' parameters, simulated time.
+
+    The run's controllers' parameters are tuned from Foxglove's Parameters panel; with
+    ``simulated`` time the server broadcasts the latest ``/clock``.
+
+    ``node`` is the recorder (its ``live_host``/``live_port`` parameters); ``others`` the
+    run's other nodes. Raises ValueError when the server cannot listen.
+    """
+    from .foxglove_parameters import ParameterBridge
+    controllers = [name for name in others if name.endswith('controller_node')]
+    bridge = ParameterBridge(node, controllers) if controllers else None
+    clock = t.CLOCK if simulated and t.CLOCK in topics else None
+    return LiveForwarder(topics, node.params['live_host'], node.params['live_port'],
+                         listener=bridge, clock_topic=clock)
 
 
 class LiveViewNode(Node):
@@ -122,7 +162,9 @@ class LiveViewNode(Node):
             raise cp.NodeParameterError(
                 f"parameter 'topics' = {unknown!r} is not allowed: each one of "
                 f"[{', '.join(topic.name for topic in t.TOPICS)}]")
-        resolved = {self.resolve_topic_name(name): t.TOPIC_BY_NAME[name] for name in p['topics']}
+        resolved = {self.resolve_topic_name(diag.DIAGNOSTICS_TOPIC if name == t.DIAGNOSTICS
+                                            else name): t.TOPIC_BY_NAME[name]
+                    for name in p['topics']}
         try:
             self.live = LiveForwarder({name: topic.type_name for name, topic in resolved.items()},
                                       p['host'], p['port'])
@@ -137,6 +179,10 @@ class LiveViewNode(Node):
                       for name, topic in resolved.items()]
         self._timer = self.create_timer(1.0 / p['max_rate_hz'], self.live.forward,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._pub_diag = publishing.diagnostics_publisher(self)  # its own status, as every node
+        self._status_before = (time.monotonic(), 0)
+        self._status_timer = self.create_timer(1.0, self._publish_status,
+                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.done = Future()  # runs until stopped
         self.get_logger().info(f'serving {len(resolved)} topics to Foxglove on '
                                f"ws://{p['host']}:{self.port} at most {p['max_rate_hz']:g} "
@@ -151,7 +197,24 @@ class LiveViewNode(Node):
             received[topic] += 1
         return on_message
 
+    def _publish_status(self) -> None:
+        if not self.context.ok():
+            return
+        now, forwarded = time.monotonic(), sum(self.forwarded.values())
+        before_s, before = self._status_before
+        self._status_before = (now, forwarded)
+        values = {diag.ROLE_KEY: 'live_view', 'url': f"ws://{self.params['host']}:{self.port}",
+                  'received': sum(self.received.values()), 'forwarded': forwarded,
+                  diag.NODE_KEY: self.get_fully_qualified_name()}
+        message = (f'{forwarded - before} messages forwarded in the last {now - before_s:.1f} s '
+                   f"on {values['url']}")
+        status = diag.diagnostic_status(
+            diag.status_name(self.get_fully_qualified_name(), 'live_view'), diag.SIMULATION,
+            values, message=message)
+        self._pub_diag.publish(diag.diagnostic_array(self.get_clock().now().to_msg(), [status]))
+
     def finish(self) -> None:
+        self._status_timer.cancel()
         self._timer.cancel()
         self.live.stop()
         self.get_logger().info(f'received {sum(self.received.values())}, forwarded '

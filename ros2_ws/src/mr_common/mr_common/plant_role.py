@@ -48,16 +48,17 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from . import diagnostics as diag
-from . import intra_process
 from . import loop_timing
 from . import params as cp
 from . import topics as t
+from . import transport
 from . import wire
 from .clocks import now_ns_reader
 from .publisher_guard import PublisherGuard
-from .publishing import (awaited_publishers, CountingPublisher, diagnostics_publisher,
-                         lacking_note, lacking_subscribers)
+from .publishing import (awaited_publishers, diagnostics_publisher, lacking_note,
+                         lacking_subscribers)
 from .runner import realtime_report
+from .transport import CountingPublisher
 
 __all__ = ['PlantRole', 'Phase', 'Corner', 'EXIT_OK', 'EXIT_RUN_FAILED', 'EXIT_NOT_STARTED',
            'MAX_COMMAND_PUBLISHERS']
@@ -148,7 +149,7 @@ class PlantRole:
             # The loop publishes through raw senders (half the cost of publish(); bytes).
             c.send = tuple(pub.raw_sender() if raw else pub.publish
                            for pub in c.pubs.values())
-            c.sub = intra_process.create_subscription(
+            c.sub = transport.create_subscription(
                 self, Vector3Stamped, c.label(t.CURRENT_COMMAND),
                 wire.guarded(lambda data, c=c: self._on_command(c, data),
                              lambda exc, c=c: self._on_malformed(c, exc)), t.control_qos())

@@ -12,6 +12,7 @@ and reports its stale figures.
 import math
 
 from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401 - fixtures
+from mr_common.diagnostics import status_values
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_quarter_car
 from mr_damper_plant.roads import make_road
@@ -124,7 +125,7 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
     from mr_suspension_control.graph.bridge import bridge_parameters, ecu_command
     from mr_suspension_control.graph.in_process import node_parameters
     from mr_suspension_control.recording.mcap_run import iter_messages
-    from mr_suspension_control.graph.run_graph import graph_env, node_command
+    from mr_suspension_control.graph.separate import graph_env, node_command
     path = tmp_path / 'fuzzy.mcap'
     cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=3.0, loop_rate_hz=500.0,
                       speed_m_per_s=SPEED, installation_ratio=RATIO, seed=SEED,
@@ -180,12 +181,12 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
     assert loop['complete'] is True and loop['bridge.reconnects'] >= 1
     assert loop['bridge.bus_errors'] >= 1
     statuses = [status for _topic, _type, _t, msg in iter_messages(path, {'/diagnostics'})
-                for status in msg.status if 'bridge_node' in status.name]
+                for status in msg.status
+                if status_values(status).get('node', '').endswith('bridge_node')]
     levels = [s.level[0] if isinstance(s.level, bytes) else s.level for s in statuses]
     # ERROR while the ECU was silent; at the end the ECU is back (the level then grades the
     # loop's stale commands as the plant's does, which a loaded host may still make ERROR).
     assert 2 in levels and any('ECU silent' in s.message for s in statuses), levels
-    from mr_common.diagnostics import status_values
     assert 'ECU' not in statuses[-1].message, statuses[-1].message
     assert status_values(statuses[-1])['bridge.ecu_silent'] == 'false'
     log = (tmp_path / 'bridge.log').read_text()

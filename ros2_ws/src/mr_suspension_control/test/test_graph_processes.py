@@ -19,7 +19,7 @@ import subprocess
 import time
 
 from graph_support import ros_env, shm_clean, weights  # noqa: F401 - fixtures
-from mr_suspension_control.graph.run_graph import find_executable, node_command
+from mr_suspension_control.graph.separate import find_executable, node_command
 from mr_suspension_control.recording.mcap_run import load_run, read_summary, RecordingError
 import numpy as np
 import pytest
@@ -206,7 +206,7 @@ def test_shipped_parameter_files_declare_cleanly(tmp_path, ros_env, weights):  #
     files = sorted(p for pkg in ('mr_damper_plant', 'mr_inverse_model', 'mr_suspension_control')
                    for p in (_share(pkg) / 'config').glob('*.yaml')
                    if not p.name.startswith(('paper_damper', 'quarter_car', 'tuned_gains',
-                                             'full_vehicle')))
+                                             'full_vehicle', 'diagnostic_aggregator')))
     assert len(files) >= 6
     import yaml
     for path in files:

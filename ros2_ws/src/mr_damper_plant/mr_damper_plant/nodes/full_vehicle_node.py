@@ -40,8 +40,9 @@ from mr_common import params as cp
 from mr_common import topics as t
 from mr_common import wire
 from mr_common.plant_role import Corner, MAX_COMMAND_PUBLISHERS, Phase, PlantRole
-from mr_common.publishing import CountingPublisher, WAIT_FOR_SUBSCRIBERS
+from mr_common.publishing import WAIT_FOR_SUBSCRIBERS
 from mr_common.runner import REALTIME_PARAMS, run_node
+from mr_common.transport import CountingPublisher
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 

@@ -114,8 +114,10 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(
         assert words in _one_error_line(capfd)
         assert not out.exists()
     # A corner with no controller: the plant waits, then names it; the recording is removed.
+    # The wait must outlast the other corners' matching on a slow, loaded host (0.5 s did
+    # not: every corner was named), so it is a bound, not a race.
     out = tmp_path / 'missing'
-    assert run_graph.main(_RUN[:-1] + ['0.5', '--composed', '--laws', 'passive', '--corners',
+    assert run_graph.main(_RUN[:-1] + ['5', '--composed', '--laws', 'passive', '--corners',
                                        'front_left,front_right,rear_left',
                                        '--out', str(out)]) == 2
     line = _one_error_line(capfd)

@@ -9,7 +9,7 @@ from . import topics as t
 from .params import NodeParameterError, Param
 from .transport import CountingPublisher
 
-__all__ = ['CountingPublisher', 'WAIT_FOR_SUBSCRIBERS', 'awaited_publishers',
+__all__ = ['WAIT_FOR_SUBSCRIBERS', 'awaited_publishers',
            'lacking_subscribers', 'lacking_note', 'diagnostics_publisher']
 
 #: The start-up wait of a node in the plant's role (plant, full vehicle, bridge) for the

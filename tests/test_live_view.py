@@ -146,7 +146,8 @@ def test_shipped_foxglove_layout_plots_contract_fields(name):
 
     from mr_suspension_control.recording.foxglove_layout import render
 
-    path = Path(__file__).resolve().parents[1] / 'config' / name
+    config = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'mr_suspension_control'
+    path = config / 'config' / name
     assert path.read_text(encoding='utf-8') == render(name), \
         'out of date: python -m mr_suspension_control.recording.foxglove_layout --write config'
     layout = json.loads(path.read_text())

@@ -18,7 +18,8 @@ from mr_common import topics as t
 from mr_damper_plant.full_vehicle import CORNERS
 import yaml
 
-_CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'diagnostic_aggregator.yaml'
+_CONFIG = (Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src' / 'mr_suspension_control'
+           / 'config' / 'diagnostic_aggregator.yaml')
 
 
 def _values(status):

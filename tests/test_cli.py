@@ -65,7 +65,7 @@ def _run(script, args, timeout=90):
 
 def test_the_table_covers_every_console_script():
     declared = set()
-    src = Path(__file__).resolve().parents[2]
+    src = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src'
     for package in SCRIPTS:
         setup = (src / package / 'setup.py').read_text()
         declared |= set(re.findall(r"'(\w+) = [\w.]+:\w+'", setup))
@@ -115,7 +115,7 @@ def test_run_graph_refuses_a_recorder_niceness_out_of_range_before_starting(tmp_
 
 
 def test_parameter_reference_is_up_to_date():
-    doc = Path(__file__).resolve().parents[4] / 'docs' / 'parameters.md'
+    doc = Path(__file__).resolve().parents[1] / 'docs' / 'parameters.md'
     assert doc.is_file(), \
         f'{doc} missing: run python -m mr_suspension_control.nodes.parameter_reference'
     assert doc.read_text() == render(), (

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 import yaml
 
-SRC = Path(__file__).resolve().parents[2]
+SRC = Path(__file__).resolve().parents[1] / 'ros2_ws' / 'src'
 SHIPPED = {
     'damper': SRC / 'mr_damper_plant' / 'config' / 'paper_damper.yaml',
     'car': SRC / 'mr_damper_plant' / 'config' / 'quarter_car.yaml',

@@ -50,7 +50,7 @@ def test_one_default_profile_the_calibrated_one(tmp_path, monkeypatch, capsys):
 
 def run_graph_demo_args():
     from pathlib import Path
-    makefile = Path(__file__).resolve().parents[4] / 'Makefile'
+    makefile = Path(__file__).resolve().parents[1] / 'Makefile'
     return next(line for line in makefile.read_text().splitlines()
                 if line.startswith('DEMO_ARGS'))
 

@@ -546,24 +546,32 @@ class RecorderNode(Node):
                 and self.writer.path.is_file()):  # a regular file: never a device (/dev/full)
             self._discard()
             return
-        counts = self.counts()
-        # Without the plant's final report nothing says what was published: no count.
-        counts['missing'] = self.missing_count()
-        if self.io_failed:
-            counts['io_failed'] = 'true'
-        self.writer.add_metadata(RECORDER_METADATA, counts)
-        run = {k: v if isinstance(v, str) else json.dumps(v, sort_keys=True)
-               for k, v in self.run_metadata.items()}
-        if run:
-            self.writer.add_metadata(RUN_METADATA, run)
-        parameters = {self.get_name(): own_parameters(self)}
-        if self._snapshot is not None:
-            parameters.update(self._snapshot.result())
-            self._snapshot.destroy()
-        parameters = {name: json.dumps(values, sort_keys=True, default=str)
-                      for name, values in parameters.items()}
-        self.writer.add_metadata(PARAMETERS_METADATA, parameters)
-        self.writer.close()
+        # Whatever fails while the metadata are gathered (a peer's parameter client torn down
+        # by a signal mid-shutdown), the file is closed: a recording is never left unreadable.
+        run: dict[str, str] = {}
+        try:
+            counts = self.counts()
+            # Without the plant's final report nothing says what was published: no count.
+            counts['missing'] = self.missing_count()
+            if self.io_failed:
+                counts['io_failed'] = 'true'
+            self.writer.add_metadata(RECORDER_METADATA, counts)
+            run = {k: v if isinstance(v, str) else json.dumps(v, sort_keys=True)
+                   for k, v in self.run_metadata.items()}
+            if run:
+                self.writer.add_metadata(RUN_METADATA, run)
+            parameters = {self.get_name(): own_parameters(self)}
+            if self._snapshot is not None:
+                parameters.update(self._snapshot.result())
+                try:
+                    self._snapshot.destroy()
+                except Exception as exc:  # noqa: BLE001 - clients of a context shutting down
+                    self.get_logger().warning(f'parameter clients not destroyed: {exc}')
+            parameters = {name: json.dumps(values, sort_keys=True, default=str)
+                          for name, values in parameters.items()}
+            self.writer.add_metadata(PARAMETERS_METADATA, parameters)
+        finally:
+            self.writer.close()
         beside = (self.writer.path.parent / 'metadata.yaml'
                   if self.params['bag_metadata'] and self.writer.path is not None else None)
         if beside is not None and beside.exists() and not self.params['overwrite']:

@@ -546,10 +546,7 @@ class RecorderNode(Node):
                 and self.writer.path.is_file()):  # a regular file: never a device (/dev/full)
             self._discard()
             return
-        # Whatever fails while the metadata are gathered (a peer's parameter client torn down
-        # by a signal mid-shutdown), the file is closed: a recording is never left unreadable.
-        run: dict[str, str] = {}
-        try:
+        try:  # whatever fails while the metadata are gathered, the file is closed
             counts = self.counts()
             # Without the plant's final report nothing says what was published: no count.
             counts['missing'] = self.missing_count()
@@ -563,10 +560,7 @@ class RecorderNode(Node):
             parameters = {self.get_name(): own_parameters(self)}
             if self._snapshot is not None:
                 parameters.update(self._snapshot.result())
-                try:
-                    self._snapshot.destroy()
-                except Exception as exc:  # noqa: BLE001 - clients of a context shutting down
-                    self.get_logger().warning(f'parameter clients not destroyed: {exc}')
+                self._snapshot.destroy()
             parameters = {name: json.dumps(values, sort_keys=True, default=str)
                           for name, values in parameters.items()}
             self.writer.add_metadata(PARAMETERS_METADATA, parameters)

@@ -94,7 +94,10 @@ class ParameterSnapshot:
     def destroy(self) -> None:
         """Drop the service clients (the answers so far are kept)."""
         for name, (lister, getter) in self._clients.items():
-            self._node.destroy_client(lister)
-            self._node.destroy_client(getter)
+            for client in (lister, getter):
+                try:
+                    self._node.destroy_client(client)
+                except Exception as exc:  # noqa: BLE001 - a context shutting down on a signal
+                    self._node.get_logger().warning(f'parameter client not destroyed: {exc}')
             if self._state[name] == 'never on the graph':
                 self._state[name] = 'its parameter services never appeared'

@@ -59,8 +59,11 @@ def test_dropped_commands_realtime_watchdog_counts(ros_env, weights):  # noqa: F
     n = int(rate * duration)
     assert plant['complete'] is True and plant['steps'] == n  # the loop ran every step
     # Sample 0 goes out again, newly stamped, while no answer has come (a first tick that
-    # ran late puts the next one close behind it): each of those is answered too.
-    assert inv['answered'] == n + 1 + plant['warmup_samples']
+    # ran late puts the next one close behind it): each of those is answered too. The last
+    # sample's request can still be in flight when the run ends and the counters are read
+    # (seen once in a fresh-clone suite: 500 of 501), so it may be missing, nothing else.
+    expected = n + 1 + plant['warmup_samples']
+    assert expected - 1 <= inv['answered'] <= expected
     assert inv['fault_dropped'] > 0.15 * (n + 1)
     sent = result.published['/damper/current_command']
     assert sent == inv['answered'] - inv['fault_dropped']

@@ -7,19 +7,10 @@ The fit itself; :mod:`~mr_damper_plant.identification.condition_report`
 writes the YAML, the report and the plots, and
 :mod:`~mr_damper_plant.identification.identify` is the command line.
 
-``identify_damper --data DIR --out damper.yaml [--plot DIR]`` reads every
-bench CSV in DIR (:data:`~mr_damper_plant.identification.bench.BENCH_COLUMNS`; any current
-levels, amplitudes and frequencies, at least three current levels), fits the
-model of the paper's Eq. (1) with the current laws of its Table 2, and writes
-the YAML the plant loads (:meth:`DamperParams.to_yaml`), a JSON report beside
-it (``<stem>_report.json``) and, with ``--plot``, the measured-vs-model loops
-of the paper's Figures 7 and 8.
-
-Records whose command varies (one long broadband record, a switching or
-random drive, a ``voltage_V`` column), ``--model spencer|both`` or
-``--holdout tail:F`` go to :mod:`~mr_damper_plant.identification.record_report`
-(driver lag, the modified Bouc-Wen family, held-out by time); this module
-keeps the paper's constant-current conditions.
+It fits the model of the paper's Eq. (1) with the current laws of its Table 2 to a set of
+constant-current bench conditions (at least three current levels); the command, its inputs
+and outputs, and where records with a varying drive go are described in
+:mod:`~mr_damper_plant.identification.identify`.
 
 Model and the one thing the data cannot tell
 --------------------------------------------

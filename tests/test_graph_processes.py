@@ -92,9 +92,14 @@ def test_separate_processes_lockstep_and_realtime(tmp_path, ros_env, procs):  # 
     # -- realtime: runs until stopped --
     term = tmp_path / 'term' / 'term.mcap'
     kill = tmp_path / 'kill' / 'kill.mcap'
-    rec_term = _start('recorder_node', {'output': str(term)}, logs['rec_term'])
-    rec_kill = _start('recorder_node', {'output': str(kill), 'chunk_size_kib': 8},
-                      logs['rec_kill'])
+    # Each recorder subscribes to the plant once it knows the controller's publisher, and the
+    # plant waits for their subscriptions: under load a recorder matched the controller only
+    # after the run (no command recorded, once in a fresh-clone suite).
+    awaited = ['damper/current_command']
+    rec_term = _start('recorder_node', {'output': str(term), 'wait_for_publishers': awaited},
+                      logs['rec_term'])
+    rec_kill = _start('recorder_node', {'output': str(kill), 'chunk_size_kib': 8,
+                                        'wait_for_publishers': awaited}, logs['rec_kill'])
     controller = _start('controller_node', {'law': 'skyhook'}, logs['controller_rt'])
     plant = _start('plant_node', {'mode': 'realtime', 'loop_rate_hz': 500.0,
                                   'duration_s': 600.0, 'min_subscribers': 3, 'settle_s': 0.3},

@@ -19,9 +19,13 @@ priority (``bench_graph.CpuLoad``, started and stopped here), in these variants,
 ``composed_all_tcp``     TCP, the recorder in that container too (no DDS on the loop at all)
 ``no_recorder_tcp``      TCP, no recorder at all
 
-Per run: the bridge's steps, stale commands and fail-safe fallbacks (its final log line), and
-for the recorded variants the recorder's received and missing counts and the round trip p99
-from the recording. Writes ``OUT/loaded.json``; prints one line per run and a summary.
+Per run: the bridge's final report (its ``stats_file``: steps, rate, stale fraction, round
+trip p50/p99/max, fail-safe steps, those before the first command), the CPU of the loop's
+processes (bridge, controller, inverse, or their container: ``cpu_cores``,
+``cpu_us_per_step``) and of every graph process (the recorder and the virtual ECU too:
+``..._all``), the burners left out; for the recorded variants the recorder's received and
+missing counts. A run that fails is kept, with why (``graph``). Writes ``OUT/loaded.json``
+(every run, and a summary per variant with its worst run); prints one line per run.
 """
 from __future__ import annotations
 
@@ -37,7 +41,18 @@ import time
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from bench_graph import CpuLoad, RT_OPTIONS  # noqa: E402
+from bench_graph import CpuLoad, CpuWindow, is_burner, RT_OPTIONS  # noqa: E402
+
+#: Statistics the bridge's final report gives per run (its ``stats_file``).
+REPORT_KEYS = ('steps', 'achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms',
+               'rtt_max_ms', 'fallback', 'startup_fallback')
+#: Processes off the loop's path: the recorder and the ECU (the hardware's stand-in).
+_OFF_LOOP = ('recorder_node', 'virtual_ecu')
+
+
+def _on_loop(cmdline: list[str]) -> bool:
+    return not is_burner(cmdline) and not any(name in arg for arg in cmdline[:3]
+                                              for name in _OFF_LOOP)
 
 #: variant -> (recorder, ECU line, recorder niceness, processes composed)
 VARIANTS = {
@@ -61,33 +76,62 @@ def run_case(variant: str, duration_s: float, domain: int, work: Path) -> dict:
     recorded, line, nice, compose = VARIANTS[variant]
     nice = RECORDER_NICE if nice is None else nice
     record = work / variant / f'{variant}.mcap' if recorded else None
+    logs = work / 'logs' / variant
+    stats = logs / 'bridge_stats.json'
     cfg = GraphConfig(law='fuzzy', mode='realtime', duration_s=duration_s, loop_rate_hz=1000.0,
                       record=None if record is None else str(record), overwrite=True,
                       command_timeout_ms=20.0, realtime=dict(RT_OPTIONS), compose=compose,
-                      recorder_realtime={'nice': nice} if nice else {})
-    logs = work / 'logs' / variant
+                      recorder_realtime={'nice': nice} if nice else {},
+                      extra={'bridge_node': {'stats_file': str(stats), 'overwrite': True}})
     out: dict = {'variant': variant, 'ecu_line': line, 'compose': list(compose),
                  'recorder_nice': nice if recorded else None}
+
+    def started() -> bool:
+        return any('peers matched; running' in log.read_text(errors='replace')
+                   for log in logs.glob('*.log'))
+
+    # CPU of the loop's processes (bridge, controller, inverse; container) and of all the
+    # graph's (the recorder and the virtual ECU too), the burners left out of both.
+    span = max(0.2, duration_s - 1.0)
+    loop_cpu = CpuWindow(started, span, children=True, select=_on_loop)
+    all_cpu = CpuWindow(started, span, children=True, select=lambda c: not is_burner(c))
     with CpuLoad(2, duration_s + 40.0) as load:
+        loop_cpu.start()
+        all_cpu.start()
         try:
             run_separate_bridge(cfg, domain, logs, timeout_s=120.0, ecu_line=line)
             out['graph'] = 'ok'
         except (RuntimeError, TimeoutError) as exc:  # a recorder that lost messages fails
             out['graph'] = ' '.join(str(exc).split())[:300]
+        finally:
+            for window in (loop_cpu, all_cpu):
+                window.stop.set()
+                window.join(2)
     out['loop_load'] = load.describe()
-    text = ''.join(log.read_text(errors='replace') for log in sorted(logs.glob('*.log')))
-    found = _FINAL.findall(text)  # the bridge's final line (its own log, or the container's)
-    if found:
-        steps, stale, fallback = (int(x) for x in found[-1])
-        out.update(steps=steps, stale=stale, fallback=fallback,
-                   stale_fraction=stale / steps if steps else None)
+    if stats.is_file():
+        report = json.loads(stats.read_text())
+        out.update({k: report.get(k) for k in REPORT_KEYS})
+    else:  # no report (the bridge failed): its final log line, if any
+        text = ''.join(log.read_text(errors='replace') for log in sorted(logs.glob('*.log')))
+        found = _FINAL.findall(text)
+        if found:
+            steps, stale, fallback = (int(x) for x in found[-1])
+            out.update(steps=steps, fallback=fallback,
+                       stale_fraction=stale / steps if steps else None)
+    out['cpu_cores'] = loop_cpu.cores
+    out['cpu_cores_all'] = all_cpu.cores
+    rate = out.get('achieved_rate_hz') or cfg.loop_rate_hz
+    out['cpu_us_per_step'] = None if loop_cpu.cores is None else 1e6 * loop_cpu.cores / rate
+    out['cpu_us_per_step_all'] = (None if all_cpu.cores is None
+                                  else 1e6 * all_cpu.cores / rate)
     if record is not None and record.is_file():
         meta = read_summary(record)['metadata'].get(RECORDER_METADATA, {})
         out['recorder'] = {k: meta.get(k) for k in ('received', 'missing')}
-        try:
-            out['rtt_p99_ms'] = load_run(record).loop().get('rtt_p99_ms')
-        except Exception:  # noqa: BLE001 - a recording without the final report
-            out['rtt_p99_ms'] = None
+        if out.get('rtt_p99_ms') is None:
+            try:
+                out['rtt_p99_ms'] = load_run(record).loop().get('rtt_p99_ms')
+            except Exception:  # noqa: BLE001 - a recording without the final report
+                out['rtt_p99_ms'] = None
     return out
 
 
@@ -126,6 +170,7 @@ def main(argv: list[str] | None = None) -> dict:
         summary[variant] = {
             'stale_percent': [round(x, 2) for x in stale],
             'stale_percent_median': round(stale[len(stale) // 2], 2) if stale else None,
+            'stale_percent_worst': round(stale[-1], 2) if stale else None,
             'recordings_complete': sum(1 for r in got if (r.get('recorder') or {}).get('missing')
                                        == '0'),
             'runs_ok': sum(1 for r in runs if r['variant'] == variant and r['graph'] == 'ok'),

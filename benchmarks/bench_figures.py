@@ -7,10 +7,14 @@ Schema of ``bench.json``
 ------------------------
 Every figure is a *statistic*::
 
-    {"median": float, "min": float, "max": float, "runs": [float, ...], "unit": str}
+    {"worst": float, "min": float, "median": float, "max": float, "runs": [float, ...],
+     "failed_runs": int, "unit": str}
 
-(the median, the extremes and every run's value, over the repeats; a run that could not
-measure the figure is left out of ``runs``, and an empty ``runs`` gives nulls).
+over the repeats: the worst run (:func:`worst`: the largest stale fraction, round trip, time
+or CPU, the smallest rate or throughput), the extremes, the median and every run's value. A
+run that could not measure the figure is left out of ``runs``; a run whose benchmark process
+failed is counted in ``failed_runs`` (its log tail in ``failures``), and an empty ``runs``
+gives nulls. **Goals are judged on the worst run**, and a goal with a failed run is not met.
 
 ===============================  ===========================================================
 key                              figure
@@ -37,6 +41,9 @@ key                              figure
   ``.rtt_max_ms``
   ``.cpu_cores``                 CPU seconds of the graph's processes per wall second
                                  while the loop ran (1.0 = one core busy)
+  ``.cpu_us_per_step``           the same per loop step: ``cpu_cores / achieved_rate_hz``
+                                 (us of CPU per sample, all the loop's processes): the figure
+                                 that carries from host to host
   ``.fallback``                  fail-safe steps (count)
 ``lockstep_inproc_steps_per_s``  lockstep, one process, the nodes on the intra-process bus
                                  (``mr_common.intra_process``; steps/s)
@@ -90,7 +97,17 @@ key                              figure
                                  ``realtime_full_vehicle_composed_1khz_modal_dds``; the modal
                                  law with the recorder in the process:
                                  ``realtime_full_vehicle_composed_1khz_modal_recorded``
-``goals``                        the issue's goals, met or not on the medians
+``vehicle_1khz_loaded_rt``       ``bench_bridge_loaded.py``, ``--vehicle-repeats`` runs
+                                 (default 10): the bridge layout at 1 kHz, virtual ECU over
+                                 TCP, both cores kept busy, realtime options on, by variant:
+                                 ``composed`` (bridge, controller, inverse in one
+                                 ``mrsus_container``, the recorder beside it: the layout the
+                                 README recommends for a car) and ``separate`` (each node its
+                                 own process): ``stale_fraction``, ``rtt_p99_ms``,
+                                 ``fallback``, ``cpu_us_per_step``, ``recordings_complete``
+``failures``                     every benchmark process that failed: what, repeat, status,
+                                 the tail of its log (the bench goes on)
+``goals``                        the issues' goals, met or not on the worst run
 ===============================  ===========================================================
 """
 from __future__ import annotations
@@ -101,16 +118,29 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ['stat', 'goals', 'soak_goals', 'table', 'host_speed', 'REALTIME_KEYS', 'UNITS', 'FULL_VEHICLE_KEYS',
-           'GRAPH_CASES']
+__all__ = ['stat', 'worst', 'larger_is_better', 'case_value', 'goals', 'soak_goals', 'table',
+           'host_speed', 'REALTIME_KEYS', 'UNITS', 'FULL_VEHICLE_KEYS', 'GRAPH_CASES',
+           'VEHICLE_KEYS', 'VEHICLE_VARIANTS']
 
 REALTIME_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms',
-                 'rtt_max_ms', 'cpu_cores', 'fallback', 'startup_fallback')
+                 'rtt_max_ms', 'cpu_cores', 'cpu_us_per_step', 'fallback', 'startup_fallback',
+                 'fallback_after_start')
 UNITS = {'achieved_rate_hz': 'Hz', 'stale_fraction': 'fraction', 'rtt_p50_ms': 'ms',
          'rtt_p99_ms': 'ms', 'rtt_max_ms': 'ms', 'cpu_cores': 'cores', 'fallback': 'steps',
-         'startup_fallback': 'steps'}
+         'startup_fallback': 'steps', 'cpu_us_per_step': 'us', 'fallback_after_start': 'steps',
+         'cpu_us_per_step_all': 'us'}
 FULL_VEHICLE_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p99_ms', 'cpu_cores',
-                     'fallback')
+                     'cpu_us_per_step', 'fallback')
+#: Units, and parts of a figure's name, of figures that are better when larger (their worst
+#: run is the smallest); every other figure is worse when larger (stale fraction, round
+#: trip, time, CPU, missing messages).
+LARGER_IS_BETTER_UNITS = ('Hz', 'steps/s', 'messages/s', 'x')
+LARGER_IS_BETTER_NAMES = ('steps_per_s', 'rate_hz', 'msgs_per_s', 'speedup', 'client_messages',
+                          'recordings_complete', 'share_of')
+#: The vehicle layout's variants in ``bench_bridge_loaded``: name in bench.json -> variant.
+VEHICLE_VARIANTS = {'composed': 'composed_tcp', 'separate': 'recorder_tcp'}
+VEHICLE_KEYS = ('stale_fraction', 'rtt_p99_ms', 'fallback', 'fallback_after_start',
+                'cpu_us_per_step', 'cpu_us_per_step_all', 'achieved_rate_hz')
 GRAPH_CASES = {'realtime_inproc_1khz': 'realtime_1proc_1000Hz',
                'realtime_3proc_500hz': 'realtime_3proc_500Hz',
                'realtime_3proc_1khz': 'realtime_3proc_1000Hz',
@@ -151,75 +181,159 @@ def host_speed(repeats: int = 3) -> dict[str, Any]:
     return out
 
 
-def stat(values: list[Any], unit: str) -> dict[str, Any]:
-    runs = [float(v) for v in values if v is not None and v == v]
+def larger_is_better(name: str, unit: str) -> bool:
+    """Whether the figure ``name`` (its dotted path) in ``unit`` is better when larger."""
+    return unit in LARGER_IS_BETTER_UNITS or any(k in name for k in LARGER_IS_BETTER_NAMES)
+
+
+def worst(entry: dict, name: str) -> float | None:
+    """The worst run of a statistic: the smallest where larger is better, else the largest
+    (from ``runs``; an entry written before ``runs`` existed falls back on min/max)."""
+    runs = entry.get('runs') or [v for v in (entry.get('min'), entry.get('max')) if v is not None]
     if not runs:
-        return {'median': None, 'min': None, 'max': None, 'runs': [], 'unit': unit}
-    return {'median': statistics.median(runs), 'min': min(runs), 'max': max(runs),
-            'runs': runs, 'unit': unit}
+        return None
+    return min(runs) if larger_is_better(name, entry.get('unit', '')) else max(runs)
 
 
-def _median(figures: dict, *keys: str) -> float | None:
+def stat(values: list[Any], unit: str, name: str = '', failed_runs: int = 0) -> dict[str, Any]:
+    """The statistic of one figure over the repeats (see the module's schema); ``name``
+    (the figure's key) decides which way is worse."""
+    runs = [float(v) for v in values if v is not None and v == v]
+    entry: dict[str, Any] = {'worst': None, 'min': None, 'median': None, 'max': None,
+                             'runs': runs, 'failed_runs': int(failed_runs), 'unit': unit}
+    if runs:
+        entry.update(min=min(runs), median=statistics.median(runs), max=max(runs))
+        entry['worst'] = worst(entry, name)
+    return entry
+
+
+def case_value(case: dict, key: str) -> Any:
+    """One run's figure ``key`` of a case's JSON, the derived ``cpu_us_per_step`` included."""
+    if key in case:
+        return case[key]
+    if key == 'cpu_us_per_step':
+        cores, rate = case.get('cpu_cores'), case.get('achieved_rate_hz')
+        return None if not cores or not rate else 1e6 * cores / rate
+    if key == 'fallback_after_start' and case.get('fallback') is not None:
+        return case['fallback'] - (case.get('startup_fallback') or 0)
+    return None
+
+
+def _worst(figures: dict, *keys: str) -> float | None:
+    """The worst run of the statistic at ``keys``; NaN when one of its runs failed (so no
+    goal judged on it is met), None when it was not measured."""
     node: Any = figures
     for key in keys:
         if not isinstance(node, dict) or key not in node:
             return None
         node = node[key]
-    return node.get('median') if isinstance(node, dict) else None
+    if not isinstance(node, dict):
+        return None
+    if node.get('failed_runs'):
+        return float('nan')
+    return worst(node, '.'.join(keys))
 
 
 def goals(figures: dict) -> dict[str, bool | None]:
+    """The issues' goals, each judged on the worst run (a failed run: not met)."""
     def check(value: float | None, ok) -> bool | None:
-        return None if value is None else bool(ok(value))
+        if value is None:
+            return None
+        return False if value != value else bool(ok(value))
 
     return {
         'realtime_inproc_1khz stale <= 1 %': check(
-            _median(figures, 'realtime_inproc_1khz', 'stale_fraction'), lambda v: v <= 0.01),
+            _worst(figures, 'realtime_inproc_1khz', 'stale_fraction'), lambda v: v <= 0.01),
         'realtime_inproc_1khz RTT p99 <= 1 ms': check(
-            _median(figures, 'realtime_inproc_1khz', 'rtt_p99_ms'), lambda v: v <= 1.0),
+            _worst(figures, 'realtime_inproc_1khz', 'rtt_p99_ms'), lambda v: v <= 1.0),
         'realtime_3proc_500hz stale <= 1 %': check(
-            _median(figures, 'realtime_3proc_500hz', 'stale_fraction'), lambda v: v <= 0.01),
+            _worst(figures, 'realtime_3proc_500hz', 'stale_fraction'), lambda v: v <= 0.01),
         'lockstep_inproc >= 20000 steps/s (fuzzy)': check(
-            _median(figures, 'lockstep_inproc_steps_per_s'), lambda v: v >= 2e4),
+            _worst(figures, 'lockstep_inproc_steps_per_s'), lambda v: v >= 2e4),
         'lockstep_3proc >= 5000 steps/s': check(
-            _median(figures, 'lockstep_3proc_steps_per_s'), lambda v: v >= 5e3),
+            _worst(figures, 'lockstep_3proc_steps_per_s'), lambda v: v >= 5e3),
         'realtime_3proc_1khz_rt stale <= 0.5 %': check(
-            _median(figures, 'realtime_3proc_1khz_rt', 'stale_fraction'), lambda v: v <= 0.005),
+            _worst(figures, 'realtime_3proc_1khz_rt', 'stale_fraction'), lambda v: v <= 0.005),
         'realtime_3proc_1khz_rt RTT p99 <= 0.7 ms': check(
-            _median(figures, 'realtime_3proc_1khz_rt', 'rtt_p99_ms'), lambda v: v <= 0.7),
+            _worst(figures, 'realtime_3proc_1khz_rt', 'rtt_p99_ms'), lambda v: v <= 0.7),
         'realtime_3proc_1khz_loaded_rt stale <= 0.5 %': check(
-            _median(figures, 'realtime_3proc_1khz_loaded_rt', 'stale_fraction'),
+            _worst(figures, 'realtime_3proc_1khz_loaded_rt', 'stale_fraction'),
             lambda v: v <= 0.005),
         'realtime_3proc_1khz_loaded_rt RTT p99 <= 0.7 ms': check(
-            _median(figures, 'realtime_3proc_1khz_loaded_rt', 'rtt_p99_ms'), lambda v: v <= 0.7),
+            _worst(figures, 'realtime_3proc_1khz_loaded_rt', 'rtt_p99_ms'), lambda v: v <= 0.7),
         'realtime_3proc_1khz_loaded_rt no fallback after the first command': check(
-            _median(figures, 'realtime_3proc_1khz_loaded_rt', 'fallback'),
-            lambda v: v - (_median(figures, 'realtime_3proc_1khz_loaded_rt',
-                                   'startup_fallback') or 0) == 0),
+            _worst(figures, 'realtime_3proc_1khz_loaded_rt', 'fallback_after_start'),
+            lambda v: v == 0),
         'realtime_full_vehicle_composed_1khz stale <= 1 %': check(
-            _median(figures, 'realtime_full_vehicle_composed_1khz', 'stale_fraction'),
+            _worst(figures, 'realtime_full_vehicle_composed_1khz', 'stale_fraction'),
             lambda v: v <= 0.01),
         'realtime_full_vehicle_composed_1khz_loaded_rt stale <= 1 %': check(
-            _median(figures, 'extra', 'realtime_full_vehicle_composed_1khz_loaded_rt',
+            _worst(figures, 'extra', 'realtime_full_vehicle_composed_1khz_loaded_rt',
                     'stale_fraction'), lambda v: v <= 0.01),
         'lockstep_full_vehicle_composed >= 3000 steps/s': check(
-            _median(figures, 'lockstep_full_vehicle_composed_steps_per_s'),
+            _worst(figures, 'lockstep_full_vehicle_composed_steps_per_s'),
             lambda v: v >= 3e3),
         'lockstep_full_vehicle_composed modal >= 3000 steps/s': check(
-            _median(figures, 'extra', 'lockstep_full_vehicle_composed_modal_steps_per_s'),
+            _worst(figures, 'extra', 'lockstep_full_vehicle_composed_modal_steps_per_s'),
             lambda v: v >= 3e3),
         'realtime_full_vehicle_composed_1khz modal stale <= 1 %': check(
-            _median(figures, 'extra', 'realtime_full_vehicle_composed_1khz_modal',
+            _worst(figures, 'extra', 'realtime_full_vehicle_composed_1khz_modal',
                     'stale_fraction'), lambda v: v <= 0.01),
         'realtime_full_vehicle_composed_1khz modal, recorded, stale <= 1 %': check(
-            _median(figures, 'extra', 'realtime_full_vehicle_composed_1khz_modal_recorded',
+            _worst(figures, 'extra', 'realtime_full_vehicle_composed_1khz_modal_recorded',
                     'stale_fraction'), lambda v: v <= 0.01),
         'inverse single call < 20 us': check(
-            _median(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
+            _worst(figures, 'inverse_single_call_us'), lambda v: v < 20.0),
         "recommended law's call + the Elman <= 20 us": check(
-            _median(figures, 'recommended_law_plus_inverse_us'), lambda v: v <= 20.0),
+            _worst(figures, 'recommended_law_plus_inverse_us'), lambda v: v <= 20.0),
+        'lockstep_3proc >= 80 % of three bare DDS hops (same repeat)': check(
+            _worst(figures, 'lockstep_3proc_share_of_bare_hops'), lambda v: v >= 0.8),
+        'realtime_3proc_1khz_rt CPU per step <= 300 us': check(
+            _worst(figures, 'realtime_3proc_1khz_rt', 'cpu_us_per_step'), lambda v: v <= 300.0),
+        **vehicle_goals(figures.get('vehicle_1khz_loaded_rt')),
         **soak_goals(figures.get('soak_realtime_1khz')),
+        **time_goals(figures.get('settings')),
     }
+
+
+def vehicle_goals(vehicle: dict | None) -> dict[str, bool | None]:
+    """Issue 28's goals for the vehicle layout and the separate processes, under load."""
+    if not vehicle:
+        return {}
+
+    def check(name: str, key: str, ok) -> bool | None:
+        entry = vehicle.get(name, {}).get(key)
+        if not entry:
+            return None
+        value = float('nan') if entry.get('failed_runs') else worst(entry, key)
+        return None if value is None else (False if value != value else bool(ok(value)))
+
+    composed = vehicle.get('composed', {})
+    rec = composed.get('recordings_complete') or {}
+    n = rec.get('runs', 0) + rec.get('failed_runs', 0)
+    return {
+        f'vehicle layout, loaded, options on: worst of {n} stale <= 0.5 %': check(
+            'composed', 'stale_fraction', lambda v: v <= 0.005),
+        f'vehicle layout: worst of {n} RTT p99 <= 0.7 ms': check(
+            'composed', 'rtt_p99_ms', lambda v: v <= 0.7),
+        'vehicle layout: no fail-safe fallback after the first command': check(
+            'composed', 'fallback_after_start', lambda v: v == 0),
+        f'vehicle layout: {n} of {n} recordings complete': (
+            None if not n else rec.get('complete') == n),
+        'vehicle layout: CPU per step <= 100 us': check(
+            'composed', 'cpu_us_per_step', lambda v: v <= 100.0),
+        'separate processes (bridge layout), loaded, options on: worst stale <= 1 %': check(
+            'separate', 'stale_fraction', lambda v: v <= 0.01),
+    }
+
+
+def time_goals(settings: dict | None) -> dict[str, bool | None]:
+    """The bench's own wall time: QUICK under 5 minutes, the full bench under 25."""
+    if not settings or settings.get('bench_wall_s') is None or settings.get('skipped'):
+        return {}  # a partial bench says nothing of the whole one's time
+    limit = 300.0 if settings.get('quick') else 1500.0
+    return {f"make bench{' QUICK=1' if settings.get('quick') else ''} under "
+            f"{limit / 60:.0f} minutes": settings['bench_wall_s'] <= limit}
 
 
 def soak_goals(soak: dict | None) -> dict[str, bool | None]:
@@ -270,13 +384,25 @@ def table(figures: dict) -> str:
     for key, value in figures.get('extra', {}).items():
         if isinstance(value, dict) and 'median' in value:
             rows.append((f'extra.{key}', value))
+    for variant, entry in figures.get('vehicle_1khz_loaded_rt', {}).items():
+        if isinstance(entry, dict):
+            for sub, value in entry.items():
+                if isinstance(value, dict) and 'median' in value:
+                    rows.append((f'vehicle_1khz_loaded_rt.{variant}.{sub}', value))
     width = max(len(name) for name, _ in rows) if rows else 10
-    lines = [f"{'figure'.ljust(width)}  {'median':>12s}  {'min':>12s}  {'max':>12s}  unit"]
+    lines = [f"{'figure'.ljust(width)}  {'worst':>12s}  {'min':>12s}  {'median':>12s}  "
+             f"{'max':>12s}  runs  unit"]
     for name, s in rows:
         unit = s['unit']
-        lines.append(f"{name.ljust(width)}  {_fmt(s['median'], unit):>12s}  "
-                     f"{_fmt(s['min'], unit):>12s}  {_fmt(s['max'], unit):>12s}  "
+        runs = f"{len(s.get('runs', []))}" + (f"+{s['failed_runs']} failed"
+                                              if s.get('failed_runs') else '')
+        lines.append(f"{name.ljust(width)}  {_fmt(worst(s, name), unit):>12s}  "
+                     f"{_fmt(s['min'], unit):>12s}  {_fmt(s['median'], unit):>12s}  "
+                     f"{_fmt(s['max'], unit):>12s}  {runs:>4s}  "
                      f"{'%' if unit == 'fraction' else unit}")
+    for failure in figures.get('failures', []):
+        lines.append(f"FAILED: {failure['what']} (repeat {failure['repeat']}, status "
+                     f"{failure['status']}): {failure['reason']}")
     soak = figures.get('soak_realtime_1khz')
     if soak:
         loop = soak['loop']

@@ -130,62 +130,42 @@ def main(argv: list[str] | None = None) -> dict:
         load_inverse()  # a clear message if the shipped weights are missing
     figures: dict = {'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
                                  'load_start': _load()}, 'cases': {}}
+    from bench_graph import CpuLoad, RT_OPTIONS, run_case as run_recorded
+    cases = figures['cases']
     for name in names:
         law, mode = CASES[name]
         seconds = args.realtime_s if mode == 'realtime' else args.lockstep_s
         print(f'{name}: {law}, {mode}, {seconds:g} s ...', flush=True)
         if name == 'lockstep_passive_rt':  # no burners: whatever else the machine runs
-            from bench_graph import RT_OPTIONS
-            figures['cases'][name] = run_case(law, mode, seconds, RT_OPTIONS)
-            figures['cases'][name]['realtime_options'] = RT_OPTIONS
+            run_recorded(cases, name, lambda: run_case(law, mode, seconds, RT_OPTIONS))
+            cases[name]['realtime_options'] = RT_OPTIONS
         elif name.endswith('_loaded') or name.endswith('_loaded_rt'):
-            from bench_graph import CpuLoad, RT_OPTIONS
             options = RT_OPTIONS if name.endswith('_rt') else None
             with CpuLoad(2, seconds + 20.0) as load:
-                figures['cases'][name] = run_case(law, mode, seconds, options)
-            figures['cases'][name]['loop_load'] = load.describe()
-            figures['cases'][name]['realtime_options'] = options or {}
+                run_recorded(cases, name, lambda: run_case(law, mode, seconds, options))
+            cases[name]['loop_load'] = load.describe()
+            cases[name]['realtime_options'] = options or {}
         elif name.endswith('_recorded'):
             with tempfile.TemporaryDirectory() as tmp:
-                figures['cases'][name] = run_case(law, mode, seconds,
-                                                  record=str(Path(tmp) / 'run' / 'run.mcap'))
+                run_recorded(cases, name, lambda: run_case(
+                    law, mode, seconds, record=str(Path(tmp) / 'run' / 'run.mcap')))
         else:
-            figures['cases'][name] = run_case(law, mode, seconds,
-                                              intra_process=not name.endswith('_dds'))
+            run_recorded(cases, name, lambda: run_case(
+                law, mode, seconds, intra_process=not name.endswith('_dds')))
     figures['machine']['load_end'] = _load()
     print()
     print(f"{'case':30s} {'rate (Hz | steps/s)':>20s} {'stale %':>8s} {'fallback':>9s} "
           f"{'RTT p99':>8s} {'CPU cores':>9s}")
     for name, f in figures['cases'].items():
+        if 'achieved_rate_hz' not in f:
+            print(f"{name:30s} FAILED: {f.get('failed')}")
+            continue
         cores = f['cpu_cores']
         print(f"{name:30s} {f['achieved_rate_hz']:20.0f} {100 * f['stale_fraction']:8.2f} "
               f"{f['fallback']:9d} {f['rtt_p99_ms']:8.3f} "
               f"{'-' if cores is None else f'{cores:.2f}':>9s}")
     print(f"load average: start {figures['machine']['load_start']}, end "
           f"{figures['machine']['load_end']} on {figures['machine']['cpus']} CPUs")
-    cases = figures['cases']
-    goals = {}
-    if 'realtime_passive_1khz' in cases:
-        goals['realtime_full_vehicle_composed_1khz stale <= 1 %'] = (
-            cases['realtime_passive_1khz']['stale_fraction'] <= 0.01)
-    if 'lockstep_passive' in cases:
-        goals['lockstep_full_vehicle_composed >= 3000 steps/s'] = (
-            cases['lockstep_passive']['achieved_rate_hz'] >= 3000.0)
-    if 'lockstep_modal' in cases:
-        goals['lockstep_full_vehicle_composed modal >= 3000 steps/s'] = (
-            cases['lockstep_modal']['achieved_rate_hz'] >= 3000.0)
-    for name in ('realtime_modal_1khz', 'realtime_modal_1khz_recorded'):
-        if name in cases:
-            goals[f'{name} stale <= 1 %'] = cases[name]['stale_fraction'] <= 0.01
-    if 'realtime_modal_1khz_recorded' in cases:
-        goals['realtime_modal_1khz_recorded nothing missing'] = (
-            cases['realtime_modal_1khz_recorded']['recorder']['missing'] == 0)
-    if 'realtime_passive_1khz_loaded_rt' in cases:
-        goals['realtime_full_vehicle_composed_1khz_loaded_rt stale <= 1 %'] = (
-            cases['realtime_passive_1khz_loaded_rt']['stale_fraction'] <= 0.01)
-    figures['goals_met'] = goals
-    for goal, met in goals.items():
-        print(f"  goal {goal}: {'met' if met else 'NOT met'}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(figures, indent=1, default=float) + '\n')

@@ -15,12 +15,12 @@ Cases (each prints a row; all go to the JSON file ``--out``):
 
 Realtime cases also report ``cpu_cores``: CPU seconds (user + system) that the graph's
 processes used per wall second while the loop ran (the middle of the run, start-up and
-shutdown left out); 1.0 is one core busy.
+shutdown left out; the loaded cases' CPU burners not counted); 1.0 is one core busy.
 
-Goals from the issue (not test thresholds): 1 kHz in one process stale <= 1 % and
-round-trip p99 <= 1 ms; three processes at 500 Hz stale <= 1 %; lockstep in one
-process >= 10 000 steps/s. The machine is shared: the load average at the start and
-end is recorded with the figures.
+A case that fails is recorded as failed (``failed``: why, beside what it measured) and the
+others still run. The goals are judged by ``run_all.py`` (:func:`bench_figures.goals`, on
+the worst run). The machine is shared: the load average at the start and end is recorded
+with the figures.
 """
 from __future__ import annotations
 
@@ -121,6 +121,19 @@ def _children() -> list[int]:
     return pids
 
 
+def _cmdline(pid: int) -> list[str]:
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as f:
+            return [a.decode(errors='replace') for a in f.read().split(b'\0') if a]
+    except OSError:
+        return []
+
+
+def is_burner(cmdline: list[str]) -> bool:
+    """Whether a command line is one of :class:`CpuLoad`'s CPU burners."""
+    return '-c' in cmdline and _BURNER in cmdline
+
+
 class CpuWindow(threading.Thread):
     """CPU cores the graph used while its loop ran: sampled in a thread.
 
@@ -129,17 +142,19 @@ class CpuWindow(threading.Thread):
     after that; ``cores`` = CPU seconds / wall seconds in between (None if not measured).
     """
 
-    def __init__(self, started, span_s: float, children: bool, skip_s: float = 0.5) -> None:
+    def __init__(self, started, span_s: float, children: bool, skip_s: float = 0.5,
+                 select=None) -> None:
         super().__init__(daemon=True)
         self.started_fn, self.span_s, self.children, self.skip_s = started, span_s, children, skip_s
+        self.select = select  # children: a predicate on the command line (list of str)
         self.cores: float | None = None
         self.stop = threading.Event()
 
-    def _cpu(self, pids: list[int]) -> float | None:
+    def _cpu(self, pids: list[int]) -> dict[int, float] | None:
         if not self.children:
-            return time.process_time()
-        values = [_proc_cpu_s(pid) for pid in pids]
-        return None if any(v is None for v in values) else sum(values)
+            return {0: time.process_time()}
+        values = {pid: _proc_cpu_s(pid) for pid in pids}
+        return {pid: v for pid, v in values.items() if v is not None} or None
 
     def run(self) -> None:
         while not self.stop.is_set() and not self.started_fn():
@@ -147,12 +162,29 @@ class CpuWindow(threading.Thread):
         if self.stop.wait(self.skip_s):
             return
         pids = _children() if self.children else []
+        if self.select is not None:
+            pids = [pid for pid in pids if self.select(_cmdline(pid))]
         t0, c0 = time.monotonic(), self._cpu(pids)
         if self.stop.wait(self.span_s):
             return
         t1, c1 = time.monotonic(), self._cpu(pids)
         if c0 is not None and c1 is not None:
-            self.cores = (c1 - c0) / (t1 - t0)
+            # a short-lived helper (lifecycle_drive) that ended in between is not the loop's
+            both = c0.keys() & c1.keys()
+            if both:
+                self.cores = sum(c1[pid] - c0[pid] for pid in both) / (t1 - t0)
+
+
+def run_case(cases: dict, name: str, run) -> dict:
+    """Run one case into ``cases[name]``: one that fails is recorded as failed (``failed``:
+    why, beside what it measured) and the bench goes on."""
+    try:
+        cases[name] = run()
+    except Exception as exc:  # noqa: BLE001 - any failure of a case is reported, not fatal
+        cases[name] = {'failed': ' '.join(str(exc).split())[:500]}
+    if cases[name].get('failed'):
+        print(f"  {name} FAILED: {cases[name]['failed']}", flush=True)
+    return cases[name]
 
 
 def in_process(cfg) -> dict:
@@ -200,18 +232,32 @@ def separate(cfg, domain: int, work: Path, tag: str | None = None,
         except OSError:
             return False
 
-    window = CpuWindow(started, span_s=max(0.2, cfg.duration_s - 1.0), children=True)
+    # The loaded cases' CPU burners are this process's children too: not the graph's.
+    window = CpuWindow(started, span_s=max(0.2, cfg.duration_s - 1.0), children=True,
+                       select=lambda cmdline: not is_burner(cmdline))
     if cfg.mode == 'realtime':
         window.start()
     t0 = time.monotonic()
+    failed = None
+    codes: dict = {}
     try:
         codes = run_separate(cfg, domain, logs, timeout_s=timeout_s, tolerate=tolerate)
+    except (RuntimeError, TimeoutError) as exc:  # recorded as failed, with what it measured
+        failed = ' '.join(str(exc).split())[:500]
     finally:
         window.stop.set()
+    if not stats.is_file():
+        raise RuntimeError(failed or f'{tag}: the plant wrote no statistics')
     out = json.loads(stats.read_text())
+    if failed:
+        out['failed'] = failed
     if cfg.record:
-        from mr_suspension_control.recording.mcap_run import read_summary, RECORDER_METADATA
-        rec = read_summary(cfg.record)['metadata'].get(RECORDER_METADATA, {})
+        from mr_suspension_control.recording.mcap_run import (read_summary, RECORDER_METADATA,
+                                                              RecordingError)
+        try:
+            rec = read_summary(cfg.record)['metadata'].get(RECORDER_METADATA, {})
+        except (RecordingError, OSError) as exc:
+            rec = {'missing': f'unreadable: {exc}'}
         out['recorder'] = {k: rec.get(k) for k in ('received', 'written', 'missing')}
         out['recorder']['exit_status'] = codes.get('recorder_node')
     out['wall_s'] = time.monotonic() - t0
@@ -283,15 +329,16 @@ def live_view_cost(args, domain: int) -> dict:
                           realtime=dict(RT_OPTIONS), record=str(work / 'a' / 'a.mcap'))
         print('realtime, 3 processes + recorder, 1 kHz, options on, no live view ...',
               flush=True)
-        cases['realtime_3proc_1khz_rt'] = separate(cfg, domain, work, 'no_live')
+        run_case(cases, 'realtime_3proc_1khz_rt',
+                 lambda: separate(cfg, domain, work, 'no_live'))
         # run_graph --live: the recorder serves what it receives (no extra reader).
         print('the same with the recorder serving a Foxglove client subscribed to '
               'everything ...', flush=True)
         client = FoxgloveClient(port, args.realtime_s + 30.0)
         client.start()
-        cases['realtime_3proc_1khz_rt_live'] = separate(
+        run_case(cases, 'realtime_3proc_1khz_rt_live', lambda: separate(
             replace(cfg, record=str(work / 'b' / 'b.mcap'),
-                    extra={'recorder_node': {'live_port': port}}), domain, work, 'live')
+                    extra={'recorder_node': {'live_port': port}}), domain, work, 'live'))
         client.join(1)
         cases['realtime_3proc_1khz_rt_live']['live_view'] = {
             'client_channels': client.channels, 'client_messages': client.messages}
@@ -303,8 +350,8 @@ def live_view_cost(args, domain: int) -> dict:
         client = FoxgloveClient(port + 1, args.realtime_s + 30.0)
         client.start()
         try:
-            cases['realtime_3proc_1khz_rt_live_node'] = separate(
-                replace(cfg, record=str(work / 'c' / 'c.mcap')), domain, work, 'live_node')
+            run_case(cases, 'realtime_3proc_1khz_rt_live_node', lambda: separate(
+                replace(cfg, record=str(work / 'c' / 'c.mcap')), domain, work, 'live_node'))
         finally:
             live.send_signal(2)
             live.wait(10)
@@ -313,8 +360,12 @@ def live_view_cost(args, domain: int) -> dict:
             'client_channels': client.channels, 'client_messages': client.messages}
     figures = {'machine': {'cpus': os.cpu_count(), 'load': _load()}, 'cases': cases}
     for name, f in cases.items():
+        if 'stale_fraction' not in f:
+            print(f"{name:32s} FAILED: {f.get('failed')}")
+            continue
         print(f"{name:32s} stale {100 * f['stale_fraction']:.2f} %  p99 {f['rtt_p99_ms']:.3f} "
-              f"ms  fallback {f['fallback']}")
+              f"ms  fallback {f['fallback']}" + (f"  FAILED: {f['failed']}"
+                                                 if f.get('failed') else ''))
     for name in ('realtime_3proc_1khz_rt_live', 'realtime_3proc_1khz_rt_live_node'):
         print(f"{name}: client {cases[name]['live_view']}")
     out = Path(args.out)
@@ -378,32 +429,35 @@ def main(argv=None) -> dict:
         ls = GraphConfig(law='fuzzy', mode='lockstep', duration_s=args.lockstep_s, settle_s=0.2,
                          weights=weights or None)
         print('realtime, 1 process, 1000 Hz ...', flush=True)
-        cases['realtime_1proc_1000Hz'] = in_process(replace(rt, loop_rate_hz=1000.0))
+        run_case(cases, 'realtime_1proc_1000Hz',
+                 lambda: in_process(replace(rt, loop_rate_hz=1000.0)))
         print('lockstep, 1 process ...', flush=True)
-        cases['lockstep_1proc'] = in_process(ls)
+        run_case(cases, 'lockstep_1proc', lambda: in_process(ls))
         print('lockstep, 1 process, the intra-process bus off (all through DDS) ...',
               flush=True)
-        cases['lockstep_1proc_dds'] = in_process(replace(ls, intra_process=False))
+        run_case(cases, 'lockstep_1proc_dds',
+                 lambda: in_process(replace(ls, intra_process=False)))
         print('lockstep, 1 process, with the recorder ...', flush=True)
-        cases['lockstep_1proc_recorded'] = in_process(replace(ls, record=str(work / 'ls' / 'ls.mcap')))
+        run_case(cases, 'lockstep_1proc_recorded',
+                 lambda: in_process(replace(ls, record=str(work / 'ls' / 'ls.mcap'))))
         print('lockstep, 1 process, passive law (no inverse; messaging cost only) ...',
               flush=True)
-        cases['lockstep_1proc_passive'] = in_process(replace(ls, law='passive',
-                                                             with_inverse=False))
+        run_case(cases, 'lockstep_1proc_passive',
+                 lambda: in_process(replace(ls, law='passive', with_inverse=False)))
         if not args.skip_processes:
             for rate in (500.0, 1000.0):
                 print(f'realtime, 3 processes, {rate:g} Hz ...', flush=True)
-                cases[f'realtime_3proc_{int(rate)}Hz'] = separate(
-                    replace(rt, loop_rate_hz=rate), domain, work)
+                run_case(cases, f'realtime_3proc_{int(rate)}Hz',
+                         lambda: separate(replace(rt, loop_rate_hz=rate), domain, work))
             print('lockstep, 3 processes ...', flush=True)
-            cases['lockstep_3proc'] = separate(ls, domain, work)
+            run_case(cases, 'lockstep_3proc', lambda: separate(ls, domain, work))
             # The run_graph --mode realtime layout: three loop processes and the recorder.
             layout = replace(rt, loop_rate_hz=1000.0)
             rt_on = replace(layout, realtime=dict(RT_OPTIONS))
             print('realtime, 3 processes + recorder, 1 kHz, realtime options on ...',
                   flush=True)
-            cases['realtime_3proc_1khz_rt'] = separate(
-                replace(rt_on, record=str(work / 'rt' / 'rt.mcap')), domain, work, 'rt')
+            run_case(cases, 'realtime_3proc_1khz_rt', lambda: separate(
+                replace(rt_on, record=str(work / 'rt' / 'rt.mcap')), domain, work, 'rt'))
             for name, cfg in (('realtime_3proc_1khz_loaded', layout),
                               ('realtime_3proc_1khz_loaded_rt', rt_on)):
                 print(f'realtime, 3 processes + recorder, 1 kHz, two CPU burners, options '
@@ -411,8 +465,9 @@ def main(argv=None) -> dict:
                 # The recorder runs at normal priority beside the burners, off the loop's
                 # path; what it loses there is reported, not fatal to the case.
                 with CpuLoad(2, args.realtime_s + 40.0) as load:
-                    cases[name] = separate(replace(cfg, record=str(work / name / f'{name}.mcap')),
-                                           domain, work, name, tolerate=('recorder_node',))
+                    run_case(cases, name, lambda: separate(
+                        replace(cfg, record=str(work / name / f'{name}.mcap')), domain, work,
+                        name, tolerate=('recorder_node',)))
                 cases[name]['loop_load'] = load.describe()
                 figures['loop_load'] = load.describe()
     print('MCAP writes ...', flush=True)
@@ -423,35 +478,19 @@ def main(argv=None) -> dict:
     print(f"{'case':34s} {'rate (Hz | steps/s)':>20s} {'RTT p50':>8s} {'p99':>8s} "
           f"{'max':>8s} {'stale %':>8s} {'fallback':>9s} {'CPU cores':>9s}")
     for name, f in cases.items():
+        if 'achieved_rate_hz' not in f:
+            print(f"{name:34s} FAILED: {f.get('failed')}")
+            continue
         cores = f.get('cpu_cores')
         print(f"{name:34s} {f['achieved_rate_hz']:20.0f} {f['rtt_p50_ms']:8.3f} "
               f"{f['rtt_p99_ms']:8.3f} {f['rtt_max_ms']:8.2f} {100 * f['stale_fraction']:8.2f} "
-              f"{f['fallback']:9d} {'-' if cores is None else f'{cores:.2f}':>9s}")
+              f"{f['fallback']:9d} {'-' if cores is None else f'{cores:.2f}':>9s}"
+              + (f"  FAILED: {f['failed']}" if f.get('failed') else ''))
     m = figures['mcap_write']
     print(f"MCAP write: {m['messages_per_s']:.0f} messages/s ({m['messages']} Vector3Stamped, "
           f"{m['bytes'] / 1e6:.1f} MB zstd)")
     print(f"load average: start {figures['machine']['load_start']}, end "
           f"{figures['machine']['load_end']} on {figures['machine']['cpus']} CPUs")
-    goals = {
-        'realtime_1proc_1000Hz stale <= 1 %': cases['realtime_1proc_1000Hz']['stale_fraction']
-        <= 0.01,
-        'realtime_1proc_1000Hz RTT p99 <= 1 ms': cases['realtime_1proc_1000Hz']['rtt_p99_ms']
-        <= 1.0,
-        'lockstep_1proc >= 10000 steps/s': cases['lockstep_1proc']['achieved_rate_hz'] >= 1e4,
-    }
-    if 'realtime_3proc_500Hz' in cases:
-        goals['realtime_3proc_500Hz stale <= 1 %'] = (
-            cases['realtime_3proc_500Hz']['stale_fraction'] <= 0.01)
-    for name in ('realtime_3proc_1khz_rt', 'realtime_3proc_1khz_loaded_rt'):
-        if name in cases:
-            c = cases[name]
-            goals[f'{name} stale <= 0.5 %'] = c['stale_fraction'] <= 0.005
-            goals[f'{name} RTT p99 <= 0.7 ms'] = c['rtt_p99_ms'] <= 0.7
-            goals[f'{name} no fallback after the first command'] = (
-                c['fallback'] - c.get('startup_fallback', 0) == 0)
-    figures['goals_met'] = goals
-    for goal, met in goals.items():
-        print(f"  goal {goal}: {'met' if met else 'NOT met'}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(figures, indent=1, default=float) + '\n')

@@ -26,6 +26,8 @@ import sys
 from typing import Any, Iterator
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'benchmarks'))
+from bench_figures import worst  # noqa: E402  - the one definition of a figure's worst run
 BENCH = ROOT / 'results' / 'bench' / 'bench.json'
 SOAK = ROOT / 'results' / 'bench' / 'raw' / 'soak.json'
 SENSING = ROOT / 'results' / 'bridge' / 'sensing.json'
@@ -36,9 +38,6 @@ README = ROOT / 'README.md'
 BEGIN = '<!-- generated: headline from results/study.json by scripts/generated_pages.py -->'
 END = '<!-- end generated -->'
 
-#: Metric name fragments for which a larger value is the better one (the worst run is the
-#: smallest); every other metric is worse when larger (stale fraction, round trip, time).
-LARGER_IS_BETTER = ('steps_per_s', 'rate_hz', 'msgs_per_s', 'speedup', 'messages')
 #: (name, law key in study.json) of the headline table, in order.
 HEADLINE_LAWS = (('on-off skyhook', 'skyhook'), ('fuzzy skyhook, GWO gains', 'fuzzy_gwo'),
                  ('band_skyhook (this project)', 'band_skyhook'),
@@ -79,12 +78,16 @@ def _number(x: Any) -> str:
 def _row(case: str, metric: str, stat: dict) -> str:
     unit = stat.get('unit', '')
     scale, shown = (100.0, '%') if unit == 'fraction' else (1.0, unit)
-    runs = stat.get('runs') or [stat['min'], stat['median'], stat['max']]
-    larger_better = any(k in (metric or case) for k in LARGER_IS_BETTER)
-    worst = min(runs) if larger_better else max(runs)
-    cells = [_number(v * scale) for v in (worst, stat['min'], stat['median'], stat['max'])]
+    runs = stat.get('runs') or []
+    if stat.get('median') is None:
+        cells = ['-'] * 4
+    else:
+        cells = [_number(v * scale) for v in (worst(stat, f'{case}.{metric}'), stat['min'],
+                                              stat['median'], stat['max'])]
+    failed = stat.get('failed_runs') or 0
+    count = f'{len(runs)}' + (f' ({failed} failed)' if failed else '')
     return f'| {case} | {metric or "-"} | **{cells[0]}** | {cells[1]} | {cells[2]} | ' \
-           f'{cells[3]} | {len(runs)} | {shown} |'
+           f'{cells[3]} | {count} | {shown} |'
 
 
 def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
@@ -109,12 +112,19 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
     if refreshed:
         out += [f"Partly refreshed on {refreshed.get('date')} with `{refreshed.get('command')}`"
                 f": {refreshed.get('why')}.", '']
+    rejudged = settings.get('rejudged')
+    if rejudged:
+        out += [f"Re-judged on {rejudged.get('date')} from the same runs: {rejudged.get('why')}.",
+                '']
     out += ['## Goals', '',
-            f"As `make bench` judged them, on its statistic ({settings.get('statistic', '?')}; "
-            'the median where not said otherwise), not on the worst run below.', '',
+            f"As `make bench` judged them, on its statistic ({settings.get('statistic', '?')}): "
+            'a goal is met only if its worst run meets it and no run of it failed.', '',
             '| goal | met |', '|---|---|']
     for goal, met in bench.get('goals', {}).items():
-        out.append(f"| {goal} | {'yes' if met else '**no**'} |")
+        out.append(f"| {goal} | {'-' if met is None else ('yes' if met else '**no**')} |")
+    for failure in bench.get('failures', []):
+        out.append(f"\nFailed: {failure['what']} (repeat {failure['repeat']}, status "
+                   f"{failure['status']}): {failure['reason']}")
     out += ['', '## Every measured figure', '',
             '| case | metric | worst | min | median | max | runs | unit |',
             '|---|---|---|---|---|---|---|---|']

@@ -112,6 +112,7 @@ def bridge_parameters(cfg: GraphConfig, link: Path | str) -> dict[str, Any]:
     if cfg.record is not None:
         out['wait_for_subscribers'] = t.plant_published(recorded_topics(), t.TOPIC_BY_NAME,
                                                         cfg.mode == 'lockstep')
+    out.update(cfg.extra.get('bridge_node', {}))  # a caller's own (a bench's stats_file)
     return out
 
 

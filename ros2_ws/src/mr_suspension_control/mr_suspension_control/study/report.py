@@ -201,8 +201,8 @@ def _headroom(study: dict[str, Any]) -> list[str]:
               'the road held at its present height (no preview), and applies the current of '
               'the cheapest rollout (sum of squared body accelerations plus a terminal price on '
               'the body velocity). Its base-policy damping and terminal weight are chosen on the '
-              'tuning seeds. It uses only what a full-state observer has at sample k; it is the '
-              'strongest causal law made here, not a proven causal optimum.',
+              'tuning seeds. It uses only what a full-state observer has at sample k; it is a '
+              'one-step rollout and a reference, not a proven causal optimum.',
               '- **Clairvoyant** (`clairvoyant`): the current trajectory minimising the sum of '
               'squared body accelerations with the whole road known, by direct multiple '
               'shooting in CasADi/IPOPT over windows with overlap, started from the causal '
@@ -427,6 +427,16 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
     path.write_text('\n'.join(lines))
 
 
+def _paper_damper_at_0A() -> str:
+    """Describe the paper's damper at 0 A from its model (Table 2), not typed in."""
+    from mr_damper_plant.damper import BoucWenDamper
+    c = BoucWenDamper().coefficients(np.array([0.0, 1.0]))
+    c0, c1 = (float(v) for v in c.c0_N_s_per_m)
+    friction = float(c.alpha_N[0] * c.z_saturation[0])  # alpha z at steady motion
+    return (f"At 0 A the paper's damper is a {c0:.0f} N·s/m viscous damper ({c1 - c0:.0f} "
+            f'N·s/m more at 1 A) with about {friction:.0f} N of Bouc-Wen friction.')
+
+
 def _account(study: dict[str, Any]) -> list[str]:
     """Where and why our numbers differ from the paper's, from the study's own figures."""
     prof = study['profiles']
@@ -444,8 +454,7 @@ def _account(study: dict[str, Any]) -> list[str]:
     best_causal = max(red(calibrated, 'iso8608_C', c)
                       for c in ('causal_mpc', 'ours', 'clipped_optimal'))
     lines = ['## Where and why the numbers differ from the paper', '',
-             "1. **Passive as printed.** At 0 A the paper's damper is a 1870 N·s/m viscous "
-             'damper (3620 N·s/m per A more at 1 A) with about 50 N of Bouc-Wen friction. '
+             f'1. **Passive as printed.** {_paper_damper_at_0A()} '
              'With the damper acting on the wheel travel one to one (as printed) no speed '
              'reproduces the three passive figures of Table 4 together: the best speed leaves '
              + ', '.join(f'{k} {100 * v:+.0f} %' for k, v in

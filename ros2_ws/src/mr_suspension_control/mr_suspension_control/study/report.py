@@ -285,8 +285,12 @@ def _pothole(study: dict[str, Any]) -> list[str]:
                          f'{100 * err[k]:+.1f} %' for k in
                          ('rms_body_accel', 'rms_deflection', 'rms_tire_load'))
                      + f' | {old["rms_body_accel"]:.3f}, {old["rms_tire_load"]:.0f} |')
-    lines += ['', 'In `as_printed` no road can match Table 5 (its passive class C figures are '
-              "already 27 % above the paper's), so its pothole fit only goes as far as the "
+    printed = study['profiles'].get('as_printed', {}).get('fit', {})
+    above = printed.get('relative_error_vs_paper_passive', {}).get('rms_body_accel')
+    lines += ['', 'In `as_printed` no road can match Table 5 (its passive class C RMS body '
+              'acceleration is already '
+              + ('' if above is None else f'{100 * above:.0f} % ')
+              + "above the paper's), so its pothole fit only goes as far as the "
               'bounds allow and is not a calibration.', '',
               'The former road (`pothole_class_c`: class C plus a 60 mm deep, 0.6 m long '
               'pothole at 2 s) is kept as a documented alternative; it is harsher than the '
@@ -437,6 +441,12 @@ def _paper_damper_at_0A() -> str:
             f'N·s/m more at 1 A) with about {friction:.0f} N of Bouc-Wen friction.')
 
 
+def _paper_fuzzy_reduction(study: dict[str, Any]) -> float:
+    """Return the paper's GWO fuzzy RMS body-acceleration reduction (%), its Table 4."""
+    paper = study['paper']['iso8608_C']
+    return 100.0 * (1.0 - paper['fuzzy_gwo'][0] / paper['passive'][0])
+
+
 def _account(study: dict[str, Any]) -> list[str]:
     """Where and why our numbers differ from the paper's, from the study's own figures."""
     prof = study['profiles']
@@ -466,7 +476,8 @@ def _account(study: dict[str, Any]) -> list[str]:
              f'reduces the RMS body acceleration by {best_causal:.1f} % and the clairvoyant '
              'trajectory (whole road known) by '
              f'{red(calibrated, "iso8608_C", "clairvoyant"):.1f} % on its seeds; with the '
-             "c0 calibration the figures are those of the table above. The paper's 14.1 % "
+             "c0 calibration the figures are those of the table above. The paper's "
+             f'{_paper_fuzzy_reduction(study):.1f} % (its Table 4, GWO fuzzy against passive) '
              'lies beyond every figure measured here, but that is a measurement of the laws '
              'and trajectories found, not a proof that no semi-active law could give it.',
              '',

@@ -4,14 +4,22 @@
 from __future__ import annotations
 
 import gc
+import os
 import sys
+import threading
 from typing import Any, Callable, Sequence
 
 from . import realtime
 from .params import check_params_files, NodeParameterError, Param
 
 __all__ = ['spin_until_done', 'run_node', 'usage', 'REALTIME_PARAMS', 'realtime_report',
-           'freeze_heap', 'unfreeze_heap']
+           'freeze_heap', 'unfreeze_heap', 'TeardownWatchdog', 'TEARDOWN_WATCHDOG_S']
+
+#: How long a node process may take to exit once its nodes are finished (s): rclpy's
+#: teardown and the interpreter's exit. Twice on a loaded host a composed bridge logged its
+#: final report and never exited (a test runner gave up after 90 s; not reproduced in 14
+#: runs since). Far above a normal teardown (well under a second here).
+TEARDOWN_WATCHDOG_S = 20.0
 
 
 def freeze_heap() -> None:
@@ -29,6 +37,54 @@ def freeze_heap() -> None:
 def unfreeze_heap() -> None:
     """Undo :func:`freeze_heap` (a process that runs several graphs frees the old ones)."""
     gc.unfreeze()
+
+
+class TeardownWatchdog:
+    """
+    End a node process that does not exit within ``seconds`` of its nodes' finish.
+
+    Armed once the run is over and reported (the fail-safe sent, the files closed), it
+    ends the process with the run's status if the teardown is still under way then, or the
+    interpreter is exiting (the main thread done, another thread not), first writing every
+    thread's stack to stderr, so the log says where it hung. When :meth:`disarm` was called
+    with the main thread still running (``run_node`` called from a test), it does nothing.
+    """
+
+    def __init__(self, prog: str, seconds: float = TEARDOWN_WATCHDOG_S) -> None:
+        self.prog, self.seconds = prog, seconds
+        self.code = 0
+        self._returned = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def arm(self, code: int) -> None:
+        """Start counting; ``code`` is the status the process ends with if it must."""
+        self.code = code
+        if self.seconds > 0 and self._thread is None:
+            self._thread = threading.Thread(target=self._watch, name='teardown_watchdog',
+                                            daemon=True)
+            self._thread.start()
+
+    def disarm(self) -> None:
+        """``run_node`` returned: from here on only an interpreter exit that hangs counts."""
+        self._returned.set()
+
+    def _watch(self) -> None:
+        import time
+        main = threading.main_thread()
+        deadline = time.monotonic() + self.seconds
+        while (left := deadline - time.monotonic()) > 0:
+            time.sleep(min(0.5, left))
+        if self._returned.is_set() and main.is_alive():
+            return  # run_node returned to a caller that goes on (a test): no hang
+        import faulthandler
+        print(f'{self.prog}: warning: the process did not exit within {self.seconds:g} s of '
+              f'its final report; ending it with status {self.code} (stacks follow)',
+              file=sys.stderr, flush=True)
+        try:
+            faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        except (OSError, ValueError, RuntimeError):
+            pass
+        os._exit(self.code)
 
 
 def spin_until_done(executor: Any, done: Any, context: Any, slice_s: float = 0.2,
@@ -144,7 +200,8 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     handlers, installed before ``rclpy.init``, only set a flag, so no
     KeyboardInterrupt lands in the middle of a callback (a half-written MCAP
     chunk); the exit status is then 0. KeyboardInterrupt and
-    ExternalShutdownException are still handled. A
+    ExternalShutdownException are still handled. Once the nodes are finished, a
+    :class:`TeardownWatchdog` bounds the process's exit. A
     :class:`NodeParameterError` (or another ``ValueError``/``OSError`` raised
     while building), and ROS arguments rcl cannot parse (a malformed
     ``--params-file``), print one line ``PROG: error: ...`` on stderr and
@@ -184,6 +241,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     from rclpy.task import Future
 
     stop = Future()
+    watchdog = TeardownWatchdog(prog)
 
     def on_signal(signum: int, _frame: Any) -> None:
         if stop.done():
@@ -237,6 +295,9 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
                         print(f'{prog}: error while finishing: {_one_line(exc)}',
                               file=sys.stderr, flush=True)
                         code = code or 1
+            if nodes:
+                watchdog.arm(code)  # the run is over and reported: the teardown is bounded
+            for node in nodes:
                 node.destroy_node()
             if executor is not None:
                 executor.shutdown()
@@ -247,6 +308,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
+            watchdog.disarm()
     return code
 
 

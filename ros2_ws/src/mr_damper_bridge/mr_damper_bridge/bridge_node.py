@@ -119,8 +119,6 @@ BRIDGE_PARAMS = (
 ) + REALTIME_PARAMS
 
 _SUPERVISOR_PERIOD_S = 0.01
-#: How long the bridge's own process may take to exit after its final report (s).
-EXIT_WATCHDOG_S = 20.0
 #: The bus reader and the executor share the GIL; Python's default 5 ms switch interval let
 #: one wait up to 5 ms for the other (a sensor frame or a command that late is stale).
 SWITCH_INTERVAL_S = 2e-4
@@ -137,10 +135,6 @@ _LOSS_FRACTION = 0.01
 
 class BridgeNode(PlantRole, LifecycleNode):
     """The bridge as a lifecycle node; parameters: :data:`BRIDGE_PARAMS`."""
-
-    #: A process of its own (:func:`main`) ends this long after the final report even if
-    #: rclpy's teardown does not return (0 = no limit; a container keeps its own rule).
-    exit_watchdog_s = 0.0
 
     def __init__(self, node_name: str = 'bridge_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
@@ -542,9 +536,7 @@ class BridgeNode(PlantRole, LifecycleNode):
         # into the process's shutdown was the suspect of a composed bridge that never
         # exited on a slow host).
         self._close_bus()
-        super().finish()
-        if self.exit_watchdog_s > 0:
-            _exit_watchdog(self.exit_watchdog_s, self.exit_code)
+        super().finish()  # then run_node's TeardownWatchdog bounds the process's exit
 
     def _summary(self) -> str:
         s = self.stats.as_dict()
@@ -557,28 +549,6 @@ class BridgeNode(PlantRole, LifecycleNode):
                 f'{self.malformed}')
 
 
-def _exit_watchdog(seconds: float, code: int) -> None:
-    """
-    End the process ``seconds`` from now unless it has ended by then (a daemon timer).
-
-    Twice, on a loaded host, a bridge logged its final summary and then never exited (the
-    test runner gave up after 90 s; not reproduced in 14 runs since, the cause not found).
-    Its run is over and reported by then, the bus closed and the fail-safe command sent,
-    so the process exits with the run's status, saying so on stderr.
-    """
-    import os
-    import threading
-
-    def force() -> None:
-        print(f'bridge_node: warning: the ROS teardown did not end within {seconds:g} s '
-              'of the final report; exiting', file=sys.stderr, flush=True)
-        os._exit(code)
-
-    timer = threading.Timer(seconds, force)
-    timer.daemon = True
-    timer.start()
-
-
 def configure_process() -> None:
     """Set what the bridge needs of its process (a container holding it calls this too)."""
     sys.setswitchinterval(SWITCH_INTERVAL_S)
@@ -586,7 +556,6 @@ def configure_process() -> None:
 
 def main(args: list[str] | None = None) -> int:
     configure_process()
-    BridgeNode.exit_watchdog_s = EXIT_WATCHDOG_S
     return run_node('bridge_node', lambda context: BridgeNode(context=context), args,
                     realtime_options=True, help_params=lambda: BRIDGE_PARAMS,
                     description=__doc__.strip().splitlines()[0])

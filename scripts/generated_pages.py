@@ -5,7 +5,7 @@
 The pages whose figures are measurements, generated from the measurements' JSON.
 
 * ``docs/performance.md`` from ``results/bench/bench.json`` (``make bench``), the bridge's
-  ``results/bridge/sensing.json`` and ``loaded.json`` and the soak's
+  ``results/bridge/sensing.json``, ``loaded.json`` and ``flood.json`` and the soak's
   ``results/bench/raw/soak.json``: every figure with its worst run, min, median and max.
 * The headline table of ``README.md`` (between its ``generated`` markers) from
   ``results/study.json`` (``make study``).
@@ -32,6 +32,7 @@ BENCH = ROOT / 'results' / 'bench' / 'bench.json'
 SOAK = ROOT / 'results' / 'bench' / 'raw' / 'soak.json'
 SENSING = ROOT / 'results' / 'bridge' / 'sensing.json'
 LOADED = ROOT / 'results' / 'bridge' / 'loaded.json'
+FLOOD = ROOT / 'results' / 'bridge' / 'flood.json'
 STUDY = ROOT / 'results' / 'study.json'
 PERFORMANCE = ROOT / 'docs' / 'performance.md'
 README = ROOT / 'README.md'
@@ -91,7 +92,7 @@ def _row(case: str, metric: str, stat: dict) -> str:
 
 
 def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
-                     loaded: dict | None) -> str:
+                     loaded: dict | None, flood: dict | None = None) -> str:
     """Return ``docs/performance.md`` for the given measurements."""
     settings = bench.get('settings', {})
     machine = bench.get('machine', {})
@@ -178,7 +179,32 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
             out.append(f"| {variant} | {' / '.join(_number(r) for r in runs)} | "
                        f"**{_number(max(runs)) if runs else '-'}** | "
                        f"{entry.get('recordings_complete', '-')} of {entry.get('runs', '-')} |")
+    if flood:
+        out += _flood_section(flood)
     return '\n'.join(out) + '\n'
+
+
+def _flood_section(flood: dict) -> list[str]:
+    """The bridge under a flood of foreign-id frames (``bench_bridge_flood.py``)."""
+    f = flood.get('flood', {})
+    out = ['', '## The bridge under a flood of foreign frames', '',
+           f"`python benchmarks/bench_bridge_flood.py`: {flood.get('layout')}, law "
+           f"`{flood.get('law')}`, {_number(flood.get('rate_hz'))} Hz; from "
+           f"{_number(f.get('at_s'))} s for {_number(f.get('for_s'))} s the line also carries "
+           f"{_number(f.get('hz'))} frames/s of id {f.get('id')} (no DBC of the project has "
+           'it). Samples published of 1000 in each second, those answered with a command:',
+           '', '| run | second before | flood, 1st s | flood, 2nd s | second after | foreign '
+           'frames counted | stale | worst level |', '|---|---|---|---|---|---|---|---|']
+    for run in flood.get('runs', []):
+        s = run.get('samples', {})
+        cells = [f"{s[w]['published']} / {s[w]['answered']}" if w in s else '-'
+                 for w in ('before', 'flood_first_s', 'flood_second_s', 'after')]
+        stale = run.get('stale_fraction')
+        out.append(f"| {run.get('repeat')} | " + ' | '.join(cells)
+                   + f" | {(run.get('bridge') or {}).get('unknown_id', '-')} | "
+                   + ('-' if stale is None else f'{100 * stale:.2f} %')
+                   + f" | {run.get('worst_level', '-')} |")
+    return out
 
 
 def _host_speed(machine: dict) -> str:
@@ -234,7 +260,7 @@ def expected() -> dict[Path, str]:
     head, _, rest = readme.partition(BEGIN)
     _, _, tail = rest.partition(END)
     return {PERFORMANCE: performance_page(_load(BENCH), _load(SOAK), _load(SENSING),
-                                          _load(LOADED)),
+                                          _load(LOADED), _load(FLOOD)),
             README: head + headline_block(_load(STUDY)) + tail}
 
 

@@ -119,6 +119,8 @@ BRIDGE_PARAMS = (
 ) + REALTIME_PARAMS
 
 _SUPERVISOR_PERIOD_S = 0.01
+#: The ECU's command-watchdog fault bit (expired before the host's first command).
+_CMD_TIMEOUT = 'FaultCmdTimeout'
 #: The bus reader and the executor share the GIL; Python's default 5 ms switch interval let
 #: one wait up to 5 ms for the other (a sensor frame or a command that late is stale).
 SWITCH_INTERVAL_S = 2e-4
@@ -189,6 +191,7 @@ class BridgeNode(PlantRole, LifecycleNode):
         self.non_finite = 0          # sensor frames whose physical values are not finite
         self.ecu_faults = 0          # fault onsets reported by the ECU
         self.ecu_fault_bits: tuple[str, ...] = ()
+        self._ecu_commanded = False  # a status without the command timeout since the start
         self.ecu_coil_current_A = math.nan
         self.ecu_mode = -1
         self.last_sensor_ns: int | None = None
@@ -263,6 +266,7 @@ class BridgeNode(PlantRole, LifecycleNode):
                 self._reset_loop()
                 self._reset_counters()
                 self.activations += 1
+                self._ecu_commanded = False  # this activation's commands: none yet
                 self.phase = Phase.WAITING
                 self.startup.restart(time.monotonic_ns())
             self.lifecycle_state = 'active'
@@ -383,11 +387,19 @@ class BridgeNode(PlantRole, LifecycleNode):
 
     def _on_status(self, raw: dict[str, int]) -> None:
         bits = tuple(b for b in FAULT_BITS if raw[b])
-        if bits and not self.ecu_fault_bits:
+        if bits and bits != self.ecu_fault_bits:
             # Counted while the loop runs; before it, a driver reports the command timeout
             # of a host that has not started yet (the bits still show it).
-            self.ecu_faults += self.phase is Phase.RUNNING
-            self.get_logger().error(f'ECU fault: {", ".join(bits)}')
+            running = self.phase is Phase.RUNNING and (self._ecu_commanded
+                                                       or bits != (_CMD_TIMEOUT,))
+            self.ecu_faults += running and not self.ecu_fault_bits
+            if running or bits != (_CMD_TIMEOUT,):
+                self.get_logger().error(f'ECU fault: {", ".join(bits)}')
+            else:
+                self.get_logger().info('ECU waiting for its first command (its command '
+                                       'watchdog expired, as it must before the loop runs)')
+        if self.phase is Phase.RUNNING and _CMD_TIMEOUT not in bits:
+            self._ecu_commanded = True  # the ECU has the loop's commands
         self.ecu_fault_bits = bits
         self.ecu_coil_current_A = raw['CoilCurrent'] * 1e-3
         self.ecu_mode = raw['Mode']
@@ -471,18 +483,37 @@ class BridgeNode(PlantRole, LifecycleNode):
                                         ' ms')
             else:
                 self.get_logger().info('ECU frames again')
-        level = loop_timing.ERROR if (silent or self.ecu_fault_bits or self.exit_code) else 0
+        level = loop_timing.ERROR if (silent or self._ecu_faulty() or self.exit_code) else 0
         changed = level != self._level
         self._level = level
         if changed:
             self._publish_diagnostics()
 
+    def _ecu_faulty(self) -> bool:
+        """
+        Say whether the ECU reports a fault that matters now.
+
+        Until the loop runs the host sends no command, so a driver's command watchdog has
+        expired by design: that bit alone is no fault then, nor in the loop's first
+        ``ecu_timeout_ms`` while the ECU has not yet said it has a command (its status
+        frames come every few samples); the status says so, level OK.
+        """
+        if self.ecu_fault_bits != (_CMD_TIMEOUT,):
+            return bool(self.ecu_fault_bits)
+        if self.phase is not Phase.RUNNING:
+            return False
+        starting = (time.monotonic_ns() - self._running_ns
+                    < self.params['ecu_timeout_ms'] * 1e6)
+        return not (starting and not self._ecu_commanded)
+
     def _status_extra(self) -> tuple[int, str]:
         """ERROR while the ECU is silent or faulty; WARN for a period with frames lost."""
         if self.ecu_silent:
             return loop_timing.ERROR, 'ECU silent'
-        if self.ecu_fault_bits:
+        if self._ecu_faulty():
             return loop_timing.ERROR, f"ECU fault {','.join(self.ecu_fault_bits)}"
+        if self.ecu_fault_bits:
+            return loop_timing.OK, 'ECU waiting for its first command (its watchdog expired)'
         now = time.monotonic_ns()
         dropped = self.counts.dropped + self.garbage + self.non_finite
         overrun, steps = self.limit.refused, self.stats.steps

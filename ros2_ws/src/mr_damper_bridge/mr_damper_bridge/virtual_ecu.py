@@ -52,6 +52,10 @@ import numpy as np
 __all__ = ['main']
 
 
+#: The id of ``--flood-hz``'s frames: in no DBC of the project (a foreign device's).
+FLOOD_ID = 0x7FF
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='virtual_ecu', description='A damper ECU and the sensors '
                                 'of one corner on slcan (a pseudo-terminal or a TCP port).')
@@ -77,6 +81,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--truth', default='', help='write the true states to this .npz')
     p.add_argument('--open-coil-at', type=float, default=-1.0,
                    help='inject an open coil at this time (s; -1 = never)')
+    # A red-team case: another device on the bus flooding it with frames of a foreign id.
+    p.add_argument('--flood-hz', type=float, default=0.0,
+                   help='realtime: foreign-id frames per second from --flood-at (0 = none)')
+    p.add_argument('--flood-at', type=float, default=2.0, help='flood start (s of samples)')
+    p.add_argument('--flood-for', type=float, default=1.0, help='flood length (s)')
     # A real driver is its own microcontroller, never starved by the host; these let the
     # stand-in hold its clock on a loaded machine (mr_common.realtime; refused -> warning).
     p.add_argument('--realtime-priority', type=int, default=0,
@@ -232,6 +241,9 @@ def _check_options(args: argparse.Namespace) -> str | None:
             ('--installation-ratio', args.installation_ratio, 0.0, 5.0, '(0 = the file)'),
             ('--status-every', args.status_every, 1, 100000, 'samples'),
             ('--tcp', args.tcp, 0, 65535, '(0 = a pseudo-terminal)'),
+            ('--flood-hz', args.flood_hz, 0.0, 200000.0, 'frames/s'),
+            ('--flood-at', args.flood_at, 0.0, 86400.0, 's'),
+            ('--flood-for', args.flood_for, 0.0, 86400.0, 's'),
             ('--seed', args.seed, 0, 2 ** 31 - 1, ''),
             ('--sensor-seed', args.sensor_seed, 0, 2 ** 31 - 1, '')):
         if not (value == value and low <= value <= high):  # NaN fails both
@@ -341,8 +353,21 @@ def main(argv: list[str] | None = None) -> int:
             truth_written.append(1)
             np.savez(args.truth, dt_s=dt_s, **ecu.truth_arrays())
 
+    flood_line = frame_line(FLOOD_ID, bytes(8))
+    flood_k = (int(round(args.flood_at * args.rate)),
+               int(round((args.flood_at + args.flood_for) * args.rate)))
+    flood_owed = [0.0]  # foreign frames due, carried from tick to tick
+    flood_sent = [0]
+
     def send_sample() -> None:
-        port.write(frame_line(ids[SENSORS], ecu.sensor_frame()))
+        line = frame_line(ids[SENSORS], ecu.sensor_frame())
+        if args.flood_hz and flood_k[0] <= ecu.k < flood_k[1]:
+            flood_owed[0] += args.flood_hz / args.rate
+            n = int(flood_owed[0])
+            flood_owed[0] -= n
+            flood_sent[0] += n
+            line = flood_line * n + line  # the flood ahead of the sample, as on a busy bus
+        port.write(line)
         if ecu.status_due():
             port.write(frame_line(ids[STATUS], ecu.status_frame()))
 
@@ -437,6 +462,9 @@ def main(argv: list[str] | None = None) -> int:
           f'fail-safe steps {ecu.fallback_steps}; tx dropped {port.tx_dropped}', flush=True)
     if link is not None and link.is_symlink() and os.readlink(link) == port.path:
         link.unlink()  # ours: a later ECU may have replaced it
+    if flood_sent[0]:
+        print(f'virtual_ecu: flood: {flood_sent[0]} foreign-id frames (id 0x{FLOOD_ID:X}) '
+              f'from sample {flood_k[0]} to {flood_k[1]}', flush=True)
     if port.refused or port.failed_auth:
         print(f'virtual_ecu: refused {port.refused} second client(s), {port.failed_auth} '
               'failed handshake(s)', flush=True)

@@ -239,3 +239,31 @@ def test_virtual_ecu_checks_its_realtime_options(tmp_path):
     err = proc.stderr.read()
     assert all('warning' in line for line in err.splitlines() if 'realtime' in line
                or 'lock_memory' in line), err
+
+
+def test_the_ecu_command_timeout_is_no_fault_before_the_loop_has_commanded_it(ros):
+    """
+    Report the ECU's command timeout as no fault until the loop has commanded it.
+
+    Before the first command an ECU's command watchdog has expired by design: level OK;
+    once the loop has run past ecu_timeout_ms or the ECU had a command, it is an ERROR.
+    """
+    from mr_common import loop_timing
+    from mr_common.plant_role import Phase
+    make, _executor, _ = ros
+    node = make(channel='/dev/null', ecu_timeout_ms=100.0)
+    node.ecu_fault_bits = ('FaultCmdTimeout',)
+    node.phase = Phase.IDLE
+    level, text = node._status_extra()
+    assert level == loop_timing.OK and 'waiting for its first command' in text
+    node.phase = Phase.RUNNING
+    node._running_ns = time.monotonic_ns()  # the loop has just started
+    assert not node._ecu_faulty()
+    node._running_ns = time.monotonic_ns() - int(0.2e9)  # 200 ms without a command: a fault
+    assert node._status_extra() == (loop_timing.ERROR, 'ECU fault FaultCmdTimeout')
+    node._running_ns = time.monotonic_ns()
+    node._ecu_commanded = True  # it had commands and lost them: a fault at once
+    assert node._ecu_faulty()
+    node.phase = Phase.IDLE
+    node.ecu_fault_bits = ('FaultOpenCoil',)  # any other fault is one in every phase
+    assert node._status_extra()[0] == loop_timing.ERROR

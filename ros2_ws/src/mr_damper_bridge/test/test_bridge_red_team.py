@@ -214,6 +214,7 @@ def _ecu(tmp_path, *extra, timeout=30):
     (['--duration', '1e12'], '--duration'),
     (['--status-every', '0'], '--status-every 0 is not allowed'),
     (['--rate', 'nan'], '--rate nan is not allowed'),
+    (['--flood-hz', '-5'], '--flood-hz -5.0 is not allowed'),
     (['--secret-file', 'x'], 'applies to --tcp only')])
 def test_virtual_ecu_refuses_bad_options_in_one_line(tmp_path, args, words):
     out = _ecu(tmp_path, *args)

@@ -91,6 +91,8 @@ def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int,
         cmd += ['--lock-memory']
     if rt.get('cpu_dma_latency_us', -1) not in (-1, None):
         cmd += ['--cpu-dma-latency-us', str(int(rt['cpu_dma_latency_us']))]
+    for option, value in cfg.extra.get('virtual_ecu', {}).items():  # a bench's red-team case
+        cmd += [f"--{option.replace('_', '-')}", str(value)]
     return cmd
 
 
@@ -130,6 +132,7 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     from .separate import graph_env, node_command, start_nodes, waited_processes
     params = node_parameters(cfg)
     params.pop('plant_node')
+    params.pop('virtual_ecu', None)  # the ECU's options (ecu_command), not a node's
     if 'recorder_node' in params:
         params['recorder_node']['topics'] = recorded_topics()
     link = log_dir / f'{cfg.law}_ecu_slcan'

@@ -109,8 +109,8 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
            f"realtime runs {settings.get('realtime_s', '?')} s, lockstep runs "
            f"{settings.get('lockstep_s', '?')} s; skipped: "
            f"{', '.join(settings.get('skipped', [])) or 'none'}." + _host_speed(machine), '']
-    refreshed = settings.get('refreshed')
-    if refreshed:
+    for key in sorted(k for k in settings if k.endswith('refreshed')):
+        refreshed = settings[key]
         out += [f"Partly refreshed on {refreshed.get('date')} with `{refreshed.get('command')}`"
                 f": {refreshed.get('why')}.", '']
     rejudged = settings.get('rejudged')

@@ -13,7 +13,10 @@ Options: ``--out DIR`` (default results/bench), ``--repeats N``, ``--realtime-s`
 QUICK=1``: 1 repeat, 2 s cases, a GWO of 10 x 20: a smoke run whose GWO figure is not the
 full tuning), ROS domain ids from ``MRSUS_BENCH_DOMAINS`` or ``ROS_DOMAIN_ID`` (an id, a
 range A-B or a list; default 20-41),
-``--skip gwo,inverse,graph,full_vehicle,soak``, ``--soak-s`` (the soak's length).
+``--skip gwo,inverse,graph,full_vehicle,soak``, ``--soak-s`` (the soak's length),
+``--no-progress``. Progress (:mod:`mr_common.progress`, on standard error): a stage per
+case, how many cases are done and the time left (a bar on a terminal, a line per case in a
+log).
 """
 from __future__ import annotations
 
@@ -31,6 +34,9 @@ from typing import Any
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+
+from mr_common import progress  # noqa: E402
+from mr_common.progress import Progress  # noqa: E402
 
 from bench_figures import (FULL_VEHICLE_KEYS, GRAPH_CASES, goals, host_speed,  # noqa: E402
                            REALTIME_KEYS, stat, table, UNITS)
@@ -128,7 +134,7 @@ def _train_weights(directory: Path, log: Path) -> Path:
     out = directory / 'weights'
     with open(log, 'w') as f:
         subprocess.run(['train_inverse', '--out', str(out), '--epochs', '3', '--duration-s', '5',
-                        '--no-plots', '--quiet'], stdout=f, stderr=subprocess.STDOUT,
+                        '--no-plots', '--no-progress'], stdout=f, stderr=subprocess.STDOUT,
                        check=True, timeout=1800)
     return out
 
@@ -145,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='comma-separated: graph, gwo, inverse, full_vehicle, soak')
     parser.add_argument('--soak-s', type=float, default=None,
                         help='length of the soak case (default 600 s, 120 s with --quick)')
+    progress.add_argument(parser)
     args = parser.parse_args(argv)
     if args.quick:
         args.repeats, args.realtime_s, args.lockstep_s = 1, 2.0, 2.0
@@ -161,11 +168,15 @@ def main(argv: list[str] | None = None) -> int:
     domains = bench_domains()
     domain = itertools.cycle(domains)
 
-    with tempfile.TemporaryDirectory(prefix='mrsus_bench_') as tmp:
+    per_repeat = sum(n for name, n in (('full_vehicle', 1), ('graph', 3), ('inverse', 1),
+                                       ('gwo', 1)) if name not in skip)
+    shown = Progress('run_all', 'benchmarks', args.repeats * per_repeat
+                     + ('soak' not in skip), 'cases', enabled=not args.no_progress)
+    with shown, tempfile.TemporaryDirectory(prefix='mrsus_bench_') as tmp:
         weights_dir = None
         weights_note = 'shipped Elman and BP weights'
         if {'gwo', 'inverse'} - skip and not _shipped_weights():
-            print('no shipped inverse-model weights: training quick stand-ins ...', flush=True)
+            shown.stage('no shipped inverse-model weights: training quick stand-ins')
             weights_dir = _train_weights(Path(tmp), raw / 'train_inverse.log')
             weights_note = 'stand-in weights (train_inverse --epochs 3 --duration-s 5)'
 
@@ -177,8 +188,8 @@ def main(argv: list[str] | None = None) -> int:
         full_runs: list[dict] = []
         for r in range(args.repeats):
             if 'full_vehicle' not in skip:
-                print(f'[{r + 1}/{args.repeats}] full vehicle, composed: realtime 1 kHz and '
-                      f'lockstep, passive and modal ...', flush=True)
+                shown.stage(f'[{r + 1}/{args.repeats}] full vehicle, composed: realtime 1 kHz '
+                            f'and lockstep, passive and modal')
                 path = raw / f'full_vehicle_{r}.json'
                 d = next(domain)
                 _run([sys.executable, str(HERE / 'bench_full_vehicle.py'), '--out', str(path),
@@ -186,9 +197,10 @@ def main(argv: list[str] | None = None) -> int:
                       str(args.lockstep_s), '--domain-id', str(d)], d,
                      raw / f'full_vehicle_{r}.log', 900)
                 full_runs.append(json.loads(path.read_text()))
+                shown.update(1)
             if 'graph' not in skip:
-                print(f'[{r + 1}/{args.repeats}] graph: realtime and lockstep, 1 and 3 '
-                      f'processes, MCAP ...', flush=True)
+                shown.stage(f'[{r + 1}/{args.repeats}] graph: realtime and lockstep, 1 and 3 '
+                            f'processes, MCAP')
                 path = raw / f'graph_{r}.json'
                 d = next(domain)
                 _run([sys.executable, str(HERE / 'bench_graph.py'), '--out', str(path),
@@ -196,31 +208,33 @@ def main(argv: list[str] | None = None) -> int:
                       str(args.lockstep_s), '--domain-id', str(d)], d,
                      raw / f'graph_{r}.log', 1800)
                 graph_runs.append(json.loads(path.read_text()))
-                print(f'[{r + 1}/{args.repeats}] graph: the live view\'s cost at 1 kHz ...',
-                      flush=True)
+                shown.update(1)
+                shown.stage(f'[{r + 1}/{args.repeats}] graph: the live view\'s cost at 1 kHz')
                 path = raw / f'live_{r}.json'
                 d = next(domain)
                 _run([sys.executable, str(HERE / 'bench_graph.py'), '--live-view', '--out',
                       str(path), '--realtime-s', str(args.realtime_s), '--domain-id', str(d)],
                      d, raw / f'live_{r}.log', 900)
                 live_runs.append(json.loads(path.read_text()))
-                print(f'[{r + 1}/{args.repeats}] graph: one bare DDS hop between two '
-                      f'processes ...', flush=True)
+                shown.update(1)
+                shown.stage(f'[{r + 1}/{args.repeats}] graph: one bare DDS hop between two '
+                            f'processes')
                 path = raw / f'dds_hop_{r}.json'
                 d = next(domain)
                 _run([sys.executable, str(HERE / 'bench_dds_hop.py'), '--repeats', '1',
                       '--out', str(path)], d, raw / f'dds_hop_{r}.log', 300)
                 hop_runs.append(json.loads(path.read_text()))
+                shown.update(1)
             if 'inverse' not in skip:
-                print(f'[{r + 1}/{args.repeats}] inverse-model run time ...', flush=True)
+                shown.stage(f'[{r + 1}/{args.repeats}] inverse-model run time')
                 path = raw / f'inverse_{r}.json'
                 d = next(domain)
                 _run(_weights_wrapper(weights_dir, HERE / 'bench_inverse.py')
                      + ['--out', str(path)], d, raw / f'inverse_{r}.log', 1800)
                 inverse_runs.append(json.loads(path.read_text()))
+                shown.update(1)
             if 'gwo' not in skip:
-                print(f'[{r + 1}/{args.repeats}] GWO full tuning (about a minute) ...',
-                      flush=True)
+                shown.stage(f'[{r + 1}/{args.repeats}] GWO full tuning (about a minute)')
                 path = raw / f'gwo_{r}.json'
                 d = next(domain)
                 extra = (['--population', '10', '--iterations', '20', '--skfuzzy-steps', '100']
@@ -228,10 +242,11 @@ def main(argv: list[str] | None = None) -> int:
                 _run(_weights_wrapper(weights_dir, HERE / 'bench_gwo.py')
                      + ['--out', str(path), *extra], d, raw / f'gwo_{r}.log', 3600)
                 gwo_runs.append(json.loads(path.read_text()))
+                shown.update(1)
 
         if 'soak' not in skip:
             soak_s = args.soak_s or (120.0 if args.quick else 600.0)
-            print(f'soak: the 3-process layout at 1 kHz for {soak_s:g} s ...', flush=True)
+            shown.stage(f'soak: the 3-process layout at 1 kHz for {soak_s:g} s')
             path = raw / 'soak.json'
             d = next(domain)
             _run([sys.executable, str(HERE / 'bench_soak.py'), '--out', str(path),
@@ -239,6 +254,7 @@ def main(argv: list[str] | None = None) -> int:
                  soak_s + 600)
             figures['soak_realtime_1khz'] = json.loads(path.read_text())['cases'][
                 'soak_realtime_1khz']
+            shown.update(1)
 
     if graph_runs:
         for key, case in GRAPH_CASES.items():

@@ -95,7 +95,7 @@ def test_law_driven_runs_follow_the_law_and_repeat():
 def test_train_inverse_command_writes_weights_figures_and_report(tmp_path):
     out = tmp_path / 'run'
     env = dict(os.environ, OMP_NUM_THREADS='1')
-    quick = ['--class-duration-s', '0.4', '--closed-loop-seeds', '1', '--quiet']
+    quick = ['--class-duration-s', '0.4', '--closed-loop-seeds', '1', '--no-progress']
     command = [sys.executable, '-m', 'mr_suspension_control.tuning.train_inverse']
     subprocess.run(command + ['--out', str(out), '--epochs', '1', '--duration-s', '1.2'] + quick,
                    check=True, timeout=600, env=env, capture_output=True)

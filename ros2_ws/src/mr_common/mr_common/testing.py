@@ -18,7 +18,8 @@ import sys
 from typing import Sequence
 
 __all__ = ['configure', 'register_markers', 'clean_shared_memory', 'SESSION_DOMAINS',
-           'LICENSE_HEADER', 'files_without_license_header', 'flake8_in_fresh_interpreter']
+           'LICENSE_HEADER', 'files_without_license_header', 'flake8_in_fresh_interpreter',
+           'run_on_terminal']
 
 #: The first two lines of every Python file of mrsus (what ament_copyright would check; it is
 #: not on PyPI, so :func:`files_without_license_header` stands in for it).
@@ -92,3 +93,35 @@ def flake8_in_fresh_interpreter(package_dir: str | Path,
     done = subprocess.run([sys.executable, '-c', _FLAKE8, *paths], cwd=Path(package_dir),
                           capture_output=True, text=True, timeout=600)
     return done.returncode, done.stdout + done.stderr
+
+
+def run_on_terminal(argv: Sequence[str], timeout_s: float = 300.0,
+                    cwd: str | Path | None = None) -> str:
+    """
+    Run ``argv`` with stdout and stderr on a pseudo-terminal; return what it wrote.
+
+    What a progress bar needs to be seen (``isatty()``). ``timeout_s`` (s) only bounds a hang;
+    a non-zero exit status fails with the output.
+    """
+    import time
+    master, slave = os.openpty()
+    proc = subprocess.Popen(list(argv), stdout=slave, stderr=slave, stdin=subprocess.DEVNULL,
+                            cwd=cwd)
+    os.close(slave)
+    chunks, deadline = [], time.monotonic() + timeout_s
+    try:
+        while time.monotonic() < deadline:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # the child closed the terminal
+                break
+            if not data:
+                break
+            chunks.append(data)
+    finally:
+        os.close(master)
+        if proc.poll() is None and time.monotonic() >= deadline:
+            proc.kill()
+    text = b''.join(chunks).decode(errors='replace')
+    assert proc.wait(30) == 0, text
+    return text

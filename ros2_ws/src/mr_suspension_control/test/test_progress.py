@@ -3,37 +3,20 @@
 """
 Progress of the long jobs: a bar on a pseudo-terminal, lines in a log, --no-progress.
 
-``tune_gwo`` runs for real on a pseudo-terminal; ``run_study``'s Dask engine is wired to
-the same :class:`~mr_common.progress.Progress` (checked with a stand-in client, so no
-cluster starts).
+``tune_gwo``, ``train_inverse`` and ``identify_damper`` run for real on a pseudo-terminal on
+a tiny budget (``make bench``'s run_all: ``tests/test_bench_progress.py``); ``run_study``'s
+Dask engine is wired to the same :class:`~mr_common.progress.Progress` (checked with a
+stand-in client, so no cluster starts).
 """
 from concurrent.futures import Future
 import io
-import os
+import json
+import re
 import subprocess
-import time
 
 from mr_common.progress import Progress
+from mr_common.testing import run_on_terminal as _on_pty
 from mr_suspension_control.study.pipeline import _Engine
-
-
-def _on_pty(argv, timeout_s=300):
-    """Run ``argv`` with stdout and stderr on a pseudo-terminal; return what it wrote."""
-    master, slave = os.openpty()
-    proc = subprocess.Popen(argv, stdout=slave, stderr=slave, stdin=subprocess.DEVNULL)
-    os.close(slave)
-    chunks, deadline = [], time.monotonic() + timeout_s  # a hang bound only
-    while time.monotonic() < deadline:
-        try:
-            data = os.read(master, 4096)
-        except OSError:  # the child closed the terminal
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
-    assert proc.wait(30) == 0, b''.join(chunks).decode(errors='replace')
-    return b''.join(chunks).decode(errors='replace')
 
 
 _TUNE = ['tune_gwo', '--law', 'fuzzy', '--population', '4', '--iterations', '2',
@@ -90,3 +73,37 @@ def test_run_study_counts_each_cell_it_submits_and_finishes():
     assert engine.progress.total == engine.progress.done == 4
     assert 'run_study: cells: 4/4 cells (100 %)' in log.getvalue()
     assert 'abs done' in log.getvalue()
+
+
+_TRAIN = ['train_inverse', '--epochs', '2', '--duration-s', '0.6', '--class-duration-s', '0.3',
+          '--closed-loop-seeds', '1', '--no-plots']
+
+
+def test_train_inverse_shows_each_phase_and_no_progress_silences_it(tmp_path):
+    shown = _on_pty(_TRAIN + ['--out', str(tmp_path / 'w')])
+    # Every phase: what it does, how far (n/total) and tqdm's time left ('<').
+    for phase, done in (('data: the test runs', r'\d+/\d+'), ('BP network', '2/2'),
+                        ('Elman network', '2/2'), ('evaluation: bp in the closed loop', '6/6')):
+        assert re.search(f'train_inverse: {phase}:.*{done}.*<', shown), (phase, shown)
+    assert 'loss' in shown and '"elman.rms_current_error_A"' in shown  # the note: its loss
+    quiet = _on_pty(['train_inverse', '--out', str(tmp_path / 'w'), '--evaluate-only',
+                     '--no-plots', '--class-duration-s', '0.3', '--closed-loop-seeds', '1',
+                     '--no-progress'])
+    assert 'train_inverse:' not in quiet and '"elman.rms_current_error_A"' in quiet, quiet
+
+
+def test_identify_damper_shows_each_fit_step_and_no_progress_silences_it(tmp_path):
+    subprocess.run(['damper_bench_records', '--out', str(tmp_path / 'data'), '--duration-s',
+                    '4'], check=True, capture_output=True, timeout=120)
+    argv = ['identify_damper', '--data', str(tmp_path / 'data'), '--quick', '--model',
+            'spencer', '--out']
+    shown = _on_pty(argv + [str(tmp_path / 'a.yaml')])
+    for stage in ('spencer: 16 multi-start candidates', 'spencer: refining the best 2 starts',
+                  'spencer: the final fit on every sample', 'spencer: held-out scoring'):
+        assert f'identify_damper: {stage}:' in shown, (stage, shown)
+    assert re.search(r'20/20 \[\d\d:\d\d<00:00', shown), shown
+    assert re.search(r'\d+/20 \[\d\d:\d\d<\d\d:\d\d', shown), shown  # the time left
+    assert 'wrote spencer to' in shown
+    quiet = _on_pty(argv + [str(tmp_path / 'b.yaml'), '--no-progress'])
+    assert 'identify_damper:' not in quiet and 'wrote spencer to' in quiet, quiet
+    assert json.loads((tmp_path / 'b_report.json').read_text())['families']['spencer']

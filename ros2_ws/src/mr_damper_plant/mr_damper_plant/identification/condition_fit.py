@@ -90,6 +90,7 @@ import math
 import time as _time
 from typing import Any, Sequence
 
+from mr_common.progress import Progress
 import numpy as np
 from numpy.typing import NDArray
 
@@ -104,8 +105,11 @@ from ..params import DamperParams, ParameterError
 __all__ = [
     'BenchDataError', 'MIN_CURRENT_LEVELS', 'IdentificationResult', 'load_bench_dir',
     'current_levels', 'identify', 'simulate_force', 'nrmse', 'evaluate', 'holdout_split',
-    'rescale_gauge', 'hysteretic_force_N',
+    'rescale_gauge', 'hysteretic_force_N', 'IDENTIFY_STEPS',
 ]
+
+#: Progress steps of one :func:`identify` (its three stages).
+IDENTIFY_STEPS = 3
 
 #: Bounds of the shape parameters: gamma (1/mm), beta / gamma, n.
 _GAMMA_BOUNDS = (1e-2, 1e4)
@@ -340,7 +344,8 @@ class IdentificationResult:
     wall_time_s: float
 
 
-def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int | None = None
+def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int | None = None,
+             progress: Progress | None = None, label: str = 'all conditions'
              ) -> IdentificationResult:
     """
     Identify the Bouc-Wen damper with the paper's current laws from bench records.
@@ -355,6 +360,11 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
         per cycle (for tests and previews).
     n_starts : int, optional
         Starts of stage 1 taken from the coarse grid (default 3, quick 2).
+    progress : Progress, optional
+        Counts :data:`IDENTIFY_STEPS` steps, one per stage, each named with ``label``
+        (:mod:`mr_common.progress`).
+    label : str
+        What is fitted, in the progress (``all conditions``, ``the held-out fit``).
 
     Returns
     -------
@@ -376,10 +386,17 @@ def identify(records: Sequence[BenchRecord], quick: bool = False, n_starts: int 
     # so decimation only blurs the reversal points.
     full = stack_conditions(records, levels, _QUICK_SAMPLES_PER_CYCLE if quick else None)
     coarse = stack_conditions(records, levels, _COARSE_SAMPLES_PER_CYCLE)
+    shown = Progress('', '', enabled=False) if progress is None else progress
+    shown.stage(f'{label}: stage 1, shape per current ({n_starts} starts)')
     stage1 = _stage1(full, coarse, n_starts)
+    shown.update(1)
+    shown.stage(f'{label}: stage 2, current laws')
     stage2 = _stage2(stage1, levels, current_max)
+    shown.update(1)
+    shown.stage(f'{label}: stage 3, joint fit')
     try:
         params, stage3 = _stage3(full, coarse, current_max, stage1, stage2, quick)
+        shown.update(1)
     except ParameterError as exc:
         raise BenchDataError(f'the identified laws are not physical ({exc}); the data do not '
                              f'determine a valid damper') from None

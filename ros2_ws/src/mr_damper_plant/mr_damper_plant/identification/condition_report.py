@@ -16,12 +16,13 @@ from pathlib import Path
 import time as _time
 from typing import Any, Sequence
 
+from mr_common.progress import Progress
 import numpy as np
 
 from .bench import BenchDataError, BenchRecord
 from .bench_plots import plot_force_loops
 from .condition_fit import (evaluate, holdout_split, hysteretic_force_N, identify,
-                            load_bench_dir, rescale_gauge, simulate_force)
+                            IDENTIFY_STEPS, load_bench_dir, rescale_gauge, simulate_force)
 from .numerics import to_jsonable
 from ..damper import M_PER_MM
 from ..params import DamperParams
@@ -82,8 +83,8 @@ def _plots(plot_dir: Path, records: Sequence[BenchRecord], params: DamperParams,
 
 def run_identification(data_dir: str | Path, out_yaml: str | Path,
                        plot_dir: str | Path | None = None, holdout: str = 'auto',
-                       quick: bool = False, a0: float | None = None, echo: bool = True
-                       ) -> dict[str, Any]:
+                       quick: bool = False, a0: float | None = None, echo: bool = True,
+                       progress: Progress | None = None) -> dict[str, Any]:
     """
     Identify from a directory of bench CSVs; write the YAML, the JSON report, the plots.
 
@@ -103,6 +104,8 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
         Express the result with A(0) = a0 (same force; see :func:`rescale_gauge`).
     echo : bool
         Print the NRMSE table.
+    progress : Progress, optional
+        Counts each stage of each fit (:mod:`mr_common.progress`).
 
     Returns
     -------
@@ -112,18 +115,21 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
     """
     started = _time.perf_counter()
     records = load_bench_dir(data_dir)
-    result = identify(records, quick=quick)
+    fit_idx, validate_idx, split = holdout_split(records, holdout)
+    if progress is not None:
+        progress.add_total(IDENTIFY_STEPS * (2 if validate_idx else 1))
+    result = identify(records, quick=quick, progress=progress)
     params = result.params if a0 is None else rescale_gauge(result.params, a0)
     final_rows = evaluate(params, records)
 
-    fit_idx, validate_idx, split = holdout_split(records, holdout)
     holdout_rows: dict[str, dict[str, Any]] = {}
     holdout_report: dict[str, Any] = {'split': split}
     holdout_params = None
     if validate_idx:
         fit_records = [records[i] for i in fit_idx]
         try:
-            holdout_result = identify(fit_records, quick=quick)
+            holdout_result = identify(fit_records, quick=quick, progress=progress,
+                                      label='held-out fit')
         except BenchDataError as exc:
             holdout_report['skipped'] = str(exc)
         else:
@@ -140,6 +146,8 @@ def run_identification(data_dir: str | Path, out_yaml: str | Path,
                 'parameters': holdout_params.to_mapping(),
             })
 
+    if progress is not None:
+        progress.close()  # the fits are done: the table below is printed after the bar
     out_yaml = Path(out_yaml)
     out_yaml.parent.mkdir(parents=True, exist_ok=True)
     summary = _summary(final_rows)

@@ -26,7 +26,9 @@ from pathlib import Path
 import sys
 from typing import Sequence
 
+from mr_common import progress
 from mr_common.outputs import check_output_dir, check_output_file
+from mr_common.progress import Progress
 
 from . import record_report
 from .bench import BenchDataError
@@ -72,6 +74,7 @@ def _parser() -> argparse.ArgumentParser:
                         help='records: fit and score every sample (no segment screening)')
     parser.add_argument('--A0', type=float, default=None, dest='a0',
                         help='express the result with this A(0) (same force), e.g. 41.96')
+    progress.add_argument(parser)
     return parser
 
 
@@ -86,19 +89,23 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_output_dir(args.plot, args.force, ('fig7_identified_loops.png',
                                                      'fig8_holdout_loops.png', 'heldout_*.png'))
         records = load_records(args.data, args.rate_hz)
-        # The paper's path for what it was built for: constant-current conditions, Bouc-Wen.
-        if (is_condition_set(records) and args.model in (None, 'bouc_wen')
-                and mode != 'tail' and args.burn_in is None and Path(args.data).is_dir()):
-            run_identification(args.data, args.out, args.plot, args.holdout, args.quick,
-                               args.a0)
-        else:
-            if args.a0 is not None:
-                raise ValueError('--A0 applies to constant-current condition sets with the '
-                                 'bouc_wen model only')
-            record_report.run_record_identification(
-                args.data, args.out, args.plot, args.holdout, args.model or 'both', args.quick,
-                record_report.DEFAULT_BURN_IN_S if args.burn_in is None else args.burn_in,
-                args.seed, records=records, screening=args.screening)
+        with Progress('identify_damper', f'{len(records)} record(s) read', 0, 'steps',
+                      enabled=not args.no_progress) as shown:
+            # The paper's path for what it was built for: constant-current conditions,
+            # Bouc-Wen.
+            if (is_condition_set(records) and args.model in (None, 'bouc_wen')
+                    and mode != 'tail' and args.burn_in is None and Path(args.data).is_dir()):
+                run_identification(args.data, args.out, args.plot, args.holdout, args.quick,
+                                   args.a0, progress=shown)
+            else:
+                if args.a0 is not None:
+                    raise ValueError('--A0 applies to constant-current condition sets with '
+                                     'the bouc_wen model only')
+                record_report.run_record_identification(
+                    args.data, args.out, args.plot, args.holdout, args.model or 'both',
+                    args.quick,
+                    record_report.DEFAULT_BURN_IN_S if args.burn_in is None else args.burn_in,
+                    args.seed, records=records, screening=args.screening, progress=shown)
     except BenchDataError as exc:
         print(f'identify_damper: {exc}', file=sys.stderr)
         return 2

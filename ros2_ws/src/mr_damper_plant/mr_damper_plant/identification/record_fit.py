@@ -25,6 +25,7 @@ from dataclasses import replace
 import time as _time
 from typing import Any, Sequence
 
+from mr_common.progress import Progress
 import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import qmc
@@ -37,22 +38,32 @@ from .records import Record
 from ..params import DamperParams, ParameterError
 from ..spencer import driver_lag, simulate_record_force
 
-__all__ = ['fit_family', 'score', 'holdout_parts', 'Part']
+__all__ = ['fit_family', 'fit_steps', 'score', 'holdout_parts', 'Part']
 
 #: (record index, first sample, stop sample) of a part of a record.
 Part = tuple[int, int, int]
 #: Sample rate the multi-start stage decimates to (Hz).
 _COARSE_RATE_HZ = 1000.0
+#: (multi-start candidates, starts refined), by ``quick``.
+_STARTS = {False: (48, 4), True: (16, 2)}
+
+
+def fit_steps(quick: bool = False) -> int:
+    """Progress steps of one :func:`fit_family`: candidates, refined starts, the final fit."""
+    n_candidates, n_refine = _STARTS[bool(quick)]
+    return n_candidates + n_refine + 1
 
 
 def fit_family(name: str, records: Sequence[Record], parts: Sequence[Part],
                burn_in_s: float, u_max: float, quick: bool = False, seed: int = 0,
-               usable: Sequence[NDArray[np.bool_]] | None = None
-               ) -> tuple[DamperParams, dict[str, Any]]:
+               usable: Sequence[NDArray[np.bool_]] | None = None,
+               progress: Progress | None = None) -> tuple[DamperParams, dict[str, Any]]:
     """
     Fit one family on the given (record, first, stop) parts.
 
-    ``usable`` (one boolean array per record) leaves screened samples unfitted.
+    ``usable`` (one boolean array per record) leaves screened samples unfitted;
+    ``progress`` counts :func:`fit_steps` steps: each multi-start candidate, each refined
+    start and the final fit (:mod:`mr_common.progress`).
 
     Returns
     -------
@@ -72,19 +83,28 @@ def fit_family(name: str, records: Sequence[Record], parts: Sequence[Part],
     def residual(p, data):
         return np.concatenate([family.solve(p, data)[1], family.prior(p)])
 
-    n_candidates, n_refine = (16, 2) if quick else (48, 4)
+    shown = Progress('', '', enabled=False) if progress is None else progress
+    n_candidates, n_refine = _STARTS[bool(quick)]
     sampler = qmc.LatinHypercube(d=family.lower.size, seed=seed)
     candidates = qmc.scale(sampler.random(n_candidates), family.box_lower, family.box_upper)
     costs = []
+    shown.stage(f'{name}: {n_candidates} multi-start candidates')
     for c in candidates:
         r = residual(c, coarse)
         costs.append(float(np.dot(r, r)) if np.all(np.isfinite(r)) else np.inf)
+        shown.update(1)
     best_idx = np.argsort(costs)[:n_refine]
-    fits = [bounded_least_squares(lambda p: residual(p, coarse), candidates[i], family.lower,
-                                  family.upper, 30 if quick else 80, 1e-8) for i in best_idx]
+    shown.stage(f'{name}: refining the best {n_refine} starts')
+    fits = []
+    for i in best_idx:
+        fits.append(bounded_least_squares(lambda p: residual(p, coarse), candidates[i],
+                                          family.lower, family.upper, 30 if quick else 80, 1e-8))
+        shown.update(1)
     best = min(fits, key=lambda f: f.cost)
+    shown.stage(f'{name}: the final fit on every sample')
     final = bounded_least_squares(lambda p: residual(p, full), best.x, family.lower,
                                   family.upper, 15 if quick else 40, 1e-10)
+    shown.update(1)
     theta, res = family.solve(final.x, full)
     command = records[0].command_kind
     try:

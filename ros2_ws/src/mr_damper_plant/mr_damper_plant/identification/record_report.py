@@ -28,13 +28,14 @@ from pathlib import Path
 import time as _time
 from typing import Any, Sequence
 
+from mr_common.progress import Progress
 import numpy as np
 from numpy.typing import NDArray
 
 from .bench import BenchDataError
 from .numerics import to_jsonable
 from .record_families import FAMILIES
-from .record_fit import fit_family, holdout_parts, Part, score
+from .record_fit import fit_family, fit_steps, holdout_parts, Part, score
 from .record_plots import plot_heldout
 from .records import clip_command, COMMAND_UNITS, is_condition_set, load_records, parse_holdout
 from .records import Record
@@ -187,8 +188,8 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
                               model: str = 'both', quick: bool = False,
                               burn_in_s: float = DEFAULT_BURN_IN_S, seed: int = 0,
                               echo: bool = True, records: Sequence[Record] | None = None,
-                              rate_hz: float | None = None, screening: bool = True
-                              ) -> dict[str, Any]:
+                              rate_hz: float | None = None, screening: bool = True,
+                              progress: Progress | None = None) -> dict[str, Any]:
     """
     Identify from records; write the YAML (the better family), the report, the plots.
 
@@ -220,6 +221,9 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
         The bench's sample rate (default: estimated from each time column).
     screening : bool
         Screen segments outside the fitting envelope or at a force rail (reported).
+    progress : Progress, optional
+        Counts each family's fit steps (:func:`~.record_fit.fit_steps`) and its held-out
+        scoring (:mod:`mr_common.progress`).
 
     Returns
     -------
@@ -256,10 +260,12 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
     families: dict[str, Any] = {}
     fitted: dict[str, tuple[DamperParams, dict[str, Any]]] = {}
     failed: dict[str, str] = {}
+    shown = Progress('', '', enabled=False) if progress is None else progress
+    shown.add_total(len(names) * (fit_steps(quick) + 1))
     for name in names:
         try:
             params, info = fit_family(name, records, fit_parts, burn_in_s, u_max, quick, seed,
-                                      usable)
+                                      usable, shown)
         except BenchDataError as exc:
             if len(names) == 1:
                 raise
@@ -267,8 +273,10 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
             if echo:
                 print(f'{name:>9}: no valid damper ({exc})')
             continue
+        shown.stage(f'{name}: held-out scoring')
         held = heldout_figures(params, records, held_parts, burn_in_s, usable, segments)
         fit_score = score(params, records, fit_parts, burn_in_s, usable)
+        shown.update(1)
         fitted[name] = (params, held)
         families[name] = {
             'model': name, 'lag_rate_per_s': params.lag_rate_per_s,
@@ -277,6 +285,7 @@ def run_record_identification(data_dir: str | Path, out_yaml: str | Path,
             'fit': {'nrmse_rms': fit_score['nrmse_rms'],
                     'nrmse_range': fit_score['nrmse_range']},
             'parameters': params.to_mapping(), 'optimiser': info}
+    shown.close()  # the fits are done: the summary below is printed after the bar
     if not fitted:
         raise BenchDataError('; '.join(f'{k}: {v}' for k, v in failed.items()))
     names = tuple(n for n in names if n in fitted)

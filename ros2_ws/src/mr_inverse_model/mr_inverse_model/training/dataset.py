@@ -64,6 +64,7 @@ import hashlib
 import json
 from typing import Any, Callable, Sequence
 
+from mr_common.progress import Progress
 from mr_damper_plant import DamperParams, load_damper, load_quarter_car
 from mr_damper_plant.roads import iso8608_road
 from mr_damper_plant.spencer import damper_for
@@ -373,7 +374,8 @@ class InverseDataset:
 def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float = 1e-3,
                    hold_range_s: tuple[float, float] = (0.010, 0.100),
                    damper_params: DamperParams | None = None,
-                   law_command: LawCommand | None = None) -> InverseDataset:
+                   law_command: LawCommand | None = None,
+                   progress: Progress | None = None) -> InverseDataset:
     """
     Simulate the quarter car over every scenario and record the damper's samples.
 
@@ -394,6 +396,8 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
         Damper of the plant; None: the paper's Table 2.
     law_command : LawCommand, optional
         The commands of the law-driven scenarios (needed only if one has ``law`` set).
+    progress : Progress, optional
+        Counts one unit per run simulated (:mod:`mr_common.progress`).
 
     Returns
     -------
@@ -425,11 +429,15 @@ def generate_split(scenarios: Sequence[Scenario], duration_s: float, dt_s: float
                          lambda k, m: commands_t[k])
         for column, target in enumerate(columns):
             target[rows] = record[:, column].T
+        if progress is not None:
+            progress.update(len(rows))
     for i in (i for i, s in enumerate(scenarios) if s.law):
         record = _record([scenarios[i]], damper, duration_s, dt_s,
                          law_command(scenarios[i], damper, dt_s))
         for column, target in enumerate(columns):
             target[i] = record[:, column, 0]
+        if progress is not None:
+            progress.update(1)
     return InverseDataset(stroke, rate, force, current, z, scenarios, float(dt_s))
 
 
@@ -468,11 +476,13 @@ def check_disjoint(recipe: DatasetRecipe) -> None:
 
 def generate_dataset(recipe: DatasetRecipe | None = None,
                      damper_params: DamperParams | None = None,
-                     law_command: LawCommand | None = None) -> dict[str, InverseDataset]:
+                     law_command: LawCommand | None = None,
+                     progress: Progress | None = None) -> dict[str, InverseDataset]:
     """
     All three splits of ``recipe`` (default :func:`default_recipe`).
 
-    ``law_command`` as for :func:`generate_split` (a recipe with law-driven runs needs it).
+    ``law_command`` as for :func:`generate_split` (a recipe with law-driven runs needs it);
+    ``progress`` counts the runs of all three (its total grows by their number).
 
     Returns
     -------
@@ -484,9 +494,13 @@ def generate_dataset(recipe: DatasetRecipe | None = None,
     check_disjoint(recipe)
     mapping = recipe.to_mapping()
     splits = {}
+    if progress is not None:
+        progress.add_total(sum(len(getattr(recipe, n)) for n in ('train', 'validation', 'test')))
     for name in ('train', 'validation', 'test'):
+        if progress is not None:
+            progress.stage(f'data: the {name} runs')
         split = generate_split(getattr(recipe, name), recipe.duration_s, recipe.dt_s,
-                               recipe.hold_range_s, damper_params, law_command)
+                               recipe.hold_range_s, damper_params, law_command, progress)
         split.recipe = mapping
         splits[name] = split
     return splits

@@ -36,6 +36,7 @@ import platform
 import time
 from typing import Callable
 
+from mr_common.progress import Progress
 from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
 import torch
 
@@ -95,7 +96,8 @@ def _public(figures: dict) -> dict:
 
 def evaluate_models(weights: dict[str, InverseWeights], test: InverseDataset,
                     damper_params: DamperParams, class_duration_s: float = CLASS_DURATION_S,
-                    closed_loop: ClosedLoop | None = None) -> dict:
+                    closed_loop: ClosedLoop | None = None,
+                    progress: Progress | None = None) -> dict:
     """
     Every figure of every model: test set, road classes A-E, closed loop against the exact inverse.
 
@@ -112,6 +114,8 @@ def evaluate_models(weights: dict[str, InverseWeights], test: InverseDataset,
     closed_loop : ClosedLoop, optional
         The closed-loop comparison against an exact inverse; None: not measured (its
         figures are then None).
+    progress : Progress, optional
+        Counts three steps per model (test set, road classes, closed loop).
 
     Returns
     -------
@@ -121,14 +125,23 @@ def evaluate_models(weights: dict[str, InverseWeights], test: InverseDataset,
         ``closed_loop_loss_vs_exact_inverse_points`` and ``closed_loop`` (its details).
 
     """
+    shown = Progress('', '', enabled=False) if progress is None else progress
+    shown.add_total(3 * len(weights))
+    shown.stage('evaluation: the road-class runs')
     shared = class_splits(class_duration_s, damper_params)
     results = {}
     for name, model in weights.items():
+        shown.stage(f'evaluation: {name} on the test set')
         figures = evaluate_weights(model, test, damper_params)
+        shown.update(1)
+        shown.stage(f'evaluation: {name} on road classes A-E')
         by_class = evaluate_by_road_class(model, class_duration_s, damper_params, splits=shared)
         figures['by_road_class'] = by_class['by_road_class']
         figures['force_tracking_relative_by_class'] = by_class['force_tracking_relative_by_class']
+        shown.update(1)
+        shown.stage(f'evaluation: {name} in the closed loop')
         loop = closed_loop(model) if closed_loop is not None else None
+        shown.update(1)
         figures['closed_loop_loss_vs_exact_inverse_points'] = \
             loop['loss_points'] if loop is not None else None
         figures['closed_loop'] = loop
@@ -192,7 +205,8 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     duration_s : float, optional
         Length of every data run (s); None: the recipe's default.
     plots, progress : bool
-        Write the figures; show progress bars.
+        Write the figures; show the progress of the data, of each network's epochs and of
+        the evaluation (:class:`mr_common.progress.Progress`).
     threads : int
         torch CPU threads.
     hidden_units : int
@@ -225,7 +239,8 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     damper_params = load_damper()
     make_recipe = RECIPES[recipe_name]
     recipe = make_recipe() if duration_s is None else make_recipe(duration_s)
-    splits = generate_dataset(recipe, damper_params, law_command)
+    with Progress('train_inverse', 'data', 0, 'runs', enabled=progress) as shown:
+        splits = generate_dataset(recipe, damper_params, law_command, shown)
     data_hash = combined_hash(splits)
     train, validation, test = splits['train'], splits['validation'], splits['test']
     norm = Normalisation.fit(train.inputs(), train.current_A)
@@ -258,7 +273,9 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
             'training': dict(training_meta, best_epoch=histories[name]['best_epoch'])})
         save_weights(out / f'{name}_default', weights[name])
     t0 = time.perf_counter()
-    results = evaluate_models(weights, test, damper_params, class_duration_s, closed_loop)
+    with Progress('train_inverse', 'evaluation', 0, 'steps', enabled=progress) as shown:
+        results = evaluate_models(weights, test, damper_params, class_duration_s, closed_loop,
+                                  shown)
     evaluation_seconds = time.perf_counter() - t0
     for name, history in histories.items():
         results[name]['validation_score_A'] = history['validation_rms_A'][-1][1] \
@@ -300,14 +317,15 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
 def run_evaluation(out: str | Path, plots: bool = True,
                    class_duration_s: float = CLASS_DURATION_S,
                    law_command: LawCommand | None = None,
-                   closed_loop: ClosedLoop | None = None) -> dict:
+                   closed_loop: ClosedLoop | None = None, progress: bool = True) -> dict:
     """
     Re-evaluate the weights in ``out`` without training and rewrite the report's figures.
 
     The test split is regenerated from the recipe and run length named in
     ``out/report.json``; ``evaluated_without_training`` records its hash and
     whether it equals the training-time one (the plant may have changed since).
-    The dataset, training and timing entries of the report are kept.
+    The dataset, training and timing entries of the report are kept; ``progress`` shows the
+    evaluation's (:class:`mr_common.progress.Progress`).
 
     Returns
     -------
@@ -328,7 +346,9 @@ def run_evaluation(out: str | Path, plots: bool = True,
     regenerated = {'test_split_hash': test.data_hash,
                    'same_as_training': test.data_hash == dataset['split_hashes']['test']}
     t0 = time.perf_counter()
-    results = evaluate_models(weights, test, damper_params, class_duration_s, closed_loop)
+    with Progress('train_inverse', 'evaluation', 0, 'steps', enabled=progress) as shown:
+        results = evaluate_models(weights, test, damper_params, class_duration_s, closed_loop,
+                                  shown)
     for name in weights:
         for key in ('validation_rms_A', 'validation_score_A', 'best_epoch'):
             if key in previous[name]:

@@ -45,10 +45,10 @@ import copy
 import math
 from typing import Any
 
+from mr_common.progress import Progress
 from mr_damper_plant import DamperParams
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from .dataset import InverseDataset
 from .evaluation import current_sensitivity, rms, weighted_rms
@@ -190,7 +190,8 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
     seed : int
         Seed of torch's global generator and of the batch draws.
     progress : bool
-        Show a tqdm progress bar.
+        Show the epochs (:class:`mr_common.progress.Progress`: a bar on a terminal, lines
+        in a log).
     current_max_A : float
         I_max (A): validation predictions are clamped to [0, I_max].
     hidden_units : int
@@ -220,8 +221,8 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
                                                    pct_start=cfg.WARMUP_FRACTION)
     history = {'validation_rms_A': [], 'best_epoch': 0, 'steps': 0}
     best = (math.inf, copy.deepcopy(net.state_dict()))
-    bar = tqdm(range(epochs), desc='BP   ', unit='epoch', disable=not progress)
-    for epoch in bar:
+    bar = Progress('train_inverse', 'BP network', epochs, 'epochs', enabled=progress)
+    for epoch in range(epochs):
         order = torch.randperm(len(y_flat), generator=generator)
         for start in range(0, len(y_flat), cfg.BP_BATCH):
             index = order[start:start + cfg.BP_BATCH]
@@ -235,20 +236,23 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
             history['steps'] += 1
         best = _validate(net, epoch, epochs, history, best, bar, loss, lambda: _validation_rms_bp(
             net, u_val, validation.current_A, current_max_A, w_val))
+    bar.close()
     net.load_state_dict(best[1])
     return net, history
 
 
-def _validate(net: Any, epoch: int, epochs: int, history: dict, best: tuple, bar: Any,
+def _validate(net: Any, epoch: int, epochs: int, history: dict, best: tuple, bar: Progress,
               loss: Any, score_fn: Any) -> tuple:
-    """Every VALIDATE_EVERY epochs and at the end: score, log, keep the best weights."""
+    """Count the epoch; every VALIDATE_EVERY epochs and at the end: score, show, keep the best."""
+    note = ''
     if (epoch + 1) % TrainingConfig.VALIDATE_EVERY == 0 or epoch + 1 == epochs:
         score = score_fn()
         history['validation_rms_A'].append([epoch + 1, score])
         if score < best[0]:
             best = (score, copy.deepcopy(net.state_dict()))
             history['best_epoch'] = epoch + 1
-        bar.set_postfix(loss=f'{loss.item():.4f}', val_rms_A=f'{score:.4f}')
+        note = f'loss {loss.item():.4f}, validation RMS {score:.4f} A'
+    bar.update(1, note)
     return best
 
 
@@ -273,7 +277,8 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
     start_from : BPNetwork, optional
         Copy its W1, b_h, W3, b_o and start with W2 = 0.
     progress : bool
-        Show a tqdm progress bar.
+        Show the epochs (:class:`mr_common.progress.Progress`: a bar on a terminal, lines
+        in a log).
     current_max_A : float
         I_max (A): validation predictions are clamped to [0, I_max].
     hidden_units : int
@@ -307,8 +312,8 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
                                                    pct_start=cfg.WARMUP_FRACTION)
     history = {'validation_rms_A': [], 'best_epoch': 0, 'steps': 0}
     best = (math.inf, copy.deepcopy(net.state_dict()))
-    bar = tqdm(range(epochs), desc='Elman', unit='epoch', disable=not progress)
-    for epoch in bar:
+    bar = Progress('train_inverse', 'Elman network', epochs, 'epochs', enabled=progress)
+    for epoch in range(epochs):
         for batch in _batches(_windows(train.n_runs, train.n_steps, generator, cfg.WINDOW,
                                        cfg.BURN_IN), cfg.WINDOWS_PER_BATCH):
             inputs = _gather(u, batch, -cfg.BURN_IN, cfg.BURN_IN + cfg.WINDOW)
@@ -326,6 +331,7 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
         best = _validate(net, epoch, epochs, history, best, bar, loss,
                          lambda: _validation_rms_elman(net, u_val, validation.current_A,
                                                        current_max_A, w_val))
+    bar.close()
     net.load_state_dict(best[1])
     return net, history
 

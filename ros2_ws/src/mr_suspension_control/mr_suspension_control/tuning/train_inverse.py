@@ -7,7 +7,7 @@ Command::
 
     train_inverse --out DIR [--epochs N] [--seed S] [--duration-s T] [--recipe wide|class_c]
                   [--hidden-units H] [--sensitivity-weight W] [--class-duration-s T]
-                  [--closed-loop-seeds N]
+                  [--closed-loop-seeds N] [--no-progress]
     train_inverse --out DIR --evaluate-only
 
 writes ``DIR/elman_default.{npz,json}``, ``DIR/bp_default.{npz,json}``,
@@ -31,6 +31,7 @@ import math
 import sys
 from typing import Any, Callable, Sequence
 
+from mr_common import progress
 from mr_common.outputs import check_output_dir
 from mr_damper_plant import load_damper
 from mr_inverse_model.training.dataset import DEFAULT_RECIPE, RECIPES, Scenario
@@ -117,7 +118,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--threads', type=int, default=1,
                         help='torch CPU threads (default 1: the machine is shared)')
     parser.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
-    parser.add_argument('--quiet', action='store_true', help='no progress bars')
+    progress.add_argument(parser)
     args = parser.parse_args(argv)
     for name, value, low in (('--epochs', args.epochs, 1), ('--threads', args.threads, 1),
                              ('--hidden-units', args.hidden_units, 1),
@@ -145,11 +146,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.evaluate_only:
             report = run_evaluation(args.out, plots=not args.no_plots,
                                     class_duration_s=args.class_duration_s,
-                                    law_command=law_command, closed_loop=closed_loop)
+                                    law_command=law_command, closed_loop=closed_loop,
+                                    progress=not args.no_progress)
         else:
             report = run_training(args.out, epochs=args.epochs, seed=args.seed,
                                   duration_s=args.duration_s, plots=not args.no_plots,
-                                  progress=not args.quiet, threads=args.threads,
+                                  progress=not args.no_progress, threads=args.threads,
                                   hidden_units=args.hidden_units,
                                   sensitivity_weight=args.sensitivity_weight,
                                   recipe_name=args.recipe,

@@ -40,7 +40,12 @@ def test_names_devices_and_rounded_values():
     assert values[diag.NODE_KEY] == '/front_left/controller_node'
     assert status.message == 'custom cause'  # a node's own cause is kept
     assert diag.status_name('/plant_node', 'plant') == 'mrsus/graph/plant'
-    assert diag.device_id('mr_damper_bridge:slcan:/dev/pts/3') == 'ecu:slcan:/dev/pts/3'
+    # A bridge's device is its ECU's channel.
+    assert diag.device_id('mr_damper_bridge:slcan:/dev/pts/3') == 'slcan:/dev/pts/3'
+    assert diag.device_id('mr_damper_bridge:slcan:socket://127.0.0.1:5012') == \
+        'tcp:127.0.0.1:5012'
+    assert diag.device_id('mr_damper_bridge:socketcan:can0') == 'socketcan:can0'
+    assert diag.format_value('ecu_coil_current_A', 0.1 + 0.2) == '0.3'  # to 0.1 mA
     assert diag.value_number(values, 'rtt_max_ms', -1.0) == -1.0
 
 

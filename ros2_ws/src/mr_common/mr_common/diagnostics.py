@@ -8,11 +8,13 @@ What ``rqt_robot_monitor`` and ``diagnostic_aggregator`` expect (a shipped analy
 on the absolute :data:`DIAGNOSTICS_TOPIC` (corner nodes too), one status per component
 with a stable ``name`` ``mrsus/<namespace or 'graph'>/<role>`` (:func:`status_name`, the
 node's own name in ``values[node]``), ``hardware_id`` the device (``simulation``, or the
-ECU's bus and channel for a hardware bridge, :func:`device_id`), a ``message`` that states
-the cause (``12.4 % stale commands in the last 1.0 s``, ``no command for 8.0 s``:
-:func:`cause_message`, from the change of the node's counters since its previous report)
-and ``values`` as strings: the loop statistics rounded to what they mean (``*_ms`` to the
-microsecond, ``*_hz`` to 0.1 Hz, ``*_fraction`` to 0.01 %), the unit in each key name,
+ECU's channel for a hardware bridge: ``slcan:/dev/pts/3``, ``tcp:127.0.0.1:PORT``,
+:func:`device_id`), a ``message`` that states the cause (``12.4 % stale commands in the
+last 1.0 s``, ``no command for 8.0 s``: :func:`cause_message`, from the change of the
+node's counters since its previous report; a node's own finding first, ``ECU silent
+140 ms; ...``) and ``values`` as strings: the loop statistics rounded to what they mean
+(``*_ms`` to the microsecond, ``*_hz`` to 0.1 Hz, ``*_fraction`` to 0.01 %, ``*_A`` to
+0.1 mA), the unit in each key name,
 ``n/a`` where there is no number yet (never ``nan``), :data:`ROLE_KEY` the node's role in
 the contract, so readers find the plant by role.
 """
@@ -71,8 +73,8 @@ SIMULATION = 'simulation'
 NOT_AVAILABLE = 'n/a'
 #: Our packages: a status from one of them with no device names the simulation.
 _PACKAGES = ('mr_damper_plant', 'mr_inverse_model', 'mr_suspension_control', 'mr_common')
-#: Decimals kept per unit suffix of a key: 1 us, 0.1 Hz, 0.01 % (the rest is exact).
-_DECIMALS = (('_ms', 3), ('_hz', 1), ('_fraction', 4))
+#: Decimals kept per unit suffix of a key: 1 us, 0.1 Hz, 0.01 %, 0.1 mA (the rest is exact).
+_DECIMALS = (('_ms', 3), ('_hz', 1), ('_fraction', 4), ('_A', 4))
 #: The previous report of each node (by its fully qualified name), for the period's causes.
 _PREVIOUS: dict[str, tuple[float, dict[str, Any]]] = {}
 
@@ -93,12 +95,17 @@ def device_id(hardware_id: str) -> str:
     Return the ``hardware_id`` naming the device.
 
     ``simulation`` for one of our packages (what the nodes passed before); a hardware
-    bridge's ``mr_damper_bridge:<interface>:<channel>`` becomes ``ecu:<interface>:<channel>``.
+    bridge's ``mr_damper_bridge:<interface>:<channel>`` becomes the ECU's channel
+    ``<interface>:<channel>`` (``slcan:/dev/pts/3``, ``socketcan:can0``), slcan on
+    pyserial's ``socket://HOST:PORT`` (``virtual_ecu --tcp``) ``tcp:HOST:PORT``.
     """
     if not hardware_id or hardware_id in _PACKAGES:
         return SIMULATION
     if hardware_id.startswith('mr_damper_bridge:'):
-        return 'ecu:' + hardware_id[len('mr_damper_bridge:'):]
+        interface, _, channel = hardware_id[len('mr_damper_bridge:'):].partition(':')
+        if channel.startswith('socket://'):
+            return 'tcp:' + channel[len('socket://'):]
+        return f"{interface}:{channel or '(no channel)'}"
     return hardware_id
 
 
@@ -201,20 +208,25 @@ def cause_message(node_name: str, values: Mapping[str, Any], message: str, level
 
 
 def diagnostic_status(name: str, hardware_id: str, values: Mapping[str, Any],
-                      message: str = 'running', level: int = 0) -> DiagnosticStatus:
+                      message: str = 'running', level: int = 0,
+                      finding: str = '') -> DiagnosticStatus:
     """
     Return one node's status with ``values`` as string key/values (see the module).
 
     A ``name`` that is a node's fully qualified name (``/...``) becomes its stable status
     name (:func:`status_name`, by ``values[role]``) and is kept in ``values[node]``;
     ``hardware_id`` goes through :func:`device_id` and ``message`` through
-    :func:`cause_message`.
+    :func:`cause_message`. ``finding``, the node's own cause of its level (``ECU silent
+    140 ms``), comes first, then the loop's: ``ECU silent 140 ms; 12.4 % stale commands
+    in the last 1.0 s``.
     """
     out = dict(values)
     if name.startswith('/'):
         message = cause_message(name, out, message, level)
         out.setdefault(NODE_KEY, name)
         name = status_name(name, str(out.get(ROLE_KEY, '')))
+    if finding:
+        message = f'{finding}; {message}'
     return DiagnosticStatus(level=bytes([level]), name=name, message=message,
                             hardware_id=device_id(hardware_id),
                             values=[KeyValue(key=str(k), value=format_value(str(k), v))

@@ -21,7 +21,7 @@ hook                   what the node does there
 ``_held(c, i)``        realtime: corner ``c`` holds the new valid command ``i`` (A)
 ``_run_over()``        no step is left to take
 ``_report_extra()``    the node's own diagnostics values
-``_status_extra()``    (level, text) the node adds to the diagnostics status
+``_status_extra()``    (level, text): the node's own finding, first in the status message
 ``_supervise_extra()``  the node's own checks, every supervisor period
 ``_on_complete()``     the run ends (a bridge: the fail-safe command)
 ``_summary()``         the last log line
@@ -432,10 +432,9 @@ class PlantRole:
             for c in self.corners:  # the worst level of the run says what was published
                 c.health.worst = max(c.health.worst, level)
             message = ('complete' if self.phase is Phase.DONE else self.phase.value)
-            if extra_text:
-                message = f'{message}; {extra_text}'
             status = diag.diagnostic_status(self.get_fully_qualified_name(), self.hardware_id,
-                                            self.report(), message=message, level=level)
+                                            self.report(), message=message, level=level,
+                                            finding=extra_text)
             stamp = (wire.ns_to_time(max(self._last_stamp, 0)) if self.lockstep
                      else self.get_clock().now().to_msg())
         self._pub_diag.publish(diag.diagnostic_array(stamp, [status]))

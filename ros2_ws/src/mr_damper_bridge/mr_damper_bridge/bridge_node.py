@@ -41,12 +41,12 @@ fail-safe command sent, ERROR). In realtime the loop runs at ``loop_rate_hz`` wh
 the bus delivers: extra sensor frames are dropped and counted (``overrun``), and any
 frame dropped or sample lost in a diagnostics period raises the level to WARN.
 
-Frames with a wrong CRC, a repeated or skipped counter, a wrong length, an
-unknown id, out-of-range counts, or garbage on the line are dropped and
-counted; a lost device is reopened every ``reconnect_period_s``.
-Diagnostics (``role`` = ``plant``) carry the loop statistics of the plant
-node plus the bus counters and the ECU's faults; the level is ERROR while
-the ECU is silent (no sensor frame for ``ecu_timeout_ms``) or reports a fault.
+Frames with a wrong CRC, a repeated or skipped counter, a wrong length, an unknown id,
+out-of-range counts, or garbage on the line are dropped and counted; a lost device is
+reopened every ``reconnect_period_s``. Diagnostics (``role`` = ``plant``, ``hardware_id``
+the ECU's channel, ``slcan:/dev/pts/3`` or ``tcp:127.0.0.1:PORT``) carry the plant's loop
+statistics, the bus counters and the ECU's faults; ERROR while the ECU is silent (no
+sensor frame for ``ecu_timeout_ms``: ``ECU silent 140 ms; <the loop's cause>``) or faulty.
 """
 from __future__ import annotations
 
@@ -464,12 +464,14 @@ class BridgeNode(PlantRole, LifecycleNode):
     def _on_complete(self) -> None:
         self._send_command(self.params['failsafe_current_A'], failsafe=True)
 
+    def _quiet_ns(self, now: int) -> int:
+        """Return how long (ns) no sensor frame has come until ``now`` (since activation)."""
+        return now - (self._since_ns if self.last_sensor_ns is None else self.last_sensor_ns)
+
     def _supervise_extra(self, now: int) -> None:
         p = self.params
         limit_ns = p['ecu_timeout_ms'] * 1e6
-        silent = self.reader is not None and (
-            now - (self._since_ns if self.last_sensor_ns is None else self.last_sensor_ns)
-            > limit_ns)
+        silent = self.reader is not None and self._quiet_ns(now) > limit_ns
         if silent != self.ecu_silent:
             self.ecu_silent = silent
             if silent:
@@ -485,11 +487,11 @@ class BridgeNode(PlantRole, LifecycleNode):
 
     def _status_extra(self) -> tuple[int, str]:
         """ERROR while the ECU is silent or faulty; WARN for a period with frames lost."""
+        now = time.monotonic_ns()
         if self.ecu_silent:
-            return loop_timing.ERROR, 'ECU silent'
+            return loop_timing.ERROR, f'ECU silent {self._quiet_ns(now) * 1e-6:.0f} ms'
         if self.ecu_fault_bits:
             return loop_timing.ERROR, f"ECU fault {','.join(self.ecu_fault_bits)}"
-        now = time.monotonic_ns()
         dropped = self.counts.dropped + self.garbage + self.non_finite
         overrun, steps = self.limit.refused, self.stats.steps
         d0, o0, s0, t0 = self._period_seen
@@ -514,7 +516,9 @@ class BridgeNode(PlantRole, LifecycleNode):
                 'dropped': c['dropped'] + self.garbage, 'bus_errors': self.bus_errors,
                 'reconnects': self.reconnects, 'ecu_faults': self.ecu_faults,
                 'ecu_fault_bits': ','.join(self.ecu_fault_bits) or 'none',
-                'ecu_silent': self.ecu_silent, 'ecu_coil_current_A': self.ecu_coil_current_A,
+                'ecu_silent': self.ecu_silent, 'ecu_silent_ms': self._quiet_ns(
+                    time.monotonic_ns()) * 1e-6 if self.ecu_silent else 0.0,
+                'ecu_coil_current_A': self.ecu_coil_current_A,
                 'estimator': 'kalman_quarter_car+bouc_wen'}
 
     def _report_extra(self) -> dict[str, Any]:

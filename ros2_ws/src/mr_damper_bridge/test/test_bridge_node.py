@@ -239,3 +239,70 @@ def test_virtual_ecu_checks_its_realtime_options(tmp_path):
     err = proc.stderr.read()
     assert all('warning' in line for line in err.splitlines() if 'realtime' in line
                or 'lock_memory' in line), err
+
+
+def test_diagnostics_name_the_ecu_channel_and_say_how_long_it_is_silent(ros, tmp_path):
+    """A /diagnostics subscriber sees the device, the loop's cause, then 'ECU silent N ms'."""
+    import os
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Vector3Stamped
+    from mr_common import diagnostics as diag
+    from mr_common import topics as t
+    from mr_common import wire
+    from rclpy.lifecycle import TransitionCallbackReturn
+    make, executor, context = ros
+    link = tmp_path / 'ecu'
+    ecu = start(ecu_command(link), tmp_path / 'ecu.log')
+    listener = rclpy.create_node('diagnostics_listener', context=context)
+    executor.add_node(listener)
+    seen = []
+    listener.create_subscription(
+        DiagnosticArray, diag.DIAGNOSTICS_TOPIC,
+        lambda msg: seen.extend(s for s in msg.status if diag.status_values(s).get(
+            diag.NODE_KEY, '').endswith('/bridge_node')), 100)
+    pub = listener.create_publisher(Vector3Stamped, t.CURRENT_COMMAND, t.control_qos())
+
+    def answer(data):  # a controller: every sample answered at 0.5 A
+        pub.publish(wire.encode_vector3_stamped(wire.decode_vector3_stamped(data)[0], 0.5,
+                                                float('nan'), 0.0))
+
+    listener.create_subscription(Vector3Stamped, t.DAMPER_STATE, answer, t.control_qos(),
+                                 raw=True)
+    try:
+        wait_for(link)
+        node = make(channel=str(link), mode='realtime', diagnostics_period_s=0.2)
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        node.trigger_activate()
+        loop_cause = re.compile(r'[0-9.]+ % stale commands in the last [0-9.]+ s')
+        assert spin_for(executor, 30.0, lambda: node.stats.commands > 300 and any(
+            loop_cause.fullmatch(s.message) for s in seen)), [s.message for s in seen]
+        running = seen[-1]
+        assert running.hardware_id == f'slcan:{link}', running.hardware_id
+        assert running.name == 'mrsus/graph/plant'
+        os.killpg(ecu.pid, signal.SIGSTOP)  # the ECU goes silent (its line stays open)
+        try:
+            assert spin_for(executor, 5.0, lambda: sum(
+                s.message.startswith('ECU silent') for s in seen) >= 3), \
+                [s.message for s in seen]
+        finally:
+            os.killpg(ecu.pid, signal.SIGCONT)
+        silent = [s for s in seen if s.message.startswith('ECU silent')]
+        timeout_ms = node.params['ecu_timeout_ms']
+        for status in silent:
+            found = re.fullmatch(r'ECU silent (\d+) ms; (.+)', status.message)
+            assert found and int(found.group(1)) >= timeout_ms, status.message
+            assert diag.level_of(status) == 2 and status.hardware_id == f'slcan:{link}'
+            values = diag.status_values(status)
+            assert values['bridge.ecu_silent'] == 'true'
+            # Rounded to the microsecond, with the unit in the key.
+            assert float(values['bridge.ecu_silent_ms']) >= timeout_ms
+            assert len(values['bridge.ecu_silent_ms'].partition('.')[2]) <= 3
+        # The silence grows from report to report.
+        lengths = [int(re.match(r'ECU silent (\d+)', s.message).group(1)) for s in silent]
+        assert lengths[-1] > lengths[0], lengths
+        assert spin_for(executor, 10.0, lambda: not node.ecu_silent and seen
+                        and not seen[-1].message.startswith('ECU silent')), \
+            [s.message for s in seen[-5:]]
+    finally:
+        kill(ecu)
+        listener.destroy_node()

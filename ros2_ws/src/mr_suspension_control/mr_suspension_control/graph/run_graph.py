@@ -105,8 +105,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--domain-id', type=int, default=None)
     parser.add_argument('--live', type=int, nargs='?', const=8765, default=None, metavar='PORT',
                         help='also serve the topics to Foxglove on ws://127.0.0.1:PORT '
-                        "(default 8765) while the runs go (the recorder's live view, "
-                        'throttled; it reconnects between laws)')
+                        '(default 8765) while the runs go: one server for every law, '
+                        "fed by each law's recorder (throttled), the channels advertised "
+                        'again per law')
     rt = parser.add_argument_group(
         'realtime options of the plant, controller and inverse processes (not the recorder); '
         'applied at process start, each falls back with a warning where the OS refuses')
@@ -234,16 +235,30 @@ def main(argv: list[str] | None = None) -> int:
                                           if recorder_nice and not args.composed else {}))
     records: dict[str, Path] = {}
     t_all = time.monotonic()
+    hub = None
     if args.live is not None:
         if not 0 < args.live < 65536:
             parser.error(f'--live port must lie in 1-65535, got {args.live}')
-        # Served by the recorder from the messages it receives anyway: no extra reader on
-        # the loop's topics (a live_view node would add one to every publisher).
-        base = replace(base, extra={'recorder_node': {'live_port': int(args.live)}})
-        print(f'  live view: Foxglove -> open connection -> ws://127.0.0.1:{args.live} '
-              f'(layout: config/foxglove_layout.json)')
-    return _stoppable(lambda: _run_laws(args, laws, base, domain, out, records, t_all, rate,
-                                        speed, ratio, defaults, options), out)
+        # One server for every law (recording.live_hub), fed by each law's recorder from the
+        # messages it receives anyway: no extra reader on the loop's topics.
+        from ..recording.live_hub import LiveHub
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'  # its node, as graph_env's
+        try:
+            hub = LiveHub('127.0.0.1', args.live, domain, ['controller_node'],
+                          'bridge_node' if args.plant == 'bridge' else None,
+                          simulated_time=args.mode == 'lockstep')
+        except ValueError as exc:
+            parser.error(f'--live: {exc}')
+        base = replace(base, extra={'recorder_node': {'live_port': hub.port,
+                                                      'live_feed': hub.feed_address}})
+        print(f'  live view: Foxglove -> open connection -> ws://127.0.0.1:{hub.port}, one '
+              f'server for every law (layout: config/foxglove_layout.json)')
+    try:
+        return _stoppable(lambda: _run_laws(args, laws, base, domain, out, records, t_all,
+                                            rate, speed, ratio, defaults, options), out)
+    finally:
+        if hub is not None:
+            hub.stop()
 
 
 def _stoppable(run, out: Path) -> int:

@@ -5,12 +5,11 @@ The recorder node: every contract topic to an MCAP file, without rosbag2.
 
 ``ros2 run mr_suspension_control recorder_node --ros-args -p output:=run.mcap``
 
-Raw subscriptions (``raw=True``: the CDR bytes as they came off the wire)
-feed :class:`~mr_suspension_control.recording.mcap_run.McapWriter`; schemas and
-encodings as :mod:`.recording` describes, so rosbags, the mcap readers and
-Foxglove open the file. The recorder counts what it received and what it
-wrote per topic, stores both in the file's ``mrsus_recorder`` metadata and
-logs them; they must be equal.
+Raw subscriptions (``raw=True``: the CDR bytes as they came off the wire) feed
+:class:`~mr_suspension_control.recording.mcap_run.McapWriter`; schemas and encodings as
+:mod:`.recording` describes, so rosbags, the mcap readers and Foxglove open the file. The
+recorder counts what it received and wrote per topic, stores both in the file's
+``mrsus_recorder`` metadata and logs them; they must be equal.
 
 The file is finished (summary and footer written) on SIGINT, SIGTERM and a
 normal end. While recording, a chunk is written when it reaches
@@ -32,19 +31,18 @@ it (``bag_metadata``: a rosbag2 bag, see :mod:`..recording.bag_metadata`); keep 
 recording per folder. A recorder failing (status 1) before any plant sample removes its
 file, so no empty bag refuses the retry.
 
-With ``stop_on_complete`` the node ends by itself once the plant's final
-diagnostics have arrived and every message the plant says it published has
-been received (then ``quiet_s`` without traffic), or after
-``complete_timeout_s`` (exit status 1 if messages are missing). Every wait is
-bounded: a plant that disappears from the graph without a final report (killed,
-crashed) ends the recording ``complete_timeout_s`` later, with exit status 1 and
-``missing`` recorded as ``unknown`` (what the plant published is not known, so
-no count is claimed).
+With ``stop_on_complete`` the node ends by itself once the plant's final diagnostics
+have arrived and every message the plant says it published has been received (then
+``quiet_s`` without traffic), or after ``complete_timeout_s`` (exit status 1 if messages
+are missing). Every wait is bounded: a plant that disappears from the graph without a
+final report (killed, crashed) ends the recording ``complete_timeout_s`` later, with exit
+status 1 and ``missing`` recorded as ``unknown`` (what the plant published is not known,
+so no count is claimed).
 
-With ``live_port`` >= 0 the recorder also serves what it records to Foxglove over its
-WebSocket protocol (:class:`~mr_suspension_control.recording.live_view.LiveForwarder`: the newest
-message per topic, at most ``live_max_rate_hz`` a second each); fed from the recorder's
-own subscriptions, a live view this way adds no reader to the loop's topics.
+With ``live_port`` >= 0 the recorder also serves what it records to Foxglove
+(:class:`~mr_suspension_control.recording.live_view.LiveForwarder`, or with ``live_feed``
+run_graph's one server: :mod:`~mr_suspension_control.recording.live_hub`), from its own
+subscriptions: a live view this way adds no reader to the loop's topics.
 
 An existing ``output`` (or the ``metadata.yaml`` beside it) is refused unless
 ``overwrite`` is true. Write and flush errors (a full disk, a removed folder) are
@@ -118,6 +116,8 @@ RECORDER_PARAMS = (
              'machine only)'),
     cp.Param('live_max_rate_hz', 100.0, 'live view: most messages sent per second and topic',
              range=(0.1, 5000.0)),
+    cp.Param('live_feed', '', "live view: send it to run_graph's server at HOST:PORT instead "
+             "of serving it ('' = serve on live_port)"),
     cp.Param('wait_for_publishers', [''], 'recorded topics whose publishers must be known '
              "before the recorder subscribes to the plant's topics, so a plant that waits for "
              "its subscribers starts only once they are (['']: none; bounded by "

@@ -131,7 +131,7 @@ class LiveForwarder:
 
 
 def recorder_forwarder(node: Any, topics: dict[str, str], others: list[str],
-                       simulated: bool) -> LiveForwarder:
+                       simulated: bool) -> Any:
     """
     Return the recorder's live view: its topics, controllers' parameters, simulated time.
 
@@ -139,12 +139,18 @@ def recorder_forwarder(node: Any, topics: dict[str, str], others: list[str],
     ``simulated`` time the server broadcasts the latest ``/clock``.
 
     ``node`` is the recorder (its ``live_host``/``live_port`` parameters); ``others`` the
-    run's other nodes. Raises ValueError when the server cannot listen.
+    run's other nodes. With ``live_feed`` (``run_graph --live``) the recorder serves no
+    server of its own: a :class:`~.live_hub.LiveFeed` sends the same to the invocation's
+    hub, which answers the parameters. Raises ValueError when the server cannot listen or
+    no hub answers.
     """
+    clock = t.CLOCK if simulated and t.CLOCK in topics else None
+    if node.params['live_feed']:
+        from .live_hub import LiveFeed
+        return LiveFeed(topics, node.params['live_feed'], node.params['live_port'], clock)
     from .foxglove_parameters import ParameterBridge
     controllers = [name for name in others if name.endswith('controller_node')]
     bridge = ParameterBridge(node, controllers) if controllers else None
-    clock = t.CLOCK if simulated and t.CLOCK in topics else None
     return LiveForwarder(topics, node.params['live_host'], node.params['live_port'],
                          listener=bridge, clock_topic=clock)
 

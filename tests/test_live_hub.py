@@ -1,0 +1,115 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``run_graph --live``: one Foxglove server for the whole invocation, every law on it.
+
+A real WebSocket client (the ``websockets`` package, subprotocol ``foxglove.sdk.v1``)
+connects once, before the first law, and stays connected while ``run_graph`` runs two
+laws one after the other: it sees each law's channels advertised, the first law's
+unadvertised when its recorder ends, and messages of both.
+"""
+import json
+import socket
+import struct
+import subprocess
+import threading
+import time
+
+from graph_support import ros_env, shm_clean  # noqa: F401 - fixtures
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def _watch(port, topic, seconds, out, calls=()):
+    """
+    Stay connected to ``port``; subscribe to every channel of ``topic`` as it is advertised.
+
+    ``out`` gets the ops, the channels (id -> topic) and (subscription id, payload) of every
+    message; ``calls`` are (service name, verb) to call once the service is advertised (the
+    answers go to ``out['service_answers']``).
+    """
+    from websockets.sync.client import connect
+    deadline = time.monotonic() + seconds  # a hang bound only
+    while True:  # the server starts with run_graph
+        try:
+            ws = connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
+                         open_timeout=2)
+            break
+        except OSError:
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.1)
+    with ws:
+        next_sub, wanted = 1, dict(calls)
+        while time.monotonic() < deadline:
+            try:
+                raw = ws.recv(timeout=0.5)
+            except TimeoutError:
+                continue
+            except Exception:  # noqa: BLE001 - run_graph ended: the server closed
+                return
+            if isinstance(raw, str):
+                message = json.loads(raw)
+                out.setdefault('ops', []).append(message.get('op'))
+                if message.get('op') == 'serverInfo':
+                    out['serverInfo'] = message
+                if message.get('op') == 'advertise':
+                    for channel in message['channels']:
+                        out.setdefault('channels', {})[channel['id']] = channel['topic']
+                        if channel['topic'] == topic:
+                            ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                                {'id': next_sub, 'channelId': channel['id']}]}))
+                            out.setdefault('subscriptions', []).append(next_sub)
+                            next_sub += 1
+                if message.get('op') == 'advertiseServices':
+                    for service in message['services']:
+                        out.setdefault('services', []).append(service['name'])
+                        if service['name'] in wanted:
+                            # Service call request: opcode 2, service id, call id, encoding.
+                            ws.send(struct.pack('<BIII', 2, service['id'], 11, 4) + b'json'
+                                    + b'{}')
+                if message.get('op') == 'serviceCallFailure':
+                    out.setdefault('service_answers', []).append(('failure', message))
+            elif raw[0] == 1:  # MessageData: opcode, subscription id, log time, payload
+                sub, _log_time = struct.unpack_from('<IQ', raw, 1)
+                out.setdefault('messages', []).append((sub, bytes(raw[13:])))
+            elif raw[0] == 3:  # ServiceCallResponse: service id, call id, encoding, payload
+                _service, _call, n = struct.unpack_from('<III', raw, 1)
+                out.setdefault('service_answers', []).append(
+                    ('response', json.loads(bytes(raw[13 + n:]))))
+
+
+def test_one_server_serves_every_law_of_an_invocation(ros_env, tmp_path):  # noqa: F811
+    port = _free_port()
+    out: dict = {}
+    client = threading.Thread(target=_watch, args=(port, '/body/velocity', 240.0, out),
+                              daemon=True)
+    client.start()
+    try:
+        run = subprocess.run(
+            ['run_graph', '--laws', 'passive,skyhook', '--mode', 'realtime', '--duration',
+             '2', '--out', str(tmp_path / 'out'), '--live', str(port)],
+            capture_output=True, text=True, timeout=300)
+    finally:
+        shm_clean()
+    client.join(30)
+    assert run.returncode in (0, 3), run.stdout + run.stderr  # 3: a degraded loop, still run
+    assert 'one server for every law' in run.stdout
+    ops = out.get('ops', [])
+    assert ops.count('serverInfo') == 1, ops  # connected once, never reconnected
+    velocity = [cid for cid, topic in out.get('channels', {}).items()
+                if topic == '/body/velocity']
+    assert len(velocity) == 2, out.get('channels')  # advertised once per law
+    assert 'unadvertise' in ops[ops.index('advertise'):], ops  # the first law's, at its end
+    first, second = out['subscriptions']
+    by_sub = {}
+    for sub, payload in out.get('messages', []):
+        by_sub.setdefault(sub, []).append(payload)
+    # Messages of both laws (throttled to 100 a second each) on the one connection.
+    assert len(by_sub.get(first, [])) >= 20 and len(by_sub.get(second, [])) >= 20, \
+        {k: len(v) for k, v in by_sub.items()}
+    assert 'parameters' in out['serverInfo']['capabilities']

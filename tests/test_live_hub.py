@@ -45,7 +45,8 @@ def _watch(port, topic, seconds, out, calls=()):
             time.sleep(0.1)
     with ws:
         next_sub, wanted = 1, dict(calls)
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not (
+                calls and len(out.get('service_answers', [])) >= len(calls)):
             try:
                 raw = ws.recv(timeout=0.5)
             except TimeoutError:
@@ -113,3 +114,64 @@ def test_one_server_serves_every_law_of_an_invocation(ros_env, tmp_path):  # noq
     assert len(by_sub.get(first, [])) >= 20 and len(by_sub.get(second, [])) >= 20, \
         {k: len(v) for k, v in by_sub.items()}
     assert 'parameters' in out['serverInfo']['capabilities']
+
+
+def test_the_bridge_lifecycle_is_offered_as_foxglove_services(ros_env, tmp_path):  # noqa: F811
+    """A client calls ``bridge_node/configure`` on the hub: the bridge is configured."""
+    import os
+    import signal
+    import sys
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from mr_damper_bridge.bridge_node import BridgeNode
+    from mr_suspension_control.recording.live_hub import LIFECYCLE_SERVICES, LiveHub
+    link = tmp_path / 'ecu'
+    with open(tmp_path / 'ecu.log', 'w') as log:
+        ecu = subprocess.Popen([sys.executable, '-m', 'mr_damper_bridge.virtual_ecu',
+                                '--duration', '60', '--link', str(link)], stdout=log,
+                               stderr=subprocess.STDOUT, start_new_session=True)
+    context = Context()
+    rclpy.init(context=context)
+    node = hub = None
+    stop = threading.Event()
+    try:
+        deadline = time.monotonic() + 30  # a hang bound only
+        while not link.is_symlink():
+            assert time.monotonic() < deadline, (tmp_path / 'ecu.log').read_text()
+            time.sleep(0.05)
+        node = BridgeNode(context=context, parameter_overrides=[
+            Parameter('channel', value=str(link)), Parameter('min_subscribers', value=0),
+            Parameter('duration_s', value=0.0)])
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+
+        def spin():
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        spinner = threading.Thread(target=spin, daemon=True)
+        spinner.start()
+        hub = LiveHub('127.0.0.1', 0, int(os.environ['ROS_DOMAIN_ID']), (), 'bridge_node')
+        out: dict = {}
+        _watch(hub.port, '', 120.0, out, calls=[('bridge_node/configure', 'configure')])
+        assert 'services' in out['serverInfo']['capabilities'], out['serverInfo']
+        assert sorted(out['services']) == sorted(f'bridge_node/{verb}'
+                                                 for verb in LIFECYCLE_SERVICES)
+        assert out.get('service_answers') == [('response', {'success': True,
+                                                            'state': 'inactive'})], out
+        assert node.lifecycle_state == 'inactive' and node.bus is not None
+        assert hub.calls == [('configure', True, 'inactive')]
+    finally:
+        stop.set()
+        if hub is not None:
+            hub.stop()
+        if node is not None:
+            node._close_bus()
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        os.killpg(ecu.pid, signal.SIGKILL)
+        ecu.wait(10)
+        shm_clean()

@@ -276,10 +276,10 @@ class LiveHub:
     def _services(self) -> list[Any]:
         from foxglove import Schema
         from foxglove.websocket import MessageSchema, Service, ServiceSchema
-        request = MessageSchema(encoding='jsonschema', schema=Schema(
+        request = MessageSchema(encoding='json', schema=Schema(
             name='mrsus.LifecycleRequest', encoding='jsonschema',
             data=json.dumps({'type': 'object', 'properties': {}}).encode()))
-        response = MessageSchema(encoding='jsonschema', schema=Schema(
+        response = MessageSchema(encoding='json', schema=Schema(
             name='mrsus.LifecycleResponse', encoding='jsonschema', data=json.dumps(
                 {'type': 'object', 'properties': {'success': {'type': 'boolean'},
                                                   'state': {'type': 'string'}}}).encode()))
@@ -296,7 +296,8 @@ class LiveHub:
             raise RuntimeError('no ROS node in this hub')
         _context, _node, _executor, lifecycle, lifecycle_executor, _thread, lock = self._ros
         with lock:
-            ok, state = change_state(lifecycle, self.lifecycle_node, [verb], 10.0,
+            # 30 s: a fresh machine compiles the bridge's kernels during configure.
+            ok, state = change_state(lifecycle, self.lifecycle_node, [verb], 30.0,
                                      lifecycle_executor)
         self.calls.append((verb, ok, state))
         return json.dumps({'success': bool(ok), 'state': state}).encode()

@@ -24,13 +24,14 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _watch(port, topic, seconds, out, calls=()):
+def _watch(port, topic, seconds, out, calls=(), want_parameters=False):
     """
     Stay connected to ``port``; subscribe to every channel of ``topic`` as it is advertised.
 
     ``out`` gets the ops, the channels (id -> topic) and (subscription id, payload) of every
     message; ``calls`` are (service name, verb) to call once the service is advertised (the
-    answers go to ``out['service_answers']``).
+    answers go to ``out['service_answers']``); ``want_parameters``: ask for every parameter
+    while messages come, until an answer names some (``out['parameters']``).
     """
     from websockets.sync.client import connect
     deadline = time.monotonic() + seconds  # a hang bound only
@@ -44,7 +45,7 @@ def _watch(port, topic, seconds, out, calls=()):
                 return
             time.sleep(0.1)
     with ws:
-        next_sub, wanted = 1, dict(calls)
+        next_sub, wanted, asked = 1, dict(calls), 0.0
         while time.monotonic() < deadline and not (
                 calls and len(out.get('service_answers', [])) >= len(calls)):
             try:
@@ -73,11 +74,20 @@ def _watch(port, topic, seconds, out, calls=()):
                             # Service call request: opcode 2, service id, call id, encoding.
                             ws.send(struct.pack('<BIII', 2, service['id'], 11, 4) + b'json'
                                     + b'{}')
+                if message.get('op') == 'parameterValues' and message['parameters']:
+                    out['parameters'] = {p['name']: p.get('value')
+                                         for p in message['parameters']}
                 if message.get('op') == 'serviceCallFailure':
                     out.setdefault('service_answers', []).append(('failure', message))
             elif raw[0] == 1:  # MessageData: opcode, subscription id, log time, payload
                 sub, _log_time = struct.unpack_from('<IQ', raw, 1)
                 out.setdefault('messages', []).append((sub, bytes(raw[13:])))
+                # While a law runs, ask for the controller's parameters until they come.
+                if (want_parameters and not out.get('parameters')
+                        and time.monotonic() - asked > 0.5):
+                    ws.send(json.dumps({'op': 'getParameters', 'id': 'all',
+                                        'parameterNames': []}))
+                    asked = time.monotonic()
             elif raw[0] == 3:  # ServiceCallResponse: service id, call id, encoding, payload
                 _service, _call, n = struct.unpack_from('<III', raw, 1)
                 out.setdefault('service_answers', []).append(
@@ -88,7 +98,7 @@ def test_one_server_serves_every_law_of_an_invocation(ros_env, tmp_path):  # noq
     port = _free_port()
     out: dict = {}
     client = threading.Thread(target=_watch, args=(port, '/body/velocity', 240.0, out),
-                              daemon=True)
+                              kwargs={'want_parameters': True}, daemon=True)
     client.start()
     try:
         run = subprocess.run(
@@ -113,7 +123,10 @@ def test_one_server_serves_every_law_of_an_invocation(ros_env, tmp_path):  # noq
     # Messages of both laws (throttled to 100 a second each) on the one connection.
     assert len(by_sub.get(first, [])) >= 20 and len(by_sub.get(second, [])) >= 20, \
         {k: len(v) for k, v in by_sub.items()}
+    # The hub answers Foxglove's Parameters panel with the running law's controller's.
     assert 'parameters' in out['serverInfo']['capabilities']
+    assert out.get('parameters', {}).get('controller_node:law') in ('passive', 'skyhook'), \
+        out.get('parameters')
 
 
 def test_the_bridge_lifecycle_is_offered_as_foxglove_services(ros_env, tmp_path):  # noqa: F811

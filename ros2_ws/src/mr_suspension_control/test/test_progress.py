@@ -104,6 +104,12 @@ def test_identify_damper_shows_each_fit_step_and_no_progress_silences_it(tmp_pat
     assert re.search(r'20/20 \[\d\d:\d\d<00:00', shown), shown
     assert re.search(r'\d+/20 \[\d\d:\d\d<\d\d:\d\d', shown), shown  # the time left
     assert 'wrote spencer to' in shown
+    # In a log (not a terminal): one line per stage, with how far and the time left.
+    log = subprocess.run(argv + [str(tmp_path / 'c.yaml')], capture_output=True, text=True,
+                         timeout=300, check=True).stderr
+    assert re.search(r'^identify_damper: spencer: refining the best 2 starts: 16/20 steps '
+                     r'\(80 %\), .*left$', log, re.M), log
+    assert 'identify_damper: spencer: held-out scoring: 20/20 steps (100 %)' in log, log
     quiet = _on_pty(argv + [str(tmp_path / 'b.yaml'), '--no-progress'])
     assert 'identify_damper:' not in quiet and 'wrote spencer to' in quiet, quiet
     assert json.loads((tmp_path / 'b_report.json').read_text())['families']['spencer']

@@ -254,10 +254,10 @@ class FoxgloveClient(threading.Thread):
                         continue
                     if isinstance(msg, str):
                         data = json.loads(msg)
-                        if data.get('op') == 'advertise':
-                            subs = [{'id': i + 1, 'channelId': c['id']}
+                        if data.get('op') == 'advertise':  # one op or one per channel
+                            subs = [{'id': self.channels + i + 1, 'channelId': c['id']}
                                     for i, c in enumerate(data['channels'])]
-                            self.channels = len(subs)
+                            self.channels += len(subs)
                             await ws.send(json.dumps({'op': 'subscribe',
                                                       'subscriptions': subs}))
                     else:
@@ -284,15 +284,21 @@ def live_view_cost(args, domain: int) -> dict:
         print('realtime, 3 processes + recorder, 1 kHz, options on, no live view ...',
               flush=True)
         cases['realtime_3proc_1khz_rt'] = separate(cfg, domain, work, 'no_live')
-        # run_graph --live: the recorder serves what it receives (no extra reader).
-        print('the same with the recorder serving a Foxglove client subscribed to '
-              'everything ...', flush=True)
+        # run_graph --live: the recorder feeds what it receives (no extra reader) to the
+        # invocation's one server (recording.live_hub), here started as run_graph does.
+        from mr_suspension_control.recording.live_hub import LiveHub
+        print('the same with the recorder feeding run_graph\'s server, a Foxglove client '
+              'subscribed to everything ...', flush=True)
+        hub = LiveHub('127.0.0.1', port, domain, ['controller_node'])
         client = FoxgloveClient(port, args.realtime_s + 30.0)
         client.start()
-        cases['realtime_3proc_1khz_rt_live'] = separate(
-            replace(cfg, record=str(work / 'b' / 'b.mcap'),
-                    extra={'recorder_node': {'live_port': port}}), domain, work, 'live')
-        client.join(1)
+        try:
+            cases['realtime_3proc_1khz_rt_live'] = separate(
+                replace(cfg, record=str(work / 'b' / 'b.mcap'), extra={'recorder_node': {
+                    'live_port': port, 'live_feed': hub.feed_address}}), domain, work, 'live')
+            client.join(1)
+        finally:
+            hub.stop()
         cases['realtime_3proc_1khz_rt_live']['live_view'] = {
             'client_channels': client.channels, 'client_messages': client.messages}
         # A separate live_view node (a graph without a recorder): one more reader per topic.

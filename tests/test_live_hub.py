@@ -5,8 +5,8 @@
 
 A real WebSocket client (the ``websockets`` package, subprotocol ``foxglove.sdk.v1``)
 connects once, before the first law, and stays connected while ``run_graph`` runs two
-laws one after the other: it sees each law's channels advertised, the first law's
-unadvertised when its recorder ends, and messages of both.
+laws one after the other: one channel per topic for the whole invocation, and on it the
+messages of both laws (each law's controller names itself in ``/diagnostics``).
 """
 import json
 import socket
@@ -15,7 +15,10 @@ import subprocess
 import threading
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from graph_support import ros_env, shm_clean  # noqa: F401 - fixtures
+from mr_common import diagnostics as diag
+from rclpy.serialization import deserialize_message
 
 
 def _free_port() -> int:
@@ -24,9 +27,9 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _watch(port, topic, seconds, out, calls=(), want_parameters=False):
+def _watch(port, topics, seconds, out, calls=(), want_parameters=False):
     """
-    Stay connected to ``port``; subscribe to every channel of ``topic`` as it is advertised.
+    Stay connected to ``port``; subscribe to every channel of ``topics`` as it is advertised.
 
     ``out`` gets the ops, the channels (id -> topic) and (subscription id, payload) of every
     message; ``calls`` are (service name, verb) to call once the service is advertised (the
@@ -62,10 +65,10 @@ def _watch(port, topic, seconds, out, calls=(), want_parameters=False):
                 if message.get('op') == 'advertise':
                     for channel in message['channels']:
                         out.setdefault('channels', {})[channel['id']] = channel['topic']
-                        if channel['topic'] == topic:
+                        if channel['topic'] in topics:
                             ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
                                 {'id': next_sub, 'channelId': channel['id']}]}))
-                            out.setdefault('subscriptions', []).append(next_sub)
+                            out.setdefault('subscriptions', {})[next_sub] = channel['topic']
                             next_sub += 1
                 if message.get('op') == 'advertiseServices':
                     for service in message['services']:
@@ -97,8 +100,9 @@ def _watch(port, topic, seconds, out, calls=(), want_parameters=False):
 def test_one_server_serves_every_law_of_an_invocation(ros_env, tmp_path):  # noqa: F811
     port = _free_port()
     out: dict = {}
-    client = threading.Thread(target=_watch, args=(port, '/body/velocity', 240.0, out),
-                              kwargs={'want_parameters': True}, daemon=True)
+    client = threading.Thread(target=_watch, args=(
+        port, ('/body/velocity', '/diagnostics'), 240.0, out), kwargs={'want_parameters': True},
+        daemon=True)
     client.start()
     try:
         run = subprocess.run(
@@ -112,17 +116,22 @@ def test_one_server_serves_every_law_of_an_invocation(ros_env, tmp_path):  # noq
     assert 'one server for every law' in run.stdout
     ops = out.get('ops', [])
     assert ops.count('serverInfo') == 1, ops  # connected once, never reconnected
-    velocity = [cid for cid, topic in out.get('channels', {}).items()
-                if topic == '/body/velocity']
-    assert len(velocity) == 2, out.get('channels')  # advertised once per law
-    assert 'unadvertise' in ops[ops.index('advertise'):], ops  # the first law's, at its end
-    first, second = out['subscriptions']
-    by_sub = {}
+    topics = list(out.get('channels', {}).values())
+    assert topics.count('/body/velocity') == topics.count('/diagnostics') == 1, topics
+    assert 'unadvertise' not in ops, ops  # the channels outlive the first law
+    by_topic = {}
     for sub, payload in out.get('messages', []):
-        by_sub.setdefault(sub, []).append(payload)
-    # Messages of both laws (throttled to 100 a second each) on the one connection.
-    assert len(by_sub.get(first, [])) >= 20 and len(by_sub.get(second, [])) >= 20, \
-        {k: len(v) for k, v in by_sub.items()}
+        by_topic.setdefault(out['subscriptions'][sub], []).append(payload)
+    # Throttled to 100 a second per topic: about 400 over the two 2 s laws.
+    assert len(by_topic.get('/body/velocity', [])) >= 40, {k: len(v) for k, v in
+                                                           by_topic.items()}
+    laws = set()
+    for payload in by_topic.get('/diagnostics', []):
+        for status in deserialize_message(payload, DiagnosticArray).status:
+            values = diag.status_values(status)
+            if values.get(diag.ROLE_KEY) == 'controller' and 'law' in values:
+                laws.add(values['law'])
+    assert laws == {'passive', 'skyhook'}, laws  # both laws, on the one connection
     # The hub answers Foxglove's Parameters panel with the running law's controller's.
     assert 'parameters' in out['serverInfo']['capabilities']
     assert out.get('parameters', {}).get('controller_node:law') in ('passive', 'skyhook'), \
@@ -169,7 +178,7 @@ def test_the_bridge_lifecycle_is_offered_as_foxglove_services(ros_env, tmp_path)
         spinner.start()
         hub = LiveHub('127.0.0.1', 0, int(os.environ['ROS_DOMAIN_ID']), (), 'bridge_node')
         out: dict = {}
-        _watch(hub.port, '', 120.0, out, calls=[('bridge_node/configure', 'configure')])
+        _watch(hub.port, (), 120.0, out, calls=[('bridge_node/configure', 'configure')])
         assert 'services' in out['serverInfo']['capabilities'], out['serverInfo']
         assert sorted(out['services']) == sorted(f'bridge_node/{verb}'
                                                  for verb in LIFECYCLE_SERVICES)

@@ -106,8 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--live', type=int, nargs='?', const=8765, default=None, metavar='PORT',
                         help='also serve the topics to Foxglove on ws://127.0.0.1:PORT '
                         '(default 8765) while the runs go: one server for every law, '
-                        "fed by each law's recorder (throttled), the channels advertised "
-                        'again per law')
+                        "fed by each law's recorder (throttled); a client stays connected "
+                        'and subscribed across the laws')
     rt = parser.add_argument_group(
         'realtime options of the plant, controller and inverse processes (not the recorder); '
         'applied at process start, each falls back with a warning where the OS refuses')
@@ -241,12 +241,13 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f'--live port must lie in 1-65535, got {args.live}')
         # One server for every law (recording.live_hub), fed by each law's recorder from the
         # messages it receives anyway: no extra reader on the loop's topics.
-        from ..recording.live_hub import LiveHub
+        from ..recording.live_hub import contract_channels, LiveHub
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'  # its node, as graph_env's
         try:
             hub = LiveHub('127.0.0.1', args.live, domain, ['controller_node'],
                           'bridge_node' if args.plant == 'bridge' else None,
-                          simulated_time=args.mode == 'lockstep')
+                          simulated_time=args.mode == 'lockstep',
+                          topics=contract_channels(args.plant == 'bridge'))
         except ValueError as exc:
             parser.error(f'--live: {exc}')
         base = replace(base, extra={'recorder_node': {'live_port': hub.port,

@@ -6,11 +6,16 @@ One Foxglove server for a whole ``run_graph --live`` invocation, fed by each law
 ``run_graph --live`` starts a :class:`LiveHub`: the Foxglove WebSocket server the client
 connects to, once, plus a feed socket on 127.0.0.1. Each law's recorder (``recorder_node``
 ``live_feed`` = that socket's ``HOST:PORT``) sends it, through a :class:`LiveFeed`, what
-its own server would have served: it advertises its topics, then the newest message per
-topic at most ``live_max_rate_hz`` a second (the recorder's own subscriptions: the loop
-gains no reader). When a law ends its recorder closes the feed: the hub closes that law's
-channels (the client sees them unadvertised) and the next law's recorder advertises them
-again, so a client connected once sees every law of the invocation.
+its own server would have served: it names its topics, then the newest message per topic
+at most ``live_max_rate_hz`` a second (the recorder's own subscriptions: the loop gains no
+reader). The hub's channels outlive the laws: one per topic, made at the start for the
+``topics`` given (the run's recorded ones) and at its first feed for any other, so a client
+connected once keeps its subscriptions and sees every law of the invocation, one after the
+other on the same channels. (Made while a client is connected, a channel was, in about one
+case in three here, not yet known to the server when the client subscribed at once to its
+advertisement: foxglove-sdk 0.30.3 logs 'attempted to subscribe to unknown channel' and
+the client gets nothing on it. Channels made before any client connects have no such
+race.)
 
 The hub answers what needs a live graph through a ROS node of its own (service clients
 only, no topic): Foxglove's parameters capability (the controllers', :class:`~.\
@@ -19,9 +24,9 @@ bridge``), the services capability: ``<node>/configure``, ``/activate``, ``/deac
 and ``/cleanup`` each send that transition (:func:`mr_damper_bridge.lifecycle_drive.\
 change_state`, JSON request ``{}``, JSON answer ``{"success": ..., "state": ...}``).
 
-Feed frames: a header ``<BI`` (kind, payload length); kind 1 advertises a channel (JSON
-``{"topic", "type", "clock"}``, channels numbered in order), kind 2 a message (``<HQ``
-channel number and log time in ns, then the CDR bytes).
+Feed frames: a header ``<BI`` (kind, payload length); kind 1 names a topic (JSON
+``{"topic", "type", "clock"}``, numbered in order), kind 2 a message (``<HQ`` topic
+number and log time in ns, then the CDR bytes).
 """
 from __future__ import annotations
 
@@ -35,7 +40,7 @@ from mr_common import wire
 
 from .schema import message_definition
 
-__all__ = ['LiveHub', 'LiveFeed', 'LIFECYCLE_SERVICES']
+__all__ = ['LiveHub', 'LiveFeed', 'LIFECYCLE_SERVICES', 'contract_channels']
 
 _HEADER = struct.Struct('<BI')
 _MESSAGE = struct.Struct('<HQ')
@@ -44,6 +49,20 @@ _ADVERTISE, _DATA = 1, 2
 _MAX_PENDING = 1 << 20
 #: The lifecycle transitions offered as Foxglove services.
 LIFECYCLE_SERVICES = ('configure', 'activate', 'deactivate', 'cleanup')
+
+
+def contract_channels(sensors: bool = False) -> dict[str, str]:
+    """
+    Return the channels a quarter-car run's recorder serves: resolved topic -> type.
+
+    The contract topics in the root namespace (``diagnostics`` is ``/diagnostics``), with
+    ``sensors`` the bridge's ``sensors/*`` as well (what ``run_graph --plant bridge``
+    records).
+    """
+    from mr_common import topics as t
+    names = t.CONTRACT_TOPIC_NAMES + (tuple(x.name for x in t.SENSOR_TOPICS) if sensors
+                                      else ())
+    return {'/' + name.lstrip('/'): t.TOPIC_BY_NAME[name].type_name for name in names}
 
 
 def _frame(kind: int, payload: bytes) -> bytes:
@@ -64,7 +83,7 @@ def parse_address(address: str) -> tuple[str, int]:
 
 class LiveFeed:
     """
-    The recorder's side: its topics advertised to a :class:`LiveHub`, then their newest messages.
+    The recorder's side: its topics named to a :class:`LiveHub`, then their newest messages.
 
     The interface of :class:`~.live_view.LiveForwarder` (``latest``, ``forwarded``,
     :meth:`forward`, :meth:`stop`, ``host``, ``port``: the hub's WebSocket port, for the
@@ -122,7 +141,7 @@ class LiveFeed:
             del self._pending[:sent]
 
     def stop(self) -> None:
-        """Send what is left (at most 1 s), then close: the hub unadvertises the channels."""
+        """Send what is left (at most 1 s), then close (the law's end)."""
         try:
             self._sock.settimeout(1.0)
             if self._pending and not self.closed:
@@ -148,6 +167,8 @@ class LiveHub:
         A managed node whose transitions are offered as Foxglove services.
     simulated_time : bool
         Advertise the ``time`` capability (a lockstep run broadcasts its ``/clock``).
+    topics : dict, optional
+        Resolved topic name -> ``pkg/msg/Type`` of the channels to make at the start.
 
     Raises
     ------
@@ -158,7 +179,7 @@ class LiveHub:
 
     def __init__(self, host: str, port: int, domain_id: int | None = None,
                  parameter_nodes: Sequence[str] = (), lifecycle_node: str | None = None,
-                 simulated_time: bool = False) -> None:
+                 simulated_time: bool = False, topics: dict[str, str] | None = None) -> None:
         import foxglove
         from foxglove.websocket import Capability
         self._foxglove = foxglove
@@ -166,6 +187,12 @@ class LiveHub:
         self.bridge = None
         self.lifecycle_node = lifecycle_node
         self.calls: list[tuple[str, bool, str]] = []  #: (service, success, state) answered
+        #: topic -> its channel, for the whole invocation (see the module); the given ones
+        #: made before the server starts, so no client can race their advertisement
+        self.channels: dict[str, Any] = {}
+        self._channels_lock = threading.Lock()
+        for topic, type_name in (topics or {}).items():
+            self._channel(topic, type_name)
         if domain_id is not None and (parameter_nodes or lifecycle_node):
             self._start_ros(domain_id, parameter_nodes)
         capabilities = ([Capability.Parameters] if self.bridge is not None else []) + (
@@ -178,6 +205,8 @@ class LiveHub:
                 services=self._services() if lifecycle_node else None)
         except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types
             self._stop_ros()
+            for channel in self.channels.values():
+                channel.close()
             raise ValueError(f"cannot serve on {host}:{port} ({' '.join(str(exc).split())}); "
                              'pick a free port') from None
         self.host, self.port = host, self.server.port
@@ -203,9 +232,22 @@ class LiveHub:
             self._threads.append(thread)
             thread.start()
 
-    def _serve(self, conn: socket.socket) -> None:
-        """Relay one recorder's feed until it closes; then close its channels."""
+    def _channel(self, topic: str, type_name: str) -> Any:
+        """Return the hub's channel of ``topic`` (made now if new, or if its type changed)."""
         foxglove = self._foxglove
+        with self._channels_lock:
+            channel = self.channels.get(topic)
+            if channel is None or channel.schema_name() != type_name:
+                if channel is not None:
+                    channel.close()
+                channel = self.channels[topic] = foxglove.Channel(
+                    topic, schema=foxglove.Schema(
+                        name=type_name, encoding='ros2msg',
+                        data=message_definition(type_name).encode()), message_encoding='cdr')
+            return channel
+
+    def _serve(self, conn: socket.socket) -> None:
+        """Relay one recorder's feed until it closes (the channels stay for the next law)."""
         channels: list[tuple[Any, bool]] = []
         stream = conn.makefile('rb')
         try:
@@ -219,10 +261,8 @@ class LiveHub:
                     return
                 if kind == _ADVERTISE:
                     info = json.loads(payload)
-                    channels.append((foxglove.Channel(info['topic'], schema=foxglove.Schema(
-                        name=info['type'], encoding='ros2msg',
-                        data=message_definition(info['type']).encode()),
-                        message_encoding='cdr'), bool(info.get('clock'))))
+                    channels.append((self._channel(info['topic'], info['type']),
+                                     bool(info.get('clock'))))
                 elif kind == _DATA:
                     index, stamp = _MESSAGE.unpack_from(payload)
                     channel, clock = channels[index]
@@ -237,8 +277,6 @@ class LiveHub:
         except (OSError, ValueError, IndexError, KeyError, struct.error):
             return  # a broken feed ends that law's channels, never the hub
         finally:
-            for channel, _ in channels:
-                channel.close()
             stream.close()
             conn.close()
 
@@ -327,5 +365,7 @@ class LiveHub:
                 pass
         for thread in self._threads:
             thread.join(2.0)
+        for channel in self.channels.values():
+            channel.close()
         self.server.stop()
         self._stop_ros()

@@ -286,10 +286,11 @@ def live_view_cost(args, domain: int) -> dict:
         cases['realtime_3proc_1khz_rt'] = separate(cfg, domain, work, 'no_live')
         # run_graph --live: the recorder feeds what it receives (no extra reader) to the
         # invocation's one server (recording.live_hub), here started as run_graph does.
-        from mr_suspension_control.recording.live_hub import LiveHub
+        from mr_suspension_control.recording.live_hub import contract_channels, LiveHub
         print('the same with the recorder feeding run_graph\'s server, a Foxglove client '
               'subscribed to everything ...', flush=True)
-        hub = LiveHub('127.0.0.1', port, domain, ['controller_node'])
+        hub = LiveHub('127.0.0.1', port, domain, ['controller_node'],
+                      topics=contract_channels())
         client = FoxgloveClient(port, args.realtime_s + 30.0)
         client.start()
         try:

@@ -5,7 +5,7 @@
 The pages whose figures are measurements, generated from the measurements' JSON.
 
 * ``docs/performance.md`` from ``results/bench/bench.json`` (``make bench``), the bridge's
-  ``results/bridge/sensing.json`` and ``loaded.json`` and the soak's
+  ``results/bridge/sensing.json``, ``loaded.json`` and ``flood.json`` and the soak's
   ``results/bench/raw/soak.json``: every figure with its worst run, min, median and max.
 * The headline table of ``README.md`` (between its ``generated`` markers) from
   ``results/study.json`` (``make study``).
@@ -26,19 +26,19 @@ import sys
 from typing import Any, Iterator
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'benchmarks'))
+from bench_figures import worst  # noqa: E402  - the one definition of a figure's worst run
 BENCH = ROOT / 'results' / 'bench' / 'bench.json'
 SOAK = ROOT / 'results' / 'bench' / 'raw' / 'soak.json'
 SENSING = ROOT / 'results' / 'bridge' / 'sensing.json'
 LOADED = ROOT / 'results' / 'bridge' / 'loaded.json'
+FLOOD = ROOT / 'results' / 'bridge' / 'flood.json'
 STUDY = ROOT / 'results' / 'study.json'
 PERFORMANCE = ROOT / 'docs' / 'performance.md'
 README = ROOT / 'README.md'
 BEGIN = '<!-- generated: headline from results/study.json by scripts/generated_pages.py -->'
 END = '<!-- end generated -->'
 
-#: Metric name fragments for which a larger value is the better one (the worst run is the
-#: smallest); every other metric is worse when larger (stale fraction, round trip, time).
-LARGER_IS_BETTER = ('steps_per_s', 'rate_hz', 'msgs_per_s', 'speedup', 'messages')
 #: (name, law key in study.json) of the headline table, in order.
 HEADLINE_LAWS = (('on-off skyhook', 'skyhook'), ('fuzzy skyhook, GWO gains', 'fuzzy_gwo'),
                  ('band_skyhook (this project)', 'band_skyhook'),
@@ -79,16 +79,20 @@ def _number(x: Any) -> str:
 def _row(case: str, metric: str, stat: dict) -> str:
     unit = stat.get('unit', '')
     scale, shown = (100.0, '%') if unit == 'fraction' else (1.0, unit)
-    runs = stat.get('runs') or [stat['min'], stat['median'], stat['max']]
-    larger_better = any(k in (metric or case) for k in LARGER_IS_BETTER)
-    worst = min(runs) if larger_better else max(runs)
-    cells = [_number(v * scale) for v in (worst, stat['min'], stat['median'], stat['max'])]
+    runs = stat.get('runs') or []
+    if stat.get('median') is None:
+        cells = ['-'] * 4
+    else:
+        cells = [_number(v * scale) for v in (worst(stat, f'{case}.{metric}'), stat['min'],
+                                              stat['median'], stat['max'])]
+    failed = stat.get('failed_runs') or 0
+    count = f'{len(runs)}' + (f' ({failed} failed)' if failed else '')
     return f'| {case} | {metric or "-"} | **{cells[0]}** | {cells[1]} | {cells[2]} | ' \
-           f'{cells[3]} | {len(runs)} | {shown} |'
+           f'{cells[3]} | {count} | {shown} |'
 
 
 def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
-                     loaded: dict | None) -> str:
+                     loaded: dict | None, flood: dict | None = None) -> str:
     """Return ``docs/performance.md`` for the given measurements."""
     settings = bench.get('settings', {})
     machine = bench.get('machine', {})
@@ -109,12 +113,19 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
     if refreshed:
         out += [f"Partly refreshed on {refreshed.get('date')} with `{refreshed.get('command')}`"
                 f": {refreshed.get('why')}.", '']
+    rejudged = settings.get('rejudged')
+    if rejudged:
+        out += [f"Re-judged on {rejudged.get('date')} from the same runs: {rejudged.get('why')}.",
+                '']
     out += ['## Goals', '',
-            f"As `make bench` judged them, on its statistic ({settings.get('statistic', '?')}; "
-            'the median where not said otherwise), not on the worst run below.', '',
+            f"As `make bench` judged them, on its statistic ({settings.get('statistic', '?')}): "
+            'a goal is met only if its worst run meets it and no run of it failed.', '',
             '| goal | met |', '|---|---|']
     for goal, met in bench.get('goals', {}).items():
-        out.append(f"| {goal} | {'yes' if met else '**no**'} |")
+        out.append(f"| {goal} | {'-' if met is None else ('yes' if met else '**no**')} |")
+    for failure in bench.get('failures', []):
+        out.append(f"\nFailed: {failure['what']} (repeat {failure['repeat']}, status "
+                   f"{failure['status']}): {failure['reason']}")
     out += ['', '## Every measured figure', '',
             '| case | metric | worst | min | median | max | runs | unit |',
             '|---|---|---|---|---|---|---|---|']
@@ -168,7 +179,32 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
             out.append(f"| {variant} | {' / '.join(_number(r) for r in runs)} | "
                        f"**{_number(max(runs)) if runs else '-'}** | "
                        f"{entry.get('recordings_complete', '-')} of {entry.get('runs', '-')} |")
+    if flood:
+        out += _flood_section(flood)
     return '\n'.join(out) + '\n'
+
+
+def _flood_section(flood: dict) -> list[str]:
+    """The bridge under a flood of foreign-id frames (``bench_bridge_flood.py``)."""
+    f = flood.get('flood', {})
+    out = ['', '## The bridge under a flood of foreign frames', '',
+           f"`python benchmarks/bench_bridge_flood.py`: {flood.get('layout')}, law "
+           f"`{flood.get('law')}`, {_number(flood.get('rate_hz'))} Hz; from "
+           f"{_number(f.get('at_s'))} s for {_number(f.get('for_s'))} s the line also carries "
+           f"{_number(f.get('hz'))} frames/s of id {f.get('id')} (no DBC of the project has "
+           'it). Samples published of 1000 in each second, those answered with a command:',
+           '', '| run | second before | flood, 1st s | flood, 2nd s | second after | foreign '
+           'frames counted | stale | worst level |', '|---|---|---|---|---|---|---|---|']
+    for run in flood.get('runs', []):
+        s = run.get('samples', {})
+        cells = [f"{s[w]['published']} / {s[w]['answered']}" if w in s else '-'
+                 for w in ('before', 'flood_first_s', 'flood_second_s', 'after')]
+        stale = run.get('stale_fraction')
+        out.append(f"| {run.get('repeat')} | " + ' | '.join(cells)
+                   + f" | {(run.get('bridge') or {}).get('unknown_id', '-')} | "
+                   + ('-' if stale is None else f'{100 * stale:.2f} %')
+                   + f" | {run.get('worst_level', '-')} |")
+    return out
 
 
 def _host_speed(machine: dict) -> str:
@@ -224,7 +260,7 @@ def expected() -> dict[Path, str]:
     head, _, rest = readme.partition(BEGIN)
     _, _, tail = rest.partition(END)
     return {PERFORMANCE: performance_page(_load(BENCH), _load(SOAK), _load(SENSING),
-                                          _load(LOADED)),
+                                          _load(LOADED), _load(FLOOD)),
             README: head + headline_block(_load(STUDY)) + tail}
 
 

@@ -9,7 +9,7 @@ from mr_common.testing import run_on_terminal
 
 RUN_ALL = Path(__file__).resolve().parents[1] / 'benchmarks' / 'run_all.py'
 #: The cheapest case alone (the inverse model's run time, about 20 s a run here).
-_TINY = ['--skip', 'graph,gwo,full_vehicle,soak']
+_TINY = ['--skip', 'graph,live,dds_hop,gwo,full_vehicle,vehicle,soak']
 
 
 def test_run_all_shows_each_case_with_the_time_left_and_no_progress_silences_it(tmp_path):
@@ -22,5 +22,5 @@ def test_run_all_shows_each_case_with_the_time_left_and_no_progress_silences_it(
     assert '2/2' in shown and 'run_all: wrote' in shown
     quiet = run_on_terminal([sys.executable, str(RUN_ALL), '--quick', '--no-progress', '--out',
                              str(tmp_path / 'b')] + _TINY, timeout_s=600)
-    assert 'run_all: [' not in quiet and 'cases' not in quiet, quiet
+    assert 'run_all: [' not in quiet and 'run_all: benchmarks' not in quiet, quiet
     assert 'run_all: wrote' in quiet and (tmp_path / 'b' / 'bench.json').is_file()

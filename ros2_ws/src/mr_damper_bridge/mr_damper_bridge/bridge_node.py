@@ -119,8 +119,8 @@ BRIDGE_PARAMS = (
 ) + REALTIME_PARAMS
 
 _SUPERVISOR_PERIOD_S = 0.01
-#: How long the bridge's own process may take to exit after its final report (s).
-EXIT_WATCHDOG_S = 20.0
+#: The ECU's command-watchdog fault bit (expired before the host's first command).
+_CMD_TIMEOUT = 'FaultCmdTimeout'
 #: The bus reader and the executor share the GIL; Python's default 5 ms switch interval let
 #: one wait up to 5 ms for the other (a sensor frame or a command that late is stale).
 SWITCH_INTERVAL_S = 2e-4
@@ -137,10 +137,6 @@ _LOSS_FRACTION = 0.01
 
 class BridgeNode(PlantRole, LifecycleNode):
     """The bridge as a lifecycle node; parameters: :data:`BRIDGE_PARAMS`."""
-
-    #: A process of its own (:func:`main`) ends this long after the final report even if
-    #: rclpy's teardown does not return (0 = no limit; a container keeps its own rule).
-    exit_watchdog_s = 0.0
 
     def __init__(self, node_name: str = 'bridge_node', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
@@ -195,6 +191,7 @@ class BridgeNode(PlantRole, LifecycleNode):
         self.non_finite = 0          # sensor frames whose physical values are not finite
         self.ecu_faults = 0          # fault onsets reported by the ECU
         self.ecu_fault_bits: tuple[str, ...] = ()
+        self._ecu_commanded = False  # a status without the command timeout since the start
         self.ecu_coil_current_A = math.nan
         self.ecu_mode = -1
         self.last_sensor_ns: int | None = None
@@ -269,6 +266,7 @@ class BridgeNode(PlantRole, LifecycleNode):
                 self._reset_loop()
                 self._reset_counters()
                 self.activations += 1
+                self._ecu_commanded = False  # this activation's commands: none yet
                 self.phase = Phase.WAITING
                 self.startup.restart(time.monotonic_ns())
             self.lifecycle_state = 'active'
@@ -389,11 +387,19 @@ class BridgeNode(PlantRole, LifecycleNode):
 
     def _on_status(self, raw: dict[str, int]) -> None:
         bits = tuple(b for b in FAULT_BITS if raw[b])
-        if bits and not self.ecu_fault_bits:
+        if bits and bits != self.ecu_fault_bits:
             # Counted while the loop runs; before it, a driver reports the command timeout
             # of a host that has not started yet (the bits still show it).
-            self.ecu_faults += self.phase is Phase.RUNNING
-            self.get_logger().error(f'ECU fault: {", ".join(bits)}')
+            running = self.phase is Phase.RUNNING and (self._ecu_commanded
+                                                       or bits != (_CMD_TIMEOUT,))
+            self.ecu_faults += running and not self.ecu_fault_bits
+            if running or bits != (_CMD_TIMEOUT,):
+                self.get_logger().error(f'ECU fault: {", ".join(bits)}')
+            else:
+                self.get_logger().info('ECU waiting for its first command (its command '
+                                       'watchdog expired, as it must before the loop runs)')
+        if self.phase is Phase.RUNNING and _CMD_TIMEOUT not in bits:
+            self._ecu_commanded = True  # the ECU has the loop's commands
         self.ecu_fault_bits = bits
         self.ecu_coil_current_A = raw['CoilCurrent'] * 1e-3
         self.ecu_mode = raw['Mode']
@@ -479,19 +485,38 @@ class BridgeNode(PlantRole, LifecycleNode):
                                         ' ms')
             else:
                 self.get_logger().info('ECU frames again')
-        level = loop_timing.ERROR if (silent or self.ecu_fault_bits or self.exit_code) else 0
+        level = loop_timing.ERROR if (silent or self._ecu_faulty() or self.exit_code) else 0
         changed = level != self._level
         self._level = level
         if changed:
             self._publish_diagnostics()
+
+    def _ecu_faulty(self) -> bool:
+        """
+        Say whether the ECU reports a fault that matters now.
+
+        Until the loop runs the host sends no command, so a driver's command watchdog has
+        expired by design: that bit alone is no fault then, nor in the loop's first
+        ``ecu_timeout_ms`` while the ECU has not yet said it has a command (its status
+        frames come every few samples); the status says so, level OK.
+        """
+        if self.ecu_fault_bits != (_CMD_TIMEOUT,):
+            return bool(self.ecu_fault_bits)
+        if self.phase is not Phase.RUNNING:
+            return False
+        starting = (time.monotonic_ns() - self._running_ns
+                    < self.params['ecu_timeout_ms'] * 1e6)
+        return not (starting and not self._ecu_commanded)
 
     def _status_extra(self) -> tuple[int, str]:
         """ERROR while the ECU is silent or faulty; WARN for a period with frames lost."""
         now = time.monotonic_ns()
         if self.ecu_silent:
             return loop_timing.ERROR, f'ECU silent {self._quiet_ns(now) * 1e-6:.0f} ms'
-        if self.ecu_fault_bits:
+        if self._ecu_faulty():
             return loop_timing.ERROR, f"ECU fault {','.join(self.ecu_fault_bits)}"
+        if self.ecu_fault_bits:
+            return loop_timing.OK, 'ECU waiting for its first command (its watchdog expired)'
         dropped = self.counts.dropped + self.garbage + self.non_finite
         overrun, steps = self.limit.refused, self.stats.steps
         d0, o0, s0, t0 = self._period_seen
@@ -546,9 +571,7 @@ class BridgeNode(PlantRole, LifecycleNode):
         # into the process's shutdown was the suspect of a composed bridge that never
         # exited on a slow host).
         self._close_bus()
-        super().finish()
-        if self.exit_watchdog_s > 0:
-            _exit_watchdog(self.exit_watchdog_s, self.exit_code)
+        super().finish()  # then run_node's TeardownWatchdog bounds the process's exit
 
     def _summary(self) -> str:
         s = self.stats.as_dict()
@@ -561,28 +584,6 @@ class BridgeNode(PlantRole, LifecycleNode):
                 f'{self.malformed}')
 
 
-def _exit_watchdog(seconds: float, code: int) -> None:
-    """
-    End the process ``seconds`` from now unless it has ended by then (a daemon timer).
-
-    Twice, on a loaded host, a bridge logged its final summary and then never exited (the
-    test runner gave up after 90 s; not reproduced in 14 runs since, the cause not found).
-    Its run is over and reported by then, the bus closed and the fail-safe command sent,
-    so the process exits with the run's status, saying so on stderr.
-    """
-    import os
-    import threading
-
-    def force() -> None:
-        print(f'bridge_node: warning: the ROS teardown did not end within {seconds:g} s '
-              'of the final report; exiting', file=sys.stderr, flush=True)
-        os._exit(code)
-
-    timer = threading.Timer(seconds, force)
-    timer.daemon = True
-    timer.start()
-
-
 def configure_process() -> None:
     """Set what the bridge needs of its process (a container holding it calls this too)."""
     sys.setswitchinterval(SWITCH_INTERVAL_S)
@@ -590,7 +591,6 @@ def configure_process() -> None:
 
 def main(args: list[str] | None = None) -> int:
     configure_process()
-    BridgeNode.exit_watchdog_s = EXIT_WATCHDOG_S
     return run_node('bridge_node', lambda context: BridgeNode(context=context), args,
                     realtime_options=True, help_params=lambda: BRIDGE_PARAMS,
                     description=__doc__.strip().splitlines()[0])

@@ -185,7 +185,7 @@ def performance_page(bench: dict, soak: dict | None, sensing: dict | None,
 
 
 def _flood_section(flood: dict) -> list[str]:
-    """The bridge under a flood of foreign-id frames (``bench_bridge_flood.py``)."""
+    """Return the flood section: the bridge under foreign-id frames (bench_bridge_flood.py)."""
     f = flood.get('flood', {})
     out = ['', '## The bridge under a flood of foreign frames', '',
            f"`python benchmarks/bench_bridge_flood.py`: {flood.get('layout')}, law "

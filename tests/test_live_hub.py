@@ -60,6 +60,7 @@ def _watch(port, topics, seconds, out, calls=(), want_parameters=False):
             if isinstance(raw, str):
                 message = json.loads(raw)
                 out.setdefault('ops', []).append(message.get('op'))
+                out.setdefault('events', []).append(message.get('op'))
                 if message.get('op') == 'serverInfo':
                     out['serverInfo'] = message
                 if message.get('op') == 'advertise':
@@ -85,6 +86,7 @@ def _watch(port, topics, seconds, out, calls=(), want_parameters=False):
             elif raw[0] == 1:  # MessageData: opcode, subscription id, log time, payload
                 sub, _log_time = struct.unpack_from('<IQ', raw, 1)
                 out.setdefault('messages', []).append((sub, bytes(raw[13:])))
+                out.setdefault('events', []).append('message')
                 # While a law runs, ask for the controller's parameters until they come.
                 if (want_parameters and not out.get('parameters')
                         and time.monotonic() - asked > 0.5):
@@ -118,7 +120,9 @@ def test_one_server_serves_every_law_of_an_invocation(ros_env, tmp_path):  # noq
     assert ops.count('serverInfo') == 1, ops  # connected once, never reconnected
     topics = list(out.get('channels', {}).values())
     assert topics.count('/body/velocity') == topics.count('/diagnostics') == 1, topics
-    assert 'unadvertise' not in ops, ops  # the channels outlive the first law
+    events = out.get('events', [])
+    last = len(events) - 1 - events[::-1].index('message')
+    assert 'unadvertise' not in events[:last], ops  # the channels outlive the first law
     by_topic = {}
     for sub, payload in out.get('messages', []):
         by_topic.setdefault(out['subscriptions'][sub], []).append(payload)

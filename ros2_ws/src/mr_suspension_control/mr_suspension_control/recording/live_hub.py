@@ -365,7 +365,7 @@ class LiveHub:
                 pass
         for thread in self._threads:
             thread.join(2.0)
+        self.server.stop()  # the clients' connections end; then the channels go
         for channel in self.channels.values():
             channel.close()
-        self.server.stop()
         self._stop_ros()

@@ -18,7 +18,10 @@ Options: ``--out DIR`` (default results/bench), ``--repeats N``, ``--vehicle-rep
 (``make bench QUICK=1``: 1 repeat, 2 s cases, 2 vehicle runs, a GWO of 10 x 20, a 120 s
 soak: a smoke run whose GWO figure is not the full tuning), ROS domain ids from
 ``MRSUS_BENCH_DOMAINS`` or ``ROS_DOMAIN_ID`` (an id, a range A-B or a list; default 20-41),
-``--skip`` (stages, of :data:`STAGES`), ``--soak-s`` (the soak's length).
+``--skip`` (stages, of :data:`STAGES`), ``--soak-s`` (the soak's length),
+``--no-progress``. Progress (:mod:`mr_common.progress`, on standard error): a stage per
+benchmark process, how many are done and the time left (a bar on a terminal, a line per
+process in a log).
 """
 from __future__ import annotations
 
@@ -36,6 +39,9 @@ from typing import Any
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+
+from mr_common import progress  # noqa: E402
+from mr_common.progress import Progress  # noqa: E402
 
 from bench_figures import (case_value, FULL_VEHICLE_KEYS, GRAPH_CASES, goals,  # noqa: E402
                            host_speed, REALTIME_KEYS, stat, table, UNITS, VEHICLE_KEYS,
@@ -176,7 +182,7 @@ def _train_weights(directory: Path, log: Path) -> Path:
     out = directory / 'weights'
     with open(log, 'w') as f:
         subprocess.run(['train_inverse', '--out', str(out), '--epochs', '3', '--duration-s', '5',
-                        '--no-plots', '--quiet'], stdout=f, stderr=subprocess.STDOUT,
+                        '--no-plots', '--no-progress'], stdout=f, stderr=subprocess.STDOUT,
                        check=True, timeout=1800)
     return out
 
@@ -344,6 +350,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--skip', default='', help='comma-separated: ' + ', '.join(STAGES))
     parser.add_argument('--soak-s', type=float, default=None,
                         help='length of the soak case (default 600 s, 120 s with --quick)')
+    progress.add_argument(parser)
     args = parser.parse_args(argv)
     if args.quick:
         args.repeats, args.realtime_s, args.lockstep_s = 1, 2.0, 2.0
@@ -376,48 +383,54 @@ def main(argv: list[str] | None = None) -> int:
                          result, timeout_s)
         if got is not None:
             runs[what].append(got)
+        shown.update(1)
+
+    per_repeat = sum(n for name, n in (('full_vehicle', 1), ('graph', 3), ('inverse', 1),
+                                       ('gwo', 1)) if name not in skip)
+    shown = Progress('run_all', 'benchmarks', args.repeats * per_repeat
+                     + sum(name not in skip for name in ('vehicle', 'soak')), 'processes',
+                     enabled=not args.no_progress)
 
     py = [sys.executable]
-    with tempfile.TemporaryDirectory(prefix='mrsus_bench_') as tmp:
+    with shown, tempfile.TemporaryDirectory(prefix='mrsus_bench_') as tmp:
         weights_dir = None
         weights_note = 'shipped Elman and BP weights'
         if {'gwo', 'inverse'} - skip and not _shipped_weights():
-            print('no shipped inverse-model weights: training quick stand-ins ...', flush=True)
+            shown.stage('no shipped inverse-model weights: training quick stand-ins')
             weights_dir = _train_weights(Path(tmp), raw / 'train_inverse.log')
             weights_note = 'stand-in weights (train_inverse --epochs 3 --duration-s 5)'
         lengths = ['--realtime-s', str(args.realtime_s), '--lockstep-s', str(args.lockstep_s)]
         for r in range(args.repeats):
             n = f'[{r + 1}/{args.repeats}]'
             if 'full_vehicle' not in skip:
-                print(f'{n} full vehicle, composed: realtime 1 kHz and lockstep, passive and '
-                      'modal ...', flush=True)
+                shown.stage(f'{n} full vehicle, composed: realtime 1 kHz and lockstep, '
+                            'passive and modal')
                 stage('full_vehicle', r, py + [str(HERE / 'bench_full_vehicle.py'), *lengths,
                                                '--domain-id', '{domain}'], 900)
             if 'graph' not in skip:
-                print(f'{n} graph: realtime and lockstep, 1 and 3 processes, MCAP ...',
-                      flush=True)
+                shown.stage(f'{n} graph: realtime and lockstep, 1 and 3 processes, MCAP')
                 stage('graph', r, py + [str(HERE / 'bench_graph.py'), *lengths,
                                         '--domain-id', '{domain}'], 1800)
-                print(f"{n} graph: the live view's cost at 1 kHz ...", flush=True)
+                shown.stage(f"{n} graph: the live view's cost at 1 kHz")
                 stage('live', r, py + [str(HERE / 'bench_graph.py'), '--live-view',
                                        '--realtime-s', str(args.realtime_s), '--domain-id',
                                        '{domain}'], 900)
-                print(f'{n} graph: one bare DDS hop between two processes ...', flush=True)
+                shown.stage(f'{n} graph: one bare DDS hop between two processes')
                 stage('dds_hop', r, py + [str(HERE / 'bench_dds_hop.py'), '--repeats', '1'],
                       300)
             if 'inverse' not in skip:
-                print(f'{n} inverse-model run time ...', flush=True)
+                shown.stage(f'{n} inverse-model run time')
                 stage('inverse', r, _weights_wrapper(weights_dir, HERE / 'bench_inverse.py'),
                       1800)
             if 'gwo' not in skip:
-                print(f'{n} GWO full tuning (about a minute) ...', flush=True)
+                shown.stage(f'{n} GWO full tuning (about a minute)')
                 extra = (['--population', '10', '--iterations', '20', '--skfuzzy-steps', '100']
                          if args.quick else [])
                 stage('gwo', r, _weights_wrapper(weights_dir, HERE / 'bench_gwo.py') + extra,
                       3600)
         if 'vehicle' not in skip:
-            print(f'vehicle layout under load: {args.vehicle_repeats} runs of each of '
-                  f'{", ".join(VEHICLE_VARIANTS)} ...', flush=True)
+            shown.stage(f'vehicle layout under load: {args.vehicle_repeats} runs of each of '
+                        f'{", ".join(VEHICLE_VARIANTS)}')
             stage('vehicle', None, py + [
                 str(HERE / 'bench_bridge_loaded.py'), '--repeats', str(args.vehicle_repeats),
                 '--variants', ','.join(VEHICLE_VARIANTS.values()), '--duration',
@@ -425,7 +438,7 @@ def main(argv: list[str] | None = None) -> int:
                 len(VEHICLE_VARIANTS) * args.vehicle_repeats * (args.realtime_s + 120.0))
         if 'soak' not in skip:
             soak_s = args.soak_s or (120.0 if args.quick else 600.0)
-            print(f'soak: the 3-process layout at 1 kHz for {soak_s:g} s ...', flush=True)
+            shown.stage(f'soak: the 3-process layout at 1 kHz for {soak_s:g} s')
             stage('soak', None, py + [str(HERE / 'bench_soak.py'), '--duration-s', str(soak_s),
                                       '--domain-id', '{domain}'], soak_s + 600)
 

@@ -195,6 +195,8 @@ class BridgeNode(PlantRole, LifecycleNode):
         self.ecu_coil_current_A = math.nan
         self.ecu_mode = -1
         self.last_sensor_ns: int | None = None
+        self.last_status_ns: int | None = None
+        self._command_ns: int | None = None  # the last command sent
         self.ecu_silent = False
         self.k = 0
         self.applied_A = self.params['failsafe_current_A']
@@ -266,7 +268,6 @@ class BridgeNode(PlantRole, LifecycleNode):
                 self._reset_loop()
                 self._reset_counters()
                 self.activations += 1
-                self._ecu_commanded = False  # this activation's commands: none yet
                 self.phase = Phase.WAITING
                 self.startup.restart(time.monotonic_ns())
             self.lifecycle_state = 'active'
@@ -345,6 +346,7 @@ class BridgeNode(PlantRole, LifecycleNode):
                                        is_extended_id=False)):
             return
         self.frames_tx += 1
+        self._command_ns = time.monotonic_ns()
         # What the ECU applies for this command (as VirtualEcu.commanded_current does).
         self.applied_A = (self.params['failsafe_current_A'] if failsafe
                           else min(milli * 1e-3, self.current_max_A))
@@ -398,6 +400,7 @@ class BridgeNode(PlantRole, LifecycleNode):
             else:
                 self.get_logger().info('ECU waiting for its first command (its command '
                                        'watchdog expired, as it must before the loop runs)')
+        self.last_status_ns = time.monotonic_ns()
         if self.phase is Phase.RUNNING and _CMD_TIMEOUT not in bits:
             self._ecu_commanded = True  # the ECU has the loop's commands
         self.ecu_fault_bits = bits
@@ -471,8 +474,21 @@ class BridgeNode(PlantRole, LifecycleNode):
         self._send_command(self.params['failsafe_current_A'], failsafe=True)
 
     def _quiet_ns(self, now: int) -> int:
-        """Return how long (ns) no sensor frame has come until ``now`` (since activation)."""
-        return now - (self._since_ns if self.last_sensor_ns is None else self.last_sensor_ns)
+        """
+        Return how long (ns) the ECU has been quiet when it should have spoken, at ``now``.
+
+        A realtime loop: since the last sensor frame (the ECU sends one a period). A lockstep
+        loop: since the command the ECU has not yet answered with a sample (0 while none is
+        owed: the ECU waits for the host, as it should). Before and after the loop: since the
+        last frame of any kind (an ECU not yet commanded sends its status every few ms).
+        """
+        if self.phase is Phase.RUNNING and not self.lockstep:
+            return now - (self._since_ns if self.last_sensor_ns is None else self.last_sensor_ns)
+        if self.phase is Phase.RUNNING:
+            owed = self._command_ns is not None and (self.last_sensor_ns or 0) < self._command_ns
+            return now - self._command_ns if owed else 0
+        heard = [t for t in (self.last_sensor_ns, self.last_status_ns) if t is not None]
+        return now - max(heard, default=self._since_ns)
 
     def _supervise_extra(self, now: int) -> None:
         p = self.params

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from .params import DamperParams, load_damper, ParameterError
 
 __all__ = ['M_PER_MM', 'BoucWenCoefficients', 'BoucWenDamper', 'z_update', 'BAND_FIELDS',
-           'HYSTERESIS_RATE_SCALE_M_PER_S']
+           'HYSTERESIS_RATE_SCALE_M_PER_S', 'band_force']
 
 #: Metres per millimetre: the paper's parameters are in mm.
 M_PER_MM = 1e-3
@@ -286,11 +286,8 @@ class BoucWenDamper:
         The hysteretic part follows ``tanh(rate / rate_scale_m_per_s)`` (a sharp
         sign for a scale of 0).
         """
-        band = self.quasi_static_band()
-        c0, k0, hysteretic = band[3:] if at_max else band[:3]
-        rate = np.asarray(stroke_rate_m_per_s, dtype=float)
-        shape = np.sign(rate) if rate_scale_m_per_s == 0 else np.tanh(rate / rate_scale_m_per_s)
-        return c0 * rate + k0 * np.asarray(stroke_m, dtype=float) + hysteretic * shape
+        return band_force(self.quasi_static_band(), at_max, stroke_m, stroke_rate_m_per_s,
+                          rate_scale_m_per_s)
 
     def force_bounds(self, stroke_m: ArrayLike, stroke_rate_m_per_s: ArrayLike, z: ArrayLike,
                      dt_s: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -331,6 +328,22 @@ class BoucWenDamper:
         current = np.where(none_above, self.current_max_A, current)
         current = np.where(target <= oriented[0], 0.0, current)
         return self.clamp_current(current)
+
+
+def band_force(band: ArrayLike, at_max: bool, stroke_m: ArrayLike,
+               stroke_rate_m_per_s: ArrayLike,
+               rate_scale_m_per_s: float = HYSTERESIS_RATE_SCALE_M_PER_S) -> NDArray[np.float64]:
+    """
+    Quasi-static force (N) of a (6,) band (:data:`BAND_FIELDS`) at 0 A or at I_max.
+
+    ``c0 rate + k0 stroke + hysteretic h(rate)``, h = ``tanh(rate / rate_scale_m_per_s)``
+    (a sharp sign for a scale of 0); the one formula of the band, for either family.
+    """
+    band = np.asarray(band, dtype=float)
+    c0, k0, hysteretic = band[3:6] if at_max else band[:3]
+    rate = np.asarray(stroke_rate_m_per_s, dtype=float)
+    shape = np.sign(rate) if rate_scale_m_per_s == 0 else np.tanh(rate / rate_scale_m_per_s)
+    return c0 * rate + k0 * np.asarray(stroke_m, dtype=float) + hysteretic * shape
 
 
 def _take(coeffs: BoucWenCoefficients, k: int) -> BoucWenCoefficients:

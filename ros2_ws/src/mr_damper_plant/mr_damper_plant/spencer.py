@@ -45,7 +45,8 @@ from numba import njit
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .damper import BoucWenCoefficients, BoucWenDamper, M_PER_MM, z_update
+from .damper import (band_force, BoucWenCoefficients, BoucWenDamper,
+                     HYSTERESIS_RATE_SCALE_M_PER_S, M_PER_MM, z_update)
 from .kernels import z_step
 from .params import DamperParams
 
@@ -179,6 +180,75 @@ class SpencerDamper:
         if c.tanh_velocity_m_per_s > 0:
             force = force + c.tanh_force_N * np.tanh(rate * M_PER_MM / c.tanh_velocity_m_per_s)
         return force + c.preload_N if include_preload else force
+
+
+    def quasi_static_band(self) -> NDArray[np.float64]:
+        """
+        The band of the control laws (:data:`~mr_damper_plant.damper.BAND_FIELDS`, shape (6,)).
+
+        The post-yield quasi-static force of :func:`quasi_static_force` in the
+        Bouc-Wen band's form ``c rate + k stroke + F_h h(rate)``: with the slow k0
+        spring neglected, c = c0 c1 / (c0 + c1), k = k1 and F_h = c1 alpha z_sat /
+        (c0 + c1) + F_t (the tanh element at its plateau), at command 0 and at
+        u_max. Below the yield rate the laws' tanh (5 mm/s) stands in for the
+        pre-yield roll-off. SI units (N s/m, N/m, N).
+        """
+        if getattr(self, '_band', None) is None:
+            c = self.coefficients(np.array([0.0, self.current_max_A]))
+            z_sat = (c.A_per_mm / (c.gamma_per_mm + c.beta_per_mm)) ** (1.0 / c.n)
+            total = c.c0_N_s_per_mm + c.c1_N_s_per_mm
+            viscous = c.c0_N_s_per_mm * c.c1_N_s_per_mm / total / M_PER_MM
+            hysteretic = (c.c1_N_s_per_mm * c.alpha_N * z_sat / total
+                          + np.broadcast_to(c.tanh_force_N, (2,)))
+            stiffness = np.broadcast_to(c.k1_N_per_mm, (2,)) / M_PER_MM
+            band = np.array([viscous[0], stiffness[0], hysteretic[0],
+                             viscous[1], stiffness[1], hysteretic[1]])
+            band.setflags(write=False)
+            self._band = band
+        return self._band
+
+    def quasi_static_force(self, at_max: bool, stroke_m: ArrayLike,
+                           stroke_rate_m_per_s: ArrayLike,
+                           rate_scale_m_per_s: float = HYSTERESIS_RATE_SCALE_M_PER_S
+                           ) -> NDArray[np.float64]:
+        """Quasi-static force (N) of the laws' band at 0 or u_max (as ``BoucWenDamper``'s)."""
+        return band_force(self.quasi_static_band(), at_max, stroke_m, stroke_rate_m_per_s,
+                          rate_scale_m_per_s)
+
+    def invert(self, force_request_N: ArrayLike, stroke_m: ArrayLike,
+               stroke_rate_m_per_s: ArrayLike, z: ArrayLike, dt_s: float,
+               n_grid: int = 41) -> NDArray[np.float64]:
+        """
+        The command whose quasi-static force is nearest a request (stroke term and tanh in).
+
+        Not a one-step-ahead inverse (the element stretch w is not a measured
+        state): ``z`` and ``dt_s`` are taken for the Bouc-Wen signature and not
+        used. It chooses the commands of law-driven training runs, whose labels
+        are the plant's own (command, force) pairs whatever chose them. Linear
+        interpolation on ``n_grid`` commands, clamped to [0, u_max].
+        """
+        request = np.asarray(force_request_N, dtype=float)
+        rate = np.asarray(stroke_rate_m_per_s, dtype=float)
+        shape = np.broadcast_shapes(request.shape, rate.shape, np.shape(stroke_m))
+        grid = np.linspace(0.0, self.current_max_A, n_grid)
+        column = grid.reshape((n_grid,) + (1,) * rate.ndim)
+        p = self.params
+        forces = (quasi_static_force(p, rate[None], column)
+                  + np.polyval(p.k1_N_per_mm, column) * np.asarray(stroke_m) / M_PER_MM)
+        if p.tanh_velocity_m_per_s > 0:
+            forces = forces + np.polyval(p.tanh_force_N, column) * np.tanh(
+                rate / p.tanh_velocity_m_per_s)
+        forces = np.broadcast_to(forces, (n_grid,) + shape)
+        direction = np.where(forces[-1] >= forces[0], 1.0, -1.0)
+        oriented = forces * direction
+        target = np.broadcast_to(request, shape) * direction
+        # The quasi-static force is monotone in the command: interpolate on the grid.
+        idx = np.clip(np.sum(oriented < target, axis=0), 1, n_grid - 1)
+        f_lo = np.take_along_axis(oriented, (idx - 1)[None], axis=0)[0]
+        f_hi = np.take_along_axis(oriented, idx[None], axis=0)[0]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            frac = np.clip(np.where(f_hi > f_lo, (target - f_lo) / (f_hi - f_lo), 0.0), 0.0, 1.0)
+        return self.clamp_current(grid[idx - 1] + frac * (grid[idx] - grid[idx - 1]))
 
 
 #: Fields of SpencerCoefficients that are arrays over the command (the last one is a scalar).

@@ -24,9 +24,10 @@ from numpy.typing import ArrayLike
 from .damper import BoucWenDamper, M_PER_MM
 from .kernels import car_vector
 from .params import DamperParams, QuarterCarParams
-from .quarter_car import DEFAULT_DT_S, Measurement, QuarterCar
+from .quarter_car import DEFAULT_DT_S, Measurement, QuarterCar, Sample
 from .spencer import damper_for, spencer_update, SpencerDamper
-from .spencer_kernels import spencer_qc_step, spencer_table
+from .spencer_kernels import (spencer_qc_step, spencer_sample_one,
+                              spencer_step_sample_one, spencer_table)
 
 __all__ = ['SpencerQuarterCar', 'quarter_car_for']
 
@@ -70,6 +71,41 @@ class SpencerQuarterCar(QuarterCar):
     def reset(self, road_height_m: ArrayLike = 0.0) -> None:
         super().reset(road_height_m)
         self.w = np.zeros(self.batch)
+
+    @property
+    def lag_factors(self) -> tuple[float, float]:
+        """Per-step decay of the command lag, rising and falling (0: no lag), as the kernels take."""
+        return self._lag, self._fall_lag
+
+    def step_one(self, current_command_A: float, road_now_m: float, road_next_m: float) -> None:
+        """One plant (batch 1), floats in: :meth:`step` (compiled on the numba backend)."""
+        self.step_measure_one(current_command_A, road_now_m, road_next_m)
+
+    def measure_one(self) -> Sample:
+        """One plant (batch 1): :meth:`measure` as a :class:`Sample` of floats."""
+        if self.batch != 1:
+            raise ValueError(f'measure_one measures a batch of one; this car has {self.batch}')
+        if self.spencer_backend != 'numba':
+            return Sample(*(float(getattr(self.measure(), f)[0]) for f in Sample._fields))
+        return Sample._make(spencer_sample_one(self.state, self.w, 0, float(self._road[0]),
+                                               self._car, self._table,
+                                               self.damper.params.tanh_velocity_m_per_s))
+
+    def step_measure_one(self, current_command_A: float, road_now_m: float,
+                         road_next_m: float) -> Sample:
+        """:meth:`step_one` then :meth:`measure_one`, one compiled call (the plant node's)."""
+        if self.batch != 1:
+            raise ValueError(f'step_one steps a batch of one; this car has {self.batch}')
+        if self.spencer_backend != 'numba':
+            self.step(current_command_A, road_now_m, road_next_m)
+            return self.measure_one()
+        sample = spencer_step_sample_one(
+            self.state, self.w, 0, float(current_command_A), float(road_now_m),
+            float(road_next_m), self._car, self._table, self.damper.params.tanh_velocity_m_per_s,
+            self._lag, self._fall_lag, self.damper.current_max_A, self.dt_s)
+        self._road[0] = road_next_m
+        self._coeffs = None
+        return Sample._make(sample)
 
     def set_state_vector(self, state: ArrayLike, road_height_m: ArrayLike = 0.0) -> None:
         super().set_state_vector(state, road_height_m)

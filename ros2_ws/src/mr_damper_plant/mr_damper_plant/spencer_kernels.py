@@ -34,7 +34,8 @@ from .params import DamperParams
 from .spencer import spencer_step
 
 __all__ = ['SPENCER_TABLE_ROWS', 'spencer_table', 'spencer_step_one', 'spencer_qc_step',
-           'spencer_force_one', 'spencer_qc_measure']
+           'spencer_force_one', 'spencer_qc_measure', 'spencer_measure_one',
+           'spencer_sample_one', 'spencer_step_sample_one']
 
 SPENCER_TABLE_ROWS = ('c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm', 'k1_N_per_mm', 'x0_mm',
                       'alpha_N', 'A', 'beta', 'gamma', 'n', 'tanh_force_N')
@@ -144,22 +145,39 @@ def spencer_qc_step(state, w, command, road0, road1, car, table, tanh_velocity, 
 
 
 @njit(cache=True)
+def spencer_measure_one(state, w, b, road, car, table, tanh_velocity):
+    """Stroke, stroke rate, damper force, body acceleration, tyre load of plant ``b``."""
+    r = car[4]
+    deflection = state[0, b] - state[2, b]
+    stroke = r * deflection
+    rate = r * (state[1, b] - state[3, b])
+    force = spencer_force_one(table, tanh_velocity, state[5, b], stroke, rate, state[4, b], w[b])
+    body_acceleration = (-car[2] * deflection - r * force) / car[0]
+    return stroke, rate, force, body_acceleration, car[3] * (state[2, b] - road)
+
+
+@njit(cache=True)
+def spencer_sample_one(state, w, b, road, car, table, tanh_velocity):
+    """The rows of :data:`~mr_damper_plant.kernels.MEASURE_ROWS` of plant ``b`` as floats."""
+    stroke, rate, force, body_acceleration, tire_load = spencer_measure_one(
+        state, w, b, road, car, table, tanh_velocity)
+    return (state[1, b], state[3, b], stroke, rate, force, body_acceleration,
+            state[0, b] - state[2, b], tire_load, state[5, b], state[4, b])
+
+
+@njit(cache=True)
+def spencer_step_sample_one(state, w, b, command, road0, road1, car, table, tanh_velocity,
+                            lag, fall_lag, current_max, dt):
+    """:func:`spencer_step_one` then :func:`spencer_sample_one` at ``road1`` (a node sample)."""
+    spencer_step_one(state, w, b, command, road0, road1, car, table, tanh_velocity, lag,
+                     fall_lag, current_max, dt)
+    return spencer_sample_one(state, w, b, road1, car, table, tanh_velocity)
+
+
+@njit(cache=True)
 def spencer_qc_measure(state, w, road, car, table, tanh_velocity, out):
     """Fill ``out`` (10, batch) with :data:`~mr_damper_plant.kernels.MEASURE_ROWS`."""
-    r = car[4]
     for b in range(state.shape[1]):
-        deflection = state[0, b] - state[2, b]
-        stroke = r * deflection
-        rate = r * (state[1, b] - state[3, b])
-        force = spencer_force_one(table, tanh_velocity, state[5, b], stroke, rate, state[4, b],
-                                  w[b])
-        out[0, b] = state[1, b]
-        out[1, b] = state[3, b]
-        out[2, b] = stroke
-        out[3, b] = rate
-        out[4, b] = force
-        out[5, b] = (-car[2] * deflection - r * force) / car[0]
-        out[6, b] = deflection
-        out[7, b] = car[3] * (state[2, b] - road[b])
-        out[8, b] = state[5, b]
-        out[9, b] = state[4, b]
+        row = spencer_sample_one(state, w, b, road[b], car, table, tanh_velocity)
+        for i in range(10):
+            out[i, b] = row[i]

@@ -57,9 +57,9 @@ from mr_common.runner import REALTIME_PARAMS, run_node
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from ..damper import BoucWenDamper
 from ..params import load_damper, load_quarter_car, ParameterError
-from ..quarter_car import QuarterCar
+from ..spencer import damper_for
+from ..spencer_car import quarter_car_for
 from ..roads import make_road, ROAD_NAMES
 
 __all__ = ['PlantNode', 'PLANT_PARAMS', 'main']
@@ -126,7 +126,7 @@ class PlantNode(PlantRole, Node):
         if p['stats_file']:  # refused before any work, not after the run
             cp.output_file('stats_file', p['stats_file'], p['overwrite'])
         try:
-            damper = BoucWenDamper(load_damper(cp.existing_file('damper_yaml', p['damper_yaml'])))
+            damper = damper_for(load_damper(cp.existing_file('damper_yaml', p['damper_yaml'])))
         except ParameterError as exc:
             raise cp.NodeParameterError(f"parameter 'damper_yaml': {exc}") from None
         overrides = ({'installation_ratio': p['installation_ratio']}
@@ -155,12 +155,12 @@ class PlantNode(PlantRole, Node):
         except ValueError as exc:
             raise cp.NodeParameterError(f"parameter 'duration_s': {exc}") from None
         self.installation_ratio = car_params.installation_ratio
-        self.car = QuarterCar(car_params, damper, batch=1, dt_s=dt_s, backend='numba')
+        self.car = quarter_car_for(car_params, damper, batch=1, dt_s=dt_s, backend='numba')
         self.car.reset(road[0])
         self._road = road.tolist()  # floats: the one-sample path takes no arrays
         self._k = 0
         # Load/compile the kernels now, not in the first tick (that took ~0.6 s).
-        scratch = QuarterCar(car_params, damper, batch=1, dt_s=dt_s, backend='numba')
+        scratch = quarter_car_for(car_params, damper, batch=1, dt_s=dt_s, backend='numba')
         scratch.measure_one()
         scratch.step_measure_one(0.0, road[0], road[1])
         # Two namespaced lockstep plants both publishing /clock interleaved two simulated

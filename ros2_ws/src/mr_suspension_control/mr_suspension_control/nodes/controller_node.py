@@ -37,8 +37,8 @@ from mr_common import topics as t
 from mr_common import transport
 from mr_common import wire
 from mr_common.answering import ANSWERING_PARAMS, AnsweringNode
-from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, ParameterError
+from mr_damper_plant.spencer import damper_for
 
 from ..laws.gains import tuned_defaults
 from ..laws.registry import ALIASES, get_law, LAWS, NODE_LAWS
@@ -88,7 +88,7 @@ class ControllerNode(AnsweringNode):
         cp.check_unknown_parameters(self)
         self.params = p
         try:
-            damper = BoucWenDamper(load_damper(cp.existing_file('damper_yaml', p['damper_yaml'])))
+            damper = damper_for(load_damper(cp.existing_file('damper_yaml', p['damper_yaml'])))
         except ParameterError as exc:
             raise cp.NodeParameterError(f"parameter 'damper_yaml': {exc}") from None
         self.current_max_A = damper.current_max_A

@@ -17,7 +17,9 @@ from typing import Protocol
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.metrics import ride_metrics, RideMetrics
 from mr_damper_plant.params import QuarterCarParams
-from mr_damper_plant.quarter_car import DEFAULT_DT_S, Measurement, QuarterCar
+from mr_damper_plant.quarter_car import DEFAULT_DT_S, Measurement
+from mr_damper_plant.spencer import SpencerDamper
+from mr_damper_plant.spencer_car import quarter_car_for
 import numpy as np
 from numpy.typing import NDArray
 
@@ -113,7 +115,7 @@ def controller_current(controller: Controller, inverse: InverseModel | None, m: 
 
 def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
                          car_params: QuarterCarParams | None = None,
-                         damper: BoucWenDamper | None = None,
+                         damper: BoucWenDamper | SpencerDamper | None = None,
                          inverse: InverseModel | None = None, dt_s: float = DEFAULT_DT_S,
                          backend: str = 'numba') -> ClosedLoopResult:
     """
@@ -125,8 +127,8 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
         The control law.
     road_m : ndarray, shape (n_steps + 1,) or (batch, n_steps + 1)
         Road heights (m) at every sample.
-    car_params, damper : QuarterCarParams, BoucWenDamper, optional
-        The plant (default: the paper's).
+    car_params, damper : QuarterCarParams, BoucWenDamper or SpencerDamper, optional
+        The plant (default: the paper's); either damper family (``quarter_car_for``).
     inverse : InverseModel, optional
         Needed when the controller asks for forces.
     dt_s : float
@@ -143,7 +145,7 @@ def simulate_closed_loop(controller: Controller, road_m: NDArray[np.float64],
     road = np.atleast_2d(np.asarray(road_m, dtype=float))
     batch, n_samples = road.shape
     damper = BoucWenDamper() if damper is None else damper
-    car = QuarterCar(car_params, damper, batch=batch, dt_s=dt_s, backend=backend)
+    car = quarter_car_for(car_params, damper, batch=batch, dt_s=dt_s, backend=backend)
     car.reset(road[:, 0])
     controller.reset()
     if inverse is not None:

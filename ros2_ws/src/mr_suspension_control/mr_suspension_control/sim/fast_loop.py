@@ -24,6 +24,9 @@ from typing import Any, NamedTuple
 from mr_damper_plant import kernels
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
+from mr_damper_plant.spencer import SpencerDamper
+from mr_damper_plant.spencer_car import SpencerQuarterCar
+from mr_damper_plant.spencer_kernels import spencer_measure_one, spencer_step_one, spencer_table
 from mr_inverse_model.kernels import network_current, NetworkArrays
 from numba import njit, prange
 import numpy as np
@@ -32,7 +35,7 @@ from ..laws.fuzzy import default_surface, FuzzySurface
 from ..laws.kernels import band_vector, law_output
 from ..laws.registry import get_law
 
-__all__ = ['PlantArrays', 'LawArrays', 'LoopModel', 'run_batch', 'evaluate', 'FIGURES',
+__all__ = ['PlantArrays', 'plant_arrays', 'BOUC_WEN', 'SPENCER', 'LawArrays', 'LoopModel', 'run_batch', 'evaluate', 'FIGURES',
            'accumulate_sample', 'write_figures', 'gain_rows']
 
 #: Figures returned per run: RMS body acceleration, deflection, tyre load; mean current.
@@ -67,13 +70,52 @@ def write_figures(sums, out_row):
     out_row[3] = sums[3] / count
 
 
+#: :attr:`PlantArrays.family` codes: the paper's Bouc-Wen damper, the Spencer damper.
+BOUC_WEN, SPENCER = 0, 1
+
+
 class PlantArrays(NamedTuple):
-    """The quarter car as the plant's kernels take it."""
+    """The quarter car as the plant's kernels take it (either damper family)."""
 
     car: np.ndarray         #: :func:`mr_damper_plant.kernels.car_vector`
-    table: np.ndarray       #: :func:`mr_damper_plant.kernels.damper_table`
-    current_max: float      #: A
+    table: np.ndarray       #: ``damper_table`` (Bouc-Wen) or ``spencer_table`` (Spencer)
+    current_max: float      #: A (or V: the damper's command unit)
     dt: float               #: s
+    family: int = BOUC_WEN  #: :data:`BOUC_WEN` or :data:`SPENCER`
+    tanh_velocity: float = 0.0  #: Spencer: v_t of the tanh element (m/s)
+    lag: float = 0.0        #: Spencer: per-step decay of the command lag, rising
+    fall_lag: float = 0.0   #: Spencer: the same, falling
+
+
+def plant_arrays(car_params: QuarterCarParams, damper: Any, dt_s: float) -> PlantArrays:
+    """The :class:`PlantArrays` of a quarter car with ``damper`` (either family)."""
+    if isinstance(damper, SpencerDamper):
+        lag, fall_lag = SpencerQuarterCar(car_params, damper, 1, dt_s).lag_factors
+        return PlantArrays(kernels.car_vector(car_params, dt_s), spencer_table(damper.params),
+                           float(damper.current_max_A), float(dt_s), SPENCER,
+                           float(damper.params.tanh_velocity_m_per_s), float(lag),
+                           float(fall_lag))
+    return PlantArrays(kernels.car_vector(car_params, dt_s), kernels.damper_table(damper.params),
+                       float(damper.current_max_A), float(dt_s))
+
+
+@njit(cache=True)
+def _measure(plant, state, w, road):
+    if plant.family == SPENCER:
+        return spencer_measure_one(state, w, 0, road, plant.car, plant.table,
+                                   plant.tanh_velocity)
+    return kernels.measure_one(state, 0, road, plant.car, plant.table)
+
+
+@njit(cache=True)
+def _step(plant, state, w, current, road0, road1):
+    if plant.family == SPENCER:
+        spencer_step_one(state, w, 0, current, road0, road1, plant.car, plant.table,
+                         plant.tanh_velocity, plant.lag, plant.fall_lag, plant.current_max,
+                         plant.dt)
+    else:
+        kernels.step_one(state, 0, current, road0, road1, plant.car, plant.table,
+                         plant.current_max, plant.dt)
 
 
 class LawArrays(NamedTuple):
@@ -114,11 +156,10 @@ def run_batch(law, params, roads, settle, plant, inverse):
     batch, n_samples = roads.shape
     out = np.zeros((batch, 4))
     hidden = inverse.w_in.shape[0]
-    car = plant.car
-    table = plant.table
-    ratio = car[4]
+    ratio = plant.car[4]
     for b in prange(batch):
         state = np.zeros((6, 1))
+        w = np.zeros(1)
         state[0, 0] = roads[b, 0]
         state[2, 0] = roads[b, 0]
         h = np.zeros(hidden)
@@ -126,8 +167,7 @@ def run_batch(law, params, roads, settle, plant, inverse):
         p = params[b]
         sums = np.zeros(N_SUMS)
         for k in range(n_samples):
-            stroke, rate, force, body_acc, tire = kernels.measure_one(state, 0, roads[b, k],
-                                                                      car, table)
+            stroke, rate, force, body_acc, tire = _measure(plant, state, w, roads[b, k])
             v_s = state[1, 0]
             value = law_output(law.code, p, law.surface, law.band, ratio, v_s, stroke, rate)
             if law.force:
@@ -137,8 +177,7 @@ def run_batch(law, params, roads, settle, plant, inverse):
             if k >= settle:
                 accumulate_sample(sums, state, body_acc, tire, current)
             if k + 1 < n_samples:
-                kernels.step_one(state, 0, current, roads[b, k], roads[b, k + 1], car, table,
-                                 plant.current_max, plant.dt)
+                _step(plant, state, w, current, roads[b, k], roads[b, k + 1])
         write_figures(sums, out[b])
     return out
 
@@ -170,7 +209,7 @@ class LoopModel:
     """
 
     car_params: QuarterCarParams
-    damper: BoucWenDamper
+    damper: BoucWenDamper | SpencerDamper
     inverse: Any
     dt_s: float = 1e-3
     surface: FuzzySurface | None = None
@@ -179,9 +218,7 @@ class LoopModel:
     def __post_init__(self) -> None:
         if self.surface is None:
             self.surface = default_surface()
-        self.plant = PlantArrays(kernels.car_vector(self.car_params, self.dt_s),
-                                 kernels.damper_table(self.damper.params),
-                                 float(self.damper.current_max_A), float(self.dt_s))
+        self.plant = plant_arrays(self.car_params, self.damper, self.dt_s)
         self._band = band_vector(self.damper)
         self._inverse = (self.inverse if isinstance(self.inverse, NetworkArrays)
                          else self.inverse.arrays)

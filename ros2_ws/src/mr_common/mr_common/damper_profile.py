@@ -78,7 +78,7 @@ class DamperProfile:
 
     @property
     def weights(self) -> Path:
-        """The inverse's weights (base name, as ``load_weights`` takes it)."""
+        """Return the base name of the inverse's weights (as ``load_weights`` takes it)."""
         return self.root / WEIGHTS_BASE
 
     @property
@@ -88,7 +88,7 @@ class DamperProfile:
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file and a rename (all or nothing)."""
+    """Write a file through a temporary file and a rename: all of ``text`` or nothing."""
     path = Path(path)
     tmp = path.with_name(f'.{path.name}.tmp{os.getpid()}')
     tmp.write_text(text)

@@ -181,10 +181,9 @@ class SpencerDamper:
             force = force + c.tanh_force_N * np.tanh(rate * M_PER_MM / c.tanh_velocity_m_per_s)
         return force + c.preload_N if include_preload else force
 
-
     def quasi_static_band(self) -> NDArray[np.float64]:
         """
-        The band of the control laws (:data:`~mr_damper_plant.damper.BAND_FIELDS`, shape (6,)).
+        Return the band of the laws (:data:`~mr_damper_plant.damper.BAND_FIELDS`, shape (6,)).
 
         The post-yield quasi-static force of :func:`quasi_static_force` in the
         Bouc-Wen band's form ``c rate + k stroke + F_h h(rate)``: with the slow k0
@@ -219,7 +218,7 @@ class SpencerDamper:
                stroke_rate_m_per_s: ArrayLike, z: ArrayLike, dt_s: float,
                n_grid: int = 41) -> NDArray[np.float64]:
         """
-        The command whose quasi-static force is nearest a request (stroke term and tanh in).
+        Return the command whose quasi-static force is nearest a request (stroke, tanh in).
 
         Not a one-step-ahead inverse (the element stretch w is not a measured
         state): ``z`` and ``dt_s`` are taken for the Bouc-Wen signature and not

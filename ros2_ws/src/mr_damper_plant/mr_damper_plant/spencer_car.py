@@ -74,7 +74,7 @@ class SpencerQuarterCar(QuarterCar):
 
     @property
     def lag_factors(self) -> tuple[float, float]:
-        """Per-step decay of the command lag, rising and falling (0: no lag), as the kernels take."""
+        """Per-step decay of the command lag, rising and falling (0: no lag), for the kernels."""
         return self._lag, self._fall_lag
 
     def step_one(self, current_command_A: float, road_now_m: float, road_next_m: float) -> None:

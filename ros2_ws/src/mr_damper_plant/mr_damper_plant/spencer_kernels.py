@@ -158,7 +158,7 @@ def spencer_measure_one(state, w, b, road, car, table, tanh_velocity):
 
 @njit(cache=True)
 def spencer_sample_one(state, w, b, road, car, table, tanh_velocity):
-    """The rows of :data:`~mr_damper_plant.kernels.MEASURE_ROWS` of plant ``b`` as floats."""
+    """Return the rows of :data:`~mr_damper_plant.kernels.MEASURE_ROWS` of plant ``b``."""
     stroke, rate, force, body_acceleration, tire_load = spencer_measure_one(
         state, w, b, road, car, table, tanh_velocity)
     return (state[1, b], state[3, b], stroke, rate, force, body_acceleration,

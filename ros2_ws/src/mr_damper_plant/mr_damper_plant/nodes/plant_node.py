@@ -58,9 +58,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from ..params import load_damper, load_quarter_car, ParameterError
+from ..roads import make_road, ROAD_NAMES
 from ..spencer import damper_for
 from ..spencer_car import quarter_car_for
-from ..roads import make_road, ROAD_NAMES
 
 __all__ = ['PlantNode', 'PLANT_PARAMS', 'main']
 

@@ -33,8 +33,9 @@ from __future__ import annotations
 import math
 
 from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
-from mr_damper_plant.damper import z_update
+from mr_damper_plant.damper import M_PER_MM, z_update
 from mr_damper_plant.kernels import z_step
+from mr_damper_plant.spencer import damper_for, spencer_run, spencer_update, SpencerDamper
 from numba import njit
 import numpy as np
 from numpy.typing import NDArray
@@ -126,6 +127,25 @@ def _z_history(stroke, amp, beta, gamma, n):
     return z
 
 
+def _spencer_states(split: InverseDataset, current: NDArray[np.float64], damper: SpencerDamper):
+    """(z, w (mm), coefficients) of a Spencer damper along the split's runs from rest."""
+    shape = (split.n_runs, split.n_steps + 1)
+    coeffs = damper.coefficients(np.broadcast_to(current, (split.n_runs, split.n_steps)))
+    padded = [np.ascontiguousarray(np.concatenate(
+        [np.zeros((split.n_runs, 1)), np.broadcast_to(getattr(coeffs, f), (split.n_runs,
+                                                                          split.n_steps))],
+        axis=1).reshape(-1)) for f in ('c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm',
+                                       'alpha_N', 'A_per_mm', 'beta_per_mm', 'gamma_per_mm',
+                                       'n')]
+    x_mm = np.concatenate([np.zeros((split.n_runs, 1)), split.stroke_m / M_PER_MM], axis=1)
+    starts = np.arange(0, x_mm.size + 1, shape[1], dtype=np.int64)
+    z = np.empty(x_mm.size)
+    w = np.empty(x_mm.size)
+    spencer_run(np.ascontiguousarray(x_mm.reshape(-1)), float(split.dt_s), starts, *padded,
+                0.0, 0.0, z, w)
+    return z.reshape(shape)[:, 1:], w.reshape(shape)[:, 1:], coeffs
+
+
 def produced_force(split: InverseDataset, current_A: NDArray[np.float64],
                    damper_params: DamperParams | None = None) -> NDArray[np.float64]:
     """
@@ -149,7 +169,10 @@ def produced_force(split: InverseDataset, current_A: NDArray[np.float64],
     ndarray, shape (n_runs, n_steps)
 
     """
-    damper = BoucWenDamper(load_damper() if damper_params is None else damper_params)
+    damper = damper_for(load_damper() if damper_params is None else damper_params)
+    if isinstance(damper, SpencerDamper):
+        z, w, coeffs = _spencer_states(split, current_A, damper)
+        return SpencerDamper.force(split.stroke_m, split.stroke_rate_m_per_s, z, w, coeffs)
     coeffs = damper.coefficients(current_A)
     shape = np.shape(current_A)
     z = _z_history(np.ascontiguousarray(split.stroke_m),
@@ -209,11 +232,25 @@ def current_sensitivity(split: InverseDataset, damper_params: DamperParams | Non
         |dF/dI| in N/A.
 
     """
-    damper = BoucWenDamper(load_damper() if damper_params is None else damper_params)
+    damper = damper_for(load_damper() if damper_params is None else damper_params)
     z_before = np.concatenate([np.zeros((split.n_runs, 1)), split.z[:, :-1]], axis=1)
     increment = np.diff(split.stroke_m, axis=1, prepend=0.0)
     low = np.clip(split.current_A - step_A, 0.0, damper.current_max_A)
     high = np.clip(split.current_A + step_A, 0.0, damper.current_max_A)
+    if isinstance(damper, SpencerDamper):
+        # The element stretch w is not recorded: it is replayed under the recorded command.
+        _, w, _ = _spencer_states(split, split.current_A, damper)
+        w_before = np.concatenate([np.zeros((split.n_runs, 1)), w[:, :-1]], axis=1)
+
+        def spencer_force_at(current):
+            coeffs = damper.coefficients(current)
+            z, w_new = spencer_update(z_before, w_before, increment / M_PER_MM, split.dt_s,
+                                      coeffs)
+            return SpencerDamper.force(split.stroke_m, split.stroke_rate_m_per_s, z, w_new,
+                                       coeffs)
+
+        return np.abs(spencer_force_at(high) - spencer_force_at(low)) / np.maximum(
+            high - low, 1e-12)
 
     def force_at(current):
         coeffs = damper.coefficients(current)

@@ -36,7 +36,8 @@ import platform
 import time
 from typing import Callable
 
-from mr_damper_plant import BoucWenDamper, DamperParams, load_damper
+from mr_damper_plant import DamperParams, load_damper
+from mr_damper_plant.spencer import damper_for
 import torch
 
 from .dataset import (combined_hash, DEFAULT_RECIPE, generate_dataset, generate_split,
@@ -179,7 +180,8 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
                  sensitivity_weight: float = DEFAULT_SENSITIVITY_WEIGHT,
                  recipe_name: str = DEFAULT_RECIPE, class_duration_s: float = CLASS_DURATION_S,
                  law_command: LawCommand | None = None,
-                 closed_loop: ClosedLoop | None = None) -> dict:
+                 closed_loop: ClosedLoop | None = None,
+                 damper_params: DamperParams | None = None) -> dict:
     """
     Generate data, train both networks, evaluate, write weights, figures and report.json.
 
@@ -207,6 +209,8 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
         Commands of the recipe's law-driven runs (:func:`~.dataset.generate_split`).
     closed_loop : ClosedLoop, optional
         The closed-loop comparison (:func:`evaluate_models`).
+    damper_params : DamperParams, optional
+        The damper of the data's plant, either family; None: the paper's Table 2.
 
     Returns
     -------
@@ -222,14 +226,14 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     torch.set_num_threads(int(threads))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    damper_params = load_damper()
+    damper_params = load_damper() if damper_params is None else damper_params
     make_recipe = RECIPES[recipe_name]
     recipe = make_recipe() if duration_s is None else make_recipe(duration_s)
     splits = generate_dataset(recipe, damper_params, law_command)
     data_hash = combined_hash(splits)
     train, validation, test = splits['train'], splits['validation'], splits['test']
     norm = Normalisation.fit(train.inputs(), train.current_A)
-    band = ForceBandCoefficients.from_band(BoucWenDamper(damper_params).quasi_static_band())
+    band = ForceBandCoefficients.from_band(damper_for(damper_params).quasi_static_band())
     loss_weights = (sample_weights(train, sensitivity_weight, damper_params),
                     sample_weights(validation, sensitivity_weight, damper_params))
     data_seconds = time.perf_counter() - started
@@ -292,15 +296,23 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
         'figures': figures,
         'weights': ['elman_default.npz', 'elman_default.json', 'bp_default.npz',
                     'bp_default.json'],
+        'damper': _damper_entry(damper_params),
     }
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
 
 
+def _damper_entry(damper_params: DamperParams) -> dict:
+    """What the report says about the data's damper (family, command, its maximum)."""
+    return {'model': damper_params.model, 'command': damper_params.command,
+            'command_max': float(damper_params.current_max_A)}
+
+
 def run_evaluation(out: str | Path, plots: bool = True,
                    class_duration_s: float = CLASS_DURATION_S,
                    law_command: LawCommand | None = None,
-                   closed_loop: ClosedLoop | None = None) -> dict:
+                   closed_loop: ClosedLoop | None = None,
+                   damper_params: DamperParams | None = None) -> dict:
     """
     Re-evaluate the weights in ``out`` without training and rewrite the report's figures.
 
@@ -317,7 +329,7 @@ def run_evaluation(out: str | Path, plots: bool = True,
     """
     out = Path(out)
     previous = json.loads((out / 'report.json').read_text())
-    damper_params = load_damper()
+    damper_params = load_damper() if damper_params is None else damper_params
     weights = {name: load_weights(out / f'{name}_default') for name in ('elman', 'bp')}
     dataset = previous['dataset']
     make_recipe = RECIPES[dataset.get('recipe', 'class_c')]

@@ -35,7 +35,8 @@ from ..laws.fuzzy import default_surface, FuzzySurface
 from ..laws.kernels import band_vector, law_output
 from ..laws.registry import get_law
 
-__all__ = ['PlantArrays', 'plant_arrays', 'BOUC_WEN', 'SPENCER', 'LawArrays', 'LoopModel', 'run_batch', 'evaluate', 'FIGURES',
+__all__ = ['PlantArrays', 'plant_arrays', 'BOUC_WEN', 'SPENCER', 'LawArrays', 'LoopModel',
+           'run_batch', 'evaluate', 'FIGURES',
            'accumulate_sample', 'write_figures', 'gain_rows']
 
 #: Figures returned per run: RMS body acceleration, deflection, tyre load; mean current.
@@ -88,7 +89,7 @@ class PlantArrays(NamedTuple):
 
 
 def plant_arrays(car_params: QuarterCarParams, damper: Any, dt_s: float) -> PlantArrays:
-    """The :class:`PlantArrays` of a quarter car with ``damper`` (either family)."""
+    """Return the :class:`PlantArrays` of a quarter car with ``damper`` (either family)."""
     if isinstance(damper, SpencerDamper):
         lag, fall_lag = SpencerQuarterCar(car_params, damper, 1, dt_s).lag_factors
         return PlantArrays(kernels.car_vector(car_params, dt_s), spencer_table(damper.params),

@@ -28,10 +28,12 @@ import argparse
 from functools import partial
 import json
 import math
+from pathlib import Path
 import sys
 from typing import Any, Callable, Sequence
 
 from mr_common.outputs import check_output_dir
+from mr_common.provenance import file_sha256
 from mr_damper_plant import load_damper
 from mr_inverse_model.training.dataset import DEFAULT_RECIPE, RECIPES, Scenario
 from mr_inverse_model.training.networks import HIDDEN_UNITS
@@ -67,10 +69,11 @@ def law_command(scenario: Scenario, damper: Any, dt_s: float
     The :data:`~mr_inverse_model.training.dataset.LawCommand` that ``train_inverse``
     gives the inverse's data generation. The law is built from the registry with
     :func:`law_gains`; the exact inverse is the forward model's
-    (:meth:`~mr_damper_plant.damper.BoucWenDamper.invert`, true hysteretic state).
+    (:meth:`~mr_damper_plant.damper.BoucWenDamper.invert`, true hysteretic state; a Spencer
+    damper's :meth:`~mr_damper_plant.spencer.SpencerDamper.invert` is quasi-static).
     """
     if not hasattr(damper, 'invert') or not get_law(scenario.law).force:
-        raise ValueError(f'law-driven runs need a force law and a Bouc-Wen damper, got '
+        raise ValueError(f'law-driven runs need a force law and a damper with invert, got '
                          f'{scenario.law!r} on {type(damper).__name__}')
     controller = make_controller(scenario.law, damper, scenario.installation_ratio, dt_s,
                                  **law_gains(scenario.law, scenario.seed))
@@ -90,6 +93,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         description='Train the Elman and BP inverse models of the MR damper, evaluate them on '
                     'an unseen test set and write weights, figures and report.json.')
     parser.add_argument('--out', required=True, help='output directory')
+    parser.add_argument('--damper', default=None, metavar='FILE',
+                        help='damper file (either family) whose plant generates the data '
+                             "(default: the paper's damper)")
     parser.add_argument('--force', action='store_true',
                         help='overwrite the weights and report of an earlier run in --out')
     parser.add_argument('--epochs', type=int, default=DEFAULT_EPOCHS,
@@ -136,8 +142,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.closed_loop_seeds is not None:
         loop = ClosedLoopSettings(seeds=loop.seeds[:1] + tuple(
             range(loop.seeds[0] + 1, loop.seeds[0] + args.closed_loop_seeds)))
-    # The paper's damper, as the training data's (run_training's default).
-    closed_loop = partial(closed_loop_loss, settings=loop, damper_params=load_damper())
+    try:
+        damper_params = load_damper(args.damper)
+    except (ValueError, OSError) as exc:
+        print(f'train_inverse: error: --damper: {" ".join(str(exc).split())}', file=sys.stderr)
+        return 2
+    # The closed-loop comparison needs the exact one-step inverse: the Bouc-Wen family's.
+    closed_loop = (partial(closed_loop_loss, settings=loop, damper_params=damper_params)
+                   if damper_params.model == 'bouc_wen' else None)
     try:
         if not args.evaluate_only:  # (--evaluate-only rewrites the report by definition)
             check_output_dir(args.out, args.force, ('elman_default.*', 'bp_default.*',
@@ -145,7 +157,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.evaluate_only:
             report = run_evaluation(args.out, plots=not args.no_plots,
                                     class_duration_s=args.class_duration_s,
-                                    law_command=law_command, closed_loop=closed_loop)
+                                    law_command=law_command, closed_loop=closed_loop,
+                                    damper_params=damper_params)
         else:
             report = run_training(args.out, epochs=args.epochs, seed=args.seed,
                                   duration_s=args.duration_s, plots=not args.no_plots,
@@ -154,10 +167,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                                   sensitivity_weight=args.sensitivity_weight,
                                   recipe_name=args.recipe,
                                   class_duration_s=args.class_duration_s,
-                                  law_command=law_command, closed_loop=closed_loop)
+                                  law_command=law_command, closed_loop=closed_loop,
+                                  damper_params=damper_params)
     except (ValueError, OSError) as exc:
         print(f'train_inverse: error: {" ".join(str(exc).split())}', file=sys.stderr)
         return 2
+    if args.damper:  # which file the data came from, beside its family
+        report['damper'].update(file=str(args.damper), sha256=file_sha256(args.damper))
+        (Path(args.out) / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     print(json.dumps({
         'elman.rms_current_error_A': report['elman']['rms_current_error_A'],
         'bp.rms_current_error_A': report['bp']['rms_current_error_A'],

@@ -14,6 +14,11 @@ penalty (20 x the relative excess). Gains the search does not cover keep the
 profile's values. Prints the result and, with ``--out FILE``, writes a gains
 file (``default_profile`` = the tuned profile) that the controller node takes
 as ``gains_yaml``. A bad argument is one line on stderr and exit 2.
+
+``--damper FILE`` (either family) tunes on that damper's plant, with the
+inverse of ``--weights`` (default the shipped one, trained on the paper's
+damper: give the one ``train_inverse --damper FILE`` wrote); the gains file
+it writes then holds skyhook's on command at that damper's maximum.
 """
 from __future__ import annotations
 
@@ -24,9 +29,9 @@ from typing import Callable, Sequence
 
 from mr_common import progress
 from mr_common.progress import Progress
-from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import load_damper, load_quarter_car, ParameterError
 from mr_damper_plant.roads import make_road
+from mr_damper_plant.spencer import damper_for
 import numpy as np
 
 from .gwo import grey_wolf_optimize
@@ -131,6 +136,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='seconds left out at the start of each figure (default 1)')
     parser.add_argument('--keep-passive', action='store_true',
                         help='penalise deflection or tyre load above 99.5 %% of passive')
+    parser.add_argument('--damper', default=None, metavar='FILE',
+                        help="damper file, either family (default: the paper's damper)")
+    parser.add_argument('--weights', default=None, metavar='BASE',
+                        help='inverse weights for the force laws (default: the shipped ones)')
     parser.add_argument('--out', type=Path, default=None, help='write a gains file here')
     parser.add_argument('--force', action='store_true', help='overwrite --out if it exists')
     progress.add_argument(parser)
@@ -150,8 +159,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from mr_inverse_model.runtime import load_inverse
     car = replace(load_quarter_car(), installation_ratio=ratio)
-    damper = BoucWenDamper(load_damper())
-    model = LoopModel(car, damper, load_inverse())
+    try:
+        damper = damper_for(load_damper(args.damper))
+    except (ValueError, OSError) as exc:
+        parser.error(f'--damper: {" ".join(str(exc).split())}')
+    try:
+        inverse = load_inverse(args.weights)
+    except (ValueError, OSError) as exc:
+        parser.error(f'--weights: {" ".join(str(exc).split())}')
+    model = LoopModel(car, damper, inverse)
     roads = np.atleast_2d(make_road('iso8608_C', speed, args.duration, 1e-3, args.tune_seeds))
     print(f'tune_gwo: {law.name} on class C at {speed:g} m/s, installation ratio {ratio:g} '
           f'({defaults.source}); {args.population} wolves x {args.iterations} iterations, '
@@ -170,6 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         profile = defaults.profile or 'tuned'
         laws = {name: dict(g) for name, g in defaults.laws.items() if get_law(name).in_node}
         laws[law.name] = gains
+        if args.damper:  # on-off skyhook's "on" is the damper's largest command
+            laws['skyhook'] = {'on_current_A': float(damper.current_max_A)}
         write_gains_file(args.out, {profile: {'speed_m_per_s': speed,
                                               'installation_ratio': ratio, 'laws': laws}},
                          profile, header=f'tune_gwo --law {law.name}: best fitness '

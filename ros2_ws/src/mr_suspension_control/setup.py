@@ -15,6 +15,11 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.json')),
         ('share/' + package_name + '/launch', glob('launch/*.py')),
+        # the shipped paper damper as a damper profile (scripts/paper_profile.py writes it)
+        ('share/' + package_name + '/config/damper_profiles/paper',
+         glob('config/damper_profiles/paper/*.*')),
+        ('share/' + package_name + '/config/damper_profiles/paper/reports',
+         glob('config/damper_profiles/paper/reports/*')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -35,7 +35,7 @@ from .provenance import file_sha256
 
 __all__ = ['ProfileError', 'DamperProfile', 'DAMPER_FILE', 'WEIGHTS_BASE', 'GAINS_FILE',
            'MANIFEST_FILE', 'REPORTS_DIR', 'REQUIRED_FILES', 'write_manifest', 'read_profile',
-           'atomic_write_text']
+           'atomic_write_text', 'assemble_profile']
 
 DAMPER_FILE = 'damper.yaml'
 #: Base name of the inverse's two files (``inverse.npz`` and ``inverse.json``).
@@ -132,6 +132,56 @@ def write_manifest(root: str | Path, gains_profile: str,
                 'files': {name: file_sha256(root / name) for name in _listed(root)},
                 'inputs': dict(inputs or {}), 'notes': dict(notes or {})}
     return atomic_write_text(root / MANIFEST_FILE, json.dumps(manifest, indent=2) + '\n')
+
+
+def assemble_profile(root: str | Path, damper: str | Path, weights: str | Path,
+                     gains: str | Path, gains_profile: str,
+                     reports: Mapping[str, str | Path] | None = None,
+                     inputs: Mapping[str, str] | None = None,
+                     notes: Mapping[str, Any] | None = None) -> DamperProfile:
+    """
+    Copy a damper file, an inverse, a gains file and reports into ``root``; write the manifest.
+
+    Parameters
+    ----------
+    root : str or Path
+        The profile folder (made if absent; files of the same names are replaced).
+    damper, gains : str or Path
+        The damper file and the gains file.
+    weights : str or Path
+        Base name of the inverse (``BASE.npz`` and ``BASE.json``).
+    gains_profile : str
+        The profile of the gains file to run.
+    reports : mapping, optional
+        ``{name under reports/: source file}``.
+    inputs, notes : mapping, optional
+        As :func:`write_manifest`.
+
+    Returns
+    -------
+    DamperProfile
+        The profile as :func:`read_profile` reads it back.
+
+    """
+    root = Path(root)
+    (root / REPORTS_DIR).mkdir(parents=True, exist_ok=True)
+    base = Path(weights)
+    base = base.with_suffix('') if base.suffix in ('.npz', '.json') else base
+    copies = {DAMPER_FILE: Path(damper), GAINS_FILE: Path(gains),
+              f'{WEIGHTS_BASE}.npz': base.with_name(base.name + '.npz'),
+              f'{WEIGHTS_BASE}.json': base.with_name(base.name + '.json')}
+    copies.update({f'{REPORTS_DIR}/{name}': Path(src) for name, src in (reports or {}).items()})
+    for name, src in copies.items():
+        try:
+            data = src.read_bytes()
+        except OSError as exc:
+            raise ProfileError(f'{src}: cannot be read for the profile ({exc.strerror})') from None
+        target = root / name
+        tmp = target.with_name(f'.{target.name}.tmp{os.getpid()}')
+        tmp.write_bytes(data)
+        os.replace(tmp, target)
+    write_manifest(root, gains_profile, inputs, notes)
+    return read_profile(root)
 
 
 def read_profile(root: str | Path) -> DamperProfile:

@@ -42,7 +42,7 @@ import time
 from typing import Any
 
 from mr_common.outputs import check_output_dir, OutputExists
-from mr_damper_plant.params import ParameterError
+from mr_damper_plant.params import load_damper, ParameterError
 from mr_damper_plant.roads import ROAD_NAMES
 
 from . import full_vehicle_run
@@ -92,6 +92,15 @@ def main(argv: list[str] | None = None) -> int:
                         help=f'default: {DEFAULT_PROFILE} (the quarter car; the full vehicle: the '
                         "gains file's default_profile)")
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
+    parser.add_argument('--damper', default=None, metavar='FILE',
+                        help="damper file of plant and controller, either family (default: the "
+                        "paper's); give the inverse trained on it with --weights")
+    parser.add_argument('--gains', default=None, metavar='FILE',
+                        help='gains file of the controller (default: the shipped tuned_gains)')
+    parser.add_argument('--profile', default=None, metavar='DIR',
+                        help='a damper profile folder (calibrate_damper --out DIR, or the '
+                        'shipped one): its damper, inverse and gains, verified by SHA-256; '
+                        'not with --damper, --weights or --gains')
     parser.add_argument('--composed', action='store_true',
                         help='run all nodes in this process instead of one process each')
     parser.add_argument('--compose', default='', metavar='NODES',
@@ -138,9 +147,20 @@ def main(argv: list[str] | None = None) -> int:
                      'drop it with --vehicle full or --composed (the recorder shares a process)')
     if args.vehicle == 'full':
         return _stoppable(lambda: full_vehicle_run.run(args, parser), args.out)
+    if args.profile is not None:
+        _apply_profile(args, parser)
     # One default with make demo and the README: the calibrated vehicle (its speed and
     # ratio go to every node below, so plant and controller agree).
     args.gains_profile = args.gains_profile or DEFAULT_PROFILE
+    if args.damper is not None:
+        try:
+            family = load_damper(args.damper).model
+        except ParameterError as exc:
+            parser.error(f'--damper: {" ".join(str(exc).split())}')
+        if family != 'bouc_wen' and args.plant == 'bridge':
+            parser.error(f'--damper: a {family} damper runs on the simulated plant only; the '
+                         "bridge's estimator and the virtual ECU take a bouc_wen damper (drop "
+                         '--plant bridge)')
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
     if args.ecu_line != 'pty' and args.plant != 'bridge':
@@ -185,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f'--duration and --timeout must be > 0, got {args.duration:g} and '
                      f'{args.timeout:g}')
     try:
-        defaults = tuned_defaults(None, args.gains_profile)
+        defaults = tuned_defaults(args.gains, args.gains_profile)
     except ParameterError as exc:
         parser.error(' '.join(str(exc).split()))
     speed = args.speed if args.speed is not None else defaults.speed_m_per_s
@@ -226,6 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     base = GraphConfig(mode=args.mode, duration_s=args.duration, loop_rate_hz=rate,
                        overwrite=args.force, road=args.road, seed=args.seed, speed_m_per_s=speed,
                        installation_ratio=ratio, weights=args.weights,
+                       gains_yaml=args.gains, damper_yaml=args.damper,
                        gains_profile=args.gains_profile, with_inverse=False,
                        realtime={k: v for k, v in options.items()
                                  if v not in (0, False, '', -1)},
@@ -244,6 +265,21 @@ def main(argv: list[str] | None = None) -> int:
               f'(layout: config/foxglove_layout.json)')
     return _stoppable(lambda: _run_laws(args, laws, base, domain, out, records, t_all, rate,
                                         speed, ratio, defaults, options), out)
+
+
+def _apply_profile(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """Take damper, weights, gains and gains profile from a verified profile folder."""
+    from mr_common.damper_profile import ProfileError, read_profile
+    if args.damper or args.weights or args.gains:
+        parser.error('--profile gives the damper, the weights and the gains: drop --damper, '
+                     '--weights and --gains (or --profile)')
+    try:
+        profile = read_profile(args.profile)
+    except ProfileError as exc:
+        parser.error(f'--profile: {" ".join(str(exc).split())}')
+    args.damper, args.weights, args.gains = (str(profile.damper), str(profile.weights),
+                                             str(profile.gains))
+    args.gains_profile = args.gains_profile or profile.gains_profile
 
 
 def _stoppable(run, out: Path) -> int:
@@ -296,6 +332,7 @@ def _run_laws(args, laws, base, domain, out, records, t_all, rate, speed, ratio,
             'intra_process': bool(args.composed and args.intra_process),
             'compose': list(base.compose),
             'gains': defaults.source, 'ros_domain_id': domain, 'plant': args.plant,
+            'damper': args.damper, 'weights': args.weights, 'profile': args.profile,
             'realtime_options': {k: v for k, v in options.items() if v not in (0, False, '', -1)}}
     if args.plant == 'bridge':
         meta['sensor_seed'] = args.sensor_seed

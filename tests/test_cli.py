@@ -18,7 +18,7 @@ SCRIPTS = {
     'mr_damper_bridge': ('bridge_node', 'virtual_ecu', 'lifecycle_drive'),
     'mr_suspension_control': ('controller_node', 'modal_controller_node', 'recorder_node',
                               'run_graph', 'run_study', 'tune_gwo', 'train_inverse',
-                              'recover_mcap',
+                              'calibrate_damper', 'recover_mcap',
                               'live_view', 'mrsus_container'),
 }
 
@@ -37,6 +37,7 @@ MISTAKES = {
     'lifecycle_drive': (['/bridge_node', 'fly'], 'invalid choice'),
     'inverse_node': (['--ros-args', '-p', 'weights:={tmp}/none'], "'weights'"),
     'train_inverse': (['--epochs', '-1', '--out', '{tmp}/w'], '--epochs'),
+    'calibrate_damper': (['--record', '{tmp}/missing.csv', '--out', '{tmp}/p'], 'no such file'),
     'controller_node': (['--ros-args', '-p', 'fuzzy.k_a:=-1.0'], "'fuzzy.k_a'"),
     'recorder_node': (['--ros-args', '-p', 'topics:=[warp]'], "'topics'"),
     'run_graph': (['--gains-profile', 'nope', '--out', '{tmp}/g'], 'nope'),

@@ -38,6 +38,7 @@ setup(
             'run_study = mr_suspension_control.study.pipeline:main',
             'tune_gwo = mr_suspension_control.tuning.tune_gwo:main',
             'train_inverse = mr_suspension_control.tuning.train_inverse:main',
+            'calibrate_damper = mr_suspension_control.tuning.calibrate:main',
             'recover_mcap = mr_suspension_control.recording.recover:recover_main',
             'live_view = mr_suspension_control.recording.live_view:main',
             'mrsus_container = mr_suspension_control.graph.container:main',

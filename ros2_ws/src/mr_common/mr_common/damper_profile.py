@@ -97,8 +97,14 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 def _listed(root: Path) -> list[str]:
-    return sorted(p.relative_to(root).as_posix() for p in root.rglob('*')
-                  if p.is_file() and p.name != MANIFEST_FILE and not p.name.startswith('.'))
+    """Every file under ``root`` but the manifest and what is hidden (a name or folder ``.*``)."""
+    names = []
+    for path in root.rglob('*'):
+        rel = path.relative_to(root)
+        if (path.is_file() and rel.as_posix() != MANIFEST_FILE
+                and not any(part.startswith('.') for part in rel.parts)):
+            names.append(rel.as_posix())
+    return sorted(names)
 
 
 def write_manifest(root: str | Path, gains_profile: str,

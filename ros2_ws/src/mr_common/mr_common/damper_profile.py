@@ -78,7 +78,7 @@ class DamperProfile:
 
     @property
     def weights(self) -> Path:
-        """Return the base name of the inverse's weights (as ``load_weights`` takes it)."""
+        """Return the inverse's base name (``inverse``, as ``load_weights`` takes it)."""
         return self.root / WEIGHTS_BASE
 
     @property

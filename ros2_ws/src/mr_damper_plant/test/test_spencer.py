@@ -193,3 +193,60 @@ def test_compiled_spencer_car_equals_the_numpy_reference(extras) -> None:
     ref, twin = (np.array(out[b]) for b in ('numpy', 'numba'))
     assert np.ptp(ref[:, 2]) > 500  # the force does move
     np.testing.assert_allclose(twin, ref, rtol=1e-9, atol=1e-9)
+
+
+def _identified_like_params():
+    """Spencer's damper with the identified record's extras: falling lag and tanh element."""
+    from dataclasses import replace
+    return replace(spencer_1997_params(lag_rate_per_s=250.0), lag_fall_rate_per_s=64.0,
+                   tanh_force_N=(261.0, 74.0), tanh_velocity_m_per_s=0.0285)
+
+
+def test_the_one_sample_path_of_the_plant_node_equals_the_numpy_reference() -> None:
+    from mr_damper_plant.params import QuarterCarParams
+    from mr_damper_plant.spencer_car import quarter_car_for
+    params = _identified_like_params()
+    cars = {b: quarter_car_for(QuarterCarParams(), params, batch=1, backend=b)
+            for b in ('numpy', 'numba')}
+    rng = np.random.default_rng(3)
+    road = np.cumsum(rng.normal(0, 5e-4, 1201))
+    for car in cars.values():
+        car.reset(road[0])
+    first = {b: car.measure_one() for b, car in cars.items()}
+    np.testing.assert_allclose(first['numba'], first['numpy'], rtol=0, atol=1e-12)
+    worst, forces, command = 0.0, [], 0.0
+    for k in range(1200):
+        command = float(rng.uniform(0.0, 2.5)) if k % 30 == 0 else command
+        ref = cars['numpy'].step_measure_one(command, road[k], road[k + 1])
+        twin = cars['numba'].step_measure_one(command, road[k], road[k + 1])
+        worst = max(worst, max(abs(a - b) for a, b in zip(ref, twin)))
+        forces.append(ref.damper_force)
+    assert np.ptp(forces) > 300  # the force does move
+    assert worst < 1e-8
+
+
+def test_the_laws_band_and_the_command_inverse_of_a_spencer_damper() -> None:
+    damper = SpencerDamper(_identified_like_params())
+    band = damper.quasi_static_band()
+    assert band.shape == (6,) and not band.flags.writeable
+    assert band[3] > band[0] > 0 and band[5] > band[2] > 0  # more damping at the maximum
+    rate = np.array([-0.3, -0.1, 0.05, 0.2])
+    low = damper.quasi_static_force(False, 0.0, rate)
+    high = damper.quasi_static_force(True, 0.0, rate)
+    assert np.all(np.abs(high) > np.abs(low)) and np.all(np.sign(high) == np.sign(rate))
+    # Well above the yield rate the band is the model's quasi-static force (tanh in).
+    p = damper.params
+    fast = np.array([-0.3, 0.3])
+    model = quasi_static_force(p, fast, p.current_max_A) + np.polyval(
+        p.tanh_force_N, p.current_max_A) * np.tanh(fast / p.tanh_velocity_m_per_s)
+    np.testing.assert_allclose(damper.quasi_static_force(True, 0.0, fast), model, rtol=0.02)
+    # invert: the command whose quasi-static force is the request, clamped to [0, max].
+    commands = np.array([0.3, 1.0, 2.0, 2.2])
+    stroke = np.array([0.002, -0.001, 0.0, 0.003])
+    request = (quasi_static_force(p, rate, commands)
+               + np.polyval(p.k1_N_per_mm, commands) * stroke * 1e3
+               + np.polyval(p.tanh_force_N, commands) * np.tanh(rate / p.tanh_velocity_m_per_s))
+    np.testing.assert_allclose(damper.invert(request, stroke, rate, 0.0, 1e-3), commands,
+                               atol=0.02)
+    assert np.all(damper.invert(10 * request, stroke, rate, 0.0, 1e-3) == p.current_max_A)
+    assert np.all(damper.invert(0 * request, stroke, rate, 0.0, 1e-3) == 0.0)

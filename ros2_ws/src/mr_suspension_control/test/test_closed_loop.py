@@ -91,3 +91,36 @@ def test_numerical_inverse_round_trip():
     for current in (0.2, 0.55, 0.9):
         request = damper.force_after_step(stroke, rate, z, current, 1e-3)
         np.testing.assert_allclose(inverse.predict(stroke, rate, request), current, atol=2e-3)
+
+
+@pytest.mark.parametrize('law, gains', [
+    ('passive', {}),
+    ('skyhook', {'on_current_A': 2.0}),
+    ('fuzzy', {'k_a': 9.82, 'k_v': 3.11, 'k_u': 1.1, 'skyhook_damping_N_s_per_m': 2000.0}),
+    ('band_skyhook', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0,
+                      'negative_stiffness_N_per_m': 20000.0}),
+])
+def test_compiled_loop_equals_reference_loop_with_a_spencer_damper(law, gains):
+    """The fused loop's Spencer branch (falling lag, tanh element) against the NumPy loop."""
+    from dataclasses import replace
+
+    from mr_damper_plant.identification.bench_records import spencer_1997_params
+    from mr_damper_plant.spencer import SpencerDamper
+    damper = SpencerDamper(replace(spencer_1997_params(lag_rate_per_s=250.0),
+                                   lag_fall_rate_per_s=64.0, tanh_force_N=(261.0, 74.0),
+                                   tanh_velocity_m_per_s=0.0285))
+    car = QuarterCarParams(installation_ratio=1.0)
+    inverse = load_inverse()  # any inverse: the two loops must agree whatever it answers
+    roads = iso8608_road('C', 20.0, 1.5, 1e-3, seed=[4, 5])
+    extra = {'installation_ratio': 1.0} if law == 'band_skyhook' else {}
+    controller = make_controller(law, damper, **gains, **extra)
+    reference = simulate_closed_loop(controller, roads, car, damper,
+                                     inverse if controller.output == 'force' else None,
+                                     backend='numpy')
+    m = reference.metrics(settle_s=SETTLE_S)
+    fast = evaluate(LoopModel(car, damper, inverse), law,
+                    np.array([list(gains.values())]) if gains else np.zeros((1, 0)), roads,
+                    SETTLE_S)[0]
+    expected = [np.mean(m.rms_body_accel), np.mean(m.rms_deflection), np.mean(m.rms_tire_load)]
+    np.testing.assert_allclose(fast[:3], expected, rtol=1e-7)
+    assert np.ptp(reference.current) > 0 or law == 'passive'

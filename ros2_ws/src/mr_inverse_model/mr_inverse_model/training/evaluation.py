@@ -131,9 +131,9 @@ def _spencer_states(split: InverseDataset, current: NDArray[np.float64], damper:
     """(z, w (mm), coefficients) of a Spencer damper along the split's runs from rest."""
     shape = (split.n_runs, split.n_steps + 1)
     coeffs = damper.coefficients(np.broadcast_to(current, (split.n_runs, split.n_steps)))
+    runs = (split.n_runs, split.n_steps)
     padded = [np.ascontiguousarray(np.concatenate(
-        [np.zeros((split.n_runs, 1)), np.broadcast_to(getattr(coeffs, f), (split.n_runs,
-                                                                          split.n_steps))],
+        [np.zeros((split.n_runs, 1)), np.broadcast_to(getattr(coeffs, f), runs)],
         axis=1).reshape(-1)) for f in ('c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm',
                                        'alpha_N', 'A_per_mm', 'beta_per_mm', 'gamma_per_mm',
                                        'n')]

@@ -303,7 +303,7 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
 
 
 def _damper_entry(damper_params: DamperParams) -> dict:
-    """What the report says about the data's damper (family, command, its maximum)."""
+    """Return what the report says about the data's damper (family, command, maximum)."""
     return {'model': damper_params.model, 'command': damper_params.command,
             'command_max': float(damper_params.current_max_A)}
 

@@ -93,8 +93,8 @@ def main(argv: list[str] | None = None) -> int:
                         "gains file's default_profile)")
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
     parser.add_argument('--damper', default=None, metavar='FILE',
-                        help="damper file of plant and controller, either family (default: the "
-                        "paper's); give the inverse trained on it with --weights")
+                        help='damper file of plant and controller, either family (default: '
+                        "the paper's); give the inverse trained on it with --weights")
     parser.add_argument('--gains', default=None, metavar='FILE',
                         help='gains file of the controller (default: the shipped tuned_gains)')
     parser.add_argument('--profile', default=None, metavar='DIR',

@@ -318,11 +318,11 @@ def calibrate(record: str | Path, out: str | Path, budget: Budget = BUDGETS['ful
                    and p.suffix in ('.json', '.png') and p.name not in (
                        'elman_default.json', 'bp_default.json')}
         reports['report.md'] = out / '.work' / 'report.md'
+        shutil.copyfile(out / '.work' / 'report.md', out / 'report.md')  # before the manifest
         assemble_profile(out, damper, weights, gains, 'damper', reports=reports,
                          inputs={'record': record_sha, 'record_file': record.name},
                          notes={'command': summary['command'],
                                 'source_revision': source_revision()})
-        shutil.copyfile(out / '.work' / 'report.md', out / 'report.md')
         shown.update(1, 'written')
     return summary
 
@@ -362,6 +362,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError, ProfileError, ParameterError) as exc:
         print(f'calibrate_damper: error: {" ".join(str(exc).split())}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f'calibrate_damper: interrupted; the stages done are kept: rerun the same '
+              f'command to resume ({args.out})', file=sys.stderr)
+        return 130
     print(json.dumps(summary['figures'], indent=2))
     print(f'calibrate_damper: wrote the profile {args.out} in {summary["wall_s"]:.0f} s '
           f'(stages: {", ".join(f"{k} {v}" for k, v in summary["stages"].items())}); run it '

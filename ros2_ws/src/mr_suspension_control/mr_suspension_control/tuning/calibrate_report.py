@@ -107,11 +107,12 @@ def write_report(out: Path, identify: Path, validate: Path, inverse: Path, tune:
         f'Run it: `run_graph --profile {out} --laws passive,skyhook,{recommended}`.', '',
         '## Damper', '',
         f'Family **{ident["model"]}**, command {ident["command"]} up to '
-        f'{ident["command_max"]:g}; held-out NRMSE (last 30 %) **{_pct(figures["heldout_nrmse"])}**'
+        f'{ident["command_max"]:g}; held-out NRMSE (last 30 %) '
+        f'**{_pct(figures["heldout_nrmse"])}**'
         f' ({_pct(ident["holdout"]["with_screened"]["nrmse_rms"])} with the '
         f'{ident["holdout"]["screened_samples"]} screened samples); on the whole record '
         f'(validate_damper) {_pct(figures["validate_nrmse"])}.', '',
-        '## Inverse (Elman, trained on this damper\'s plant)', '',
+        "## Inverse (Elman, trained on this damper's plant)", '',
         'Force tracking, RMS error / RMS request, per ISO 8608 class (goal '
         f'{100 * FORCE_TRACKING_GOAL:.0f} %):', '',
         '| class | ' + ' | '.join(by_class) + ' |',
@@ -119,11 +120,12 @@ def write_report(out: Path, identify: Path, validate: Path, inverse: Path, tune:
         '| Elman | ' + ' | '.join(_pct(v) for v in by_class.values()) + ' |', '',
         f'{inv["epochs"]} epochs, recipe {inv["dataset"]["recipe"]}, '
         f'{inv["dataset"]["train_samples"]} training samples; '
-        f'{"every class meets the goal" if figures["inverse_meets_goal_every_class"] else "**not every class meets the goal**"}.',
+        + ('every class meets the goal.' if figures['inverse_meets_goal_every_class']
+           else '**not every class meets the goal**.'),
         '', f'## Tuned {recommended}', '',
         ', '.join(f'`{k}` = {v:.6g}' for k, v in tun['gains'].items())
         + f' ({tun["wolves"]} wolves x {tun["iterations"]} iterations, deflection and tyre '
-        'load held to passive\'s).', '',
+        "load held to passive's).", '',
         '## Check (fused loop, the inverse in the loop)', '',
         f'Class C, {chk["speed_m_per_s"]:g} m/s, installation ratio '
         f'{chk["installation_ratio"]:g}, seeds {chk["seeds"][0]}-{chk["seeds"][-1]}, '

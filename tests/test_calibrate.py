@@ -184,3 +184,16 @@ def test_a_spencer_damper_is_refused_on_the_bridge(quick_profile, tmp_path,
                                 '--plant', 'bridge', '--out', tmp_path / 'g', timeout=120),
                            'run_graph')
     assert 'bouc_wen' in line and '--plant bridge' in line
+
+
+def test_the_paper_profile_runs_as_the_defaults_do(tmp_path, ros_env):  # noqa: F811
+    """run_graph --profile (the shipped paper folder) = run_graph with its defaults."""
+    figures = {}
+    for name, extra in (('default', []), ('profile', ['--profile', PAPER_PROFILE])):
+        run = _run('run_graph', '--composed', '--duration', '0.4', '--laws', 'band_skyhook',
+                   '--out', tmp_path / name, *extra)
+        assert run.returncode == 0, run.stderr[-3000:]
+        entry = json.loads((tmp_path / name / 'summary.json').read_text())['laws']
+        figures[name] = [entry['band_skyhook'][k] for k in ('rms_body_accel', 'rms_deflection',
+                                                           'rms_tire_load')]
+    assert figures['profile'] == figures['default'] and figures['default'][0] > 0

@@ -57,8 +57,10 @@ from ..sim.fast_loop import evaluate, LoopModel
 
 __all__ = ['Budget', 'BUDGETS', 'STAGES', 'calibrate', 'main']
 
-#: Stages in order.
-STAGES = ('identify', 'validate', 'inverse', 'tune', 'check', 'profile')
+#: Stages in order, each with its share of the work (about its wall time in s at the full
+#: budget here, so the progress line's time left means something; a skipped stage counts).
+STAGES = {'identify': 60, 'validate': 5, 'inverse': 800, 'tune': 200, 'check': 20,
+          'profile': 1}
 #: Roads of the check: the study's evaluation cell.
 CHECK_SEEDS = tuple(range(100, 112))
 
@@ -278,7 +280,7 @@ def calibrate(record: str | Path, out: str | Path, budget: Budget = BUDGETS['ful
     started = time.perf_counter()
     ran: dict[str, str] = {}
     timings: dict[str, float] = {}
-    with Progress('calibrate_damper', 'stages', len(STAGES), 'stages',
+    with Progress('calibrate_damper', 'stages', sum(STAGES.values()), 'work units',
                   enabled=show_progress) as shown:
 
         def run(name: str, inputs: dict, body: Callable[[Stage], None]) -> Stage:
@@ -291,7 +293,7 @@ def calibrate(record: str | Path, out: str | Path, budget: Budget = BUDGETS['ful
                 body(stage)
                 ran[name] = 'ran'
             timings[name] = time.perf_counter() - t0
-            shown.update(1, f'{name} {ran[name]}')
+            shown.update(STAGES[name], f'{name} {ran[name]}')
             return stage
 
         ident = run('identify', {'record': record_sha},
@@ -323,7 +325,7 @@ def calibrate(record: str | Path, out: str | Path, budget: Budget = BUDGETS['ful
                          inputs={'record': record_sha, 'record_file': record.name},
                          notes={'command': summary['command'],
                                 'source_revision': source_revision()})
-        shown.update(1, 'written')
+        shown.update(STAGES['profile'], 'written')
     return summary
 
 

@@ -194,6 +194,6 @@ def test_the_paper_profile_runs_as_the_defaults_do(tmp_path, ros_env):  # noqa: 
                    '--out', tmp_path / name, *extra)
         assert run.returncode == 0, run.stderr[-3000:]
         entry = json.loads((tmp_path / name / 'summary.json').read_text())['laws']
-        figures[name] = [entry['band_skyhook'][k] for k in ('rms_body_accel', 'rms_deflection',
-                                                           'rms_tire_load')]
+        keys = ('rms_body_accel', 'rms_deflection', 'rms_tire_load')
+        figures[name] = [entry['band_skyhook'][k] for k in keys]
     assert figures['profile'] == figures['default'] and figures['default'][0] > 0

@@ -73,7 +73,7 @@ class DamperProfile:
 
     @property
     def damper(self) -> Path:
-        """The damper file."""
+        """Return the damper file."""
         return self.root / DAMPER_FILE
 
     @property
@@ -83,7 +83,7 @@ class DamperProfile:
 
     @property
     def gains(self) -> Path:
-        """The gains file."""
+        """Return the gains file."""
         return self.root / GAINS_FILE
 
 

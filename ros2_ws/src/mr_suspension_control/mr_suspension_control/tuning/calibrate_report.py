@@ -62,7 +62,9 @@ def write_report(out: Path, identify: Path, validate: Path, inverse: Path, tune:
     identify, validate, inverse, tune, check : Path
         The stages' output folders.
     record : Path
-        The record, and ``record_sha`` its SHA-256.
+        The record.
+    record_sha : str
+        Its SHA-256.
     stages, timings : dict
         What each stage did this run (ran / skipped) and its wall time (s).
     wall_s : float

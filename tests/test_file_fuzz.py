@@ -147,6 +147,12 @@ FILE_INPUTS = {
     }),
     'run_graph': ('mr_suspension_control.graph.run_graph:main', {
         'weights': lambda f, o: ['--weights', f, '--laws', 'fuzzy', '--out', str(o / 'graph')],
+        'damper': lambda f, o: ['--damper', f, '--laws', 'passive', '--out', str(o / 'graph')],
+        'gains': lambda f, o: ['--gains', f, '--laws', 'passive', '--out', str(o / 'graph')],
+    }),
+    'tune_gwo': ('mr_suspension_control.tuning.tune_gwo:main', {
+        'damper': lambda f, o: ['--law', 'skyhook', '--damper', f, '--out', str(o / 'g.yaml')],
+        'weights': lambda f, o: ['--law', 'skyhook', '--weights', f, '--out', str(o / 'g.yaml')],
     }),
 }
 

@@ -172,6 +172,22 @@ def _validation_rms_elman(net: ElmanNetwork, u: torch.Tensor, current: np.ndarra
     return rms(error) if weight is None else weighted_rms(error, weight)
 
 
+def one_cycle(optimiser: Any, max_lr: float, total_steps: int,
+              pct_start: float) -> Any:
+    """
+    Return torch's one-cycle schedule over ``total_steps`` (at least 1) optimiser steps.
+
+    torch divides by ``pct_start * total_steps - 1``: a run of exactly ``1 / pct_start``
+    steps (10 at a 0.1 warm-up; a tiny ``--epochs`` or data set) raised ZeroDivisionError,
+    so such a run is scheduled over one step more; every other length is torch's own.
+    """
+    total = max(1, int(total_steps))
+    if abs(pct_start * total - 1.0) < 1e-9:
+        total += 1
+    return torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=max_lr, total_steps=total,
+                                               pct_start=pct_start)
+
+
 def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisation,
              epochs: int, seed: int, progress: bool = True, current_max_A: float = 1.0,
              hidden_units: int = HIDDEN_UNITS, weights: tuple | None = None
@@ -216,9 +232,8 @@ def train_bp(train: InverseDataset, validation: InverseDataset, norm: Normalisat
     optimiser = torch.optim.Adam(net.parameters(), lr=cfg.BP_LEARNING_RATE)
     u_flat, y_flat, w_flat = u.reshape(-1, u.shape[-1]), y.reshape(-1), w_train.reshape(-1)
     per_epoch = math.ceil(len(y_flat) / cfg.BP_BATCH)
-    schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=cfg.BP_LEARNING_RATE,
-                                                   total_steps=max(1, epochs * per_epoch),
-                                                   pct_start=cfg.WARMUP_FRACTION)
+    schedule = one_cycle(optimiser, cfg.BP_LEARNING_RATE, epochs * per_epoch,
+                         cfg.WARMUP_FRACTION)
     history = {'validation_rms_A': [], 'best_epoch': 0, 'steps': 0}
     best = (math.inf, copy.deepcopy(net.state_dict()))
     bar = Progress('train_inverse', 'BP network', epochs, 'epochs', enabled=progress)
@@ -307,9 +322,8 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
     per_epoch = len(_batches(_windows(train.n_runs, train.n_steps,
                                       torch.Generator().manual_seed(0), cfg.WINDOW, cfg.BURN_IN),
                              cfg.WINDOWS_PER_BATCH))
-    schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=cfg.ELMAN_LEARNING_RATE,
-                                                   total_steps=max(1, epochs * per_epoch),
-                                                   pct_start=cfg.WARMUP_FRACTION)
+    schedule = one_cycle(optimiser, cfg.ELMAN_LEARNING_RATE, epochs * per_epoch,
+                         cfg.WARMUP_FRACTION)
     history = {'validation_rms_A': [], 'best_epoch': 0, 'steps': 0}
     best = (math.inf, copy.deepcopy(net.state_dict()))
     bar = Progress('train_inverse', 'Elman network', epochs, 'epochs', enabled=progress)

@@ -45,3 +45,24 @@ def test_section_keys_and_figures(weights, tmp_path):  # noqa: F811
                           'roll_damping_N_m_s_per_rad'}
     plot_modal_responses(histories, tmp_path / 'modal.png', cfg.dt_s)
     assert (tmp_path / 'modal.png').stat().st_size > 10_000
+
+
+def test_other_profiles_run_at_their_ratio_and_speed(weights):  # noqa: F811
+    """A gains profile's section runs the car at that profile's installation ratio and speed."""
+    from dataclasses import replace
+
+    from mr_suspension_control.laws.gains import tuned_defaults
+    from mr_suspension_control.study.full_vehicle import full_vehicle_study
+    cfg = replace(FullVehicleStudyConfig.quick(), other_profiles=('paper_calibrated',))
+    study = full_vehicle_study(cfg, inverse=make_inverse(weights))
+    default = tuned_defaults(None, None)
+    assert study['settings']['gains_profile'] == default.profile
+    other = study['other_profiles']['paper_calibrated']
+    calibrated = tuned_defaults(None, 'paper_calibrated')
+    assert other['settings']['installation_ratio'] == calibrated.installation_ratio
+    assert other['settings']['speed_m_per_s'] == calibrated.speed_m_per_s
+    assert other['settings']['dynamic_index'] == study['settings']['dynamic_index']
+    assert other['gains']['band_skyhook'] == dict(calibrated.laws['band_skyhook'])
+    heave = [s['roads']['iso8608_C']['passive']['rms_heave_accel'] for s in (study, other)]
+    assert heave[0] != heave[1]
+    assert 'other_profiles' not in other

@@ -10,7 +10,9 @@ left track only: it excites roll), over the evaluation seeds:
 * ``passive`` (0 A), per-corner ``skyhook``, per-corner ``fuzzy`` and the project's
   per-corner law (``band_skyhook``, :data:`.laws.RECOMMENDED`), each with the quarter
   car's GWO gains of the gains profile (default ``as_printed``: ratio 1 as the full-vehicle
-  file, its speed), one controller per corner as the graph runs them;
+  file, its speed; a profile with another installation ratio runs the shipped car with
+  that ratio at every corner, at the profile's speed), one controller per corner as the
+  graph runs them;
 * ``modal_skyhook`` with its gains tuned on the full car by :func:`.full_vehicle_sim.tune_modal`
   (class C, tuning seeds), every request through its corner's inverse.
 
@@ -39,7 +41,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ['FullVehicleStudyConfig', 'FULL_VEHICLE_LAWS', 'FULL_VEHICLE_ROADS', 'FIGURE_KEYS',
-           'full_vehicle_section', 'plot_modal_responses', 'main']
+           'full_vehicle_section', 'full_vehicle_study', 'plot_modal_responses', 'main']
 
 #: Laws of the section, in table order.
 FULL_VEHICLE_LAWS = ('passive', 'skyhook', 'fuzzy', 'band_skyhook', 'modal_skyhook')
@@ -64,12 +66,14 @@ class FullVehicleStudyConfig:
     gwo_population: int = 12
     gwo_iterations: int = 20
     gwo_seed: int = 0
+    #: gains profiles run as well, each a section of its own (the study's ``profiles``)
+    other_profiles: tuple[str, ...] = ('paper_calibrated',)
 
     @classmethod
     def quick(cls) -> 'FullVehicleStudyConfig':
-        """For a test: 2.5 s roads, two seeds, a token search."""
+        """For a test: 2.5 s roads, two seeds, a token search, the default profile only."""
         return cls(duration_s=2.5, settle_s=0.5, eval_seeds=(100, 101), tune_seeds=(0,),
-                   gwo_population=4, gwo_iterations=2)
+                   gwo_population=4, gwo_iterations=2, other_profiles=())
 
 
 def _figures(loop: Any, law: str, gains: np.ndarray, roads: np.ndarray,
@@ -104,10 +108,16 @@ def full_vehicle_section(cfg: FullVehicleStudyConfig | None = None, inverse: Any
     from ..tuning.tune_modal import tune_modal
     from ..laws.gains import tuned_defaults
     from ..laws.registry import get_law
+    from dataclasses import replace
+
+    from mr_damper_plant.full_vehicle import load_full_vehicle
     cfg = cfg or FullVehicleStudyConfig()
     t0 = time.monotonic()
-    loop = FullVehicleLoop(inverse=inverse, dt_s=cfg.dt_s)
     defaults = tuned_defaults(None, cfg.gains_profile)
+    params = load_full_vehicle()
+    if defaults.installation_ratio is not None:
+        params = replace(params, installation_ratio=(defaults.installation_ratio,) * 4)
+    loop = FullVehicleLoop(params=params, inverse=inverse, dt_s=cfg.dt_s)
     speed = cfg.speed_m_per_s or defaults.speed_m_per_s or 20.0
     tune_roads = full_vehicle_roads(loop.params, 'iso8608_C', cfg.tune_seeds, cfg.duration_s,
                                     speed, cfg.dt_s)
@@ -137,8 +147,28 @@ def full_vehicle_section(cfg: FullVehicleStudyConfig | None = None, inverse: Any
                              "99.5 % of passive's)", 'population': cfg.gwo_population,
                              'iterations': cfg.gwo_iterations, 'seeds': list(cfg.tune_seeds)},
             'settings': {**asdict(cfg), 'speed_m_per_s': speed, 'gains': defaults.source,
+                         'gains_profile': defaults.profile,
                          'vehicle': 'config/full_vehicle.yaml (shipped)',
+                         'installation_ratio': float(params.installation_ratio[0]),
+                         'dynamic_index': float(params.dynamic_index),
                          'wall_s': round(time.monotonic() - t0, 1)}}
+
+
+def full_vehicle_study(cfg: FullVehicleStudyConfig | None = None, inverse: Any = None,
+                       histories: dict | None = None) -> dict[str, Any]:
+    """
+    Return the default profile's section with ``other_profiles``: {profile: its section}.
+
+    ``histories`` (see :func:`full_vehicle_section`) is filled for the default profile.
+    """
+    from dataclasses import replace
+    cfg = cfg or FullVehicleStudyConfig()
+    section = full_vehicle_section(cfg, inverse, histories)
+    section['other_profiles'] = {
+        name: full_vehicle_section(replace(cfg, gains_profile=name, other_profiles=()),
+                                   inverse)
+        for name in cfg.other_profiles if name != section['settings']['gains_profile']}
+    return section
 
 
 def plot_modal_responses(histories: dict, path: Path, dt_s: float, road: str = 'pothole',

@@ -136,7 +136,7 @@ def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
         write_outputs(out)
     else:
         from .report import write_report
-        write_report(out / 'report.md', study, {})
+        write_report(out / 'report.md', study, {}, load_convergence(out))
     if write_gains if write_gains is not None else not cfg.quick:
         write_tuned_gains(default_gains_path(), study)
     shown.close()
@@ -159,10 +159,10 @@ def full_vehicle_entry(out: Path, quick: bool, log=print) -> dict[str, Any]:
 
     Writes ``figures/full_vehicle_modal.png``; returns ``study.json``'s ``full_vehicle``.
     """
-    from .full_vehicle import full_vehicle_section, FullVehicleStudyConfig, plot_modal_responses
+    from .full_vehicle import full_vehicle_study, FullVehicleStudyConfig, plot_modal_responses
     fv_cfg = FullVehicleStudyConfig.quick() if quick else FullVehicleStudyConfig()
     histories: dict = {}
-    section = full_vehicle_section(fv_cfg, histories=histories)
+    section = full_vehicle_study(fv_cfg, histories=histories)
     section['settings']['inverse'] = inverse_weights_record()
     (out / 'figures').mkdir(parents=True, exist_ok=True)
     plot_modal_responses(histories, out / 'figures' / 'full_vehicle_modal.png', fv_cfg.dt_s)
@@ -181,7 +181,8 @@ def update_full_vehicle(out: Path, quick: bool = False, log=print) -> dict[str, 
     else:  # a clone has the figures but not the traces (not committed): reuse the figures
         from .report import write_report
         write_report(out / 'report.md', study,
-                     {p.stem: p.name for p in (out / 'figures').glob('time_*.png')})
+                     {p.stem: p.name for p in (out / 'figures').glob('time_*.png')},
+                     load_convergence(out))
     return study
 
 
@@ -219,8 +220,15 @@ def write_outputs(out: Path) -> dict[str, str]:
     from .report import write_figures, write_report
     study = json.loads((out / 'study.json').read_text())
     names = write_figures(out / 'figures', study, _load_traces(out / TRACES_FILE))
-    write_report(out / 'report.md', study, names)
+    write_report(out / 'report.md', study, names, load_convergence(out))
     return names
+
+
+def load_convergence(out: Path) -> dict[str, Any] | None:
+    """Return ``OUT/clairvoyant_convergence.json`` (:mod:`.convergence`), or None."""
+    from .convergence import FILE
+    path = out / FILE
+    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:

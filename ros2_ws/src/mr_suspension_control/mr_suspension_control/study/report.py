@@ -326,21 +326,17 @@ def _full_range(study: dict[str, Any]) -> list[str]:
 
 
 def _full_vehicle(study: dict[str, Any]) -> list[str]:
-    """Write the full-vehicle section: per road, each law's figures against passive."""
+    """Write the full-vehicle section: per profile and road, each law against passive."""
     section = study.get('full_vehicle')
     if not section:
         return []
     settings = section['settings']
-    gains = re.sub(r'\S*/(config/\S+)', r'\1', str(settings['gains']))  # no machine paths
     inverse = settings.get('inverse', {})
-    keys = ('rms_heave_accel', 'rms_pitch_accel', 'rms_roll_accel', 'seat_wk_rms_accel',
-            'seat_vdv', 'rms_deflection_max_corner', 'rms_tire_load_max_corner')
     lines = ['## Full vehicle (7 degrees of freedom, four dampers)', '',
-             f"`config/full_vehicle.yaml` at {settings['speed_m_per_s']:.2f} m/s, "
-             f"{len(settings['eval_seeds'])} seeds of {settings['duration_s']:g} s "
-             f"(the first {settings['settle_s']:g} s dropped); per-corner laws with the quarter "
-             f"car's gains ({gains}), the modal law GWO-tuned on the full car "
-             f"({section['modal_search']['population']} wolves x "
+             f"`config/full_vehicle.yaml`, {len(settings['eval_seeds'])} seeds of "
+             f"{settings['duration_s']:g} s (the first {settings['settle_s']:g} s dropped); "
+             "per-corner laws with the quarter car's gains of a gains profile, the modal law "
+             f"GWO-tuned on the full car ({section['modal_search']['population']} wolves x "
              f"{section['modal_search']['iterations']} iterations). Reduction against passive, "
              'positive = better; the loop is the one a test holds bit for bit equal to the '
              'lockstep graph. Figure: `figures/full_vehicle_modal.png`. Inverse weights: '
@@ -351,8 +347,26 @@ def _full_vehicle(study: dict[str, Any]) -> list[str]:
                 '; the profile sections above predate the record of the weights they used '
                 '(the weights shipped before the widened retraining of the inverse model, whose '
                 'closed-loop effect `train_inverse` measures against an exact inverse).'), '']
+    for part in (section, *section.get('other_profiles', {}).values()):
+        lines += _full_vehicle_tables(part)
+    return lines
+
+
+def _full_vehicle_tables(section: dict[str, Any]) -> list[str]:
+    """One gains profile's full-vehicle tables (one per road)."""
+    settings = section['settings']
+    gains = re.sub(r'\S*/(config/\S+)', r'\1', str(settings['gains']))  # no machine paths
+    keys = ('rms_heave_accel', 'rms_pitch_accel', 'rms_roll_accel', 'seat_wk_rms_accel',
+            'seat_vdv', 'rms_deflection_max_corner', 'rms_tire_load_max_corner')
+    profile = settings.get('gains_profile') or gains.rsplit(' ', 1)[-1]
+    lines = [f'### Gains profile `{profile}`', '',
+             f"At {settings['speed_m_per_s']:.2f} m/s, gains {gains}"
+             + (f", installation ratio {settings['installation_ratio']:.3f} at every corner"
+                if 'installation_ratio' in settings else '')
+             + (f", dynamic index I_pitch / (m a b) {settings['dynamic_index']:.2f}"
+                if 'dynamic_index' in settings else '') + '.', '']
     for road, entries in section['roads'].items():
-        lines += [f'### {road}', '',
+        lines += [f'#### {road}', '',
                   '| law | ' + ' | '.join(k.replace('rms_', 'RMS ').replace('_', ' ')
                                           for k in keys) + ' |',
                   '|---|' + '---|' * len(keys)]
@@ -363,8 +377,15 @@ def _full_vehicle(study: dict[str, Any]) -> list[str]:
     return lines
 
 
-def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> None:
-    """Write the headroom, calibrations, pothole fit, repaired fuzzy law and the tables."""
+def write_report(path: Path, study: dict[str, Any], figures: dict[str, str],
+                 convergence: dict[str, Any] | None = None) -> None:
+    """
+    Write the headroom, calibrations, pothole fit, repaired fuzzy law and the tables.
+
+    ``convergence`` is ``clairvoyant_convergence.json`` (:mod:`.convergence`), rendered
+    after the headroom where given.
+    """
+    from .convergence import report_section
     paper = study['paper']
     cfg = study['config']
     engine = study.get('engine', {})
@@ -382,7 +403,8 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str]) -> 
              'loop.', '']
     if cfg.get('quick'):
         lines += ["**This is a reduced (`--quick`) run: its numbers are not the study's.**", '']
-    lines += _headroom(study) + _calibration(study) + _pothole(study) + _full_range(study)
+    lines += _headroom(study) + report_section(convergence, study) + _calibration(study)
+    lines += _pothole(study) + _full_range(study)
     lines += _account(study) + _full_vehicle(study)
     for profile, entry in study['profiles'].items():
         fit = entry['fit']['relative_error_vs_paper_passive']

@@ -497,7 +497,9 @@ def _account(study: dict[str, Any]) -> list[str]:
              'to the 0 A force. On the calibrated class C road the best causal law measured '
              f'reduces the RMS body acceleration by {best_causal:.1f} % and the clairvoyant '
              'trajectory (whole road known) by '
-             f'{red(calibrated, "iso8608_C", "clairvoyant"):.1f} % on its seeds; with the '
+             f'{red(calibrated, "iso8608_C", "clairvoyant"):.1f} % on its seeds (windows of '
+             f'{study["config"]["clairvoyant_window"]} samples: a conservative figure, see '
+             '"The clairvoyant reference against its window"); with the '
              "c0 calibration the figures are those of the table above. The paper's "
              f'{_paper_fuzzy_reduction(study):.1f} % (its Table 4, GWO fuzzy against passive) '
              'lies beyond every figure measured here, but that is a measurement of the laws '

@@ -115,7 +115,11 @@ def test_every_report_percentage_comes_from_the_json():
     study = json.loads((results / 'study.json').read_text())
     convergence = json.loads((results / 'clairvoyant_convergence.json').read_text())
     moved_study = _perturbed(study)
-    moved_convergence = _perturbed(convergence)
+    # the measurements move; the settings that name a solve (window, weights) stay
+    moved_convergence = dict(convergence, entries=[
+        dict(e, **_perturbed({k: e[k] for k in ('reduction_pct', 'causal_mpc_reduction_pct',
+                                                  'wall_s')}, str(n)))
+        for n, e in enumerate(convergence['entries'])])
     profile = convergence['entries'][0]['profile']
     moved_convergence['plant'] = plant_record(moved_study, profile)
     before = _render(study, convergence).splitlines()

@@ -324,7 +324,8 @@ def clairvoyant_currents(road: np.ndarray, car_params: QuarterCarParams, damper:
     the window's end (what the next windows must absorb). A window's solution
     is kept only if, run through the exact plant, it lowers that window's cost
     below the initial currents'; otherwise the initial currents stand there.
-    Returns the currents and solver statistics.
+    Returns the currents and solver statistics (``ipopt_failure_statuses``: IPOPT's
+    return status of each window it did not solve, counted, where there are any).
     """
     road = np.asarray(road, dtype=float).ravel()
     n_total = road.size
@@ -352,6 +353,10 @@ def clairvoyant_currents(road: np.ndarray, car_params: QuarterCarParams, damper:
         stats['windows'] += 1
         if not solver.stats()['success']:
             stats['ipopt_failures'] += 1
+            status = str(solver.stats().get('return_status', 'unknown'))
+            stats.setdefault('ipopt_failure_statuses', {})
+            stats['ipopt_failure_statuses'][status] = \
+                stats['ipopt_failure_statuses'].get(status, 0) + 1
         u = np.clip(np.asarray(sol['x'][n_x:]).ravel(), 0.0, damper.current_max_A)
         keep = min(commit, n) if start + n < n_total - 1 else n
         trial = currents.copy()

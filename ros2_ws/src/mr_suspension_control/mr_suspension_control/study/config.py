@@ -76,6 +76,7 @@ class StudyConfig:
     clairvoyant_window: int = 600
     clairvoyant_commit: int = 300
     clairvoyant_tol: float = 1e-6
+    clairvoyant_max_iter: int = 200  #: IPOPT iterations per window
     quick: bool = False
 
     @classmethod

@@ -37,13 +37,15 @@ import time
 from typing import Any, Sequence
 
 __all__ = ['study_plant', 'run_convergence', 'plot_convergence', 'summarise',
-           'report_section', 'reproduce_command', 'CONVERGED_PT', 'main']
+           'report_section', 'reproduce_commands', 'CONVERGED_PT', 'main']
 
 #: A road's figure has stopped moving when its seed-mean reduction changes by at most this
 #: many percentage points between the two longest windows measured: a tenth of a point,
 #: the precision at which the report gives every reduction.
 CONVERGED_PT = 0.1
 FILE = 'clairvoyant_convergence.json'
+#: IPOPT's iteration limit per window in the study (:class:`.config.StudyConfig`).
+STUDY_MAX_ITER = 200
 
 
 def study_plant(study: dict[str, Any], profile: str):
@@ -71,22 +73,26 @@ def plant_record(study: dict[str, Any], profile: str) -> dict[str, Any]:
             'causal_mpc_settings': e['causal_mpc_tuning']['settings']}
 
 
-def _config(study: dict[str, Any], seeds: Sequence[int], window: int, commit: int):
+def _config(study: dict[str, Any], seeds: Sequence[int], window: int, commit: int,
+            max_iter: int):
     """Return the study's :class:`.config.StudyConfig` on ``seeds`` with this window/commit."""
     from .config import StudyConfig
     c = study['config']
     return StudyConfig(duration_s=c['duration_s'], settle_s=c['settle_s'], dt_s=c['dt_s'],
                        eval_seeds=tuple(seeds), clairvoyant_window=window,
-                       clairvoyant_commit=commit, clairvoyant_tol=c['clairvoyant_tol'])
+                       clairvoyant_commit=commit, clairvoyant_tol=c['clairvoyant_tol'],
+                       clairvoyant_max_iter=max_iter)
 
 
 def _key(e: dict[str, Any]) -> tuple:
-    return (e['profile'], e['road'], e['seed'], e['window'], e['commit'], e['terminal_weight'])
+    return (e['profile'], e['road'], e['seed'], e['window'], e['commit'], e['terminal_weight'],
+            e.get('max_iter', STUDY_MAX_ITER))
 
 
 def run_convergence(study: dict[str, Any], out: Path, profile: str, roads: Sequence[str],
                     seeds: Sequence[int], windows: Sequence[tuple[int, int]],
-                    command: str, terminal_weight: float = 0.0, log=print) -> dict[str, Any]:
+                    command: str, terminal_weight: float = 0.0,
+                    max_iter: int = STUDY_MAX_ITER, log=print) -> dict[str, Any]:
     """
     Solve every (road, window, seed) not yet in ``out``; rewrite ``out`` after each solve.
 
@@ -108,6 +114,8 @@ def run_convergence(study: dict[str, Any], out: Path, profile: str, roads: Seque
     terminal_weight : float
         Price on the body velocity left at a window's end ((m/s)^-2 relative to the sum of
         squared accelerations, (m/s^2)^2); the study's is 0.
+    max_iter : int
+        IPOPT's iteration limit per window; the study's is :data:`STUDY_MAX_ITER`.
     log : callable
         Receives one line per solve.
 
@@ -131,10 +139,11 @@ def run_convergence(study: dict[str, Any], out: Path, profile: str, roads: Seque
         for window, commit in windows:
             for i, seed in enumerate(seeds):
                 record = {'profile': profile, 'road': road, 'seed': seed, 'window': window,
-                          'commit': commit, 'terminal_weight': terminal_weight}
+                          'commit': commit, 'terminal_weight': terminal_weight,
+                          'max_iter': max_iter}
                 if _key(record) in done:
                     continue
-                cfg = _config(study, seeds, window, commit)
+                cfg = _config(study, seeds, window, commit, max_iter)
                 if mpc is None:  # the solver's start: the causal MPC's currents, as in the study
                     mpc = mpc_eval_cell({'plant': plant}, entry['pothole_fit'], road,
                                         entry['causal_mpc_tuning'], cfg)
@@ -170,18 +179,42 @@ def run_convergence(study: dict[str, Any], out: Path, profile: str, roads: Seque
     return data
 
 
-def reproduce_command(data: dict[str, Any]) -> str:
-    """Return one command that recomputes every entry of ``data`` into an empty JSON."""
-    entries = data['entries']
-    roads = sorted({e['road'] for e in entries}, key=('iso8608_C', 'pothole').index)
-    seeds = sorted({e['seed'] for e in entries})
-    windows = sorted({(e['window'], e['commit']) for e in entries})
-    weights = {e['terminal_weight'] for e in entries}
-    return ('nice -n 10 python -m mr_suspension_control.study.convergence --profile '
-            f"{entries[0]['profile']} --roads {' '.join(roads)} --seeds "
-            f"{' '.join(map(str, seeds))} --windows "
-            + ' '.join(f'{w}:{c}' for w, c in windows)
-            + ''.join(f' --terminal-weight {w:g}' for w in weights if w))
+def _variant(e: dict[str, Any]) -> str:
+    """Return '' for the study's solver settings, else what differs (e.g. 'max_iter 1000')."""
+    parts = [f"terminal weight {e['terminal_weight']:g}"] if e['terminal_weight'] else []
+    if e.get('max_iter', STUDY_MAX_ITER) != STUDY_MAX_ITER:
+        parts.append(f"max_iter {e['max_iter']}")
+    return ', '.join(parts)
+
+
+def reproduce_commands(data: dict[str, Any]) -> list[str]:
+    """Return commands that recompute every entry of ``data`` into an empty JSON."""
+    out = []
+    groups: dict[tuple, list] = {}
+    for e in data['entries']:
+        groups.setdefault((e['profile'], e['terminal_weight'],
+                           e.get('max_iter', STUDY_MAX_ITER)), []).append(e)
+    for (profile, weight, max_iter), entries in groups.items():
+        roads = sorted({e['road'] for e in entries}, key=('iso8608_C', 'pothole').index)
+        by_window: dict[tuple, set] = {}
+        for e in entries:
+            by_window.setdefault((e['window'], e['commit']), set()).add((e['road'], e['seed']))
+        # one command per set of (road, seed) solved at the same windows
+        sets: dict[frozenset, list] = {}
+        for pair, cells in sorted(by_window.items()):
+            sets.setdefault(frozenset(cells), []).append(pair)
+        for cells, pairs in sets.items():
+            for road in roads:
+                seeds = sorted(seed for r, seed in cells if r == road)
+                if not seeds:
+                    continue
+                out.append('nice -n 10 python -m mr_suspension_control.study.convergence '
+                           f'--profile {profile} --roads {road} --seeds '
+                           f"{' '.join(map(str, seeds))} --windows "
+                           + ' '.join(f'{w}:{c}' for w, c in pairs)
+                           + (f' --terminal-weight {weight:g}' if weight else '')
+                           + (f' --max-iter {max_iter}' if max_iter != STUDY_MAX_ITER else ''))
+    return out
 
 
 def _whole(data: dict[str, Any], window: int) -> bool:
@@ -196,29 +229,36 @@ def _label(data: dict[str, Any], window: int, commit: int) -> str:
 
 def summarise(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
     """
-    Per road: seed-mean reduction (%) per window, on the seeds every window was solved on.
+    Per road, with the study's solver settings: seed-mean reduction (%) per window.
 
+    The seeds are those solved both at the study's window and at the longest; a window
+    enters the means only if it was solved on all of them (the table has every solve).
     Returns, per road, ``seeds``, ``windows`` ([(window, commit, mean reduction %,
     mean wall s)] by window length), ``step_pt`` (the change between the two longest
     windows, percentage points), ``converged`` (``step_pt`` <= :data:`CONVERGED_PT`),
     ``settles_at`` ((window, commit), the shortest from which on every window is within
     :data:`CONVERGED_PT` of the longest) and ``gap_pt`` (longest window less the study's
-    window, percentage points).
+    window, percentage points), ``longer_spread_pt`` (largest less smallest mean of the
+    windows longer than the study's).
     """
     study_window = data.get('study_config', {}).get('clairvoyant_window')
     out: dict[str, dict[str, Any]] = {}
-    roads = sorted({e['road'] for e in data['entries']}, key=('iso8608_C', 'pothole').index)
+    main = [e for e in data['entries'] if not _variant(e)]
+    roads = sorted({e['road'] for e in main}, key=('iso8608_C', 'pothole').index)
     for road in roads:
-        entries = [e for e in data['entries'] if e['road'] == road]
-        pairs = sorted({(e['window'], e['commit']) for e in entries})
-        seeds = sorted(set.intersection(*({e['seed'] for e in entries
-                                           if (e['window'], e['commit']) == p} for p in pairs)))
+        entries = [e for e in main if e['road'] == road]
+        longest = max(e['window'] for e in entries)
+        seeds = sorted({e['seed'] for e in entries if e['window'] == longest}
+                       & {e['seed'] for e in entries if e['window'] == study_window})
+        if not seeds:
+            seeds = sorted({e['seed'] for e in entries if e['window'] == longest})
         rows = []
-        for window, commit in pairs:
+        for window, commit in sorted({(e['window'], e['commit']) for e in entries}):
             chosen = [e for e in entries if (e['window'], e['commit']) == (window, commit)
                       and e['seed'] in seeds]
-            rows.append((window, commit, sum(e['reduction_pct'] for e in chosen) / len(chosen),
-                         sum(e['wall_s'] for e in chosen) / len(chosen)))
+            if len(chosen) == len(seeds):
+                rows.append((window, commit, sum(e['reduction_pct'] for e in chosen) / len(seeds),
+                             sum(e['wall_s'] for e in chosen) / len(seeds)))
         step = abs(rows[-1][2] - rows[-2][2]) if len(rows) > 1 else None
         base = [r for r in rows if r[0] == study_window]
         settles = None
@@ -226,10 +266,12 @@ def summarise(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
             if abs(rows[n][2] - rows[-1][2]) > CONVERGED_PT:
                 break
             settles = rows[n][:2]
+        later = [r[2] for r in rows if study_window is not None and r[0] > study_window]
         out[road] = {'seeds': seeds, 'windows': rows, 'step_pt': step,
                      'converged': step is not None and step <= CONVERGED_PT,
                      'settles_at': settles,
-                     'gap_pt': rows[-1][2] - base[0][2] if base else None}
+                     'gap_pt': rows[-1][2] - base[0][2] if base else None,
+                     'longer_spread_pt': max(later) - min(later) if len(later) > 1 else None}
     return out
 
 
@@ -242,12 +284,16 @@ def plot_convergence(data: dict[str, Any], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 4))
     series: dict[tuple, list] = {}
     for e in data['entries']:
-        series.setdefault((e['road'], e['seed']), []).append((e['window'], e['reduction_pct']))
-    for n, ((road, seed), points) in enumerate(sorted(series.items())):
+        series.setdefault((e['road'], e['seed'], _variant(e)), []).append(
+            (e['window'], e['reduction_pct']))
+    colours: dict[tuple, str] = {}
+    for (road, seed, variant), points in sorted(series.items()):
         points.sort()
-        ax.plot([p[0] for p in points], [p[1] for p in points], marker='o',
-                ls='-' if road == 'iso8608_C' else '--', color=f'C{n}',
-                label=f'{road}, seed {seed}')
+        colour = colours.setdefault((road, seed), f'C{len(colours)}')
+        ax.plot([p[0] for p in points], [p[1] for p in points],
+                marker='x' if variant else 'o', ls=':' if variant else
+                ('-' if road == 'iso8608_C' else '--'), color=colour,
+                label=f'{road}, seed {seed}' + (f', {variant}' if variant else ''))
     study_window = data.get('study_config', {}).get('clairvoyant_window')
     if study_window:
         ax.axvline(study_window, color='0.6', lw=0.8, ls=':', label="the study's window")
@@ -283,15 +329,18 @@ def report_section(data: dict[str, Any] | None, study: dict[str, Any]) -> list[s
               'solves the whole road in one window, no commit), from the same causal-MPC '
               'start (`python -m mr_suspension_control.study.convergence`, '
               f'`{FILE}`, figure `figures/clairvoyant_convergence.png`; every entry is '
-              f'reproduced by `{reproduce_command(data)}`). RMS body acceleration reduction '
+              'reproduced by ' + ', '.join(f'`{c}`' for c in reproduce_commands(data))
+              + '). RMS body acceleration reduction '
               'against passive (%) per seed; IPOPT windows without success / windows; wall '
               'time of the solve (s, on a 2-core machine shared with other work).', '',
               '| road | seed | window/commit | reduction (%) | causal MPC (%) | IPOPT not '
               'successful | wall (s) |', '|---|---|---|---|---|---|---|']
     for e in sorted(data['entries'], key=lambda e: (('iso8608_C', 'pothole').index(e['road']),
-                                                    e['seed'], e['window'])):
+                                                    e['seed'], e['window'], _variant(e))):
         s = e['solver']
-        lines.append(f"| {e['road']} | {e['seed']} | {_label(data, e['window'], e['commit'])} | "
+        variant = _variant(e)
+        lines.append(f"| {e['road']} | {e['seed']} | {_label(data, e['window'], e['commit'])}"
+                     + (f' ({variant})' if variant else '') + ' | '
                      f"{e['reduction_pct']:+.2f} | {e['causal_mpc_reduction_pct']:+.2f} | "
                      f"{s['ipopt_failures']} of {s['windows']} | {e['wall_s']:.0f} |")
     lines.append('')
@@ -316,6 +365,9 @@ def report_section(data: dict[str, Any] | None, study: dict[str, Any]) -> list[s
                      f'{s["step_pt"]:.2f} pt (more than {CONVERGED_PT:g} pt)')
             text += ('' if s['gap_pt'] is None else
                      f"; the longest window found {s['gap_pt']:+.2f} pt more than the study's")
+            text += ('' if s['longer_spread_pt'] is None else
+                     f"; the windows longer than the study's lie within "
+                     f"{s['longer_spread_pt']:.2f} pt of each other")
             text += '.'
         lines.append(text)
     gaps = [s['gap_pt'] for s in summary.values() if s['gap_pt'] is not None]
@@ -326,7 +378,9 @@ def report_section(data: dict[str, Any] | None, study: dict[str, Any]) -> list[s
                    'improve it on every road (above). ')
               + "Even the whole-road solve is a local optimum of IPOPT on the optimiser's "
               'model (n = 1, branch rate gamma), rerun through the exact plant: it is not a '
-              'bound on what a semi-active law could reach.', '']
+              'bound on what a semi-active law could reach.', '',
+              '![clairvoyant reference against its window](figures/clairvoyant_convergence.png)',
+              '']
     return lines
 
 
@@ -343,6 +397,8 @@ def main(argv: list[str] | None = None) -> int:
                         default=['600:300', '1200:600', '2400:1200', '11000:11000'],
                         help='window:commit pairs in samples')
     parser.add_argument('--terminal-weight', type=float, default=0.0)
+    parser.add_argument('--max-iter', type=int, default=STUDY_MAX_ITER,
+                        help="IPOPT's iteration limit per window (the study's: %(default)s)")
     parser.add_argument('--figure-only', action='store_true', help='only redraw the plot')
     args = parser.parse_args(argv)
     out = args.results / FILE
@@ -354,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
         command = 'nice -n 10 python -m mr_suspension_control.study.convergence ' + \
             ' '.join(argv if argv is not None else sys.argv[1:])
         data = run_convergence(study, out, args.profile, args.roads, args.seeds, windows,
-                               command, args.terminal_weight,
+                               command, args.terminal_weight, args.max_iter,
                                log=lambda m: print(m, flush=True))
     plot_convergence(data, args.results / 'figures' / 'clairvoyant_convergence.png')
     return 0

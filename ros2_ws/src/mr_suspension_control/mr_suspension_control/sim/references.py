@@ -23,7 +23,9 @@ Pure NumPy / numba / CasADi, no ROS. Three things live here:
   trajectory. IPOPT finds a local optimum of a windowed problem, so this is
   the best trajectory found, an estimate of what any causal law could hope
   for on that road and damper, not a proven bound; the study checks, seed by
-  seed, that it is not worse than the causal MPC.
+  seed, that it is not worse than the causal MPC. Longer windows find more
+  (``python -m mr_suspension_control.study.convergence`` measures how much), so
+  the study's windowed figure is a conservative one.
 * :func:`force_law_batch` and :class:`ExactLoopModel` -- the fused loop of
   :mod:`.fast_loop` for the force laws with an exact inverse of the forward
   model (root of the one-step-ahead force, :func:`root_current`) in place of

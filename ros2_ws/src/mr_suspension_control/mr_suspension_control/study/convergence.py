@@ -310,6 +310,29 @@ def plot_convergence(data: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
+def _reproduction(data: dict[str, Any], study: dict[str, Any]) -> str:
+    """Say how closely the solves at the study's window give study.json's own figures."""
+    cv_gap, mpc_gap = [], []
+    cfg = data['study_config']
+    for e in data['entries']:
+        cell = study['profiles'].get(e['profile'], {}).get('roads', {}).get(e['road'], {})
+        mpc_gap.append(abs(e['passive_rms_body_accel'] * (1 - e['causal_mpc_reduction_pct']
+                                                          / 100.0)
+                           / e['study_causal_mpc_rms_body_accel'] - 1.0))
+        cv = cell.get('clairvoyant')
+        if (cv and e['seed'] in cv['seeds'] and not _variant(e)
+                and (e['window'], e['commit']) == (cfg['clairvoyant_window'],
+                                                   cfg['clairvoyant_commit'])):
+            study_rms = cv['per_seed']['rms_body_accel'][cv['seeds'].index(e['seed'])]
+            cv_gap.append(abs(e['rms_body_accel'] / study_rms - 1.0))
+    text = ("The causal-MPC start gives the study's causal-MPC RMS body acceleration on every "
+            f'seed to a relative {max(mpc_gap):.0e}')
+    if cv_gap:
+        text += (f"; the {len(cv_gap)} solves at the study's window give study.json's "
+                 f'clairvoyant figures to a relative {max(cv_gap):.0e}')
+    return text + '.'
+
+
 def report_section(data: dict[str, Any] | None, study: dict[str, Any]) -> list[str]:
     """Return the report's section on the clairvoyant reference's window (Markdown lines)."""
     if not data or not data.get('entries'):
@@ -343,7 +366,7 @@ def report_section(data: dict[str, Any] | None, study: dict[str, Any]) -> list[s
                      + (f' ({variant})' if variant else '') + ' | '
                      f"{e['reduction_pct']:+.2f} | {e['causal_mpc_reduction_pct']:+.2f} | "
                      f"{s['ipopt_failures']} of {s['windows']} | {e['wall_s']:.0f} |")
-    lines.append('')
+    lines += ['', _reproduction(data, study), '']
     for road, s in summary.items():
         means = ', '.join(f'{_label(data, w, c)} {r:+.2f} %' for w, c, r, _ in s['windows'])
         text = f'- `{road}`, mean over seeds {", ".join(map(str, s["seeds"]))}: {means}. '

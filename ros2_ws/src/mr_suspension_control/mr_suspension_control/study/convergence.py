@@ -281,7 +281,7 @@ def plot_convergence(data: dict[str, Any], path: Path) -> None:
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = plt.subplots(figsize=(9.5, 4.5))
     series: dict[tuple, list] = {}
     for e in data['entries']:
         series.setdefault((e['road'], e['seed'], _variant(e)), []).append(
@@ -301,7 +301,7 @@ def plot_convergence(data: dict[str, Any], path: Path) -> None:
     ax.set_xlabel('window (samples of 1 ms; committed: half of it; longest: the whole road)')
     ax.set_ylabel('RMS body accel. reduction vs passive (%)')
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc='center left', bbox_to_anchor=(1.01, 0.5))
     if data['entries']:
         ax.set_title(f"Clairvoyant reference against its window ({data['entries'][0]['profile']})")
     fig.tight_layout()

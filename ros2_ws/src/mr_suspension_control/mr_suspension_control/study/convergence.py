@@ -333,6 +333,31 @@ def _reproduction(data: dict[str, Any], study: dict[str, Any]) -> str:
     return text + '.'
 
 
+def _variants(data: dict[str, Any]) -> list[str]:
+    """Compare each solve with other solver settings to the same solve at the study's."""
+    lines = []
+    base = {(e['road'], e['seed'], e['window'], e['commit']): e
+            for e in data['entries'] if not _variant(e)}
+    for e in data['entries']:
+        b = base.get((e['road'], e['seed'], e['window'], e['commit']))
+        if not _variant(e) or b is None:
+            continue
+        lines.append(f"- `{e['road']}` seed {e['seed']}, {_label(data, e['window'], e['commit'])}"
+                     f" with {_variant(e)}: {e['reduction_pct']:+.2f} % (IPOPT not successful in "
+                     f"{e['solver']['ipopt_failures']} of {e['solver']['windows']} windows), "
+                     f"against {b['reduction_pct']:+.2f} % ({b['solver']['ipopt_failures']} of "
+                     f"{b['solver']['windows']}) with the study's settings.")
+    statuses: dict[str, int] = {}
+    for e in data['entries']:
+        for k, v in e['solver'].get('ipopt_failure_statuses', {}).items():
+            statuses[k] = statuses.get(k, 0) + v
+    if statuses:
+        lines.append("- IPOPT's return status of the unsuccessful windows, where the solve "
+                     'recorded it: ' + ', '.join(f'{k} {v}' for k, v in sorted(statuses.items()))
+                     + '.')
+    return lines
+
+
 def report_section(data: dict[str, Any] | None, study: dict[str, Any]) -> list[str]:
     """Return the report's section on the clairvoyant reference's window (Markdown lines)."""
     if not data or not data.get('entries'):
@@ -393,6 +418,7 @@ def report_section(data: dict[str, Any] | None, study: dict[str, Any]) -> list[s
                      f"{s['longer_spread_pt']:.2f} pt of each other")
             text += '.'
         lines.append(text)
+    lines += _variants(data)
     gaps = [s['gap_pt'] for s in summary.values() if s['gap_pt'] is not None]
     lines += ['', ("The study's clairvoyant figure is therefore a conservative reference: a "
                    'trajectory found, which a longer window improves by the gap above. '

@@ -294,7 +294,8 @@ def clairvoyant_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str,
     roads = study_roads(road, plant.speed_m_per_s, [cfg.eval_seeds[index]], cfg, pothole)
     out = clairvoyant_currents(roads[0], plant.car, plant.damper, mpc['current'][index],
                                cfg.dt_s, cfg.clairvoyant_window, cfg.clairvoyant_commit,
-                               cfg.clairvoyant_tol, cfg.clairvoyant_max_iter)
+                               cfg.clairvoyant_tol, cfg.clairvoyant_max_iter,
+                               cfg.clairvoyant_terminal_weight)
     run = run_currents(roads, out['current'][None], plant.car, plant.damper, cfg.dt_s)
     settle = int(round(cfg.settle_s / cfg.dt_s))
     return {'per_seed': run_metrics(run, cfg), 'stats': out['stats'],

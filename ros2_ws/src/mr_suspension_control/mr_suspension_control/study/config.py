@@ -77,6 +77,7 @@ class StudyConfig:
     clairvoyant_commit: int = 300
     clairvoyant_tol: float = 1e-6
     clairvoyant_max_iter: int = 200  #: IPOPT iterations per window
+    clairvoyant_terminal_weight: float = 0.0  #: price on the body velocity at a window's end
     quick: bool = False
 
     @classmethod

@@ -74,14 +74,15 @@ def plant_record(study: dict[str, Any], profile: str) -> dict[str, Any]:
 
 
 def _config(study: dict[str, Any], seeds: Sequence[int], window: int, commit: int,
-            max_iter: int):
+            max_iter: int, terminal_weight: float):
     """Return the study's :class:`.config.StudyConfig` on ``seeds`` with this window/commit."""
     from .config import StudyConfig
     c = study['config']
     return StudyConfig(duration_s=c['duration_s'], settle_s=c['settle_s'], dt_s=c['dt_s'],
                        eval_seeds=tuple(seeds), clairvoyant_window=window,
                        clairvoyant_commit=commit, clairvoyant_tol=c['clairvoyant_tol'],
-                       clairvoyant_max_iter=max_iter)
+                       clairvoyant_max_iter=max_iter,
+                       clairvoyant_terminal_weight=terminal_weight)
 
 
 def _key(e: dict[str, Any]) -> tuple:
@@ -143,7 +144,7 @@ def run_convergence(study: dict[str, Any], out: Path, profile: str, roads: Seque
                           'max_iter': max_iter}
                 if _key(record) in done:
                     continue
-                cfg = _config(study, seeds, window, commit, max_iter)
+                cfg = _config(study, seeds, window, commit, max_iter, terminal_weight)
                 if mpc is None:  # the solver's start: the causal MPC's currents, as in the study
                     mpc = mpc_eval_cell({'plant': plant}, entry['pothole_fit'], road,
                                         entry['causal_mpc_tuning'], cfg)

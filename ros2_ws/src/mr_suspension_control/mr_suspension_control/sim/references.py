@@ -23,7 +23,9 @@ Pure NumPy / numba / CasADi, no ROS. Three things live here:
   trajectory. IPOPT finds a local optimum of a windowed problem, so this is
   the best trajectory found, an estimate of what any causal law could hope
   for on that road and damper, not a proven bound; the study checks, seed by
-  seed, that it is not worse than the causal MPC.
+  seed, that it is not worse than the causal MPC. Longer windows find more
+  (``python -m mr_suspension_control.study.convergence`` measures how much), so
+  the study's windowed figure is a conservative one.
 * :func:`force_law_batch` and :class:`ExactLoopModel` -- the fused loop of
   :mod:`.fast_loop` for the force laws with an exact inverse of the forward
   model (root of the one-step-ahead force, :func:`root_current`) in place of
@@ -324,7 +326,8 @@ def clairvoyant_currents(road: np.ndarray, car_params: QuarterCarParams, damper:
     the window's end (what the next windows must absorb). A window's solution
     is kept only if, run through the exact plant, it lowers that window's cost
     below the initial currents'; otherwise the initial currents stand there.
-    Returns the currents and solver statistics.
+    Returns the currents and solver statistics (``ipopt_failure_statuses``: IPOPT's
+    return status of each window it did not solve, counted, where there are any).
     """
     road = np.asarray(road, dtype=float).ravel()
     n_total = road.size
@@ -352,6 +355,10 @@ def clairvoyant_currents(road: np.ndarray, car_params: QuarterCarParams, damper:
         stats['windows'] += 1
         if not solver.stats()['success']:
             stats['ipopt_failures'] += 1
+            status = str(solver.stats().get('return_status', 'unknown'))
+            stats.setdefault('ipopt_failure_statuses', {})
+            stats['ipopt_failure_statuses'][status] = \
+                stats['ipopt_failure_statuses'].get(status, 0) + 1
         u = np.clip(np.asarray(sol['x'][n_x:]).ravel(), 0.0, damper.current_max_A)
         keep = min(commit, n) if start + n < n_total - 1 else n
         trial = currents.copy()

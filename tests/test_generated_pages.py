@@ -55,8 +55,11 @@ def test_worst_run_is_the_largest_stale_and_the_smallest_rate():
 
 
 def test_the_study_report_is_study_json_rendered():
-    """results/report.md is what report.py writes from results/study.json (and
-    clairvoyant_convergence.json), word for word."""
+    """
+    Check that results/report.md is what report.py writes, word for word.
+
+    From results/study.json and results/clairvoyant_convergence.json.
+    """
     import json
     import tempfile
 
@@ -104,9 +107,10 @@ def _render(study, convergence):
 
 def test_every_report_percentage_comes_from_the_json():
     """
-    Move every float of study.json and clairvoyant_convergence.json: every percentage of
-    the report (prose and tables) of magnitude 0.5 or more must move with them; one that
-    stays is typed into report.py, not read from the JSON.
+    Move every float of study.json and clairvoyant_convergence.json.
+
+    Every percentage of the report (prose and tables) of magnitude 0.5 or more must move
+    with them; one that stays is typed into report.py, not read from the JSON.
     """
     import json
 
@@ -118,7 +122,7 @@ def test_every_report_percentage_comes_from_the_json():
     # the measurements move; the settings that name a solve (window, weights) stay
     moved_convergence = dict(convergence, entries=[
         dict(e, **_perturbed({k: e[k] for k in ('reduction_pct', 'causal_mpc_reduction_pct',
-                                                  'wall_s')}, str(n)))
+                                                'wall_s')}, str(n)))
         for n, e in enumerate(convergence['entries'])])
     profile = convergence['entries'][0]['profile']
     moved_convergence['plant'] = plant_record(moved_study, profile)

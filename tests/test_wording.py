@@ -23,9 +23,9 @@ WORDS = re.compile(r'\b(bound|bounded|bounds|optimal|optimum|optima|strongest|ce
 #: Exact phrases in which the words are allowed, and why each holds.
 ALLOWED = {
     # identifiers, not claims
-    '`clipped_optimal`': "a study.json key kept for compatibility; the sentence says it is a "
+    '`clipped_optimal`': 'a study.json key kept for compatibility; the sentence says it is a '
                          'heuristic',
-    "`clipped_optimal`, kept for compatibility": 'the same key, named as a key',
+    '`clipped_optimal`, kept for compatibility': 'the same key, named as a key',
     # negations: the sentence says the thing is NOT a bound / optimum
     'A heuristic, not a bound': 'a negation (the causal MPC beats it)',
     'not a proven causal optimum': 'a negation',
@@ -71,7 +71,7 @@ def test_claim_words_only_where_earned():
 def test_the_check_catches_a_claim():
     assert _offences('the clairvoyant figure is an upper bound on any law')
     assert _offences('the strongest causal law measured')
-    assert _offences("a ceiling of 12 %")
+    assert _offences('a ceiling of 12 %')
     assert _offences('the optimal trajectory')
     assert not _offences('A heuristic, not a bound: the causal MPC below beats it.')
 

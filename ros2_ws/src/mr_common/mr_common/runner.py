@@ -15,10 +15,10 @@ from .params import check_params_files, NodeParameterError, Param
 __all__ = ['spin_until_done', 'run_node', 'usage', 'REALTIME_PARAMS', 'realtime_report',
            'freeze_heap', 'unfreeze_heap', 'TeardownWatchdog', 'TEARDOWN_WATCHDOG_S']
 
-#: How long a node process may take to exit once its nodes are finished (s): rclpy's
-#: teardown and the interpreter's exit. Twice on a loaded host a composed bridge logged its
-#: final report and never exited (a test runner gave up after 90 s; not reproduced in 14
-#: runs since). Far above a normal teardown (well under a second here).
+#: How long a node process may take to exit once its nodes begin to finish (s): their
+#: final reports, rclpy's teardown and the interpreter's exit. Twice on a loaded host a
+#: composed bridge logged its final report and never exited (a test runner gave up after
+#: 90 s; not reproduced in 14 runs since). Far above a normal teardown (well under 3 s).
 TEARDOWN_WATCHDOG_S = 20.0
 
 
@@ -41,10 +41,11 @@ def unfreeze_heap() -> None:
 
 class TeardownWatchdog:
     """
-    End a node process that does not exit within ``seconds`` of its nodes' finish.
+    End a node process that does not exit within ``seconds`` of the start of its teardown.
 
-    Armed once the run is over and reported (the fail-safe sent, the files closed), it
-    ends the process with the run's status if the teardown is still under way then, or the
+    Armed when the nodes begin to finish (final reports, fail-safe, files closed: well
+    under a second), it ends the process with the run's status if the teardown is still
+    under way then, or the
     interpreter is exiting (the main thread done, another thread not), first writing every
     thread's stack to stderr, so the log says where it hung. When :meth:`disarm` was called
     with the main thread still running (``run_node`` called from a test), it does nothing.
@@ -78,7 +79,7 @@ class TeardownWatchdog:
             return  # run_node returned to a caller that goes on (a test): no hang
         import faulthandler
         print(f'{self.prog}: warning: the process did not exit within {self.seconds:g} s of '
-              f'its final report; ending it with status {self.code} (stacks follow)',
+              f'the start of its teardown; ending it with status {self.code} (stacks follow)',
               file=sys.stderr, flush=True)
         try:
             faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
@@ -200,8 +201,9 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     handlers, installed before ``rclpy.init``, only set a flag, so no
     KeyboardInterrupt lands in the middle of a callback (a half-written MCAP
     chunk); the exit status is then 0. KeyboardInterrupt and
-    ExternalShutdownException are still handled. Once the nodes are finished, a
-    :class:`TeardownWatchdog` bounds the process's exit. A
+    ExternalShutdownException are still handled. While the nodes are finished (their
+    files closed) further signals are ignored, and afterwards a :class:`TeardownWatchdog`
+    bounds the process's exit. A
     :class:`NodeParameterError` (or another ``ValueError``/``OSError`` raised
     while building), and ROS arguments rcl cannot parse (a malformed
     ``--params-file``), print one line ``PROG: error: ...`` on stderr and
@@ -243,7 +245,13 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     stop = Future()
     watchdog = TeardownWatchdog(prog)
 
+    finishing = []  # set once the nodes are being finished
+
     def on_signal(signum: int, _frame: Any) -> None:
+        if finishing:
+            # A KeyboardInterrupt now could land inside a file's last write (a recording
+            # left unreadable); the teardown is bounded by the watchdog instead.
+            return
         if stop.done():
             raise KeyboardInterrupt  # a second signal: stop at once
         stop.set_result(signum)
@@ -283,6 +291,9 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
     except (KeyboardInterrupt, ExternalShutdownException):
         code = _exit_code(nodes)
     finally:
+        finishing.append(True)
+        if nodes:  # from here on the process's end is bounded (signals are ignored)
+            watchdog.arm(_exit_code(nodes) if code == 0 else code)
         try:
             if bus is not None:
                 bus.close()
@@ -295,8 +306,7 @@ def run_node(prog: str, build: Callable[[Any], Any], args: Sequence[str] | None 
                         print(f'{prog}: error while finishing: {_one_line(exc)}',
                               file=sys.stderr, flush=True)
                         code = code or 1
-            if nodes:
-                watchdog.arm(code)  # the run is over and reported: the teardown is bounded
+            watchdog.code = code  # the run is over and reported
             for node in nodes:
                 node.destroy_node()
             if executor is not None:

@@ -58,3 +58,36 @@ def test_a_quick_exit_is_not_delayed():
         watchdog.disarm()
     """)
     assert rc == 0 and 'did not exit' not in err, err
+
+
+def test_a_signal_while_the_nodes_finish_cannot_cut_their_last_write(tmp_path):
+    # The nodes' finish() writes its file while two more SIGTERMs arrive (the signal every
+    # node of a graph gets at once when run_graph is killed, and one more): the write is
+    # completed and the status is the run's, not a KeyboardInterrupt halfway through.
+    out = tmp_path / 'finished.txt'
+    code = textwrap.dedent(f"""
+        import os, signal, sys, time
+        from pathlib import Path
+        from rclpy.node import Node
+        from rclpy.task import Future
+        from mr_common.runner import run_node
+
+        class Finisher(Node):
+            def __init__(self, context):
+                super().__init__('finisher', context=context)
+                self.done = Future()
+                self.exit_code = 0
+                self.create_timer(0.05, lambda: self.done.done() or self.done.set_result(0))
+
+            def finish(self):
+                for _ in range(2):
+                    os.kill(os.getpid(), signal.SIGTERM)
+                    time.sleep(0.2)
+                Path({str(out)!r}).write_text('complete')
+
+        sys.exit(run_node('finisher', lambda context: Finisher(context), ['finisher']))
+    """)
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_text() == 'complete'

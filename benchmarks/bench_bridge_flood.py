@@ -10,8 +10,8 @@ The vehicle layout (virtual ECU over TCP, bridge + controller + inverse in one
 ``--duration`` s; from 2 s of samples for 2 s the ECU's line also carries ``--flood-hz``
 frames a second of an id no DBC of the project has (``virtual_ecu --flood-hz``: another
 device on the bus). Per run, from the recording and the bridge's final report: the
-samples the bridge published in the second before, the flood's two seconds and the
-second after (of 1000 a second), those answered with a command, the foreign frames the
+samples recorded in the second before, the flood's two seconds and the second after (of
+1000 a second; a recorder that fell behind lowers them too), those answered with a command, the foreign frames the
 bridge counted, the frames it dropped over the rate, its worst diagnostics level and
 its stale fraction. The red-team figure before the plant-role rework: 359 of 1000 samples
 in the flood's first second. Writes ``OUT/flood.json`` (every run).

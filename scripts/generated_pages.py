@@ -192,15 +192,17 @@ def _flood_section(flood: dict) -> list[str]:
            f"`{flood.get('law')}`, {_number(flood.get('rate_hz'))} Hz; from "
            f"{_number(f.get('at_s'))} s for {_number(f.get('for_s'))} s the line also carries "
            f"{_number(f.get('hz'))} frames/s of id {f.get('id')} (no DBC of the project has "
-           'it). Samples published of 1000 in each second, those answered with a command:',
-           '', '| run | second before | flood, 1st s | flood, 2nd s | second after | foreign '
-           'frames counted | stale | worst level |', '|---|---|---|---|---|---|---|---|']
+           'it). Samples of 1000 in each second as recorded (a recorder that fell behind '
+           'lowers the count too: see `graph` in the JSON), those answered with a command; '
+           'series 1 ran beside other work and before the first-command fix of the level:',
+           '', '| run (series) | second before | flood, 1st s | flood, 2nd s | second after | '
+           'foreign frames counted | stale | worst level |', '|---|---|---|---|---|---|---|---|']
     for run in flood.get('runs', []):
         s = run.get('samples', {})
         cells = [f"{s[w]['published']} / {s[w]['answered']}" if w in s else '-'
                  for w in ('before', 'flood_first_s', 'flood_second_s', 'after')]
         stale = run.get('stale_fraction')
-        out.append(f"| {run.get('repeat')} | " + ' | '.join(cells)
+        out.append(f"| {run.get('repeat')} ({run.get('series', 1)}) | " + ' | '.join(cells)
                    + f" | {(run.get('bridge') or {}).get('unknown_id', '-')} | "
                    + ('-' if stale is None else f'{100 * stale:.2f} %')
                    + f" | {run.get('worst_level', '-')} |")

@@ -100,8 +100,7 @@ RECORDER_PARAMS = (
              'joins late); false to record a source that offers only VOLATILE'),
     cp.Param('stop_on_complete', False, 'end by itself after the plant reports complete and '
              'every message it published has arrived'),
-    cp.Param('quiet_s', 0.3, 'stop_on_complete: time without data before ending (s)',
-             range=(0.0, 60.0)),
+    cp.Param('quiet_s', 0.3, 'stop_on_complete: s without data before ending', range=(0.0, 60.0)),
     cp.Param('complete_timeout_s', 10.0, 'stop_on_complete: give up waiting for missing '
              'messages after this long (s)', range=(0.1, 3600.0)),
     cp.Param('time_source', 'wall', "log_time: 'wall' (reception) or 'clock' (the latest "
@@ -325,9 +324,7 @@ class RecorderNode(Node):
             if statuses is False:
                 return  # an observer's own status (a recorder's, a live view's): not the run
             received[topic] += 1
-            if not diagnostics:
-                # quiet_s is quiet on the run's data: every node's status keeps coming (with
-                # a full vehicle's nodes, never 0.3 s apart), and none is counted as missing
+            if not diagnostics:  # quiet_s: on the data (statuses never stop coming)
                 self._last_rx_ns = time.monotonic_ns()
             now = wall()
             log_ns = now

@@ -9,10 +9,10 @@ on the absolute :data:`DIAGNOSTICS_TOPIC` (corner nodes too), one status per com
 with a stable ``name`` ``mrsus/<namespace or 'graph'>/<role>`` (:func:`status_name`, the
 node's own name in ``values[node]``), ``hardware_id`` the device (``simulation``, or the
 ECU's channel for a hardware bridge: ``slcan:/dev/pts/3``, ``tcp:127.0.0.1:PORT``,
-:func:`device_id`), a ``message`` that states the cause (``12.4 % stale commands in the
-last 1.0 s``, ``no command for 8.0 s``: :func:`cause_message`, from the change of the
-node's counters since its previous report; a node's own finding first, ``ECU silent
-140 ms; ...``) and ``values`` as strings: the loop statistics rounded to what they mean
+``unix:PATH``: :func:`device_id`), a ``message`` that states the cause (``12.4 % stale
+commands in the last 1.0 s``, ``no command for 8.0 s``: :func:`cause_message`, from the
+change of the node's counters since its previous report; a node's own finding first,
+``ECU silent 140 ms; ...``) and ``values`` as strings: the loop statistics rounded to what they mean
 (``*_ms`` to the microsecond, ``*_hz`` to 0.1 Hz, ``*_fraction`` to 0.01 %, ``*_A`` to
 0.1 mA), the unit in each key name,
 ``n/a`` where there is no number yet (never ``nan``), :data:`ROLE_KEY` the node's role in
@@ -97,7 +97,8 @@ def device_id(hardware_id: str) -> str:
     ``simulation`` for one of our packages (what the nodes passed before); a hardware
     bridge's ``mr_damper_bridge:<interface>:<channel>`` becomes the ECU's channel
     ``<interface>:<channel>`` (``slcan:/dev/pts/3``, ``socketcan:can0``), slcan on
-    pyserial's ``socket://HOST:PORT`` (``virtual_ecu --tcp``) ``tcp:HOST:PORT``.
+    pyserial's ``socket://HOST:PORT`` (``virtual_ecu --tcp``) ``tcp:HOST:PORT``, on a Unix
+    socket ``unix://PATH`` (``virtual_ecu --unix``) ``unix:PATH``.
     """
     if not hardware_id or hardware_id in _PACKAGES:
         return SIMULATION
@@ -105,6 +106,8 @@ def device_id(hardware_id: str) -> str:
         interface, _, channel = hardware_id[len('mr_damper_bridge:'):].partition(':')
         if channel.startswith('socket://'):
             return 'tcp:' + channel[len('socket://'):]
+        if channel.startswith('unix://'):
+            return 'unix:' + channel[len('unix://'):]
         return f"{interface}:{channel or '(no channel)'}"
     return hardware_id
 

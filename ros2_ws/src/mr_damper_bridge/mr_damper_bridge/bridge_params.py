@@ -14,16 +14,18 @@ MODES = ('realtime', 'lockstep')
 
 BRIDGE_PARAMS = (
     cp.Param('interface', 'slcan', 'python-can interface (slcan, socketcan, pcan, kvaser, ...)'),
-    cp.Param('channel', '', 'python-can channel: a device path or pyserial URL for slcan, an '
-             'interface name for socketcan'),
+    cp.Param('channel', '', 'python-can channel: a device path or pyserial URL for slcan '
+             '(socket://HOST:PORT; unix:///PATH for a Unix socket), an interface name for '
+             'socketcan'),
     cp.Param('bitrate', 500000, 'CAN bitrate (bit/s); 0 = leave the adapter as it is',
              range=(0, 1000000)),
     cp.Param('slcan_sleep_after_open_s', 0.0, 'slcan: wait after opening the serial port (s); '
              'some adapters need 2 s', range=(0.0, 10.0)),
     cp.Param('dbc_file', '', "CAN database ('' = the shipped mr_damper.dbc; a regular file of "
              'at most 1 MiB whose sensor signals decode to finite, rated values)'),
-    cp.Param('ecu_secret_file', '', 'slcan over TCP (virtual_ecu --secret-file): the shared '
-             "secret that answers the line's challenge, a file of mode 0600 ('' = none)"),
+    cp.Param('ecu_secret_file', '', 'slcan over a TCP or Unix socket (virtual_ecu '
+             "--secret-file): the shared secret that answers the line's challenge, a file of "
+             "mode 0600 ('' = none)"),
     cp.Param('mode', 'realtime', 'realtime: the ECU clocks the loop; lockstep: the ECU steps on '
              'each answer (deterministic)', choices=MODES),
     cp.Param('loop_rate_hz', 1000.0, "the ECU's sample rate (Hz)", range=(10.0, 5000.0)),

@@ -29,8 +29,10 @@ def open_bus(interface: str, channel: str, bitrate: int = 0, sleep_after_open_s:
     Open a python-can bus, or raise ValueError with one line saying why not.
 
     An slcan channel must answer the version request (``V``) within
-    ``handshake_s``: a path that exists but is no CAN adapter is refused. ``secret``:
-    answer the line's challenge first (:mod:`.line_auth`; slcan only).
+    ``handshake_s``: a path that exists but is no CAN adapter is refused. Besides a
+    device path and pyserial's URLs, an slcan channel may be ``unix://PATH`` (a Unix
+    socket, :mod:`.protocol_unix`). ``secret``: answer the line's challenge first
+    (:mod:`.line_auth`; slcan only).
     """
     import can  # python-can: loaded by the bridge only, not by every mr_damper_bridge user
     if interface not in can.VALID_INTERFACES:
@@ -45,10 +47,13 @@ def open_bus(interface: str, channel: str, bitrate: int = 0, sleep_after_open_s:
         kwargs['sleep_after_open'] = sleep_after_open_s
         kwargs['secret'] = secret
     elif secret is not None:
-        raise ValueError(f'a line secret applies to slcan over TCP only, not to {interface}')
+        raise ValueError('a line secret applies to slcan over a socket (TCP or Unix) only, '
+                         f'not to {interface}')
     try:
         if interface == 'slcan':  # python-can's slcan bus with a chunked reader (slcan_host)
+            from .protocol_unix import register
             from .slcan_host import BulkSlcanBus
+            register()  # pyserial opens unix:// URLs
             bus = BulkSlcanBus(**{k: v for k, v in kwargs.items() if k != 'interface'})
         else:
             bus = can.Bus(**kwargs)

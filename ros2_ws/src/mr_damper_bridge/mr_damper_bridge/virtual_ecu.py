@@ -9,14 +9,16 @@ device path on stdout (``virtual_ecu: slcan on /dev/pts/N``) and, with
 ``--link PATH``, as a symbolic link (as udev names a real adapter under
 ``/dev/serial/by-id/``), so the bridge opens it exactly as a real adapter:
 python-can interface ``slcan``, channel = the path. With ``--tcp PORT`` it
-serves slcan on a TCP port instead (pyserial URL ``socket://127.0.0.1:PORT``).
+serves slcan on a TCP port instead (pyserial URL ``socket://127.0.0.1:PORT``), with
+``--unix PATH`` on a Unix socket (URL ``unix://PATH``, :mod:`.protocol_unix`).
 
-The line as a vehicle would have it: the pseudo-terminal is its owner's only (mode
-0600); the TCP port listens on the loopback only and serves one client at a time (a
-second connection is refused and closed, the first keeps the line); with
-``--secret-file FILE`` a TCP client must first answer an HMAC-SHA256 challenge
-(:mod:`.line_auth`; the bridge's ``ecu_secret_file``). ``--link`` never removes a file it
-did not create: an existing path other than a link to a line is refused.
+The line as a vehicle would have it (:mod:`.ecu_port`): the pseudo-terminal and the
+Unix socket file are their owner's only (mode 0600); the TCP port listens on the
+loopback only; a socket line serves one client at a time (a second connection is
+refused and closed, the first keeps the line); with ``--secret-file FILE`` a socket
+client must first answer an HMAC-SHA256 challenge (:mod:`.line_auth`; the bridge's
+``ecu_secret_file``). Neither ``--link`` nor ``--unix`` removes a file it did not create:
+an existing path other than a link to a line (a socket no one serves) is refused.
 
 Frames flow once the host opens the channel (``O``).
 
@@ -36,16 +38,14 @@ road ends (or at exit). Bad arguments: one line, exit 2.
 from __future__ import annotations
 
 import argparse
-import errno
+import atexit
 import gc
 import os
 from pathlib import Path
 import select
 import signal
-import socket
 import sys
 import time
-import tty
 
 import numpy as np
 
@@ -58,7 +58,8 @@ FLOOD_ID = 0x7FF
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='virtual_ecu', description='A damper ECU and the sensors '
-                                'of one corner on slcan (a pseudo-terminal or a TCP port).')
+                                'of one corner on slcan (a pseudo-terminal, a TCP port or a '
+                                'Unix socket).')
     p.add_argument('--mode', choices=('realtime', 'lockstep'), default='realtime')
     p.add_argument('--rate', type=float, default=1000.0, help='sample rate (Hz)')
     p.add_argument('--duration', type=float, default=10.0, help='road length (s)')
@@ -76,8 +77,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--status-every', type=int, default=10, help='samples per status frame')
     p.add_argument('--link', default='', help='symbolic link to the device to create')
     p.add_argument('--tcp', type=int, default=0, help='serve slcan on this TCP port instead')
-    p.add_argument('--secret-file', default='', help='TCP: clients must answer a challenge '
-                   'with the secret in this file (mode 0600)')
+    p.add_argument('--unix', default='', metavar='PATH',
+                   help='serve slcan on a Unix socket at this path (mode 0600) instead')
+    p.add_argument('--secret-file', default='', help='--tcp or --unix: clients must answer a '
+                   'challenge with the secret in this file (mode 0600)')
     p.add_argument('--truth', default='', help='write the true states to this .npz')
     p.add_argument('--open-coil-at', type=float, default=-1.0,
                    help='inject an open coil at this time (s; -1 = never)')
@@ -99,131 +102,6 @@ def _parser() -> argparse.ArgumentParser:
 def _fail(text: str) -> int:
     print(f'virtual_ecu: error: {text}', file=sys.stderr, flush=True)
     return 2
-
-
-class _Port:
-    """The ECU's end of the serial line: a pty master or one TCP client at a time."""
-
-    def __init__(self, tcp_port: int, secret: bytes | None = None) -> None:
-        self.server = None
-        self.slave = -1
-        self.fd = -1
-        self.secret = secret
-        self.refused = 0        # connections refused: another client has the line
-        self.failed_auth = 0    # connections that did not answer the challenge
-        self._nonce = b''       # the challenge of the client not yet authenticated
-        self._awaiting = b''    # what that client must send next: b'H' (hello), b'A'
-        self._auth_until = 0.0
-        self._auth_buffer = b''
-        if tcp_port:
-            self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            self.server.bind(('127.0.0.1', tcp_port))  # the loopback only
-            self.server.listen(1)
-            self.server.setblocking(False)
-            self.path = f'socket://127.0.0.1:{tcp_port}'
-        else:
-            self.fd, self.slave = os.openpty()
-            tty.setraw(self.slave)  # no echo even before the host configures the line
-            os.fchmod(self.slave, 0o600)  # its owner's only, as udev gives an adapter a group
-            os.set_blocking(self.fd, False)
-            self.path = os.ttyname(self.slave)
-        self.tx_dropped = 0
-
-    def fds(self) -> list[int]:
-        return [f for f in (self.fd, self.server.fileno() if self.server else -1) if f >= 0]
-
-    @property
-    def authenticated(self) -> bool:
-        return self.fd >= 0 and not self._awaiting
-
-    def _accept(self) -> None:
-        from .line_auth import HANDSHAKE_S
-        conn, _ = self.server.accept()
-        if self.fd >= 0:  # the line is taken: the first client keeps it
-            self.refused += 1
-            conn.close()
-            print('virtual_ecu: refused a second client (the line is in use)',
-                  file=sys.stderr, flush=True)
-            return
-        conn.setblocking(False)
-        # each frame line goes out at once, as on a serial line (no Nagle batching)
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self.fd = conn.detach()
-        if self.secret is not None:
-            self._awaiting = b'H'
-            self._auth_until = time.monotonic() + HANDSHAKE_S
-            self._auth_buffer = b''
-
-    def _drop_client(self) -> None:
-        os.close(self.fd)
-        self.fd = -1
-        self._nonce = self._awaiting = b''
-
-    def check_handshake(self) -> None:
-        """Close a client that has not answered the challenge in time."""
-        if self._awaiting and time.monotonic() > self._auth_until:
-            self.failed_auth += 1
-            print('virtual_ecu: a client did not answer the challenge in time; closed',
-                  file=sys.stderr, flush=True)
-            self._drop_client()
-
-    def read(self, ready: list[int]) -> bytes:
-        if self.server is not None and self.server.fileno() in ready:
-            self._accept()
-            return b''
-        if self.fd < 0 or self.fd not in ready:
-            return b''
-        try:
-            data = os.read(self.fd, 4096)
-        except BlockingIOError:
-            return b''
-        except OSError:
-            data = b''
-        if not data and self.server is not None:  # the client went away
-            self._drop_client()
-            return b''
-        if self._awaiting:
-            return self._handshake(data)
-        return data
-
-    def _handshake(self, data: bytes) -> bytes:
-        """Take the client's hello, send the nonce, check the answer (:mod:`.line_auth`)."""
-        from .line_auth import check_answer, HELLO, nonce_line
-        self._auth_buffer += data
-        while self._awaiting:
-            if b'\r' not in self._auth_buffer:
-                if len(self._auth_buffer) <= 256:
-                    return b''
-                self._auth_buffer = b'x\r'  # no handshake line is that long: fails below
-            line, _, self._auth_buffer = self._auth_buffer.partition(b'\r')
-            if self._awaiting == b'H' and line == HELLO:
-                self._nonce, challenge = nonce_line()
-                os.write(self.fd, challenge)
-                self._awaiting = b'A'
-            elif self._awaiting == b'A' and check_answer(self.secret, self._nonce, line):
-                self._awaiting = self._nonce = b''
-            else:
-                self.failed_auth += 1
-                print('virtual_ecu: a client gave a wrong answer to the challenge; closed',
-                      file=sys.stderr, flush=True)
-                self._drop_client()
-                return b''
-        rest, self._auth_buffer = self._auth_buffer, b''
-        return rest
-
-    def write(self, data: bytes) -> None:
-        if self.fd < 0 or not data or self._awaiting:
-            return
-        try:
-            os.write(self.fd, data)
-        except BlockingIOError:
-            self.tx_dropped += 1  # nobody reads: drop, as an adapter's full buffer does
-        except OSError as exc:
-            if exc.errno in (errno.EIO, errno.EPIPE, errno.ECONNRESET):
-                self.tx_dropped += 1
-            else:
-                raise
 
 
 #: Longest road the ECU allocates (samples): 5.6 h at 1 kHz, some 2 GB with --truth.
@@ -254,13 +132,20 @@ def _check_options(args: argparse.Namespace) -> str | None:
                 'shorter or slower')
     if args.tcp and args.tcp < 1024 and os.geteuid() != 0:
         return f'--tcp {args.tcp}: ports below 1024 need root; take one in 1024-65535'
-    if args.secret_file and not args.tcp:
-        return '--secret-file applies to --tcp only (a pseudo-terminal is mode 0600)'
+    if args.tcp and args.unix:
+        return '--tcp and --unix are two lines: give one'
+    if args.unix:
+        from .ecu_port import unix_path_problem
+        problem = unix_path_problem(args.unix)
+        if problem:
+            return problem
+    if args.secret_file and not (args.tcp or args.unix):
+        return '--secret-file applies to --tcp or --unix only (a pseudo-terminal is mode 0600)'
     if args.link:
         link = Path(args.link)
         if link.is_symlink():
             target = os.readlink(link)
-            if not (target.startswith('/dev/pts/') or target.startswith('socket://')):
+            if not target.startswith(('/dev/pts/', 'socket://', 'unix://')):
                 return (f'--link {args.link} is a link to {target!r}, not to a line: remove '
                         'it yourself or choose another path')
         elif link.exists():
@@ -279,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     from mr_damper_plant.roads import make_road
 
     from .codec import CanCodec, SENSORS, STATUS
+    from .ecu_port import EcuPort
     from .offline import make_ecu
     from .slcan import frame_line, SlcanDevice
 
@@ -327,9 +213,10 @@ def main(argv: list[str] | None = None) -> int:
     for warning in applied.warnings:
         print(f'virtual_ecu: warning: {warning}', file=sys.stderr, flush=True)
     try:
-        port = _Port(args.tcp, secret)
+        port = EcuPort(args.tcp, secret, args.unix)
     except OSError as exc:
         return _fail(f'cannot open the port: {exc}')
+    atexit.register(port.close)  # its socket file goes with it, on any way out
     link = Path(args.link) if args.link else None
     if link is not None:
         try:
@@ -462,6 +349,7 @@ def main(argv: list[str] | None = None) -> int:
           f'fail-safe steps {ecu.fallback_steps}; tx dropped {port.tx_dropped}', flush=True)
     if link is not None and link.is_symlink() and os.readlink(link) == port.path:
         link.unlink()  # ours: a later ECU may have replaced it
+    port.close()
     if flood_sent[0]:
         print(f'virtual_ecu: flood: {flood_sent[0]} foreign-id frames (id 0x{FLOOD_ID:X}) '
               f'from sample {flood_k[0]} to {flood_k[1]}', flush=True)

@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+import shutil
 import socket
 import subprocess
+import tempfile
 import time
 from typing import Any
 
@@ -28,7 +30,7 @@ import numpy as np
 from .in_process import GraphConfig, node_parameters
 
 __all__ = ['run_separate_bridge', 'bridge_entry', 'ecu_command', 'bridge_parameters',
-           'BRIDGE_KEYS', 'bridge_table', 'recorded_topics']
+           'ECU_LINES', 'BRIDGE_KEYS', 'bridge_table', 'recorded_topics']
 
 
 def recorded_topics() -> list[str]:
@@ -47,9 +49,10 @@ BRIDGE_KEYS = ('frames_rx', 'frames_tx', 'crc_errors', 'counter_errors', 'droppe
 
 
 #: The serial lines ``virtual_ecu`` can serve slcan on: a pseudo-terminal (what a USB
-#: adapter's ``/dev/ttyACM0`` is to the host) or a TCP port on the loopback (pyserial URL
-#: ``socket://127.0.0.1:PORT``, the bytes never pass through the kernel's tty layer).
-ECU_LINES = ('pty', 'tcp')
+#: adapter's ``/dev/ttyACM0`` is to the host), a TCP port on the loopback (pyserial URL
+#: ``socket://127.0.0.1:PORT``, the bytes never pass through the kernel's tty layer) or a
+#: Unix socket of mode 0600 in a private folder (URL ``unix://PATH``).
+ECU_LINES = ('pty', 'tcp', 'unix')
 
 
 def free_tcp_port() -> int:
@@ -60,11 +63,12 @@ def free_tcp_port() -> int:
 
 
 def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int,
-                tcp_port: int = 0) -> list[str]:
+                tcp_port: int = 0, unix_path: str = '') -> list[str]:
     """
     Build the ``virtual_ecu`` command line for ``cfg`` (what the plant node would run).
 
-    ``tcp_port`` > 0: slcan on that loopback port, ``link`` then points at its URL.
+    ``tcp_port`` > 0: slcan on that loopback port; ``unix_path``: on a Unix socket there;
+    ``link`` then points at the line's URL.
     """
     from .separate import find_executable
     plant = node_parameters(cfg)['plant_node']
@@ -73,6 +77,8 @@ def ecu_command(cfg: GraphConfig, link: Path, truth: Path, sensor_seed: int,
            '--sensor-seed', str(sensor_seed), '--link', str(link), '--truth', str(truth)]
     if tcp_port:
         cmd += ['--tcp', str(int(tcp_port))]
+    if unix_path:
+        cmd += ['--unix', unix_path]
     if 'speed_m_per_s' in plant:
         cmd += ['--speed', repr(plant['speed_m_per_s'])]
     if 'installation_ratio' in plant:
@@ -128,6 +134,21 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     """
     if ecu_line not in ECU_LINES:
         raise ValueError(f'ecu_line must be one of {ECU_LINES}, got {ecu_line!r}')
+    link = log_dir / f'{cfg.law}_ecu_slcan'
+    truth = log_dir / f'{cfg.law}_truth.npz'
+    # unix: a folder of mode 0700 of its own (a socket path has at most 107 bytes)
+    private = Path(tempfile.mkdtemp(prefix='mrsus-ecu-')) if ecu_line == 'unix' else None
+    try:
+        return _run_bridge_graph(cfg, domain_id, log_dir, timeout_s, sensor_seed, ecu_line,
+                                 link, truth, str(private / 'ecu.sock') if private else '')
+    finally:
+        if private is not None:
+            shutil.rmtree(private, ignore_errors=True)
+
+
+def _run_bridge_graph(cfg: GraphConfig, domain_id: int, log_dir: Path, timeout_s: float,
+                      sensor_seed: int, ecu_line: str, link: Path, truth: Path,
+                      unix_path: str) -> dict[str, Any]:
     from .processes import NodeProcesses
     from .separate import graph_env, node_command, start_nodes, waited_processes
     params = node_parameters(cfg)
@@ -135,8 +156,6 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
     params.pop('virtual_ecu', None)  # the ECU's options (ecu_command), not a node's
     if 'recorder_node' in params:
         params['recorder_node']['topics'] = recorded_topics()
-    link = log_dir / f'{cfg.law}_ecu_slcan'
-    truth = log_dir / f'{cfg.law}_truth.npz'
     with NodeProcesses(log_dir, cfg.law, graph_env(domain_id)) as procs:
         for stale in (link, truth):
             if stale.is_symlink() or stale.exists():
@@ -147,15 +166,17 @@ def run_separate_bridge(cfg: GraphConfig, domain_id: int, log_dir: Path,
         early = [n for n in _START_ORDER if not (with_bridge and n in cfg.compose)]
         start_nodes(procs, params, early, () if with_bridge else cfg.compose, container_file)
         tcp_port = free_tcp_port() if ecu_line == 'tcp' else 0
-        ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed, tcp_port))
+        ecu = procs.start('virtual_ecu', ecu_command(cfg, link, truth, sensor_seed, tcp_port,
+                                                     unix_path))
         deadline = time.monotonic() + 30.0
         while not link.is_symlink():
             if ecu.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError('virtual_ecu did not announce its device:\n'
                                    + procs.tail('virtual_ecu'))
             time.sleep(0.05)
-        # tcp: the link names the URL the ECU listens on (it exists once the ECU listens)
-        params['bridge_node'] = bridge_parameters(cfg, os.readlink(link) if tcp_port else link)
+        # tcp, unix: the link names the URL the ECU listens on (made once the ECU listens)
+        params['bridge_node'] = bridge_parameters(cfg, os.readlink(link) if ecu_line != 'pty'
+                                                  else link)
         if with_bridge:
             # the container only (the nodes outside it started above)
             start_nodes(procs, params, [n for n in (*_START_ORDER, 'bridge_node')

@@ -46,6 +46,7 @@ from mr_damper_plant.params import load_damper, ParameterError
 from mr_damper_plant.roads import ROAD_NAMES
 
 from . import full_vehicle_run
+from .bridge import ECU_LINES
 from .in_process import GraphConfig, run_in_process
 from .separate import (COMPOSABLE, COMPOSABLE_BRIDGE, inverse_available, RECORDER_NICE,
                        ros_value, run_separate)
@@ -137,10 +138,11 @@ def main(argv: list[str] | None = None) -> int:
                         'on slcan, states estimated from the virtual sensors')
     parser.add_argument('--sensor-seed', type=int, default=0,
                         help='--plant bridge: seed of the sensor noise and bias')
-    parser.add_argument('--ecu-line', choices=('pty', 'tcp'), default='pty',
+    parser.add_argument('--ecu-line', choices=ECU_LINES, default='pty',
                         help='--plant bridge: the serial line the virtual ECU serves slcan on: '
-                        'a pseudo-terminal (as a USB adapter) or a loopback TCP port (pyserial '
-                        'URL socket://127.0.0.1:PORT)')
+                        'a pseudo-terminal (as a USB adapter), a loopback TCP port (pyserial '
+                        'URL socket://127.0.0.1:PORT) or a Unix socket of mode 0600 (URL '
+                        'unix://PATH)')
     full_vehicle_run.add_arguments(parser)
     args = parser.parse_args(argv)
     if args.recorder_nice is not None and (args.vehicle == 'full' or args.composed):

@@ -14,8 +14,9 @@ commands in the last 1.0 s``, ``no command for 8.0 s``: :func:`cause_message`, f
 change of the node's counters since its previous report; a node's own finding first,
 ``ECU silent 140 ms; ...``) and ``values`` as strings: the loop statistics rounded to
 what they mean (``*_ms`` to the microsecond, ``*_hz`` to 0.1 Hz, ``*_fraction`` to
-0.01 %, ``*_A`` to 0.1 mA), the unit in each key name, ``n/a`` where there is no number yet (never ``nan``), :data:`ROLE_KEY` the node's role in
-the contract, so readers find the plant by role.
+0.01 %, ``*_A`` to 0.1 mA), the unit in each key name, ``n/a`` where there is no
+number yet (never ``nan``), :data:`ROLE_KEY` the node's role in the contract, so readers
+find the plant by role.
 """
 from __future__ import annotations
 

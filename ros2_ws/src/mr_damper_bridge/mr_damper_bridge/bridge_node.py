@@ -44,9 +44,11 @@ frame dropped or sample lost in a diagnostics period raises the level to WARN.
 Frames with a wrong CRC, a repeated or skipped counter, a wrong length, an unknown id,
 out-of-range counts, or garbage on the line are dropped and counted; a lost device is
 reopened every ``reconnect_period_s``. Diagnostics (``role`` = ``plant``, ``hardware_id``
-the ECU's channel, ``slcan:/dev/pts/3`` or ``tcp:127.0.0.1:PORT``) carry the plant's loop
-statistics, the bus counters and the ECU's faults; ERROR while the ECU is silent (no
-sensor frame for ``ecu_timeout_ms``: ``ECU silent 140 ms; <the loop's cause>``) or faulty.
+the ECU's channel, ``slcan:/dev/pts/3``, ``tcp:127.0.0.1:PORT`` or ``unix:PATH``) carry
+the plant's loop statistics, the bus counters and the ECU's faults; ERROR while the ECU
+is faulty or, while the loop runs, silent (no sensor frame for ``ecu_timeout_ms``: ``ECU
+silent 140 ms; <the loop's cause>``). Before the loop nothing depends on its frames: a
+gap is a WARN, an ERROR only beyond ``ecu_idle_timeout_ms`` (:mod:`.ecu_watch`).
 """
 from __future__ import annotations
 
@@ -69,6 +71,7 @@ from .bridge_params import BRIDGE_PARAMS
 from .bus import BusReader, one_line, open_bus
 from .codec import (COMMAND, current_to_mA, FAULT_BITS, FrameCounts, MODE_FAILSAFE,
                     MODE_NORMAL, SENSORS, STATUS)
+from .ecu_watch import EcuWatch
 from .lifecycle import guard_change_state
 
 __all__ = ['BridgeNode', 'BRIDGE_PARAMS', 'main', 'open_bus']
@@ -150,13 +153,13 @@ class BridgeNode(PlantRole, LifecycleNode):
         self._ecu_commanded = False  # a status without the command timeout since the start
         self.ecu_coil_current_A = math.nan
         self.ecu_mode = -1
-        self.last_sensor_ns: int | None = None
-        self.last_status_ns: int | None = None
-        self._command_ns: int | None = None  # the last command sent
-        self.ecu_silent = False
+        p = self.params
+        self.watch = EcuWatch(p['ecu_timeout_ms'] * 1e6, p['ecu_idle_timeout_ms'] * 1e6,
+                              self.lockstep, time.monotonic_ns())
+        self.ecu_silent = False              # quiet for an ERROR (ecu_watch)
+        self.ecu_quiet_level = loop_timing.OK
         self.k = 0
-        self.applied_A = self.params['failsafe_current_A']
-        self._since_ns = time.monotonic_ns()
+        self.applied_A = p['failsafe_current_A']
         self.limit = loop_timing.RateLimit(int(self.dt_ns * _RATE_MARGIN),
                                            max(8, int(_RATE_BACKLOG_S / self.dt_s)))
         self._period_seen = (0, 0, 0, time.monotonic_ns())  # dropped, overrun, steps, when
@@ -302,7 +305,7 @@ class BridgeNode(PlantRole, LifecycleNode):
                                        is_extended_id=False)):
             return
         self.frames_tx += 1
-        self._command_ns = time.monotonic_ns()
+        self.watch.command_ns = time.monotonic_ns()
         # What the ECU applies for this command (as VirtualEcu.commanded_current does).
         self.applied_A = (self.params['failsafe_current_A'] if failsafe
                           else min(milli * 1e-3, self.current_max_A))
@@ -333,7 +336,7 @@ class BridgeNode(PlantRole, LifecycleNode):
                 return
             if not self.lockstep and not self.limit.admit(now):
                 return  # more sensor frames than the rate: counted as overrun
-            self.last_sensor_ns = now
+            self.watch.sensor_ns = now
             e = self.estimator.update(a_b, a_w, stroke, self.applied_A)
             if self.phase is not Phase.RUNNING:
                 return
@@ -356,7 +359,7 @@ class BridgeNode(PlantRole, LifecycleNode):
             else:
                 self.get_logger().info('ECU waiting for its first command (its command '
                                        'watchdog expired, as it must before the loop runs)')
-        self.last_status_ns = time.monotonic_ns()
+        self.watch.status_ns = time.monotonic_ns()
         if self.phase is Phase.RUNNING and _CMD_TIMEOUT not in bits:
             self._ecu_commanded = True  # the ECU has the loop's commands
         self.ecu_fault_bits = bits
@@ -430,34 +433,30 @@ class BridgeNode(PlantRole, LifecycleNode):
         self._send_command(self.params['failsafe_current_A'], failsafe=True)
 
     def _quiet_ns(self, now: int) -> int:
-        """
-        Return how long (ns) the ECU has been quiet when it should have spoken, at ``now``.
+        """Return how long (ns) the ECU has been quiet when it should have spoken."""
+        return self.watch.quiet_ns(now, self.phase is Phase.RUNNING)
 
-        A realtime loop: since the last sensor frame (the ECU sends one a period). A lockstep
-        loop: since the command the ECU has not yet answered with a sample (0 while none is
-        owed: the ECU waits for the host, as it should). Before and after the loop: since the
-        last frame of any kind (an ECU not yet commanded sends its status every few ms).
-        """
-        if self.phase is Phase.RUNNING and not self.lockstep:
-            return now - (self._since_ns if self.last_sensor_ns is None else self.last_sensor_ns)
-        if self.phase is Phase.RUNNING:
-            owed = self._command_ns is not None and (self.last_sensor_ns or 0) < self._command_ns
-            return now - self._command_ns if owed else 0
-        heard = [t for t in (self.last_sensor_ns, self.last_status_ns) if t is not None]
-        return now - max(heard, default=self._since_ns)
+    def _where(self) -> str:
+        return 'after the loop' if self.phase is Phase.DONE else 'before the loop'
 
     def _supervise_extra(self, now: int) -> None:
         p = self.params
-        limit_ns = p['ecu_timeout_ms'] * 1e6
-        silent = self.reader is not None and self._quiet_ns(now) > limit_ns
-        if silent != self.ecu_silent:
-            self.ecu_silent = silent
-            if silent:
-                self.get_logger().error(f"ECU silent: no sensor frame for {p['ecu_timeout_ms']:g}"
-                                        ' ms')
+        quiet_level, quiet = (self.watch.level(now, self.phase is Phase.RUNNING)
+                              if self.reader is not None else (loop_timing.OK, 0))
+        if quiet_level != self.ecu_quiet_level:
+            self.ecu_quiet_level = quiet_level
+            if quiet_level == loop_timing.ERROR:
+                self.get_logger().error(
+                    f"ECU silent: no sensor frame for {p['ecu_timeout_ms']:g} ms" if
+                    self.phase is Phase.RUNNING else f'ECU silent {quiet * 1e-6:.0f} ms '
+                    f"{self._where()} (limit ecu_idle_timeout_ms {p['ecu_idle_timeout_ms']:g})")
+            elif quiet_level == loop_timing.WARN:
+                self.get_logger().warning(f'ECU quiet {quiet * 1e-6:.0f} ms {self._where()}; '
+                                          'nothing depends on its frames yet')
             else:
                 self.get_logger().info('ECU frames again')
-        level = loop_timing.ERROR if (silent or self._ecu_faulty() or self.exit_code) else 0
+        self.ecu_silent = quiet_level == loop_timing.ERROR
+        level = loop_timing.ERROR if (self._ecu_faulty() or self.exit_code) else quiet_level
         changed = level != self._level
         self._level = level
         if changed:
@@ -484,7 +483,13 @@ class BridgeNode(PlantRole, LifecycleNode):
         """ERROR while the ECU is silent or faulty; WARN for a period with frames lost."""
         now = time.monotonic_ns()
         if self.ecu_silent:
-            return loop_timing.ERROR, f'ECU silent {self._quiet_ns(now) * 1e-6:.0f} ms'
+            where = '' if self.phase is Phase.RUNNING else f' {self._where()}'
+            return loop_timing.ERROR, f'ECU silent {self._quiet_ns(now) * 1e-6:.0f} ms{where}'
+        if self.ecu_quiet_level == loop_timing.WARN:
+            return loop_timing.WARN, (
+                f'ECU quiet {self._quiet_ns(now) * 1e-6:.0f} ms {self._where()}: nothing '
+                f"depends on its frames yet (ERROR from {self.params['ecu_idle_timeout_ms']:g}"
+                ' ms)')
         if self._ecu_faulty():
             return loop_timing.ERROR, f"ECU fault {','.join(self.ecu_fault_bits)}"
         if self.ecu_fault_bits:

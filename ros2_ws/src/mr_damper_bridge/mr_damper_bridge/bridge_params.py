@@ -36,8 +36,12 @@ BRIDGE_PARAMS = (
              'fail-safe command (resend at half)', range=(1.0, 600000.0)),
     cp.Param('failsafe_current_A', 0.0, 'current of the fail-safe command (A)',
              range=(0.0, 100.0)),
-    cp.Param('ecu_timeout_ms', 100.0, 'no sensor frame this long: the ECU is silent (ERROR)',
+    cp.Param('ecu_timeout_ms', 100.0, 'while the loop runs, no sensor frame this long: the '
+             'ECU is silent (ERROR); before or after it, a gap this long is a WARN',
              range=(1.0, 60000.0)),
+    cp.Param('ecu_idle_timeout_ms', 2000.0, 'before or after the loop (nothing depends on the '
+             "ECU's frames then), no frame this long: the ECU is silent (ERROR; at least "
+             'ecu_timeout_ms)', range=(1.0, 600000.0)),
     cp.Param('reconnect_period_s', 0.5, 'reopen a lost device this often (s)',
              range=(0.01, 60.0)),
     cp.Param('road', 'iso8608_C', "road class the estimator assumes ('iso8608_A'..'H')"),

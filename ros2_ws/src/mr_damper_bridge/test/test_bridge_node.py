@@ -334,3 +334,69 @@ def test_the_ecu_command_timeout_is_no_fault_before_the_loop_has_commanded_it(ro
     node.phase = Phase.IDLE
     node.ecu_fault_bits = ('FaultOpenCoil',)  # any other fault is one in every phase
     assert node._status_extra()[0] == loop_timing.ERROR
+
+
+def test_the_ecu_quiet_is_an_error_in_the_loop_and_a_warning_before_it():
+    """The rule of ecu_watch, on given times: running 100 ms, before the loop 100/2000 ms."""
+    from mr_common.loop_timing import ERROR, OK, WARN
+    from mr_damper_bridge.ecu_watch import EcuWatch
+    ms = 1_000_000
+    watch = EcuWatch(100 * ms, 2000 * ms, lockstep=False, now_ns=0)
+    watch.status_ns = 10 * ms                          # before the loop: status frames
+    assert watch.level(110 * ms, running=False) == (OK, 100 * ms)
+    assert watch.level(197 * ms, running=False) == (WARN, 187 * ms)
+    assert watch.level(2011 * ms, running=False) == (ERROR, 2001 * ms)
+    watch.sensor_ns = 500 * ms                          # the loop: sensor frames
+    assert watch.level(600 * ms, running=True) == (OK, 100 * ms)
+    assert watch.level(601 * ms, running=True) == (ERROR, 101 * ms)
+    lockstep = EcuWatch(100 * ms, 2000 * ms, lockstep=True, now_ns=0)
+    assert lockstep.level(5000 * ms, running=True) == (OK, 0)  # no sample owed
+    lockstep.command_ns = 4000 * ms
+    assert lockstep.level(4101 * ms, running=True) == (ERROR, 101 * ms)
+    assert EcuWatch(100 * ms, 1 * ms, False, 0).idle_timeout_ns == 100 * ms  # never below
+
+
+def test_an_ecu_quiet_before_the_loop_is_a_warning_then_an_error(ros, tmp_path):
+    """
+    SIGSTOP the ECU while the bridge waits for its peers: WARN with the cause, then ERROR.
+
+    The loop has not commanded the ECU, so a gap in its frames is a WARN (the worst level
+    of the run stays WARN) until ecu_idle_timeout_ms; then ERROR; back to OK once it speaks.
+    """
+    import os
+    from mr_common import loop_timing
+    from mr_common.plant_role import Phase
+    from rclpy.lifecycle import TransitionCallbackReturn
+    make, executor, _ = ros
+    link = tmp_path / 'ecu'
+    ecu = start(ecu_command(link), tmp_path / 'ecu.log')
+    try:
+        wait_for(link)
+        node = make(channel=str(link), mode='realtime', min_subscribers=1,
+                    start_timeout_s=120.0, ecu_idle_timeout_ms=1500.0,
+                    diagnostics_period_s=0.1)
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        node.trigger_activate()
+        assert spin_for(executor, 20.0, lambda: node.counts.accepted > 100)
+        assert node.phase is Phase.WAITING
+        os.killpg(ecu.pid, signal.SIGSTOP)  # the ECU goes quiet (its line stays open)
+        try:
+            assert spin_for(executor, 5.0, lambda: node._level == loop_timing.WARN)
+            level, text = node._status_extra()
+            assert level == loop_timing.WARN and not node.ecu_silent, text
+            found = re.fullmatch(r'ECU quiet (\d+) ms before the loop: nothing depends on '
+                                 r'its frames yet \(ERROR from 1500 ms\)', text)
+            assert found and 100 <= int(found.group(1)) <= 1500, text
+            spin_for(executor, 0.3)  # a diagnostics period: the WARN is published
+            assert node.report()['worst_level'] == 'WARN'
+            assert spin_for(executor, 5.0, lambda: node._level == loop_timing.ERROR)
+            level, text = node._status_extra()
+            found = re.fullmatch(r'ECU silent (\d+) ms before the loop', text)
+            assert level == loop_timing.ERROR and node.ecu_silent and found, text
+            assert int(found.group(1)) >= 1500
+        finally:
+            os.killpg(ecu.pid, signal.SIGCONT)
+        assert spin_for(executor, 10.0, lambda: node._level == loop_timing.OK)
+        assert node.phase is Phase.WAITING and not node.ecu_silent
+    finally:
+        kill(ecu)

@@ -10,6 +10,7 @@ Wall-clock limits here are hang bounds only.
 """
 import os
 from pathlib import Path
+import signal
 import socket
 import subprocess
 import sys
@@ -215,7 +216,11 @@ def _ecu(tmp_path, *extra, timeout=30):
     (['--status-every', '0'], '--status-every 0 is not allowed'),
     (['--rate', 'nan'], '--rate nan is not allowed'),
     (['--flood-hz', '-5'], '--flood-hz -5.0 is not allowed'),
-    (['--secret-file', 'x'], 'applies to --tcp only')])
+    (['--secret-file', 'x'], 'applies to --tcp or --unix only'),
+    (['--unix', 'ecu.sock'], 'must be absolute'),
+    (['--unix', '/no/such/folder/ecu.sock'], "no folder '/no/such/folder'"),
+    (['--unix', '/tmp/' + 'x' * 120], 'at most 107 bytes'),
+    (['--tcp', '5000', '--unix', '/tmp/ecu.sock'], 'give one')])
 def test_virtual_ecu_refuses_bad_options_in_one_line(tmp_path, args, words):
     out = _ecu(tmp_path, *args)
     lines = out.stderr.strip().splitlines()
@@ -225,13 +230,15 @@ def test_virtual_ecu_refuses_bad_options_in_one_line(tmp_path, args, words):
 def test_virtual_ecu_never_removes_a_file_it_did_not_create(tmp_path):
     precious = tmp_path / 'precious.txt'
     precious.write_text('keep me')
-    out = _ecu(tmp_path, '--link', str(precious))
-    assert out.returncode == 2 and 'never removed' in out.stderr
-    assert precious.read_text() == 'keep me'
     other = tmp_path / 'other_link'
     other.symlink_to(precious)
-    out = _ecu(tmp_path, '--link', str(other))
-    assert out.returncode == 2 and other.is_symlink() and precious.read_text() == 'keep me'
+    for option in ('--link', '--unix'):
+        out = _ecu(tmp_path, option, str(precious))
+        assert out.returncode == 2 and 'never removed' in out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+        assert precious.read_text() == 'keep me'
+        out = _ecu(tmp_path, option, str(other))
+        assert out.returncode == 2 and other.is_symlink() and precious.read_text() == 'keep me'
 
 
 def _free_port() -> int:
@@ -240,11 +247,21 @@ def _free_port() -> int:
         return probe.getsockname()[1]
 
 
-def _connect(port, seconds=20.0) -> socket.socket:
+def _connect(address, seconds=20.0) -> socket.socket:
+    """Connect to a TCP port (an int) or a Unix socket (a path), retrying while it starts."""
     deadline = time.monotonic() + seconds
     while True:
         try:
-            return socket.create_connection(('127.0.0.1', port), timeout=5.0)
+            if isinstance(address, int):
+                return socket.create_connection(('127.0.0.1', address), timeout=5.0)
+            sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            sock.settimeout(5.0)
+            try:
+                sock.connect(str(address))
+            except OSError:
+                sock.close()
+                raise
+            return sock
         except OSError:
             if time.monotonic() > deadline:
                 raise
@@ -274,33 +291,48 @@ def _closed(sock) -> bool:
         return True
 
 
-def test_the_ecu_line_serves_one_client_and_checks_the_secret(tmp_path):
+@pytest.mark.parametrize('line', ['tcp', 'unix'])
+def test_the_ecu_line_serves_one_client_and_checks_the_secret(tmp_path, line):
+    """TCP and Unix socket alike: one client keeps the line; the secret is checked."""
+    import stat
+    import tempfile
     from mr_damper_bridge.bus import open_bus
     from mr_damper_bridge.line_auth import answer_line
-    port = _free_port()
+    # a socket path has at most 107 bytes: a short folder of its own, not tmp_path
+    folder = Path(tempfile.mkdtemp(prefix='ecu'))
+    if line == 'tcp':
+        address = _free_port()
+        option, url = ['--tcp', str(address)], f'socket://127.0.0.1:{address}'
+    else:
+        address = folder / 'ecu.sock'
+        option, url = ['--unix', str(address)], f'unix://{address}'
     secret_file = tmp_path / 'secret'
     secret_file.write_bytes(b'0123456789abcdef0123456789abcdef')
     secret_file.chmod(0o644)
-    refused = _ecu(tmp_path, '--tcp', str(port), '--secret-file', str(secret_file))
+    refused = _ecu(tmp_path, *option, '--secret-file', str(secret_file))
     assert refused.returncode == 2 and 'chmod 600' in refused.stderr
     secret_file.chmod(0o600)
-    ecu = start([sys.executable, '-m', 'mr_damper_bridge.virtual_ecu', '--tcp', str(port),
+    ecu = start([sys.executable, '-m', 'mr_damper_bridge.virtual_ecu', *option,
                  '--secret-file', str(secret_file), '--duration', '60'], tmp_path / 'ecu.log')
     try:
-        first = _connect(port)
+        first = _connect(address)
+        if line == 'unix':  # its owner's only, and not to be taken by a second ECU
+            assert stat.S_IMODE(os.lstat(address).st_mode) == 0o600
+            again = _ecu(tmp_path, *option)
+            assert again.returncode == 2 and 'another process serves' in again.stderr
         first.sendall(b'H\r')
         nonce = _line(first)
         assert nonce.startswith(b'N') and len(nonce) == 34
         first.sendall(answer_line(secret_file.read_bytes(), nonce[1:-1]) + b'V\r')
         assert _line(first).startswith(b'V')           # authenticated: an slcan adapter
-        second = _connect(port)                         # the line is taken: closed at once
+        second = _connect(address)                      # the line is taken: closed at once
         assert _closed(second)
         first.sendall(b'V\r')
         assert _line(first).startswith(b'V')           # the first keeps the line
         first.close()
         deadline = time.monotonic() + 20.0  # until the ECU has seen the first one go
         while True:
-            wrong = _connect(port)
+            wrong = _connect(address)
             try:
                 wrong.sendall(b'H\r')
             except OSError:
@@ -313,14 +345,16 @@ def test_the_ecu_line_serves_one_client_and_checks_the_secret(tmp_path):
         wrong.sendall(answer_line(b'not the secret at all!', nonce[1:-1]) + b'V\r')
         assert _closed(wrong)                           # a wrong answer: closed
         with pytest.raises(ValueError):                 # the bridge without the secret
-            open_bus('slcan', f'socket://127.0.0.1:{port}', handshake_s=1.0)
-        bus = open_bus('slcan', f'socket://127.0.0.1:{port}', handshake_s=2.0,
-                       secret=secret_file.read_bytes())
+            open_bus('slcan', url, handshake_s=1.0)
+        bus = open_bus('slcan', url, handshake_s=2.0, secret=secret_file.read_bytes())
+        assert bus.recv(2.0) is not None                # frames flow
         bus.shutdown()
     finally:
-        kill(ecu)
+        kill(ecu, signal.SIGTERM)
     log = (tmp_path / 'ecu.log').read_text()
     assert 'refused a second client' in log and 'wrong answer' in log
+    assert list(folder.iterdir()) == []                 # the ECU removed its own socket
+    folder.rmdir()
 
 
 @pytest.mark.parametrize('prog', ['mr_damper_bridge.bridge_node',

@@ -44,6 +44,8 @@ def test_names_devices_and_rounded_values():
     assert diag.device_id('mr_damper_bridge:slcan:/dev/pts/3') == 'slcan:/dev/pts/3'
     assert diag.device_id('mr_damper_bridge:slcan:socket://127.0.0.1:5012') == \
         'tcp:127.0.0.1:5012'
+    assert diag.device_id('mr_damper_bridge:slcan:unix:///run/user/1000/ecu.sock') == \
+        'unix:/run/user/1000/ecu.sock'
     assert diag.device_id('mr_damper_bridge:socketcan:can0') == 'socketcan:can0'
     assert diag.format_value('ecu_coil_current_A', 0.1 + 0.2) == '0.3'  # to 0.1 mA
     assert diag.value_number(values, 'rtt_max_ms', -1.0) == -1.0

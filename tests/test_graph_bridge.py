@@ -3,11 +3,11 @@
 """
 ``run_graph --plant bridge``: virtual ECU + lifecycle bridge in place of the plant node.
 
-Lockstep through the real processes (virtual_ecu on an slcan pty, bridge_node
-driven by lifecycle_drive, controller, inverse, recorder) equals the offline
-sensing loop (mr_damper_bridge.offline) with the same road, sensor seed,
-estimator, law and inverse, sample for sample; realtime at 1 kHz completes
-and reports its stale figures.
+Lockstep through the real processes (virtual_ecu on an slcan pty, a TCP port or a Unix
+socket, bridge_node driven by lifecycle_drive, controller, inverse, recorder) equals the
+offline sensing loop (mr_damper_bridge.offline) with the same road, sensor seed,
+estimator, law and inverse, sample for sample, and its worst level is no ERROR; realtime
+at 1 kHz completes and reports its stale figures.
 """
 import math
 
@@ -49,7 +49,8 @@ def _policy(law, damper, weights):  # noqa: F811 - the fixture's value
     ('skyhook', (), 'pty'), ('fuzzy', (), 'pty'),
     ('skyhook', (), 'tcp'),  # slcan on a loopback TCP port (pyserial URL socket://)
     ('fuzzy', ('controller_node', 'inverse_node'), 'pty'),  # the two in one mrsus_container
-    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node'), 'pty'),  # and the bridge
+    # and the bridge, on a Unix socket of mode 0600 (URL unix://PATH)
+    ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node'), 'unix'),
     # and the recorder: the container ends when the recording is complete
     ('fuzzy', ('bridge_node', 'controller_node', 'inverse_node', 'recorder_node'), 'tcp')])
 def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
@@ -72,6 +73,12 @@ def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
     loop = run.loop()
     assert loop['fallback'] == 0 and loop['stale'] == 0 and loop['bridge.dropped'] == 0
     assert loop['role'] == 'plant' and loop['bridge.crc_errors'] == 0
+    assert loop['channel'].startswith({'pty': '/', 'tcp': 'socket://127.0.0.1:',
+                                       'unix': 'unix:///'}[ecu_line]), loop['channel']
+    # A lockstep ECU sends no sample until commanded: neither that wait, nor its command
+    # watchdog before the first command, nor a gap in its status frames before the loop (a
+    # loaded host: 187 ms) is an ERROR (run_graph exits 3 on one).
+    assert run.diagnostics_level() != 'ERROR', run.errors
 
     damper = BoucWenDamper()
     car = load_quarter_car(installation_ratio=RATIO)

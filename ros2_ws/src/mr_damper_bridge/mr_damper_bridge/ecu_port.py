@@ -41,8 +41,8 @@ def _say(text: str) -> None:
 
 def unix_path_problem(path: str) -> str | None:
     """Return why ``--unix PATH`` cannot be served (one line), or None."""
-    if not path.startswith('/'):
-        return f'--unix {path}: the socket path must be absolute'
+    if not path.startswith('/') or '\0' in path:
+        return f'--unix {path!r}: the socket path must be absolute, without NUL'
     if len(os.fsencode(path)) > MAX_PATH_BYTES:
         return f'--unix {path}: a socket path has at most {MAX_PATH_BYTES} bytes'
     if not os.path.isdir(os.path.dirname(path)):
@@ -54,22 +54,25 @@ def unix_path_problem(path: str) -> str | None:
     if not stat.S_ISSOCK(info.st_mode):
         return (f'--unix {path} exists and is not a socket: it is never removed; choose '
                 'another path')
-    if _served(path):
-        return f'--unix {path}: another process serves that socket'
-    return None  # a stale socket: replaced
+    if not _stale(path):
+        return (f'--unix {path}: another process serves that socket (or it is not ours to '
+                'connect to); choose another path')
+    return None  # a crashed ECU's socket: replaced
 
 
-def _served(path: str) -> bool:
-    """Say whether a process accepts connections on the socket at ``path``."""
+def _stale(path: str) -> bool:
+    """Say whether no process listens on the socket at ``path`` (connection refused)."""
     probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     probe.settimeout(1.0)
     try:
         probe.connect(path)
-    except OSError:
+    except ConnectionRefusedError:
+        return True
+    except OSError:  # another user's socket (EACCES), a full backlog: not ours to remove
         return False
     finally:
         probe.close()
-    return True
+    return False
 
 
 def _listen_unix(path: str) -> tuple[socket.socket, tuple[int, int]]:
@@ -79,7 +82,7 @@ def _listen_unix(path: str) -> tuple[socket.socket, tuple[int, int]]:
     except FileNotFoundError:
         pass
     else:
-        if stat.S_ISSOCK(info.st_mode):  # stale (unix_path_problem); bind never replaces one
+        if stat.S_ISSOCK(info.st_mode):  # stale (unix_path_problem); bind replaces nothing
             os.unlink(path)
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     old = os.umask(0o177)  # the file is born 0600: no moment with more

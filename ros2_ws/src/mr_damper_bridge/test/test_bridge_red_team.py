@@ -241,6 +241,35 @@ def test_virtual_ecu_never_removes_a_file_it_did_not_create(tmp_path):
         assert out.returncode == 2 and other.is_symlink() and precious.read_text() == 'keep me'
 
 
+def test_the_unix_line_replaces_only_a_stale_socket_and_removes_only_its_own():
+    """A crashed ECU's socket is replaced; at close a file that took its place stays."""
+    import stat
+    import tempfile
+    from mr_damper_bridge.ecu_port import EcuPort, unix_path_problem
+    folder = Path(tempfile.mkdtemp(prefix='ecu'))
+    path = folder / 'ecu.sock'
+    try:
+        crashed = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        crashed.bind(str(path))  # its file stays after close, as after a SIGKILL
+        crashed.close()
+        assert unix_path_problem(str(path)) is None
+        port = EcuPort(unix_path=str(path))
+        assert port.path == f'unix://{path}'
+        assert stat.S_IMODE(os.lstat(path).st_mode) == 0o600
+        assert 'another process serves' in unix_path_problem(str(path))
+        port.close()
+        assert not path.exists()                        # its own socket: removed
+        port = EcuPort(unix_path=str(path))
+        path.unlink()
+        path.write_text('kept')                        # someone else's file took its place
+        port.close()
+        assert path.read_text() == 'kept'
+    finally:
+        for entry in folder.iterdir():
+            entry.unlink()
+        folder.rmdir()
+
+
 def _free_port() -> int:
     with socket.socket() as probe:
         probe.bind(('127.0.0.1', 0))

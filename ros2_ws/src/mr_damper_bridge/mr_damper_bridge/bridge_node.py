@@ -449,7 +449,7 @@ class BridgeNode(PlantRole, LifecycleNode):
                 self.get_logger().error(
                     f"ECU silent: no sensor frame for {p['ecu_timeout_ms']:g} ms" if
                     self.phase is Phase.RUNNING else f'ECU silent {quiet * 1e-6:.0f} ms '
-                    f"{self._where()} (limit ecu_idle_timeout_ms {p['ecu_idle_timeout_ms']:g})")
+                    f'{self._where()} (limit {self.watch.idle_timeout_ns * 1e-6:g} ms)')
             elif quiet_level == loop_timing.WARN:
                 self.get_logger().warning(f'ECU quiet {quiet * 1e-6:.0f} ms {self._where()}; '
                                           'nothing depends on its frames yet')
@@ -480,18 +480,18 @@ class BridgeNode(PlantRole, LifecycleNode):
         return not (starting and not self._ecu_commanded)
 
     def _status_extra(self) -> tuple[int, str]:
-        """ERROR while the ECU is silent or faulty; WARN for a period with frames lost."""
+        """ERROR while the ECU is silent or faulty; WARN while quiet or frames were lost."""
         now = time.monotonic_ns()
         if self.ecu_silent:
             where = '' if self.phase is Phase.RUNNING else f' {self._where()}'
             return loop_timing.ERROR, f'ECU silent {self._quiet_ns(now) * 1e-6:.0f} ms{where}'
+        if self._ecu_faulty():
+            return loop_timing.ERROR, f"ECU fault {','.join(self.ecu_fault_bits)}"
         if self.ecu_quiet_level == loop_timing.WARN:
             return loop_timing.WARN, (
                 f'ECU quiet {self._quiet_ns(now) * 1e-6:.0f} ms {self._where()}: nothing '
-                f"depends on its frames yet (ERROR from {self.params['ecu_idle_timeout_ms']:g}"
+                f'depends on its frames yet (ERROR from {self.watch.idle_timeout_ns * 1e-6:g}'
                 ' ms)')
-        if self._ecu_faulty():
-            return loop_timing.ERROR, f"ECU fault {','.join(self.ecu_fault_bits)}"
         if self.ecu_fault_bits:
             return loop_timing.OK, 'ECU waiting for its first command (its watchdog expired)'
         dropped = self.counts.dropped + self.garbage + self.non_finite

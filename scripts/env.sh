@@ -14,6 +14,15 @@ if [ -f "$_mrsus_root/ros2_ws/install/setup.bash" ]; then
     case ":$PATH:" in *":${_mrsus_bin%/}:"*) ;; *) PATH="${_mrsus_bin%/}:$PATH" ;; esac
   done
   export PATH
+  # Import the packages from their sources, whatever the working directory. colcon's
+  # symlinked build folder is a second path to the same files, and numba keys its cache by
+  # the path, not the file: a test run from a package folder (which imports from there) and
+  # the nodes it starts (which imported through ros2_ws/build) compiled every kernel twice.
+  for _mrsus_pkg in "$_mrsus_root"/ros2_ws/src/*/package.xml; do
+    _mrsus_pkg="${_mrsus_pkg%/package.xml}"
+    case ":${PYTHONPATH:-}:" in *":$_mrsus_pkg:"*) ;; *) PYTHONPATH="$_mrsus_pkg${PYTHONPATH:+:$PYTHONPATH}" ;; esac
+  done
+  export PYTHONPATH
 fi
 # ROS traffic stays on this machine (docs/architecture.md, section 5).
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
@@ -25,4 +34,4 @@ fi
 _mrsus_hash=$(grep -rl --include='*.py' -e 'numba' "$_mrsus_root"/ros2_ws/src 2>/dev/null | sort | xargs cat 2>/dev/null | md5sum | cut -c1-12)
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$_mrsus_root/.cache/numba/$_mrsus_hash}"
 export MPLBACKEND=Agg
-unset _mrsus_root _mrsus_u _mrsus_hash _mrsus_bin
+unset _mrsus_root _mrsus_u _mrsus_hash _mrsus_bin _mrsus_pkg

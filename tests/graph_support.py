@@ -4,8 +4,9 @@
 Shared helpers of the graph tests (imported by test_graph_*.py and test_recording.py).
 
 * ``ros_env`` fixture: localhost-only discovery and a ROS domain id of its
-  own per test (from a range, by process id and a counter), so parallel test
-  runs on this machine do not hear each other.
+  own per test (in turn from a block of ids this session holds a lock on,
+  ``mr_common.testing.claim_domains``), so parallel test runs on this machine
+  do not hear each other.
 * ``InProcessGraph``: a fresh rclpy context for nodes built in the test's process, one
   EventsExecutor to spin them, and their clean-up in the right order.
 * ``weights`` fixture: '' (the shipped Elman weights) if they are there,
@@ -19,15 +20,19 @@ import itertools
 import os
 import subprocess
 
+from mr_common import testing
 import numpy as np
 import pytest
 
-_DOMAINS = range(60, 100)
 _counter = itertools.count()
+_block: list[int] = []
 
 
 def next_domain() -> int:
-    return _DOMAINS[(os.getpid() * 7 + next(_counter)) % len(_DOMAINS)]
+    """Return the next domain id of this session's own block (``testing.claim_domains``)."""
+    if not _block:
+        _block.extend(testing.claim_domains(testing.GRAPH_DOMAINS, 4))
+    return _block[next(_counter) % len(_block)]
 
 
 @pytest.fixture

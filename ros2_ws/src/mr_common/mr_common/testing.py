@@ -6,32 +6,86 @@ What every package's tests set up first: localhost-only DDS, their own domain, n
 Each package's ``test/conftest.py`` calls :func:`configure` before anything imports rclpy
 and :func:`clean_shared_memory` when the session ends. ROS traffic stays on this machine
 (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``); a test session takes a domain id of its own
-(100 or 101, by process id), never the default 0 nor the 42 of ``scripts/env.sh`` that a
-demo may be using; the graph tests pick a fresh id per test from 60-99 on top of that.
+from 100-139, never the default 0 nor the 42 of ``scripts/env.sh`` that a demo may be
+using, and the graph tests take a block of ids from 60-99 on top of that, a fresh one per
+test in turn. An id is claimed with an exclusive lock on a file (:func:`claim_domains`), held
+until the process ends, so concurrent sessions on one host (two checkouts, pytest-xdist
+workers) never share one.
 """
 from __future__ import annotations
 
+import fcntl
 import os
 from pathlib import Path
 import subprocess
 import sys
+import tempfile
 from typing import Sequence
 
 __all__ = ['configure', 'register_markers', 'clean_shared_memory', 'SESSION_DOMAINS',
+           'GRAPH_DOMAINS', 'claim_domains',
            'LICENSE_HEADER', 'files_without_license_header', 'flake8_in_fresh_interpreter',
            'run_on_terminal']
 
 #: The first two lines of every Python file of mrsus (what ament_copyright would check; it is
 #: not on PyPI, so :func:`files_without_license_header` stands in for it).
 LICENSE_HEADER = ('# Copyright 2026 mrsus maintainers', '# SPDX-License-Identifier: Apache-2.0')
-#: Domain ids a test session takes (by process id).
-SESSION_DOMAINS = (100, 101)
+#: Domain ids test sessions take, one each (:func:`claim_domains`).
+SESSION_DOMAINS = range(100, 140)
+#: Domain ids the graph tests take, a block per session (:func:`claim_domains`).
+GRAPH_DOMAINS = range(60, 100)
+_claimed: dict[int, int] = {}   # domain id -> the descriptor of its lock file, kept open
+
+
+def claim_domains(pool: Sequence[int], count: int = 1) -> list[int]:
+    """
+    Claim ``count`` ROS domain ids of ``pool`` for the rest of this process.
+
+    Each id is claimed with an exclusive, non-blocking ``flock`` on
+    ``$TMPDIR/mrsus-ros-domain-<id>.lock``; the kernel releases it when the process ends,
+    however it ends, so an id of a killed session is free again at once. Ids this process
+    already holds are not claimed twice. Where fewer than ``count`` ids are free (more
+    concurrent sessions than the pool allows), the rest are taken by process id, as before
+    these locks existed, and may be shared.
+
+    Parameters
+    ----------
+    pool : sequence of int
+        Candidate domain ids (0-232 for DDS).
+    count : int
+        How many ids are wanted.
+
+    Returns
+    -------
+    list of int
+        ``count`` distinct ids of ``pool``, in the pool's order.
+
+    """
+    got = []
+    for domain in pool:
+        if len(got) == count:
+            break
+        if domain in _claimed:
+            continue
+        path = Path(tempfile.gettempdir()) / f'mrsus-ros-domain-{domain}.lock'
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        _claimed[domain] = fd
+        got.append(domain)
+    start = os.getpid() % len(pool)
+    rest = [pool[(start + k) % len(pool)] for k in range(len(pool))]
+    got += [d for d in rest if d not in got][:count - len(got)]
+    return got
 
 
 def configure(package_dir: str | Path | None = None) -> None:
     """Set the test environment variables (call at the top of a conftest)."""
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ['ROS_DOMAIN_ID'] = str(SESSION_DOMAINS[os.getpid() % len(SESSION_DOMAINS)])
+    os.environ['ROS_DOMAIN_ID'] = str(claim_domains(SESSION_DOMAINS)[0])
     os.environ.setdefault('MPLBACKEND', 'Agg')
     if package_dir is not None and 'NUMBA_CACHE_DIR' not in os.environ:
         os.environ['NUMBA_CACHE_DIR'] = str(Path(package_dir).resolve() / '.numba_cache')

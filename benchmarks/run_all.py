@@ -340,21 +340,25 @@ def vehicle_figures(runs: list[dict], failed_processes: int = 0) -> dict[str, An
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='run_all', description=__doc__.splitlines()[0])
     parser.add_argument('--out', type=Path, default=Path('results/bench'))
-    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--repeats', type=int, default=None,
+                        help='repeats of each case (default 3, 1 with --quick)')
     parser.add_argument('--vehicle-repeats', type=int, default=10,
                         help='runs of each vehicle-layout variant (default 10, 2 with --quick)')
     parser.add_argument('--realtime-s', type=float, default=5.0)
     parser.add_argument('--lockstep-s', type=float, default=5.0)
     parser.add_argument('--quick', action='store_true',
-                        help='smoke run: 1 repeat, 2 s graph cases, a small GWO')
+                        help='smoke run: 1 repeat (unless --repeats), 2 s graph cases, a small '
+                        'GWO, a tenth of the inverse-model calls')
     parser.add_argument('--skip', default='', help='comma-separated: ' + ', '.join(STAGES))
     parser.add_argument('--soak-s', type=float, default=None,
                         help='length of the soak case (default 600 s, 120 s with --quick)')
     progress.add_argument(parser)
     args = parser.parse_args(argv)
     if args.quick:
-        args.repeats, args.realtime_s, args.lockstep_s = 1, 2.0, 2.0
+        args.repeats = 1 if args.repeats is None else args.repeats
+        args.realtime_s, args.lockstep_s = 2.0, 2.0
         args.vehicle_repeats = min(args.vehicle_repeats, 2)
+    args.repeats = 3 if args.repeats is None else args.repeats
     skip = {s.strip() for s in args.skip.split(',') if s.strip()}
     unknown = skip - set(STAGES)
     if unknown or args.repeats < 1 or args.vehicle_repeats < 1:
@@ -420,8 +424,10 @@ def main(argv: list[str] | None = None) -> int:
                       300)
             if 'inverse' not in skip:
                 shown.stage(f'{n} inverse-model run time')
-                stage('inverse', r, _weights_wrapper(weights_dir, HERE / 'bench_inverse.py'),
-                      1800)
+                calls = ['--calls', '2000', '--batch-calls', '300', '--repeats', '3'] \
+                    if args.quick else []
+                stage('inverse', r, _weights_wrapper(weights_dir, HERE / 'bench_inverse.py')
+                      + calls, 1800)
             if 'gwo' not in skip:
                 shown.stage(f'{n} GWO full tuning (about a minute)')
                 extra = (['--population', '10', '--iterations', '20', '--skfuzzy-steps', '100']

@@ -3,18 +3,48 @@
 # `colcon test` runs it, so the ament linters see that package), then the repository's tests/
 # (cross-package integration tests and the checks of the whole tree), then one total line.
 # Usage: scripts/run_tests.sh [PYTEST_ARGS...]
+#
+# The packages run in two lanes side by side (MRSUS_TEST_LANES=1: one after the other):
+# much of the suite waits (node processes starting, discovery, realtime runs that last
+# their duration), so a second lane uses what the first leaves of the two cores. Each
+# session claims ROS domain ids of its own (mr_common.testing.claim_domains), so the lanes
+# never hear each other. Each package's output is printed whole, in a fixed order.
 set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
+packages=(mr_common mr_damper_plant mr_inverse_model mr_suspension_control mr_damper_bridge tests)
+# The integration tests and the bridge (mostly graphs) beside the compute-heavy packages.
+lanes=("mr_suspension_control mr_damper_plant mr_inverse_model mr_common"
+       "tests mr_damper_bridge")
+if [ "${MRSUS_TEST_LANES:-2}" = 1 ]; then lanes=("${packages[*]}"); fi
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+run_package() {
+  local pkg=$1 dir target
+  shift
+  if [ "$pkg" = tests ]; then dir="$root" target=tests; else dir="$root/ros2_ws/src/$pkg" target=test; fi
+  local start=$SECONDS
+  (cd "$dir" && python -m pytest -q -p no:cacheprovider "$target" "$@") > "$work/$pkg.out" 2>&1
+  echo $? > "$work/$pkg.rc"
+  echo "== $pkg done in $((SECONDS - start)) s (rc $(cat "$work/$pkg.rc"))" >&2
+}
+
+pids=()
+for lane in "${lanes[@]}"; do
+  ( for pkg in $lane; do run_package "$pkg" "$@"; done ) &
+  pids+=($!)
+done
+for pid in "${pids[@]}"; do wait "$pid"; done
+
 status=0
 summary=()
-for pkg in mr_common mr_damper_plant mr_inverse_model mr_suspension_control mr_damper_bridge tests; do
+for pkg in "${packages[@]}"; do
   echo "== $pkg"
-  if [ "$pkg" = tests ]; then dir="$root" target=tests; else dir="$root/ros2_ws/src/$pkg" target=test; fi
-  out=$(cd "$dir" && python -m pytest -q -p no:cacheprovider "$target" "$@" 2>&1)
-  rc=$?
-  echo "$out" | tail -n 40
+  rc=$(cat "$work/$pkg.rc" 2>/dev/null || echo 1)
+  # A failing package's output whole (its tracebacks), else its last lines.
+  if [ "$rc" -eq 0 ]; then tail -n 40 "$work/$pkg.out"; else cat "$work/$pkg.out"; fi 2>/dev/null
   [ "$rc" -eq 0 ] || status=1
-  summary+=("$pkg: $(echo "$out" | grep -E '^[0-9]+ (passed|failed)|^=+ .*(passed|failed|error)' | tail -n 1 | tr -d '=' | sed 's/^ *//')")
+  summary+=("$pkg: $(grep -E '^[0-9]+ (passed|failed)|^=+ .*(passed|failed|error)' "$work/$pkg.out" 2>/dev/null | tail -n 1 | tr -d '=' | sed 's/^ *//')")
 done
 echo
 printf '%s\n' "${summary[@]}"

@@ -64,7 +64,14 @@ def test_a_signal_leaves_no_child_and_readable_recordings(graph, signum, tmp_pat
         kids = _children(proc.pid)
         assert len(kids) >= at_least  # recorder, controller(s), plant (and the inverse)
         proc.send_signal(signum)
-        code = proc.wait(60)
+        try:
+            # A bound on a hang, far above the slowest exit seen (over 60 s once, at load 10
+            # on 2 cores: the children finish and the recorder writes one after the other).
+            code = proc.wait(180)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            pytest.fail(f'run_graph still running 180 s after signal {signum}:\n'
+                        f'{proc.communicate(timeout=30)[0][-4000:]}')
         if signum == signal.SIGKILL:
             assert code == -signal.SIGKILL
         else:

@@ -34,7 +34,7 @@ from .params import DamperParams
 from .spencer import spencer_step
 
 __all__ = ['SPENCER_TABLE_ROWS', 'spencer_table', 'spencer_step_one', 'spencer_qc_step',
-           'spencer_force_one', 'spencer_qc_measure', 'spencer_measure_one',
+           'spencer_force_one', 'spencer_force_after', 'spencer_qc_measure', 'spencer_measure_one',
            'spencer_sample_one', 'spencer_step_sample_one']
 
 SPENCER_TABLE_ROWS = ('c0_N_s_per_mm', 'c1_N_s_per_mm', 'k0_N_per_mm', 'k1_N_per_mm', 'x0_mm',
@@ -72,6 +72,22 @@ def spencer_force_one(table, tanh_velocity, u, stroke_m, rate_m_per_s, z, w):
     if tanh_velocity > 0.0:
         force += _poly(table, 10, u) * math.tanh(rate_m_per_s / tanh_velocity)
     return force
+
+
+@njit(cache=True)
+def spencer_force_after(table, tanh_velocity, u, z, w, dx_mm, dt, stroke_m, rate_m_per_s):
+    """
+    Force (N) after one step of (z, w) over ``dx_mm`` at command ``u``: (force, z, w).
+
+    Scalar twin of :func:`~mr_damper_plant.spencer.spencer_update` followed by
+    :meth:`~mr_damper_plant.spencer.SpencerDamper.force` at (``stroke_m``,
+    ``rate_m_per_s``), the end of the step (no preload).
+    """
+    z_new, w_new = spencer_step(z, w, dx_mm, dt, _poly(table, 0, u), _poly(table, 1, u),
+                                _poly(table, 2, u), _poly(table, 5, u), _poly(table, 6, u),
+                                _poly(table, 7, u), _poly(table, 8, u), _poly(table, 9, u))
+    return (spencer_force_one(table, tanh_velocity, u, stroke_m, rate_m_per_s, z_new, w_new),
+            z_new, w_new)
 
 
 @njit(cache=True, inline='always')

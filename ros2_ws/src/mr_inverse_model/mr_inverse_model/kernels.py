@@ -21,22 +21,39 @@ Band vector (7,): c0 (N s/m), k0 (N/m) and hysteretic force (N) at 0 A, the
 same at I_max (the damper's
 :meth:`~mr_damper_plant.damper.BoucWenDamper.quasi_static_band`, stored with
 the weights), then the rate scale (m/s) of the hysteretic sign (0: sharp).
+
+State model (``model``, empty for none): :meth:`~.state_model.StateModel.vector`
+of a Spencer damper. :func:`inverse_current` runs the network, then, where
+the weights carry a state model, :func:`state_model_current`, the compiled
+twin of :func:`~.state_model.state_model_step` (the command at the damper's
+reconstructed (z, w), the network's answer the fallback). With an empty
+model :func:`inverse_current` is :func:`network_current`, to the bit.
 """
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
 
+from mr_damper_plant.spencer_kernels import spencer_force_after
 from numba import njit
 import numpy as np
 
+from .state_model import (MODEL_NEAREST, MODEL_SOLVED, MODEL_TIE, ROOT_ITERATIONS,
+                          ROOT_TOLERANCE_N)
+
 __all__ = ['NetworkArrays', 'band_decision', 'network_current', 'pack', 'network_current_packed',
-           'BAND_NETWORK', 'BAND_ZERO', 'BAND_MAX', 'NOT_FINITE', 'BAND_EDGE_TOLERANCE_N']
+           'BAND_NETWORK', 'BAND_ZERO', 'BAND_MAX', 'NOT_FINITE', 'BAND_EDGE_TOLERANCE_N',
+           'MODEL', 'state_model_current', 'inverse_current', 'inverse_current_packed',
+           'NO_MODEL', 'state_model_rows']
 
 #: :func:`band_decision` results (and :func:`network_current`'s decision codes).
 BAND_NETWORK, BAND_ZERO, BAND_MAX = 0, 1, 2
 #: :func:`network_current`: a non-finite input, answered with 0 A (context kept).
 NOT_FINITE = 3
+#: :func:`inverse_current`: the state model's root (or its nearest grid command inside the range).
+MODEL = 4
+#: The ``model`` of weights without a state model.
+NO_MODEL = np.zeros(0)
 #: Requests within this much (N) of a band edge count as on the edge (rounding of a law that
 #: clips its request to the band must not decide between 0 A and the network's answer).
 BAND_EDGE_TOLERANCE_N = 1e-6
@@ -59,6 +76,7 @@ class NetworkArrays(NamedTuple):
     current_max: float      #: A
     gate: bool              #: apply the band rules
     band: np.ndarray        #: (7,)
+    model: np.ndarray = NO_MODEL  #: state model vector (empty: none)
 
 
 @njit(cache=True)
@@ -136,13 +154,15 @@ def pack(a: NetworkArrays) -> np.ndarray:
 
     Layout: H, then w_in (H x 3, row-major), w_ctx (H x H), b_h, w_out, b_out, in_offset,
     in_scale, in_low, in_high, out_offset, out_scale, current_max, gate (1.0 or 0.0), band
-    (7). Why: numba checks the type of each argument at every call, and for a tuple of
+    (7), then the state model (the rest, empty for none). Why: numba checks the type of each
+    argument at every call, and for a tuple of
     nine arrays that check costs about 3 us; for one vector it costs a tenth of that.
     """
     hidden = a.w_in.shape[0]
     parts = [[float(hidden)], a.w_in.ravel(), a.w_ctx.ravel(), a.b_h, a.w_out, [a.b_out],
              a.in_offset, a.in_scale, a.in_low, a.in_high,
-             [a.out_offset, a.out_scale, a.current_max, 1.0 if a.gate else 0.0], a.band]
+             [a.out_offset, a.out_scale, a.current_max, 1.0 if a.gate else 0.0], a.band,
+             a.model]
     return np.ascontiguousarray(np.concatenate([np.asarray(x, dtype=np.float64).ravel()
                                                 for x in parts]))
 
@@ -165,10 +185,127 @@ def _unpack(p):
     in_low, in_high = p[o + 6:o + 9], p[o + 9:o + 12]
     o += 12
     return NetworkArrays(w_in, w_ctx, b_h, w_out, b_out, in_offset, in_scale, in_low, in_high,
-                         p[o], p[o + 1], p[o + 2], p[o + 3] != 0.0, p[o + 4:o + 11])
+                         p[o], p[o + 1], p[o + 2], p[o + 3] != 0.0, p[o + 4:o + 11], p[o + 11:])
 
 
 @njit(cache=True)
 def network_current_packed(p, h, h_new, stroke, rate, request):
     """:func:`network_current` on the vector of :func:`pack` (the same arithmetic)."""
     return network_current(_unpack(p), h, h_new, stroke, rate, request)
+
+
+@njit(cache=True)
+def _model_force(m, table, u, s, dx_mm, stroke, rate):
+    return spencer_force_after(table, m[1], u, s[0], s[1], dx_mm, m[0], stroke, rate)
+
+
+@njit(cache=True)
+def state_model_current(m, s, stroke, rate, request, fallback):
+    """
+    Compiled twin of :func:`~.state_model.state_model_step` for one damper: (command, how).
+
+    ``m`` is :meth:`~.state_model.StateModel.vector`, ``s`` (3,) the state (z, w mm,
+    previous stroke m), advanced in place; ``how`` 0 solved, 1 tie (``fallback``), 2 nearest.
+    """
+    u_max = m[2]
+    grid = int(m[3])
+    width = int(m[5])
+    table = m[6:6 + 11 * width].reshape((11, width))
+    dx = (stroke - s[2]) / 1e-3
+    g_prev = 0.0
+    low = math.inf
+    high = -math.inf
+    found = -1
+    best = 0.0
+    best_g = math.inf
+    for i in range(grid):
+        level = u_max * i / (grid - 1)
+        g = _model_force(m, table, level, s, dx, stroke, rate)[0] - request
+        f = g + request
+        low = min(low, f)
+        high = max(high, f)
+        if abs(g) < best_g:
+            best_g = abs(g)
+            best = level
+        if i > 0 and found < 0 and g_prev * g <= 0.0:
+            found = i - 1
+        g_prev = g
+    how = MODEL_SOLVED
+    if high - low < m[4]:
+        how = MODEL_TIE
+        command = fallback
+    elif found < 0:
+        how = MODEL_NEAREST
+        command = best
+    else:
+        a = u_max * found / (grid - 1)
+        b = u_max * (found + 1) / (grid - 1)
+        ga = _model_force(m, table, a, s, dx, stroke, rate)[0] - request
+        gb = _model_force(m, table, b, s, dx, stroke, rate)[0] - request
+        sign = 1.0 if gb >= ga else -1.0
+        ha = sign * ga
+        hb = sign * gb
+        command = a if ha == 0.0 else b
+        if ha != 0.0 and hb != 0.0:
+            side = 0
+            for _ in range(ROOT_ITERATIONS):
+                c = (a * hb - b * ha) / (hb - ha)
+                hc = sign * (_model_force(m, table, c, s, dx, stroke, rate)[0] - request)
+                if hc > 0.0:
+                    b, hb = c, hc
+                    if side == -1:
+                        ha *= 0.5
+                    side = -1
+                else:
+                    a, ha = c, hc
+                    if side == 1:
+                        hb *= 0.5
+                    side = 1
+                command = c
+                if abs(hc) <= ROOT_TOLERANCE_N or b - a <= 0.0:
+                    break
+    command = min(max(command, 0.0), u_max)
+    _, z, w = _model_force(m, table, command, s, dx, stroke, rate)
+    s[0] = z
+    s[1] = w
+    s[2] = stroke
+    return command, how
+
+
+@njit(cache=True)
+def inverse_current(a, h, h_new, s, stroke, rate, request):
+    """
+    Run the network (:func:`network_current`), then the state model if ``a.model`` has one.
+
+    ``s`` (3,) is the state model's state (unused without a model). Returns (current, raw
+    network output, decision): the network's where the model has none, a non-finite input
+    or a tie; else the model's command with :data:`MODEL`, or :data:`BAND_ZERO` /
+    :data:`BAND_MAX` where the request lies beyond the damper's force at 0 / at the maximum.
+    """
+    current, raw, code = network_current(a, h, h_new, stroke, rate, request)
+    if a.model.size == 0 or code == NOT_FINITE:
+        return current, raw, code
+    command, how = state_model_current(a.model, s, stroke, rate, request, current)
+    if how == MODEL_TIE:
+        return current, raw, code
+    code = MODEL
+    if how == MODEL_NEAREST:
+        if command == 0.0:
+            code = BAND_ZERO
+        elif command == a.model[2]:
+            code = BAND_MAX
+    return command, raw, code
+
+
+@njit(cache=True)
+def inverse_current_packed(p, h, h_new, s, stroke, rate, request):
+    """:func:`inverse_current` on the vector of :func:`pack` (the same arithmetic)."""
+    return inverse_current(_unpack(p), h, h_new, s, stroke, rate, request)
+
+
+@njit(cache=True)
+def state_model_rows(m, states, stroke, rate, request, fallback, command, how):
+    """:func:`state_model_current` on every row of ``states`` (rows, 3), outputs in place."""
+    for r in range(states.shape[0]):
+        command[r], how[r] = state_model_current(m, states[r], stroke[r], rate[r], request[r],
+                                                 fallback[r])

@@ -55,6 +55,19 @@ Guards
 
 Network outputs outside [0, I_max] are clamped; ``last_raw_output`` and
 ``last_decision`` tell which rows were clamped or decided by the band.
+
+State model
+-----------
+Weights trained for a Spencer damper carry that damper
+(:class:`~.state_model.StateModel`): each row then also carries the
+damper's internal state (z, w, previous stroke), advanced with its own
+commands, and answers with the command whose force at that state is the
+request (:mod:`.state_model`; ``DECISION_MODEL``). The network still steps
+every sample; its answer (band rules included) is kept where the force
+hardly depends on the command. A request beyond the damper's force at 0 or
+at the maximum gets that end (``DECISION_BAND_ZERO`` / ``DECISION_BAND_MAX``).
+The state model supersedes the quasi-static band rules, which stand in for
+the state the network does not see. ``reset`` resets that state to rest.
 """
 from __future__ import annotations
 
@@ -65,6 +78,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kernels
+from .state_model import MODEL_NEAREST, MODEL_TIE, STATE_SIZE
 from .weight_files import (default_weights_path, ForceBandCoefficients, InverseModelError,
                            InverseWeights, load_weights)
 
@@ -72,7 +86,7 @@ __all__ = [
     'InverseModelError', 'InverseWeights', 'ForceBandCoefficients', 'QuasiStaticForceBand',
     'NetworkInverse', 'ElmanInverse', 'BPInverse', 'load_inverse', 'elman_step', 'bp_step',
     'DECISION_NETWORK', 'DECISION_CLAMPED', 'DECISION_BAND_ZERO',
-    'DECISION_BAND_MAX', 'DECISION_NOT_FINITE',
+    'DECISION_BAND_MAX', 'DECISION_NOT_FINITE', 'DECISION_MODEL',
 ]
 
 #: ``last_decision`` codes: which rule produced a row's current.
@@ -81,6 +95,7 @@ DECISION_CLAMPED = 1       #: the network's output, clamped to 0 or I_max
 DECISION_BAND_ZERO = 2     #: the force band: request not reachable above 0 A -> 0 A
 DECISION_BAND_MAX = 3      #: the force band: request at/beyond the I_max force -> I_max
 DECISION_NOT_FINITE = 4    #: a NaN/inf input -> fail-safe 0 A
+DECISION_MODEL = 5         #: the state model's command at the reconstructed state
 #: Inputs are clipped to mean +- this many standard deviations (overflow guard only).
 INPUT_CLIP_STD = 1e6
 
@@ -270,6 +285,7 @@ class NetworkInverse:
         self._input_low = weights.input_mean - bound
         self._input_high = weights.input_mean + bound
         band = force_band.vector() if force_band is not None else np.zeros(7)
+        self.state_model = weights.state_model
         self.arrays = kernels.NetworkArrays(
             w_in=np.ascontiguousarray(self._paper['W1']),
             w_ctx=np.ascontiguousarray(self._paper['W2']),
@@ -280,12 +296,13 @@ class NetworkInverse:
             in_high=np.ascontiguousarray(self._input_high),
             out_offset=float(weights.output_mean), out_scale=float(weights.output_std),
             current_max=self.current_max_A, gate=self.enforce_force_band,
-            band=np.ascontiguousarray(band))
+            band=np.ascontiguousarray(band),
+            model=(kernels.NO_MODEL if self.state_model is None else self.state_model.vector()))
         self._packed = kernels.pack(self.arrays)  # what predict_one passes (one argument)
         self._allocate(1 if batch is None else int(batch))
         # Compile (or load from the cache) the one-sample kernel now, not in the first sample.
-        kernels.network_current_packed(self._packed, np.zeros(hidden), np.zeros(hidden), 0.0,
-                                       0.0, 0.0)
+        kernels.inverse_current_packed(self._packed, np.zeros(hidden), np.zeros(hidden),
+                                       np.zeros(STATE_SIZE), 0.0, 0.0, 0.0)
 
     def _allocate(self, batch: int) -> None:
         """State buffers for ``batch`` rows, context reset."""
@@ -294,17 +311,25 @@ class NetworkInverse:
         self._h = np.zeros((self.batch, hidden))     # the context h_{t-1}, paper's form
         self._h_one = self._h[0]                      # view: the batch-1 path's context
         self._h_new = np.zeros(hidden)                # scratch of the compiled step
+        self._s = np.zeros((self.batch, STATE_SIZE))  # state model: z, w (mm), last stroke (m)
+        self._s_one = self._s[0]
         # What the last call did; see last_decision (arrays of shape (batch,)).
         self._last_raw = np.zeros(self.batch)
         self._last_decision = np.zeros(self.batch, dtype=np.int8)
 
     # -- state -------------------------------------------------------------------------------
     def reset(self, rows: ArrayLike | None = None) -> None:
-        """Clear the context (h = 0) of all rows, or of ``rows`` (indices or a boolean mask)."""
+        """
+        Clear the context (h = 0) and the state model's state of all rows, or of ``rows``.
+
+        ``rows``: indices or a boolean mask. The state model's state goes back to rest.
+        """
         if rows is None:
             self._h[:] = 0.0
+            self._s[:] = 0.0
         else:
             self._h[np.asarray(rows)] = 0.0
+            self._s[np.asarray(rows)] = 0.0
 
     @property
     def context(self) -> NDArray[np.float64]:
@@ -397,19 +422,50 @@ class NetworkInverse:
             current = np.where(zero, 0.0, np.where(full, self.current_max_A, current))
             decision[zero] = DECISION_BAND_ZERO
             decision[full] = DECISION_BAND_MAX
+        if self.state_model is not None:
+            current, decision = self._state_model_rows(u, bad, current, decision)
         current[bad] = 0.0
         raw[bad] = 0.0
         decision[bad] = DECISION_NOT_FINITE
         self._last_raw, self._last_decision = raw, decision
         return current
 
+    def _state_model_rows(self, u: NDArray[np.float64], bad: NDArray[np.bool_],
+                          current: NDArray[np.float64], decision: NDArray[np.int8]
+                          ) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
+        """
+        Overrule the network with the state model on the finite rows.
+
+        By the compiled rows loop (:func:`.kernels.state_model_rows`): the NumPy reference
+        :func:`~.state_model.state_model_step`, held equal to it by a test, takes ~4 ms a
+        call on a batch of six, too slow for the evaluation's 10^4-sample runs.
+        """
+        good = ~bad
+        state = np.ascontiguousarray(self._s[good])
+        rows = state.shape[0]
+        command, how = np.empty(rows), np.empty(rows, dtype=np.int8)
+        kernels.state_model_rows(self.arrays.model, state, *(np.ascontiguousarray(u[good, i])
+                                                             for i in range(3)),
+                                 np.ascontiguousarray(current[good]), command, how)
+        self._s[good] = state
+        model_code = np.where(how == MODEL_NEAREST, np.where(
+            command == 0.0, DECISION_BAND_ZERO, np.where(
+                command == self.state_model.current_max, DECISION_BAND_MAX, DECISION_MODEL)),
+            DECISION_MODEL)
+        keep = how == MODEL_TIE
+        current = current.copy()
+        decision = decision.copy()
+        current[good] = np.where(keep, current[good], command)
+        decision[good] = np.where(keep, decision[good], model_code).astype(np.int8)
+        return current, decision
+
     def predict_one(self, stroke_m: float, stroke_rate_m_per_s: float,
                     force_request_N: float) -> float:
         """One sample on floats (batch 1; what the ROS node calls), by the compiled kernel."""
         if self.batch != 1:
             raise ValueError(f'predict_one serves a batch of one; this model has {self.batch}')
-        current, raw, code = kernels.network_current_packed(self._packed, self._h_one,
-                                                            self._h_new, stroke_m,
+        current, raw, code = kernels.inverse_current_packed(self._packed, self._h_one,
+                                                            self._h_new, self._s_one, stroke_m,
                                                             stroke_rate_m_per_s, force_request_N)
         self._last_raw[0] = raw
         self._last_decision[0] = _DECISIONS[code] if code != kernels.BAND_NETWORK or \
@@ -419,7 +475,8 @@ class NetworkInverse:
 
 #: Kernel decision code -> ``DECISION_*``.
 _DECISIONS = {kernels.BAND_NETWORK: DECISION_NETWORK, kernels.BAND_ZERO: DECISION_BAND_ZERO,
-              kernels.BAND_MAX: DECISION_BAND_MAX, kernels.NOT_FINITE: DECISION_NOT_FINITE}
+              kernels.BAND_MAX: DECISION_BAND_MAX, kernels.NOT_FINITE: DECISION_NOT_FINITE,
+              kernels.MODEL: DECISION_MODEL}
 
 
 class ElmanInverse(NetworkInverse):

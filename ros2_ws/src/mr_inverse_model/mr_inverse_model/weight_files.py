@@ -28,7 +28,10 @@ A model ``NAME`` is two files side by side:
     inputs and output with units, I_max, the sample time, the quasi-static
     force band of the damper the model was trained for, the training seed,
     epochs and data hash, the array shapes and the SHA-256 of ``NAME.npz``
-    (so a truncated or altered file is caught before it is parsed).
+    (so a truncated or altered file is caught before it is parsed). A
+    network trained for a Spencer damper also carries ``state_model``
+    (:class:`~.state_model.StateModel`: that damper, whose internal state the
+    run time reconstructs; see :mod:`.state_model`).
 
 Every failure to load raises :class:`InverseModelError` naming the file and
 what is wrong. This module is NumPy only (no torch), so the runtime and the
@@ -47,6 +50,8 @@ import zipfile
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .state_model import StateModel
 
 __all__ = [
     'FORMAT_NAME', 'FORMAT_VERSION', 'ARCHITECTURES', 'InverseModelError', 'ForceBandCoefficients',
@@ -151,6 +156,8 @@ class InverseWeights:
         I_max (A); outputs are clamped to [0, I_max].
     force_band : ForceBandCoefficients or None
         Quasi-static band of the damper the model was trained for.
+    state_model : StateModel or None
+        The Spencer damper whose state the run time reconstructs (None: the network alone).
     metadata : dict
         The JSON metadata (training seed, data hash, ...).
     source : str
@@ -172,6 +179,7 @@ class InverseWeights:
     force_band: ForceBandCoefficients | None = None
     metadata: dict = field(default_factory=dict)
     source: str = 'memory'
+    state_model: StateModel | None = None
 
     def __post_init__(self) -> None:
         self.validate()
@@ -183,7 +191,8 @@ class InverseWeights:
     @classmethod
     def from_arrays(cls, architecture: str, arrays: Mapping[str, Any], current_max_A: float = 1.0,
                     force_band: ForceBandCoefficients | None = None,
-                    metadata: dict | None = None, source: str = 'memory') -> 'InverseWeights':
+                    metadata: dict | None = None, source: str = 'memory',
+                    state_model: StateModel | None = None) -> 'InverseWeights':
         """Build from the array mapping of the weight-file layout (see the module docstring)."""
         expected = _expected_names(architecture, source)
         missing = sorted(expected - set(arrays))
@@ -207,7 +216,7 @@ class InverseWeights:
                    output_mean=_scalar(arr('output_mean'), 'output_mean', source),
                    output_std=_scalar(arr('output_std'), 'output_std', source),
                    current_max_A=float(current_max_A), force_band=force_band,
-                   metadata=dict(metadata or {}), source=source)
+                   metadata=dict(metadata or {}), source=source, state_model=state_model)
 
     def arrays(self) -> dict[str, NDArray[np.float64]]:
         """
@@ -253,6 +262,11 @@ class InverseWeights:
         if self.current_max_A <= 0:
             raise InverseModelError(f'{source}: current_max_A must be > 0 A, got '
                                     f'{self.current_max_A}')
+        if (self.state_model is not None
+                and abs(self.state_model.current_max - self.current_max_A) > 1e-9):
+            raise InverseModelError(f"{source}: the state model's damper goes to "
+                                    f'{self.state_model.current_max:g}, the network to '
+                                    f'{self.current_max_A:g}')
 
 
 def _expected_names(architecture: str, source: str) -> set[str]:
@@ -328,6 +342,9 @@ def save_weights(path: str | Path, weights: InverseWeights, extra_metadata: dict
     })
     if weights.force_band is not None:
         metadata['force_band'] = weights.force_band.to_mapping()
+    metadata.pop('state_model', None)
+    if weights.state_model is not None:
+        metadata['state_model'] = weights.state_model.to_mapping()
     if extra_metadata:
         metadata.update(extra_metadata)
     json_path.write_text(json.dumps(metadata, indent=2, sort_keys=True) + '\n')
@@ -373,9 +390,14 @@ def load_weights(path: str | Path) -> InverseWeights:
     arrays = _read_npz(payload, source)
     band = (ForceBandCoefficients.from_mapping(metadata['force_band'], str(json_path))
             if 'force_band' in metadata else None)
+    try:
+        model = (StateModel.from_mapping(metadata['state_model'], str(json_path))
+                 if 'state_model' in metadata else None)
+    except ValueError as exc:
+        raise InverseModelError(str(exc)) from None
     return InverseWeights.from_arrays(metadata['architecture'], arrays,
                                       current_max_A=metadata['current_max_A'], force_band=band,
-                                      metadata=metadata, source=source)
+                                      metadata=metadata, source=source, state_model=model)
 
 
 def _read_metadata(json_path: Path) -> dict:

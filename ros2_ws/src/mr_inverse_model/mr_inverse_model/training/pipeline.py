@@ -48,6 +48,7 @@ from .figures import plot_report
 from .networks import HIDDEN_UNITS, Normalisation
 from .train import (DEFAULT_EPOCHS, DEFAULT_SENSITIVITY_WEIGHT, network_weights, sample_weights,
                     train_bp, train_elman, TrainingConfig)
+from ..state_model import state_model_for
 from ..weight_files import ForceBandCoefficients, InverseWeights, load_weights, save_weights
 
 __all__ = ['FORCE_TRACKING_GOAL', 'CLOSED_LOOP_GOAL_POINTS', 'CLASS_DURATION_S',
@@ -274,7 +275,8 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
     weights, histories = {}, {'elman': elman_history, 'bp': bp_history}
     for name, net in (('elman', elman), ('bp', bp)):
         weights[name] = network_weights(net, damper_params.current_max_A, band, {
-            'training': dict(training_meta, best_epoch=histories[name]['best_epoch'])})
+            'training': dict(training_meta, best_epoch=histories[name]['best_epoch'])},
+            state_model_for(damper_params, recipe.dt_s))
         save_weights(out / f'{name}_default', weights[name])
     t0 = time.perf_counter()
     with Progress('train_inverse', 'evaluation', 0, 'steps', enabled=progress) as shown:
@@ -314,9 +316,19 @@ def run_training(out: str | Path, epochs: int = DEFAULT_EPOCHS, seed: int = 0,
         'weights': ['elman_default.npz', 'elman_default.json', 'bp_default.npz',
                     'bp_default.json'],
         'damper': _damper_entry(damper_params),
+        'state_model': _state_model_entry(weights['elman']),
     }
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')
     return report
+
+
+def _state_model_entry(weights: InverseWeights) -> str | None:
+    """Return what the report says about the state model the weights carry (None: none)."""
+    if weights.state_model is None:
+        return None
+    return ("spencer: the figures are the network with the damper's state model "
+            '(mr_inverse_model.state_model): the command whose force at the reconstructed '
+            "(z, w) is the request, the network's answer where the force hardly depends on it")
 
 
 def _damper_entry(damper_params: DamperParams) -> dict:
@@ -367,7 +379,8 @@ def run_evaluation(out: str | Path, plots: bool = True,
                 results[name][key] = previous[name][key]
     figures = plot_report(out, test, results) if plots else previous.get('figures', [])
     report = {**previous, **_evaluation_report(results, class_duration_s), 'figures': figures,
-              'evaluated_without_training': regenerated}
+              'evaluated_without_training': regenerated,
+              'state_model': _state_model_entry(weights['elman'])}
     report['wall_time_s'] = dict(previous.get('wall_time_s', {}),
                                  evaluation=time.perf_counter() - t0)
     (out / 'report.json').write_text(json.dumps(report, indent=2) + '\n')

@@ -53,6 +53,7 @@ import torch
 from .dataset import InverseDataset
 from .evaluation import current_sensitivity, rms, weighted_rms
 from .networks import BPNetwork, ElmanNetwork, HIDDEN_UNITS, Normalisation
+from ..state_model import StateModel
 from ..weight_files import ForceBandCoefficients, InverseWeights
 
 __all__ = ['DEFAULT_EPOCHS', 'DEFAULT_SENSITIVITY_WEIGHT', 'TrainingConfig', 'sample_weights',
@@ -351,9 +352,9 @@ def train_elman(train: InverseDataset, validation: InverseDataset, norm: Normali
 
 
 def network_weights(net: BPNetwork | ElmanNetwork, current_max_A: float,
-                    force_band: ForceBandCoefficients | None, metadata: dict | None = None
-                    ) -> InverseWeights:
-    """Run-time weights (NumPy) of a trained torch network."""
+                    force_band: ForceBandCoefficients | None, metadata: dict | None = None,
+                    state_model: StateModel | None = None) -> InverseWeights:
+    """Run-time weights (NumPy) of a trained torch network (with the damper's state model)."""
     return InverseWeights.from_arrays(net.architecture, net.to_arrays(),
                                       current_max_A=current_max_A, force_band=force_band,
-                                      metadata=metadata or {})
+                                      metadata=metadata or {}, state_model=state_model)

@@ -9,7 +9,8 @@ returns RMS figures instead of time histories. It writes none of the
 physics, control or inverse arithmetic itself: it calls the plant's kernels
 (:mod:`mr_damper_plant.kernels`), the compiled laws (:func:`.law_kernels.law_output`,
 dispatched by the registry's kernel code) and the inverse's one-sample
-step (:func:`mr_inverse_model.kernels.network_current`). The NumPy path stays
+step (:func:`mr_inverse_model.kernels.inverse_current`: the network, and the damper's
+state model where the weights carry one). The NumPy path stays
 the reference; a test holds the two equal.
 
 Skipping scikit-fuzzy per step is what makes the grey wolf search possible:
@@ -27,7 +28,7 @@ from mr_damper_plant.params import QuarterCarParams
 from mr_damper_plant.spencer import SpencerDamper
 from mr_damper_plant.spencer_car import SpencerQuarterCar
 from mr_damper_plant.spencer_kernels import spencer_measure_one, spencer_step_one, spencer_table
-from mr_inverse_model.kernels import network_current, NetworkArrays
+from mr_inverse_model.kernels import inverse_current, NetworkArrays
 from numba import njit, prange
 import numpy as np
 
@@ -165,6 +166,7 @@ def run_batch(law, params, roads, settle, plant, inverse):
         state[2, 0] = roads[b, 0]
         h = np.zeros(hidden)
         h_new = np.zeros(hidden)
+        s = np.zeros(3)  # the inverse's state model: z, w (mm), previous stroke (m)
         p = params[b]
         sums = np.zeros(N_SUMS)
         for k in range(n_samples):
@@ -172,7 +174,7 @@ def run_batch(law, params, roads, settle, plant, inverse):
             v_s = state[1, 0]
             value = law_output(law.code, p, law.surface, law.band, ratio, v_s, stroke, rate)
             if law.force:
-                current = network_current(inverse, h, h_new, stroke, rate, value)[0]
+                current = inverse_current(inverse, h, h_new, s, stroke, rate, value)[0]
             else:
                 current = value
             if k >= settle:

@@ -304,7 +304,9 @@ def calibrate(record: str | Path, out: str | Path, budget: Budget = BUDGETS['ful
                   lambda s: _validate(s, record, damper))
         inv = run('inverse', ins, lambda s: _inverse(s, damper, budget, seed))
         weights = inv.dir / 'elman_default'
-        ins = dict(ins, weights=file_sha256(inv.dir / 'elman_default.npz'))
+        # Both files: the JSON carries the state model and the band the run time uses.
+        ins = dict(ins, weights=file_sha256(inv.dir / 'elman_default.npz'),
+                   weights_json=file_sha256(inv.dir / 'elman_default.json'))
         tun = run('tune', ins, lambda s: _tune(s, damper, weights, budget, seed,
                                                vehicle_profile))
         gains = tun.dir / GAINS_FILE

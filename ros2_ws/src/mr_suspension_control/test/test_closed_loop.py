@@ -93,24 +93,31 @@ def test_numerical_inverse_round_trip():
         np.testing.assert_allclose(inverse.predict(stroke, rate, request), current, atol=2e-3)
 
 
-@pytest.mark.parametrize('law, gains', [
-    ('passive', {}),
-    ('skyhook', {'on_current_A': 2.0}),
-    ('fuzzy', {'k_a': 9.82, 'k_v': 3.11, 'k_u': 1.1, 'skyhook_damping_N_s_per_m': 2000.0}),
+@pytest.mark.parametrize('law, gains, state_model', [
+    ('passive', {}, False),
+    ('skyhook', {'on_current_A': 2.0}, False),
+    ('fuzzy', {'k_a': 9.82, 'k_v': 3.11, 'k_u': 1.1, 'skyhook_damping_N_s_per_m': 2000.0}, False),
     ('band_skyhook', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0,
-                      'negative_stiffness_N_per_m': 20000.0}),
+                      'negative_stiffness_N_per_m': 20000.0}, False),
+    ('band_skyhook', {'skyhook_damping_N_s_per_m': 5000.0, 'groundhook_damping_N_s_per_m': 800.0,
+                      'negative_stiffness_N_per_m': 20000.0}, True),
 ])
-def test_compiled_loop_equals_reference_loop_with_a_spencer_damper(law, gains):
-    """The fused loop's Spencer branch (falling lag, tanh element) against the NumPy loop."""
+def test_compiled_loop_equals_reference_loop_with_a_spencer_damper(law, gains, state_model):
+    """The fused loop's Spencer branch (falling lag, tanh element, state model) vs NumPy."""
     from dataclasses import replace
 
     from mr_damper_plant.identification.bench_records import spencer_1997_params
     from mr_damper_plant.spencer import SpencerDamper
+    from mr_inverse_model.runtime import ElmanInverse
+    from mr_inverse_model.state_model import state_model_for
     damper = SpencerDamper(replace(spencer_1997_params(lag_rate_per_s=250.0),
                                    lag_fall_rate_per_s=64.0, tanh_force_N=(261.0, 74.0),
                                    tanh_velocity_m_per_s=0.0285))
     car = QuarterCarParams(installation_ratio=1.0)
     inverse = load_inverse()  # any inverse: the two loops must agree whatever it answers
+    if state_model:  # ... and with the damper's state model beside the network
+        inverse = ElmanInverse(replace(inverse.weights, current_max_A=damper.current_max_A,
+                                       state_model=state_model_for(damper.params)))
     roads = iso8608_road('C', 20.0, 1.5, 1e-3, seed=[4, 5])
     extra = {'installation_ratio': 1.0} if law == 'band_skyhook' else {}
     controller = make_controller(law, damper, **gains, **extra)

@@ -15,7 +15,7 @@ import time
 
 from graph_support import ros_env  # noqa: F401 - fixture
 from mr_common.damper_profile import read_profile
-from mr_damper_plant.params import default_damper_path
+from mr_damper_plant.params import default_damper_path, load_damper
 from mr_inverse_model.weight_files import default_weights_path
 from mr_suspension_control.laws.gains import default_gains_path, DEFAULT_PROFILE
 import pytest
@@ -132,8 +132,10 @@ def test_train_inverse_and_tune_gwo_take_a_damper_file(quick_profile, tmp_path):
     assert report['damper']['model'] == 'spencer' and report['damper']['file'] == str(damper)
     assert set(report['elman']['force_tracking_relative_by_class']) == set('ABCDE')
     assert report['closed_loop_loss_vs_exact_inverse_points'] is None  # bouc_wen only
-    band = json.loads((tmp_path / 'w' / 'elman_default.json').read_text())
-    assert 'force_band' in json.dumps(band) or band
+    meta = json.loads((tmp_path / 'w' / 'elman_default.json').read_text())
+    assert 'force_band' in meta and meta['state_model']['family'] == 'spencer'
+    assert meta['state_model']['damper'] == load_damper(damper).to_mapping()
+    assert report['state_model'].startswith('spencer')
     tune = _run('tune_gwo', '--law', 'band_skyhook', '--damper', damper, '--weights',
                 tmp_path / 'w' / 'elman_default', '--population', '4', '--iterations', '2',
                 '--duration', '2', '--tune-seeds', '0', '--out', tmp_path / 'g.yaml',

@@ -1,4 +1,4 @@
-# calibrate_damper: band_skyhook tuned on damper.yaml (30 wolves x 100 iterations, road seeds [0, 1, 2], fitness 1.17603 m/s^2); skyhook on at the damper maximum
+# calibrate_damper: band_skyhook tuned on damper.yaml (30 wolves x 100 iterations, road seeds [0, 1, 2], fitness 1.18556 m/s^2); skyhook on at the damper maximum
 default_profile: damper
 profiles:
   damper:
@@ -19,6 +19,6 @@ profiles:
         k_u: 1.1
         skyhook_damping_N_s_per_m: 2000.0
       band_skyhook:
-        skyhook_damping_N_s_per_m: 2969.7257108944
-        groundhook_damping_N_s_per_m: 14.832134367326224
-        negative_stiffness_N_per_m: 15513.051734942646
+        skyhook_damping_N_s_per_m: 3059.183323731304
+        groundhook_damping_N_s_per_m: 11.223747018979958
+        negative_stiffness_N_per_m: 13599.272317712492

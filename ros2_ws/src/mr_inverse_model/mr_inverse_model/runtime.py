@@ -68,6 +68,9 @@ hardly depends on the command. A request beyond the damper's force at 0 or
 at the maximum gets that end (``DECISION_BAND_ZERO`` / ``DECISION_BAND_MAX``).
 The state model supersedes the quasi-static band rules, which stand in for
 the state the network does not see. ``reset`` resets that state to rest.
+Both paths run the compiled step (:func:`.kernels.inverse_current` for one
+damper, :func:`.kernels.state_model_rows` for a batch); its NumPy reference,
+:func:`~.state_model.state_model_step`, is held equal to it by a test.
 """
 from __future__ import annotations
 

@@ -73,6 +73,8 @@ class InverseNode(AnsweringNode):
                 raise cp.NodeParameterError(
                     f"parameter 'weights' = {p['weights']!r} is not allowed: {exc}") from None
             source = path or 'shipped Elman weights'
+            if getattr(inverse, 'state_model', None) is not None:
+                source += " with the damper's state model"
         else:
             source = type(inverse).__name__
         self.inverse = inverse

@@ -50,7 +50,7 @@ from ..laws.fuzzy import default_surface, FuzzySurface
 from ..laws.kernels import band_vector, law_output
 from ..laws.registry import get_law
 
-__all__ = ['mpc_batch', 'MpcSettings', 'run_mpc', 'clairvoyant_currents', 'run_currents',
+__all__ = ['mpc_batch', 'MpcSettings', 'run_mpc', 'road_arrays', 'clairvoyant_currents', 'run_currents',
            'force_law_batch', 'ExactLoopModel']
 _MM = 1e-3
 
@@ -82,18 +82,23 @@ def _base_current(state, car, table, current_max, c_sky):
 
 
 @njit(cache=True, parallel=True)
-def mpc_batch(roads, car, table, current_max, dt, horizon, n_levels, hold, c_sky, road_model,
-              w_defl, w_tire, w_terminal):
+def mpc_batch(roads, car, table, current_max, dt, horizon, n_levels, hold, c_sky, predictor,
+              scenarios, w_defl, w_tire, w_terminal):
     """
     Causal rollout MPC on each road; returns (accel, deflection, tyre load, current) histories.
 
     Each candidate holds one of ``n_levels`` currents for ``hold`` samples, then
     follows the base policy (:func:`_base_current`, or the same current if
-    ``c_sky`` is 0) to the end of the ``horizon``. ``road_model`` 0 holds the
-    road at its present height, 1 extrapolates it with the last road velocity
-    (both causal). Cost: sum(a_b^2 + w_defl (x_b - x_w)^2 + w_tire F_t^2) over the
-    horizon plus ``w_terminal`` v_b^2 at its end (what the body still carries).
+    ``c_sky`` is 0) to the end of the ``horizon``. The road ahead is
+    r(k) + predictor[h] @ (last m increments) + scenarios[s, h] for each of the
+    scenarios s, (horizon, m) and (S, horizon) (:func:`road_arrays`: one zero
+    scenario and a zero predictor hold the road at its present height; causal,
+    as only past samples are read). Cost: sum(a_b^2 + w_defl (x_b - x_w)^2 +
+    w_tire F_t^2) over the horizon plus ``w_terminal`` v_b^2 at its end (what the
+    body still carries), summed over the scenarios.
     """
+    memory = predictor.shape[1]
+    n_scen = scenarios.shape[0]
     batch, n = roads.shape
     acc = np.zeros((batch, n))
     dfl = np.zeros((batch, n))
@@ -102,6 +107,8 @@ def mpc_batch(roads, car, table, current_max, dt, horizon, n_levels, hold, c_sky
     for b in prange(batch):
         state = np.zeros((6, 1))
         scratch = np.zeros((6, 1))
+        mean = np.zeros(horizon + 1)
+        ahead = np.zeros(horizon + 1)
         state[0, 0] = roads[b, 0]
         state[2, 0] = roads[b, 0]
         for k in range(n):
@@ -109,9 +116,13 @@ def mpc_batch(roads, car, table, current_max, dt, horizon, n_levels, hold, c_sky
             acc[b, k] = a_b
             dfl[b, k] = state[0, 0] - state[2, 0]
             tire[b, k] = f_t
-            slope = 0.0
-            if road_model == 1 and k > 0:
-                slope = roads[b, k] - roads[b, k - 1]
+            for h in range(horizon):
+                offset = 0.0
+                for j in range(memory):
+                    i = k - memory + 1 + j
+                    if i > 0 and predictor[h, j] != 0.0:
+                        offset += predictor[h, j] * (roads[b, i] - roads[b, i - 1])
+                mean[h + 1] = offset
             best = 0.0
             best_cost = np.inf
             if hold == 0:  # no search: the base policy itself
@@ -119,22 +130,28 @@ def mpc_batch(roads, car, table, current_max, dt, horizon, n_levels, hold, c_sky
                 best_cost = -1.0
             for j in range(n_levels if hold > 0 else 0):
                 level = current_max * j / (n_levels - 1)
-                for i in range(6):
-                    scratch[i, 0] = state[i, 0]
                 cost = 0.0
-                for h in range(horizon):
-                    r0 = roads[b, k] + slope * h
-                    r1 = roads[b, k] + slope * (h + 1)
-                    u = level
-                    if h >= hold and c_sky > 0.0:
-                        u = _base_current(scratch, car, table, current_max, c_sky)
-                    kernels.step_one(scratch, 0, u, r0, r1, car, table, current_max, dt)
-                    _, _, _, a_h, f_h = kernels.measure_one(scratch, 0, r1, car, table)
-                    d_h = scratch[0, 0] - scratch[2, 0]
-                    cost += a_h * a_h + w_defl * d_h * d_h + w_tire * f_h * f_h
+                for s in range(n_scen):
+                    for i in range(6):
+                        scratch[i, 0] = state[i, 0]
+                    ahead[0] = roads[b, k]
+                    for h in range(horizon):
+                        ahead[h + 1] = roads[b, k] + (mean[h + 1] + scenarios[s, h])
+                    for h in range(horizon):
+                        u = level
+                        if h >= hold and c_sky > 0.0:
+                            u = _base_current(scratch, car, table, current_max, c_sky)
+                        kernels.step_one(scratch, 0, u, ahead[h], ahead[h + 1], car, table,
+                                         current_max, dt)
+                        _, _, _, a_h, f_h = kernels.measure_one(scratch, 0, ahead[h + 1], car,
+                                                                table)
+                        d_h = scratch[0, 0] - scratch[2, 0]
+                        cost += a_h * a_h + w_defl * d_h * d_h + w_tire * f_h * f_h
+                        if cost >= best_cost:
+                            break
                     if cost >= best_cost:
                         break
-                cost += w_terminal * scratch[1, 0] * scratch[1, 0]
+                    cost += w_terminal * scratch[1, 0] * scratch[1, 0]
                 if cost < best_cost:
                     best_cost = cost
                     best = level
@@ -159,16 +176,41 @@ class MpcSettings:
     w_terminal: float = 0.0
 
 
+def road_arrays(settings: MpcSettings) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return :func:`mpc_batch`'s (predictor, scenarios) of ``road_model`` 0 or 1.
+
+    0 holds the road at its present height; 1 extrapolates it with the last road
+    velocity. Road models from a spectrum: :func:`.causal_laws.road_predictor`.
+    """
+    if settings.road_model not in (0, 1):
+        raise ValueError(f'road_model must be 0 or 1 (or pass road=), got {settings.road_model}')
+    steps = np.arange(1, settings.horizon + 1, dtype=float)[:, None]
+    predictor = steps if settings.road_model == 1 else np.zeros((settings.horizon, 1))
+    return np.ascontiguousarray(predictor), np.zeros((1, settings.horizon))
+
+
 def run_mpc(roads: np.ndarray, car_params: QuarterCarParams, damper: BoucWenDamper,
-            settings: MpcSettings, dt_s: float = 1e-3) -> dict[str, np.ndarray]:
-    """Run the causal MPC on a batch of roads: time histories (batch, n) of its figures."""
+            settings: MpcSettings, dt_s: float = 1e-3,
+            road: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """
+    Run the causal MPC on a batch of roads: time histories (batch, n) of its figures.
+
+    ``road``: (predictor, scenarios) of the road ahead (:func:`mpc_batch`); default
+    :func:`road_arrays` of ``settings.road_model``.
+    """
     roads = np.ascontiguousarray(np.atleast_2d(roads), dtype=float)
+    predictor, scenarios = road_arrays(settings) if road is None else road
+    if predictor.shape[0] != settings.horizon or scenarios.shape[1] != settings.horizon:
+        raise ValueError(f'the road model predicts {predictor.shape[0]} / {scenarios.shape[1]} '
+                         f'samples, the horizon is {settings.horizon}')
     acc, dfl, tire, cur = mpc_batch(roads, kernels.car_vector(car_params, dt_s),
                                     kernels.damper_table(damper.params),
                                     float(damper.current_max_A), dt_s, int(settings.horizon),
                                     int(settings.n_levels), int(settings.hold),
                                     float(settings.base_skyhook_N_s_per_m),
-                                    int(settings.road_model),
+                                    np.ascontiguousarray(predictor, dtype=float),
+                                    np.ascontiguousarray(scenarios, dtype=float),
                                     float(settings.w_deflection), float(settings.w_tire_load),
                                     float(settings.w_terminal))
     return {'body_acceleration': acc, 'deflection': dfl, 'tire_load': tire, 'current': cur}

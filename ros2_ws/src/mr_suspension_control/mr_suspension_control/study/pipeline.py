@@ -176,13 +176,7 @@ def update_full_vehicle(out: Path, quick: bool = False, log=print) -> dict[str, 
     study = json.loads(path.read_text())
     study['full_vehicle'] = full_vehicle_entry(out, quick, log)
     path.write_text(json.dumps(study, indent=1))
-    if (out / TRACES_FILE).is_file():
-        write_outputs(out)
-    else:  # a clone has the figures but not the traces (not committed): reuse the figures
-        from .report import write_report
-        write_report(out / 'report.md', study,
-                     {p.stem: p.name for p in (out / 'figures').glob('time_*.png')},
-                     load_convergence(out))
+    _rewrite_report(out)
     return study
 
 
@@ -397,6 +391,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--full-vehicle-only', action='store_true',
                         help="recompute only OUT/study.json's full-vehicle section (about "
                              '30 s) and rewrite the report')
+    parser.add_argument('--causal-references-only', action='store_true',
+                        help="add only OUT/study.json's causal references (tuning seeds, then "
+                             'evaluation seeds; about 15 min per profile) and rewrite the report')
+    parser.add_argument('--profiles', nargs='+', default=['paper_calibrated'],
+                        help='profiles of --causal-references-only (default paper_calibrated)')
+    parser.add_argument('--designs', nargs='+', default=None,
+                        help='designs of --causal-references-only (default: all)')
     progress.add_argument(parser)
     parser.add_argument('--no-write-gains', action='store_true',
                         help='do not update config/tuned_gains.yaml')
@@ -420,6 +421,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.error(f'{args.out}/study.json not found; run the whole study first')
         update_full_vehicle(Path(args.out), quick=args.quick)
         return 0
+    if args.causal_references_only:
+        return _causal_references_only(parser, args)
     try:  # before hours of work, not after
         check_output_dir(args.out, args.force, ('study.json', 'report.md', TRACES_FILE))
     except ValueError as exc:
@@ -433,6 +436,37 @@ def main(argv: Sequence[str] | None = None) -> int:
               write_gains=False if (args.no_write_gains or args.quick) else None,
               scheduler=args.scheduler, workers=args.workers)
     return 0
+
+
+def _causal_references_only(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """Run ``--causal-references-only``: add them to OUT/study.json, rewrite the report."""
+    from .causal_references import DESIGNS, update_causal_references
+    out = Path(args.out)
+    if not (out / 'study.json').is_file():
+        parser.error(f'{args.out}/study.json not found; run the whole study first')
+    known = json.loads((out / 'study.json').read_text())['profiles']
+    designs = tuple(args.designs or DESIGNS)
+    for name, allowed, given in (('profile', known, args.profiles),
+                                 ('design', DESIGNS, designs)):
+        unknown = [g for g in given if g not in allowed]
+        if unknown:
+            parser.error(f"unknown {name} {unknown[0]!r}; choose from {', '.join(allowed)}")
+    update_causal_references(out, tuple(args.profiles), designs,
+                             log=lambda m: print(m, flush=True))
+    _rewrite_report(out)
+    return 0
+
+
+def _rewrite_report(out: Path) -> None:
+    """Rewrite figures and report from OUT/study.json (the figures kept without traces)."""
+    if (out / TRACES_FILE).is_file():
+        write_outputs(out)
+        return
+    from .report import write_report  # a clone has the figures but not the traces
+    study = json.loads((out / 'study.json').read_text())
+    write_report(out / 'report.md', study,
+                 {p.stem: p.name for p in (out / 'figures').glob('time_*.png')},
+                 load_convergence(out))
 
 
 if __name__ == '__main__':

@@ -385,6 +385,7 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str],
     ``convergence`` is ``clairvoyant_convergence.json`` (:mod:`.convergence`), rendered
     after the headroom where given.
     """
+    from .causal_references import report_section as causal_section
     from .convergence import report_section
     paper = study['paper']
     cfg = study['config']
@@ -403,7 +404,8 @@ def write_report(path: Path, study: dict[str, Any], figures: dict[str, str],
              'loop.', '']
     if cfg.get('quick'):
         lines += ["**This is a reduced (`--quick`) run: its numbers are not the study's.**", '']
-    lines += _headroom(study) + report_section(convergence, study) + _calibration(study)
+    lines += (_headroom(study) + report_section(convergence, study)
+              + causal_section(study) + _calibration(study))
     lines += _pothole(study) + _full_range(study)
     lines += _account(study) + _full_vehicle(study)
     for profile, entry in study['profiles'].items():

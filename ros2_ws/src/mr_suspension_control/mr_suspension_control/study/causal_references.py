@@ -1,0 +1,392 @@
+# Copyright 2026 mrsus maintainers
+# SPDX-License-Identifier: Apache-2.0
+r"""
+Causal reference designs on the committed study's plants, and the headline law against them.
+
+Added to ``results/study.json`` by ``run_study --causal-references-only`` (no rerun of
+the study: the plant, pothole fit, causal-MPC settings, evaluation and tuning seeds and
+passive runs are read from ``study.json``, as :mod:`.convergence` does). Per profile and
+reference road, each design is tuned on the study's tuning seeds (never the evaluation
+seeds) and then run on the evaluation seeds:
+
+* ``spectrum_mpc`` -- the study's rollout MPC (:func:`..sim.references.mpc_batch`, its own
+  tuned settings) with a road model that knows the road class: the Gaussian conditional of
+  the ISO 8608 spectrum given the last :data:`ROAD_MEMORY` road increments
+  (:func:`..sim.causal_laws.road_predictor`), either its mean or the expected cost over
+  :data:`N_SCENARIOS` seeded continuations (chosen on the tuning seeds);
+* ``clipped_lqr`` -- the discrete LQR of the linearised quarter car (damper force the
+  input; states deflection, body velocity, tyre deflection, wheel velocity: what the
+  plant node publishes), weights chosen from :data:`LQR_GRID`, the force held inside the
+  damper's band and realised by the exact inverse;
+* ``policy_search`` -- a clipped piecewise-linear feedback on the same four states, one
+  gain row per skyhook quadrant (8 gains), tuned by the seeded grey wolf optimiser in a
+  box around the LQR's gains, with the headline law's constraint (deflection and tyre
+  load at most 99.5 % of passive on the tuning seeds).
+
+Beside them: the headline law (band skyhook, the study's gains) through the exact inverse
+(``headline_exact_inverse``: the same feedback kernel, gain rows (k_neg r, -c_sky/r, 0,
+c_gnd/r)) and through the shipped Elman with a tanh band rule of
+:data:`SMOOTH_BAND_M_PER_S` (``headline_smooth_band``), to tell the law from its
+inverse. The ``summary`` of each road says which design is best per seed and by how much,
+and the headline law's share of the best causal reference.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, replace
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ['causal_references_entry', 'update_causal_references', 'report_section',
+           'DESIGNS', 'LQR_GRID', 'SMOOTH_BAND_M_PER_S']
+
+DESIGNS = ('spectrum_mpc', 'clipped_lqr', 'policy_search')
+#: Past road increments the spectrum road model reads; continuations it draws; their seed.
+ROAD_MEMORY = 20
+N_SCENARIOS = 8
+ROAD_SEED = 8608
+#: (q_deflection s^-4, q_tire (m/s^2/N)^2, rho (m/s^2/N)^2) tried for the clipped LQR.
+LQR_GRID = tuple((qd, qt, rho) for qd in (0.0, 30.0, 100.0, 300.0, 1000.0)
+                 for qt in (0.0, 1e-7, 1e-6) for rho in (1e-9, 1e-8, 1e-7))
+#: Grey wolf search of the piecewise-linear law: pack, moves, seed; box half-width (x |K|).
+POLICY_POPULATION, POLICY_ITERATIONS, POLICY_SEED, POLICY_BOX = 16, 30, 30, 1.5
+#: Floor of each gain's box half-width (N/m, N s/m, N/m, N s/m).
+POLICY_BOX_FLOOR = (1e4, 1e3, 1e4, 1e3)
+#: Rate scale (m/s) of the tanh in the inverse's band rule tried for the headline law.
+SMOOTH_BAND_M_PER_S = 0.005
+#: The headline law's tuning constraint (:func:`.cells.gwo_cell`): share of passive.
+LIMIT = 0.995
+
+
+def _context(study: dict[str, Any], profile: str, seeds_key: str):
+    from .cells import study_roads
+    from .config import StudyConfig
+    from .convergence import study_plant
+    c = study['config']
+    cfg = StudyConfig(duration_s=c['duration_s'], settle_s=c['settle_s'], dt_s=c['dt_s'],
+                      eval_seeds=tuple(c['eval_seeds']), tune_seeds=tuple(c['tune_seeds']))
+    plant = study_plant(study, profile)
+    pothole = study['profiles'][profile]['pothole_fit']
+
+    def roads(road: str, which: str) -> np.ndarray:
+        seeds = cfg.eval_seeds if which == 'eval' else cfg.tune_seeds
+        return study_roads(road, plant.speed_m_per_s, seeds, cfg, pothole)
+    return cfg, plant, roads
+
+
+def _metrics(run: dict[str, np.ndarray], cfg) -> dict[str, np.ndarray]:
+    from .cells import run_metrics
+    return run_metrics(run, cfg)
+
+
+def _feedback(plant, gains: np.ndarray, roads: np.ndarray, cfg) -> dict[str, np.ndarray]:
+    from mr_damper_plant import kernels
+
+    from ..laws.kernels import band_vector
+    from ..sim.causal_laws import feedback_batch
+    gains = np.ascontiguousarray(np.broadcast_to(np.asarray(gains, dtype=float).reshape(
+        -1, 2, 4), (roads.shape[0], 2, 4)) if np.size(gains) == 8 else gains, dtype=float)
+    acc, dfl, tire, cur = feedback_batch(gains, np.ascontiguousarray(roads),
+                                         kernels.car_vector(plant.car, cfg.dt_s),
+                                         kernels.damper_table(plant.damper.params),
+                                         float(plant.damper.current_max_A), cfg.dt_s,
+                                         band_vector(plant.damper))
+    return {'body_acceleration': acc, 'deflection': dfl, 'tire_load': tire, 'current': cur}
+
+
+def _rms3(run: dict[str, np.ndarray], cfg) -> np.ndarray:
+    """RMS body acceleration, deflection, tyre load per run after the settle (batch, 3)."""
+    s = int(round(cfg.settle_s / cfg.dt_s))
+    return np.sqrt(np.stack([np.mean(run[k][:, s:] ** 2, axis=1) for k in
+                             ('body_acceleration', 'deflection', 'tire_load')], axis=1))
+
+
+def _fitness(figures: np.ndarray, passive: np.ndarray) -> float:
+    """The headline law's tuning fitness: RMS accel, penalised beyond 99.5 % of passive."""
+    excess = np.maximum(figures[1:3] / (LIMIT * passive[1:3]) - 1.0, 0.0).sum()
+    return float(figures[0] * (1.0 + 20.0 * excess))
+
+
+def headline_rows(gains: dict[str, float], ratio: float) -> np.ndarray:
+    """Return the band skyhook's gains as the feedback kernel's rows (2, 4)."""
+    row = [gains['negative_stiffness_N_per_m'] * ratio,
+           -gains['skyhook_damping_N_s_per_m'] / ratio, 0.0,
+           gains['groundhook_damping_N_s_per_m'] / ratio]
+    return np.array([row, row])
+
+
+def _tune_lqr(plant, roads, passive, cfg) -> dict[str, Any]:
+    from ..sim.causal_laws import lqr_gain
+    scores = []
+    for qd, qt, rho in LQR_GRID:
+        k = lqr_gain(plant.car, cfg.dt_s, qd, qt, rho)
+        fig = _rms3(_feedback(plant, np.array([k, k]), roads, cfg), cfg).mean(axis=0)
+        scores.append(_fitness(fig, passive))
+    best = int(np.argmin(scores))
+    qd, qt, rho = LQR_GRID[best]
+    return {'q_deflection': qd, 'q_tire': qt, 'rho': rho, 'grid_fitness': scores,
+            'gain': lqr_gain(plant.car, cfg.dt_s, qd, qt, rho).tolist()}
+
+
+def _tune_policy(plant, roads, passive, lqr: np.ndarray, cfg) -> dict[str, Any]:
+    from ..tuning.gwo import grey_wolf_optimize
+    half = POLICY_BOX * np.maximum(np.abs(lqr), POLICY_BOX_FLOOR)
+    lower = np.tile(lqr - half, 2)
+    upper = np.tile(lqr + half, 2)
+    n_r = roads.shape[0]
+
+    def fitness(wolves: np.ndarray) -> np.ndarray:
+        gains = np.repeat(wolves.reshape(-1, 2, 4), n_r, axis=0)
+        fig = _rms3(_feedback(plant, gains, np.tile(roads, (len(wolves), 1)), cfg), cfg)
+        fig = fig.reshape(len(wolves), n_r, 3).mean(axis=1)
+        return np.array([_fitness(f, passive) for f in fig])
+    result = grey_wolf_optimize(fitness, lower, upper, population=POLICY_POPULATION,
+                                iterations=POLICY_ITERATIONS, seed=POLICY_SEED)
+    return {'gains': np.asarray(result.best_position).reshape(2, 4).tolist(),
+            'fitness': float(result.best_fitness), 'history': result.history.tolist(),
+            'population': POLICY_POPULATION, 'iterations': POLICY_ITERATIONS,
+            'seed': POLICY_SEED, 'box_lower': lower.tolist(), 'box_upper': upper.tolist(),
+            'wall_s': result.wall_s}
+
+
+def _spectrum_road(study, profile, road, plant, cfg, settings, n_scenarios):
+    from mr_damper_plant.roads import iso8608_gd_n0
+
+    from ..sim.causal_laws import road_predictor
+    pothole = study['profiles'][profile]['pothole_fit']
+    gd = pothole['base_gd_n0_m3'] if road == 'pothole' else iso8608_gd_n0('C')
+    pred, scen = road_predictor(gd, plant.speed_m_per_s, cfg.duration_s, cfg.dt_s,
+                                settings.horizon, ROAD_MEMORY, max(n_scenarios, 1), ROAD_SEED)
+    return pred, (scen if n_scenarios else np.zeros((1, settings.horizon)))
+
+
+def _smooth_headline(plant, gains, roads, cfg) -> np.ndarray:
+    """The headline law with the shipped Elman, its band rule's sign a tanh: (batch, 4)."""
+    from mr_inverse_model.runtime import load_inverse, QuasiStaticForceBand
+
+    from ..sim.fast_loop import LoopModel
+    from ..laws.registry import get_law
+    sharp = load_inverse()
+    band = QuasiStaticForceBand(sharp.force_band.coefficients, sharp.current_max_A,
+                                SMOOTH_BAND_M_PER_S)
+    model = LoopModel(plant.car, plant.damper, load_inverse(force_band=band), dt_s=cfg.dt_s)
+    row = [gains[k] for k in get_law('band_skyhook').gain_names]
+    return model.run('band_skyhook', np.tile(row, (roads.shape[0], 1)), roads, cfg.settle_s)
+
+
+def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS,
+                            log=print) -> dict[str, Any]:
+    """
+    Tune and run the causal designs on ``profile``'s reference roads (see the module doc).
+
+    Returns ``study.json``'s ``profiles[profile]['causal_references']``: ``settings``,
+    ``tuning`` (per road the spectrum MPC's choice; the LQR and policy search, class C
+    tuning seeds), ``roads`` (per road a cell per design, the headline law's variants and a
+    ``summary``) and ``wall_s`` (s).
+    """
+    from .config import METRICS, REFERENCE_ROADS
+    from .pipeline import _cell
+    from ..sim.references import MpcSettings, run_currents, run_mpc
+
+    t_all = time.perf_counter()
+    cfg, plant, roads_of = _context(study, profile, 'eval')
+    entry = study['profiles'][profile]
+    settings = MpcSettings(**entry['causal_mpc_tuning']['settings'])
+    tune_roads = roads_of('iso8608_C', 'tune')
+    passive_tune = _rms3(run_currents(tune_roads, np.zeros_like(tune_roads), plant.car,
+                                      plant.damper, cfg.dt_s), cfg).mean(axis=0)
+    tuning: dict[str, Any] = {'tuning_road_seeds': list(cfg.tune_seeds)}
+    t0 = time.perf_counter()
+    lqr = _tune_lqr(plant, tune_roads, passive_tune, cfg)
+    lqr['wall_s'] = time.perf_counter() - t0
+    tuning['clipped_lqr'] = lqr
+    log(f'[{profile}] clipped LQR tuned: q_d {lqr["q_deflection"]:g}, q_t {lqr["q_tire"]:g}, '
+        f'rho {lqr["rho"]:g}, K {np.round(lqr["gain"], 1).tolist()} ({lqr["wall_s"]:.0f} s)')
+    if 'policy_search' in designs:
+        tuning['policy_search'] = _tune_policy(plant, tune_roads, passive_tune,
+                                               np.asarray(lqr['gain']), cfg)
+        log(f'[{profile}] policy search: fitness {tuning["policy_search"]["fitness"]:.4f} '
+            f'(LQR {min(lqr["grid_fitness"]):.4f}, {tuning["policy_search"]["wall_s"]:.0f} s)')
+    gains = entry['gains']['ours']
+    out_roads: dict[str, Any] = {}
+    for road in REFERENCE_ROADS:
+        cells = entry['roads'][road]
+        passive = {m: np.asarray(cells['passive']['per_seed'][m]) for m in METRICS}
+        ev = roads_of(road, 'eval')
+        found: dict[str, Any] = {}
+
+        def add(name, run, wall, extra=None):
+            cell = _cell(_metrics(run, cfg), passive)
+            cell['wall_s'] = wall
+            cell.update(extra or {})
+            found[name] = cell
+            log(f'[{profile}] {road} {name}: {cell["reduction_pct"]["rms_body_accel"]:+.2f} % '
+                f'({wall:.0f} s)')
+        if 'spectrum_mpc' in designs:
+            t0 = time.perf_counter()
+            road_tune = roads_of(road, 'tune')
+            scores = {}
+            for n_s in (0, N_SCENARIOS):
+                run = run_mpc(road_tune, plant.car, plant.damper, settings, cfg.dt_s,
+                              _spectrum_road(study, profile, road, plant, cfg, settings, n_s))
+                scores[n_s] = float(_rms3(run, cfg)[:, 0].mean())
+            n_best = min(scores, key=scores.get)
+            tuning.setdefault('spectrum_mpc', {})[road] = {
+                'tuning_rms_body_accel': {str(k): v for k, v in scores.items()},
+                'n_scenarios': n_best, 'tuning_wall_s': time.perf_counter() - t0}
+            t0 = time.perf_counter()
+            run = run_mpc(ev, plant.car, plant.damper, settings, cfg.dt_s,
+                          _spectrum_road(study, profile, road, plant, cfg, settings, n_best))
+            add('spectrum_mpc', run, time.perf_counter() - t0,
+                {'n_scenarios': n_best, 'road_memory': ROAD_MEMORY,
+                 'settings': asdict(settings)})
+        for name, rows in (('clipped_lqr', np.array([lqr['gain']] * 2)),
+                           ('policy_search', np.asarray(tuning.get('policy_search', {})
+                                                        .get('gains', np.nan)))):
+            if name in designs:
+                t0 = time.perf_counter()
+                add(name, _feedback(plant, rows, ev, cfg), time.perf_counter() - t0,
+                    {'gains': np.asarray(rows).tolist()})
+        t0 = time.perf_counter()
+        add('headline_exact_inverse',
+            _feedback(plant, headline_rows(gains, plant.car.installation_ratio), ev, cfg),
+            time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        fig = _smooth_headline(plant, gains, ev, cfg)
+        smooth = _cell({'rms_body_accel': fig[:, 0], 'rms_deflection': fig[:, 1],
+                        'rms_tire_load': fig[:, 2]}, passive)
+        smooth.update({'wall_s': time.perf_counter() - t0,
+                       'rate_scale_m_per_s': SMOOTH_BAND_M_PER_S})
+        found['headline_smooth_band'] = smooth
+        found['summary'] = summarise(cells, found)
+        out_roads[road] = found
+    return {'settings': {'road_memory': ROAD_MEMORY, 'n_scenarios_tried': [0, N_SCENARIOS],
+                         'road_seed': ROAD_SEED, 'lqr_grid': [list(g) for g in LQR_GRID],
+                         'smooth_band_m_per_s': SMOOTH_BAND_M_PER_S,
+                         'designs': list(designs), 'eval_seeds': list(cfg.eval_seeds)},
+            'tuning': tuning, 'roads': out_roads, 'wall_s': time.perf_counter() - t_all}
+
+
+def summarise(cells: dict[str, Any], found: dict[str, Any]) -> dict[str, Any]:
+    """Best causal design per seed and overall, and the headline law's share of it."""
+    from ..laws.registry import RECOMMENDED
+    names = ['causal_mpc'] + [d for d in DESIGNS if d in found]
+    per = {n: np.asarray((found.get(n) or cells[n])['per_seed']['rms_body_accel'])
+           for n in names}
+    passive = np.asarray(cells['passive']['per_seed']['rms_body_accel'])
+    red = {n: 100.0 * (1.0 - v / passive) for n, v in per.items()}
+    mean = {n: float(np.mean(v)) for n, v in red.items()}
+    best = max(mean, key=mean.get)
+    table = np.array([red[n] for n in names])
+    order = np.argsort(-table, axis=0)
+    headline = {'sharp': np.asarray(cells[RECOMMENDED]['per_seed']['rms_body_accel']),
+                'smooth_band': np.asarray(found['headline_smooth_band']['per_seed']
+                                          ['rms_body_accel'])}
+    if 'headline_exact_inverse' in found:
+        headline['exact_inverse'] = np.asarray(found['headline_exact_inverse']['per_seed']
+                                               ['rms_body_accel'])
+    share = {}
+    for k, v in headline.items():
+        r = 100.0 * (1.0 - v / passive)
+        share[k] = {'reduction_pct': float(np.mean(r)),
+                    'share_of_best_pct': float(100.0 * np.mean(r) / mean[best]),
+                    'seeds_at_or_above_best': int(np.sum(r >= red[best] - 1e-12)),
+                    'gap_pt_per_seed': (red[best] - r).tolist()}
+    return {'designs': names, 'mean_reduction_pct': mean, 'best': best,
+            'best_margin_pt': float(mean[best] - max(v for n, v in mean.items() if n != best)),
+            'best_per_seed': [names[i] for i in order[0]],
+            'margin_pt_per_seed': (table[order[0], range(table.shape[1])]
+                                   - table[order[1], range(table.shape[1])]).tolist(),
+            'headline': share}
+
+
+def update_causal_references(out, profiles=('paper_calibrated',), designs=DESIGNS,
+                             log=print) -> dict[str, Any]:
+    """Add ``causal_references`` to ``OUT/study.json``'s ``profiles``; rewrite the report."""
+    import json
+    path = out / 'study.json'
+    study = json.loads(path.read_text())
+    for profile in profiles:
+        study['profiles'][profile]['causal_references'] = causal_references_entry(
+            study, profile, designs, log)
+        path.write_text(json.dumps(study, indent=1))
+    return study
+
+
+_TITLES = {'causal_mpc': "rollout MPC, held road (the study's causal MPC)",
+           'spectrum_mpc': 'rollout MPC, road model from the class spectrum',
+           'clipped_lqr': 'clipped LQR (linearised car, exact inverse)',
+           'policy_search': 'piecewise-linear feedback, grey wolf search (exact inverse)'}
+
+
+def report_section(study: dict[str, Any]) -> list[str]:
+    """Return the report's section on the causal references (Markdown), from study.json."""
+    found = {p: e['causal_references'] for p, e in study['profiles'].items()
+             if 'causal_references' in e}
+    if not found:
+        return []
+    lines = ['## Causal references and the headline law', '',
+             'Every design is causal (it reads the present state and past road samples only), '
+             "is tuned on the study's tuning seeds and is run on its evaluation seeds; RMS "
+             'body acceleration reduction against passive (%, mean over the seeds), with '
+             'deflection and tyre load reductions. Computed by `run_study '
+             '--causal-references-only` on the plants of this study.json '
+             '(`mr_suspension_control.study.causal_references`).', '']
+    for profile, entry in found.items():
+        tun = entry['tuning']
+        lqr = tun['clipped_lqr']
+        for road, cells in entry['roads'].items():
+            s = cells['summary']
+            base = study['profiles'][profile]['roads'][road]
+            lines += [f'### `{profile}`, `{road}` ({len(entry["settings"]["eval_seeds"])} '
+                      'evaluation seeds)', '',
+                      '| design | accel. (%) | deflection (%) | tyre load (%) | wall (s) |',
+                      '|---|---|---|---|---|']
+            for name in s['designs']:
+                c = cells.get(name) or base[name]
+                r = c['reduction_pct']
+                wall = c.get('wall_s')
+                lines.append(f'| {_TITLES[name]} | {r["rms_body_accel"]:+.2f} | '
+                             f'{r["rms_deflection"]:+.2f} | {r["rms_tire_load"]:+.2f} | '
+                             + (f'{wall:.0f}' if wall is not None else '') + ' |')
+            for key, label in (('sharp', 'headline law (band skyhook, shipped Elman)'),
+                               ('exact_inverse', 'headline law, exact inverse'),
+                               ('smooth_band', 'headline law, Elman with a tanh band rule of '
+                                f'{1e3 * entry["settings"]["smooth_band_m_per_s"]:g} mm/s')):
+                if key not in s['headline']:
+                    continue
+                cell = {'sharp': base.get('ours'), 'exact_inverse':
+                        cells.get('headline_exact_inverse'),
+                        'smooth_band': cells.get('headline_smooth_band')}[key]
+                r = cell['reduction_pct']
+                lines.append(f'| {label} | {r["rms_body_accel"]:+.2f} | '
+                             f'{r["rms_deflection"]:+.2f} | {r["rms_tire_load"]:+.2f} | |')
+            counts = {n: s['best_per_seed'].count(n) for n in s['designs']}
+            lines += ['', f"Best causal design here: {_TITLES[s['best']]}, "
+                      f"{s['mean_reduction_pct'][s['best']]:+.2f} %, "
+                      f"{s['best_margin_pt']:.2f} pt above the next; best on "
+                      + ', '.join(f'{v} seeds {_TITLES[n].split(" (")[0]}' for n, v in
+                                  counts.items() if v)
+                      + ' (per seed margins over the second: '
+                      + ', '.join(f'{m:.2f}' for m in s['margin_pt_per_seed']) + ' pt). '
+                      "The headline law's share of it: "
+                      + '; '.join(f"{k.replace('_', ' ')} {h['share_of_best_pct']:.1f} % "
+                                  f"(at or above it on {h['seeds_at_or_above_best']} of "
+                                  f"{len(h['gap_pt_per_seed'])} seeds)"
+                                  for k, h in s['headline'].items()) + '.', '']
+        sm = tun.get('spectrum_mpc', {})
+        lines += [f'Tuning (`{profile}`): clipped LQR weights q_d {lqr["q_deflection"]:g} '
+                  f's^-4, q_t {lqr["q_tire"]:g}, rho {lqr["rho"]:g} (grid of '
+                  f'{len(lqr["grid_fitness"])}), gain K = '
+                  + ', '.join(f'{v:.0f}' for v in lqr['gain'])
+                  + ' on (deflection m, body velocity m/s, tyre deflection m, wheel velocity '
+                  'm/s)' + ''.join(
+                      f'; spectrum MPC on `{road}`: {v["n_scenarios"]} sampled continuations '
+                      '(0: the conditional mean road) from tuning RMS '
+                      + ', '.join(f'{k}: {x:.4f}' for k, x in v['tuning_rms_body_accel'].items())
+                      for road, v in sm.items())
+                  + (f"; policy search fitness {tun['policy_search']['fitness']:.4f} "
+                     f"against the LQR's {min(lqr['grid_fitness']):.4f}"
+                     if 'policy_search' in tun else '') + '.', '']
+    return lines

@@ -109,7 +109,11 @@ def road_predictor(gd_n0_m3: float, speed_m_per_s: float, duration_s: float, dt_
     predictor = np.linalg.solve(c_pp, c_fp.T).T
     cond = c_ff - predictor @ c_fp.T
     cond = 0.5 * (cond + cond.T) + 1e-12 * np.trace(cond) / horizon * np.eye(horizon)
-    chol = np.linalg.cholesky(cond)
+    try:
+        chol = np.linalg.cholesky(cond)
+    except np.linalg.LinAlgError:  # short roads: few bins, a nearly singular conditional
+        values, vectors = np.linalg.eigh(cond)
+        chol = vectors * np.sqrt(np.maximum(values, 0.0))
     draws = np.random.default_rng(seed).standard_normal((n_scenarios, horizon))
     return np.ascontiguousarray(predictor), np.ascontiguousarray(draws @ chol.T)
 

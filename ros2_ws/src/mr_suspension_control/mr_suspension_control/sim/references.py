@@ -50,8 +50,8 @@ from ..laws.fuzzy import default_surface, FuzzySurface
 from ..laws.kernels import band_vector, law_output
 from ..laws.registry import get_law
 
-__all__ = ['mpc_batch', 'MpcSettings', 'run_mpc', 'road_arrays', 'clairvoyant_currents', 'run_currents',
-           'force_law_batch', 'ExactLoopModel']
+__all__ = ['mpc_batch', 'MpcSettings', 'run_mpc', 'road_arrays', 'clairvoyant_currents',
+           'run_currents', 'force_law_batch', 'ExactLoopModel']
 _MM = 1e-3
 
 

@@ -20,19 +20,22 @@ seeds) and then run on the evaluation seeds:
   damper's band and realised by the exact inverse;
 * ``policy_search`` -- a clipped piecewise-linear feedback on the same four states, one
   gain row per skyhook quadrant (8 gains), tuned by the seeded grey wolf optimiser in a
-  box around the LQR's gains, with the headline law's constraint (deflection and tyre
-  load at most 99.5 % of passive on the tuning seeds).
+  box holding the LQR's gains and the headline law's (both are members of the class),
+  with the headline law's constraint (deflection and tyre load at most 99.5 % of passive
+  on the tuning seeds).
 
 Beside them: the headline law (band skyhook, the study's gains) through the exact inverse
 (``headline_exact_inverse``: the same feedback kernel, gain rows (k_neg r, -c_sky/r, 0,
-c_gnd/r)) and through the shipped Elman with a tanh band rule of
-:data:`SMOOTH_BAND_M_PER_S` (``headline_smooth_band``), to tell the law from its
-inverse. The ``summary`` of each road says which design is best per seed and by how much,
+c_gnd/r)) and through the shipped Elman with a tanh band rule of a rate scale chosen
+from :data:`SMOOTH_BAND_M_PER_S` on the tuning seeds (``headline_smooth_band``), to tell
+the law from its inverse. A design not asked for is
+kept from the profile's earlier entry (its cells and tuning), so one design can be redone
+alone. The ``summary`` of each road says which design is best per seed and by how much,
 and the headline law's share of the best causal reference.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, replace
+from dataclasses import asdict
 import time
 from typing import Any
 
@@ -47,14 +50,15 @@ ROAD_MEMORY = 20
 N_SCENARIOS = 8
 ROAD_SEED = 8608
 #: (q_deflection s^-4, q_tire (m/s^2/N)^2, rho (m/s^2/N)^2) tried for the clipped LQR.
-LQR_GRID = tuple((qd, qt, rho) for qd in (0.0, 30.0, 100.0, 300.0, 1000.0)
-                 for qt in (0.0, 1e-7, 1e-6) for rho in (1e-9, 1e-8, 1e-7))
+LQR_GRID = tuple((qd, qt, rho) for qd in (0.0, 100.0, 1000.0, 3000.0, 10000.0)
+                 for qt in (0.0, 1e-7, 1e-6, 1e-5) for rho in (1e-8, 1e-7, 1e-6, 1e-5))
 #: Grey wolf search of the piecewise-linear law: pack, moves, seed; box half-width (x |K|).
 POLICY_POPULATION, POLICY_ITERATIONS, POLICY_SEED, POLICY_BOX = 16, 30, 30, 1.5
 #: Floor of each gain's box half-width (N/m, N s/m, N/m, N s/m).
 POLICY_BOX_FLOOR = (1e4, 1e3, 1e4, 1e3)
-#: Rate scale (m/s) of the tanh in the inverse's band rule tried for the headline law.
-SMOOTH_BAND_M_PER_S = 0.005
+#: Rate scales (m/s) of the tanh in the inverse's band rule tried for the headline law (the
+#: audit's 5 mm/s among them); the one of lowest fitness on the tuning seeds is evaluated.
+SMOOTH_BAND_M_PER_S = (0.002, 0.005, 0.01, 0.02)
 #: The headline law's tuning constraint (:func:`.cells.gwo_cell`): share of passive.
 LIMIT = 0.995
 
@@ -103,9 +107,14 @@ def _rms3(run: dict[str, np.ndarray], cfg) -> np.ndarray:
 
 
 def _fitness(figures: np.ndarray, passive: np.ndarray) -> float:
-    """The headline law's tuning fitness: RMS accel, penalised beyond 99.5 % of passive."""
+    """Return the tuning fitness of the headline law: RMS accel, penalised beyond 99.5 %."""
     excess = np.maximum(figures[1:3] / (LIMIT * passive[1:3]) - 1.0, 0.0).sum()
     return float(figures[0] * (1.0 + 20.0 * excess))
+
+
+def _gain_names() -> tuple[str, ...]:
+    from ..laws.registry import get_law
+    return get_law('band_skyhook').gain_names
 
 
 def headline_rows(gains: dict[str, float], ratio: float) -> np.ndarray:
@@ -126,14 +135,17 @@ def _tune_lqr(plant, roads, passive, cfg) -> dict[str, Any]:
     best = int(np.argmin(scores))
     qd, qt, rho = LQR_GRID[best]
     return {'q_deflection': qd, 'q_tire': qt, 'rho': rho, 'grid_fitness': scores,
+            'grid': [list(g) for g in LQR_GRID],
             'gain': lqr_gain(plant.car, cfg.dt_s, qd, qt, rho).tolist()}
 
 
-def _tune_policy(plant, roads, passive, lqr: np.ndarray, cfg) -> dict[str, Any]:
+def _tune_policy(plant, roads, passive, lqr: np.ndarray, headline: np.ndarray, cfg
+                 ) -> dict[str, Any]:
+    """GWO over the 8 gains in a box holding the LQR's and the headline law's rows."""
     from ..tuning.gwo import grey_wolf_optimize
     half = POLICY_BOX * np.maximum(np.abs(lqr), POLICY_BOX_FLOOR)
-    lower = np.tile(lqr - half, 2)
-    upper = np.tile(lqr + half, 2)
+    lower = np.tile(np.minimum(lqr, headline) - half, 2)
+    upper = np.tile(np.maximum(lqr, headline) + half, 2)
     n_r = roads.shape[0]
 
     def fitness(wolves: np.ndarray) -> np.ndarray:
@@ -161,29 +173,29 @@ def _spectrum_road(study, profile, road, plant, cfg, settings, n_scenarios):
     return pred, (scen if n_scenarios else np.zeros((1, settings.horizon)))
 
 
-def _smooth_headline(plant, gains, roads, cfg) -> np.ndarray:
-    """The headline law with the shipped Elman, its band rule's sign a tanh: (batch, 4)."""
+def _smooth_headline(plant, gains, roads, cfg, scale: float) -> np.ndarray:
+    """Run the headline law with the shipped Elman, its band rule a tanh: (batch, 4)."""
     from mr_inverse_model.runtime import load_inverse, QuasiStaticForceBand
 
     from ..sim.fast_loop import LoopModel
-    from ..laws.registry import get_law
     sharp = load_inverse()
-    band = QuasiStaticForceBand(sharp.force_band.coefficients, sharp.current_max_A,
-                                SMOOTH_BAND_M_PER_S)
+    band = QuasiStaticForceBand(sharp.force_band.coefficients, sharp.current_max_A, scale)
     model = LoopModel(plant.car, plant.damper, load_inverse(force_band=band), dt_s=cfg.dt_s)
-    row = [gains[k] for k in get_law('band_skyhook').gain_names]
+    row = [gains[k] for k in _gain_names()]
     return model.run('band_skyhook', np.tile(row, (roads.shape[0], 1)), roads, cfg.settle_s)
 
 
 def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS,
-                            log=print) -> dict[str, Any]:
+                            log=print, previous: dict[str, Any] | None = None
+                            ) -> dict[str, Any]:
     """
     Tune and run the causal designs on ``profile``'s reference roads (see the module doc).
 
     Returns ``study.json``'s ``profiles[profile]['causal_references']``: ``settings``,
     ``tuning`` (per road the spectrum MPC's choice; the LQR and policy search, class C
     tuning seeds), ``roads`` (per road a cell per design, the headline law's variants and a
-    ``summary``) and ``wall_s`` (s).
+    ``summary``) and ``wall_s`` (s). Designs not in ``designs`` are taken from
+    ``previous`` (the profile's earlier entry) where it has them.
     """
     from .config import METRICS, REFERENCE_ROADS
     from .pipeline import _cell
@@ -196,25 +208,38 @@ def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS
     tune_roads = roads_of('iso8608_C', 'tune')
     passive_tune = _rms3(run_currents(tune_roads, np.zeros_like(tune_roads), plant.car,
                                       plant.damper, cfg.dt_s), cfg).mean(axis=0)
+    previous = previous or {'tuning': {}, 'roads': {}}
     tuning: dict[str, Any] = {'tuning_road_seeds': list(cfg.tune_seeds)}
-    t0 = time.perf_counter()
-    lqr = _tune_lqr(plant, tune_roads, passive_tune, cfg)
-    lqr['wall_s'] = time.perf_counter() - t0
-    tuning['clipped_lqr'] = lqr
+    tuning.update({k: v for k, v in previous['tuning'].items() if k in DESIGNS
+                   and k not in designs})
+    if 'clipped_lqr' in designs or 'clipped_lqr' not in tuning:
+        t0 = time.perf_counter()
+        tuning['clipped_lqr'] = _tune_lqr(plant, tune_roads, passive_tune, cfg)
+        tuning['clipped_lqr']['wall_s'] = time.perf_counter() - t0
+    lqr = tuning['clipped_lqr']
     log(f'[{profile}] clipped LQR tuned: q_d {lqr["q_deflection"]:g}, q_t {lqr["q_tire"]:g}, '
         f'rho {lqr["rho"]:g}, K {np.round(lqr["gain"], 1).tolist()} ({lqr["wall_s"]:.0f} s)')
     if 'policy_search' in designs:
-        tuning['policy_search'] = _tune_policy(plant, tune_roads, passive_tune,
-                                               np.asarray(lqr['gain']), cfg)
+        tuning['policy_search'] = _tune_policy(
+            plant, tune_roads, passive_tune, np.asarray(lqr['gain']),
+            headline_rows(entry['gains']['ours'], plant.car.installation_ratio)[0], cfg)
         log(f'[{profile}] policy search: fitness {tuning["policy_search"]["fitness"]:.4f} '
             f'(LQR {min(lqr["grid_fitness"]):.4f}, {tuning["policy_search"]["wall_s"]:.0f} s)')
     gains = entry['gains']['ours']
+    row = [gains[k] for k in _gain_names()]
+    smooth_scores = [_fitness(_smooth_headline(plant, gains, tune_roads, cfg, scale)
+                              .mean(axis=0)[:3], passive_tune) for scale in SMOOTH_BAND_M_PER_S]
+    scale = SMOOTH_BAND_M_PER_S[int(np.argmin(smooth_scores))]
+    tuning['headline_smooth_band'] = {'rate_scales_m_per_s': list(SMOOTH_BAND_M_PER_S),
+                                      'fitness': smooth_scores, 'chosen_m_per_s': scale,
+                                      'gains': row}
     out_roads: dict[str, Any] = {}
     for road in REFERENCE_ROADS:
         cells = entry['roads'][road]
         passive = {m: np.asarray(cells['passive']['per_seed'][m]) for m in METRICS}
         ev = roads_of(road, 'eval')
-        found: dict[str, Any] = {}
+        found: dict[str, Any] = {k: v for k, v in previous['roads'].get(road, {}).items()
+                                 if k in DESIGNS and k not in designs}
 
         def add(name, run, wall, extra=None):
             cell = _cell(_metrics(run, cfg), passive)
@@ -253,18 +278,19 @@ def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS
             _feedback(plant, headline_rows(gains, plant.car.installation_ratio), ev, cfg),
             time.perf_counter() - t0)
         t0 = time.perf_counter()
-        fig = _smooth_headline(plant, gains, ev, cfg)
+        fig = _smooth_headline(plant, gains, ev, cfg, scale)
         smooth = _cell({'rms_body_accel': fig[:, 0], 'rms_deflection': fig[:, 1],
                         'rms_tire_load': fig[:, 2]}, passive)
         smooth.update({'wall_s': time.perf_counter() - t0,
-                       'rate_scale_m_per_s': SMOOTH_BAND_M_PER_S})
+                       'rate_scale_m_per_s': scale})
         found['headline_smooth_band'] = smooth
         found['summary'] = summarise(cells, found)
         out_roads[road] = found
     return {'settings': {'road_memory': ROAD_MEMORY, 'n_scenarios_tried': [0, N_SCENARIOS],
-                         'road_seed': ROAD_SEED, 'lqr_grid': [list(g) for g in LQR_GRID],
-                         'smooth_band_m_per_s': SMOOTH_BAND_M_PER_S,
-                         'designs': list(designs), 'eval_seeds': list(cfg.eval_seeds)},
+                         'road_seed': ROAD_SEED,
+                         'smooth_band_m_per_s': list(SMOOTH_BAND_M_PER_S),
+                         'designs': [d for d in DESIGNS if d in designs or d in tuning],
+                         'eval_seeds': list(cfg.eval_seeds)},
             'tuning': tuning, 'roads': out_roads, 'wall_s': time.perf_counter() - t_all}
 
 
@@ -308,8 +334,9 @@ def update_causal_references(out, profiles=('paper_calibrated',), designs=DESIGN
     path = out / 'study.json'
     study = json.loads(path.read_text())
     for profile in profiles:
-        study['profiles'][profile]['causal_references'] = causal_references_entry(
-            study, profile, designs, log)
+        entry = study['profiles'][profile]
+        entry['causal_references'] = causal_references_entry(
+            study, profile, designs, log, entry.get('causal_references'))
         path.write_text(json.dumps(study, indent=1))
     return study
 
@@ -353,7 +380,8 @@ def report_section(study: dict[str, Any]) -> list[str]:
             for key, label in (('sharp', 'headline law (band skyhook, shipped Elman)'),
                                ('exact_inverse', 'headline law, exact inverse'),
                                ('smooth_band', 'headline law, Elman with a tanh band rule of '
-                                f'{1e3 * entry["settings"]["smooth_band_m_per_s"]:g} mm/s')):
+                                f'{1e3 * cells["headline_smooth_band"]["rate_scale_m_per_s"]:g}'
+                                ' mm/s')):
                 if key not in s['headline']:
                     continue
                 cell = {'sharp': base.get('ours'), 'exact_inverse':

@@ -20,6 +20,11 @@ causal reference, not a proven causal optimum) and a clairvoyant current
 trajectory optimised with the whole road known (the best found, a local optimum,
 not a bound).
 
+Further causal references (an MPC whose road model is the class's spectrum, a clipped
+LQR, a piecewise-linear policy search) and the headline law's share of the best of them
+are added to a finished ``study.json`` by ``--causal-references-only``
+(:mod:`.causal_references`), without rerunning the study.
+
 The settings are :mod:`.config`'s; the cells (:mod:`.cells`: profile fits, pothole
 fits, GWO runs, evaluation cells, MPC and clairvoyant runs) are independent, and each
 runs on Dask distributed: an embedded local

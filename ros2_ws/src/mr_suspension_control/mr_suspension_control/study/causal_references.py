@@ -53,7 +53,7 @@ ROAD_SEED = 8608
 LQR_GRID = tuple((qd, qt, rho) for qd in (0.0, 100.0, 1000.0, 3000.0, 10000.0)
                  for qt in (0.0, 1e-7, 1e-6, 1e-5) for rho in (1e-8, 1e-7, 1e-6, 1e-5))
 #: Grey wolf search of the piecewise-linear law: pack, moves, seed; box half-width (x |K|).
-POLICY_POPULATION, POLICY_ITERATIONS, POLICY_SEED, POLICY_BOX = 16, 30, 30, 1.5
+POLICY_POPULATION, POLICY_ITERATIONS, POLICY_SEED, POLICY_BOX = 24, 50, 30, 0.5
 #: Floor of each gain's box half-width (N/m, N s/m, N/m, N s/m).
 POLICY_BOX_FLOOR = (1e4, 1e3, 1e4, 1e3)
 #: Rate scales (m/s) of the tanh in the inverse's band rule tried for the headline law (the
@@ -198,7 +198,7 @@ def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS
     ``previous`` (the profile's earlier entry) where it has them.
     """
     from .config import METRICS, REFERENCE_ROADS
-    from .pipeline import _cell
+    from .cells import reduction_cell as _cell
     from ..sim.references import MpcSettings, run_currents, run_mpc
 
     t_all = time.perf_counter()
@@ -347,6 +347,41 @@ _TITLES = {'causal_mpc': "rollout MPC, held road (the study's causal MPC)",
            'policy_search': 'piecewise-linear feedback, grey wolf search (exact inverse)'}
 
 
+_SHORT = {'causal_mpc': 'held-road MPC', 'spectrum_mpc': 'spectrum MPC',
+          'clipped_lqr': 'clipped LQR', 'policy_search': 'piecewise-linear feedback'}
+_HEADLINE = {'sharp': 'with the shipped Elman', 'exact_inverse': 'with the exact inverse',
+             'smooth_band': 'with the Elman and a tanh band rule'}
+
+
+def _verdict(s: dict[str, Any], cells: dict[str, Any], base: dict[str, Any]) -> str:
+    """Say how far the headline law gets of the best causal design, and what holds it."""
+    shares = s['headline']
+    variants = {'sharp': base.get('ours'), 'exact_inverse': cells.get('headline_exact_inverse'),
+                'smooth_band': cells.get('headline_smooth_band')}
+    better = all(variants[k]['reduction_pct'][m] > 0.0 for k in shares
+                 for m in ('rms_deflection', 'rms_tire_load'))
+    top = max(shares, key=lambda k: shares[k]['share_of_best_pct'])
+    reached = shares[top]['share_of_best_pct'] >= 100.0
+    text = ("The headline law's share of the best causal design: " + '; '.join(
+        f"{_HEADLINE[k]} {h['share_of_best_pct']:.1f} % (at or above it on "
+        f"{h['seeds_at_or_above_best']} of {len(h['gap_pt_per_seed'])} seeds)"
+        for k, h in shares.items()) + '. Deflection and tyre load of '
+        + ('every variant are better than passive' if better else
+           'some variant are worse than passive (table)') + '. ')
+    if reached:
+        return text + f'{_HEADLINE[top].capitalize()} it reaches the best causal design.'
+    reason = ''
+    if 'exact_inverse' in shares and 'policy_search' in s['mean_reduction_pct']:
+        reason = (f" The law's inverse is not what holds it: through the exact inverse it "
+                  f"gets {shares['exact_inverse']['reduction_pct']:+.2f} %, and the "
+                  'piecewise-linear feedback searched on the same inputs plus the tyre '
+                  f"deflection {s['mean_reduction_pct']['policy_search']:+.2f} %.")
+        if s['best'] == 'spectrum_mpc':
+            reason += (' The best design also reads the last road increments (its road '
+                       "model), which the headline law's inputs do not carry.")
+    return text + 'No variant reaches it.' + reason
+
+
 def report_section(study: dict[str, Any]) -> list[str]:
     """Return the report's section on the causal references (Markdown), from study.json."""
     found = {p: e['causal_references'] for p, e in study['profiles'].items()
@@ -391,18 +426,16 @@ def report_section(study: dict[str, Any]) -> list[str]:
                 lines.append(f'| {label} | {r["rms_body_accel"]:+.2f} | '
                              f'{r["rms_deflection"]:+.2f} | {r["rms_tire_load"]:+.2f} | |')
             counts = {n: s['best_per_seed'].count(n) for n in s['designs']}
+            missing = [_SHORT[d] for d in DESIGNS if d not in s['designs']]
             lines += ['', f"Best causal design here: {_TITLES[s['best']]}, "
                       f"{s['mean_reduction_pct'][s['best']]:+.2f} %, "
-                      f"{s['best_margin_pt']:.2f} pt above the next; best on "
-                      + ', '.join(f'{v} seeds {_TITLES[n].split(" (")[0]}' for n, v in
-                                  counts.items() if v)
-                      + ' (per seed margins over the second: '
-                      + ', '.join(f'{m:.2f}' for m in s['margin_pt_per_seed']) + ' pt). '
-                      "The headline law's share of it: "
-                      + '; '.join(f"{k.replace('_', ' ')} {h['share_of_best_pct']:.1f} % "
-                                  f"(at or above it on {h['seeds_at_or_above_best']} of "
-                                  f"{len(h['gap_pt_per_seed'])} seeds)"
-                                  for k, h in s['headline'].items()) + '.', '']
+                      f"{s['best_margin_pt']:.2f} pt above the next"
+                      + (f" (not run on this profile: {', '.join(missing)})" if missing else '')
+                      + '; best per seed: '
+                      + ', '.join(f'{_SHORT[n]} on {v}' for n, v in counts.items() if v)
+                      + ' of the seeds (margin over the second, per seed: '
+                      + ', '.join(f'{m:.2f}' for m in s['margin_pt_per_seed']) + ' pt).', '',
+                      _verdict(s, cells, base), '']
         sm = tun.get('spectrum_mpc', {})
         lines += [f'Tuning (`{profile}`): clipped LQR weights q_d {lqr["q_deflection"]:g} '
                   f's^-4, q_t {lqr["q_tire"]:g}, rho {lqr["rho"]:g} (grid of '
@@ -411,10 +444,18 @@ def report_section(study: dict[str, Any]) -> list[str]:
                   + ' on (deflection m, body velocity m/s, tyre deflection m, wheel velocity '
                   'm/s)' + ''.join(
                       f'; spectrum MPC on `{road}`: {v["n_scenarios"]} sampled continuations '
-                      '(0: the conditional mean road) from tuning RMS '
+                      "(0 is the conditional mean road alone), chosen by the tuning seeds' "
+                      'RMS body acceleration ('
                       + ', '.join(f'{k}: {x:.4f}' for k, x in v['tuning_rms_body_accel'].items())
+                      + ' m/s²)'
                       for road, v in sm.items())
                   + (f"; policy search fitness {tun['policy_search']['fitness']:.4f} "
-                     f"against the LQR's {min(lqr['grid_fitness']):.4f}"
-                     if 'policy_search' in tun else '') + '.', '']
+                     f"against the LQR's {min(lqr['grid_fitness']):.4f} (the table: on the "
+                     'evaluation seeds)' if 'policy_search' in tun else '')
+                  + ("; the headline law's tanh band rule rate scale chosen from "
+                     + ', '.join(f'{1e3 * v:g}' for v in
+                                 tun['headline_smooth_band']['rate_scales_m_per_s'])
+                     + ' mm/s by the same fitness ('
+                     + ', '.join(f'{v:.4f}' for v in tun['headline_smooth_band']['fitness'])
+                     + ')' if 'headline_smooth_band' in tun else '') + '.', '']
     return lines

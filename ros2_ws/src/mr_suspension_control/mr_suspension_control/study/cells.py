@@ -36,7 +36,7 @@ from ..tuning.gwo import grey_wolf_optimize
 
 __all__ = ['fit_profile_cell', 'fit_pothole_cell', 'gwo_cell', 'clipped_cell', 'mpc_tune_cell',
            'eval_cell', 'mpc_eval_cell', 'clairvoyant_cell', 'gains_cell', 'loop_model',
-           'study_roads', 'run_metrics']
+           'study_roads', 'run_metrics', 'reduction_cell']
 
 
 @lru_cache(maxsize=1)
@@ -300,6 +300,24 @@ def clairvoyant_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str,
     settle = int(round(cfg.settle_s / cfg.dt_s))
     return {'per_seed': run_metrics(run, cfg), 'stats': out['stats'],
             'trace': trace(run, run['current'][:, settle:].mean(axis=1))}
+
+
+def reduction_cell(per_seed: dict[str, np.ndarray], passive: dict[str, np.ndarray],
+                   index: Sequence[int] | None = None) -> dict[str, Any]:
+    """Return study.json's cell of per-seed figures: means, paired reductions vs passive (%)."""
+    if index is not None:
+        passive = {k: np.asarray(v)[list(index)] for k, v in passive.items()}
+    cell: dict[str, Any] = {name: float(np.mean(v)) for name, v in per_seed.items()}
+    reduction, spread = {}, {}
+    for name, values in per_seed.items():
+        paired = 100.0 * (1.0 - np.asarray(values) / passive[name])
+        reduction[name] = float(np.mean(paired))
+        spread[name] = {'std': float(np.std(paired, ddof=1)) if paired.size > 1 else 0.0,
+                        'min': float(np.min(paired)), 'max': float(np.max(paired))}
+    cell['reduction_pct'] = reduction
+    cell['reduction_spread_pct'] = spread
+    cell['per_seed'] = {name: np.asarray(v).tolist() for name, v in per_seed.items()}
+    return cell
 
 
 def fuzzy_diagnostic(damper: BoucWenDamper, result) -> dict[str, float]:

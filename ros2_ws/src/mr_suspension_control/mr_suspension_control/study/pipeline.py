@@ -49,7 +49,8 @@ from mr_common.provenance import file_sha256, source_revision
 import numpy as np
 
 from .cells import (clairvoyant_cell, clipped_cell, eval_cell, fit_pothole_cell,
-                    fit_profile_cell, gains_cell, gwo_cell, mpc_eval_cell, mpc_tune_cell)
+                    fit_profile_cell, gains_cell, gwo_cell, mpc_eval_cell, mpc_tune_cell,
+                    reduction_cell)
 from .config import (CONTROLLERS, HEADLINE_LAW, METRICS, OURS_GAINS, PAPER_TABLES,
                      REFERENCE_ROADS, ROADS, StudyConfig)
 from ..laws.controllers import DEFAULT_SKYHOOK_DAMPING
@@ -92,23 +93,6 @@ class _Engine:
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
-
-
-def _cell(per_seed: dict[str, np.ndarray], passive: dict[str, np.ndarray],
-          index: Sequence[int] | None = None) -> dict[str, Any]:
-    if index is not None:
-        passive = {k: np.asarray(v)[list(index)] for k, v in passive.items()}
-    cell: dict[str, Any] = {name: float(np.mean(v)) for name, v in per_seed.items()}
-    reduction, spread = {}, {}
-    for name, values in per_seed.items():
-        paired = 100.0 * (1.0 - np.asarray(values) / passive[name])
-        reduction[name] = float(np.mean(paired))
-        spread[name] = {'std': float(np.std(paired, ddof=1)) if paired.size > 1 else 0.0,
-                        'min': float(np.min(paired)), 'max': float(np.max(paired))}
-    cell['reduction_pct'] = reduction
-    cell['reduction_spread_pct'] = spread
-    cell['per_seed'] = {name: np.asarray(v).tolist() for name, v in per_seed.items()}
-    return cell
 
 
 def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
@@ -275,20 +259,21 @@ def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
         checks: dict[str, float] = {}
         for road in ROADS:
             passive = evals_r[p, road, 'passive']['per_seed']
-            cells = {c: _cell(evals_r[p, road, c]['per_seed'], passive) for c in CONTROLLERS}
+            cells = {c: reduction_cell(evals_r[p, road, c]['per_seed'], passive)
+                     for c in CONTROLLERS}
             traces[road] = {c: evals_r[p, road, c]['trace'] for c in CONTROLLERS}
             for c in CONTROLLERS:
                 cells[c]['mean_current_A'] = evals_r[p, road, c]['trace']['mean_current_A']
             checks[road] = evals_r[p, road, 'fuzzy_gwo']['fast_loop_relative_difference']
             if road in REFERENCE_ROADS:
                 mpc = mpcs_r[p, road]
-                cells['causal_mpc'] = _cell(mpc['per_seed'], passive)
+                cells['causal_mpc'] = reduction_cell(mpc['per_seed'], passive)
                 cells['causal_mpc']['wall_s'] = mpc['wall_s']
                 traces[road]['causal_mpc'] = mpc['trace']
                 index = list(range(n_cv))
                 per_seed = {m: np.concatenate([cvs_r[p, road, i]['per_seed'][m] for i in index])
                             for m in METRICS}
-                cv = _cell(per_seed, passive, index)
+                cv = reduction_cell(per_seed, passive, index)
                 cv['seeds'] = [cfg.eval_seeds[i] for i in index]
                 cv['solver'] = [cvs_r[p, road, i]['stats'] for i in index]
                 mpc_same = np.asarray(mpc['per_seed']['rms_body_accel'])[index]

@@ -237,6 +237,14 @@ def headline_block(study: dict) -> str:
                   f"{_paper_reduction(paper, 'skyhook')} (skyhook) and "
                   f"{_paper_reduction(paper, 'fuzzy_gwo')} (GWO fuzzy skyhook) on RMS body "
                   'acceleration; why its fuzzy figure is not reproduced is in the report.']
+    refs = study['profiles'][profile].get('causal_references', {}).get('roads', {})
+    if refs:
+        lines += ['Against the best causal reference found (report, "Causal references '
+                  "and the headline law\"), band_skyhook's share of its RMS body acceleration "
+                  'reduction: ' + '; '.join(
+                      f"{road} {r['summary']['headline']['sharp']['share_of_best_pct']:.1f} % "
+                      f"of {r['summary']['mean_reduction_pct'][r['summary']['best']]:+.2f} % "
+                      f"(`{r['summary']['best']}`)" for road, r in refs.items()) + '.']
     wall = study.get('wall_s')
     if wall:
         lines += ['', f'The committed study took {wall / 60.0:.0f} minutes of wall time '

@@ -122,3 +122,20 @@ def test_cli_refuses_an_unknown_profile(tmp_path, capsys):
         main(['--out', str(tmp_path), '--causal-references-only', '--profiles', 'nope'])
     assert err.value.code == 2
     assert "unknown profile 'nope'" in capsys.readouterr().err
+
+
+def test_summary_names_the_best_design_per_seed_and_the_headline_share():
+    def cell(values):
+        return {'per_seed': {'rms_body_accel': values}}
+    cells = {'passive': cell([1.0, 1.0]), 'causal_mpc': cell([0.90, 0.95]),
+             'band_skyhook': cell([0.92, 0.90])}
+    found = {'spectrum_mpc': cell([0.88, 0.96]), 'headline_smooth_band': cell([0.89, 0.97])}
+    s = cr.summarise(cells, found)
+    assert s['designs'] == ['causal_mpc', 'spectrum_mpc']
+    assert s['best'] == 'spectrum_mpc' and s['best_per_seed'] == ['spectrum_mpc', 'causal_mpc']
+    np.testing.assert_allclose(s['margin_pt_per_seed'], [2.0, 1.0])
+    np.testing.assert_allclose(s['best_margin_pt'], 0.5)
+    sharp = s['headline']['sharp']
+    np.testing.assert_allclose(sharp['share_of_best_pct'], 100.0 * 9.0 / 8.0)
+    assert sharp['seeds_at_or_above_best'] == 1
+    np.testing.assert_allclose(s['headline']['smooth_band']['gap_pt_per_seed'], [1.0, 1.0])

@@ -20,7 +20,8 @@ Pure NumPy / numba / SciPy, no ROS. Three pieces, each used by
   is an integrator of white noise: the road velocity is white, so with the tyre
   deflection as a state the filter's state drops out of the gain exactly and the law
   reads only measured quantities (the tyre deflection is the dynamic tyre load over the
-  tyre stiffness).
+  tyre stiffness; all four are in the plant's measurement). The generator's low cut
+  (0.011 cycles/m, 0.2 Hz at 16 m/s) is left out of the model.
 * :func:`feedback_batch` -- the closed loop of a clipped piecewise-linear state feedback
   on those four states, F = -K_q x with K_q one of two gain rows chosen by the skyhook
   quadrant (q = 0 where v_b (v_b - v_w) >= 0, else 1), held inside the damper's

@@ -392,9 +392,11 @@ def report_section(study: dict[str, Any]) -> list[str]:
              'Every design is causal (it reads the present state and past road samples only), '
              "is tuned on the study's tuning seeds and is run on its evaluation seeds; RMS "
              'body acceleration reduction against passive (%, mean over the seeds), with '
-             'deflection and tyre load reductions. Computed by `run_study '
-             '--causal-references-only` on the plants of this study.json '
-             '(`mr_suspension_control.study.causal_references`).', '']
+             'deflection and tyre load reductions. Computed on the plants of this study.json '
+             '(`mr_suspension_control.study.causal_references`), reproduced by `nice -n 10 '
+             'run_study --out results --causal-references-only --profiles '
+             + ' '.join(found) + '`; wall times below are of a 2-core machine shared with '
+             'other work.', '']
     for profile, entry in found.items():
         tun = entry['tuning']
         lqr = tun['clipped_lqr']

@@ -28,7 +28,8 @@ Beside them: the headline law (band skyhook, the study's gains) through the exac
 (``headline_exact_inverse``: the same feedback kernel, gain rows (k_neg r, -c_sky/r, 0,
 c_gnd/r)) and through the shipped Elman with a tanh band rule of a rate scale chosen
 from :data:`SMOOTH_BAND_M_PER_S` on the tuning seeds (``headline_smooth_band``), to tell
-the law from its inverse. A design not asked for is
+the law from its inverse, and the same with its gains re-tuned under that rule by the
+study's grey wolf search and budget (``headline_smooth_retuned``). A design not asked for is
 kept from the profile's earlier entry (its cells and tuning), so one design can be redone
 alone. The ``summary`` of each road says which design is best per seed and by how much,
 and the headline law's share of the best causal reference.
@@ -59,8 +60,6 @@ POLICY_BOX_FLOOR = (1e4, 1e3, 1e4, 1e3)
 #: Rate scales (m/s) of the tanh in the inverse's band rule tried for the headline law (the
 #: audit's 5 mm/s among them); the one of lowest fitness on the tuning seeds is evaluated.
 SMOOTH_BAND_M_PER_S = (0.002, 0.005, 0.01, 0.02)
-#: The headline law's tuning constraint (:func:`.cells.gwo_cell`): share of passive.
-LIMIT = 0.995
 
 
 def _context(study: dict[str, Any], profile: str, seeds_key: str):
@@ -107,9 +106,9 @@ def _rms3(run: dict[str, np.ndarray], cfg) -> np.ndarray:
 
 
 def _fitness(figures: np.ndarray, passive: np.ndarray) -> float:
-    """Return the tuning fitness of the headline law: RMS accel, penalised beyond 99.5 %."""
-    excess = np.maximum(figures[1:3] / (LIMIT * passive[1:3]) - 1.0, 0.0).sum()
-    return float(figures[0] * (1.0 + 20.0 * excess))
+    """Return the headline law's tuning fitness (:func:`.cells.headline_fitness`) of one run."""
+    from .cells import headline_fitness
+    return float(headline_fitness(figures, passive)[0])
 
 
 def _gain_names() -> tuple[str, ...]:
@@ -173,16 +172,40 @@ def _spectrum_road(study, profile, road, plant, cfg, settings, n_scenarios):
     return pred, (scen if n_scenarios else np.zeros((1, settings.horizon)))
 
 
-def _smooth_headline(plant, gains, roads, cfg, scale: float) -> np.ndarray:
-    """Run the headline law with the shipped Elman, its band rule a tanh: (batch, 4)."""
+def _smooth_model(plant, cfg, scale: float):
+    """Return the fast loop with the shipped Elman whose band rule's sign is a tanh."""
     from mr_inverse_model.runtime import load_inverse, QuasiStaticForceBand
 
     from ..sim.fast_loop import LoopModel
     sharp = load_inverse()
     band = QuasiStaticForceBand(sharp.force_band.coefficients, sharp.current_max_A, scale)
-    model = LoopModel(plant.car, plant.damper, load_inverse(force_band=band), dt_s=cfg.dt_s)
+    return LoopModel(plant.car, plant.damper, load_inverse(force_band=band), dt_s=cfg.dt_s)
+
+
+def _smooth_headline(plant, gains, roads, cfg, scale: float) -> np.ndarray:
+    """Run the headline law with the shipped Elman, its band rule a tanh: (batch, 4)."""
     row = [gains[k] for k in _gain_names()]
-    return model.run('band_skyhook', np.tile(row, (roads.shape[0], 1)), roads, cfg.settle_s)
+    return _smooth_model(plant, cfg, scale).run('band_skyhook',
+                                                np.tile(row, (roads.shape[0], 1)), roads,
+                                                cfg.settle_s)
+
+
+def _retune_smooth(plant, roads, passive, cfg, scale: float, study) -> dict[str, Any]:
+    """GWO the headline law's gains with the tanh band rule, as the study tuned them."""
+    from .cells import headline_fitness
+    from .config import OURS_BOUNDS
+    from ..sim.fast_loop import evaluate
+    from ..tuning.gwo import grey_wolf_optimize
+    model = _smooth_model(plant, cfg, scale)
+    c = study['config']
+    result = grey_wolf_optimize(
+        lambda wolves: headline_fitness(evaluate(model, 'ours', wolves, roads, cfg.settle_s),
+                                        passive), *OURS_BOUNDS, population=c['gwo_population'],
+        iterations=c['gwo_iterations'], seed=c['gwo_seed'] + 1)
+    return {'gains': dict(zip(_gain_names(), (float(v) for v in result.best_position))),
+            'fitness': float(result.best_fitness), 'population': c['gwo_population'],
+            'iterations': c['gwo_iterations'], 'seed': c['gwo_seed'] + 1,
+            'rate_scale_m_per_s': scale, 'wall_s': result.wall_s}
 
 
 def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS,
@@ -233,6 +256,11 @@ def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS
     tuning['headline_smooth_band'] = {'rate_scales_m_per_s': list(SMOOTH_BAND_M_PER_S),
                                       'fitness': smooth_scores, 'chosen_m_per_s': scale,
                                       'gains': row}
+    retuned = _retune_smooth(plant, tune_roads, passive_tune, cfg, scale, study)
+    tuning['headline_smooth_retuned'] = retuned
+    log(f'[{profile}] headline law re-tuned with the {1e3 * scale:g} mm/s band rule: fitness '
+        f'{retuned["fitness"]:.4f} (study gains {min(smooth_scores):.4f}; '
+        f'{retuned["wall_s"]:.0f} s)')
     out_roads: dict[str, Any] = {}
     for road in REFERENCE_ROADS:
         cells = entry['roads'][road]
@@ -284,6 +312,12 @@ def causal_references_entry(study: dict[str, Any], profile: str, designs=DESIGNS
         smooth.update({'wall_s': time.perf_counter() - t0,
                        'rate_scale_m_per_s': scale})
         found['headline_smooth_band'] = smooth
+        fig = _smooth_headline(plant, retuned['gains'], ev, cfg, scale)
+        found['headline_smooth_retuned'] = _cell(
+            {'rms_body_accel': fig[:, 0], 'rms_deflection': fig[:, 1],
+             'rms_tire_load': fig[:, 2]}, passive)
+        found['headline_smooth_retuned'].update({'rate_scale_m_per_s': scale,
+                                                 'gains': retuned['gains']})
         found['summary'] = summarise(cells, found)
         out_roads[road] = found
     return {'settings': {'road_memory': ROAD_MEMORY, 'n_scenarios_tried': [0, N_SCENARIOS],
@@ -306,12 +340,9 @@ def summarise(cells: dict[str, Any], found: dict[str, Any]) -> dict[str, Any]:
     best = max(mean, key=mean.get)
     table = np.array([red[n] for n in names])
     order = np.argsort(-table, axis=0)
-    headline = {'sharp': np.asarray(cells[RECOMMENDED]['per_seed']['rms_body_accel']),
-                'smooth_band': np.asarray(found['headline_smooth_band']['per_seed']
-                                          ['rms_body_accel'])}
-    if 'headline_exact_inverse' in found:
-        headline['exact_inverse'] = np.asarray(found['headline_exact_inverse']['per_seed']
-                                               ['rms_body_accel'])
+    headline = {k: np.asarray((cells[RECOMMENDED] if k == 'sharp' else found[key])
+                              ['per_seed']['rms_body_accel'])
+                for k, key in VARIANTS.items() if k == 'sharp' or key in found}
     share = {}
     for k, v in headline.items():
         r = 100.0 * (1.0 - v / passive)
@@ -347,17 +378,22 @@ _TITLES = {'causal_mpc': "rollout MPC, held road (the study's causal MPC)",
            'policy_search': 'piecewise-linear feedback, grey wolf search (exact inverse)'}
 
 
+#: The headline law's variants: summary key -> cell (``sharp`` is the study's own cell).
+VARIANTS = {'sharp': 'ours', 'exact_inverse': 'headline_exact_inverse',
+            'smooth_band': 'headline_smooth_band',
+            'smooth_band_retuned': 'headline_smooth_retuned'}
 _SHORT = {'causal_mpc': 'held-road MPC', 'spectrum_mpc': 'spectrum MPC',
           'clipped_lqr': 'clipped LQR', 'policy_search': 'piecewise-linear feedback'}
 _HEADLINE = {'sharp': 'with the shipped Elman', 'exact_inverse': 'with the exact inverse',
-             'smooth_band': 'with the Elman and a tanh band rule'}
+             'smooth_band': 'with the Elman and a tanh band rule',
+             'smooth_band_retuned': 'with the tanh band rule and re-tuned gains'}
 
 
 def _verdict(s: dict[str, Any], cells: dict[str, Any], base: dict[str, Any]) -> str:
     """Say how far the headline law gets of the best causal design, and what holds it."""
     shares = s['headline']
-    variants = {'sharp': base.get('ours'), 'exact_inverse': cells.get('headline_exact_inverse'),
-                'smooth_band': cells.get('headline_smooth_band')}
+    variants = {k: base['ours'] if k == 'sharp' else cells.get(key)
+                for k, key in VARIANTS.items()}
     better = all(variants[k]['reduction_pct'][m] > 0.0 for k in shares
                  for m in ('rms_deflection', 'rms_tire_load'))
     top = max(shares, key=lambda k: shares[k]['share_of_best_pct'])
@@ -414,16 +450,16 @@ def report_section(study: dict[str, Any]) -> list[str]:
                 lines.append(f'| {_TITLES[name]} | {r["rms_body_accel"]:+.2f} | '
                              f'{r["rms_deflection"]:+.2f} | {r["rms_tire_load"]:+.2f} | '
                              + (f'{wall:.0f}' if wall is not None else '') + ' |')
+            scale = f'{1e3 * cells["headline_smooth_band"]["rate_scale_m_per_s"]:g} mm/s'
             for key, label in (('sharp', 'headline law (band skyhook, shipped Elman)'),
                                ('exact_inverse', 'headline law, exact inverse'),
-                               ('smooth_band', 'headline law, Elman with a tanh band rule of '
-                                f'{1e3 * cells["headline_smooth_band"]["rate_scale_m_per_s"]:g}'
-                                ' mm/s')):
+                               ('smooth_band', f'headline law, Elman with a {scale} tanh band '
+                                'rule'),
+                               ('smooth_band_retuned', f'the same, gains re-tuned with the {scale}'
+                                ' rule (tuning seeds)')):
                 if key not in s['headline']:
                     continue
-                cell = {'sharp': base.get('ours'), 'exact_inverse':
-                        cells.get('headline_exact_inverse'),
-                        'smooth_band': cells.get('headline_smooth_band')}[key]
+                cell = base['ours'] if key == 'sharp' else cells[VARIANTS[key]]
                 r = cell['reduction_pct']
                 lines.append(f'| {label} | {r["rms_body_accel"]:+.2f} | '
                              f'{r["rms_deflection"]:+.2f} | {r["rms_tire_load"]:+.2f} | |')

@@ -36,7 +36,8 @@ from ..tuning.gwo import grey_wolf_optimize
 
 __all__ = ['fit_profile_cell', 'fit_pothole_cell', 'gwo_cell', 'clipped_cell', 'mpc_tune_cell',
            'eval_cell', 'mpc_eval_cell', 'clairvoyant_cell', 'gains_cell', 'loop_model',
-           'study_roads', 'run_metrics', 'reduction_cell']
+           'study_roads', 'run_metrics', 'reduction_cell',
+           'headline_fitness']
 
 
 @lru_cache(maxsize=1)
@@ -159,6 +160,19 @@ def fit_pothole_cell(fitted: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]
     return spec
 
 
+def headline_fitness(figures: np.ndarray, passive: np.ndarray) -> np.ndarray:
+    """
+    Return the headline law's tuning fitness of each row of ``figures`` (n, >= 3).
+
+    RMS body acceleration (m/s^2), times 1 + 20 x the excess of deflection and tyre load
+    over 99.5 % of ``passive``'s (its figures in the same order).
+    """
+    limit = 0.995 * np.asarray(passive)[1:3]
+    figures = np.atleast_2d(figures)
+    excess = np.maximum(figures[:, 1:3] / limit - 1.0, 0.0).sum(axis=1)
+    return figures[:, 0] * (1.0 + 20.0 * excess)
+
+
 def gwo_cell(fitted: dict[str, Any], law: str, restart: int, cfg: StudyConfig
              ) -> dict[str, Any]:
     """
@@ -176,12 +190,10 @@ def gwo_cell(fitted: dict[str, Any], law: str, restart: int, cfg: StudyConfig
         + (2 if law == 'fuzzy_full_range' else 0)
     if law == 'ours':
         passive = evaluate(model, 'passive', np.zeros((1, 0)), roads, cfg.settle_s)[0]
-        limit = 0.995 * passive[1:3]
 
         def fitness(wolves):
-            figures = evaluate(model, 'ours', wolves, roads, cfg.settle_s)
-            excess = np.maximum(figures[:, 1:3] / limit - 1.0, 0.0).sum(axis=1)
-            return figures[:, 0] * (1.0 + 20.0 * excess)
+            return headline_fitness(evaluate(model, 'ours', wolves, roads, cfg.settle_s),
+                                    passive)
         bounds = OURS_BOUNDS
     else:
         def fitness(wolves):

@@ -387,7 +387,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--profiles', nargs='+', default=['paper_calibrated'],
                         help='profiles of --causal-references-only (default paper_calibrated)')
     parser.add_argument('--designs', nargs='+', default=None,
-                        help='designs of --causal-references-only (default: all)')
+                        help='designs of --causal-references-only (default: all; the others '
+                             "are kept; 'headline' alone redoes only the headline law's "
+                             'variants)')
     progress.add_argument(parser)
     parser.add_argument('--no-write-gains', action='store_true',
                         help='do not update config/tuned_gains.yaml')
@@ -437,11 +439,11 @@ def _causal_references_only(parser: argparse.ArgumentParser, args: argparse.Name
     known = json.loads((out / 'study.json').read_text())['profiles']
     designs = tuple(args.designs or DESIGNS)
     for name, allowed, given in (('profile', known, args.profiles),
-                                 ('design', DESIGNS, designs)):
+                                 ('design', DESIGNS + ('headline',), designs)):
         unknown = [g for g in given if g not in allowed]
         if unknown:
             parser.error(f"unknown {name} {unknown[0]!r}; choose from {', '.join(allowed)}")
-    update_causal_references(out, tuple(args.profiles), designs,
+    update_causal_references(out, tuple(args.profiles), tuple(d for d in designs if d in DESIGNS),
                              log=lambda m: print(m, flush=True))
     _rewrite_report(out)
     return 0

@@ -408,10 +408,11 @@ def _verdict(s: dict[str, Any], cells: dict[str, Any], base: dict[str, Any]) -> 
         return text + f'{_HEADLINE[top].capitalize()} it reaches the best causal design.'
     reason = ''
     if 'exact_inverse' in shares and 'policy_search' in s['mean_reduction_pct']:
-        reason = (f" The law's inverse is not what holds it: through the exact inverse it "
-                  f"gets {shares['exact_inverse']['reduction_pct']:+.2f} %, and the "
-                  'piecewise-linear feedback searched on the same inputs plus the tyre '
-                  f"deflection {s['mean_reduction_pct']['policy_search']:+.2f} %.")
+        reason = (' Neither the inverse nor the gains close the gap: the law gets '
+                  + ', '.join(f"{shares[k]['reduction_pct']:+.2f} % {_HEADLINE[k]}"
+                              for k in shares if k != 'sharp')
+                  + ', and the piecewise-linear feedback searched on the same inputs plus the '
+                  f"tyre deflection {s['mean_reduction_pct']['policy_search']:+.2f} %.")
         if s['best'] == 'spectrum_mpc':
             reason += (' The best design also reads the last road increments (its road '
                        "model), which the headline law's inputs do not carry.")
@@ -425,7 +426,9 @@ def report_section(study: dict[str, Any]) -> list[str]:
     if not found:
         return []
     lines = ['## Causal references and the headline law', '',
-             'Every design is causal (it reads the present state and past road samples only), '
+             'Every design is causal (it reads the present state and past road samples only; '
+             "the two MPCs' rollouts also start from the damper's hysteretic state z, which "
+             'only a simulation knows), '
              "is tuned on the study's tuning seeds and is run on its evaluation seeds; RMS "
              'body acceleration reduction against passive (%, mean over the seeds), with '
              'deflection and tyre load reductions. Computed on the plants of this study.json '

@@ -383,7 +383,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                              '30 s) and rewrite the report')
     parser.add_argument('--causal-references-only', action='store_true',
                         help="add only OUT/study.json's causal references (tuning seeds, then "
-                             'evaluation seeds; about 15 min per profile) and rewrite the report')
+                             'evaluation seeds; 5 to 30 min per profile on a shared 2-core '
+                             'host, mostly the spectrum MPC) and rewrite the report')
     parser.add_argument('--profiles', nargs='+', default=['paper_calibrated'],
                         help='profiles of --causal-references-only (default paper_calibrated)')
     parser.add_argument('--designs', nargs='+', default=None,

@@ -36,7 +36,8 @@ from ..tuning.gwo import grey_wolf_optimize
 
 __all__ = ['fit_profile_cell', 'fit_pothole_cell', 'gwo_cell', 'clipped_cell', 'mpc_tune_cell',
            'eval_cell', 'mpc_eval_cell', 'clairvoyant_cell', 'gains_cell', 'loop_model',
-           'study_roads', 'run_metrics']
+           'study_roads', 'run_metrics', 'reduction_cell',
+           'headline_fitness']
 
 
 @lru_cache(maxsize=1)
@@ -159,6 +160,19 @@ def fit_pothole_cell(fitted: dict[str, Any], cfg: StudyConfig) -> dict[str, Any]
     return spec
 
 
+def headline_fitness(figures: np.ndarray, passive: np.ndarray) -> np.ndarray:
+    """
+    Return the headline law's tuning fitness of each row of ``figures`` (n, >= 3).
+
+    RMS body acceleration (m/s^2), times 1 + 20 x the excess of deflection and tyre load
+    over 99.5 % of ``passive``'s (its figures in the same order).
+    """
+    limit = 0.995 * np.asarray(passive)[1:3]
+    figures = np.atleast_2d(figures)
+    excess = np.maximum(figures[:, 1:3] / limit - 1.0, 0.0).sum(axis=1)
+    return figures[:, 0] * (1.0 + 20.0 * excess)
+
+
 def gwo_cell(fitted: dict[str, Any], law: str, restart: int, cfg: StudyConfig
              ) -> dict[str, Any]:
     """
@@ -176,12 +190,10 @@ def gwo_cell(fitted: dict[str, Any], law: str, restart: int, cfg: StudyConfig
         + (2 if law == 'fuzzy_full_range' else 0)
     if law == 'ours':
         passive = evaluate(model, 'passive', np.zeros((1, 0)), roads, cfg.settle_s)[0]
-        limit = 0.995 * passive[1:3]
 
         def fitness(wolves):
-            figures = evaluate(model, 'ours', wolves, roads, cfg.settle_s)
-            excess = np.maximum(figures[:, 1:3] / limit - 1.0, 0.0).sum(axis=1)
-            return figures[:, 0] * (1.0 + 20.0 * excess)
+            return headline_fitness(evaluate(model, 'ours', wolves, roads, cfg.settle_s),
+                                    passive)
         bounds = OURS_BOUNDS
     else:
         def fitness(wolves):
@@ -300,6 +312,24 @@ def clairvoyant_cell(fitted: dict[str, Any], pothole: dict[str, Any], road: str,
     settle = int(round(cfg.settle_s / cfg.dt_s))
     return {'per_seed': run_metrics(run, cfg), 'stats': out['stats'],
             'trace': trace(run, run['current'][:, settle:].mean(axis=1))}
+
+
+def reduction_cell(per_seed: dict[str, np.ndarray], passive: dict[str, np.ndarray],
+                   index: Sequence[int] | None = None) -> dict[str, Any]:
+    """Return study.json's cell of per-seed figures: means, paired reductions vs passive (%)."""
+    if index is not None:
+        passive = {k: np.asarray(v)[list(index)] for k, v in passive.items()}
+    cell: dict[str, Any] = {name: float(np.mean(v)) for name, v in per_seed.items()}
+    reduction, spread = {}, {}
+    for name, values in per_seed.items():
+        paired = 100.0 * (1.0 - np.asarray(values) / passive[name])
+        reduction[name] = float(np.mean(paired))
+        spread[name] = {'std': float(np.std(paired, ddof=1)) if paired.size > 1 else 0.0,
+                        'min': float(np.min(paired)), 'max': float(np.max(paired))}
+    cell['reduction_pct'] = reduction
+    cell['reduction_spread_pct'] = spread
+    cell['per_seed'] = {name: np.asarray(v).tolist() for name, v in per_seed.items()}
+    return cell
 
 
 def fuzzy_diagnostic(damper: BoucWenDamper, result) -> dict[str, float]:

@@ -20,6 +20,11 @@ causal reference, not a proven causal optimum) and a clairvoyant current
 trajectory optimised with the whole road known (the best found, a local optimum,
 not a bound).
 
+Further causal references (an MPC whose road model is the class's spectrum, a clipped
+LQR, a piecewise-linear policy search) and the headline law's share of the best of them
+are added to a finished ``study.json`` by ``--causal-references-only``
+(:mod:`.causal_references`), without rerunning the study.
+
 The settings are :mod:`.config`'s; the cells (:mod:`.cells`: profile fits, pothole
 fits, GWO runs, evaluation cells, MPC and clairvoyant runs) are independent, and each
 runs on Dask distributed: an embedded local
@@ -44,7 +49,8 @@ from mr_common.provenance import file_sha256, source_revision
 import numpy as np
 
 from .cells import (clairvoyant_cell, clipped_cell, eval_cell, fit_pothole_cell,
-                    fit_profile_cell, gains_cell, gwo_cell, mpc_eval_cell, mpc_tune_cell)
+                    fit_profile_cell, gains_cell, gwo_cell, mpc_eval_cell, mpc_tune_cell,
+                    reduction_cell)
 from .config import (CONTROLLERS, HEADLINE_LAW, METRICS, OURS_GAINS, PAPER_TABLES,
                      REFERENCE_ROADS, ROADS, StudyConfig)
 from ..laws.controllers import DEFAULT_SKYHOOK_DAMPING
@@ -87,23 +93,6 @@ class _Engine:
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
-
-
-def _cell(per_seed: dict[str, np.ndarray], passive: dict[str, np.ndarray],
-          index: Sequence[int] | None = None) -> dict[str, Any]:
-    if index is not None:
-        passive = {k: np.asarray(v)[list(index)] for k, v in passive.items()}
-    cell: dict[str, Any] = {name: float(np.mean(v)) for name, v in per_seed.items()}
-    reduction, spread = {}, {}
-    for name, values in per_seed.items():
-        paired = 100.0 * (1.0 - np.asarray(values) / passive[name])
-        reduction[name] = float(np.mean(paired))
-        spread[name] = {'std': float(np.std(paired, ddof=1)) if paired.size > 1 else 0.0,
-                        'min': float(np.min(paired)), 'max': float(np.max(paired))}
-    cell['reduction_pct'] = reduction
-    cell['reduction_spread_pct'] = spread
-    cell['per_seed'] = {name: np.asarray(v).tolist() for name, v in per_seed.items()}
-    return cell
 
 
 def run_study(out_dir: str | Path = 'results', cfg: StudyConfig | None = None,
@@ -176,13 +165,7 @@ def update_full_vehicle(out: Path, quick: bool = False, log=print) -> dict[str, 
     study = json.loads(path.read_text())
     study['full_vehicle'] = full_vehicle_entry(out, quick, log)
     path.write_text(json.dumps(study, indent=1))
-    if (out / TRACES_FILE).is_file():
-        write_outputs(out)
-    else:  # a clone has the figures but not the traces (not committed): reuse the figures
-        from .report import write_report
-        write_report(out / 'report.md', study,
-                     {p.stem: p.name for p in (out / 'figures').glob('time_*.png')},
-                     load_convergence(out))
+    _rewrite_report(out)
     return study
 
 
@@ -276,20 +259,21 @@ def _run(engine: _Engine, cfg: StudyConfig, log) -> dict[str, Any]:
         checks: dict[str, float] = {}
         for road in ROADS:
             passive = evals_r[p, road, 'passive']['per_seed']
-            cells = {c: _cell(evals_r[p, road, c]['per_seed'], passive) for c in CONTROLLERS}
+            cells = {c: reduction_cell(evals_r[p, road, c]['per_seed'], passive)
+                     for c in CONTROLLERS}
             traces[road] = {c: evals_r[p, road, c]['trace'] for c in CONTROLLERS}
             for c in CONTROLLERS:
                 cells[c]['mean_current_A'] = evals_r[p, road, c]['trace']['mean_current_A']
             checks[road] = evals_r[p, road, 'fuzzy_gwo']['fast_loop_relative_difference']
             if road in REFERENCE_ROADS:
                 mpc = mpcs_r[p, road]
-                cells['causal_mpc'] = _cell(mpc['per_seed'], passive)
+                cells['causal_mpc'] = reduction_cell(mpc['per_seed'], passive)
                 cells['causal_mpc']['wall_s'] = mpc['wall_s']
                 traces[road]['causal_mpc'] = mpc['trace']
                 index = list(range(n_cv))
                 per_seed = {m: np.concatenate([cvs_r[p, road, i]['per_seed'][m] for i in index])
                             for m in METRICS}
-                cv = _cell(per_seed, passive, index)
+                cv = reduction_cell(per_seed, passive, index)
                 cv['seeds'] = [cfg.eval_seeds[i] for i in index]
                 cv['solver'] = [cvs_r[p, road, i]['stats'] for i in index]
                 mpc_same = np.asarray(mpc['per_seed']['rms_body_accel'])[index]
@@ -397,6 +381,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--full-vehicle-only', action='store_true',
                         help="recompute only OUT/study.json's full-vehicle section (about "
                              '30 s) and rewrite the report')
+    parser.add_argument('--causal-references-only', action='store_true',
+                        help="add only OUT/study.json's causal references (tuning seeds, then "
+                             'evaluation seeds; 5 to 30 min per profile on a shared 2-core '
+                             'host, mostly the spectrum MPC) and rewrite the report')
+    parser.add_argument('--profiles', nargs='+', default=['paper_calibrated'],
+                        help='profiles of --causal-references-only (default paper_calibrated)')
+    parser.add_argument('--designs', nargs='+', default=None,
+                        help='designs of --causal-references-only (default: all; the others '
+                             "are kept; 'headline' alone redoes only the headline law's "
+                             'variants)')
     progress.add_argument(parser)
     parser.add_argument('--no-write-gains', action='store_true',
                         help='do not update config/tuned_gains.yaml')
@@ -420,6 +414,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.error(f'{args.out}/study.json not found; run the whole study first')
         update_full_vehicle(Path(args.out), quick=args.quick)
         return 0
+    if args.causal_references_only:
+        return _causal_references_only(parser, args)
     try:  # before hours of work, not after
         check_output_dir(args.out, args.force, ('study.json', 'report.md', TRACES_FILE))
     except ValueError as exc:
@@ -433,6 +429,37 @@ def main(argv: Sequence[str] | None = None) -> int:
               write_gains=False if (args.no_write_gains or args.quick) else None,
               scheduler=args.scheduler, workers=args.workers)
     return 0
+
+
+def _causal_references_only(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """Run ``--causal-references-only``: add them to OUT/study.json, rewrite the report."""
+    from .causal_references import DESIGNS, update_causal_references
+    out = Path(args.out)
+    if not (out / 'study.json').is_file():
+        parser.error(f'{args.out}/study.json not found; run the whole study first')
+    known = json.loads((out / 'study.json').read_text())['profiles']
+    designs = tuple(args.designs or DESIGNS)
+    for name, allowed, given in (('profile', known, args.profiles),
+                                 ('design', DESIGNS + ('headline',), designs)):
+        unknown = [g for g in given if g not in allowed]
+        if unknown:
+            parser.error(f"unknown {name} {unknown[0]!r}; choose from {', '.join(allowed)}")
+    update_causal_references(out, tuple(args.profiles), tuple(d for d in designs if d in DESIGNS),
+                             log=lambda m: print(m, flush=True))
+    _rewrite_report(out)
+    return 0
+
+
+def _rewrite_report(out: Path) -> None:
+    """Rewrite figures and report from OUT/study.json (the figures kept without traces)."""
+    if (out / TRACES_FILE).is_file():
+        write_outputs(out)
+        return
+    from .report import write_report  # a clone has the figures but not the traces
+    study = json.loads((out / 'study.json').read_text())
+    write_report(out / 'report.md', study,
+                 {p.stem: p.name for p in (out / 'figures').glob('time_*.png')},
+                 load_convergence(out))
 
 
 if __name__ == '__main__':

@@ -54,6 +54,8 @@ STUDY_ARGS ?=
 study: setup
 	$(ENV)
 	run_study $(STUDY_ARGS) --force $(if $(OUT),--out $(OUT),)
+	# A full study rewrites study.json; its causal references are added afterwards.
+	$(if $(findstring --quick,$(STUDY_ARGS)),,run_study --causal-references-only --profiles as_printed paper_calibrated $(if $(OUT),--out $(OUT),))
 
 bench: setup
 	$(ENV)

@@ -42,6 +42,13 @@ GRAPHS = {
 }
 
 
+def _as_a_background_job():
+    # A shell without job control (a script's `cmd &`, nohup, a CI step) starts a command
+    # with SIGINT ignored; run_graph must stop on SIGINT all the same (it once ran on for
+    # ever, whatever started the suite decided the outcome).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @pytest.mark.parametrize('graph, signum', [('quarter', s) for s in (
     signal.SIGTERM, signal.SIGINT, signal.SIGHUP, signal.SIGKILL)] + [('full', signal.SIGTERM)])
 def test_a_signal_leaves_no_child_and_readable_recordings(graph, signum, tmp_path,
@@ -51,7 +58,7 @@ def test_a_signal_leaves_no_child_and_readable_recordings(graph, signum, tmp_pat
     proc = subprocess.Popen(['run_graph', *extra, '--mode', 'realtime', '--laws', 'passive',
                              '--duration', '600', '--out', str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=dict(os.environ))
+                            env=dict(os.environ), preexec_fn=_as_a_background_job)
     kids = []
     try:
         plant_log = out / 'logs' / log_name

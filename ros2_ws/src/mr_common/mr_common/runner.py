@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import gc
 import os
+import signal
 import sys
 import threading
 from typing import Any, Callable, Sequence
@@ -13,7 +14,8 @@ from . import realtime
 from .params import check_params_files, NodeParameterError, Param
 
 __all__ = ['spin_until_done', 'run_node', 'usage', 'REALTIME_PARAMS', 'realtime_report',
-           'freeze_heap', 'unfreeze_heap', 'TeardownWatchdog', 'TEARDOWN_WATCHDOG_S']
+           'freeze_heap', 'unfreeze_heap', 'TeardownWatchdog', 'TEARDOWN_WATCHDOG_S',
+           'interrupt_on_sigint']
 
 #: How long a node process may take to exit once its nodes begin to finish (s): their
 #: final reports, rclpy's teardown and the interpreter's exit. Twice on a loaded host a
@@ -366,3 +368,16 @@ def _first_done(futures: Any) -> Any:
 
 def _one_line(exc: BaseException) -> str:
     return ' '.join(str(exc).split()) or type(exc).__name__
+
+
+def interrupt_on_sigint() -> None:
+    """
+    Make SIGINT raise KeyboardInterrupt in this process, whatever it inherited.
+
+    A shell without job control starts a background command (``cmd &`` in a script, a CI
+    step, nohup) with SIGINT ignored, and Python then leaves it ignored: a command that
+    stops on SIGINT (run_graph, calibrate_damper) would go on for ever after
+    ``kill -INT``. Called first thing by those commands' ``main``.
+    """
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)

@@ -41,6 +41,7 @@ import sys
 import time
 from typing import Any
 
+from mr_common import runner
 from mr_common.outputs import check_output_dir, OutputExists
 from mr_damper_plant.params import load_damper, ParameterError
 from mr_damper_plant.roads import ROAD_NAMES
@@ -70,6 +71,7 @@ def _on_stop_signal(signum: int, _frame: Any) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    runner.interrupt_on_sigint()
     parser = argparse.ArgumentParser(
         prog='run_graph', description='Run the mrsus ROS 2 graph for each law on a class C road, '
         'record every topic to MCAP and compare the laws from the recordings.')

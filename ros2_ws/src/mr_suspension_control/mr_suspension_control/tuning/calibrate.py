@@ -41,6 +41,7 @@ import time
 from typing import Any, Callable, Sequence
 
 from mr_common import progress
+from mr_common import runner
 from mr_common.damper_profile import (assemble_profile, atomic_write_text, GAINS_FILE,
                                       ProfileError)
 from mr_common.progress import Progress
@@ -333,6 +334,7 @@ def calibrate(record: str | Path, out: str | Path, budget: Budget = BUDGETS['ful
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point ``calibrate_damper``."""
+    runner.interrupt_on_sigint()
     parser = argparse.ArgumentParser(
         prog='calibrate_damper',
         description='From one bench record to a damper profile: identify, validate, train the '

@@ -190,15 +190,15 @@ class BridgeNode(PlantRole, LifecycleNode):
 
     def _configure_model(self, p: dict[str, Any]) -> None:
         """Load the damper and vehicle files, the DBC and the estimator (ValueError: why not)."""
-        from mr_damper_plant.damper import BoucWenDamper
         from mr_damper_plant.params import load_damper, load_quarter_car, ParameterError
         from mr_damper_plant.roads import iso8608_gd_n0
+        from mr_damper_plant.spencer import damper_for
 
         from .codec import CanCodec
         from .offline import make_estimator
         try:
-            damper = BoucWenDamper(load_damper(cp.existing_file('damper_yaml',
-                                                                p['damper_yaml'])))
+            damper = damper_for(load_damper(cp.existing_file('damper_yaml',
+                                                             p['damper_yaml'])))
             overrides = ({'installation_ratio': p['installation_ratio']}
                          if p['installation_ratio'] > 0 else {})
             car = load_quarter_car(cp.existing_file('quarter_car_yaml', p['quarter_car_yaml']),
@@ -218,7 +218,7 @@ class BridgeNode(PlantRole, LifecycleNode):
         self.installation_ratio = car.installation_ratio
         self.estimator = make_estimator(car, damper, self.dt_s, iso8608_gd_n0(road[-1]),
                                         p['speed_m_per_s'])
-        # Load the compiled Bouc-Wen step now, not in the first frame (about 1 s).
+        # Load the compiled step of the damper's family now, not in the first frame (1 s).
         self.estimator.update(0.0, 0.0, 0.0, 0.0)
 
     def on_activate(self, state: Any) -> TransitionCallbackReturn:

@@ -47,7 +47,8 @@ BRIDGE_PARAMS = (
     cp.Param('road', 'iso8608_C', "road class the estimator assumes ('iso8608_A'..'H')"),
     cp.Param('speed_m_per_s', 20.0, 'vehicle speed the estimator assumes (m/s)',
              range=(0.1, 100.0)),
-    cp.Param('damper_yaml', '', "damper model of the estimator ('' = the shipped one)"),
+    cp.Param('damper_yaml', '', 'damper model of the estimator, either family (its model: '
+             "bouc_wen or spencer; '' = the shipped one)"),
     cp.Param('quarter_car_yaml', '', "vehicle of the estimator ('' = the shipped one)"),
     cp.Param('installation_ratio', 0.0, '0 = the value of quarter_car_yaml', range=(0.0, 5.0)),
     cp.Param('min_subscribers', 1, 'subscribers of damper/state to wait for', range=(0, 1000)),

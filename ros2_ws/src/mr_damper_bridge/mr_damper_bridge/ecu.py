@@ -3,8 +3,9 @@
 """
 The damper driver (ECU) of one corner, free of ROS and of any transport.
 
-It runs the quarter car and MR damper of :mod:`mr_damper_plant` as the
-vehicle behind it, samples the sensors (:mod:`.sensors`), and behaves as a
+It runs the quarter car and MR damper of :mod:`mr_damper_plant` (either
+family: :func:`~mr_damper_plant.spencer_car.quarter_car_for`) as the vehicle
+behind it, samples the sensors (:mod:`.sensors`), and behaves as a
 driver does: it applies a command only if its CRC and counter are right; with
 no valid command for ``watchdog_ns`` it applies the fail-safe current and
 sets ``FaultCmdTimeout`` in its status; it reports the measured coil

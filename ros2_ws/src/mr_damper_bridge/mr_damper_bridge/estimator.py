@@ -20,8 +20,10 @@ and wheel accelerometers, the stroke sensor and the current applied:
   seeds 21-24, which no test or benchmark uses). The road velocity is white
   noise of the ISO 8608 class's intensity (w = 2 makes it white):
   q = 2 pi^2 n0^2 G_d(n0) V.
-  The modelled damper force F (the Bouc-Wen force of the estimated stroke and
-  stroke rate at the applied current, :mod:`mr_damper_plant.damper`) is the
+  The modelled damper force F (the force of the damper's own family at the
+  estimated stroke and stroke rate and the applied command: Bouc-Wen,
+  :mod:`mr_damper_plant.damper`, carrying z; or Spencer,
+  :mod:`mr_damper_plant.spencer`, carrying z and the internal stretch w) is the
   filter's input; the accelerometers measure (-k_s d - r(F + dF))/m_b + b_b and
   (k_s d + r(F + dF) - k_t e)/m_w + b_w, the stroke sensor r d + b_s.
 * the **damper force** F + dF,
@@ -38,11 +40,13 @@ import math
 from typing import NamedTuple
 
 from mr_damper_plant import kernels
-from mr_damper_plant.damper import BoucWenDamper
+from mr_damper_plant.damper import BoucWenDamper, M_PER_MM
 from mr_damper_plant.params import QuarterCarParams
+from mr_damper_plant.spencer import spencer_update, SpencerDamper
+from mr_damper_plant.spencer_kernels import spencer_table
 import numpy as np
 
-from .estimator_kernel import update_step
+from .estimator_kernel import update_step, update_step_spencer
 
 __all__ = ['Estimate', 'EstimatorConfig', 'CornerEstimator', 'HighPassIntegrator',
            'road_velocity_intensity', 'expm']
@@ -108,21 +112,26 @@ class EstimatorConfig:
 
 class CornerEstimator:
     """
-    Kalman filter + Bouc-Wen force + tyre load of one corner (see the module).
+    Kalman filter + damper force + tyre load of one corner (see the module).
 
     Parameters
     ----------
     car : QuarterCarParams
-    damper : BoucWenDamper
+    damper : BoucWenDamper or SpencerDamper
+        The damper model; its family picks the force model (and the states carried).
     dt_s : float
         Sample period (s).
     config : EstimatorConfig
+        Its ``coil_time_constant_s`` = 0 takes the damper file's driver lag
+        (``lag_rate_per_s``, for a Spencer damper ``lag_fall_rate_per_s`` too), as
+        the plant does (:class:`~mr_damper_plant.quarter_car.QuarterCar`).
 
     """
 
     N_STATES = 8
 
-    def __init__(self, car: QuarterCarParams, damper: BoucWenDamper, dt_s: float,
+    def __init__(self, car: QuarterCarParams, damper: BoucWenDamper | SpencerDamper,
+                 dt_s: float,
                  config: EstimatorConfig | None = None) -> None:
         self.car = car
         self.damper = damper
@@ -183,12 +192,30 @@ class CornerEstimator:
         p0[7, 7] += cfg.stroke_offset_prior_std_m ** 2
         self._p0 = p0
         self._coeffs: dict[float, tuple[float, ...]] = {}
-        self._table = kernels.damper_table(damper.params)
+        self.spencer = isinstance(damper, SpencerDamper)
+        self._table = (spencer_table(damper.params) if self.spencer
+                       else kernels.damper_table(damper.params))
+        self._tanh_velocity = float(damper.params.tanh_velocity_m_per_s)
         self._y = np.zeros(self.h.shape[0])  # the compiled step's measurement vector
         self._current_max = float(damper.current_max_A)
-        self._lag = (0.0 if cfg.coil_time_constant_s <= 0.0
-                     else math.exp(-dt / cfg.coil_time_constant_s))
+        self._lag, self._fall_lag = self._lag_factors(damper, cfg.coil_time_constant_s, dt)
         self.reset()
+
+    def _lag_factors(self, damper, coil_time_constant_s: float, dt: float
+                     ) -> tuple[float, float]:
+        """Per-sample decay of the coil lag, rising and falling (0: none), as the plant's."""
+        rate = float(getattr(damper.params, 'lag_rate_per_s', 0.0))
+        if coil_time_constant_s > 0.0:
+            lag = math.exp(-dt / coil_time_constant_s)
+        elif rate > 0.0:  # the damper file's driver lag, as the plant takes it
+            lag = (float(np.exp(-dt * rate)) if self.spencer
+                   else float(np.exp(-dt / (1.0 / rate))))
+        else:
+            return 0.0, 0.0
+        fall = float(damper.params.lag_fall_rate_per_s)
+        if self.spencer and fall > 0.0 and coil_time_constant_s <= 0.0:
+            return lag, float(np.exp(-dt * fall))
+        return lag, lag
 
     def _steady_gain(self) -> tuple[np.ndarray, np.ndarray]:
         """Steady-state gain from the filter's Riccati equation (structured doubling)."""
@@ -212,7 +239,8 @@ class CornerEstimator:
     def reset(self) -> None:
         """At rest at static equilibrium, z = 0, no bias known."""
         self.x = np.zeros(self.N_STATES)
-        self._mem = np.zeros(4)  # z, stroke (m), rate (m/s), force (N): the kernel's memory
+        # z, stroke (m), rate (m/s), force (N), w (mm, Spencer): the kernel's memory
+        self._mem = np.zeros(5)
         self.current = 0.0
         self.started = False
         self.p = self._p0.copy()
@@ -246,8 +274,17 @@ class CornerEstimator:
         self._mem[2] = value
 
     @property
+    def w(self) -> float:
+        """Return the internal stretch x - y (mm) of a Spencer damper's estimate (else 0)."""
+        return float(self._mem[4])
+
+    @w.setter
+    def w(self, value: float) -> None:
+        self._mem[4] = value
+
+    @property
     def force(self) -> float:
-        """Latest modelled Bouc-Wen damper output (N), without the correction dF."""
+        """Latest modelled damper output (N), without the correction dF."""
         return float(self._mem[3])
 
     @force.setter
@@ -257,7 +294,8 @@ class CornerEstimator:
     def _advance_current(self, current_A: float) -> None:
         """Set the coil current over this step: the applied one through the coil's lag."""
         if self._lag and self.started:
-            self.current = current_A + (self.current - current_A) * self._lag
+            decay = self._fall_lag if current_A < self.current else self._lag
+            self.current = current_A + (self.current - current_A) * decay
         else:
             self.current = current_A
 
@@ -279,6 +317,35 @@ class CornerEstimator:
         z = kernels.z_step(z_start, stroke - stroke_start, c[5], c[4], c[3], c[6])
         return z, c[0] * rate + c[1] * stroke + c[2] * z
 
+    def _bouc_wen_states(self, stroke: float, rate: float, stroke_start: float,
+                         c: tuple[float, ...]) -> tuple[tuple[float, float], float]:
+        """((z, w = 0), force) after the stroke moved from ``stroke_start`` (Bouc-Wen)."""
+        z, force = self._bouc_wen(stroke, rate, self.z, stroke_start, c)
+        return (z, 0.0), force
+
+    def _spencer_coefficients(self, command: float):
+        """:meth:`SpencerDamper.coefficients` at ``command``, cached per command."""
+        c = self._coeffs.get(command)
+        if c is None:
+            if len(self._coeffs) > 4096:
+                self._coeffs.clear()
+            c = self._coeffs[command] = self.damper.coefficients(np.asarray(command))
+        return c
+
+    def _spencer(self, stroke: float, rate: float, stroke_start: float, c
+                 ) -> tuple[tuple[float, float], float]:
+        """
+        ((z, w), force) of the Spencer damper after one step, NumPy reference.
+
+        (z, w) advance from the latest estimate's over the stroke increment and
+        one sample (none on the first: the stroke has not moved), by
+        :func:`~mr_damper_plant.spencer.spencer_update`; the force is
+        :meth:`SpencerDamper.force` at (``stroke``, ``rate``), without the preload.
+        """
+        elapsed = self.dt_s if self.started else 0.0
+        z, w = spencer_update(self.z, self.w, (stroke - stroke_start) / M_PER_MM, elapsed, c)
+        return (float(z), float(w)), float(SpencerDamper.force(stroke, rate, z, w, c))
+
     def update(self, body_accel: float, wheel_accel: float, stroke: float,
                current_A: float) -> Estimate:
         """
@@ -292,9 +359,15 @@ class CornerEstimator:
         y[0], y[1], y[2] = body_accel, wheel_accel, stroke
         x = self.x
         current = self.current if self.current >= 0.0 else 0.0  # NaN -> 0 A, as clamp does
-        update_step(x, self.p, self._mem, self.started, self._table,
-                    min(current, self._current_max), self.phi, self.qd, self.gamma, self.h,
-                    self.d, self.rm, self.r, y)
+        if self.spencer:
+            update_step_spencer(x, self.p, self._mem, self.started, self._table,
+                                self._tanh_velocity, min(current, self._current_max),
+                                self.dt_s, self.phi, self.qd, self.gamma, self.h, self.d,
+                                self.rm, self.r, y)
+        else:
+            update_step(x, self.p, self._mem, self.started, self._table,
+                        min(current, self._current_max), self.phi, self.qd, self.gamma,
+                        self.h, self.d, self.rm, self.r, y)
         self.started = True
         a_b = body_accel - float(x[5])
         a_w = wheel_accel - float(x[6])
@@ -321,19 +394,24 @@ class CornerEstimator:
 
         """
         self._advance_current(current_A)
-        coeffs = self._coefficients(self.current)
+        model = self._spencer if self.spencer else self._bouc_wen_states
+        coeffs = (self._spencer_coefficients(self.current) if self.spencer
+                  else self._coefficients(self.current))
         r = self.r
         if self.started:
             # The force over the step: the model at the start of the step, new current.
-            force_in = coeffs[0] * self.rate + coeffs[1] * self.stroke + coeffs[2] * self.z
+            if self.spencer:
+                force_in = float(SpencerDamper.force(self.stroke, self.rate, self.z, self.w,
+                                                     coeffs))
+            else:
+                force_in = coeffs[0] * self.rate + coeffs[1] * self.stroke + coeffs[2] * self.z
             prior = self.phi @ self.x + self.gamma * force_in
         else:
             prior = self.x.copy()
             prior[0] = stroke / r  # start on the first stroke reading
         stroke_p = r * prior[0]
         rate_p = r * (prior[2] - prior[3])
-        _, force_p = self._bouc_wen(stroke_p, rate_p, self.z, self.stroke if self.started
-                                    else stroke_p, coeffs)
+        _, force_p = model(stroke_p, rate_p, self.stroke if self.started else stroke_p, coeffs)
         y = (np.array([body_accel, wheel_accel, stroke]) if self.h.shape[0] == 3
              else np.array([body_accel, wheel_accel, stroke, 0.0]))
         innovation = y - (self.h @ prior + self.d * force_p)
@@ -349,8 +427,9 @@ class CornerEstimator:
         x = prior + gain @ innovation
         new_stroke = r * x[0]
         new_rate = r * (x[2] - x[3])
-        self.z, force_bw = self._bouc_wen(new_stroke, new_rate, self.z,
-                                          self.stroke if self.started else new_stroke, coeffs)
+        states, force_bw = model(new_stroke, new_rate,
+                                 self.stroke if self.started else new_stroke, coeffs)
+        self.z, self.w = states
         self.x = x
         self.stroke, self.rate, self.force = new_stroke, new_rate, force_bw
         self.started = True

@@ -10,6 +10,9 @@ policy (what controller and inverse compute); the command goes back as a
 DamperCommand frame in integer milliamperes; the ECU steps with it. With
 ``use_estimates=False`` the policy reads the true states instead (the
 simulated plant), on the same plant and road, so the two compare directly.
+The damper's family (Bouc-Wen or Spencer, its file's ``model``) is the ECU's
+plant (:func:`~mr_damper_plant.spencer_car.quarter_car_for`) and the
+estimator's force model alike.
 """
 from __future__ import annotations
 
@@ -18,7 +21,8 @@ from typing import Callable
 
 from mr_damper_plant.damper import BoucWenDamper
 from mr_damper_plant.params import QuarterCarParams
-from mr_damper_plant.quarter_car import QuarterCar
+from mr_damper_plant.spencer import SpencerDamper
+from mr_damper_plant.spencer_car import quarter_car_for
 import numpy as np
 
 from .codec import CanCodec, COMMAND, current_to_mA, FrameCounts, MODE_NORMAL, SENSORS
@@ -42,17 +46,18 @@ class SensingResult:
     counts: FrameCounts
 
 
-def make_ecu(car_params: QuarterCarParams, damper: BoucWenDamper, road: np.ndarray,
-             dt_s: float, sensor_seed: int, codec: CanCodec, **kwargs) -> VirtualEcu:
-    """Build a VirtualEcu on a fresh quarter car (numba path, as the plant node steps it)."""
-    car = QuarterCar(car_params, damper, batch=1, dt_s=dt_s, backend='numba')
+def make_ecu(car_params: QuarterCarParams, damper: BoucWenDamper | SpencerDamper,
+             road: np.ndarray, dt_s: float, sensor_seed: int, codec: CanCodec,
+             **kwargs) -> VirtualEcu:
+    """Build a VirtualEcu on a fresh quarter car of the damper's family (numba, as the node)."""
+    car = quarter_car_for(car_params, damper, batch=1, dt_s=dt_s, backend='numba')
     car.reset(road[0])
     sensors = CornerSensors(codec.sensor_scale, sensor_seed, 1.0 / dt_s)
     return VirtualEcu(car, road, codec, sensors, **kwargs)
 
 
-def make_estimator(car_params: QuarterCarParams, damper: BoucWenDamper, dt_s: float,
-                   gd_n0_m3: float, speed_m_per_s: float) -> CornerEstimator:
+def make_estimator(car_params: QuarterCarParams, damper: BoucWenDamper | SpencerDamper,
+                   dt_s: float, gd_n0_m3: float, speed_m_per_s: float) -> CornerEstimator:
     """Build the bridge's estimator for this vehicle and road class."""
     return CornerEstimator(car_params, damper, dt_s,
                            EstimatorConfig(road_gd_n0_m3=gd_n0_m3, speed_m_per_s=speed_m_per_s,
@@ -60,7 +65,8 @@ def make_estimator(car_params: QuarterCarParams, damper: BoucWenDamper, dt_s: fl
 
 
 def run_sensing_loop(policy: Policy, road: np.ndarray, car_params: QuarterCarParams,
-                     damper: BoucWenDamper, dt_s: float, sensor_seed: int, speed_m_per_s: float,
+                     damper: BoucWenDamper | SpencerDamper, dt_s: float, sensor_seed: int,
+                     speed_m_per_s: float,
                      gd_n0_m3: float = 256e-6, use_estimates: bool = True,
                      failsafe_current_A: float = 0.0, codec: CanCodec | None = None,
                      estimator: CornerEstimator | None = None) -> SensingResult:

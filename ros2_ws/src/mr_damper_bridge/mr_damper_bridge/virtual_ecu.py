@@ -69,7 +69,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--sensor-seed', type=int, default=0, help='seed of sensor noise and bias')
     p.add_argument('--installation-ratio', type=float, default=0.0,
                    help='0: the value of the quarter-car file')
-    p.add_argument('--damper-yaml', default='')
+    p.add_argument('--damper-yaml', default='', help='damper file, either family (model: '
+                   'bouc_wen or spencer; empty = the shipped one)')
     p.add_argument('--quarter-car-yaml', default='')
     p.add_argument('--watchdog-ms', type=float, default=20.0)
     p.add_argument('--failsafe-current', type=float, default=0.0, help='A')
@@ -159,9 +160,9 @@ def main(argv: list[str] | None = None) -> int:
     problem = _check_options(args)  # before the model loads: a bad option costs no seconds
     if problem:
         return _fail(problem)
-    from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_damper, load_quarter_car, ParameterError
     from mr_damper_plant.roads import make_road
+    from mr_damper_plant.spencer import damper_for
 
     from .codec import CanCodec, SENSORS, STATUS
     from .ecu_port import EcuPort
@@ -185,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(' '.join(str(exc).split()))
     dt_s = 1.0 / args.rate
     try:
-        damper = BoucWenDamper(load_damper(args.damper_yaml or None))
+        damper = damper_for(load_damper(args.damper_yaml or None))
         overrides = ({'installation_ratio': args.installation_ratio}
                      if args.installation_ratio > 0 else {})
         car = load_quarter_car(args.quarter_car_yaml or None, **overrides)

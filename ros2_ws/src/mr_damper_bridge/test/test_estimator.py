@@ -120,23 +120,47 @@ def test_the_sensing_loop_is_deterministic_and_seeded(plant):
     assert isinstance(a.estimate, dict) and CornerEstimator.N_STATES == 8
 
 
-@pytest.mark.parametrize('anchor', [True, False])
-def test_the_compiled_update_equals_the_numpy_reference(plant, anchor):
+def _spencer():
+    """Return a Spencer damper with a falling driver lag and the tanh element (fused loop's)."""
+    from dataclasses import replace
+
+    from mr_damper_plant.identification.bench_records import spencer_1997_params
+    from mr_damper_plant.spencer import SpencerDamper
+    return SpencerDamper(replace(spencer_1997_params(lag_rate_per_s=250.0),
+                                 lag_fall_rate_per_s=64.0, tanh_force_N=(261.0, 74.0),
+                                 tanh_velocity_m_per_s=0.0285))
+
+
+@pytest.mark.parametrize('family,anchor', [('bouc_wen', True), ('bouc_wen', False),
+                                           ('spencer', True)])
+def test_the_compiled_update_equals_the_numpy_reference(plant, family, anchor):
+    """Compiled update = NumPy reference, either family (Spencer: z and w carried)."""
     from mr_damper_bridge.estimator import EstimatorConfig
     car, damper = plant
-    res = run_sensing_loop(lambda v, s, r: 1.0 if v * r >= 0 else 0.0,
+    if family == 'spencer':
+        damper = _spencer()
+    i_max = damper.current_max_A
+    res = run_sensing_loop(lambda v, s, r: i_max if v * r >= 0 else 0.0,
                            make_road('iso8608_C', SPEED, 1.5, 1e-3, 3), car, damper, 1e-3,
                            sensor_seed=2, speed_m_per_s=SPEED)
     tr = res.truth
+    if family == 'spencer':  # the ECU's plant is the damper's own: the estimate follows it
+        # (this damper's c1 of 28 N s/mm before yield makes its force sensitive to the rate)
+        settle = slice(500, None)
+        for key in ('damper_force', 'stroke_rate'):
+            err = _rms(res.estimate[key][settle] - tr[key][settle])
+            assert err < 0.1 * _rms(tr[key][settle]), (key, err)
+    # Spencer: the damper's own driver lag (rising and falling); Bouc-Wen: a coil's.
     cfg = EstimatorConfig(speed_m_per_s=SPEED, body_velocity_anchor_std=0.3 if anchor else 0.0,
-                          coil_time_constant_s=0.004)
+                          coil_time_constant_s=0.0 if family == 'spencer' else 0.004)
     fast, ref = (CornerEstimator(car, damper, 1e-3, cfg) for _ in range(2))
+    assert fast.spencer == (family == 'spencer') and fast._fall_lag > 0
     rng = np.random.default_rng(4)
     worst = np.zeros(7)
     scale = np.zeros(7)
     for k, (a_b, a_w, s) in enumerate(zip(tr['body_acceleration'], tr['wheel_acceleration'],
                                           tr['stroke'])):
-        current = min(float(res.current[k]) + 0.3 * rng.random(), damper.current_max_A)
+        current = min(float(res.current[k]) + 0.3 * rng.random(), i_max)
         noisy = (a_b + 0.02 * rng.standard_normal(), a_w + 0.1 * rng.standard_normal(),
                  s + 1e-4)  # a stroke offset the filter must learn
         e_fast = np.array(fast.update(*noisy, current))
@@ -147,3 +171,5 @@ def test_the_compiled_update_equals_the_numpy_reference(plant, anchor):
     assert np.all(worst <= 1e-9 * scale), worst / scale
     assert np.allclose(fast.p, ref.p, rtol=1e-9, atol=1e-18)
     assert fast.z == pytest.approx(ref.z, rel=1e-9, abs=1e-12)
+    assert fast.w == pytest.approx(ref.w, rel=1e-9, abs=1e-12)
+    assert (fast.w != 0.0) == (family == 'spencer')

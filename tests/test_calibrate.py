@@ -180,14 +180,6 @@ def test_damper_mistakes_are_one_line(tmp_path, ros_env, argv, prog, words):  # 
     assert not (tmp_path / 'g').exists()
 
 
-def test_a_spencer_damper_is_refused_on_the_bridge(quick_profile, tmp_path,
-                                                   ros_env):  # noqa: F811
-    line = _one_error_line(_run('run_graph', '--damper', quick_profile[0] / 'damper.yaml',
-                                '--plant', 'bridge', '--out', tmp_path / 'g', timeout=120),
-                           'run_graph')
-    assert 'bouc_wen' in line and '--plant bridge' in line
-
-
 def test_the_paper_profile_runs_as_the_defaults_do(tmp_path, ros_env):  # noqa: F811
     """run_graph --profile (the shipped paper folder) = run_graph with its defaults."""
     figures = {}

@@ -10,6 +10,7 @@ estimator, law and inverse, sample for sample, and its worst level is no ERROR; 
 at 1 kHz completes and reports its stale figures.
 """
 import math
+from pathlib import Path
 
 from graph_support import make_inverse, ros_env, shm_clean, weights  # noqa: F401 - fixtures
 from mr_common.diagnostics import status_values
@@ -198,3 +199,56 @@ def test_ecu_killed_mid_run_the_graph_rides_it_out(tmp_path, ros_env, weights): 
     assert status_values(statuses[-1])['bridge.ecu_silent'] == 'false'
     log = (tmp_path / 'bridge.log').read_text()
     assert 'ECU silent' in log and 'reopened' in log
+
+
+SPENCER_PROFILE = Path(__file__).resolve().parents[1] / 'results/damper_profiles/dyke_ransim_u'
+
+
+def test_lockstep_bridge_with_a_spencer_profile_equals_the_offline_loop(  # noqa: F811
+        tmp_path, ros_env):  # noqa: F811
+    """
+    A Spencer damper's profile through ECU and bridge (run_graph --plant bridge --profile).
+
+    The ECU simulates the damper's own family and the bridge's estimator carries its z and
+    w; lockstep equals :func:`run_sensing_loop` with that damper, sample for sample.
+    """
+    from mr_common.damper_profile import read_profile
+    from mr_damper_bridge.offline import run_sensing_loop
+    from mr_damper_plant.params import load_damper
+    from mr_damper_plant.spencer import damper_for, SpencerDamper
+    from mr_suspension_control.laws.gains import tuned_defaults
+    from mr_suspension_control.laws.registry import make_controller
+    profile = read_profile(SPENCER_PROFILE)
+    damper = damper_for(load_damper(profile.damper))
+    assert isinstance(damper, SpencerDamper)
+    path = tmp_path / 'skyhook.mcap'
+    duration = 0.5
+    cfg = GraphConfig(law='skyhook', mode='lockstep', duration_s=duration, speed_m_per_s=SPEED,
+                      installation_ratio=RATIO, seed=SEED, record=str(path), settle_s=0.0,
+                      damper_yaml=str(profile.damper), gains_yaml=str(profile.gains),
+                      gains_profile=profile.gains_profile, weights=str(profile.weights))
+    try:
+        out = run_separate_bridge(cfg, ros_env, tmp_path / 'logs', timeout_s=90,
+                                  sensor_seed=SENSOR_SEED)
+    finally:
+        shm_clean()
+    run = load_run(path)
+    loop = run.loop()
+    assert run.stamp_ns.size == int(round(duration * 1000)) + 1
+    assert loop['fallback'] == 0 and loop['stale'] == 0 and loop['bridge.dropped'] == 0
+    on = tuned_defaults(profile.gains, profile.gains_profile).gain('skyhook', 'on_current_A')
+    assert on == pytest.approx(damper.current_max_A)  # the profile's: its largest command (V)
+    controller = make_controller('skyhook', damper, on_current_A=on)
+    controller.reset()
+    ref = run_sensing_loop(controller.compute_one, make_road('iso8608_C', SPEED, duration, 1e-3,
+                                                             SEED),
+                           load_quarter_car(installation_ratio=RATIO), damper, 1e-3,
+                           SENSOR_SEED, SPEED)
+    with np.load(out['truth']) as truth:
+        for key in ('body_acceleration', 'deflection', 'tire_load', 'damper_force'):
+            np.testing.assert_allclose(truth[key], ref.truth[key], rtol=0, atol=1e-9)
+    for key in ('body_velocity', 'damper_force'):
+        np.testing.assert_allclose(getattr(run, key), ref.estimate[key], rtol=0, atol=1e-9)
+    assert np.ptp(ref.current) > 2.0  # the law switched over the damper's range
+    err = ref.estimate['damper_force'][200:] - ref.truth['damper_force'][200:]
+    assert np.sqrt(np.mean(err ** 2)) < 0.1 * np.sqrt(np.mean(ref.truth['damper_force'] ** 2))

@@ -94,8 +94,9 @@ def main(argv: list[str] | None = None) -> int:
                         "gains file's default_profile)")
     parser.add_argument('--weights', default=None, help='inverse-model weights (default shipped)')
     parser.add_argument('--damper', default=None, metavar='FILE',
-                        help='damper file of plant and controller, either family (default: '
-                        "the paper's); give the inverse trained on it with --weights")
+                        help='damper file of plant (with --plant bridge: virtual ECU and '
+                        "estimator) and controller, either family (default: the paper's); give "
+                        'the inverse trained on it with --weights')
     parser.add_argument('--gains', default=None, metavar='FILE',
                         help='gains file of the controller (default: the shipped tuned_gains)')
     parser.add_argument('--profile', default=None, metavar='DIR',
@@ -155,15 +156,11 @@ def main(argv: list[str] | None = None) -> int:
     # One default with make demo and the README: the calibrated vehicle (its speed and
     # ratio go to every node below, so plant and controller agree).
     args.gains_profile = args.gains_profile or DEFAULT_PROFILE
-    if args.damper is not None:
+    if args.damper is not None:  # either family, on the simulated plant or the bridge
         try:
-            family = load_damper(args.damper).model
+            load_damper(args.damper)
         except ParameterError as exc:
             parser.error(f'--damper: {" ".join(str(exc).split())}')
-        if family != 'bouc_wen' and args.plant == 'bridge':
-            parser.error(f'--damper: a {family} damper runs on the simulated plant only; the '
-                         "bridge's estimator and the virtual ECU take a bouc_wen damper (drop "
-                         '--plant bridge)')
     if args.plant == 'bridge' and args.composed:
         parser.error('--plant bridge runs one process per node; drop --composed')
     if args.ecu_line != 'pty' and args.plant != 'bridge':

@@ -3,7 +3,8 @@
 """
 The cost of real sensing: the laws on true states against states estimated from sensors.
 
-``python benchmarks/bench_bridge.py [--seeds 5] [--duration 10] [--out results/bridge]``
+``python benchmarks/bench_bridge.py [--seeds 5] [--duration 10] [--out results/bridge]
+[--damper FILE [--weights W] [--gains G] | --damper-profile DIR]``
 
 For passive, skyhook, fuzzy (the GWO gains of the tuned profile) and the project's own law
 (band_skyhook) on the calibrated class C road (profile ``paper_calibrated``), over the same
@@ -22,6 +23,12 @@ deflection and tyre load, the change against passive in both cases, the fraction
 body-acceleration reduction kept with estimated states, and the estimator's RMS errors
 (body velocity, stroke rate, damper force, tyre load) against the plain alternative
 (integration with a high-pass, the best of three cut-offs). Writes ``OUT/sensing.json``.
+
+``--damper FILE`` runs it for that damper file (either family: the ECU simulates it, the
+estimator models its force) with the inverse of ``--weights`` and the gains of ``--gains``
+(``--profile`` names the gains profile); ``--damper-profile DIR`` takes damper, inverse,
+gains and gains profile from a damper profile folder (``calibrate_damper --out DIR``),
+verified by SHA-256. Give such a run an ``--out`` of its own.
 """
 import argparse
 import json
@@ -74,6 +81,15 @@ def _high_pass_errors(truth, ratio, codec, sensor_seed, settle):
     return out
 
 
+def _graph_damper(args):
+    """Return run_graph's options for the damper, inverse and gains of this run."""
+    if args.damper_profile is not None:
+        return ['--profile', str(args.damper_profile), '--gains-profile', args.profile]
+    return ['--gains-profile', args.profile, *(
+        a for flag, value in (('--damper', args.damper), ('--weights', args.weights),
+                              ('--gains', args.gains)) if value for a in (flag, value))]
+
+
 def _graph(args, out_dir):
     """Run the graph through the bridge (lockstep and realtime) for seed 0 and compare."""
     import subprocess
@@ -95,7 +111,7 @@ def _graph(args, out_dir):
         folder = out_dir / f'graph_{case}'
         cmd = [sys.executable, '-m', 'mr_suspension_control.graph.run_graph', '--plant', 'bridge',
                '--mode', mode, '--laws', ','.join(LAWS), '--duration', repr(args.duration),
-               '--gains-profile', args.profile, '--seed', '0', '--sensor-seed', '1000',
+               *_graph_damper(args), '--seed', '0', '--sensor-seed', '1000',
                '--out', str(folder), '--force', *extra]  # refreshes its own results
         print(' '.join(cmd[1:]), flush=True)
         done = subprocess.run(cmd, stderr=subprocess.PIPE, text=True)
@@ -113,12 +129,45 @@ def _graph(args, out_dir):
     return results
 
 
+def _damper_inputs(args, parser):
+    """Resolve --damper / --damper-profile into args; return the damper (one-line errors)."""
+    from mr_damper_plant.params import load_damper, ParameterError
+    from mr_damper_plant.spencer import damper_for
+    if args.damper_profile is not None:
+        from mr_common.damper_profile import ProfileError, read_profile
+        if args.damper or args.weights or args.gains or args.profile:
+            parser.error('--damper-profile gives the damper, the weights, the gains and the '
+                         'gains profile: drop --damper, --weights, --gains and --profile')
+        try:
+            profile = read_profile(args.damper_profile)
+        except ProfileError as exc:
+            parser.error(f'--damper-profile: {" ".join(str(exc).split())}')
+        args.damper, args.weights, args.gains = (str(profile.damper), str(profile.weights),
+                                                 str(profile.gains))
+        args.profile = profile.gains_profile
+    args.profile = args.profile or 'paper_calibrated'
+    try:
+        return damper_for(load_damper(args.damper))
+    except ParameterError as exc:
+        parser.error(f'--damper: {" ".join(str(exc).split())}')
+
+
 def main(argv=None):
     """Run the offline comparison (and with ``--graph`` the graph), write the JSON."""
     parser = argparse.ArgumentParser(prog='bench_bridge', description=__doc__.split('\n')[1])
     parser.add_argument('--seeds', type=int, default=5)
     parser.add_argument('--duration', type=float, default=10.0)
-    parser.add_argument('--profile', default='paper_calibrated')
+    parser.add_argument('--profile', default=None,
+                        help='gains profile (default: paper_calibrated; with --damper-profile '
+                        "the folder's)")
+    parser.add_argument('--damper', default=None, metavar='FILE',
+                        help="damper file, either family (default: the paper's)")
+    parser.add_argument('--weights', default=None, help='inverse weights (default: shipped)')
+    parser.add_argument('--gains', default=None, metavar='FILE',
+                        help='gains file (default: the shipped tuned gains)')
+    parser.add_argument('--damper-profile', default=None, metavar='DIR',
+                        help='damper profile folder: its damper, inverse, gains and gains '
+                        'profile (not with --damper, --weights, --gains or --profile)')
     parser.add_argument('--out', type=Path, default=Path('results/bridge'))
     parser.add_argument('--graph', action='store_true',
                         help='also run_graph --plant bridge, lockstep and realtime at 1 kHz '
@@ -127,17 +176,16 @@ def main(argv=None):
                         'mrsus_container, then with the bridge in it too), seed 0 (sensor '
                         'seed 1000), and compare lockstep with the offline loop')
     args = parser.parse_args(argv)
+    damper = _damper_inputs(args, parser)
     from mr_damper_bridge.codec import CanCodec
     from mr_damper_bridge.offline import run_sensing_loop
-    from mr_damper_plant.damper import BoucWenDamper
     from mr_damper_plant.params import load_quarter_car
     from mr_damper_plant.roads import make_road
     from mr_inverse_model.runtime import load_inverse
     from mr_suspension_control.laws.gains import tuned_defaults
 
-    defaults = tuned_defaults(None, args.profile)
+    defaults = tuned_defaults(args.gains, args.profile)
     speed, ratio = defaults.speed_m_per_s, defaults.installation_ratio
-    damper = BoucWenDamper()
     car = load_quarter_car(installation_ratio=ratio)
     codec = CanCodec()
     settle = 1000  # the first second: the filter's start-up, left out of its error figures
@@ -156,7 +204,8 @@ def main(argv=None):
                 if law == 'passive' and kind == 'estimated':
                     runs[law][kind].append(runs[law]['true'][-1])  # reads no state
                     continue
-                inverse = load_inverse() if law in ('fuzzy', 'band_skyhook') else None
+                inverse = (load_inverse(args.weights) if law in ('fuzzy', 'band_skyhook')
+                           else None)
                 policy, gains_used[law] = _policy(law, damper, defaults, inverse, ratio)
                 res = run_sensing_loop(policy, road, car, damper, 1e-3, sensor_seed, speed,
                                        use_estimates=kind == 'estimated', codec=codec)
@@ -187,7 +236,12 @@ def main(argv=None):
         entry['body_accel_reduction_kept'] = (red_est / red_true if law != 'passive'
                                               and red_true != 0 else None)
         table[law] = entry
-    out = {'profile': args.profile, 'speed_m_per_s': speed, 'installation_ratio': ratio,
+    from mr_common.provenance import file_sha256
+    out = {'profile': args.profile, 'damper': {
+               'file': args.damper, 'model': damper.params.model,
+               'sha256': file_sha256(args.damper) if args.damper else None},
+           'damper_profile': args.damper_profile, 'weights': args.weights,
+           'gains_file': args.gains, 'speed_m_per_s': speed, 'installation_ratio': ratio,
            'road': 'iso8608_C', 'duration_s': args.duration, 'road_seeds': seeds,
            'sensor_seeds': [1000 + s for s in seeds],
            'settle_s_for_errors': settle * 1e-3, 'laws': table,

@@ -521,7 +521,8 @@ class BridgeNode(PlantRole, LifecycleNode):
                 'ecu_silent': self.ecu_silent, 'ecu_silent_ms': self._quiet_ns(
                     time.monotonic_ns()) * 1e-6 if self.ecu_silent else 0.0,
                 'ecu_coil_current_A': self.ecu_coil_current_A,
-                'estimator': 'kalman_quarter_car+bouc_wen'}
+                'estimator': 'kalman_quarter_car+' + (
+                    'spencer' if getattr(self.estimator, 'spencer', False) else 'bouc_wen')}
 
     def _report_extra(self) -> dict[str, Any]:
         p = self.params

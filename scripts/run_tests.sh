@@ -12,9 +12,10 @@
 set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 packages=(mr_common mr_damper_plant mr_inverse_model mr_suspension_control mr_damper_bridge tests)
-# The integration tests and the bridge (mostly graphs) beside the compute-heavy packages.
-lanes=("mr_suspension_control mr_damper_plant mr_inverse_model mr_common"
-       "tests mr_damper_bridge")
+# The integration tests (mostly graphs; the longest package, 763 s of a 13 min 40 s suite
+# here) beside every other package.
+lanes=("mr_suspension_control mr_damper_plant mr_inverse_model mr_common mr_damper_bridge"
+       "tests")
 if [ "${MRSUS_TEST_LANES:-2}" = 1 ]; then lanes=("${packages[*]}"); fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -134,17 +134,11 @@ def _damper_inputs(args, parser):
     from mr_damper_plant.params import load_damper, ParameterError
     from mr_damper_plant.spencer import damper_for
     if args.damper_profile is not None:
-        from mr_common.damper_profile import ProfileError, read_profile
+        from mr_common.damper_profile import profile_into_args
         if args.damper or args.weights or args.gains or args.profile:
             parser.error('--damper-profile gives the damper, the weights, the gains and the '
                          'gains profile: drop --damper, --weights, --gains and --profile')
-        try:
-            profile = read_profile(args.damper_profile)
-        except ProfileError as exc:
-            parser.error(f'--damper-profile: {" ".join(str(exc).split())}')
-        args.damper, args.weights, args.gains = (str(profile.damper), str(profile.weights),
-                                                 str(profile.gains))
-        args.profile = profile.gains_profile
+        args.profile = profile_into_args(args, parser, '--damper-profile').gains_profile
     args.profile = args.profile or 'paper_calibrated'
     try:
         return damper_for(load_damper(args.damper))

@@ -35,7 +35,7 @@ from .provenance import file_sha256
 
 __all__ = ['ProfileError', 'DamperProfile', 'DAMPER_FILE', 'WEIGHTS_BASE', 'GAINS_FILE',
            'MANIFEST_FILE', 'REPORTS_DIR', 'REQUIRED_FILES', 'write_manifest', 'read_profile',
-           'atomic_write_text', 'assemble_profile']
+           'atomic_write_text', 'assemble_profile', 'profile_into_args']
 
 DAMPER_FILE = 'damper.yaml'
 #: Base name of the inverse's two files (``inverse.npz`` and ``inverse.json``).
@@ -230,3 +230,36 @@ def read_profile(root: str | Path) -> DamperProfile:
                                f'manifest ({str(digest)[:12]}...): the file changed or is '
                                'corrupt; restore it or rerun calibrate_damper')
     return DamperProfile(root, manifest['gains_profile'], manifest)
+
+
+def profile_into_args(args: Any, parser: Any, option: str) -> DamperProfile:
+    """
+    Read the verified profile folder a command line names and take its files into ``args``.
+
+    ``args.damper``, ``args.weights`` and ``args.gains`` become the profile's files; a
+    profile that cannot be used is ``parser.error`` (one line, exit 2). The caller refuses
+    the options the profile replaces and takes the gains profile as its options define.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options; ``option``'s value (``--damper-profile`` -> ``damper_profile``)
+        is the folder.
+    parser : argparse.ArgumentParser
+        Says what is wrong.
+    option : str
+        The option that named the folder, as the user typed it.
+
+    Returns
+    -------
+    DamperProfile
+        The verified profile.
+
+    """
+    try:
+        profile = read_profile(getattr(args, option.lstrip('-').replace('-', '_')))
+    except ProfileError as exc:
+        parser.error(f'{option}: {" ".join(str(exc).split())}')
+    args.damper, args.weights, args.gains = (str(profile.damper), str(profile.weights),
+                                             str(profile.gains))
+    return profile

@@ -286,16 +286,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _apply_profile(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
     """Take damper, weights, gains and gains profile from a verified profile folder."""
-    from mr_common.damper_profile import ProfileError, read_profile
+    from mr_common.damper_profile import profile_into_args
     if args.damper or args.weights or args.gains:
         parser.error('--profile gives the damper, the weights and the gains: drop --damper, '
                      '--weights and --gains (or --profile)')
-    try:
-        profile = read_profile(args.profile)
-    except ProfileError as exc:
-        parser.error(f'--profile: {" ".join(str(exc).split())}')
-    args.damper, args.weights, args.gains = (str(profile.damper), str(profile.weights),
-                                             str(profile.gains))
+    profile = profile_into_args(args, parser, '--profile')
     args.gains_profile = args.gains_profile or profile.gains_profile
 
 

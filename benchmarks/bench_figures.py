@@ -77,6 +77,11 @@ key                              figure
                                  at the end, ``growth_MB`` (goal <= 5), ``slope_MB_per_min``;
                                  ``loop`` stale fraction, p99, fallback; ``recorder`` received,
                                  written, missing (goal received = written)
+``recorder_headroom``            ``bench_recorder_headroom.py``: the largest rate (samples/s,
+                                 six contract messages each) a recorder process took whole
+                                 with one core kept busy, over the loop's 1 kHz
+                                 (``headroom_x_loop``, goal >= 3), and every run (rate, rate
+                                 achieved, received, missing, the recorder's cores)
 ``machine``                      cpu_model, cpu_cores, python, platform, load averages,
                                  ``host_speed`` (:func:`host_speed`: two fixed workloads
                                  timed, so runs on different hosts compare)
@@ -292,6 +297,8 @@ def goals(figures: dict) -> dict[str, bool | None]:
             _worst(figures, 'realtime_3proc_1khz_rt', 'cpu_us_per_step'), lambda v: v <= 300.0),
         **vehicle_goals(figures.get('vehicle_1khz_loaded_rt')),
         **soak_goals(figures.get('soak_realtime_1khz')),
+        "recorder headroom >= 3 x the loop's rate, one core kept busy": check(
+            _worst(figures, 'recorder_headroom', 'headroom_x_loop'), lambda v: v >= 3.0),
         **time_goals(figures.get('settings')),
     }
 
@@ -346,6 +353,8 @@ def soak_goals(soak: dict | None) -> dict[str, bool | None]:
                                                  else max(growth) <= 5.0),
         'soak: recorder received = written': (None if rec.get('received') is None
                                               else str(rec['received']) == str(rec['written'])),
+        'soak: nothing missing': (None if rec.get('missing') is None
+                                  else str(rec['missing']) == '0'),
     }
 
 
@@ -384,6 +393,9 @@ def table(figures: dict) -> str:
     for key, value in figures.get('extra', {}).items():
         if isinstance(value, dict) and 'median' in value:
             rows.append((f'extra.{key}', value))
+    if 'recorder_headroom' in figures:
+        rows.append(('recorder_headroom.headroom_x_loop',
+                     figures['recorder_headroom']['headroom_x_loop']))
     for variant, entry in figures.get('vehicle_1khz_loaded_rt', {}).items():
         if isinstance(entry, dict):
             for sub, value in entry.items():

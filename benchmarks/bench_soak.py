@@ -102,7 +102,10 @@ def summarise_rss(samples: list[tuple[float, float]], warmup_s: float) -> dict:
     slope = sum((t - t_mean) * (v - v_mean) for t, v in after) / denom if denom else 0.0
     return {'start_MB': vs[0], 'end_MB': vs[-1], 'peak_MB': max(vs),
             'growth_MB': round(vs[-1] - vs[0], 3), 'slope_MB_per_min': round(60.0 * slope, 4),
-            'samples': len(samples), 'from_s': ts[0], 'to_s': ts[-1]}
+            'samples': len(samples), 'from_s': ts[0], 'to_s': ts[-1],
+            # the series itself: a step (a buffer doubling) and a leak (a slope) look alike
+            # in growth_MB alone
+            'series': [list(sample) for sample in samples]}
 
 
 def soak(duration_s: float, domain: int, warmup_s: float, sample_s: float) -> dict:

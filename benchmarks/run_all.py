@@ -7,7 +7,8 @@ loop: realtime and lockstep, one process and three, MCAP writes; and ``--live-vi
 ``bench_dds_hop.py`` (the bare-hop floor), ``bench_inverse.py`` (the inverse-model run
 time), ``bench_gwo.py`` (the full grey-wolf tuning, ~1 min a run); then
 ``bench_bridge_loaded.py`` (the vehicle layout and the separate processes under load,
-``--vehicle-repeats`` runs of each, default 10) and ``bench_soak.py`` (one run). Each
+``--vehicle-repeats`` runs of each, default 10), ``bench_recorder_headroom.py`` (the rate
+a separate recorder takes whole, one core kept busy) and ``bench_soak.py`` (one run). Each
 benchmark's own JSON and log are kept under ``DIR/raw/``. A benchmark process that fails
 is recorded in ``failures`` with its log's tail, its figures count it in ``failed_runs``,
 and the bench goes on (exit status 1 at the end). The schema of ``bench.json``, its goals
@@ -188,7 +189,8 @@ def _train_weights(directory: Path, log: Path) -> Path:
 
 
 #: The stages of a bench, in the order they run (``--skip`` takes these names).
-STAGES = ('full_vehicle', 'graph', 'live', 'dds_hop', 'inverse', 'gwo', 'vehicle', 'soak')
+STAGES = ('full_vehicle', 'graph', 'live', 'dds_hop', 'inverse', 'gwo', 'vehicle', 'headroom',
+          'soak')
 
 
 def _stats(runs: list[dict], failed: int, pairs, keys, unit=None) -> dict[str, Any]:
@@ -311,6 +313,14 @@ def aggregate(runs: dict[str, list[dict]], failed: dict[str, int]) -> dict[str, 
     if vehicle or nw:
         figures['vehicle_1khz_loaded_rt'] = vehicle_figures(
             vehicle[0]['runs'] if vehicle else [], nw)
+    headroom, nr = runs['headroom'], failed.get('headroom', 0)
+    if headroom or nr:
+        figures['recorder_headroom'] = {
+            'headroom_x_loop': stat([h['headroom_x_loop'] for h in headroom], 'x',
+                                    'headroom_x_loop', nr),
+            'busy_processes': headroom[0]['busy_processes'] if headroom else None,
+            'messages_per_sample': headroom[0]['messages_per_sample'] if headroom else None,
+            'runs': [run for h in headroom for run in h['runs']]}
     soak = runs['soak']
     if soak:
         figures['soak_realtime_1khz'] = soak[0]['cases']['soak_realtime_1khz']
@@ -392,7 +402,8 @@ def main(argv: list[str] | None = None) -> int:
     per_repeat = sum(n for name, n in (('full_vehicle', 1), ('graph', 3), ('inverse', 1),
                                        ('gwo', 1)) if name not in skip)
     shown = Progress('run_all', 'benchmarks', args.repeats * per_repeat
-                     + sum(name not in skip for name in ('vehicle', 'soak')), 'processes',
+                     + sum(name not in skip for name in ('vehicle', 'headroom', 'soak')),
+                     'processes',
                      enabled=not args.no_progress)
 
     py = [sys.executable]
@@ -442,6 +453,12 @@ def main(argv: list[str] | None = None) -> int:
                 '--variants', ','.join(VEHICLE_VARIANTS.values()), '--duration',
                 str(args.realtime_s), '--domain-id', '{domain}'],
                 len(VEHICLE_VARIANTS) * args.vehicle_repeats * (args.realtime_s + 120.0))
+        if 'headroom' not in skip:
+            shown.stage("recorder headroom: the contract's topics at rising rates, one core "
+                        'kept busy')
+            rates = ['--rates', '1000,3000', '--duration', '2'] if args.quick else []
+            stage('headroom', None, py + [str(HERE / 'bench_recorder_headroom.py'), *rates,
+                                          '--domain-id', '{domain}'], 900)
         if 'soak' not in skip:
             soak_s = args.soak_s or (120.0 if args.quick else 600.0)
             shown.stage(f'soak: the 3-process layout at 1 kHz for {soak_s:g} s')

@@ -90,3 +90,33 @@ def test_vehicle_goals_take_every_run():
     runs[0] = run(0.001, missing='unknown')
     assert bf.vehicle_goals(run_all.vehicle_figures(runs))[
         'vehicle layout: 10 of 10 recordings complete'] is False
+
+
+def test_recorder_headroom_stops_at_the_first_loss_and_counts_what_a_short_source_proved():
+    import bench_recorder_headroom as hr
+
+    def run(rate, whole=True, achieved=None):
+        achieved = 0.999 * rate if achieved is None else achieved  # pacing noise
+        return {'rate_hz': rate, 'whole': whole, 'achieved_rate_hz': achieved,
+                'source_limited': achieved < 0.98 * rate}
+    runs = [run(1000), run(3000), run(3000), run(6000, achieved=4200), run(9000, whole=False),
+            run(12000)]
+    assert hr.headroom(runs) == 4.2  # the source reached 4200 of 6000; 9000 lost messages
+    runs[2] = run(3000, whole=False)  # the worst run of a rate decides
+    assert hr.headroom(runs) == 1.0
+    assert hr.headroom([run(1000, whole=False)]) == 0.0
+    headroom = {h: {'headroom_x_loop': bf.stat([h], 'x', 'headroom_x_loop')}
+                for h in (1.0, 3.0)}
+    name = "recorder headroom >= 3 x the loop's rate, one core kept busy"
+    assert bf.goals({'recorder_headroom': headroom[1.0]})[name] is False
+    assert bf.goals({'recorder_headroom': headroom[3.0]})[name] is True
+    failed = {'headroom_x_loop': bf.stat([], 'x', 'headroom_x_loop', failed_runs=1)}
+    assert bf.goals({'recorder_headroom': failed})[name] is False
+
+
+def test_the_soak_goal_is_nothing_missing():
+    soak = {'rss': {'plant_node': {'growth_MB': 1.0}},
+            'recorder': {'received': '10', 'written': '10', 'missing': '0'}}
+    assert bf.soak_goals(soak)['soak: nothing missing'] is True
+    soak['recorder']['missing'] = 'unknown'
+    assert bf.soak_goals(soak)['soak: nothing missing'] is False

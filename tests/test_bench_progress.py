@@ -9,7 +9,7 @@ from mr_common.testing import run_on_terminal
 
 RUN_ALL = Path(__file__).resolve().parents[1] / 'benchmarks' / 'run_all.py'
 #: The cheapest case alone (the inverse model's run time, about 5 s a run with --quick).
-_TINY = ['--skip', 'graph,live,dds_hop,gwo,full_vehicle,vehicle,soak']
+_TINY = ['--skip', 'graph,live,dds_hop,gwo,full_vehicle,vehicle,headroom,soak']
 
 
 def test_run_all_shows_each_case_with_the_time_left_and_no_progress_silences_it(tmp_path):

@@ -9,9 +9,11 @@ the recorder, for ``--duration-s``. A thread samples the resident memory (``VmRS
 node process every ``--sample-s`` seconds. What it shows, to prove nothing leaks:
 
 * ``rss.<node>``: resident memory after the warm-up (``--warmup-s``: compiled kernels,
-  DDS discovery and the first history buffers are in by then), at the end, their
+  DDS discovery and the first history buffers are in by then), at the loop's end, their
   difference ``growth_MB`` and the least-squares slope over the samples after the warm-up
-  (``slope_MB_per_min``); the goal is ``growth_MB`` <= 5 for each node;
+  (``slope_MB_per_min``); the goal is ``growth_MB`` <= 5 for each node; what the node
+  held after the loop (final report, exit) is ``after_loop_MB``, and ``series`` every
+  sample;
 * the loop: stale fraction, achieved rate, round-trip p99, fail-safe steps;
 * the recorder: messages received, written and missing (received = written is the goal;
   ``missing`` is 0 when every message the plant published arrived).
@@ -90,9 +92,17 @@ class RssSampler(threading.Thread):
             self.stop.wait(self.period_s)
 
 
-def summarise_rss(samples: list[tuple[float, float]], warmup_s: float) -> dict:
-    """Start (after warm-up), end, growth and slope of one node's samples."""
-    after = [(t, v) for t, v in samples if t >= warmup_s]
+def summarise_rss(samples: list[tuple[float, float]], warmup_s: float,
+                  until_s: float = float('inf')) -> dict:
+    """
+    Start (after warm-up), end, growth and slope of one node's samples while the loop ran.
+
+    ``until_s``: the loop's end (its duration after the start); a sample after it sees the
+    node's final report and exit (measured: the plant's RSS flat for 114 s, then 8 MB up
+    in its last 0.2 s), which is no growth over the soak. It is kept as ``after_loop_MB``.
+    """
+    after = [(t, v) for t, v in samples if warmup_s <= t <= until_s]
+    later = [v for t, v in samples if t > until_s]
     if len(after) < 2:
         return {'samples': len(samples), 'note': 'too few samples after the warm-up'}
     ts = [t for t, _ in after]
@@ -102,6 +112,7 @@ def summarise_rss(samples: list[tuple[float, float]], warmup_s: float) -> dict:
     slope = sum((t - t_mean) * (v - v_mean) for t, v in after) / denom if denom else 0.0
     return {'start_MB': vs[0], 'end_MB': vs[-1], 'peak_MB': max(vs),
             'growth_MB': round(vs[-1] - vs[0], 3), 'slope_MB_per_min': round(60.0 * slope, 4),
+            'after_loop_MB': max(later) if later else None,
             'samples': len(samples), 'from_s': ts[0], 'to_s': ts[-1],
             # the series itself: a step (a buffer doubling) and a leak (a slope) look alike
             # in growth_MB alone
@@ -130,7 +141,8 @@ def soak(duration_s: float, domain: int, warmup_s: float, sample_s: float) -> di
         finally:
             sampler.stop.set()
             sampler.join(5)
-    rss = {name: summarise_rss(s, warmup_s) for name, s in sorted(sampler.samples.items())}
+    rss = {name: summarise_rss(s, warmup_s, duration_s)
+           for name, s in sorted(sampler.samples.items())}
     recorder = out.get('recorder', {})
     received, written = recorder.get('received'), recorder.get('written')
     case = {

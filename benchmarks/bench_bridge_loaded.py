@@ -23,7 +23,9 @@ Per run: the bridge's final report (its ``stats_file``: steps, rate, stale fract
 trip p50/p99/max, fail-safe steps, those before the first command), the CPU of the loop's
 processes (bridge, controller, inverse, or their container: ``cpu_cores``,
 ``cpu_us_per_step``) and of every graph process (the recorder and the virtual ECU too:
-``..._all``), the burners left out; for the recorded variants the recorder's received and
+``..._all``), the burners left out; the longest stall (``longest_stall``: the longest
+interval between two steps, when it ended, and which threads ran and which waited for a
+CPU in it, :mod:`sched_probe`); for the recorded variants the recorder's received and
 missing counts. A run that fails is kept, with why (``graph``). Writes ``OUT/loaded.json``
 (every run, and a summary per variant with its worst run); prints one line per run.
 """
@@ -42,10 +44,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from bench_graph import CpuLoad, CpuWindow, is_burner, RT_OPTIONS  # noqa: E402
+from sched_probe import SchedProbe, stall_cause  # noqa: E402
 
 #: Statistics the bridge's final report gives per run (its ``stats_file``).
 REPORT_KEYS = ('steps', 'achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms',
-               'rtt_max_ms', 'fallback', 'startup_fallback')
+               'rtt_max_ms', 'fallback', 'startup_fallback', 'step_gap_max_ms',
+               'step_gap_max_at_s', 'rtt_max_at_s')
 #: Processes off the loop's path: the recorder and the ECU (the hardware's stand-in).
 _OFF_LOOP = ('recorder_node', 'virtual_ecu')
 
@@ -95,22 +99,25 @@ def run_case(variant: str, duration_s: float, domain: int, work: Path) -> dict:
     span = max(0.2, duration_s - 1.0)
     loop_cpu = CpuWindow(started, span, children=True, select=_on_loop)
     all_cpu = CpuWindow(started, span, children=True, select=lambda c: not is_burner(c))
+    probe = SchedProbe()
     with CpuLoad(2, duration_s + 40.0) as load:
         loop_cpu.start()
         all_cpu.start()
+        probe.start()
         try:
             run_separate_bridge(cfg, domain, logs, timeout_s=120.0, ecu_line=line)
             out['graph'] = 'ok'
         except (RuntimeError, TimeoutError) as exc:  # a recorder that lost messages fails
             out['graph'] = ' '.join(str(exc).split())[:300]
         finally:
-            for window in (loop_cpu, all_cpu):
+            for window in (loop_cpu, all_cpu, probe):
                 window.stop.set()
                 window.join(2)
     out['loop_load'] = load.describe()
     if stats.is_file():
         report = json.loads(stats.read_text())
         out.update({k: report.get(k) for k in REPORT_KEYS})
+        out['longest_stall'] = longest_stall(report, probe)
     else:  # no report (the bridge failed): its final log line, if any
         text = ''.join(log.read_text(errors='replace') for log in sorted(logs.glob('*.log')))
         found = _FINAL.findall(text)
@@ -118,6 +125,7 @@ def run_case(variant: str, duration_s: float, domain: int, work: Path) -> dict:
             steps, stale, fallback = (int(x) for x in found[-1])
             out.update(steps=steps, fallback=fallback,
                        stale_fraction=stale / steps if steps else None)
+    out['probe_cpu_s'] = round(probe.cpu_s, 3)  # the stall probe's own, in this process
     out['cpu_cores'] = loop_cpu.cores
     out['cpu_cores_all'] = all_cpu.cores
     rate = out.get('achieved_rate_hz') or cfg.loop_rate_hz
@@ -133,6 +141,17 @@ def run_case(variant: str, duration_s: float, domain: int, work: Path) -> dict:
             except Exception:  # noqa: BLE001 - a recording without the final report
                 out['rtt_p99_ms'] = None
     return out
+
+
+def longest_stall(report: dict, probe: SchedProbe) -> dict:
+    """The run's longest interval between two steps, when it ended and what ran in it."""
+    gap_ms, at_s = report.get('step_gap_max_ms'), report.get('step_gap_max_at_s')
+    start = report.get('loop_start_monotonic_ns')
+    out = {'ms': gap_ms, 'at_s': at_s}
+    if start is None or gap_ms is None or at_s is None or gap_ms != gap_ms or at_s != at_s:
+        return {**out, 'cause': 'not reported'}
+    end = int(start + at_s * 1e9)
+    return {**out, **stall_cause(probe, end - int(gap_ms * 1e6), end)}
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -109,7 +109,11 @@ key                              figure
                                  ``mrsus_container``, the recorder beside it: the layout the
                                  README recommends for a car) and ``separate`` (each node its
                                  own process): ``stale_fraction``, ``rtt_p99_ms``,
-                                 ``fallback``, ``cpu_us_per_step``, ``recordings_complete``
+                                 ``fallback``, ``cpu_us_per_step``, ``recordings_complete``,
+                                 ``step_gap_max_ms`` (the longest stall: the longest interval
+                                 between two steps) and ``worst_run_longest_stall`` (the run
+                                 of the largest stale fraction: its longest stall, when, and
+                                 which threads ran and waited for a CPU then)
 ``failures``                     every benchmark process that failed: what, repeat, status,
                                  the tail of its log (the bench goes on)
 ``goals``                        the issues' goals, met or not on the worst run
@@ -133,7 +137,7 @@ REALTIME_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p50_ms', 'rtt_p99_ms
 UNITS = {'achieved_rate_hz': 'Hz', 'stale_fraction': 'fraction', 'rtt_p50_ms': 'ms',
          'rtt_p99_ms': 'ms', 'rtt_max_ms': 'ms', 'cpu_cores': 'cores', 'fallback': 'steps',
          'startup_fallback': 'steps', 'cpu_us_per_step': 'us', 'fallback_after_start': 'steps',
-         'cpu_us_per_step_all': 'us'}
+         'cpu_us_per_step_all': 'us', 'step_gap_max_ms': 'ms'}
 FULL_VEHICLE_KEYS = ('achieved_rate_hz', 'stale_fraction', 'rtt_p99_ms', 'cpu_cores',
                      'cpu_us_per_step', 'fallback')
 #: Units, and parts of a figure's name, of figures that are better when larger (their worst
@@ -145,7 +149,8 @@ LARGER_IS_BETTER_NAMES = ('steps_per_s', 'rate_hz', 'msgs_per_s', 'speedup', 'cl
 #: The vehicle layout's variants in ``bench_bridge_loaded``: name in bench.json -> variant.
 VEHICLE_VARIANTS = {'composed': 'composed_tcp', 'separate': 'recorder_tcp'}
 VEHICLE_KEYS = ('stale_fraction', 'rtt_p99_ms', 'fallback', 'fallback_after_start',
-                'cpu_us_per_step', 'cpu_us_per_step_all', 'achieved_rate_hz')
+                'cpu_us_per_step', 'cpu_us_per_step_all', 'achieved_rate_hz',
+                'step_gap_max_ms')
 GRAPH_CASES = {'realtime_inproc_1khz': 'realtime_1proc_1000Hz',
                'realtime_3proc_500hz': 'realtime_3proc_500Hz',
                'realtime_3proc_1khz': 'realtime_3proc_1000Hz',
@@ -412,6 +417,12 @@ def table(figures: dict) -> str:
                      f"{_fmt(s['min'], unit):>12s}  {_fmt(s['median'], unit):>12s}  "
                      f"{_fmt(s['max'], unit):>12s}  {runs:>4s}  "
                      f"{'%' if unit == 'fraction' else unit}")
+    for variant, entry in figures.get('vehicle_1khz_loaded_rt', {}).items():
+        stall = entry.get('worst_run_longest_stall') if isinstance(entry, dict) else None
+        if stall:
+            lines.append(f"vehicle_1khz_loaded_rt.{variant}: the worst run's longest stall "
+                         f"{_fmt(stall.get('ms'), 'ms')} ms at {_fmt(stall.get('at_s'), 's')} s: "
+                         f"{stall.get('cause')}")
     for failure in figures.get('failures', []):
         lines.append(f"FAILED: {failure['what']} (repeat {failure['repeat']}, status "
                      f"{failure['status']}): {failure['reason']}")

@@ -342,6 +342,12 @@ def vehicle_figures(runs: list[dict], failed_processes: int = 0) -> dict[str, An
                     for r in mine]
         entry['recordings_complete'] = {'complete': int(sum(complete)), 'runs': len(mine),
                                         'failed_runs': failed_processes}
+        judged = [r for r in mine if r.get('stale_fraction') is not None]
+        if judged:
+            worst_run = max(judged, key=lambda r: r['stale_fraction'])
+            entry['worst_run_longest_stall'] = {
+                'repeat': worst_run.get('repeat'), 'stale_fraction': worst_run['stale_fraction'],
+                **(worst_run.get('longest_stall') or {'cause': 'not measured'})}
         entry['variant'] = variant
         out[name] = entry
     return out

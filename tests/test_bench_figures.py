@@ -120,3 +120,40 @@ def test_the_soak_goal_is_nothing_missing():
     assert bf.soak_goals(soak)['soak: nothing missing'] is True
     soak['recorder']['missing'] = 'unknown'
     assert bf.soak_goals(soak)['soak: nothing missing'] is False
+
+
+def test_a_stall_is_explained_by_the_samples_around_it():
+    import sched_probe
+
+    probe = sched_probe.SchedProbe()
+    probe.labels = {1: 'mrsus_container/main', 2: 'burner 9/main'}
+    ms = 1_000_000
+    # (start, end, {tid: (pid, run ns, wait ns)}, steal ms): the loop waits 8 ms while
+    # the burner runs, from 10 ms to 20 ms
+    probe.samples.extend([
+        (0, 1 * ms, {1: (1, 0, 0), 2: (9, 0, 0)}, 100.0),
+        (10 * ms, 11 * ms, {1: (1, 2 * ms, 0), 2: (9, 8 * ms, 0)}, 100.0),
+        (20 * ms, 21 * ms, {1: (1, 3 * ms, 8 * ms), 2: (9, 17 * ms, 0)}, 110.0),
+        (30 * ms, 31 * ms, {1: (1, 9 * ms, 8 * ms), 2: (9, 20 * ms, 0)}, 110.0)])
+    cause = sched_probe.stall_cause(probe, 12 * ms, 19 * ms)
+    assert cause['window_ms'] == 11.0  # from the start of the sample read before to the end
+    assert cause['ran_ms'] == {'burner 9/main': 9.0, 'mrsus_container/main': 1.0}
+    assert cause['waited_ms'] == {'mrsus_container/main': 8.0}
+    assert cause['steal_ms'] == 10.0
+    assert 'waited for a CPU: mrsus_container/main 8.0' in cause['cause']
+    assert sched_probe.stall_cause(probe, 25 * ms, 40 * ms) == {'cause': 'not sampled'}
+
+
+def test_the_vehicle_figures_keep_the_worst_runs_longest_stall():
+    def run(stale, cause):
+        return {'variant': 'composed_tcp', 'graph': 'ok', 'stale_fraction': stale,
+                'rtt_p99_ms': 0.5, 'fallback': 0, 'startup_fallback': 0, 'cpu_cores': 0.5,
+                'achieved_rate_hz': 1000.0, 'step_gap_max_ms': 3.0, 'repeat': 0,
+                'longest_stall': {'ms': 3.0, 'at_s': 1.0, 'cause': cause}}
+    vehicle = run_all.vehicle_figures([run(0.001, 'a'), run(0.03, 'b'), run(0.002, 'c')])
+    assert vehicle['composed']['worst_run_longest_stall']['cause'] == 'b'
+    assert vehicle['composed']['step_gap_max_ms']['worst'] == 3.0
+    assert 'longest stall' in bf.table({'machine': {'cpu_model': '', 'cpu_cores': 2,
+                                                    'python': '', 'platform': '',
+                                                    'load_average_start': []},
+                                        'vehicle_1khz_loaded_rt': vehicle})

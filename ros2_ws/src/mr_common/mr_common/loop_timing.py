@@ -89,6 +89,10 @@ class LoopStats:
         # array('q'), not NumPy: one increment a sample costs a third of a NumPy item update
         self._rtt_hist = array('q', bytes(8 * _RTT_BINS))
         self._rtt_max_ns = 0
+        self._rtt_max_at_ns: int | None = None  #: when the longest round trip ended
+        #: the longest interval between two steps (the loop's longest stall) and its end
+        self._gap_max_ns = 0
+        self._gap_max_at_ns: int | None = None
         self.steps = 0
         self.stale = 0
         self.fallback = 0
@@ -100,7 +104,8 @@ class LoopStats:
         self.first_tick_ns: int | None = None
         self.last_tick_ns: int | None = None
 
-    def add_rtt(self, ns: int) -> None:
+    def add_rtt(self, ns: int, at_ns: int | None = None) -> None:
+        """Count one round trip of ``ns``, ended at ``at_ns`` (the loop's clock) if known."""
         n = self.n_rtt
         if n < self.rtt_ns.size:
             self.rtt_ns[n] = ns
@@ -112,6 +117,7 @@ class LoopStats:
             self._rtt_hist[0] += 1
         if ns > self._rtt_max_ns:
             self._rtt_max_ns = ns
+            self._rtt_max_at_ns = at_ns
 
     def rtt_percentile_ns(self, q: float) -> float:
         """
@@ -128,6 +134,10 @@ class LoopStats:
     def stepped(self, now_ns: int) -> None:
         """Count one plant step taken at ``now_ns``."""
         self.steps += 1
+        last = self.last_tick_ns if self.last_tick_ns is not None else self.first_tick_ns
+        if last is not None and now_ns - last > self._gap_max_ns:
+            self._gap_max_ns = now_ns - last
+            self._gap_max_at_ns = now_ns
         self.last_tick_ns = now_ns
 
     def started(self, now_ns: int) -> None:
@@ -159,7 +169,17 @@ class LoopStats:
             'fallback': self.fallback, 'startup_fallback': self.startup_fallback,
             'commands': self.commands, 'dropped': self.dropped,
             'late': self.late, 'resent': self.resent,
+            # The longest stall: the longest interval between two steps, and when the worst
+            # round trip and that interval ended (s after the first step; NaN: not known).
+            'step_gap_max_ms': self._gap_max_ns * 1e-6 if self._gap_max_at_ns else math.nan,
+            'step_gap_max_at_s': self._since_start_s(self._gap_max_at_ns),
+            'rtt_max_at_s': self._since_start_s(self._rtt_max_at_ns),
         }
+
+    def _since_start_s(self, ns: int | None) -> float:
+        if ns is None or self.first_tick_ns is None:
+            return math.nan
+        return (ns - self.first_tick_ns) * 1e-9
 
 
 class RealtimeHold:
@@ -215,7 +235,7 @@ class RealtimeHold:
         if sent is None:
             self.stats.late += 1
             return False
-        self.stats.add_rtt(now_ns - sent)
+        self.stats.add_rtt(now_ns - sent, now_ns)
         if stamp < self.command_stamp:
             self.stats.late += 1
             return False
@@ -280,7 +300,7 @@ class LockstepGate:
         if not self.awaiting or stamp != self.stamp:
             self.stats.late += 1
             return False
-        self.stats.add_rtt(now_ns - self.since_ns)
+        self.stats.add_rtt(now_ns - self.since_ns, now_ns)
         self.awaiting = False
         return True
 

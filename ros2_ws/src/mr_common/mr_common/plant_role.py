@@ -474,7 +474,10 @@ class PlantRole:
                 pub.wait_for_all_acked(max(0.0, deadline - time.monotonic()))
         if self.params['stats_file']:
             try:
-                Path(self.params['stats_file']).write_text(json.dumps(self.report(), indent=1))
+                # the loop's start on CLOCK_MONOTONIC: a benchmark places its stalls by it
+                start = self.corners[0].stats.first_tick_ns
+                Path(self.params['stats_file']).write_text(json.dumps(
+                    {**self.report(), 'loop_start_monotonic_ns': start}, indent=1))
             except OSError as exc:
                 self.get_logger().error(f'stats_file: {exc}')
         self.get_logger().info(self._summary())

@@ -85,7 +85,10 @@ Rules
   ``running`` or ``complete``, ``values`` string key/values. The plant publishes, about once
   a second and once at the end (``complete`` = ``true``): ``mode``,
   ``loop_rate_hz``, ``dt_s``, ``steps``, ``achieved_rate_hz``, ``rtt_p50_ms``,
-  ``rtt_p99_ms``, ``rtt_max_ms``, ``stale``, ``stale_fraction``, ``fallback``,
+  ``rtt_p99_ms``, ``rtt_max_ms``, ``rtt_max_at_s`` (when the worst round trip ended, s
+  after the loop's first step), ``step_gap_max_ms`` and ``step_gap_max_at_s`` (the loop's
+  longest stall: the longest interval between two steps, and when it ended), ``stale``,
+  ``stale_fraction``, ``fallback``,
   ``commands``, ``dropped``, ``late``, ``resent``, ``interrupted``,
   ``installation_ratio``, ``road``, ``speed_m_per_s``, ``seed``, and
   ``published:<topic>`` (resolved topic name) for each of its topics.

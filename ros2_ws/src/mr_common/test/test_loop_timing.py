@@ -157,3 +157,19 @@ def test_rate_limit_holds_the_mean_rate_whatever_comes():
     rng = np.random.default_rng(0)
     times = np.cumsum(rng.uniform(0.5, 1.5, 5000) * MS).astype(np.int64)
     assert all(limit.admit(int(t)) for t in times)
+
+
+def test_the_longest_stall_and_the_worst_round_trip_are_placed_in_the_run():
+    stats = lt.LoopStats()
+    stats.started(5 * MS)
+    for t_ms in (6, 7, 8, 12, 13):  # a 4 ms stall ending at 12 ms
+        stats.stepped(t_ms * MS)
+    stats.add_rtt(300_000, 7 * MS)
+    stats.add_rtt(2_000_000, 12 * MS)
+    stats.add_rtt(500_000, 13 * MS)
+    d = stats.as_dict()
+    assert d['step_gap_max_ms'] == 4.0 and d['step_gap_max_at_s'] == 7e-3
+    assert d['rtt_max_ms'] == 2.0 and d['rtt_max_at_s'] == 7e-3
+    empty = lt.LoopStats().as_dict()
+    assert all(math.isnan(empty[k]) for k in ('step_gap_max_ms', 'step_gap_max_at_s',
+                                              'rtt_max_at_s'))

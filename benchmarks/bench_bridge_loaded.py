@@ -55,8 +55,11 @@ _OFF_LOOP = ('recorder_node', 'virtual_ecu')
 
 
 def _on_loop(cmdline: list[str]) -> bool:
-    return not is_burner(cmdline) and not any(name in arg for arg in cmdline[:3]
-                                              for name in _OFF_LOOP)
+    if is_burner(cmdline):
+        return False
+    if any('mrsus_container' in arg for arg in cmdline[:2]):
+        return True  # the loop's nodes, whoever else it holds (a recorder composed with them)
+    return not any(name in arg for arg in cmdline[:3] for name in _OFF_LOOP)
 
 #: variant -> (recorder, ECU line, recorder niceness, processes composed)
 VARIANTS = {

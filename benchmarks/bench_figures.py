@@ -105,10 +105,12 @@ key                              figure
 ``vehicle_1khz_loaded_rt``       ``bench_bridge_loaded.py``, ``--vehicle-repeats`` runs
                                  (default 10): the bridge layout at 1 kHz, virtual ECU over
                                  TCP, both cores kept busy, realtime options on, by variant:
-                                 ``composed`` (bridge, controller, inverse in one
-                                 ``mrsus_container``, the recorder beside it: the layout the
-                                 README recommends for a car) and ``separate`` (each node its
-                                 own process): ``stale_fraction``, ``rtt_p99_ms``,
+                                 ``composed`` (bridge, controller, inverse and recorder in
+                                 one ``mrsus_container``: the layout the README recommends
+                                 for a car; with the recorder beside it, a separate process,
+                                 10 runs gave a worst stale of 3.64 % against 0.90 %) and
+                                 ``separate`` (each node its own process, the recorder
+                                 too): ``stale_fraction``, ``rtt_p99_ms``,
                                  ``fallback``, ``cpu_us_per_step``, ``recordings_complete``,
                                  ``step_gap_max_ms`` (the longest stall: the longest interval
                                  between two steps) and ``worst_run_longest_stall`` (the run
@@ -147,7 +149,7 @@ LARGER_IS_BETTER_UNITS = ('Hz', 'steps/s', 'messages/s', 'x')
 LARGER_IS_BETTER_NAMES = ('steps_per_s', 'rate_hz', 'msgs_per_s', 'speedup', 'client_messages',
                           'recordings_complete', 'share_of')
 #: The vehicle layout's variants in ``bench_bridge_loaded``: name in bench.json -> variant.
-VEHICLE_VARIANTS = {'composed': 'composed_tcp', 'separate': 'recorder_tcp'}
+VEHICLE_VARIANTS = {'composed': 'composed_all_tcp', 'separate': 'recorder_tcp'}
 VEHICLE_KEYS = ('stale_fraction', 'rtt_p99_ms', 'fallback', 'fallback_after_start',
                 'cpu_us_per_step', 'cpu_us_per_step_all', 'achieved_rate_hz',
                 'step_gap_max_ms')

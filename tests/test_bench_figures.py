@@ -77,7 +77,7 @@ def test_a_failing_benchmark_process_is_recorded_and_the_bench_goes_on(tmp_path)
 
 def test_vehicle_goals_take_every_run():
     def run(stale, graph='ok', missing='0'):
-        return {'variant': 'composed_tcp', 'graph': graph, 'stale_fraction': stale,
+        return {'variant': 'composed_all_tcp', 'graph': graph, 'stale_fraction': stale,
                 'rtt_p99_ms': 0.5, 'fallback': 3, 'startup_fallback': 3, 'cpu_cores': 0.09,
                 'achieved_rate_hz': 1000.0, 'recorder': {'missing': missing}}
     runs = [run(0.001) for _ in range(9)] + [run(0.02)]
@@ -146,7 +146,7 @@ def test_a_stall_is_explained_by_the_samples_around_it():
 
 def test_the_vehicle_figures_keep_the_worst_runs_longest_stall():
     def run(stale, cause):
-        return {'variant': 'composed_tcp', 'graph': 'ok', 'stale_fraction': stale,
+        return {'variant': 'composed_all_tcp', 'graph': 'ok', 'stale_fraction': stale,
                 'rtt_p99_ms': 0.5, 'fallback': 0, 'startup_fallback': 0, 'cpu_cores': 0.5,
                 'achieved_rate_hz': 1000.0, 'step_gap_max_ms': 3.0, 'repeat': 0,
                 'longest_stall': {'ms': 3.0, 'at_s': 1.0, 'cause': cause}}

@@ -49,6 +49,11 @@ class PublisherGuard:
         extra: dict[str, list[str]] = {}
         for topic, allowed in self.expected.items():
             try:
+                # The count first: a plant checks every supervisor period (20 ms), and the
+                # endpoint infos (a Python object per publisher and its QoS) cost several
+                # times more; they are asked for only to name a hijack's publishers.
+                if self.node.count_publishers(topic) <= allowed:
+                    continue
                 infos = self.node.get_publishers_info_by_topic(topic)
             except Exception:  # noqa: BLE001 - a shutting-down context: keep the last view
                 return self.hijacked

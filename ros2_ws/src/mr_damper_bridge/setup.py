@@ -14,7 +14,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.dbc')),
+        ('share/' + package_name + '/config', glob('config/*.dbc') + glob('config/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -89,7 +89,8 @@ def test_the_car_file_runs_the_loop_and_records_every_sample(ros_env, tmp_path):
     counts = {topic: entry['count'] for topic, entry in summary['topics'].items()}
     # 3 s at 1 kHz on the ECU's clock, every sample recorded with its sensors. In real time
     # a loaded host leaves some samples unanswered (2985 commands for 3001 samples in one
-    # CI run): those are stale steps, not lost messages, so the answers are bounded only.
+    # CI run): the bridge counts those as stale steps, and the recording holds every message
+    # published, so the answers are bounded only.
     states = counts['/damper/state']
     assert states >= 2990 and counts['/sensors/stroke'] == states, counts
     assert 0.5 * states <= counts['/damper/current_command'] <= states, counts

@@ -58,9 +58,13 @@ def test_lockstep_bridge_equals_the_offline_sensing_loop(  # noqa: F811
         law, compose, ecu_line, tmp_path, ros_env, weights):  # noqa: F811
     from mr_damper_bridge.offline import run_sensing_loop
     path = tmp_path / f'{law}.mcap'
+    # ecu_timeout_ms: in lockstep the ECU answers when its process is scheduled; with the
+    # suite in four workers on two cores one answer took 111 ms (over the 100 ms default: an
+    # ERROR). This test is of equality, not of timing: here the bound is one on a hang.
     cfg = GraphConfig(law=law, mode='lockstep', duration_s=DURATION_S, speed_m_per_s=SPEED,
                       installation_ratio=RATIO, seed=SEED, record=str(path), settle_s=0.0,
-                      weights=weights or None, compose=compose)
+                      weights=weights or None, compose=compose,
+                      extra={'bridge_node': {'ecu_timeout_ms': 1000.0}})
     try:
         out = run_separate_bridge(cfg, ros_env, tmp_path / 'logs', timeout_s=90,
                                   sensor_seed=SENSOR_SEED, ecu_line=ecu_line)

@@ -107,8 +107,9 @@ def _proc_cpu_s(pid: int) -> float | None:
         return None
 
 
-def _children() -> list[int]:
-    me = os.getpid()
+def _children(parent: int | None = None) -> list[int]:
+    """Pids of the processes whose parent is ``parent`` (default: this process)."""
+    me = os.getpid() if parent is None else parent
     pids = []
     for entry in os.listdir('/proc'):
         if entry.isdigit():

@@ -21,7 +21,10 @@ import threading
 import time
 from typing import Any
 
+from bench_graph import _children, _TICK_S, is_burner
+
 __all__ = ['SchedProbe', 'stall_cause']
+
 
 def _process_label(pid: int) -> str:
     try:
@@ -29,7 +32,6 @@ def _process_label(pid: int) -> str:
             words = [w.decode(errors='replace') for w in f.read().split(b'\0') if w]
     except OSError:
         return f'pid {pid}'
-    from bench_graph import is_burner
     if is_burner(words):
         return f'burner {pid}'
     for word in words[1:3]:  # python SCRIPT: the script's name
@@ -117,7 +119,6 @@ class SchedProbe(threading.Thread):
                     self.labels[tid] = f'{_process_label(pid)}/{_thread_label(pid, tid)}'
 
 
-_TICK_MS = 1000.0 / os.sysconf('SC_CLK_TCK')
 
 
 def _steal_ms() -> float:
@@ -125,22 +126,9 @@ def _steal_ms() -> float:
     try:
         with open('/proc/stat') as f:
             fields = f.readline().split()
-        return int(fields[8]) * _TICK_MS
+        return int(fields[8]) * _TICK_S * 1e3
     except (OSError, IndexError, ValueError):
         return float('nan')
-
-
-def _children(parent: int) -> list[int]:
-    pids = []
-    for entry in os.listdir('/proc'):
-        if entry.isdigit():
-            try:
-                with open(f'/proc/{entry}/stat') as f:
-                    if int(f.read().rsplit(')', 1)[1].split()[1]) == parent:
-                        pids.append(int(entry))
-            except (OSError, IndexError, ValueError):
-                pass
-    return pids
 
 
 def stall_cause(probe: SchedProbe, begin_ns: int, end_ns: int, top: int = 4) -> dict[str, Any]:

@@ -171,7 +171,8 @@ class LoopStats:
             'late': self.late, 'resent': self.resent,
             # The longest stall: the longest interval between two steps, and when the worst
             # round trip and that interval ended (s after the first step; NaN: not known).
-            'step_gap_max_ms': self._gap_max_ns * 1e-6 if self._gap_max_at_ns else math.nan,
+            'step_gap_max_ms': (self._gap_max_ns * 1e-6 if self._gap_max_at_ns is not None
+                                else math.nan),
             'step_gap_max_at_s': self._since_start_s(self._gap_max_at_ns),
             'rtt_max_at_s': self._since_start_s(self._rtt_max_at_ns),
         }
